@@ -1,0 +1,1 @@
+//! Obstacles, link capsules and signed clearance (SPEC §2).

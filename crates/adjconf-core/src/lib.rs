@@ -1,0 +1,30 @@
+//! # adjconf
+//!
+//! Fast, collision-free, dynamically feasible motions for robot manipulators,
+//! built on two research results:
+//!
+//! 1. **Adjacent configurations with minimum time** (Valero, Abu-Dakka): a
+//!    discrete configuration space grown over a workspace grid, each step an
+//!    optimisation over joints and time under Newton–Euler torque limits and
+//!    collision constraints ([`planning`]).
+//! 2. **Centre-of-mass-space planning through singularities** (Doggett et
+//!    al.): bang-bang minimax paths of a planar 2R robot that may change elbow
+//!    parity on a singular boundary ([`cmspace`]).
+//!
+//! The layers, bottom up: [`model`] (the robot as constants), [`algorithm`]
+//! (kinematics and dynamics over `(&Model, &mut Data)`), [`collision`]
+//! (signed clearance through parry), [`optim`] (SQP with Clarabel QPs),
+//! [`trajectory`], [`planning`], [`cmspace`] and [`scenario`] (TOML files).
+//!
+
+pub mod algorithm;
+pub mod cmspace;
+pub mod collision;
+pub mod error;
+pub mod model;
+pub mod optim;
+pub mod planning;
+pub mod scenario;
+pub mod trajectory;
+
+pub use error::{Error, Result};

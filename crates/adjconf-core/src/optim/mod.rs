@@ -1,0 +1,1 @@
+//! Nonlinear programming by SQP with Clarabel QP subproblems (SPEC §3).

@@ -1,0 +1,1 @@
+//! Scenario files (TOML): robot, obstacles and one task.

@@ -1,0 +1,1 @@
+//! Joint-space trajectories: rest-to-rest cubics and their minimum time.

@@ -1,0 +1,11 @@
+//! Python bindings of adjconf: a thin translation layer (numpy in and out,
+//! the GIL released for long calls, one error-to-exception mapping).
+
+use pyo3::prelude::*;
+
+/// The compiled core of the `adjconf` Python package.
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}

@@ -1,0 +1,5 @@
+"""adjconf: fast, collision-free, dynamically feasible motions for robot manipulators."""
+
+from adjconf._core import __version__
+
+__all__ = ["__version__"]
