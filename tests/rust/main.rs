@@ -1,1 +1,6 @@
 //! Integration tests, a module per topic.
+
+mod common;
+mod dynamics_properties;
+mod dynamics_reference;
+mod model_errors;

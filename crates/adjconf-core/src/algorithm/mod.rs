@@ -1,1 +1,29 @@
-//! Kinematics and dynamics algorithms.
+//! Kinematics and dynamics: free functions over `(&Model, &mut Data)`.
+//!
+//! Everything is computed in the base ("world") frame with spatial vectors
+//! taken at the world origin (Featherstone's formulation in fixed
+//! coordinates): a joint's motion subspace is `S = [z; o × z]` (revolute) or
+//! `[0; z]` (prismatic), where `z` is the joint axis and `o` a point on it;
+//! velocities, accelerations and forces then add up along the chain with no
+//! frame transforms between bodies. One forward-kinematics pass gives every
+//! `S`, and RNEA, CRBA, Jacobians and the centre of mass all reuse it.
+//!
+//! Functions that take `q` run forward kinematics themselves; functions
+//! documented as "after [`forward_kinematics`]" use the poses already in
+//! [`Data`]. None of them allocates.
+
+mod com;
+mod crba;
+mod data;
+mod jacobian;
+mod kinematics;
+mod rnea;
+mod spatial;
+
+pub use com::{center_of_mass, com_jacobian};
+pub use crba::mass_matrix;
+pub use data::Data;
+pub use jacobian::{frame_jacobian, point_jacobian, point_position};
+pub use kinematics::{forward_kinematics, frame_pose};
+pub use rnea::{gravity_torque, rnea, rnea_with_gravity};
+pub use spatial::Motion;
