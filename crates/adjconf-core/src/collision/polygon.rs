@@ -1,0 +1,203 @@
+//! Convex polygons of planar scenes and their signed distance to segments
+//! (the planar robot's links).
+
+use crate::error::{check_finite, Error, Result};
+use nalgebra::Vector2;
+
+/// A convex polygon in the plane, vertices counter-clockwise.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Polygon {
+    vertices: Vec<Vector2<f64>>,
+}
+
+fn cross(a: &Vector2<f64>, b: &Vector2<f64>) -> f64 {
+    a.x * b.y - a.y * b.x
+}
+
+/// Distance from `p` to the segment `[a, b]`.
+pub fn point_segment_distance(p: &Vector2<f64>, a: &Vector2<f64>, b: &Vector2<f64>) -> f64 {
+    let ab = b - a;
+    let len2 = ab.norm_squared();
+    let t = if len2 > 0.0 {
+        ((p - a).dot(&ab) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (a + ab * t - p).norm()
+}
+
+impl Polygon {
+    /// A convex polygon from counter-clockwise vertices; errors name `what`
+    /// when there are fewer than 3 vertices, a number is not finite, or the
+    /// polygon is not strictly convex and counter-clockwise.
+    pub fn new(what: &str, vertices: &[[f64; 2]]) -> Result<Polygon> {
+        if vertices.len() < 3 {
+            return Err(Error::invalid(
+                format!("{what}.vertices"),
+                format!(
+                    "a polygon needs at least 3 vertices, got {}",
+                    vertices.len()
+                ),
+            ));
+        }
+        for (i, v) in vertices.iter().enumerate() {
+            check_finite(&format!("{what}.vertices[{i}]"), v)?;
+        }
+        let vertices: Vec<Vector2<f64>> =
+            vertices.iter().map(|v| Vector2::new(v[0], v[1])).collect();
+        let n = vertices.len();
+        let scale = vertices.iter().map(|v| v.norm()).fold(1.0, f64::max);
+        for i in 0..n {
+            let (a, b, c) = (vertices[i], vertices[(i + 1) % n], vertices[(i + 2) % n]);
+            let turn = cross(&(b - a), &(c - b));
+            if turn <= 1e-12 * scale * scale {
+                return Err(Error::invalid(
+                    format!("{what}.vertices"),
+                    format!(
+                        "must be a strictly convex polygon listed counter-clockwise (vertex {} turns {})",
+                        (i + 1) % n,
+                        if turn < 0.0 { "clockwise" } else { "straight" }
+                    ),
+                ));
+            }
+        }
+        // A convex CCW polygon turns by exactly 2π; more means it winds twice.
+        let winding: f64 = (0..n)
+            .map(|i| {
+                let (a, b, c) = (vertices[i], vertices[(i + 1) % n], vertices[(i + 2) % n]);
+                let (u, v) = (b - a, c - b);
+                cross(&u, &v).atan2(u.dot(&v))
+            })
+            .sum();
+        if (winding - std::f64::consts::TAU).abs() > 1e-6 {
+            return Err(Error::invalid(
+                format!("{what}.vertices"),
+                "must not wind around more than once",
+            ));
+        }
+        Ok(Polygon { vertices })
+    }
+
+    /// The vertices, counter-clockwise.
+    pub fn vertices(&self) -> &[Vector2<f64>] {
+        &self.vertices
+    }
+
+    /// Whether `p` lies inside or on the polygon.
+    pub fn contains(&self, p: &Vector2<f64>) -> bool {
+        let n = self.vertices.len();
+        (0..n).all(|i| {
+            cross(
+                &(self.vertices[(i + 1) % n] - self.vertices[i]),
+                &(p - self.vertices[i]),
+            ) >= 0.0
+        })
+    }
+
+    fn project(points: &[Vector2<f64>], axis: &Vector2<f64>) -> (f64, f64) {
+        points
+            .iter()
+            .map(|p| p.dot(axis))
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| {
+                (lo.min(x), hi.max(x))
+            })
+    }
+
+    /// Signed distance between the segment `[a, b]` and the polygon:
+    /// the Euclidean distance when they are apart, minus the penetration
+    /// depth (the shortest translation that separates them) when they
+    /// overlap. Subtract a link radius to get a capsule's clearance.
+    pub fn signed_distance_to_segment(&self, a: &Vector2<f64>, b: &Vector2<f64>) -> f64 {
+        let n = self.vertices.len();
+        let segment = [*a, *b];
+        // Separating-axis test over the polygon's edge normals and the
+        // segment's normal; for convex sets the smallest overlap is the
+        // penetration depth.
+        let mut max_gap = f64::NEG_INFINITY;
+        let mut axes = (0..n).map(|i| {
+            let e = self.vertices[(i + 1) % n] - self.vertices[i];
+            Vector2::new(e.y, -e.x).normalize()
+        });
+        let ab = b - a;
+        let segment_axis = (ab.norm() > 0.0).then(|| Vector2::new(-ab.y, ab.x).normalize());
+        let mut check = |axis: Vector2<f64>| {
+            let (p_lo, p_hi) = Self::project(&self.vertices, &axis);
+            let (s_lo, s_hi) = Self::project(&segment, &axis);
+            max_gap = max_gap.max((s_lo - p_hi).max(p_lo - s_hi));
+        };
+        for axis in axes.by_ref() {
+            check(axis);
+        }
+        if let Some(axis) = segment_axis {
+            check(axis);
+        }
+        if max_gap <= 0.0 {
+            return max_gap;
+        }
+        let mut d = f64::INFINITY;
+        for i in 0..n {
+            let (p, q) = (self.vertices[i], self.vertices[(i + 1) % n]);
+            d = d
+                .min(point_segment_distance(a, &p, &q))
+                .min(point_segment_distance(b, &p, &q))
+                .min(point_segment_distance(&p, a, b));
+        }
+        d
+    }
+
+    /// The smallest characteristic dimension: the smallest width (the
+    /// smallest extent over the edge normals).
+    pub fn min_width(&self) -> f64 {
+        let n = self.vertices.len();
+        (0..n)
+            .map(|i| {
+                let e = self.vertices[(i + 1) % n] - self.vertices[i];
+                let axis = Vector2::new(e.y, -e.x).normalize();
+                let (lo, hi) = Self::project(&self.vertices, &axis);
+                hi - lo
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn square() -> Polygon {
+        Polygon::new("p", &[[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]).unwrap()
+    }
+
+    #[test]
+    fn separated_segment_has_euclidean_distance() {
+        let d =
+            square().signed_distance_to_segment(&Vector2::new(2.0, 2.0), &Vector2::new(3.0, 2.0));
+        assert!((d - 2f64.sqrt()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn crossing_segment_has_negative_depth() {
+        // Horizontal segment through the middle: shortest escape is 0.5 up or down.
+        let d =
+            square().signed_distance_to_segment(&Vector2::new(-1.0, 0.5), &Vector2::new(2.0, 0.5));
+        assert!((d + 0.5).abs() < 1e-12, "{d}");
+    }
+
+    #[test]
+    fn touching_is_zero() {
+        let d =
+            square().signed_distance_to_segment(&Vector2::new(0.5, 1.0), &Vector2::new(0.5, 2.0));
+        assert!(d.abs() < 1e-12);
+    }
+
+    #[test]
+    fn clockwise_and_nonconvex_are_rejected() {
+        assert!(Polygon::new("p", &[[0.0, 0.0], [0.0, 1.0], [1.0, 1.0], [1.0, 0.0]]).is_err());
+        assert!(Polygon::new(
+            "p",
+            &[[0.0, 0.0], [2.0, 0.0], [1.0, 0.2], [2.0, 1.0], [0.0, 1.0]]
+        )
+        .is_err());
+        assert!(Polygon::new("p", &[[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]]).is_err());
+    }
+}
