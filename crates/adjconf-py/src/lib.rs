@@ -3,9 +3,14 @@
 
 use pyo3::prelude::*;
 
+mod arrays;
+mod errors;
+mod robot;
+
 /// The compiled core of the `adjconf` Python package.
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    robot::register(m)?;
     Ok(())
 }

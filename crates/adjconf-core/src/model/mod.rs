@@ -183,6 +183,16 @@ impl Model {
         }
     }
 
+    /// Where a point given in the frame of `link` (a body name, a frame
+    /// name such as a URDF link merged into its parent body, or a body index)
+    /// sits: its body and its position in that body's frame.
+    pub fn locate(&self, link: &str, at: &Vector3<f64>) -> Result<(usize, Vector3<f64>)> {
+        if let Some(f) = self.frames.iter().find(|f| f.name == link) {
+            return Ok((f.body, f.placement.transform_point(at)));
+        }
+        Ok((self.body_index(link)?, *at))
+    }
+
     /// Checks that `body` is a valid body index, naming `what` otherwise.
     pub fn check_body(&self, what: &str, body: usize) -> Result<()> {
         if body < self.bodies.len() {

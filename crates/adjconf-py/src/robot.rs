@@ -1,0 +1,425 @@
+//! `adjconf.Robot`: a robot model and its kinematics and dynamics.
+
+use crate::arrays::{as_array, check_same_batch, output, read_states, read_vector, States};
+use crate::errors::{to_py_err, IntoPyResult};
+use adjconf::algorithm::{self, Data};
+use adjconf::model::{DhConvention, DhRow, Inertia, JointKind, Model, Planar2rParams, UrdfOptions};
+use adjconf::Error;
+use nalgebra::{DMatrix, Matrix3, Matrix3xX, Vector3};
+use numpy::PyArrayDyn;
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+use std::collections::HashMap;
+use std::sync::Arc;
+
+/// A robot model: a serial chain with its inertias, limits, named points and
+/// collision capsules. Every method accepts one state of shape `(n,)` or a
+/// batch of shape `(N, n)` and returns numpy arrays (batches run with the
+/// GIL released).
+#[pyclass(name = "Robot", module = "adjconf", frozen)]
+#[derive(Clone)]
+pub struct Robot {
+    /// The shared, immutable model.
+    pub model: Arc<Model>,
+}
+
+impl Robot {
+    /// Wraps a core model.
+    pub fn from_model(model: Model) -> Robot {
+        Robot { model: Arc::new(model) }
+    }
+
+    /// Resolves a point `at` given in the frame of `link` (an index or a
+    /// name) into its body and body coordinates.
+    fn locate(&self, link: &Bound<'_, PyAny>, at: &Bound<'_, PyAny>) -> PyResult<(usize, Vector3<f64>)> {
+        let at = Vector3::from_column_slice(&read_vector("at", &as_array("at", at)?, 3)?);
+        if let Ok(i) = link.extract::<i64>() {
+            let i = usize::try_from(i).map_err(|_| to_py_err(Error::invalid("link", format!("{i} is negative"))))?;
+            self.model.check_body("link", i).py()?;
+            Ok((i, at))
+        } else if let Ok(name) = link.extract::<String>() {
+            self.model.locate(&name, &at).py()
+        } else {
+            Err(pyo3::exceptions::PyTypeError::new_err("link: must be an int or a str"))
+        }
+    }
+
+    /// Runs `per_state(data, q_k, out_k)` over every state of `q`, GIL released.
+    fn map_states<F>(&self, py: Python<'_>, q: &States, item: usize, per_state: F) -> PyResult<Vec<f64>>
+    where
+        F: Fn(&Model, &mut Data, usize, &[f64], &mut [f64]) -> adjconf::Result<()> + Send + Sync,
+    {
+        let n = self.model.dof();
+        let model = &*self.model;
+        py.detach(|| {
+            let mut data = Data::new(model);
+            let mut out = vec![0.0; q.count * item];
+            for k in 0..q.count {
+                per_state(model, &mut data, k, q.row(k, n), &mut out[k * item..(k + 1) * item])?;
+            }
+            Ok(out)
+        })
+        .py()
+    }
+}
+
+fn extract_rows(what: &str, rows: &Bound<'_, PyAny>) -> PyResult<Vec<DhRow>> {
+    let list = rows.downcast::<PyList>().map_err(|_| pyo3::exceptions::PyTypeError::new_err(format!("{what}: must be a list of dicts")))?;
+    let mut out = Vec::with_capacity(list.len());
+    for (i, item) in list.iter().enumerate() {
+        let row_what = format!("{what}[{i}]");
+        let dict = item
+            .downcast::<PyDict>()
+            .map_err(|_| pyo3::exceptions::PyTypeError::new_err(format!("{row_what}: must be a dict")))?;
+        let mut row = DhRow::default();
+        let mut inertia = Inertia::ZERO;
+        let mut tau_max = f64::INFINITY;
+        let mut tau_min = None;
+        for (key, value) in dict.iter() {
+            let key: String = key.extract()?;
+            let field = format!("{row_what}.{key}");
+            let num = |v: &Bound<'_, PyAny>| -> PyResult<f64> {
+                v.extract::<f64>().map_err(|_| pyo3::exceptions::PyTypeError::new_err(format!("{field}: must be a number")))
+            };
+            match key.as_str() {
+                "kind" => {
+                    row.kind = match value.extract::<String>()?.as_str() {
+                        "revolute" => JointKind::Revolute,
+                        "prismatic" => JointKind::Prismatic,
+                        other => {
+                            return Err(to_py_err(Error::invalid(field, format!("must be 'revolute' or 'prismatic', got '{other}'"))))
+                        }
+                    }
+                }
+                "a" => row.a = num(&value)?,
+                "alpha" => row.alpha = num(&value)?,
+                "d" => row.d = num(&value)?,
+                "theta" => row.theta = num(&value)?,
+                "offset" => row.offset = num(&value)?,
+                "limits" => row.limits = value.extract::<[f64; 2]>()?,
+                "mass" => inertia.mass = num(&value)?,
+                "com" => inertia.com = Vector3::from(value.extract::<[f64; 3]>()?),
+                "inertia" => {
+                    let m = value.extract::<[[f64; 3]; 3]>()?;
+                    inertia.rotational = Matrix3::from_fn(|r, c| m[r][c]);
+                }
+                "tau_max" => tau_max = num(&value)?,
+                "tau_min" => tau_min = Some(num(&value)?),
+                _ => {
+                    return Err(to_py_err(Error::UnknownName {
+                        what: "key".into(),
+                        name: field,
+                        hint: "; keys are kind, a, alpha, d, theta, offset, limits, mass, com, inertia, tau_max, tau_min".into(),
+                    }))
+                }
+            }
+        }
+        row.inertia = inertia;
+        row.torque_limits = [tau_min.unwrap_or(-tau_max), tau_max];
+        out.push(row);
+    }
+    Ok(out)
+}
+
+#[pymethods]
+impl Robot {
+    /// A built-in robot: `"puma560"` or `"planar2r"` (with optional
+    /// `lengths`, `masses`, `com` (centre-of-mass distances), `inertias`,
+    /// `link_radius`).
+    #[staticmethod]
+    #[pyo3(signature = (name, *, lengths=None, masses=None, com=None, inertias=None, link_radius=0.0))]
+    fn preset(
+        name: &str,
+        lengths: Option<[f64; 2]>,
+        masses: Option<[f64; 2]>,
+        com: Option<[f64; 2]>,
+        inertias: Option<[f64; 2]>,
+        link_radius: f64,
+    ) -> PyResult<Robot> {
+        match name {
+            "puma560" => {
+                if lengths.is_some() || masses.is_some() || com.is_some() || inertias.is_some() {
+                    return Err(to_py_err(Error::invalid("preset", "puma560 takes no parameters")));
+                }
+                Ok(Robot::from_model(Model::puma560()))
+            }
+            "planar2r" => {
+                let d = Planar2rParams::default();
+                let params = Planar2rParams {
+                    lengths: lengths.unwrap_or(d.lengths),
+                    masses: masses.unwrap_or(d.masses),
+                    com: com.unwrap_or(d.com),
+                    inertias,
+                    link_radius,
+                };
+                Model::planar2r(&params).map(Robot::from_model).py()
+            }
+            other => Err(to_py_err(Error::UnknownName {
+                what: "preset".into(),
+                name: other.into(),
+                hint: "; presets are puma560, planar2r".into(),
+            })),
+        }
+    }
+
+    /// A robot from a URDF file: the chain from `base` (default: the root
+    /// link) to `tip` (default: the deepest link when unique); joints off the
+    /// chain are locked at 0 or at the values of `locked` (name → value).
+    #[staticmethod]
+    #[pyo3(signature = (path, base=None, tip=None, locked=None))]
+    fn from_urdf(path: std::path::PathBuf, base: Option<String>, tip: Option<String>, locked: Option<HashMap<String, f64>>) -> PyResult<Robot> {
+        let options = UrdfOptions {
+            base,
+            tip,
+            locked: locked.unwrap_or_default(),
+        };
+        Model::from_urdf_file(&path, &options).map(Robot::from_model).py()
+    }
+
+    /// A robot from URDF text (see `from_urdf`).
+    #[staticmethod]
+    #[pyo3(signature = (text, base=None, tip=None, locked=None))]
+    fn from_urdf_string(text: &str, base: Option<String>, tip: Option<String>, locked: Option<HashMap<String, f64>>) -> PyResult<Robot> {
+        let options = UrdfOptions {
+            base,
+            tip,
+            locked: locked.unwrap_or_default(),
+        };
+        Model::from_urdf_str(text, &options).map(Robot::from_model).py()
+    }
+
+    /// A robot from a DH table: a list of dicts with keys `kind`
+    /// (`"revolute"`/`"prismatic"`), `a`, `alpha`, `d`, `theta`, `offset`,
+    /// `limits`, `mass`, `com`, `inertia` (3×3 about the COM), `tau_max`,
+    /// `tau_min`.
+    #[staticmethod]
+    #[pyo3(signature = (rows, convention="standard", name="dh"))]
+    fn from_dh(rows: &Bound<'_, PyAny>, convention: &str, name: &str) -> PyResult<Robot> {
+        let convention = match convention {
+            "standard" => DhConvention::Standard,
+            "modified" => DhConvention::Modified,
+            other => {
+                return Err(to_py_err(Error::invalid(
+                    "convention",
+                    format!("must be 'standard' or 'modified', got '{other}'"),
+                )))
+            }
+        };
+        let rows = extract_rows("rows", rows)?;
+        Model::from_dh(name, convention, &rows).map(Robot::from_model).py()
+    }
+
+    /// The robot's name.
+    #[getter]
+    fn name(&self) -> String {
+        self.model.name.clone()
+    }
+
+    /// Number of joints.
+    #[getter]
+    fn dof(&self) -> usize {
+        self.model.dof()
+    }
+
+    /// Joint names, in q order.
+    #[getter]
+    fn names(&self) -> Vec<String> {
+        self.model.joints.iter().map(|j| j.name.clone()).collect()
+    }
+
+    /// Link (body) names: the base first, then one per joint.
+    #[getter]
+    fn link_names(&self) -> Vec<String> {
+        self.model.bodies.iter().map(|b| b.name.clone()).collect()
+    }
+
+    /// Joint limits, shape (n, 2): lower, upper.
+    #[getter]
+    fn joint_limits<'py>(&self, py: Python<'py>) -> Bound<'py, PyArrayDyn<f64>> {
+        let v = self.model.joints.iter().flat_map(|j| j.limits).collect();
+        pairs(py, self.model.dof(), v)
+    }
+
+    /// Torque limits, shape (n, 2): lower, upper.
+    #[getter]
+    fn torque_limits<'py>(&self, py: Python<'py>) -> Bound<'py, PyArrayDyn<f64>> {
+        let v = self.model.joints.iter().flat_map(|j| j.torque_limits).collect();
+        pairs(py, self.model.dof(), v)
+    }
+
+    /// Gravity in the base frame.
+    #[getter]
+    fn gravity(&self) -> [f64; 3] {
+        self.model.gravity.into()
+    }
+
+    /// Named points: name → (link index, position in the link frame).
+    #[getter]
+    fn points(&self) -> HashMap<String, (usize, [f64; 3])> {
+        self.model.points.iter().map(|p| (p.name.clone(), (p.body, p.at.into()))).collect()
+    }
+
+    /// Collision capsules: a list of dicts (name, link, from, to, radius).
+    #[getter]
+    fn capsules<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+        self.model
+            .capsules
+            .iter()
+            .map(|c| {
+                let d = PyDict::new(py);
+                d.set_item("name", &c.name)?;
+                d.set_item("link", c.body)?;
+                d.set_item("from", <[f64; 3]>::from(c.from))?;
+                d.set_item("to", <[f64; 3]>::from(c.to))?;
+                d.set_item("radius", c.radius)?;
+                Ok(d)
+            })
+            .collect()
+    }
+
+    /// The tracked point's name (the point that follows the workspace grid).
+    #[getter]
+    fn tracked_point(&self) -> Option<String> {
+        self.model.tracked_point.clone()
+    }
+
+    /// The significant points' names (condition 2).
+    #[getter]
+    fn significant_points(&self) -> Vec<String> {
+        self.model.significant_points.clone()
+    }
+
+    /// Homogeneous poses of the base and every link frame: (n+1, 4, 4), or (N, n+1, 4, 4).
+    fn frames<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let n = self.model.dof();
+        let q = read_states("q", &as_array("q", q)?, n)?;
+        let item = 16 * (n + 1);
+        let out = self.map_states(py, &q, item, |model, data, _, qk, out| {
+            algorithm::forward_kinematics(model, data, qk)?;
+            for (b, pose) in data.body_poses.iter().enumerate() {
+                let m = pose.to_matrix();
+                for r in 0..4 {
+                    for c in 0..4 {
+                        out[16 * b + 4 * r + c] = m[(r, c)];
+                    }
+                }
+            }
+            Ok(())
+        })?;
+        Ok(output(py, &q, &[n + 1, 4, 4], out))
+    }
+
+    /// World position of the point `at` (link coordinates) on `link`: (3,) or (N, 3).
+    fn point<'py>(&self, py: Python<'py>, link: &Bound<'py, PyAny>, at: &Bound<'py, PyAny>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let (body, at) = self.locate(link, at)?;
+        let q = read_states("q", &as_array("q", q)?, self.model.dof())?;
+        let out = self.map_states(py, &q, 3, |model, data, _, qk, out| {
+            algorithm::forward_kinematics(model, data, qk)?;
+            out.copy_from_slice(algorithm::point_position(data, body, &at).as_slice());
+            Ok(())
+        })?;
+        Ok(output(py, &q, &[3], out))
+    }
+
+    /// Jacobian ∂p/∂q of the point `at` on `link`: (3, n) or (N, 3, n).
+    fn point_jacobian<'py>(&self, py: Python<'py>, link: &Bound<'py, PyAny>, at: &Bound<'py, PyAny>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let (body, at) = self.locate(link, at)?;
+        let n = self.model.dof();
+        let q = read_states("q", &as_array("q", q)?, n)?;
+        let out = self.map_states(py, &q, 3 * n, |model, data, _, qk, out| {
+            algorithm::forward_kinematics(model, data, qk)?;
+            let p = algorithm::point_position(data, body, &at);
+            let mut jac = Matrix3xX::zeros(n);
+            algorithm::point_jacobian(model, data, body, &p, &mut jac)?;
+            write_row_major(&jac, out);
+            Ok(())
+        })?;
+        Ok(output(py, &q, &[3, n], out))
+    }
+
+    /// Inverse dynamics τ = M(q) q̈ + C(q, q̇) q̇ + g(q): (n,) or (N, n).
+    fn rnea<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, qd: &Bound<'py, PyAny>, qdd: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let n = self.model.dof();
+        let q = read_states("q", &as_array("q", q)?, n)?;
+        let qd = read_states("qd", &as_array("qd", qd)?, n)?;
+        let qdd = read_states("qdd", &as_array("qdd", qdd)?, n)?;
+        check_same_batch(&q, &qd, "qd")?;
+        check_same_batch(&q, &qdd, "qdd")?;
+        let out = self.map_states(py, &q, n, |model, data, k, qk, out| {
+            algorithm::rnea(model, data, qk, qd.row(k, n), qdd.row(k, n), out)
+        })?;
+        Ok(output(py, &q, &[n], out))
+    }
+
+    /// Gravity torque g(q): (n,) or (N, n).
+    fn gravity_torque<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let n = self.model.dof();
+        let q = read_states("q", &as_array("q", q)?, n)?;
+        let out = self.map_states(py, &q, n, |model, data, _, qk, out| algorithm::gravity_torque(model, data, qk, out))?;
+        Ok(output(py, &q, &[n], out))
+    }
+
+    /// Mass matrix M(q): (n, n) or (N, n, n).
+    fn mass_matrix<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let n = self.model.dof();
+        let q = read_states("q", &as_array("q", q)?, n)?;
+        let out = self.map_states(py, &q, n * n, |model, data, _, qk, out| {
+            let mut m = DMatrix::zeros(n, n);
+            algorithm::mass_matrix(model, data, qk, &mut m)?;
+            // Symmetric, so column-major storage is also row-major.
+            out.copy_from_slice(m.as_slice());
+            Ok(())
+        })?;
+        Ok(output(py, &q, &[n, n], out))
+    }
+
+    /// Centre of mass of the moving links: (3,) or (N, 3).
+    fn com<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let q = read_states("q", &as_array("q", q)?, self.model.dof())?;
+        let out = self.map_states(py, &q, 3, |model, data, _, qk, out| {
+            out.copy_from_slice(algorithm::center_of_mass(model, data, qk)?.as_slice());
+            Ok(())
+        })?;
+        Ok(output(py, &q, &[3], out))
+    }
+
+    /// Jacobian of the centre of mass: (3, n) or (N, 3, n).
+    fn com_jacobian<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let n = self.model.dof();
+        let q = read_states("q", &as_array("q", q)?, n)?;
+        let out = self.map_states(py, &q, 3 * n, |model, data, _, qk, out| {
+            let mut jac = Matrix3xX::zeros(n);
+            algorithm::com_jacobian(model, data, qk, &mut jac)?;
+            write_row_major(&jac, out);
+            Ok(())
+        })?;
+        Ok(output(py, &q, &[3, n], out))
+    }
+
+    fn __repr__(&self) -> String {
+        format!("Robot(name={:?}, dof={})", self.model.name, self.model.dof())
+    }
+}
+
+fn write_row_major(jac: &Matrix3xX<f64>, out: &mut [f64]) {
+    let n = jac.ncols();
+    for r in 0..3 {
+        for c in 0..n {
+            out[r * n + c] = jac[(r, c)];
+        }
+    }
+}
+
+fn pairs<'py>(py: Python<'py>, n: usize, values: Vec<f64>) -> Bound<'py, PyArrayDyn<f64>> {
+    let one = States {
+        values: Vec::new(),
+        count: 1,
+        batched: false,
+    };
+    output(py, &one, &[n, 2], values)
+}
+
+/// Adds the robot class to the module.
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<Robot>()
+}

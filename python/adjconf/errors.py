@@ -1,0 +1,58 @@
+"""Exceptions raised by adjconf.
+
+Every error carries a message that names the argument, field or key at
+fault. Errors caused by a bad value are also ``ValueError`` so that generic
+code keeps working; wrong types raise ``TypeError``.
+"""
+
+
+class AdjconfError(Exception):
+    """Base class of every adjconf error."""
+
+
+class InvalidInputError(AdjconfError, ValueError):
+    """An argument, field or key has a bad value."""
+
+
+class SizeMismatchError(InvalidInputError):
+    """An array has the wrong shape or length."""
+
+
+class NonFiniteError(InvalidInputError):
+    """A number that must be finite is NaN or infinite."""
+
+
+class UnknownNameError(InvalidInputError, KeyError):
+    """A link, point, joint, preset or key name is not known."""
+
+    def __str__(self) -> str:  # KeyError would quote the message
+        return str(self.args[0]) if self.args else ""
+
+
+class ModelError(InvalidInputError):
+    """A robot description (URDF, DH table) cannot be turned into a model."""
+
+
+class ParseError(InvalidInputError):
+    """A file (scenario, URDF) cannot be read or parsed."""
+
+
+class InfeasibleError(AdjconfError):
+    """The problem has no solution (unreachable target, pose that cannot be held, ...)."""
+
+
+class SolverError(AdjconfError):
+    """A numerical solver failed."""
+
+
+__all__ = [
+    "AdjconfError",
+    "InvalidInputError",
+    "SizeMismatchError",
+    "NonFiniteError",
+    "UnknownNameError",
+    "ModelError",
+    "ParseError",
+    "InfeasibleError",
+    "SolverError",
+]
