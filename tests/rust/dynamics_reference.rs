@@ -125,3 +125,9 @@ fn ur5_urdf_matches_pinocchio() {
 fn panda_urdf_with_locked_fingers_matches_pinocchio() {
     check_urdf_robot(&panda(), &fixture("panda_rigid_body.json"));
 }
+
+#[test]
+fn shipped_urdf_presets_equal_the_files() {
+    assert_eq!(Model::ur5(), ur5());
+    assert_eq!(Model::panda(), panda());
+}

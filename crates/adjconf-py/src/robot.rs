@@ -123,7 +123,8 @@ fn extract_rows(what: &str, rows: &Bound<'_, PyAny>) -> PyResult<Vec<DhRow>> {
 
 #[pymethods]
 impl Robot {
-    /// A built-in robot: `"puma560"` or `"planar2r"` (with optional
+    /// A built-in robot: `"puma560"`, `"ur5"`, `"panda"` (URDFs shipped
+    /// with the package) or `"planar2r"` (with optional
     /// `lengths`, `masses`, `com` (centre-of-mass distances), `inertias`,
     /// `link_radius`).
     #[staticmethod]
@@ -137,11 +138,15 @@ impl Robot {
         link_radius: f64,
     ) -> PyResult<Robot> {
         match name {
-            "puma560" => {
+            "puma560" | "ur5" | "panda" => {
                 if lengths.is_some() || masses.is_some() || com.is_some() || inertias.is_some() {
-                    return Err(to_py_err(Error::invalid("preset", "puma560 takes no parameters")));
+                    return Err(to_py_err(Error::invalid("preset", format!("{name} takes no parameters"))));
                 }
-                Ok(Robot::from_model(Model::puma560()))
+                Ok(Robot::from_model(match name {
+                    "puma560" => Model::puma560(),
+                    "ur5" => Model::ur5(),
+                    _ => Model::panda(),
+                }))
             }
             "planar2r" => {
                 let d = Planar2rParams::default();
@@ -157,7 +162,7 @@ impl Robot {
             other => Err(to_py_err(Error::UnknownName {
                 what: "preset".into(),
                 name: other.into(),
-                hint: "; presets are puma560, planar2r".into(),
+                hint: "; presets are puma560, ur5, panda, planar2r".into(),
             })),
         }
     }

@@ -25,7 +25,7 @@ mod urdf;
 pub use dh::{DhConvention, DhRow};
 pub use inertia::Inertia;
 pub use pose::Pose;
-pub use presets::Planar2rParams;
+pub use presets::{Planar2rParams, PANDA_URDF, PUMA560_TAU_MAX, UR5_URDF};
 pub use urdf::UrdfOptions;
 
 use crate::error::{check_finite, Error, Result};

@@ -9,6 +9,12 @@ use serde::Deserialize;
 /// Robotics Toolbox for Python; see `data/robots/README.md`.
 const PUMA560_JSON: &str = include_str!("../../data/robots/puma560.json");
 
+/// The UR5 URDF (example-robot-data 6.0.0), shipped with the crate.
+pub const UR5_URDF: &str = include_str!("../../data/robots/ur5.urdf");
+
+/// The Franka Emika Panda URDF (example-robot-data 6.0.0), shipped with the crate.
+pub const PANDA_URDF: &str = include_str!("../../data/robots/panda.urdf");
+
 /// PUMA 560 actuator torque limits (N·m), the values used by the seed's
 /// experiments and the scenario format's default.
 pub const PUMA560_TAU_MAX: [f64; 6] = [97.6, 186.4, 89.4, 24.2, 20.1, 21.3];
@@ -69,6 +75,26 @@ impl Model {
         // The embedded file is part of the crate and covered by the tests
         // against the reference vectors, so failing here is a build defect.
         Self::puma560_from_json(PUMA560_JSON).expect("embedded PUMA 560 parameters are valid")
+    }
+
+    /// The UR5 from its shipped URDF, chain `world` → `tool0`.
+    pub fn ur5() -> Model {
+        let options = super::UrdfOptions {
+            tip: Some("tool0".into()),
+            ..Default::default()
+        };
+        // Shipped file, covered by the reference-vector tests.
+        Model::from_urdf_str(UR5_URDF, &options).expect("shipped UR5 URDF is valid")
+    }
+
+    /// The Panda arm from its shipped URDF, chain `panda_link0` →
+    /// `panda_hand_tcp`, fingers locked at 0 (7 joints).
+    pub fn panda() -> Model {
+        let options = super::UrdfOptions {
+            tip: Some("panda_hand_tcp".into()),
+            ..Default::default()
+        };
+        Model::from_urdf_str(PANDA_URDF, &options).expect("shipped Panda URDF is valid")
     }
 
     fn puma560_from_json(text: &str) -> Result<Model> {
