@@ -70,7 +70,11 @@ fn check_properties(model: &Model, q: &[f64], qd: &[f64], qdd: &[f64]) {
         forward_kinematics(model, &mut data, &shifted(q, j, -h)).unwrap();
         let minus = point_position(&data, n, &at);
         let fd = (plus - minus) / (2.0 * h);
-        assert!((fd - jac.column(j)).norm() < 1e-7, "point jacobian column {j}: {fd} vs {}", jac.column(j));
+        assert!(
+            (fd - jac.column(j)).norm() < 1e-7,
+            "point jacobian column {j}: {fd} vs {}",
+            jac.column(j)
+        );
     }
 
     // COM Jacobian vs central differences.
@@ -95,13 +99,19 @@ fn check_properties(model: &Model, q: &[f64], qd: &[f64], qdd: &[f64]) {
     let zero = vec![0.0; n];
     let diff = tau(model, q, qd, qdd) - tau(model, q, qd, &zero);
     let mqdd = &m * DVector::from_column_slice(qdd);
-    assert!((&diff - &mqdd).abs().max() < 1e-9, "rnea vs M qdd: {diff} vs {mqdd}");
+    assert!(
+        (&diff - &mqdd).abs().max() < 1e-9,
+        "rnea vs M qdd: {diff} vs {mqdd}"
+    );
 
     // rnea(q, 0, 0) = g(q).
     let mut g = vec![0.0; n];
     gravity_torque(model, &mut data, q, &mut g).unwrap();
     let g = DVector::from_vec(g);
-    assert!((tau(model, q, &zero, &zero) - &g).abs().max() < 1e-9, "rnea(q,0,0) vs g(q)");
+    assert!(
+        (tau(model, q, &zero, &zero) - &g).abs().max() < 1e-9,
+        "rnea(q,0,0) vs g(q)"
+    );
 
     // Power balance: qdᵀ(τ − g) = qdᵀ M qdd + ½ qdᵀ Ṁ qd, Ṁ by central differences along qd.
     let qd_v = DVector::from_column_slice(qd);
@@ -110,7 +120,10 @@ fn check_properties(model: &Model, q: &[f64], qd: &[f64], qdd: &[f64]) {
     let m_dot = (mass(model, &qp) - mass(model, &qm)) / (2.0 * h);
     let lhs = qd_v.dot(&(tau(model, q, qd, qdd) - &g));
     let rhs = qd_v.dot(&mqdd) + 0.5 * qd_v.dot(&(&m_dot * &qd_v));
-    assert!((lhs - rhs).abs() < 1e-6 * (1.0 + lhs.abs()), "power balance: {lhs} vs {rhs}");
+    assert!(
+        (lhs - rhs).abs() < 1e-6 * (1.0 + lhs.abs()),
+        "power balance: {lhs} vs {rhs}"
+    );
 }
 
 fn unit_vec(n: usize) -> impl Strategy<Value = Vec<f64>> {

@@ -24,7 +24,8 @@ fn with_tip(tip: &str) -> UrdfOptions {
 
 #[test]
 fn malformed_urdf_is_a_parse_error() {
-    let e = Model::from_urdf_str("<robot name='x'><link name='a'>", &UrdfOptions::default()).unwrap_err();
+    let e = Model::from_urdf_str("<robot name='x'><link name='a'>", &UrdfOptions::default())
+        .unwrap_err();
     assert!(matches!(e, Error::Parse { .. }), "{e}");
 }
 

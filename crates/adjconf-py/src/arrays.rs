@@ -50,17 +50,31 @@ pub fn read_states(what: &str, arg: &ArrayArg<'_>, n: usize) -> PyResult<States>
     };
     let values: Vec<f64> = view.iter().copied().collect();
     if let Some(i) = values.iter().position(|v| !v.is_finite()) {
-        let at = if batched { format!("{what}[{}, {}]", i / n, i % n) } else { format!("{what}[{i}]") };
-        return Err(to_py_err(Error::NonFinite { what: at, value: values[i] }));
+        let at = if batched {
+            format!("{what}[{}, {}]", i / n, i % n)
+        } else {
+            format!("{what}[{i}]")
+        };
+        return Err(to_py_err(Error::NonFinite {
+            what: at,
+            value: values[i],
+        }));
     }
-    Ok(States { values, count, batched })
+    Ok(States {
+        values,
+        count,
+        batched,
+    })
 }
 
 /// Reads a vector of exactly `n` finite numbers.
 pub fn read_vector(what: &str, arg: &ArrayArg<'_>, n: usize) -> PyResult<Vec<f64>> {
     let s = read_states(what, arg, n)?;
     if s.batched {
-        return Err(to_py_err(Error::invalid(what, format!("must have shape ({n},)"))));
+        return Err(to_py_err(Error::invalid(
+            what,
+            format!("must have shape ({n},)"),
+        )));
     }
     Ok(s.values)
 }
@@ -81,7 +95,12 @@ pub fn check_same_batch(a: &States, b: &States, what: &str) -> PyResult<()> {
 }
 
 /// Builds the output array: shape `item` for one state, `(N, *item)` for a batch.
-pub fn output<'py>(py: Python<'py>, states: &States, item: &[usize], values: Vec<f64>) -> Bound<'py, PyArrayDyn<f64>> {
+pub fn output<'py>(
+    py: Python<'py>,
+    states: &States,
+    item: &[usize],
+    values: Vec<f64>,
+) -> Bound<'py, PyArrayDyn<f64>> {
     let mut shape = Vec::with_capacity(item.len() + 1);
     if states.batched {
         shape.push(states.count);

@@ -26,26 +26,41 @@ pub struct Robot {
 impl Robot {
     /// Wraps a core model.
     pub fn from_model(model: Model) -> Robot {
-        Robot { model: Arc::new(model) }
+        Robot {
+            model: Arc::new(model),
+        }
     }
 
     /// Resolves a point `at` given in the frame of `link` (an index or a
     /// name) into its body and body coordinates.
-    fn locate(&self, link: &Bound<'_, PyAny>, at: &Bound<'_, PyAny>) -> PyResult<(usize, Vector3<f64>)> {
+    fn locate(
+        &self,
+        link: &Bound<'_, PyAny>,
+        at: &Bound<'_, PyAny>,
+    ) -> PyResult<(usize, Vector3<f64>)> {
         let at = Vector3::from_column_slice(&read_vector("at", &as_array("at", at)?, 3)?);
         if let Ok(i) = link.extract::<i64>() {
-            let i = usize::try_from(i).map_err(|_| to_py_err(Error::invalid("link", format!("{i} is negative"))))?;
+            let i = usize::try_from(i)
+                .map_err(|_| to_py_err(Error::invalid("link", format!("{i} is negative"))))?;
             self.model.check_body("link", i).py()?;
             Ok((i, at))
         } else if let Ok(name) = link.extract::<String>() {
             self.model.locate(&name, &at).py()
         } else {
-            Err(pyo3::exceptions::PyTypeError::new_err("link: must be an int or a str"))
+            Err(pyo3::exceptions::PyTypeError::new_err(
+                "link: must be an int or a str",
+            ))
         }
     }
 
     /// Runs `per_state(data, q_k, out_k)` over every state of `q`, GIL released.
-    fn map_states<F>(&self, py: Python<'_>, q: &States, item: usize, per_state: F) -> PyResult<Vec<f64>>
+    fn map_states<F>(
+        &self,
+        py: Python<'_>,
+        q: &States,
+        item: usize,
+        per_state: F,
+    ) -> PyResult<Vec<f64>>
     where
         F: Fn(&Model, &mut Data, usize, &[f64], &mut [f64]) -> adjconf::Result<()> + Send + Sync,
     {
@@ -55,7 +70,13 @@ impl Robot {
             let mut data = Data::new(model);
             let mut out = vec![0.0; q.count * item];
             for k in 0..q.count {
-                per_state(model, &mut data, k, q.row(k, n), &mut out[k * item..(k + 1) * item])?;
+                per_state(
+                    model,
+                    &mut data,
+                    k,
+                    q.row(k, n),
+                    &mut out[k * item..(k + 1) * item],
+                )?;
             }
             Ok(out)
         })
@@ -64,13 +85,15 @@ impl Robot {
 }
 
 fn extract_rows(what: &str, rows: &Bound<'_, PyAny>) -> PyResult<Vec<DhRow>> {
-    let list = rows.downcast::<PyList>().map_err(|_| pyo3::exceptions::PyTypeError::new_err(format!("{what}: must be a list of dicts")))?;
+    let list = rows.downcast::<PyList>().map_err(|_| {
+        pyo3::exceptions::PyTypeError::new_err(format!("{what}: must be a list of dicts"))
+    })?;
     let mut out = Vec::with_capacity(list.len());
     for (i, item) in list.iter().enumerate() {
         let row_what = format!("{what}[{i}]");
-        let dict = item
-            .downcast::<PyDict>()
-            .map_err(|_| pyo3::exceptions::PyTypeError::new_err(format!("{row_what}: must be a dict")))?;
+        let dict = item.downcast::<PyDict>().map_err(|_| {
+            pyo3::exceptions::PyTypeError::new_err(format!("{row_what}: must be a dict"))
+        })?;
         let mut row = DhRow::default();
         let mut inertia = Inertia::ZERO;
         let mut tau_max = f64::INFINITY;
@@ -79,7 +102,9 @@ fn extract_rows(what: &str, rows: &Bound<'_, PyAny>) -> PyResult<Vec<DhRow>> {
             let key: String = key.extract()?;
             let field = format!("{row_what}.{key}");
             let num = |v: &Bound<'_, PyAny>| -> PyResult<f64> {
-                v.extract::<f64>().map_err(|_| pyo3::exceptions::PyTypeError::new_err(format!("{field}: must be a number")))
+                v.extract::<f64>().map_err(|_| {
+                    pyo3::exceptions::PyTypeError::new_err(format!("{field}: must be a number"))
+                })
             };
             match key.as_str() {
                 "kind" => {
@@ -140,7 +165,10 @@ impl Robot {
         match name {
             "puma560" | "ur5" | "panda" => {
                 if lengths.is_some() || masses.is_some() || com.is_some() || inertias.is_some() {
-                    return Err(to_py_err(Error::invalid("preset", format!("{name} takes no parameters"))));
+                    return Err(to_py_err(Error::invalid(
+                        "preset",
+                        format!("{name} takes no parameters"),
+                    )));
                 }
                 Ok(Robot::from_model(match name {
                     "puma560" => Model::puma560(),
@@ -172,25 +200,39 @@ impl Robot {
     /// chain are locked at 0 or at the values of `locked` (name → value).
     #[staticmethod]
     #[pyo3(signature = (path, base=None, tip=None, locked=None))]
-    fn from_urdf(path: std::path::PathBuf, base: Option<String>, tip: Option<String>, locked: Option<HashMap<String, f64>>) -> PyResult<Robot> {
+    fn from_urdf(
+        path: std::path::PathBuf,
+        base: Option<String>,
+        tip: Option<String>,
+        locked: Option<HashMap<String, f64>>,
+    ) -> PyResult<Robot> {
         let options = UrdfOptions {
             base,
             tip,
             locked: locked.unwrap_or_default(),
         };
-        Model::from_urdf_file(&path, &options).map(Robot::from_model).py()
+        Model::from_urdf_file(&path, &options)
+            .map(Robot::from_model)
+            .py()
     }
 
     /// A robot from URDF text (see `from_urdf`).
     #[staticmethod]
     #[pyo3(signature = (text, base=None, tip=None, locked=None))]
-    fn from_urdf_string(text: &str, base: Option<String>, tip: Option<String>, locked: Option<HashMap<String, f64>>) -> PyResult<Robot> {
+    fn from_urdf_string(
+        text: &str,
+        base: Option<String>,
+        tip: Option<String>,
+        locked: Option<HashMap<String, f64>>,
+    ) -> PyResult<Robot> {
         let options = UrdfOptions {
             base,
             tip,
             locked: locked.unwrap_or_default(),
         };
-        Model::from_urdf_str(text, &options).map(Robot::from_model).py()
+        Model::from_urdf_str(text, &options)
+            .map(Robot::from_model)
+            .py()
     }
 
     /// A robot from a DH table: a list of dicts with keys `kind`
@@ -211,7 +253,9 @@ impl Robot {
             }
         };
         let rows = extract_rows("rows", rows)?;
-        Model::from_dh(name, convention, &rows).map(Robot::from_model).py()
+        Model::from_dh(name, convention, &rows)
+            .map(Robot::from_model)
+            .py()
     }
 
     /// The robot's name.
@@ -248,7 +292,12 @@ impl Robot {
     /// Torque limits, shape (n, 2): lower, upper.
     #[getter]
     fn torque_limits<'py>(&self, py: Python<'py>) -> Bound<'py, PyArrayDyn<f64>> {
-        let v = self.model.joints.iter().flat_map(|j| j.torque_limits).collect();
+        let v = self
+            .model
+            .joints
+            .iter()
+            .flat_map(|j| j.torque_limits)
+            .collect();
         pairs(py, self.model.dof(), v)
     }
 
@@ -261,7 +310,11 @@ impl Robot {
     /// Named points: name → (link index, position in the link frame).
     #[getter]
     fn points(&self) -> HashMap<String, (usize, [f64; 3])> {
-        self.model.points.iter().map(|p| (p.name.clone(), (p.body, p.at.into()))).collect()
+        self.model
+            .points
+            .iter()
+            .map(|p| (p.name.clone(), (p.body, p.at.into())))
+            .collect()
     }
 
     /// Collision capsules: a list of dicts (name, link, from, to, radius).
@@ -295,7 +348,11 @@ impl Robot {
     }
 
     /// Homogeneous poses of the base and every link frame: (n+1, 4, 4), or (N, n+1, 4, 4).
-    fn frames<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn frames<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let n = self.model.dof();
         let q = read_states("q", &as_array("q", q)?, n)?;
         let item = 16 * (n + 1);
@@ -315,7 +372,13 @@ impl Robot {
     }
 
     /// World position of the point `at` (link coordinates) on `link`: (3,) or (N, 3).
-    fn point<'py>(&self, py: Python<'py>, link: &Bound<'py, PyAny>, at: &Bound<'py, PyAny>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn point<'py>(
+        &self,
+        py: Python<'py>,
+        link: &Bound<'py, PyAny>,
+        at: &Bound<'py, PyAny>,
+        q: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let (body, at) = self.locate(link, at)?;
         let q = read_states("q", &as_array("q", q)?, self.model.dof())?;
         let out = self.map_states(py, &q, 3, |model, data, _, qk, out| {
@@ -327,7 +390,13 @@ impl Robot {
     }
 
     /// Jacobian ∂p/∂q of the point `at` on `link`: (3, n) or (N, 3, n).
-    fn point_jacobian<'py>(&self, py: Python<'py>, link: &Bound<'py, PyAny>, at: &Bound<'py, PyAny>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn point_jacobian<'py>(
+        &self,
+        py: Python<'py>,
+        link: &Bound<'py, PyAny>,
+        at: &Bound<'py, PyAny>,
+        q: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let (body, at) = self.locate(link, at)?;
         let n = self.model.dof();
         let q = read_states("q", &as_array("q", q)?, n)?;
@@ -343,7 +412,13 @@ impl Robot {
     }
 
     /// Inverse dynamics τ = M(q) q̈ + C(q, q̇) q̇ + g(q): (n,) or (N, n).
-    fn rnea<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, qd: &Bound<'py, PyAny>, qdd: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn rnea<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+        qdd: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let n = self.model.dof();
         let q = read_states("q", &as_array("q", q)?, n)?;
         let qd = read_states("qd", &as_array("qd", qd)?, n)?;
@@ -357,15 +432,25 @@ impl Robot {
     }
 
     /// Gravity torque g(q): (n,) or (N, n).
-    fn gravity_torque<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn gravity_torque<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let n = self.model.dof();
         let q = read_states("q", &as_array("q", q)?, n)?;
-        let out = self.map_states(py, &q, n, |model, data, _, qk, out| algorithm::gravity_torque(model, data, qk, out))?;
+        let out = self.map_states(py, &q, n, |model, data, _, qk, out| {
+            algorithm::gravity_torque(model, data, qk, out)
+        })?;
         Ok(output(py, &q, &[n], out))
     }
 
     /// Mass matrix M(q): (n, n) or (N, n, n).
-    fn mass_matrix<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn mass_matrix<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let n = self.model.dof();
         let q = read_states("q", &as_array("q", q)?, n)?;
         let out = self.map_states(py, &q, n * n, |model, data, _, qk, out| {
@@ -379,7 +464,11 @@ impl Robot {
     }
 
     /// Centre of mass of the moving links: (3,) or (N, 3).
-    fn com<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn com<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let q = read_states("q", &as_array("q", q)?, self.model.dof())?;
         let out = self.map_states(py, &q, 3, |model, data, _, qk, out| {
             out.copy_from_slice(algorithm::center_of_mass(model, data, qk)?.as_slice());
@@ -389,7 +478,11 @@ impl Robot {
     }
 
     /// Jacobian of the centre of mass: (3, n) or (N, 3, n).
-    fn com_jacobian<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn com_jacobian<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let n = self.model.dof();
         let q = read_states("q", &as_array("q", q)?, n)?;
         let out = self.map_states(py, &q, 3 * n, |model, data, _, qk, out| {
@@ -402,7 +495,11 @@ impl Robot {
     }
 
     fn __repr__(&self) -> String {
-        format!("Robot(name={:?}, dof={})", self.model.name, self.model.dof())
+        format!(
+            "Robot(name={:?}, dof={})",
+            self.model.name,
+            self.model.dof()
+        )
     }
 }
 

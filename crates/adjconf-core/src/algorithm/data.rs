@@ -1,10 +1,68 @@
-//! Per-call buffers of the algorithms.
+//! Per-call buffers of the algorithms, and the joint placements they reuse.
 
 use super::spatial::{Force, Motion};
-use crate::model::{Model, Pose};
+use crate::model::{pose::rotation_about, Model, Pose};
+use nalgebra::{Matrix3, Vector3};
+
+/// A joint's fixed placements re-expressed so that its motion is about (or
+/// along) the joint frame's z axis: `before · M(a, q) · after =
+/// pre · M(z, q) · post` with `pre = before · C`, `post = Cᵀ · after` and `C`
+/// a rotation taking z to the axis `a`. Forward kinematics then rotates two
+/// columns instead of multiplying by a Rodrigues matrix.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct ZAxisJoint {
+    pub pre: Pose,
+    pub post: Pose,
+    /// `pre` is the identity (standard DH without offset): skip the product.
+    pub pre_is_identity: bool,
+    /// `post` is the identity (URDF joints): skip the product.
+    pub post_is_identity: bool,
+}
+
+/// A rotation taking the z axis to the unit vector `a`.
+fn z_to(a: &Vector3<f64>) -> Matrix3<f64> {
+    let z = Vector3::z();
+    let cos = z.dot(a);
+    let axis = z.cross(a);
+    let sin = axis.norm();
+    if sin < 1e-15 {
+        if cos > 0.0 {
+            Matrix3::identity()
+        } else {
+            rotation_about(&Vector3::x(), std::f64::consts::PI)
+        }
+    } else {
+        rotation_about(&(axis / sin), sin.atan2(cos))
+    }
+}
+
+fn is_identity(p: &Pose) -> bool {
+    p.translation == Vector3::zeros() && p.rotation == Matrix3::identity()
+}
+
+impl ZAxisJoint {
+    fn of(joint: &crate::model::Joint) -> Self {
+        let c = z_to(&joint.axis);
+        let pre = Pose {
+            rotation: joint.before.rotation * c,
+            translation: joint.before.translation,
+        };
+        let post = Pose {
+            rotation: c.transpose() * joint.after.rotation,
+            translation: c.transpose() * joint.after.translation,
+        };
+        ZAxisJoint {
+            pre,
+            post,
+            pre_is_identity: is_identity(&pre),
+            post_is_identity: is_identity(&post),
+        }
+    }
+}
 
 /// Work space for the algorithms of one [`Model`]: built once, reused for
-/// every call, so the hot functions allocate nothing. One `Data` per thread.
+/// every call, so the hot functions allocate nothing. One `Data` per thread,
+/// used only with the model it was built from.
 #[derive(Debug, Clone)]
 pub struct Data {
     /// World pose of each body frame (`n + 1`; entry 0 is the base), after
@@ -13,6 +71,7 @@ pub struct Data {
     /// Motion subspace of each joint in world coordinates (`n`), after
     /// [`super::forward_kinematics`].
     pub motion_subspaces: Vec<Motion>,
+    pub(crate) joints: Vec<ZAxisJoint>,
     pub(crate) velocities: Vec<Motion>,
     pub(crate) accelerations: Vec<Motion>,
     pub(crate) forces: Vec<Force>,
@@ -25,6 +84,7 @@ impl Data {
         Data {
             body_poses: vec![Pose::IDENTITY; n + 1],
             motion_subspaces: vec![Motion::ZERO; n],
+            joints: model.joints.iter().map(ZAxisJoint::of).collect(),
             velocities: vec![Motion::ZERO; n + 1],
             accelerations: vec![Motion::ZERO; n + 1],
             forces: vec![Force::ZERO; n + 1],

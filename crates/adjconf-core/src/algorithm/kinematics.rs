@@ -3,8 +3,8 @@
 use super::spatial::Motion;
 use super::Data;
 use crate::error::{check_len, Result};
-use crate::model::{pose::rotation_about_sc, JointKind, Model, Pose};
-use nalgebra::Matrix3;
+use crate::model::{JointKind, Model, Pose};
+use nalgebra::Vector3;
 
 /// Checks that `data` was built for `model` and `q` is a finite n-vector.
 pub(crate) fn check_state(model: &Model, data: &Data, q: &[f64]) -> Result<()> {
@@ -23,35 +23,40 @@ pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) -> Result<(
 /// [`forward_kinematics`] without the input checks (for callers that checked).
 pub(crate) fn forward_kinematics_unchecked(model: &Model, data: &mut Data, q: &[f64]) {
     let mut parent = Pose::IDENTITY;
-    for (i, joint) in model.joints.iter().enumerate() {
-        // Joint frame before the motion: parent · before.
-        let pre = parent.compose(&joint.before);
-        let z = pre.rotation * joint.axis;
-        let moved = match joint.kind {
+    for (i, (joint, placement)) in model.joints.iter().zip(&data.joints).enumerate() {
+        // Joint frame before the motion, its z axis the joint axis.
+        let mut moved = if placement.pre_is_identity {
+            parent
+        } else {
+            parent.compose(&placement.pre)
+        };
+        let z = moved.rotation.column(2).into_owned();
+        match joint.kind {
             JointKind::Revolute => {
+                // R · Rz(q): rotate the first two columns.
                 let (s, c) = q[i].sin_cos();
-                let r: Matrix3<f64> = rotation_about_sc(&joint.axis, s, c);
-                Pose {
-                    rotation: pre.rotation * r,
-                    translation: pre.translation,
-                }
+                let x = moved.rotation.column(0).into_owned();
+                let y = moved.rotation.column(1).into_owned();
+                moved.rotation.set_column(0, &(x * c + y * s));
+                moved.rotation.set_column(1, &(y * c - x * s));
+                data.motion_subspaces[i] = Motion {
+                    angular: z,
+                    linear: moved.translation.cross(&z),
+                };
             }
-            JointKind::Prismatic => Pose {
-                rotation: pre.rotation,
-                translation: pre.translation + z * q[i],
-            },
+            JointKind::Prismatic => {
+                moved.translation += z * q[i];
+                data.motion_subspaces[i] = Motion {
+                    angular: Vector3::zeros(),
+                    linear: z,
+                };
+            }
+        }
+        let pose = if placement.post_is_identity {
+            moved
+        } else {
+            moved.compose(&placement.post)
         };
-        data.motion_subspaces[i] = match joint.kind {
-            JointKind::Revolute => Motion {
-                angular: z,
-                linear: moved.translation.cross(&z),
-            },
-            JointKind::Prismatic => Motion {
-                angular: nalgebra::Vector3::zeros(),
-                linear: z,
-            },
-        };
-        let pose = moved.compose(&joint.after);
         data.body_poses[i + 1] = pose;
         parent = pose;
     }
