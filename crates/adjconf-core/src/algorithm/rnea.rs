@@ -2,7 +2,7 @@
 //! `τ = M(q) q̈ + C(q, q̇) q̇ + g(q)`.
 
 use super::kinematics::{check_state, forward_kinematics_unchecked};
-use super::spatial::{Force, Motion, SpatialInertia};
+use super::spatial::{Force, Motion};
 use super::Data;
 use crate::error::{check_len, check_vector, Result};
 use crate::model::Model;
@@ -63,20 +63,14 @@ pub(crate) fn rnea_passes(
     // ── Forward pass: velocities, accelerations, body forces ──────────────
     for i in 1..=n {
         let s = data.motion_subspaces[i - 1];
-        let pose = &data.body_poses[i];
         let s_qd = s.scaled(qd[i - 1]);
         let v = data.velocities[i - 1].add(&s_qd);
         let a = data.accelerations[i - 1]
             .add(&s.scaled(qdd[i - 1]))
             .add(&v.cross_motion(&s_qd));
-        let inertia =
-            SpatialInertia::of_body(&model.bodies[i].inertia, &pose.rotation, &pose.translation);
-        let momentum = inertia.apply(&v);
-        let mut f = inertia.apply(&a);
-        f.add_assign(&v.cross_force(&momentum));
+        data.forces[i] = body_force(&model.bodies[i].inertia, &data.body_poses[i], &v, &a);
         data.velocities[i] = v;
         data.accelerations[i] = a;
-        data.forces[i] = f;
     }
 
     // ── Backward pass: accumulate forces towards the base, project on joints ──
@@ -84,6 +78,33 @@ pub(crate) fn rnea_passes(
     for i in (1..=n).rev() {
         carried.add_assign(&data.forces[i]);
         tau[i - 1] = data.motion_subspaces[i - 1].dot(&carried);
+    }
+}
+
+/// The spatial force a body needs for the spatial velocity `v` and
+/// acceleration `a`, by the Newton–Euler equations at its centre of mass
+/// (cheaper than forming the world-frame spatial inertia): the COM's
+/// classical acceleration gives `F = m·a_c`, the body-frame Euler equation
+/// gives the moment about the COM, and `c × F` moves it to the origin.
+#[inline]
+fn body_force(
+    inertia: &crate::model::Inertia,
+    pose: &crate::model::Pose,
+    v: &Motion,
+    a: &Motion,
+) -> Force {
+    let r = &pose.rotation;
+    let c = r * inertia.com + pose.translation;
+    let v_c = v.linear + v.angular.cross(&c);
+    let a_c = a.linear + a.angular.cross(&c) + v.angular.cross(&v_c);
+    let force = a_c * inertia.mass;
+    let omega = r.tr_mul(&v.angular);
+    let alpha = r.tr_mul(&a.angular);
+    let i_omega = inertia.rotational * omega;
+    let moment_com = r * (inertia.rotational * alpha + omega.cross(&i_omega));
+    Force {
+        moment: moment_com + c.cross(&force),
+        force,
     }
 }
 
