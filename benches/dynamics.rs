@@ -1,6 +1,9 @@
 //! Kinematics and dynamics on the PUMA 560, UR5 and Panda: forward
 //! kinematics, RNEA, gravity, mass matrix (CRBA), centre of mass.
 
+// criterion's macros generate undocumented items.
+#![allow(missing_docs)]
+
 use adjconf::algorithm::{
     center_of_mass, forward_kinematics, gravity_torque, mass_matrix, rnea, Data,
 };

@@ -1,6 +1,8 @@
 //! Integration tests, a module per topic.
 
 mod common;
+mod dynamics_derivatives;
 mod dynamics_properties;
 mod dynamics_reference;
 mod model_errors;
+mod trajectory;

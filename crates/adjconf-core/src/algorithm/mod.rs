@@ -15,6 +15,7 @@
 mod com;
 mod crba;
 mod data;
+mod derivatives;
 mod jacobian;
 mod kinematics;
 mod rnea;
@@ -23,6 +24,7 @@ mod spatial;
 pub use com::{center_of_mass, com_jacobian};
 pub use crba::mass_matrix;
 pub use data::Data;
+pub use derivatives::{rnea_partials, RneaTangent};
 pub use jacobian::{frame_jacobian, point_jacobian, point_position};
 pub use kinematics::{forward_kinematics, frame_pose};
 pub use rnea::{gravity_torque, rnea, rnea_with_gravity};

@@ -1,0 +1,191 @@
+//! Exact derivatives of inverse dynamics by forward-mode (tangent) RNEA.
+//!
+//! In world coordinates a change `δq` moves body `i` by the spatial
+//! displacement `w_i = Σ_{j<i} S_j δq_j`; every spatial quantity fixed to a
+//! body then changes by a cross product with `w`: `δS = w ×ₘ S` for the
+//! joint axes, `δI·x = w ×_f (I x) − I (w ×ₘ x)` for the inertias. Pushing
+//! these through the two passes of RNEA gives the directional derivative
+//! `δτ` exactly, at the cost of about two RNEAs per direction.
+
+use super::spatial::{Force, Motion, SpatialInertia};
+use super::Data;
+use crate::error::{check_len, check_vector, Error, Result};
+use crate::model::Model;
+use nalgebra::{DMatrix, Vector3};
+
+/// The primal state of one RNEA kept for tangent passes.
+#[derive(Debug, Clone)]
+pub struct RneaTangent {
+    inertias: Vec<SpatialInertia>,
+    qd: Vec<f64>,
+    qdd: Vec<f64>,
+    momenta: Vec<Force>,
+    carried: Vec<Force>,
+    ds: Vec<Motion>,
+    dv: Vec<Motion>,
+    da: Vec<Motion>,
+    df: Vec<Force>,
+    unit: Vec<f64>,
+    zero: Vec<f64>,
+    column: Vec<f64>,
+}
+
+impl RneaTangent {
+    /// Buffers for `model`.
+    pub fn new(model: &Model) -> Self {
+        let n = model.dof();
+        RneaTangent {
+            inertias: vec![SpatialInertia::ZERO; n + 1],
+            qd: vec![0.0; n],
+            qdd: vec![0.0; n],
+            momenta: vec![Force::ZERO; n + 1],
+            carried: vec![Force::ZERO; n + 1],
+            ds: vec![Motion::ZERO; n],
+            dv: vec![Motion::ZERO; n + 1],
+            da: vec![Motion::ZERO; n + 1],
+            df: vec![Force::ZERO; n + 1],
+            unit: vec![0.0; n],
+            zero: vec![0.0; n],
+            column: vec![0.0; n],
+        }
+    }
+
+    /// Runs RNEA at `(q, q̇, q̈)` under `gravity`, writes `τ` and keeps what
+    /// the tangent passes need.
+    pub fn primal(
+        &mut self,
+        model: &Model,
+        data: &mut Data,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+        gravity: &Vector3<f64>,
+        tau: &mut [f64],
+    ) -> Result<()> {
+        check_len("tangent buffers (robot dof)", model.dof(), self.qd.len())?;
+        super::rnea_with_gravity(model, data, q, qd, qdd, gravity, tau)?;
+        let n = model.dof();
+        self.qd.copy_from_slice(qd);
+        self.qdd.copy_from_slice(qdd);
+        let mut carried = Force::ZERO;
+        for i in (1..=n).rev() {
+            let pose = &data.body_poses[i];
+            self.inertias[i] = SpatialInertia::of_body(
+                &model.bodies[i].inertia,
+                &pose.rotation,
+                &pose.translation,
+            );
+            self.momenta[i] = self.inertias[i].apply(&data.velocities[i]);
+            carried.add_assign(&data.forces[i]);
+            self.carried[i] = carried;
+        }
+        Ok(())
+    }
+
+    /// The directional derivative `δτ` of the last [`primal`](Self::primal)
+    /// along `(δq, δq̇, δq̈)`.
+    pub fn directional(
+        &mut self,
+        data: &Data,
+        dq: &[f64],
+        dqd: &[f64],
+        dqdd: &[f64],
+        dtau: &mut [f64],
+    ) -> Result<()> {
+        let n = self.qd.len();
+        check_vector("dq", n, dq)?;
+        check_vector("dqd", n, dqd)?;
+        check_vector("dqdd", n, dqdd)?;
+        check_len("dtau", n, dtau.len())?;
+        // ── Forward pass: displacements, velocity and acceleration tangents, force tangents ──
+        let mut w = Motion::ZERO; // displacement of the parent body
+        for i in 1..=n {
+            let s = data.motion_subspaces[i - 1];
+            let ds = w.cross_motion(&s);
+            self.ds[i - 1] = ds;
+            w = w.add(&s.scaled(dq[i - 1]));
+            let (qd_i, qdd_i) = (self.qd[i - 1], self.qdd[i - 1]);
+            let v = data.velocities[i];
+            let a = data.accelerations[i];
+            let s_qd = s.scaled(qd_i);
+            let ds_qd = ds.scaled(qd_i).add(&s.scaled(dqd[i - 1]));
+            let dv = self.dv[i - 1].add(&ds_qd);
+            let da = self.da[i - 1]
+                .add(&ds.scaled(qdd_i))
+                .add(&s.scaled(dqdd[i - 1]))
+                .add(&dv.cross_motion(&s_qd))
+                .add(&v.cross_motion(&ds_qd));
+            let inertia = &self.inertias[i];
+            // δI·x = w ×_f (I x) − I (w ×ₘ x)
+            let d_inertia = |x: &Motion, ix: &Force| -> Force {
+                let mut f = w.cross_force(ix);
+                let back = inertia.apply(&w.cross_motion(x));
+                f.moment -= back.moment;
+                f.force -= back.force;
+                f
+            };
+            let ia = inertia.apply(&a);
+            let mut df = d_inertia(&a, &ia);
+            df.add_assign(&inertia.apply(&da));
+            df.add_assign(&dv.cross_force(&self.momenta[i]));
+            let mut d_momentum = d_inertia(&v, &self.momenta[i]);
+            d_momentum.add_assign(&inertia.apply(&dv));
+            df.add_assign(&v.cross_force(&d_momentum));
+            self.dv[i] = dv;
+            self.da[i] = da;
+            self.df[i] = df;
+        }
+        // ── Backward pass: δτ_i = δS_i·F_i + S_i·δF_i ──
+        let mut d_carried = Force::ZERO;
+        for i in (1..=n).rev() {
+            d_carried.add_assign(&self.df[i]);
+            dtau[i - 1] =
+                self.ds[i - 1].dot(&self.carried[i]) + data.motion_subspaces[i - 1].dot(&d_carried);
+        }
+        Ok(())
+    }
+}
+
+/// The partial derivatives `∂τ/∂q` and `∂τ/∂q̇` of inverse dynamics at
+/// `(q, q̇, q̈)` (n×n each; `∂τ/∂q̈` is the mass matrix), by `2n` tangent
+/// passes. Also writes `τ`.
+pub fn rnea_partials(
+    model: &Model,
+    data: &mut Data,
+    tangent: &mut RneaTangent,
+    q: &[f64],
+    qd: &[f64],
+    qdd: &[f64],
+    tau: &mut [f64],
+    dtau_dq: &mut DMatrix<f64>,
+    dtau_dqd: &mut DMatrix<f64>,
+) -> Result<()> {
+    let n = model.dof();
+    for (what, m) in [("dtau_dq", &*dtau_dq), ("dtau_dqd", &*dtau_dqd)] {
+        if m.nrows() != n || m.ncols() != n {
+            return Err(Error::invalid(
+                what,
+                format!("must be {n}×{n}, got {}×{}", m.nrows(), m.ncols()),
+            ));
+        }
+    }
+    tangent.primal(model, data, q, qd, qdd, &model.gravity, tau)?;
+    let (mut unit, zero, mut column) = (
+        std::mem::take(&mut tangent.unit),
+        std::mem::take(&mut tangent.zero),
+        std::mem::take(&mut tangent.column),
+    );
+    let mut result = Ok(());
+    for k in 0..n {
+        unit[k] = 1.0;
+        result = result
+            .and_then(|_| tangent.directional(data, &unit, &zero, &zero, &mut column))
+            .map(|_| dtau_dq.column_mut(k).copy_from_slice(&column))
+            .and_then(|_| tangent.directional(data, &zero, &unit, &zero, &mut column))
+            .map(|_| dtau_dqd.column_mut(k).copy_from_slice(&column));
+        unit[k] = 0.0;
+    }
+    // Hand the scratch buffers back so the next call allocates nothing.
+    (tangent.unit, tangent.zero, tangent.column) = (unit, zero, column);
+    result
+}

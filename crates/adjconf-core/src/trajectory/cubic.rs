@@ -1,0 +1,214 @@
+//! The rest-to-rest cubic of seed 001 (eqs. 6–9) and its minimum time.
+//!
+//! `q(s) = q0 + (q1 − q0)(3s² − 2s³)` with `s = τ/t ∈ [0, 1]`. Along it
+//! `q̇ ∝ 1/t` and `q̈ ∝ 1/t²`, so the torque at each sample is
+//! `τ_j = a_j/t² + g_j` with `a_j` the gravity-free torque of the unit-time
+//! motion: every torque limit is linear in `u = 1/t²` and the minimum time
+//! for given end points is closed-form.
+
+use crate::algorithm::{gravity_torque, rnea_with_gravity, Data};
+use crate::error::{check_len, Error, Result};
+use crate::model::Model;
+use nalgebra::Vector3;
+
+/// The blend `h(s) = 3s² − 2s³` and its first two derivatives in `s`.
+#[inline]
+pub fn blend(s: f64) -> (f64, f64, f64) {
+    (s * s * (3.0 - 2.0 * s), 6.0 * s * (1.0 - s), 6.0 - 12.0 * s)
+}
+
+/// A rest-to-rest cubic between two configurations.
+#[derive(Debug, Clone, Copy)]
+pub struct RestToRestCubic<'a> {
+    /// Start configuration.
+    pub from: &'a [f64],
+    /// End configuration.
+    pub to: &'a [f64],
+}
+
+impl RestToRestCubic<'_> {
+    /// Position, velocity and acceleration at `s` for the motion lasting
+    /// `duration` (use 1 for the unit-time motion).
+    pub fn sample(&self, s: f64, duration: f64, q: &mut [f64], qd: &mut [f64], qdd: &mut [f64]) {
+        let (h, h1, h2) = blend(s);
+        let (i1, i2) = (1.0 / duration, 1.0 / (duration * duration));
+        for k in 0..self.from.len() {
+            let d = self.to[k] - self.from[k];
+            q[k] = self.from[k] + d * h;
+            qd[k] = d * h1 * i1;
+            qdd[k] = d * h2 * i2;
+        }
+    }
+}
+
+/// The torque split `τ_j = a_j·u + g_j` at `N_s` evenly spaced samples
+/// `s_j = j / (N_s − 1)`, with buffers for reuse.
+#[derive(Debug, Clone)]
+pub struct TorqueSamples {
+    /// Number of samples `N_s` (≥ 2).
+    pub samples: usize,
+    /// Degrees of freedom.
+    pub dof: usize,
+    /// `a_j`, row-major `N_s × n`: gravity-free torque of the unit-time motion.
+    pub inertial: Vec<f64>,
+    /// `g_j`, row-major `N_s × n`: gravity torque at the sample pose.
+    pub gravity: Vec<f64>,
+    q: Vec<f64>,
+    qd: Vec<f64>,
+    qdd: Vec<f64>,
+}
+
+impl TorqueSamples {
+    /// Buffers for `samples` samples of a robot with `dof` joints.
+    pub fn new(samples: usize, dof: usize) -> Result<Self> {
+        if samples < 2 {
+            return Err(Error::invalid(
+                "torque_samples",
+                format!("must be >= 2, got {samples}"),
+            ));
+        }
+        Ok(TorqueSamples {
+            samples,
+            dof,
+            inertial: vec![0.0; samples * dof],
+            gravity: vec![0.0; samples * dof],
+            q: vec![0.0; dof],
+            qd: vec![0.0; dof],
+            qdd: vec![0.0; dof],
+        })
+    }
+
+    /// The path parameter of sample `j`.
+    pub fn s(&self, j: usize) -> f64 {
+        j as f64 / (self.samples - 1) as f64
+    }
+
+    /// Fills `a_j` and `g_j` for the cubic `from → to`.
+    pub fn compute(
+        &mut self,
+        model: &Model,
+        data: &mut Data,
+        from: &[f64],
+        to: &[f64],
+    ) -> Result<()> {
+        let n = self.dof;
+        check_len("torque samples (robot dof)", model.dof(), n)?;
+        model.check_configuration("from", from)?;
+        model.check_configuration("to", to)?;
+        let cubic = RestToRestCubic { from, to };
+        for j in 0..self.samples {
+            cubic.sample(self.s(j), 1.0, &mut self.q, &mut self.qd, &mut self.qdd);
+            rnea_with_gravity(
+                model,
+                data,
+                &self.q,
+                &self.qd,
+                &self.qdd,
+                &Vector3::zeros(),
+                &mut self.inertial[j * n..(j + 1) * n],
+            )?;
+            gravity_torque(model, data, &self.q, &mut self.gravity[j * n..(j + 1) * n])?;
+        }
+        Ok(())
+    }
+}
+
+/// The closed-form minimum time of a cubic under torque limits.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MinimumTime {
+    /// The motion time `t` (s); 0 when the end points coincide.
+    pub time: f64,
+    /// `u = 1/t²` (∞ for a motion of no length).
+    pub u: f64,
+    /// The binding (sample, joint), if any.
+    pub binding: Option<(usize, usize)>,
+}
+
+/// `u* = min_{j,k} (τ_hi − g)/a` for `a > 0` and `(τ_lo − g)/a` for `a < 0`;
+/// an error naming the sample and joint where gravity alone already exceeds
+/// the limits (the robot cannot even hold that pose).
+pub fn minimum_time(model: &Model, torques: &TorqueSamples) -> Result<MinimumTime> {
+    let n = torques.dof;
+    let mut u = f64::INFINITY;
+    let mut binding = None;
+    for j in 0..torques.samples {
+        for (k, joint) in model.joints.iter().enumerate() {
+            let (a, g) = (torques.inertial[j * n + k], torques.gravity[j * n + k]);
+            let [lo, hi] = joint.torque_limits;
+            if g > hi || g < lo {
+                return Err(Error::Infeasible {
+                    what: format!(
+                        "torque of joint '{}' at s = {:.3}",
+                        joint.name,
+                        torques.s(j)
+                    ),
+                    reason: format!(
+                        "gravity alone needs {g:.4} N·m, outside the limits [{lo}, {hi}]"
+                    ),
+                });
+            }
+            let bound = if a > 0.0 {
+                (hi - g) / a
+            } else if a < 0.0 {
+                (lo - g) / a
+            } else {
+                f64::INFINITY
+            };
+            if bound < u {
+                u = bound;
+                binding = Some((j, k));
+            }
+        }
+    }
+    let time = if u.is_infinite() { 0.0 } else { 1.0 / u.sqrt() };
+    Ok(MinimumTime { time, u, binding })
+}
+
+/// The largest torque ratio (`τ/τ_hi` where `τ > 0`, `τ/τ_lo` where
+/// `τ < 0`) along the cubic `from → to` of duration `time`, on `poses`
+/// evenly spaced poses (SPEC §3 asks for `10(N_s − 1) + 1`).
+pub fn torque_ratio(
+    model: &Model,
+    data: &mut Data,
+    from: &[f64],
+    to: &[f64],
+    time: f64,
+    poses: usize,
+) -> Result<f64> {
+    let n = model.dof();
+    if !(time.is_finite() && time > 0.0) {
+        return Err(Error::invalid(
+            "time",
+            format!("must be finite and > 0, got {time}"),
+        ));
+    }
+    if poses < 2 {
+        return Err(Error::invalid("poses", "must be >= 2"));
+    }
+    let cubic = RestToRestCubic { from, to };
+    let (mut q, mut qd, mut qdd, mut tau) =
+        (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let mut worst: f64 = 0.0;
+    for j in 0..poses {
+        cubic.sample(
+            j as f64 / (poses - 1) as f64,
+            time,
+            &mut q,
+            &mut qd,
+            &mut qdd,
+        );
+        crate::algorithm::rnea(model, data, &q, &qd, &qdd, &mut tau)?;
+        for (t, joint) in tau.iter().zip(&model.joints) {
+            let [lo, hi] = joint.torque_limits;
+            let r = if *t > 0.0 {
+                t / hi
+            } else if *t < 0.0 {
+                t / lo
+            } else {
+                0.0
+            };
+            worst = worst.max(r);
+        }
+    }
+    Ok(worst)
+}
