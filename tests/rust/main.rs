@@ -4,5 +4,6 @@ mod common;
 mod dynamics_derivatives;
 mod dynamics_properties;
 mod dynamics_reference;
+mod graph;
 mod model_errors;
 mod trajectory;
