@@ -1,1 +1,2 @@
 //! Integration tests, a module per topic.
+mod optim;

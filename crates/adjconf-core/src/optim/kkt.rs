@@ -1,0 +1,140 @@
+//! Measures of a point: ℓ1 constraint violation and the scaled KKT residuals.
+
+use nalgebra::DMatrix;
+
+use super::result::ConstraintRef;
+
+/// `h(x) = Σ |c_E,i| + Σ max(0, −c_I,j)`: the ℓ1 violation the merit
+/// function penalises (bounds are never violated: iterates stay inside them).
+pub(crate) fn l1_violation(c_eq: &[f64], c_ineq: &[f64]) -> f64 {
+    c_eq.iter().map(|c| c.abs()).sum::<f64>() + c_ineq.iter().map(|c| (-c).max(0.0)).sum::<f64>()
+}
+
+/// The ℓ1 violation of the linearised constraints `c + J d`.
+pub(crate) fn linearised_violation(
+    c_eq: &[f64],
+    jac_eq: &DMatrix<f64>,
+    c_ineq: &[f64],
+    jac_ineq: &DMatrix<f64>,
+    d: &[f64],
+) -> f64 {
+    let row = |jac: &DMatrix<f64>, i: usize| -> f64 { (0..d.len()).map(|j| jac[(i, j)] * d[j]).sum() };
+    let eq: f64 = (0..c_eq.len()).map(|i| (c_eq[i] + row(jac_eq, i)).abs()).sum();
+    let ineq: f64 = (0..c_ineq.len()).map(|i| (-(c_ineq[i] + row(jac_ineq, i))).max(0.0)).sum();
+    eq + ineq
+}
+
+/// Largest violation of an equality, inequality or bound (absolute).
+pub(crate) fn max_violation(c_eq: &[f64], c_ineq: &[f64], x: &[f64], lo: &[f64], hi: &[f64]) -> f64 {
+    let mut v = 0.0f64;
+    for c in c_eq {
+        v = v.max(c.abs());
+    }
+    for c in c_ineq {
+        v = v.max(-c);
+    }
+    for j in 0..x.len() {
+        v = v.max(lo[j] - x[j]).max(x[j] - hi[j]);
+    }
+    v
+}
+
+/// Every violated constraint (violation above `tol`), largest first, at most `limit`.
+pub(crate) fn worst_violations(
+    c_eq: &[f64],
+    c_ineq: &[f64],
+    x: &[f64],
+    lo: &[f64],
+    hi: &[f64],
+    tol: f64,
+    limit: usize,
+) -> Vec<(ConstraintRef, f64)> {
+    let mut all: Vec<(ConstraintRef, f64)> = Vec::new();
+    all.extend(c_eq.iter().enumerate().map(|(i, c)| (ConstraintRef::Equality(i), c.abs())));
+    all.extend(c_ineq.iter().enumerate().map(|(i, c)| (ConstraintRef::Inequality(i), -c)));
+    for j in 0..x.len() {
+        all.push((ConstraintRef::LowerBound(j), lo[j] - x[j]));
+        all.push((ConstraintRef::UpperBound(j), x[j] - hi[j]));
+    }
+    all.retain(|(_, v)| *v > tol);
+    all.sort_by(|a, b| b.1.total_cmp(&a.1));
+    all.truncate(limit);
+    all
+}
+
+/// The scaled KKT residuals of a point and multiplier estimate.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct KktResiduals {
+    /// `‖∇f − J_Eᵀλ_E − J_Iᵀλ_I − μ‖∞ / s_d`.
+    pub stationarity: f64,
+    /// Largest constraint violation.
+    pub primal: f64,
+    /// `max(|λ_I,j c_I,j|, |μ_j| · distance to its bound) / s_d`.
+    pub complementarity: f64,
+}
+
+/// Computes the KKT residuals. `s_d = max(1, mean |multiplier| / 100)` (the
+/// dual scaling of IPOPT) keeps large but legitimate multipliers from making
+/// the tolerances unreachable. `grad_lagrangian` receives `∇_x L`.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn residuals(
+    grad: &[f64],
+    jac_eq: &DMatrix<f64>,
+    jac_ineq: &DMatrix<f64>,
+    c_eq: &[f64],
+    c_ineq: &[f64],
+    x: &[f64],
+    lo: &[f64],
+    hi: &[f64],
+    lambda_eq: &[f64],
+    lambda_ineq: &[f64],
+    mu: &[f64],
+    grad_lagrangian: &mut [f64],
+) -> KktResiduals {
+    let n = x.len();
+    lagrangian_gradient(grad, jac_eq, jac_ineq, lambda_eq, lambda_ineq, grad_lagrangian);
+    let mut stationarity = 0.0f64;
+    for j in 0..n {
+        stationarity = stationarity.max((grad_lagrangian[j] - mu[j]).abs());
+    }
+    let count = lambda_eq.len() + lambda_ineq.len() + n;
+    let l1: f64 = lambda_eq.iter().chain(lambda_ineq).chain(mu).map(|v| v.abs()).sum();
+    let s_d = (l1 / count.max(1) as f64 / 100.0).max(1.0);
+    let mut complementarity = 0.0f64;
+    for (l, c) in lambda_ineq.iter().zip(c_ineq) {
+        complementarity = complementarity.max((l * c).abs());
+    }
+    for j in 0..n {
+        let gap = if mu[j] > 0.0 { x[j] - lo[j] } else { hi[j] - x[j] };
+        if mu[j] != 0.0 {
+            complementarity = complementarity.max(mu[j].abs() * gap.abs());
+        }
+    }
+    KktResiduals {
+        stationarity: stationarity / s_d,
+        primal: max_violation(c_eq, c_ineq, x, lo, hi),
+        complementarity: complementarity / s_d,
+    }
+}
+
+/// `∇_x L = ∇f − J_Eᵀλ_E − J_Iᵀλ_I` (bounds excluded: their term is
+/// constant in `x`, so it cancels in BFGS differences).
+pub(crate) fn lagrangian_gradient(
+    grad: &[f64],
+    jac_eq: &DMatrix<f64>,
+    jac_ineq: &DMatrix<f64>,
+    lambda_eq: &[f64],
+    lambda_ineq: &[f64],
+    out: &mut [f64],
+) {
+    for j in 0..grad.len() {
+        let mut v = grad[j];
+        for (i, l) in lambda_eq.iter().enumerate() {
+            v -= jac_eq[(i, j)] * l;
+        }
+        for (i, l) in lambda_ineq.iter().enumerate() {
+            v -= jac_ineq[(i, j)] * l;
+        }
+        out[j] = v;
+    }
+}

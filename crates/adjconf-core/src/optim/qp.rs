@@ -1,0 +1,324 @@
+//! The elastic QP subproblem of one SQP iteration, solved by Clarabel.
+//!
+//! This is the only file of adjconf that imports `clarabel`.
+//!
+//! Given the current point `x`, the model Hessian `B`, the gradient `g`,
+//! constraint values and Jacobians, and the penalty `ρ`, it solves over the
+//! step `d` and the elastic slacks `v, w ∈ ℝ^{m_E}`, `t ∈ ℝ^{m_I}`:
+//!
+//! ```text
+//! minimise    gᵀd + ½ dᵀBd + ρ (Σ v + Σ w + Σ t)
+//! subject to  c_E + J_E d = v − w,      v, w ≥ 0
+//!             c_I + J_I d + t ≥ 0,      t ≥ 0
+//!             lo − x ≤ d ≤ hi − x       (finite bounds only)
+//! ```
+//!
+//! which is always feasible (the bounds contain `d = 0` because iterates stay
+//! inside them). In Clarabel's form `min ½ zᵀPz + qᵀz, Az + s = b, s ∈ K` the
+//! equality rows go to a zero cone and everything else to one nonnegative
+//! cone. The sparsity pattern is fixed for a whole SQP solve: the `d`
+//! columns of `A` and the upper triangle of `P` are stored densely, explicit
+//! zeros included, so new values can be written without changing the pattern.
+//!
+//! **Solver reuse.** With `presolve_enable = false` (presolve could remove
+//! rows and forbids updates) and `input_sparse_dropzeros = false` (the
+//! default, needed so that a zero entry can later become nonzero), one
+//! `DefaultSolver` is built on the first QP and later QPs only call
+//! `update_P/q/A/b`, which skip allocation and the symbolic factorisation of
+//! the KKT matrix. The updates re-apply the equilibration computed for the
+//! first QP rather than recomputing it. Measured on this crate's benchmarks
+//! (release build, see BENCHMARKS.md): on HS071 reuse took the solve from
+//! ~0.23 ms to ~0.17 ms, and on the 7-variable/60-constraint problem from
+//! ~3.3 ms to ~2.4 ms, with the same iterates to printed precision; so reuse
+//! is the default (`SqpSettings::reuse_qp_solver`). Should an update ever be
+//! refused or a reused solve fail, the QP is rebuilt from scratch once
+//! before a failure is reported.
+
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{
+    DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
+};
+use nalgebra::DMatrix;
+
+/// The elastic QP with its fixed pattern, its data, and its last solution.
+pub(crate) struct ElasticQp {
+    n: usize,
+    m_e: usize,
+    m_i: usize,
+    /// Variables with a finite lower / upper bound, in row order.
+    lower: Vec<usize>,
+    upper: Vec<usize>,
+    p: CscMatrix<f64>,
+    q: Vec<f64>,
+    a: CscMatrix<f64>,
+    b: Vec<f64>,
+    cones: Vec<SupportedConeT<f64>>,
+    solver: Option<DefaultSolver<f64>>,
+    reuse: bool,
+    /// The step `d` of the last solve.
+    pub d: Vec<f64>,
+    /// `λ_E` of the last solve (Problem sign convention).
+    pub lambda_eq: Vec<f64>,
+    /// `λ_I ≥ 0` of the last solve.
+    pub lambda_ineq: Vec<f64>,
+    /// Bound multipliers `μ` of the last solve (lower minus upper).
+    pub mu_bounds: Vec<f64>,
+}
+
+/// Row offsets of the blocks of `A`.
+struct Rows {
+    ineq: usize,
+    v: usize,
+    w: usize,
+    t: usize,
+    lower: usize,
+    upper: usize,
+    total: usize,
+}
+
+impl ElasticQp {
+    /// Builds the pattern for `n` variables, `m_e` equalities, `m_i`
+    /// inequalities and the finite entries of `lo` / `hi`.
+    pub fn new(n: usize, m_e: usize, m_i: usize, lo: &[f64], hi: &[f64], reuse: bool) -> Self {
+        let lower: Vec<usize> = (0..n).filter(|&j| lo[j].is_finite()).collect();
+        let upper: Vec<usize> = (0..n).filter(|&j| hi[j].is_finite()).collect();
+        let nvar = n + 2 * m_e + m_i;
+
+        // P: dense upper triangle of the d-block, nothing for the slacks.
+        let mut colptr = Vec::with_capacity(nvar + 1);
+        let mut rowval = Vec::new();
+        colptr.push(0);
+        for j in 0..nvar {
+            if j < n {
+                rowval.extend(0..=j);
+            }
+            colptr.push(rowval.len());
+        }
+        let nnz = rowval.len();
+        let p = CscMatrix::new(nvar, nvar, colptr, rowval, vec![0.0; nnz]);
+
+        let mut qp = ElasticQp {
+            n,
+            m_e,
+            m_i,
+            lower,
+            upper,
+            p,
+            q: vec![0.0; nvar],
+            a: CscMatrix::zeros((0, 0)),
+            b: Vec::new(),
+            cones: Vec::new(),
+            solver: None,
+            reuse,
+            d: vec![0.0; n],
+            lambda_eq: vec![0.0; m_e],
+            lambda_ineq: vec![0.0; m_i],
+            mu_bounds: vec![0.0; n],
+        };
+        let rows = qp.rows();
+
+        // A, column by column; values of the d-columns are set per iteration.
+        let mut colptr = Vec::with_capacity(nvar + 1);
+        let mut rowval = Vec::new();
+        let mut nzval = Vec::new();
+        colptr.push(0);
+        for j in 0..n {
+            for r in 0..(m_e + m_i) {
+                rowval.push(r);
+                nzval.push(0.0);
+            }
+            if let Some(k) = qp.lower.iter().position(|&l| l == j) {
+                rowval.push(rows.lower + k);
+                nzval.push(-1.0);
+            }
+            if let Some(k) = qp.upper.iter().position(|&u| u == j) {
+                rowval.push(rows.upper + k);
+                nzval.push(1.0);
+            }
+            colptr.push(rowval.len());
+        }
+        for i in 0..m_e {
+            // v_i: c_E + J_E d − v + w = 0 and −v ≤ 0
+            rowval.extend([i, rows.v + i]);
+            nzval.extend([-1.0, -1.0]);
+            colptr.push(rowval.len());
+        }
+        for i in 0..m_e {
+            rowval.extend([i, rows.w + i]);
+            nzval.extend([1.0, -1.0]);
+            colptr.push(rowval.len());
+        }
+        for i in 0..m_i {
+            // t_i: −J_I d − t ≤ c_I and −t ≤ 0
+            rowval.extend([rows.ineq + i, rows.t + i]);
+            nzval.extend([-1.0, -1.0]);
+            colptr.push(rowval.len());
+        }
+        qp.a = CscMatrix::new(rows.total, nvar, colptr, rowval, nzval);
+        qp.b = vec![0.0; rows.total];
+        qp.cones = Vec::new();
+        if m_e > 0 {
+            qp.cones.push(SupportedConeT::ZeroConeT(m_e));
+        }
+        if rows.total > m_e {
+            qp.cones
+                .push(SupportedConeT::NonnegativeConeT(rows.total - m_e));
+        }
+        qp
+    }
+
+    fn rows(&self) -> Rows {
+        let ineq = self.m_e;
+        let v = ineq + self.m_i;
+        let w = v + self.m_e;
+        let t = w + self.m_e;
+        let lower = t + self.m_i;
+        let upper = lower + self.lower.len();
+        let total = upper + self.upper.len();
+        Rows {
+            ineq,
+            v,
+            w,
+            t,
+            lower,
+            upper,
+            total,
+        }
+    }
+
+    /// Writes the upper triangle of the (symmetric) model Hessian `B`.
+    pub fn set_hessian(&mut self, hess: &DMatrix<f64>) {
+        let mut k = 0;
+        for j in 0..self.n {
+            for i in 0..=j {
+                self.p.nzval[k] = 0.5 * (hess[(i, j)] + hess[(j, i)]);
+                k += 1;
+            }
+        }
+    }
+
+    /// Writes the linear cost: `g` on the step, `ρ` on every elastic slack.
+    pub fn set_cost(&mut self, grad: &[f64], rho: f64) {
+        self.q[..self.n].copy_from_slice(grad);
+        self.q[self.n..].fill(rho);
+    }
+
+    /// Writes the constraint Jacobians into the step columns of `A`.
+    pub fn set_jacobians(&mut self, jac_eq: &DMatrix<f64>, jac_ineq: &DMatrix<f64>) {
+        for j in 0..self.n {
+            let start = self.a.colptr[j];
+            for i in 0..self.m_e {
+                self.a.nzval[start + i] = jac_eq[(i, j)];
+            }
+            for i in 0..self.m_i {
+                self.a.nzval[start + self.m_e + i] = -jac_ineq[(i, j)];
+            }
+        }
+    }
+
+    /// Writes the right-hand side from the constraint values `c_E`, `c_I`
+    /// (or their corrected values for a second-order correction) and the
+    /// distance of `x` to its bounds.
+    pub fn set_rhs(&mut self, c_eq: &[f64], c_ineq: &[f64], x: &[f64], lo: &[f64], hi: &[f64]) {
+        let rows = self.rows();
+        for i in 0..self.m_e {
+            self.b[i] = -c_eq[i];
+        }
+        for i in 0..self.m_i {
+            self.b[rows.ineq + i] = c_ineq[i];
+        }
+        // slack rows stay 0
+        for (k, &j) in self.lower.iter().enumerate() {
+            self.b[rows.lower + k] = (x[j] - lo[j]).max(0.0);
+        }
+        for (k, &j) in self.upper.iter().enumerate() {
+            self.b[rows.upper + k] = (hi[j] - x[j]).max(0.0);
+        }
+    }
+
+    fn clarabel_settings() -> DefaultSettings<f64> {
+        DefaultSettings {
+            verbose: false,
+            presolve_enable: false,
+            input_sparse_dropzeros: false,
+            tol_gap_abs: 1e-10,
+            tol_gap_rel: 1e-10,
+            tol_feas: 1e-10,
+            max_iter: 100,
+            ..DefaultSettings::default()
+        }
+    }
+
+    fn build(&mut self) -> Result<(), String> {
+        let solver = DefaultSolver::new(
+            &self.p,
+            &self.q,
+            &self.a,
+            &self.b,
+            &self.cones,
+            Self::clarabel_settings(),
+        )
+        .map_err(|e| format!("setup failed: {e}"))?;
+        self.solver = Some(solver);
+        Ok(())
+    }
+
+    /// Pushes the current data into the kept solver; `false` if refused.
+    fn update(&mut self) -> bool {
+        let Some(solver) = self.solver.as_mut() else {
+            return false;
+        };
+        solver.update_P(&self.p.nzval).is_ok()
+            && solver.update_q(&self.q).is_ok()
+            && solver.update_A(&self.a.nzval).is_ok()
+            && solver.update_b(&self.b).is_ok()
+    }
+
+    fn run(&mut self) -> SolverStatus {
+        match self.solver.as_mut() {
+            Some(solver) => {
+                solver.solve();
+                solver.solution.status
+            }
+            None => SolverStatus::Unsolved,
+        }
+    }
+
+    /// Solves the QP with the data set so far. On success the step and the
+    /// multipliers are in `d`, `lambda_eq`, `lambda_ineq`, `mu_bounds`; on
+    /// failure the error is Clarabel's status as text.
+    pub fn solve(&mut self) -> Result<(), String> {
+        let ok = |s: SolverStatus| matches!(s, SolverStatus::Solved | SolverStatus::AlmostSolved);
+        let reused = self.reuse && self.update();
+        if !reused {
+            self.build()?;
+        }
+        let mut status = self.run();
+        if !ok(status) && reused {
+            // The equilibration of the first QP may be poor for this one:
+            // rebuild from scratch once before reporting a failure.
+            self.build()?;
+            status = self.run();
+        }
+        if !ok(status) {
+            return Err(format!("{status:?}"));
+        }
+        let solution = &self.solver.as_ref().expect("solver was just built").solution;
+        let rows = self.rows();
+        self.d.copy_from_slice(&solution.x[..self.n]);
+        for i in 0..self.m_e {
+            self.lambda_eq[i] = -solution.z[i];
+        }
+        for i in 0..self.m_i {
+            self.lambda_ineq[i] = solution.z[rows.ineq + i].max(0.0);
+        }
+        self.mu_bounds.fill(0.0);
+        for (k, &j) in self.lower.iter().enumerate() {
+            self.mu_bounds[j] += solution.z[rows.lower + k];
+        }
+        for (k, &j) in self.upper.iter().enumerate() {
+            self.mu_bounds[j] -= solution.z[rows.upper + k];
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,130 @@
+//! Plain-data settings of the [`Sqp`](super::Sqp) solver.
+
+use crate::error::{Error, Result};
+
+/// Settings of the SQP solver. Build with `SqpSettings { field: …,
+/// ..Default::default() }`; [`SqpSettings::validate`] names the first bad
+/// field.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SqpSettings {
+    /// Maximum number of SQP iterations (major iterations).
+    pub max_iterations: usize,
+    /// Wall-clock limit of one solve, seconds (`f64::INFINITY` for none).
+    pub time_limit: f64,
+    /// Stationarity tolerance: `‖∇L‖∞ ≤ tol_stationarity · s_d`, where `s_d ≥ 1`
+    /// grows with the average multiplier size (the scaling of IPOPT).
+    pub tol_stationarity: f64,
+    /// Primal feasibility tolerance, absolute, on the largest violation of an
+    /// equality, inequality or bound.
+    pub tol_feasibility: f64,
+    /// Complementarity tolerance on `max |λ_j c_j(x)|` (also scaled by `s_d`).
+    pub tol_complementarity: f64,
+    /// Initial ℓ1 penalty `ρ` of the elastic QP and of the merit function.
+    pub rho_initial: f64,
+    /// Largest penalty `ρ`; beyond it a linearisation that cannot be
+    /// satisfied counts as evidence of local infeasibility.
+    pub rho_max: f64,
+    /// Armijo constant `η` of the backtracking line search on the merit function.
+    pub armijo: f64,
+    /// Backtracking factor in `(0, 1)`: `α ← backtrack · α`.
+    pub backtrack: f64,
+    /// Smallest step length `α` before the line search gives up.
+    pub alpha_min: f64,
+    /// Try a second-order correction when the full step is rejected (Maratos effect).
+    pub second_order_correction: bool,
+    /// Relative tolerance of the infeasibility test: the solve ends as
+    /// locally infeasible when the constraints are violated and even the
+    /// feasibility QP cannot reduce the ℓ1 violation `h` by more than
+    /// `tol_infeasibility · max(1, h)`.
+    pub tol_infeasibility: f64,
+    /// Reuse one Clarabel solver across iterations through its data-update
+    /// functions (see `optim::qp` for the measurement behind the default).
+    pub reuse_qp_solver: bool,
+    /// Record one [`IterationRecord`](super::IterationRecord) per iteration.
+    pub record_history: bool,
+}
+
+impl Default for SqpSettings {
+    fn default() -> Self {
+        SqpSettings {
+            max_iterations: 200,
+            time_limit: f64::INFINITY,
+            tol_stationarity: 1e-7,
+            tol_feasibility: 1e-8,
+            tol_complementarity: 1e-7,
+            rho_initial: 10.0,
+            rho_max: 1e8,
+            armijo: 1e-4,
+            backtrack: 0.5,
+            alpha_min: 1e-10,
+            second_order_correction: true,
+            tol_infeasibility: 1e-8,
+            reuse_qp_solver: true,
+            record_history: false,
+        }
+    }
+}
+
+impl SqpSettings {
+    /// Checks every field, returning [`Error::InvalidValue`] naming the first
+    /// bad one as `settings.<field>`.
+    pub fn validate(&self) -> Result<()> {
+        fn positive(what: &str, v: f64) -> Result<()> {
+            if v > 0.0 && !v.is_nan() {
+                Ok(())
+            } else {
+                Err(Error::invalid(
+                    format!("settings.{what}"),
+                    format!("must be positive, got {v}"),
+                ))
+            }
+        }
+        fn finite_positive(what: &str, v: f64) -> Result<()> {
+            positive(what, v)?;
+            if v.is_finite() {
+                Ok(())
+            } else {
+                Err(Error::invalid(
+                    format!("settings.{what}"),
+                    format!("must be finite, got {v}"),
+                ))
+            }
+        }
+        fn open_unit(what: &str, v: f64) -> Result<()> {
+            if v > 0.0 && v < 1.0 {
+                Ok(())
+            } else {
+                Err(Error::invalid(
+                    format!("settings.{what}"),
+                    format!("must lie in (0, 1), got {v}"),
+                ))
+            }
+        }
+        if self.max_iterations == 0 {
+            return Err(Error::invalid(
+                "settings.max_iterations",
+                "must be at least 1",
+            ));
+        }
+        positive("time_limit", self.time_limit)?;
+        finite_positive("tol_stationarity", self.tol_stationarity)?;
+        finite_positive("tol_feasibility", self.tol_feasibility)?;
+        finite_positive("tol_complementarity", self.tol_complementarity)?;
+        finite_positive("tol_infeasibility", self.tol_infeasibility)?;
+        finite_positive("rho_initial", self.rho_initial)?;
+        finite_positive("rho_max", self.rho_max)?;
+        if self.rho_max < self.rho_initial {
+            return Err(Error::invalid(
+                "settings.rho_max",
+                format!(
+                    "must be at least settings.rho_initial = {}, got {}",
+                    self.rho_initial, self.rho_max
+                ),
+            ));
+        }
+        open_unit("armijo", self.armijo)?;
+        open_unit("backtrack", self.backtrack)?;
+        open_unit("alpha_min", self.alpha_min)?;
+        Ok(())
+    }
+}

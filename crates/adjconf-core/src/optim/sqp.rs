@@ -1,0 +1,463 @@
+//! The SQP loop: elastic ℓ1 QP subproblems, an ℓ1 merit line search with a
+//! second-order correction, damped BFGS, and a scaled KKT test.
+//!
+//! One iteration, at `x_k` with multipliers `λ_k`, penalty `ρ` and model
+//! Hessian `B_k`:
+//!
+//! 1. **check KKT** at `(x_k, λ_k)`; stop when converged or at a limit;
+//! 2. **build QP**: the elastic QP of [`qp`](super::qp) with `B_k`, `∇f`,
+//!    `c`, `J`, `ρ`;
+//! 3. **solve QP** → step `d`, multipliers `λ_QP`. When the linearised
+//!    violation `h_lin(d)` is not zero, a feasibility QP (cost only on the
+//!    slacks) measures the best linearised violation `h_∞`. If the
+//!    constraints are violated and `h(x) − h_∞` is negligible, the ℓ1
+//!    violation is stationary: **locally infeasible**. Otherwise `ρ` is
+//!    raised (×10, up to `rho_max`) until the step achieves a tenth of the
+//!    possible reduction `h(x) − h_∞` (the steering rule of Byrd, Lopez-Calva
+//!    and Nocedal);
+//! 4. **line search** on `φ(x) = f(x) + ρ h(x)` with the Armijo condition
+//!    `φ(x + αd) ≤ φ(x) + η α Δ`, `Δ = ∇fᵀd + ρ (h_lin(d) − h(x)) < 0`; if
+//!    the full step is rejected, one second-order correction re-solves the QP
+//!    with `c(x + d) − J d` in place of `c` and tries `x + d_soc` (against the
+//!    Maratos effect);
+//! 5. **update Hessian**: damped BFGS with
+//!    `y = ∇L(x_{k+1}, λ_{k+1}) − ∇L(x_k, λ_{k+1})`, or the user's Hessian.
+
+use std::time::Instant;
+
+use nalgebra::{DMatrix, DVector};
+
+use super::hessian::{convexify, DampedBfgs};
+use super::kkt::{self, KktResiduals};
+use super::problem::Problem;
+use super::qp::ElasticQp;
+use super::result::{EvaluationCounts, IterationRecord, Multipliers, SqpResult, SqpStatus};
+use super::settings::SqpSettings;
+use crate::error::{check_len, Error, Result};
+
+/// The SQP solver: settings only, so one `Sqp` can solve many problems (and
+/// be shared across threads).
+#[derive(Debug, Clone)]
+pub struct Sqp {
+    settings: SqpSettings,
+}
+
+/// Function values at one point (the derivatives live in [`Derivatives`]).
+struct Point {
+    x: Vec<f64>,
+    f: f64,
+    c_eq: Vec<f64>,
+    c_ineq: Vec<f64>,
+}
+
+impl Point {
+    fn new(n: usize, m_e: usize, m_i: usize) -> Self {
+        Point {
+            x: vec![0.0; n],
+            f: 0.0,
+            c_eq: vec![0.0; m_e],
+            c_ineq: vec![0.0; m_i],
+        }
+    }
+}
+
+/// First derivatives at the current point.
+struct Derivatives {
+    grad: Vec<f64>,
+    jac_eq: DMatrix<f64>,
+    jac_ineq: DMatrix<f64>,
+}
+
+/// Names the first non-finite entry of `values` as `problem.<what>[i]`.
+fn first_non_finite(what: &str, values: &[f64]) -> Option<Error> {
+    values.iter().position(|v| !v.is_finite()).map(|i| Error::NonFinite {
+        what: format!("problem.{what}[{i}]"),
+        value: values[i],
+    })
+}
+
+/// Evaluates `f`, `c_E`, `c_I` at `pt.x`. `Ok(Some(err))` reports a
+/// non-finite value (the caller decides whether that is fatal), `Err` an
+/// error raised by the problem itself.
+fn evaluate_values<P: Problem + ?Sized>(
+    problem: &P,
+    pt: &mut Point,
+    counts: &mut EvaluationCounts,
+) -> Result<Option<Error>> {
+    counts.objective += 1;
+    pt.f = problem.objective(&pt.x)?;
+    if !pt.f.is_finite() {
+        return Ok(Some(Error::NonFinite {
+            what: "problem.objective".into(),
+            value: pt.f,
+        }));
+    }
+    counts.constraints += 1;
+    problem.equalities(&pt.x, &mut pt.c_eq)?;
+    problem.inequalities(&pt.x, &mut pt.c_ineq)?;
+    Ok(first_non_finite("equalities", &pt.c_eq).or_else(|| first_non_finite("inequalities", &pt.c_ineq)))
+}
+
+/// Evaluates `∇f`, `J_E`, `J_I` at `x`; a non-finite entry is an error.
+fn evaluate_derivatives<P: Problem + ?Sized>(
+    problem: &P,
+    x: &[f64],
+    der: &mut Derivatives,
+    counts: &mut EvaluationCounts,
+) -> Result<()> {
+    counts.gradient += 1;
+    problem.gradient(x, &mut der.grad)?;
+    if let Some(e) = first_non_finite("gradient", &der.grad) {
+        return Err(e);
+    }
+    counts.jacobian += 1;
+    problem.equality_jacobian(x, &mut der.jac_eq)?;
+    problem.inequality_jacobian(x, &mut der.jac_ineq)?;
+    for (what, jac) in [("equality_jacobian", &der.jac_eq), ("inequality_jacobian", &der.jac_ineq)] {
+        if let Some(k) = jac.iter().position(|v| !v.is_finite()) {
+            let (i, j) = (k % jac.nrows(), k / jac.nrows());
+            return Err(Error::NonFinite {
+                what: format!("problem.{what}[({i}, {j})]"),
+                value: jac[(i, j)],
+            });
+        }
+    }
+    Ok(())
+}
+
+impl Sqp {
+    /// A solver with these settings; [`Error::InvalidValue`] names a bad field.
+    pub fn new(settings: SqpSettings) -> Result<Self> {
+        settings.validate()?;
+        Ok(Sqp { settings })
+    }
+
+    /// The settings in use.
+    pub fn settings(&self) -> &SqpSettings {
+        &self.settings
+    }
+
+    /// Solves `problem` from `x0` (projected onto the bounds first).
+    ///
+    /// Returns `Err` for bad input — `x0` of the wrong length or not finite,
+    /// bounds with `lo > hi` or NaN, a non-finite value from a user function
+    /// at an accepted point (the error names the function), or an error
+    /// raised by the problem. Every outcome of the iteration itself,
+    /// including failure to converge, is an `Ok` with its [`SqpStatus`].
+    pub fn solve<P: Problem + ?Sized>(&self, problem: &P, x0: &[f64]) -> Result<SqpResult> {
+        let start = Instant::now();
+        let st = &self.settings;
+        let n = problem.num_variables();
+        let m_e = problem.num_equalities();
+        let m_i = problem.num_inequalities();
+        if n == 0 {
+            return Err(Error::invalid("problem.num_variables", "must be at least 1"));
+        }
+        check_len("x0", n, x0.len())?;
+        crate::error::check_finite("x0", x0)?;
+
+        // ── bounds ─────────────────────────────────────────────────────────
+        let mut lo = vec![f64::NEG_INFINITY; n];
+        let mut hi = vec![f64::INFINITY; n];
+        problem.bounds(&mut lo, &mut hi);
+        for j in 0..n {
+            if lo[j].is_nan() || hi[j].is_nan() || lo[j] == f64::INFINITY || hi[j] == f64::NEG_INFINITY {
+                return Err(Error::invalid(
+                    format!("problem.bounds[{j}]"),
+                    format!("bounds must be numbers with lo < +inf and hi > -inf, got [{}, {}]", lo[j], hi[j]),
+                ));
+            }
+            if lo[j] > hi[j] {
+                return Err(Error::invalid(
+                    format!("problem.bounds[{j}]"),
+                    format!("lower bound {} exceeds upper bound {}", lo[j], hi[j]),
+                ));
+            }
+        }
+
+        // ── workspace, allocated once ──────────────────────────────────────
+        let mut counts = EvaluationCounts::default();
+        let mut cur = Point::new(n, m_e, m_i);
+        let mut trial = Point::new(n, m_e, m_i);
+        let mut der = Derivatives {
+            grad: vec![0.0; n],
+            jac_eq: DMatrix::zeros(m_e, n),
+            jac_ineq: DMatrix::zeros(m_i, n),
+        };
+        let mut lambda_eq = vec![0.0; m_e];
+        let mut lambda_ineq = vec![0.0; m_i];
+        let mut mu = vec![0.0; n];
+        let mut lambda_eq_qp = vec![0.0; m_e];
+        let mut lambda_ineq_qp = vec![0.0; m_i];
+        let mut mu_qp = vec![0.0; n];
+        let mut d = vec![0.0; n];
+        let mut c_eq_soc = vec![0.0; m_e];
+        let mut c_ineq_soc = vec![0.0; m_i];
+        let mut grad_lagrangian = vec![0.0; n];
+        let zeros = vec![0.0; n];
+        let mut s = DVector::zeros(n);
+        let mut y = DVector::zeros(n);
+        let mut b_model = DMatrix::identity(n, n);
+        let mut bfgs = DampedBfgs::new(n);
+        let mut qp = ElasticQp::new(n, m_e, m_i, &lo, &hi, st.reuse_qp_solver);
+        let mut history = Vec::new();
+        let mut rho = st.rho_initial;
+        let mut user_hessian = true;
+
+        // ── evaluate at x₀ ─────────────────────────────────────────────────
+        for j in 0..n {
+            cur.x[j] = x0[j].clamp(lo[j], hi[j]);
+        }
+        if let Some(e) = evaluate_values(problem, &mut cur, &mut counts)? {
+            return Err(e);
+        }
+        evaluate_derivatives(problem, &cur.x, &mut der, &mut counts)?;
+
+        let mut iteration = 0usize;
+        let mut alpha = 0.0;
+        let mut step_norm = 0.0;
+        let mut used_soc = false;
+        let mut tiny_steps = 0usize;
+
+        let finish = |status: SqpStatus,
+                      cur: &Point,
+                      iteration: usize,
+                      lambda_eq: &[f64],
+                      lambda_ineq: &[f64],
+                      mu: &[f64],
+                      counts: EvaluationCounts,
+                      history: Vec<IterationRecord>| SqpResult {
+            x: cur.x.clone(),
+            objective: cur.f,
+            multipliers: Multipliers {
+                equalities: lambda_eq.to_vec(),
+                inequalities: lambda_ineq.to_vec(),
+                bounds: mu.to_vec(),
+            },
+            status,
+            iterations: iteration,
+            evaluations: counts,
+            solve_time: start.elapsed(),
+            max_violation: kkt::max_violation(&cur.c_eq, &cur.c_ineq, &cur.x, &lo, &hi),
+            history,
+        };
+
+        loop {
+            // ── check KKT ──────────────────────────────────────────────────
+            let h = kkt::l1_violation(&cur.c_eq, &cur.c_ineq);
+            let res: KktResiduals = kkt::residuals(
+                &der.grad,
+                &der.jac_eq,
+                &der.jac_ineq,
+                &cur.c_eq,
+                &cur.c_ineq,
+                &cur.x,
+                &lo,
+                &hi,
+                &lambda_eq,
+                &lambda_ineq,
+                &mu,
+                &mut grad_lagrangian,
+            );
+            if st.record_history {
+                history.push(IterationRecord {
+                    iteration,
+                    objective: cur.f,
+                    infeasibility: h,
+                    stationarity: res.stationarity,
+                    alpha,
+                    rho,
+                    step_norm,
+                    second_order_correction: used_soc,
+                });
+            }
+            let converged = res.stationarity <= st.tol_stationarity
+                && res.primal <= st.tol_feasibility
+                && res.complementarity <= st.tol_complementarity;
+            let stop = if converged {
+                Some(SqpStatus::Converged)
+            } else if iteration >= st.max_iterations {
+                Some(SqpStatus::IterationLimit)
+            } else if start.elapsed().as_secs_f64() >= st.time_limit {
+                Some(SqpStatus::TimeLimit)
+            } else if tiny_steps >= 3 {
+                Some(SqpStatus::LineSearchFailure)
+            } else {
+                None
+            };
+            if let Some(status) = stop {
+                return Ok(finish(status, &cur, iteration, &lambda_eq, &lambda_ineq, &mu, counts, history));
+            }
+
+            // ── model Hessian B ≈ ∇²L(x_k, λ_k) ────────────────────────────
+            if user_hessian {
+                match problem.lagrangian_hessian(&cur.x, &lambda_eq, &lambda_ineq, &mut b_model) {
+                    Some(r) => {
+                        counts.hessian += 1;
+                        r?;
+                        if let Some(k) = b_model.iter().position(|v| !v.is_finite()) {
+                            return Err(Error::NonFinite {
+                                what: format!("problem.lagrangian_hessian[({}, {})]", k % n, k / n),
+                                value: b_model[(k % n, k / n)],
+                            });
+                        }
+                        convexify(&mut b_model);
+                    }
+                    None => user_hessian = false,
+                }
+            }
+
+            // ── build QP ───────────────────────────────────────────────────
+            qp.set_hessian(&b_model);
+            qp.set_cost(&der.grad, rho);
+            qp.set_jacobians(&der.jac_eq, &der.jac_ineq);
+            qp.set_rhs(&cur.c_eq, &cur.c_ineq, &cur.x, &lo, &hi);
+
+            // ── solve QP (elastic; steer rho) ──────────────────────────────
+            counts.qp_solves += 1;
+            if let Err(status) = qp.solve() {
+                return Ok(finish(SqpStatus::QpFailure { status }, &cur, iteration, &lambda_eq, &lambda_ineq, &mu, counts, history));
+            }
+            let lin = |d: &[f64]| kkt::linearised_violation(&cur.c_eq, &der.jac_eq, &cur.c_ineq, &der.jac_ineq, d);
+            let mut h_lin = lin(&qp.d);
+            // Slack of "linearisation satisfied" for the interior-point QP.
+            let lin_tol = 0.1 * st.tol_feasibility;
+            if h_lin > lin_tol && h - h_lin < 0.1 * h {
+                // Feasibility QP: how far can the linearised violation go?
+                qp.set_cost(&zeros, st.rho_max);
+                counts.qp_solves += 1;
+                let h_inf = match qp.solve() {
+                    Ok(()) => lin(&qp.d),
+                    Err(status) => {
+                        return Ok(finish(SqpStatus::QpFailure { status }, &cur, iteration, &lambda_eq, &lambda_ineq, &mu, counts, history));
+                    }
+                };
+                if h > st.tol_feasibility && h - h_inf <= st.tol_infeasibility * h.max(1.0) {
+                    let worst = kkt::worst_violations(&cur.c_eq, &cur.c_ineq, &cur.x, &lo, &hi, st.tol_feasibility, 10);
+                    return Ok(finish(SqpStatus::LocallyInfeasible { worst }, &cur, iteration, &lambda_eq, &lambda_ineq, &mu, counts, history));
+                }
+                // Raise rho until the step achieves a tenth of the possible reduction.
+                let mut resolved = false;
+                while rho < st.rho_max && h - h_lin < 0.1 * (h - h_inf) {
+                    rho = (rho * 10.0).min(st.rho_max);
+                    qp.set_cost(&der.grad, rho);
+                    counts.qp_solves += 1;
+                    if let Err(status) = qp.solve() {
+                        return Ok(finish(SqpStatus::QpFailure { status }, &cur, iteration, &lambda_eq, &lambda_ineq, &mu, counts, history));
+                    }
+                    resolved = true;
+                    h_lin = lin(&qp.d);
+                }
+                if !resolved {
+                    // the feasibility QP overwrote the step: re-solve with the real cost
+                    qp.set_cost(&der.grad, rho);
+                    counts.qp_solves += 1;
+                    if let Err(status) = qp.solve() {
+                        return Ok(finish(SqpStatus::QpFailure { status }, &cur, iteration, &lambda_eq, &lambda_ineq, &mu, counts, history));
+                    }
+                    h_lin = lin(&qp.d);
+                }
+            }
+            d.copy_from_slice(&qp.d);
+            lambda_eq_qp.copy_from_slice(&qp.lambda_eq);
+            lambda_ineq_qp.copy_from_slice(&qp.lambda_ineq);
+            mu_qp.copy_from_slice(&qp.mu_bounds);
+
+            // ── line search on the l1 merit phi = f + rho h ────────────────
+            let phi = cur.f + rho * h;
+            let g_d: f64 = der.grad.iter().zip(&d).map(|(g, d)| g * d).sum();
+            let delta = (g_d + rho * (h_lin - h)).min(0.0);
+            // Merit differences below round-off of phi cannot be resolved.
+            let noise = 10.0 * f64::EPSILON * phi.abs().max(1.0);
+            alpha = 1.0;
+            used_soc = false;
+            let mut last_nan: Option<Error> = None;
+            let accepted = loop {
+                for j in 0..n {
+                    trial.x[j] = (cur.x[j] + alpha * d[j]).clamp(lo[j], hi[j]);
+                }
+                let bad = evaluate_values(problem, &mut trial, &mut counts)?;
+                let phi_trial = if bad.is_some() {
+                    f64::INFINITY
+                } else {
+                    trial.f + rho * kkt::l1_violation(&trial.c_eq, &trial.c_ineq)
+                };
+                if bad.is_some() {
+                    last_nan = bad;
+                }
+                if phi_trial <= phi + st.armijo * alpha * delta + noise {
+                    break true;
+                }
+                if alpha == 1.0 && st.second_order_correction && m_e + m_i > 0 && last_nan.is_none() {
+                    // Second-order correction: keep the linearisation's
+                    // Jacobian but use the constraint values at x + d.
+                    for i in 0..m_e {
+                        let jd: f64 = (0..n).map(|j| der.jac_eq[(i, j)] * d[j]).sum();
+                        c_eq_soc[i] = trial.c_eq[i] - jd;
+                    }
+                    for i in 0..m_i {
+                        let jd: f64 = (0..n).map(|j| der.jac_ineq[(i, j)] * d[j]).sum();
+                        c_ineq_soc[i] = trial.c_ineq[i] - jd;
+                    }
+                    qp.set_rhs(&c_eq_soc, &c_ineq_soc, &cur.x, &lo, &hi);
+                    counts.qp_solves += 1;
+                    if qp.solve().is_ok() {
+                        for j in 0..n {
+                            trial.x[j] = (cur.x[j] + qp.d[j]).clamp(lo[j], hi[j]);
+                        }
+                        if evaluate_values(problem, &mut trial, &mut counts)?.is_none() {
+                            let phi_soc = trial.f + rho * kkt::l1_violation(&trial.c_eq, &trial.c_ineq);
+                            if phi_soc <= phi + st.armijo * delta + noise {
+                                used_soc = true;
+                                lambda_eq_qp.copy_from_slice(&qp.lambda_eq);
+                                lambda_ineq_qp.copy_from_slice(&qp.lambda_ineq);
+                                mu_qp.copy_from_slice(&qp.mu_bounds);
+                                break true;
+                            }
+                        }
+                    }
+                }
+                alpha *= st.backtrack;
+                if alpha < st.alpha_min {
+                    break false;
+                }
+            };
+            if !accepted {
+                if let Some(e) = last_nan {
+                    return Err(e);
+                }
+                return Ok(finish(SqpStatus::LineSearchFailure, &cur, iteration, &lambda_eq, &lambda_ineq, &mu, counts, history));
+            }
+            lambda_eq.copy_from_slice(&lambda_eq_qp);
+            lambda_ineq.copy_from_slice(&lambda_ineq_qp);
+            mu.copy_from_slice(&mu_qp);
+
+            // ── evaluate derivatives at x_{k+1} ────────────────────────────
+            // ∇L(x_k, λ_{k+1}) first, while the old derivatives are still here.
+            kkt::lagrangian_gradient(&der.grad, &der.jac_eq, &der.jac_ineq, &lambda_eq, &lambda_ineq, &mut grad_lagrangian);
+            for j in 0..n {
+                s[j] = trial.x[j] - cur.x[j];
+                y[j] = -grad_lagrangian[j];
+            }
+            std::mem::swap(&mut cur, &mut trial);
+            evaluate_derivatives(problem, &cur.x, &mut der, &mut counts)?;
+            step_norm = s.amax();
+            let x_scale = cur.x.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+            if step_norm <= 1e-15 * x_scale {
+                tiny_steps += 1;
+            } else {
+                tiny_steps = 0;
+            }
+
+            // ── update Hessian ─────────────────────────────────────────────
+            if !user_hessian {
+                kkt::lagrangian_gradient(&der.grad, &der.jac_eq, &der.jac_ineq, &lambda_eq, &lambda_ineq, &mut grad_lagrangian);
+                for j in 0..n {
+                    y[j] += grad_lagrangian[j];
+                }
+                bfgs.update(&mut b_model, &s, &y);
+            }
+            iteration += 1;
+        }
+    }
+}
