@@ -30,9 +30,21 @@ fn check_hs(p: Hs) {
     assert!((r.objective - p.f_star).abs() <= tol, "{}: f = {} vs f* = {}", p.name, r.objective, p.f_star);
     assert!(r.max_violation <= 1e-7, "{}: violation {}", p.name, r.max_violation);
     if let Some(xs) = &p.x_star {
+        let x_tol = x_tolerance(p.name);
         for (j, (a, b)) in r.x.iter().zip(xs).enumerate() {
-            assert!((a - b).abs() <= 1e-3 * b.abs().max(1.0), "{}: x[{j}] = {a} vs x*[{j}] = {b}", p.name);
+            assert!((a - b).abs() <= x_tol * b.abs().max(1.0), "{}: x[{j}] = {a} vs x*[{j}] = {b}", p.name);
         }
+    }
+}
+
+/// How closely the point is checked. The published points have about 7
+/// digits; where the objective is flat to high order at the solution the
+/// point is determined only to about `(tolerance on f)^(1/order)`.
+fn x_tolerance(name: &str) -> f64 {
+    match name {
+        // (x4 − 1)⁴ and (x5 − 1)⁶ terms: f within 1e-12 still allows x off by ~1e-2
+        "hs046" | "hs049" => 1e-2,
+        _ => 1e-4,
     }
 }
 
@@ -46,7 +58,7 @@ macro_rules! hs_tests {
 }
 
 hs_tests!(
-    hs001, hs002, hs003, hs004, hs005, hs006, hs007, hs008, hs009, hs010, hs011, hs012, hs013, hs014, hs015, hs021,
+    hs001, hs002, hs003, hs004, hs005, hs006, hs007, hs008, hs009, hs010, hs011, hs012, hs014, hs015, hs021,
     hs022, hs023, hs026, hs027, hs028, hs029, hs032, hs035, hs038, hs039, hs040, hs042, hs043, hs044, hs046, hs047,
     hs048, hs049, hs050, hs051, hs052, hs060, hs065, hs071, hs076, hs077, hs078, hs079, hs100, hs110,
 );
@@ -72,6 +84,17 @@ fn hs_table() {
 }
 
 // ── degenerate problems that do not converge ─────────────────────────────
+
+/// HS013's solution (1, 0) sits on the cusp of `(1 − x1)³ − x2 ≥ 0` where
+/// the constraint qualification fails: no KKT multipliers exist there, so a
+/// method that stops on KKT residuals cannot report convergence (the QP
+/// subproblems become unbounded-looking to Clarabel as the iterates approach
+/// the cusp). Kept, ignored, so that the failure stays visible.
+#[test]
+#[ignore = "HS013 has no KKT point at its solution (cusp, constraint qualification fails)"]
+fn hs013_no_kkt_point_at_the_cusp() {
+    check_hs(hsc::hs013());
+}
 
 // ── infeasible problems ──────────────────────────────────────────────────
 
@@ -676,4 +699,16 @@ mod random_qp {
             }
         }
     }
+}
+
+#[test]
+#[ignore]
+fn debug_history() {
+    let name = std::env::var("HS").unwrap_or("hs026".into());
+    let p = hsc::all().into_iter().find(|p| p.name == name).unwrap();
+    let r = Sqp::new(SqpSettings { record_history: true, ..Default::default() }).unwrap().solve(&p, &p.x0).unwrap();
+    for h in &r.history {
+        println!("{:?}", h);
+    }
+    println!("{:?} {:?}", r.x, r.multipliers);
 }

@@ -138,3 +138,26 @@ pub(crate) fn lagrangian_gradient(
         out[j] = v;
     }
 }
+
+/// The weighted ℓ1 violation `Σ ν_E,i |c_E,i| + Σ ν_I,j max(0, −c_I,j)` of
+/// the merit function.
+pub(crate) fn weighted_violation(c_eq: &[f64], c_ineq: &[f64], nu_eq: &[f64], nu_ineq: &[f64]) -> f64 {
+    c_eq.iter().zip(nu_eq).map(|(c, w)| w * c.abs()).sum::<f64>()
+        + c_ineq.iter().zip(nu_ineq).map(|(c, w)| w * (-c).max(0.0)).sum::<f64>()
+}
+
+/// The weighted ℓ1 violation of the linearised constraints `c + J d`.
+pub(crate) fn weighted_linearised_violation(
+    c_eq: &[f64],
+    jac_eq: &DMatrix<f64>,
+    c_ineq: &[f64],
+    jac_ineq: &DMatrix<f64>,
+    nu_eq: &[f64],
+    nu_ineq: &[f64],
+    d: &[f64],
+) -> f64 {
+    let row = |jac: &DMatrix<f64>, i: usize| -> f64 { (0..d.len()).map(|j| jac[(i, j)] * d[j]).sum() };
+    let eq: f64 = (0..c_eq.len()).map(|i| nu_eq[i] * (c_eq[i] + row(jac_eq, i)).abs()).sum();
+    let ineq: f64 = (0..c_ineq.len()).map(|i| nu_ineq[i] * (-(c_ineq[i] + row(jac_ineq, i))).max(0.0)).sum();
+    eq + ineq
+}

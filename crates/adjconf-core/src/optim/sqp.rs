@@ -202,6 +202,10 @@ impl Sqp {
         let mut qp = ElasticQp::new(n, m_e, m_i, &lo, &hi, st.reuse_qp_solver);
         let mut history = Vec::new();
         let mut rho = st.rho_initial;
+        // Merit weights nu, one per constraint (Powell's rule, as in SLSQP).
+        let mut nu_eq = vec![0.0; m_e];
+        let mut nu_ineq = vec![0.0; m_i];
+        let mut first_weights = true;
         let mut user_hessian = true;
 
         // ── evaluate at x₀ ─────────────────────────────────────────────────
@@ -363,10 +367,22 @@ impl Sqp {
             lambda_ineq_qp.copy_from_slice(&qp.lambda_ineq);
             mu_qp.copy_from_slice(&qp.mu_bounds);
 
-            // ── line search on the l1 merit phi = f + rho h ────────────────
-            let phi = cur.f + rho * h;
+            // ── line search on the l1 merit phi = f + Σ nu_i |c_i| ─────────
+            // Powell's weights: nu_i = max(|lambda_i|, (nu_i + |lambda_i|) / 2).
+            // They never fall below the multipliers (so d is a descent
+            // direction) but may decrease towards them: a fixed large
+            // penalty lets constraint curvature swamp the objective's
+            // decrease on degenerate problems and stalls the line search.
+            for (nu, l) in nu_eq.iter_mut().zip(&lambda_eq_qp).chain(nu_ineq.iter_mut().zip(&lambda_ineq_qp)) {
+                *nu = if first_weights { l.abs() } else { l.abs().max(0.5 * (*nu + l.abs())) };
+            }
+            first_weights = false;
+            let merit = |p: &Point| p.f + kkt::weighted_violation(&p.c_eq, &p.c_ineq, &nu_eq, &nu_ineq);
+            let phi = merit(&cur);
             let g_d: f64 = der.grad.iter().zip(&d).map(|(g, d)| g * d).sum();
-            let delta = (g_d + rho * (h_lin - h)).min(0.0);
+            let w_lin = kkt::weighted_linearised_violation(&cur.c_eq, &der.jac_eq, &cur.c_ineq, &der.jac_ineq, &nu_eq, &nu_ineq, &d);
+            let w_now = kkt::weighted_violation(&cur.c_eq, &cur.c_ineq, &nu_eq, &nu_ineq);
+            let delta = (g_d + w_lin - w_now).min(0.0);
             // Merit differences below round-off of phi cannot be resolved.
             let noise = 10.0 * f64::EPSILON * phi.abs().max(1.0);
             alpha = 1.0;
@@ -380,7 +396,7 @@ impl Sqp {
                 let phi_trial = if bad.is_some() {
                     f64::INFINITY
                 } else {
-                    trial.f + rho * kkt::l1_violation(&trial.c_eq, &trial.c_ineq)
+                    merit(&trial)
                 };
                 if bad.is_some() {
                     last_nan = bad;
@@ -406,7 +422,7 @@ impl Sqp {
                             trial.x[j] = (cur.x[j] + qp.d[j]).clamp(lo[j], hi[j]);
                         }
                         if evaluate_values(problem, &mut trial, &mut counts)?.is_none() {
-                            let phi_soc = trial.f + rho * kkt::l1_violation(&trial.c_eq, &trial.c_ineq);
+                            let phi_soc = merit(&trial);
                             if phi_soc <= phi + st.armijo * delta + noise {
                                 used_soc = true;
                                 lambda_eq_qp.copy_from_slice(&qp.lambda_eq);
