@@ -3,9 +3,12 @@
 
 use pyo3::prelude::*;
 
+mod optimize;
+
 /// The compiled core of the `adjconf` Python package.
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    optimize::register(m)?;
     Ok(())
 }
