@@ -6,4 +6,5 @@ mod dynamics_properties;
 mod dynamics_reference;
 mod graph;
 mod model_errors;
+mod optim;
 mod trajectory;
