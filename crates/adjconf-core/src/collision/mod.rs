@@ -1,5 +1,32 @@
-//! Obstacles, link capsules and signed clearance (SPEC §2).
+//! Obstacles, robot collision parts and signed clearance (SPEC §2).
+//!
+//! The robot's links are capsules ("cylispheres", seed 001 §3.3) and, from
+//! URDF files, boxes; obstacles are spheres, cylinders (treated as capsules,
+//! as the seed does), capsules, plates, boxes and, in planar scenes,
+//! polygons ([`Obstacle`]). A [`Scene`] builds every shape once; then
+//!
+//! - [`clearance`] is the one query: the signed distance of every part ×
+//!   obstacle pair (negative = penetration depth), witness points, the
+//!   normal (from robot to obstacle) and the gradient `−nᵀ·J_p(q)`;
+//! - [`min_clearance`] and [`in_collision`] answer feasibility, stopping at
+//!   the first pair below a threshold;
+//! - [`motion_clearance`] checks a whole joint-space motion densely by
+//!   conservative advancement.
+//!
+//! This module is the only one that uses parry; the distances come from it
+//! (the seed's closed forms are the tests' oracle). See `docs/collision.md`.
 
+mod clearance;
+mod motion;
+mod obstacle;
 pub mod polygon;
+mod scene;
+mod shape;
 
+pub use clearance::{
+    clearance, in_collision, min_clearance, Clearances, PairClearance, COLLISION_TOLERANCE,
+};
+pub use motion::{motion_clearance, MotionClearance, MotionOptions, MotionProfile};
+pub use obstacle::Obstacle;
 pub use polygon::Polygon;
+pub use scene::{PartShape, RobotPart, Scene};

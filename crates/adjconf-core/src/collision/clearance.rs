@@ -1,0 +1,191 @@
+//! The one clearance query: signed distances of every part × obstacle pair
+//! at a configuration, with witness points, normals and gradients.
+
+use super::shape::core_contact;
+use super::Scene;
+use crate::algorithm::{forward_kinematics, point_jacobian, Data};
+use crate::error::Result;
+use crate::model::Model;
+use nalgebra::{DMatrix, Matrix3xX, Vector3};
+
+/// A configuration collides when some clearance is below `−COLLISION_TOLERANCE`
+/// (SPEC §2: touching is not colliding).
+pub const COLLISION_TOLERANCE: f64 = 1e-9;
+
+/// The clearance of one robot part against one obstacle.
+///
+/// `distance` is the signed distance between the two solids (m): positive
+/// when apart, negative when they overlap (then its magnitude is the
+/// penetration depth, the shortest translation that separates them).
+/// `normal` is a unit vector pointing **from the robot towards the
+/// obstacle**, and `witness_obstacle − witness_robot = distance · normal`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PairClearance {
+    /// Index of the robot part in [`Scene::parts`].
+    pub part: usize,
+    /// Index of the obstacle in [`Scene::obstacles`].
+    pub obstacle: usize,
+    /// Signed distance (m).
+    pub distance: f64,
+    /// Witness point on the robot part's surface (world frame).
+    pub witness_robot: Vector3<f64>,
+    /// Witness point on the obstacle's surface (world frame).
+    pub witness_obstacle: Vector3<f64>,
+    /// Unit normal from robot to obstacle (world frame).
+    pub normal: Vector3<f64>,
+}
+
+impl PairClearance {
+    const EMPTY: PairClearance = PairClearance {
+        part: 0,
+        obstacle: 0,
+        distance: f64::INFINITY,
+        witness_robot: Vector3::new(0.0, 0.0, 0.0),
+        witness_obstacle: Vector3::new(0.0, 0.0, 0.0),
+        normal: Vector3::new(0.0, 0.0, 0.0),
+    };
+}
+
+/// Output buffers of [`clearance`], built once per scene and reused.
+#[derive(Debug, Clone)]
+pub struct Clearances {
+    /// One entry per pair, in pair order (see [`Scene`]).
+    pub pairs: Vec<PairClearance>,
+    /// `P × n`: row `k` is `∂ distance_k / ∂q = −normalᵀ · J_p(q)` with `p`
+    /// the robot witness point and `J_p` its point Jacobian.
+    pub gradient: DMatrix<f64>,
+    jacobian: Matrix3xX<f64>,
+}
+
+impl Clearances {
+    /// Buffers sized for `scene`.
+    pub fn new(scene: &Scene) -> Self {
+        let p = scene.pair_count();
+        Clearances {
+            pairs: vec![PairClearance::EMPTY; p],
+            gradient: DMatrix::zeros(p, scene.dof()),
+            jacobian: Matrix3xX::zeros(scene.dof()),
+        }
+    }
+
+    /// The pair with the smallest signed distance, if there is a pair.
+    pub fn min(&self) -> Option<&PairClearance> {
+        self.pairs
+            .iter()
+            .min_by(|a, b| a.distance.total_cmp(&b.distance))
+    }
+
+    /// The smallest signed distance (`+∞` without pairs).
+    pub fn min_distance(&self) -> f64 {
+        self.min().map_or(f64::INFINITY, |p| p.distance)
+    }
+}
+
+/// The clearance of pair (`part`, `obstacle`) after forward kinematics.
+#[inline]
+pub(crate) fn pair_clearance(
+    scene: &Scene,
+    data: &Data,
+    part: usize,
+    obstacle: usize,
+) -> PairClearance {
+    let robot = scene.robot_core(data, part);
+    let (core, r_obstacle) = scene.core(obstacle);
+    let r_robot = scene.parts()[part].radius;
+    let c = core_contact(&robot, core);
+    PairClearance {
+        part,
+        obstacle,
+        distance: c.dist - r_robot - r_obstacle,
+        witness_robot: c.robot.coords + c.normal * r_robot,
+        witness_obstacle: c.obstacle.coords - c.normal * *r_obstacle,
+        normal: c.normal,
+    }
+}
+
+fn check(model: &Model, data: &Data, scene: &Scene, q: &[f64]) -> Result<()> {
+    scene.check_model(model)?;
+    crate::error::check_len("data (built for another model)", model.dof(), data.dof())?;
+    model.check_configuration("q", q)
+}
+
+/// THE clearance query: for configuration `q`, the signed distance of every
+/// part × obstacle pair with witness points and normal (`out.pairs`), and
+/// its gradient with respect to `q` (`out.gradient`). Runs forward
+/// kinematics into `data`; allocates nothing.
+///
+/// The gradient is `−nᵀ·J_p(q)`: moving the robot witness point `p` by `δp`
+/// changes the distance by `−n·δp` (the normal points towards the obstacle).
+/// It is the derivative wherever the closest points are unique.
+pub fn clearance(
+    model: &Model,
+    data: &mut Data,
+    scene: &Scene,
+    q: &[f64],
+    out: &mut Clearances,
+) -> Result<()> {
+    check(model, data, scene, q)?;
+    crate::error::check_len(
+        "clearances (built for another scene)",
+        scene.pair_count(),
+        out.pairs.len(),
+    )?;
+    forward_kinematics(model, data, q)?;
+    let m = scene.obstacles().len();
+    for part in 0..scene.parts().len() {
+        let body = scene.parts()[part].body;
+        for obstacle in 0..m {
+            let k = part * m + obstacle;
+            let c = pair_clearance(scene, data, part, obstacle);
+            point_jacobian(model, data, body, &c.witness_robot, &mut out.jacobian)?;
+            for j in 0..model.dof() {
+                out.gradient[(k, j)] = -c.normal.dot(&out.jacobian.column(j));
+            }
+            out.pairs[k] = c;
+        }
+    }
+    Ok(())
+}
+
+/// The smallest clearance at `q`, without gradients, stopping at the first
+/// pair whose distance is below `stop_below` (fast feasibility: pass
+/// `−∞` for the true minimum). Returns that pair, or the minimum pair when
+/// none is below; `None` when the scene has no pairs.
+pub fn min_clearance(
+    model: &Model,
+    data: &mut Data,
+    scene: &Scene,
+    q: &[f64],
+    stop_below: f64,
+) -> Result<Option<PairClearance>> {
+    check(model, data, scene, q)?;
+    forward_kinematics(model, data, q)?;
+    Ok(min_clearance_after_fk(scene, data, stop_below))
+}
+
+pub(crate) fn min_clearance_after_fk(
+    scene: &Scene,
+    data: &Data,
+    stop_below: f64,
+) -> Option<PairClearance> {
+    let mut best: Option<PairClearance> = None;
+    for part in 0..scene.parts().len() {
+        for obstacle in 0..scene.obstacles().len() {
+            let c = pair_clearance(scene, data, part, obstacle);
+            if best.is_none_or(|b| c.distance < b.distance) {
+                best = Some(c);
+            }
+            if c.distance < stop_below {
+                return best;
+            }
+        }
+    }
+    best
+}
+
+/// Whether `q` collides: some clearance below `−COLLISION_TOLERANCE`
+/// (touching is not colliding).
+pub fn in_collision(model: &Model, data: &mut Data, scene: &Scene, q: &[f64]) -> Result<bool> {
+    Ok(min_clearance(model, data, scene, q, -COLLISION_TOLERANCE)?
+        .is_some_and(|c| c.distance < -COLLISION_TOLERANCE))
+}

@@ -1,0 +1,322 @@
+//! A collision scene: a model's collision parts and the obstacles, with every
+//! parry shape built once so that queries allocate nothing.
+
+use super::shape::{ObstacleCore, Parallelogram, Prism, RobotCore};
+use super::Obstacle;
+use crate::algorithm::{forward_kinematics, Data};
+use crate::error::{check_finite, Error, Result};
+use crate::model::{JointKind, LinkCapsule, Model, Pose};
+use nalgebra::{Point3, Vector3};
+use parry3d_f64::shape::{Cuboid, Segment};
+
+/// The geometry of one robot part, in its body frame.
+#[derive(Debug, Clone, PartialEq)]
+pub enum PartShape {
+    /// A capsule: the segment `from`–`to` grown by the part's radius
+    /// (radius 0: a bare segment, the planar arm's links).
+    Capsule {
+        /// First end point (body frame).
+        from: Vector3<f64>,
+        /// Second end point (body frame).
+        to: Vector3<f64>,
+    },
+    /// A box (from a URDF `<collision><box>`).
+    Box {
+        /// Placement of the box in the body frame.
+        placement: Pose,
+        /// Half-extents (m).
+        half_extents: Vector3<f64>,
+    },
+}
+
+/// A collision part of the robot: a link capsule or a link box.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RobotPart {
+    /// Name, for reports.
+    pub name: String,
+    /// The body it is fixed to.
+    pub body: usize,
+    /// Its core geometry.
+    pub shape: PartShape,
+    /// Radius grown around the core (m); 0 for boxes.
+    pub radius: f64,
+    /// Core vertices (segment ends or box corners) in the body frame: every
+    /// core point is a convex combination of them (motion bounds).
+    pub(crate) vertices: Vec<Vector3<f64>>,
+    /// For each joint `j`, a bound of the distance from joint `j`'s axis of
+    /// any core point, as the length of the chain of joint origins
+    /// (constant for revolute joints; prismatic joints in the chain add
+    /// their travel, see [`super::motion_clearance`]). Zero for joints that
+    /// do not move the part.
+    pub(crate) reach: Vec<f64>,
+}
+
+/// Everything a clearance query needs, built once from a [`Model`] and the
+/// obstacles. Pairs are numbered part-major: pair `k = part · M + obstacle`
+/// with `M` obstacles; parts are the model's capsules in model order (a
+/// preset's first), then its boxes.
+#[derive(Debug, Clone)]
+pub struct Scene {
+    parts: Vec<RobotPart>,
+    obstacles: Vec<Obstacle>,
+    cores: Vec<(ObstacleCore, f64)>,
+    dof: usize,
+}
+
+fn box_corners(placement: &Pose, h: &Vector3<f64>) -> Vec<Vector3<f64>> {
+    let mut corners = Vec::with_capacity(8);
+    for sx in [-1.0, 1.0] {
+        for sy in [-1.0, 1.0] {
+            for sz in [-1.0, 1.0] {
+                corners.push(placement.transform_point(&Vector3::new(
+                    sx * h.x,
+                    sy * h.y,
+                    sz * h.z,
+                )));
+            }
+        }
+    }
+    corners
+}
+
+impl Scene {
+    /// The scene of `model`'s capsules and boxes against `obstacles`.
+    /// Obstacles are checked ([`Obstacle::validate`], errors name
+    /// `obstacle[i].field`).
+    pub fn new(model: &Model, obstacles: &[Obstacle]) -> Result<Scene> {
+        Self::with_link_segments(model, &[], obstacles)
+    }
+
+    /// As [`Scene::new`], with extra parts `segments` after the model's
+    /// capsules; their radius may be 0 (bare segments: the planar arm's
+    /// links when no link radius is given).
+    pub fn with_link_segments(
+        model: &Model,
+        segments: &[LinkCapsule],
+        obstacles: &[Obstacle],
+    ) -> Result<Scene> {
+        model.validate()?;
+        let mut parts = Vec::new();
+        for c in &model.capsules {
+            parts.push((
+                c.name.clone(),
+                c.body,
+                PartShape::Capsule {
+                    from: c.from,
+                    to: c.to,
+                },
+                c.radius,
+            ));
+        }
+        for (i, c) in segments.iter().enumerate() {
+            let what = format!("segment[{i}] ('{}')", c.name);
+            model.check_body(&format!("{what}.link"), c.body)?;
+            check_finite(&format!("{what}.from"), c.from.as_slice())?;
+            check_finite(&format!("{what}.to"), c.to.as_slice())?;
+            if !(c.radius.is_finite() && c.radius >= 0.0) {
+                return Err(Error::invalid(
+                    format!("{what}.radius"),
+                    format!("must be finite and >= 0, got {}", c.radius),
+                ));
+            }
+            parts.push((
+                c.name.clone(),
+                c.body,
+                PartShape::Capsule {
+                    from: c.from,
+                    to: c.to,
+                },
+                c.radius,
+            ));
+        }
+        for b in &model.boxes {
+            parts.push((
+                b.name.clone(),
+                b.body,
+                PartShape::Box {
+                    placement: b.placement.clone(),
+                    half_extents: b.half_extents,
+                },
+                0.0,
+            ));
+        }
+        let parts = Self::with_reach(model, parts)?;
+        let mut cores = Vec::with_capacity(obstacles.len());
+        for (i, o) in obstacles.iter().enumerate() {
+            o.validate(&format!("obstacle[{i}]"))?;
+            cores.push(match o {
+                Obstacle::Sphere { center, radius } => {
+                    (ObstacleCore::Point(Point3::from(*center)), *radius)
+                }
+                Obstacle::Cylinder { from, to, radius }
+                | Obstacle::Capsule { from, to, radius } => (
+                    ObstacleCore::Segment(Segment::new((*from).into(), (*to).into())),
+                    *radius,
+                ),
+                Obstacle::Plate {
+                    vertices,
+                    half_thickness,
+                } => (
+                    ObstacleCore::Parallelogram(Parallelogram::new(vertices)),
+                    *half_thickness,
+                ),
+                Obstacle::Box {
+                    center,
+                    half_extents,
+                    rpy,
+                } => (
+                    ObstacleCore::Cuboid(
+                        Cuboid::new(*half_extents),
+                        Pose {
+                            rotation: Obstacle::box_rotation(*rpy),
+                            translation: *center,
+                        }
+                        .to_isometry(),
+                    ),
+                    0.0,
+                ),
+                Obstacle::Polygon(p) => (ObstacleCore::Prism(Prism::new(p.vertices())), 0.0),
+            });
+        }
+        Ok(Scene {
+            parts,
+            obstacles: obstacles.to_vec(),
+            cores,
+            dof: model.dof(),
+        })
+    }
+
+    /// Chain-length bounds of the distance of each part's core points from
+    /// each joint axis, measured at `q = 0`. For a revolute joint `k` the
+    /// origins of joints `k` and `k + 1` are both fixed in body `k + 1`, so
+    /// their distance is constant; for a prismatic joint it grows by at most
+    /// `|q_k|`, added at query time.
+    fn with_reach(
+        model: &Model,
+        parts: Vec<(String, usize, PartShape, f64)>,
+    ) -> Result<Vec<RobotPart>> {
+        let n = model.dof();
+        let mut data = Data::new(model);
+        forward_kinematics(model, &mut data, &vec![0.0; n])?;
+        // o_k: world origin of joint k's frame before its motion (on its axis).
+        let origins: Vec<Vector3<f64>> = (0..n)
+            .map(|k| {
+                data.body_poses[k]
+                    .compose(&model.joints[k].before)
+                    .translation
+            })
+            .collect();
+        Ok(parts
+            .into_iter()
+            .map(|(name, body, shape, radius)| {
+                let vertices = match &shape {
+                    PartShape::Capsule { from, to } => vec![*from, *to],
+                    PartShape::Box {
+                        placement,
+                        half_extents,
+                    } => box_corners(placement, half_extents),
+                };
+                let mut reach = vec![0.0; n];
+                if body > 0 {
+                    // Distance of the farthest vertex from the last joint's origin…
+                    let last = vertices
+                        .iter()
+                        .map(|v| {
+                            (data.body_poses[body].transform_point(v) - origins[body - 1]).norm()
+                        })
+                        .fold(0.0, f64::max);
+                    // …plus the chain of origins back to joint j.
+                    let mut acc = last;
+                    for j in (0..body).rev() {
+                        reach[j] = acc;
+                        if j > 0 {
+                            acc += (origins[j] - origins[j - 1]).norm();
+                        }
+                    }
+                }
+                RobotPart {
+                    name,
+                    body,
+                    shape,
+                    radius,
+                    vertices,
+                    reach,
+                }
+            })
+            .collect())
+    }
+
+    /// The robot parts (capsules, then boxes).
+    pub fn parts(&self) -> &[RobotPart] {
+        &self.parts
+    }
+
+    /// The obstacles, in the order given.
+    pub fn obstacles(&self) -> &[Obstacle] {
+        &self.obstacles
+    }
+
+    /// Number of part × obstacle pairs.
+    pub fn pair_count(&self) -> usize {
+        self.parts.len() * self.obstacles.len()
+    }
+
+    /// `(part, obstacle)` of pair `k`.
+    pub fn pair(&self, k: usize) -> (usize, usize) {
+        (k / self.obstacles.len(), k % self.obstacles.len())
+    }
+
+    /// Number of joints of the model the scene was built for.
+    pub fn dof(&self) -> usize {
+        self.dof
+    }
+
+    pub(crate) fn core(&self, obstacle: usize) -> &(ObstacleCore, f64) {
+        &self.cores[obstacle]
+    }
+
+    /// Checks that the scene was built for a model with `model.dof()` joints
+    /// and as many parts.
+    pub(crate) fn check_model(&self, model: &Model) -> Result<()> {
+        if model.dof() != self.dof || model.capsules.len() + model.boxes.len() > self.parts.len() {
+            return Err(Error::invalid(
+                "scene",
+                "was built for another model (joint or part count differs)",
+            ));
+        }
+        Ok(())
+    }
+
+    /// The world core of `part` after forward kinematics.
+    #[inline]
+    pub(crate) fn robot_core(&self, data: &Data, part: usize) -> RobotCore {
+        let p = &self.parts[part];
+        let pose = &data.body_poses[p.body];
+        match &p.shape {
+            PartShape::Capsule { from, to } => RobotCore::Segment(Segment::new(
+                pose.transform_point(from).into(),
+                pose.transform_point(to).into(),
+            )),
+            PartShape::Box {
+                placement,
+                half_extents,
+            } => RobotCore::Cuboid(
+                Cuboid::new(*half_extents),
+                pose.compose(placement).to_isometry(),
+            ),
+        }
+    }
+
+    /// The prismatic joints `k` that lie in part `part`'s chain after joint
+    /// `j` add at most `|q_k|` to its reach (see [`Scene::with_reach`]).
+    pub(crate) fn reach_at(&self, model: &Model, part: usize, j: usize, q_abs_max: &[f64]) -> f64 {
+        let p = &self.parts[part];
+        let mut r = p.reach[j];
+        for k in j..p.body {
+            if model.joints[k].kind == JointKind::Prismatic {
+                r += q_abs_max[k];
+            }
+        }
+        r
+    }
+}
