@@ -1,5 +1,6 @@
 //! Integration tests, a module per topic.
 
+mod adjacent;
 mod collision;
 mod common;
 mod dynamics_derivatives;

@@ -17,6 +17,7 @@
 //! (the seed's closed forms are the tests' oracle). See `docs/collision.md`.
 
 mod clearance;
+pub(crate) use clearance::pair_clearance;
 mod motion;
 mod obstacle;
 pub mod polygon;
