@@ -9,4 +9,5 @@ mod dynamics_reference;
 mod graph;
 mod model_errors;
 mod optim;
+mod planning;
 mod trajectory;

@@ -750,8 +750,19 @@ pub fn solve_adjacent(
             rows,
             u0,
         );
-        let result = sqp.solve(&problem, &x)?;
+        let mut result = sqp.solve(&problem, &x)?;
         iterations += result.iterations;
+        if !result.status.is_converged() && rounds == 0 {
+            // A second start before declaring the step infeasible: the
+            // configuration the step starts from, which satisfies every
+            // constraint but the target.
+            let from_start: Vec<f64> = q_from.iter().copied().chain([1.0]).collect();
+            let retry = sqp.solve(&problem, &from_start)?;
+            iterations += retry.iterations;
+            if retry.status.is_converged() || retry.max_violation < result.max_violation {
+                result = retry;
+            }
+        }
         x = result.x.clone();
         let q = &x[..n];
         let mut outcome = StepResult {

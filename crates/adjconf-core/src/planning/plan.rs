@@ -1,0 +1,246 @@
+//! The whole planner: validate the task, grow the configuration space, find
+//! the minimum-time path and its trajectory (SPEC §3–4).
+
+use super::adjacent::{solve_adjacent, AdjacentSettings, StepContext};
+use super::graph::{expand, ConfigurationSpace, StepResult};
+use super::grid::{Grid, Neighbourhood};
+use super::report::PlanReport;
+use crate::algorithm::{gravity_torque, point_position, rnea, Data};
+use crate::collision::{in_collision, motion_clearance, MotionOptions, MotionProfile, Scene};
+use crate::error::{Error, Result};
+use crate::model::Model;
+use crate::trajectory::{minimum_time, RestToRestCubic, TorqueSamples};
+use std::time::Instant;
+
+/// An adjacent-configuration planning task (a scenario's `[task]`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlanTask {
+    /// Start configuration.
+    pub start: Vec<f64>,
+    /// Goal configuration.
+    pub goal: Vec<f64>,
+    /// Cells `N_x, N_y, N_z` of the prism.
+    pub cells: [usize; 3],
+    /// 6- or 26-neighbourhood.
+    pub neighbourhood: Neighbourhood,
+    /// The step problem's settings (weights, samples, margin, r_min, SQP).
+    pub step: AdjacentSettings,
+    /// Worker threads (0 = all cores). The plan does not depend on it.
+    pub threads: usize,
+}
+
+/// A planning run's result.
+#[derive(Debug, Clone)]
+pub struct Plan {
+    /// The expanded configuration space.
+    pub space: ConfigurationSpace,
+    /// The minimum-time path (node numbers), if the goal was reached.
+    pub path: Option<Vec<usize>>,
+    /// The time of each edge of the path (s).
+    pub path_edge_times: Vec<f64>,
+    /// The seed's Table 2 and more.
+    pub report: PlanReport,
+}
+
+/// A trajectory sampled in time: `t` (N), and `q`, `qd`, `qdd`, `tau`
+/// (row-major N × n).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct SampledTrajectory {
+    /// Sample times (s).
+    pub t: Vec<f64>,
+    /// Positions.
+    pub q: Vec<f64>,
+    /// Velocities.
+    pub qd: Vec<f64>,
+    /// Accelerations.
+    pub qdd: Vec<f64>,
+    /// Joint torques (inverse dynamics).
+    pub tau: Vec<f64>,
+}
+
+/// Checks a start or goal configuration: limits, collisions, gravity torque.
+fn check_endpoint(
+    model: &Model,
+    data: &mut Data,
+    scene: Option<&Scene>,
+    what: &str,
+    q: &[f64],
+) -> Result<()> {
+    model.check_within_limits(what, q, 0.0)?;
+    if let Some(scene) = scene {
+        if in_collision(model, data, scene, q)? {
+            return Err(Error::invalid(
+                what,
+                "the configuration collides with an obstacle",
+            ));
+        }
+    }
+    let mut g = vec![0.0; model.dof()];
+    gravity_torque(model, data, q, &mut g)?;
+    for (k, (gk, joint)) in g.iter().zip(&model.joints).enumerate() {
+        let [lo, hi] = joint.torque_limits;
+        if *gk > hi || *gk < lo {
+            return Err(Error::Infeasible {
+                what: format!("{what}[{k}]"),
+                reason: format!(
+                    "holding the pose takes {gk:.3} N·m at joint '{}', outside [{lo}, {hi}]",
+                    joint.name
+                ),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// The time of a valid cubic between two stored configurations
+/// (condition 2 on the significant points, no collision along the whole
+/// motion), or `None`.
+fn connection_time(ctx: &StepContext<'_>, a: &[f64], b: &[f64]) -> Result<Option<f64>> {
+    let model = ctx.model;
+    let mut data = Data::new(model);
+    crate::algorithm::forward_kinematics(model, &mut data, a)?;
+    let from: Vec<_> = ctx
+        .significant
+        .iter()
+        .map(|(_, body, at)| point_position(&data, *body, at))
+        .collect();
+    crate::algorithm::forward_kinematics(model, &mut data, b)?;
+    let half_r = 0.5 * ctx.settings.r_min;
+    for ((_, body, at), p) in ctx.significant.iter().zip(&from) {
+        if (point_position(&data, *body, at) - p).norm() > half_r + 1e-9 {
+            return Ok(None);
+        }
+    }
+    if let Some(scene) = ctx.scene {
+        let along = motion_clearance(
+            model,
+            &mut data,
+            scene,
+            a,
+            b,
+            MotionProfile::Cubic,
+            &MotionOptions {
+                tolerance: 1e-6,
+                stop_below: ctx.settings.margin - 1e-6,
+                ..MotionOptions::default()
+            },
+        )?;
+        if along.distance < ctx.settings.margin - 1e-6 {
+            return Ok(None);
+        }
+    }
+    let mut samples = TorqueSamples::new(ctx.settings.torque_samples, model.dof())?;
+    samples.compute(model, &mut data, a, b)?;
+    Ok(minimum_time(model, &samples).ok().map(|t| t.time))
+}
+
+/// Plans `task` for `model` among the obstacles of `scene`; `progress` is
+/// called after each expansion level with `(level, attempts so far)`.
+pub fn plan(
+    model: &Model,
+    scene: Option<&Scene>,
+    task: &PlanTask,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<Plan> {
+    let started = Instant::now();
+    let ctx = StepContext::new(model, scene, task.step.clone())?;
+    let mut data = Data::new(model);
+    check_endpoint(model, &mut data, scene, "task.start", &task.start)?;
+    check_endpoint(model, &mut data, scene, "task.goal", &task.goal)?;
+    let start_point = ctx.tracked_position(&mut data, &task.start)?;
+    let goal_point = ctx.tracked_position(&mut data, &task.goal)?;
+    let grid = Grid::new(start_point, goal_point, task.cells, task.neighbourhood)?;
+    grid.check_r_min(task.step.r_min)?;
+
+    let step = |q_from: &[f64], _from: usize, to: usize| -> StepResult {
+        let target = grid.point(to);
+        solve_adjacent(&ctx, q_from, &target, &task.goal).unwrap_or_else(|e| StepResult {
+            converged: false,
+            q: q_from.to_vec(),
+            time: f64::NAN,
+            objective: f64::NAN,
+            iterations: 0,
+            seconds: 0.0,
+            status: e.to_string(),
+            torque_ratio: f64::NAN,
+            clearance: f64::NAN,
+        })
+    };
+    let connect = |a: &[f64], b: &[f64]| connection_time(&ctx, a, b).ok().flatten();
+    let space = expand(
+        &grid,
+        &task.start,
+        &task.goal,
+        task.threads,
+        step,
+        connect,
+        progress,
+    )?;
+    let shortest = space.shortest_path();
+    let (path, path_edge_times) = match shortest {
+        Some((nodes, times)) => (Some(nodes), times),
+        None => (None, Vec::new()),
+    };
+    let path_time = path.as_ref().map(|_| path_edge_times.iter().sum());
+    let report = PlanReport::new(
+        &space,
+        path_time,
+        path_edge_times.len(),
+        started.elapsed().as_secs_f64(),
+    );
+    Ok(Plan {
+        space,
+        path,
+        path_edge_times,
+        report,
+    })
+}
+
+impl Plan {
+    /// The path's configurations, in order.
+    pub fn path_configurations(&self) -> Vec<Vec<f64>> {
+        self.path
+            .iter()
+            .flatten()
+            .filter_map(|&node| self.space.configurations[node].clone())
+            .collect()
+    }
+
+    /// The path as its chain of rest-to-rest cubics, sampled every `dt`
+    /// seconds (plus each segment's end), with inverse-dynamics torques.
+    pub fn trajectory(&self, model: &Model, dt: f64) -> Result<SampledTrajectory> {
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(Error::invalid(
+                "dt",
+                format!("must be finite and > 0, got {dt}"),
+            ));
+        }
+        let n = model.dof();
+        let configs = self.path_configurations();
+        let mut out = SampledTrajectory::default();
+        let mut data = Data::new(model);
+        let (mut q, mut qd, mut qdd, mut tau) =
+            (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        let mut t0 = 0.0;
+        for (k, pair) in configs.windows(2).enumerate() {
+            let duration = self.path_edge_times[k];
+            let cubic = RestToRestCubic {
+                from: &pair[0],
+                to: &pair[1],
+            };
+            let steps = (duration / dt).ceil().max(1.0) as usize;
+            for i in usize::from(k > 0)..=steps {
+                let s = i as f64 / steps as f64;
+                cubic.sample(s, duration, &mut q, &mut qd, &mut qdd);
+                rnea(model, &mut data, &q, &qd, &qdd, &mut tau)?;
+                out.t.push(t0 + s * duration);
+                out.q.extend_from_slice(&q);
+                out.qd.extend_from_slice(&qd);
+                out.qdd.extend_from_slice(&qdd);
+                out.tau.extend_from_slice(&tau);
+            }
+            t0 += duration;
+        }
+        Ok(out)
+    }
+}

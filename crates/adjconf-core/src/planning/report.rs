@@ -1,0 +1,127 @@
+//! The report of a planning run: the seed's Table 2 and what it lacked.
+
+use super::graph::{ConfigurationSpace, EdgeKind};
+use serde::Serialize;
+
+/// The seed's Table 2 for one scenario, plus nodes, connections, planning
+/// time, solves per second and the path time (SPEC §4 "Counting").
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PlanReport {
+    /// Adjacent-configuration solves.
+    pub attempts: usize,
+    /// Attempts that converged and passed verification.
+    pub converged: usize,
+    /// `100 · converged / attempts`.
+    pub convergence_percent: f64,
+    /// Mean motion time over converged attempts (s).
+    pub mean_motion_time: f64,
+    /// Mean wall time per solve (s).
+    pub mean_solve_seconds: f64,
+    /// Configured nodes, the start and the goal included.
+    pub nodes_configured: usize,
+    /// Lattice nodes.
+    pub nodes: usize,
+    /// A path from the start to the goal exists.
+    pub goal_reached: bool,
+    /// Connections kept (lattice edges between configured nodes other than
+    /// the edges nodes were reached by).
+    pub connections: usize,
+    /// Connections tried.
+    pub connections_tried: usize,
+    /// Wall time of the whole planning run (s).
+    pub planning_seconds: f64,
+    /// Attempts per second of planning wall time.
+    pub solves_per_second: f64,
+    /// Time of the minimum-time path (s; `null`/∞ when the goal is not reached).
+    pub path_time: f64,
+    /// Edges on the path.
+    pub path_edges: usize,
+    /// Expansion levels.
+    pub levels: usize,
+    /// Failed attempts grouped by reason (first words of the status).
+    pub failures: Vec<(String, usize)>,
+}
+
+impl PlanReport {
+    /// Counts the space and its path.
+    pub fn new(
+        space: &ConfigurationSpace,
+        path_time: Option<f64>,
+        path_edges: usize,
+        planning_seconds: f64,
+    ) -> Self {
+        let attempts = space.attempts.len();
+        let converged: Vec<_> = space
+            .attempts
+            .iter()
+            .filter(|a| a.result.converged)
+            .collect();
+        let mean = |v: &mut dyn Iterator<Item = f64>, count: usize| {
+            if count == 0 {
+                f64::NAN
+            } else {
+                v.sum::<f64>() / count as f64
+            }
+        };
+        let mut failures: Vec<(String, usize)> = Vec::new();
+        for a in space.attempts.iter().filter(|a| !a.result.converged) {
+            let reason = failure_class(&a.result.status);
+            match failures.iter_mut().find(|(r, _)| *r == reason) {
+                Some((_, c)) => *c += 1,
+                None => failures.push((reason, 1)),
+            }
+        }
+        failures.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
+        PlanReport {
+            attempts,
+            converged: converged.len(),
+            convergence_percent: if attempts == 0 {
+                0.0
+            } else {
+                100.0 * converged.len() as f64 / attempts as f64
+            },
+            mean_motion_time: mean(
+                &mut converged.iter().map(|a| a.result.time),
+                converged.len(),
+            ),
+            mean_solve_seconds: mean(
+                &mut space.attempts.iter().map(|a| a.result.seconds),
+                attempts,
+            ),
+            nodes_configured: space.nodes_configured(),
+            nodes: space.configurations.len(),
+            goal_reached: path_time.is_some(),
+            connections: space
+                .edges
+                .iter()
+                .filter(|e| e.kind == EdgeKind::Connection)
+                .count(),
+            connections_tried: space.connections_tried,
+            planning_seconds,
+            solves_per_second: if planning_seconds > 0.0 {
+                attempts as f64 / planning_seconds
+            } else {
+                0.0
+            },
+            path_time: path_time.unwrap_or(f64::INFINITY),
+            path_edges,
+            levels: space
+                .attempts
+                .iter()
+                .map(|a| a.level + 1)
+                .max()
+                .unwrap_or(0),
+            failures,
+        }
+    }
+}
+
+/// The kind of a failure, for grouping: the status up to its first number.
+fn failure_class(status: &str) -> String {
+    let cut = status
+        .find(|c: char| c.is_ascii_digit() || c == '-')
+        .unwrap_or(status.len());
+    status[..cut]
+        .trim_end_matches([' ', '(', '=', ':'])
+        .to_string()
+}

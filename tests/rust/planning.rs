@@ -1,0 +1,154 @@
+//! End-to-end planning on the PUMA 560 benchmarks, every edge re-verified
+//! by an independent checker, and thread-count independence.
+
+use adjconf::algorithm::{forward_kinematics, point_position, rnea, Data};
+use adjconf::collision::{motion_clearance, MotionOptions, MotionProfile, Obstacle, Scene};
+use adjconf::model::Model;
+use adjconf::planning::{plan, AdjacentSettings, EdgeKind, Neighbourhood, Plan, PlanTask};
+use adjconf::trajectory::RestToRestCubic;
+use nalgebra::Vector3;
+
+const START: [f64; 6] = [-0.50, 1.07, -3.21, 0.0, 0.3, 0.0];
+const GOAL: [f64; 6] = [-0.1047, 0.5886, -2.8502, -0.8, 1.3, 0.6];
+
+pub fn benchmark_task(threads: usize) -> PlanTask {
+    PlanTask {
+        start: START.to_vec(),
+        goal: GOAL.to_vec(),
+        cells: [4, 3, 3],
+        neighbourhood: Neighbourhood::Six,
+        step: AdjacentSettings::default(),
+        threads,
+    }
+}
+
+fn point(model: &Model, data: &mut Data, name: &str, q: &[f64]) -> Vector3<f64> {
+    forward_kinematics(model, data, q).unwrap();
+    let p = model.point(name).unwrap();
+    point_position(data, p.body, &p.at)
+}
+
+/// Re-checks every edge of a plan with plain RNEA, FK and the dense
+/// collision check, independently of the solver's own verification.
+fn verify_plan(model: &Model, scene: Option<&Scene>, plan: &Plan, task: &PlanTask) {
+    let grid = &plan.space.grid;
+    let mut data = Data::new(model);
+    let n = model.dof();
+    let ns = task.step.torque_samples;
+    for edge in &plan.space.edges {
+        let a = plan.space.configurations[edge.from].as_ref().unwrap();
+        let b = plan.space.configurations[edge.to].as_ref().unwrap();
+        if edge.kind == EdgeKind::Attempt {
+            // Tracked point on its grid node.
+            let w = point(model, &mut data, "wrist", b);
+            assert!(
+                (w - grid.point(edge.to)).norm() < 1e-6,
+                "edge {edge:?}: wrist off its node"
+            );
+        }
+        // Condition 2.
+        for name in ["elbow", "wrist", "tool"] {
+            let d = (point(model, &mut data, name, a) - point(model, &mut data, name, b)).norm();
+            assert!(
+                d <= 0.5 * task.step.r_min + 1e-6,
+                "edge {edge:?}: {name} moved {d}"
+            );
+        }
+        // Torques at the samples within limits, one saturated (closed-form time).
+        let cubic = RestToRestCubic { from: a, to: b };
+        let (mut q, mut qd, mut qdd, mut tau) =
+            (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        let mut worst: f64 = 0.0;
+        for j in 0..ns {
+            cubic.sample(
+                j as f64 / (ns - 1) as f64,
+                edge.time,
+                &mut q,
+                &mut qd,
+                &mut qdd,
+            );
+            rnea(model, &mut data, &q, &qd, &qdd, &mut tau).unwrap();
+            for (t, joint) in tau.iter().zip(&model.joints) {
+                worst = worst
+                    .max(t / joint.torque_limits[1])
+                    .max(t / joint.torque_limits[0]);
+            }
+        }
+        assert!(
+            worst <= 1.0 + 1e-9 && worst > 1.0 - 1e-6,
+            "edge {edge:?}: sample torque ratio {worst}"
+        );
+        // No collision along the motion.
+        if let Some(scene) = scene {
+            let c = motion_clearance(
+                model,
+                &mut data,
+                scene,
+                a,
+                b,
+                MotionProfile::Cubic,
+                &MotionOptions {
+                    tolerance: 1e-6,
+                    ..Default::default()
+                },
+            )
+            .unwrap();
+            assert!(
+                c.distance >= task.step.margin - 2e-6,
+                "edge {edge:?}: clearance {}",
+                c.distance
+            );
+        }
+    }
+    if let Some(path) = &plan.path {
+        assert_eq!(path[0], 0);
+        assert_eq!(*path.last().unwrap(), grid.goal());
+        let sum: f64 = plan.path_edge_times.iter().sum();
+        assert!((sum - plan.report.path_time).abs() < 1e-12);
+    }
+}
+
+#[test]
+fn free_benchmark_plans_verifies_and_is_thread_independent() {
+    let model = Model::puma560();
+    let one = plan(&model, None, &benchmark_task(1), &|_, _| {}).unwrap();
+    let two = plan(&model, None, &benchmark_task(2), &|_, _| {}).unwrap();
+    eprintln!("{:#?}", one.report);
+    assert_eq!(one.space.configurations, two.space.configurations);
+    assert_eq!(one.space.edges, two.space.edges);
+    assert_eq!(one.path, two.path);
+    assert!(one.report.goal_reached);
+    assert_eq!(
+        one.report.converged, one.report.attempts,
+        "every free step is feasible: {:?}",
+        one.report.failures
+    );
+    verify_plan(&model, None, &one, &benchmark_task(1));
+}
+
+#[test]
+fn sphere_benchmark_plans_around_the_sphere() {
+    let model = Model::puma560();
+    let obstacles = vec![Obstacle::Sphere {
+        center: Vector3::new(0.54, -0.32, 0.57),
+        radius: 0.08,
+    }];
+    let scene = Scene::new(&model, &obstacles).unwrap();
+    let task = benchmark_task(2);
+    let p = plan(&model, Some(&scene), &task, &|_, _| {}).unwrap();
+    eprintln!("{:#?}", p.report);
+    verify_plan(&model, Some(&scene), &p, &task);
+}
+
+#[test]
+#[ignore]
+fn print_free_failures() {
+    let model = Model::puma560();
+    let p = plan(&model, None, &benchmark_task(2), &|_, _| {}).unwrap();
+    for a in p.space.attempts.iter().filter(|a| !a.result.converged) {
+        eprintln!(
+            "{} -> {} (level {}): {} it {}",
+            a.from, a.to, a.level, a.result.status, a.result.iterations
+        );
+    }
+}
