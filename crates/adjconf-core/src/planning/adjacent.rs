@@ -95,7 +95,7 @@ impl AdjacentSettings {
                 format!("must be finite and > 0, got {}", self.r_min),
             ));
         }
-        if !(self.activation_distance >= 0.0) {
+        if self.activation_distance.is_nan() || self.activation_distance < 0.0 {
             return Err(Error::invalid("activation_distance", "must be >= 0"));
         }
         self.sqp.validate()
