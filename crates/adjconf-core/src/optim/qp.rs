@@ -40,11 +40,32 @@ use clarabel::solver::{
 };
 use nalgebra::DMatrix;
 
+/// Why a QP solve failed.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) enum QpError {
+    /// Clarabel certified the (plain) QP's constraints infeasible.
+    Infeasible,
+    /// Anything else, with Clarabel's status as text.
+    Failed(String),
+}
+
+impl QpError {
+    /// Clarabel's status as text.
+    pub fn into_status(self) -> String {
+        match self {
+            QpError::Infeasible => "PrimalInfeasible".into(),
+            QpError::Failed(s) => s,
+        }
+    }
+}
+
 /// The elastic QP with its fixed pattern, its data, and its last solution.
 pub(crate) struct ElasticQp {
     n: usize,
     m_e: usize,
     m_i: usize,
+    /// With elastic slacks (always feasible) or without (the plain QP).
+    elastic: bool,
     /// Variables with a finite lower / upper bound, in row order.
     lower: Vec<usize>,
     upper: Vec<usize>,
@@ -79,10 +100,10 @@ struct Rows {
 impl ElasticQp {
     /// Builds the pattern for `n` variables, `m_e` equalities, `m_i`
     /// inequalities and the finite entries of `lo` / `hi`.
-    pub fn new(n: usize, m_e: usize, m_i: usize, lo: &[f64], hi: &[f64], reuse: bool) -> Self {
+    pub fn new(n: usize, m_e: usize, m_i: usize, lo: &[f64], hi: &[f64], elastic: bool, reuse: bool) -> Self {
         let lower: Vec<usize> = (0..n).filter(|&j| lo[j].is_finite()).collect();
         let upper: Vec<usize> = (0..n).filter(|&j| hi[j].is_finite()).collect();
-        let nvar = n + 2 * m_e + m_i;
+        let nvar = if elastic { n + 2 * m_e + m_i } else { n };
 
         // P: dense upper triangle of the d-block, nothing for the slacks.
         let mut colptr = Vec::with_capacity(nvar + 1);
@@ -101,6 +122,7 @@ impl ElasticQp {
             n,
             m_e,
             m_i,
+            elastic,
             lower,
             upper,
             p,
@@ -137,18 +159,19 @@ impl ElasticQp {
             }
             colptr.push(rowval.len());
         }
-        for i in 0..m_e {
+        let slacks = if elastic { (m_e, m_i) } else { (0, 0) };
+        for i in 0..slacks.0 {
             // v_i: c_E + J_E d − v + w = 0 and −v ≤ 0
             rowval.extend([i, rows.v + i]);
             nzval.extend([-1.0, -1.0]);
             colptr.push(rowval.len());
         }
-        for i in 0..m_e {
+        for i in 0..slacks.0 {
             rowval.extend([i, rows.w + i]);
             nzval.extend([1.0, -1.0]);
             colptr.push(rowval.len());
         }
-        for i in 0..m_i {
+        for i in 0..slacks.1 {
             // t_i: −J_I d − t ≤ c_I and −t ≤ 0
             rowval.extend([rows.ineq + i, rows.t + i]);
             nzval.extend([-1.0, -1.0]);
@@ -168,11 +191,12 @@ impl ElasticQp {
     }
 
     fn rows(&self) -> Rows {
+        let (se, si) = if self.elastic { (self.m_e, self.m_i) } else { (0, 0) };
         let ineq = self.m_e;
         let v = ineq + self.m_i;
-        let w = v + self.m_e;
-        let t = w + self.m_e;
-        let lower = t + self.m_i;
+        let w = v + se;
+        let t = w + se;
+        let lower = t + si;
         let upper = lower + self.lower.len();
         let total = upper + self.upper.len();
         Rows {
@@ -197,7 +221,8 @@ impl ElasticQp {
         }
     }
 
-    /// Writes the linear cost: `g` on the step, `ρ` on every elastic slack.
+    /// Writes the linear cost: `g` on the step, `ρ` on every elastic slack
+    /// (`rho` is ignored by the plain QP).
     pub fn set_cost(&mut self, grad: &[f64], rho: f64) {
         self.q[..self.n].copy_from_slice(grad);
         self.q[self.n..].fill(rho);
@@ -287,23 +312,30 @@ impl ElasticQp {
     /// Solves the QP with the data set so far. On success the step and the
     /// multipliers are in `d`, `lambda_eq`, `lambda_ineq`, `mu_bounds`; on
     /// failure the error is Clarabel's status as text.
-    pub fn solve(&mut self) -> Result<(), String> {
+    pub fn solve(&mut self) -> Result<(), QpError> {
         let ok = |s: SolverStatus| matches!(s, SolverStatus::Solved | SolverStatus::AlmostSolved);
+        let infeasible = |s: SolverStatus| matches!(s, SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible);
         let reused = self.reuse && self.update();
         if !reused {
-            self.build()?;
+            self.build().map_err(QpError::Failed)?;
         }
         let mut status = self.run();
-        if !ok(status) && reused {
+        if !ok(status) && !(infeasible(status) && !self.elastic) && reused {
             // The equilibration of the first QP may be poor for this one:
             // rebuild from scratch once before reporting a failure.
-            self.build()?;
+            self.build().map_err(QpError::Failed)?;
             status = self.run();
         }
-        if !ok(status) {
-            return Err(format!("{status:?}"));
+        if infeasible(status) && !self.elastic {
+            return Err(QpError::Infeasible);
         }
-        let solution = &self.solver.as_ref().expect("solver was just built").solution;
+        if !ok(status) {
+            return Err(QpError::Failed(format!("{status:?}")));
+        }
+        let Some(solver) = self.solver.as_ref() else {
+            return Err(QpError::Failed("no solver".into()));
+        };
+        let solution = &solver.solution;
         let rows = self.rows();
         self.d.copy_from_slice(&solution.x[..self.n]);
         for i in 0..self.m_e {

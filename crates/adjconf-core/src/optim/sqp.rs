@@ -199,7 +199,9 @@ impl Sqp {
         let mut y = DVector::zeros(n);
         let mut b_model = DMatrix::identity(n, n);
         let mut bfgs = DampedBfgs::new(n);
-        let mut qp = ElasticQp::new(n, m_e, m_i, &lo, &hi, st.reuse_qp_solver);
+        let mut plain = ElasticQp::new(n, m_e, m_i, &lo, &hi, false, st.reuse_qp_solver);
+        let mut elastic: Option<ElasticQp> = None;
+        let mut short_steps = 0usize;
         let mut history = Vec::new();
         let mut rho = st.rho_initial;
         // Merit weights nu, one per constraint (Powell's rule, as in SLSQP).
@@ -312,27 +314,58 @@ impl Sqp {
             }
 
             // ── build QP ───────────────────────────────────────────────────
-            qp.set_hessian(&b_model);
-            qp.set_cost(&der.grad, rho);
-            qp.set_jacobians(&der.jac_eq, &der.jac_ineq);
-            qp.set_rhs(&cur.c_eq, &cur.c_ineq, &cur.x, &lo, &hi);
+            // The plain QP first (smaller, and its multipliers are exact);
+            // the elastic QP only when Clarabel finds the plain one infeasible.
+            let load = |qp: &mut ElasticQp, rho: f64| {
+                qp.set_hessian(&b_model);
+                qp.set_cost(&der.grad, rho);
+                qp.set_jacobians(&der.jac_eq, &der.jac_ineq);
+                qp.set_rhs(&cur.c_eq, &cur.c_ineq, &cur.x, &lo, &hi);
+            };
+            let mut use_elastic = false;
 
-            // ── solve QP (elastic; steer rho) ──────────────────────────────
-            counts.qp_solves += 1;
-            if let Err(status) = qp.solve() {
-                return Ok(finish(SqpStatus::QpFailure { status }, &cur, iteration, &lambda_eq, &lambda_ineq, &mu, counts, history));
+            // ── solve QP ───────────────────────────────────────────────────
+            if !use_elastic {
+                load(&mut plain, rho);
+                counts.qp_solves += 1;
+                // Infeasible, or a numerical failure (a nearly inconsistent
+                // linearisation gives huge, badly scaled steps): go elastic.
+                use_elastic = plain.solve().is_err();
             }
+            let qp: &mut ElasticQp = if use_elastic {
+                let qp = elastic.get_or_insert_with(|| ElasticQp::new(n, m_e, m_i, &lo, &hi, true, st.reuse_qp_solver));
+                // rho is not raised to the plain QP's multipliers: near an
+                // inconsistent linearisation those are huge and meaningless;
+                // the steering rule below raises rho when the step needs it.
+                load(qp, rho);
+                counts.qp_solves += 1;
+                if qp.solve().is_err() {
+                    // A badly conditioned model Hessian is the usual cause:
+                    // retry once from the identity before giving up.
+                    b_model.fill_with_identity();
+                    bfgs = DampedBfgs::new(n);
+                    qp.set_hessian(&b_model);
+                    counts.qp_solves += 1;
+                    if let Err(e) = qp.solve() {
+                        return Ok(finish(SqpStatus::QpFailure { status: e.into_status() }, &cur, iteration, &lambda_eq, &lambda_ineq, &mu, counts, history));
+                    }
+                }
+                qp
+            } else {
+                &mut plain
+            };
             let lin = |d: &[f64]| kkt::linearised_violation(&cur.c_eq, &der.jac_eq, &cur.c_ineq, &der.jac_ineq, d);
             let mut h_lin = lin(&qp.d);
             // Slack of "linearisation satisfied" for the interior-point QP.
             let lin_tol = 0.1 * st.tol_feasibility;
-            if h_lin > lin_tol && h - h_lin < 0.1 * h {
+            if use_elastic && h_lin > lin_tol && h - h_lin < 0.1 * h {
                 // Feasibility QP: how far can the linearised violation go?
                 qp.set_cost(&zeros, st.rho_max);
                 counts.qp_solves += 1;
                 let h_inf = match qp.solve() {
                     Ok(()) => lin(&qp.d),
-                    Err(status) => {
+                    Err(e) => {
+                        let status = e.into_status();
                         return Ok(finish(SqpStatus::QpFailure { status }, &cur, iteration, &lambda_eq, &lambda_ineq, &mu, counts, history));
                     }
                 };
@@ -346,8 +379,8 @@ impl Sqp {
                     rho = (rho * 10.0).min(st.rho_max);
                     qp.set_cost(&der.grad, rho);
                     counts.qp_solves += 1;
-                    if let Err(status) = qp.solve() {
-                        return Ok(finish(SqpStatus::QpFailure { status }, &cur, iteration, &lambda_eq, &lambda_ineq, &mu, counts, history));
+                    if let Err(e) = qp.solve() {
+                        return Ok(finish(SqpStatus::QpFailure { status: e.into_status() }, &cur, iteration, &lambda_eq, &lambda_ineq, &mu, counts, history));
                     }
                     resolved = true;
                     h_lin = lin(&qp.d);
@@ -356,8 +389,8 @@ impl Sqp {
                     // the feasibility QP overwrote the step: re-solve with the real cost
                     qp.set_cost(&der.grad, rho);
                     counts.qp_solves += 1;
-                    if let Err(status) = qp.solve() {
-                        return Ok(finish(SqpStatus::QpFailure { status }, &cur, iteration, &lambda_eq, &lambda_ineq, &mu, counts, history));
+                    if let Err(e) = qp.solve() {
+                        return Ok(finish(SqpStatus::QpFailure { status: e.into_status() }, &cur, iteration, &lambda_eq, &lambda_ineq, &mu, counts, history));
                     }
                     h_lin = lin(&qp.d);
                 }
@@ -466,6 +499,14 @@ impl Sqp {
             }
 
             // ── update Hessian ─────────────────────────────────────────────
+            // Repeated short steps mean the model no longer fits: restart
+            // BFGS from a scaled identity rather than crawl.
+            short_steps = if alpha < 1e-2 { short_steps + 1 } else { 0 };
+            if !user_hessian && short_steps >= 2 {
+                b_model.fill_with_identity();
+                bfgs = DampedBfgs::new(n);
+                short_steps = 0;
+            }
             if !user_hessian {
                 kkt::lagrangian_gradient(&der.grad, &der.jac_eq, &der.jac_ineq, &lambda_eq, &lambda_ineq, &mut grad_lagrangian);
                 for j in 0..n {
