@@ -6,6 +6,9 @@
 //!
 //! Run: `cargo bench -p adjconf --bench sqp`.
 
+// `criterion_group!` expands to an undocumented `pub fn`.
+#![allow(missing_docs)]
+
 use adjconf::optim::{Problem, Sqp, SqpSettings, SqpStatus};
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use nalgebra::DMatrix;
@@ -111,7 +114,16 @@ impl Arm {
     }
     /// Points checked against the obstacle: the 6 joint ends and the midpoints
     /// of links 5 and 6, as (link index, fraction along it).
-    const POINTS: [(usize, f64); 8] = [(0, 1.0), (1, 1.0), (2, 1.0), (3, 1.0), (4, 1.0), (5, 1.0), (4, 0.5), (5, 0.5)];
+    const POINTS: [(usize, f64); 8] = [
+        (0, 1.0),
+        (1, 1.0),
+        (2, 1.0),
+        (3, 1.0),
+        (4, 1.0),
+        (5, 1.0),
+        (4, 0.5),
+        (5, 0.5),
+    ];
 }
 
 impl Problem for Arm {
@@ -202,7 +214,11 @@ impl Problem for Arm {
                 let acc = M[i] * (x[i] - QK[i]) * (6.0 - 12.0 * s);
                 // dτ_i/dq_k: inertial term (k = i) and gravity (θ_m depends on q_k for k ≤ m)
                 for k in 0..6 {
-                    let mut d = if k == i { u * M[i] * (6.0 - 12.0 * s) } else { 0.0 };
+                    let mut d = if k == i {
+                        u * M[i] * (6.0 - 12.0 * s)
+                    } else {
+                        0.0
+                    };
                     for m in i.max(k)..6 {
                         d -= G0 * W[m] * theta[m].sin() * blend;
                     }
@@ -230,9 +246,17 @@ impl Problem for Arm {
 }
 
 fn report(name: &str, p: &dyn Problem, x0: &[f64]) {
-    let r = Sqp::new(SqpSettings::default()).unwrap().solve(p, x0).unwrap();
+    let r = Sqp::new(SqpSettings::default())
+        .unwrap()
+        .solve(p, x0)
+        .unwrap();
     assert_eq!(r.status, SqpStatus::Converged, "{name}");
-    let active = r.multipliers.inequalities.iter().filter(|l| **l > 1e-8).count();
+    let active = r
+        .multipliers
+        .inequalities
+        .iter()
+        .filter(|l| **l > 1e-8)
+        .count();
     eprintln!(
         "{name}: f = {:.10}, {} iterations, {} QPs, {} active inequalities, x = {:?}",
         r.objective, r.iterations, r.evaluations.qp_solves, active, r.x
@@ -247,10 +271,18 @@ fn bench(c: &mut Criterion) {
     report("hs071", &hs, &x_hs);
     report("arm7x59", &arm, &x_arm);
     for reuse in [true, false] {
-        let sqp = Sqp::new(SqpSettings { reuse_qp_solver: reuse, ..Default::default() }).unwrap();
+        let sqp = Sqp::new(SqpSettings {
+            reuse_qp_solver: reuse,
+            ..Default::default()
+        })
+        .unwrap();
         let tag = if reuse { "reuse" } else { "rebuild" };
-        c.bench_function(&format!("sqp/hs071/{tag}"), |b| b.iter(|| sqp.solve(black_box(&hs), black_box(&x_hs)).unwrap()));
-        c.bench_function(&format!("sqp/arm7x59/{tag}"), |b| b.iter(|| sqp.solve(black_box(&arm), black_box(&x_arm)).unwrap()));
+        c.bench_function(&format!("sqp/hs071/{tag}"), |b| {
+            b.iter(|| sqp.solve(black_box(&hs), black_box(&x_hs)).unwrap())
+        });
+        c.bench_function(&format!("sqp/arm7x59/{tag}"), |b| {
+            b.iter(|| sqp.solve(black_box(&arm), black_box(&x_arm)).unwrap())
+        });
     }
 }
 

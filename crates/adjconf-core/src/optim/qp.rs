@@ -1,10 +1,17 @@
-//! The elastic QP subproblem of one SQP iteration, solved by Clarabel.
+//! The QP subproblem of one SQP iteration, solved by Clarabel.
 //!
 //! This is the only file of adjconf that imports `clarabel`.
 //!
 //! Given the current point `x`, the model Hessian `B`, the gradient `g`,
-//! constraint values and Jacobians, and the penalty `ρ`, it solves over the
-//! step `d` and the elastic slacks `v, w ∈ ℝ^{m_E}`, `t ∈ ℝ^{m_I}`:
+//! constraint values and Jacobians, the **plain** QP is, over the step `d`,
+//!
+//! ```text
+//! minimise    gᵀd + ½ dᵀBd
+//! subject to  c_E + J_E d = 0,   c_I + J_I d ≥ 0,   lo − x ≤ d ≤ hi − x
+//! ```
+//!
+//! and the **elastic** QP adds ℓ1 slacks `v, w ∈ ℝ^{m_E}`, `t ∈ ℝ^{m_I}` with
+//! penalty `ρ`:
 //!
 //! ```text
 //! minimise    gᵀd + ½ dᵀBd + ρ (Σ v + Σ w + Σ t)
@@ -35,9 +42,7 @@
 //! before a failure is reported.
 
 use clarabel::algebra::CscMatrix;
-use clarabel::solver::{
-    DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
-};
+use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 use nalgebra::DMatrix;
 
 /// Why a QP solve failed.
@@ -100,7 +105,15 @@ struct Rows {
 impl ElasticQp {
     /// Builds the pattern for `n` variables, `m_e` equalities, `m_i`
     /// inequalities and the finite entries of `lo` / `hi`.
-    pub fn new(n: usize, m_e: usize, m_i: usize, lo: &[f64], hi: &[f64], elastic: bool, reuse: bool) -> Self {
+    pub fn new(
+        n: usize,
+        m_e: usize,
+        m_i: usize,
+        lo: &[f64],
+        hi: &[f64],
+        elastic: bool,
+        reuse: bool,
+    ) -> Self {
         let lower: Vec<usize> = (0..n).filter(|&j| lo[j].is_finite()).collect();
         let upper: Vec<usize> = (0..n).filter(|&j| hi[j].is_finite()).collect();
         let nvar = if elastic { n + 2 * m_e + m_i } else { n };
@@ -191,7 +204,11 @@ impl ElasticQp {
     }
 
     fn rows(&self) -> Rows {
-        let (se, si) = if self.elastic { (self.m_e, self.m_i) } else { (0, 0) };
+        let (se, si) = if self.elastic {
+            (self.m_e, self.m_i)
+        } else {
+            (0, 0)
+        };
         let ineq = self.m_e;
         let v = ineq + self.m_i;
         let w = v + se;
@@ -314,13 +331,20 @@ impl ElasticQp {
     /// failure the error is Clarabel's status as text.
     pub fn solve(&mut self) -> Result<(), QpError> {
         let ok = |s: SolverStatus| matches!(s, SolverStatus::Solved | SolverStatus::AlmostSolved);
-        let infeasible = |s: SolverStatus| matches!(s, SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible);
+        let infeasible = |s: SolverStatus| {
+            matches!(
+                s,
+                SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible
+            )
+        };
         let reused = self.reuse && self.update();
         if !reused {
             self.build().map_err(QpError::Failed)?;
         }
         let mut status = self.run();
-        if !ok(status) && !(infeasible(status) && !self.elastic) && reused {
+        // A certified-infeasible plain QP is an answer, not a failure.
+        let certified = infeasible(status) && !self.elastic;
+        if reused && !ok(status) && !certified {
             // The equilibration of the first QP may be poor for this one:
             // rebuild from scratch once before reporting a failure.
             self.build().map_err(QpError::Failed)?;
