@@ -250,6 +250,8 @@ struct AdjacentProblem<'c, 'a> {
     target: Vector3<f64>,
     significant_from: Vec<Vector3<f64>>,
     torque_rows: Vec<TorqueRow>,
+    /// The samples that some torque row refers to, ascending.
+    torque_sample_set: Vec<usize>,
     /// (pose s, part, obstacle) of every clearance row.
     clearance_rows: Vec<(f64, usize, usize)>,
     /// The last variable is `u / u_scale` (≈ 1), so that the QPs see
@@ -298,6 +300,9 @@ impl<'c, 'a> AdjacentProblem<'c, 'a> {
             dqdd: vec![0.0; n],
             column: vec![0.0; n],
         };
+        let mut torque_sample_set: Vec<usize> = torque_rows.iter().map(|r| r.sample).collect();
+        torque_sample_set.sort_unstable();
+        torque_sample_set.dedup();
         AdjacentProblem {
             ctx,
             q_from,
@@ -305,6 +310,7 @@ impl<'c, 'a> AdjacentProblem<'c, 'a> {
             target,
             significant_from,
             torque_rows,
+            torque_sample_set,
             clearance_rows,
             u_scale,
             eval: RefCell::new(eval),
@@ -348,7 +354,8 @@ impl<'c, 'a> AdjacentProblem<'c, 'a> {
         }
         let ns = self.ctx.settings.torque_samples;
         let e = &mut *e;
-        for j in 0..ns {
+        // Only the samples some torque row looks at.
+        for &j in &self.torque_sample_set {
             self.sample(e, q, u, j as f64 / (ns - 1) as f64);
             rnea(
                 model,
@@ -402,7 +409,7 @@ impl<'c, 'a> AdjacentProblem<'c, 'a> {
         let ns = self.ctx.settings.torque_samples;
         let root_u = u.sqrt();
         let mut tau = vec_scratch(&mut e.column);
-        for j in 0..ns {
+        for &j in &self.torque_sample_set {
             let (h, h1, h2) = self.sample(e, q, u, j as f64 / (ns - 1) as f64);
             e.tangent.primal(
                 model,
