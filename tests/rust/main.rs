@@ -5,3 +5,4 @@ mod common;
 mod dynamics_properties;
 mod dynamics_reference;
 mod model_errors;
+mod scenario;

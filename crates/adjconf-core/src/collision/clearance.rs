@@ -131,6 +131,7 @@ pub fn clearance(
         out.pairs.len(),
     )?;
     forward_kinematics(model, data, q)?;
+    scene.check_poses(data)?;
     let m = scene.obstacles().len();
     for part in 0..scene.parts().len() {
         let body = scene.parts()[part].body;
@@ -160,14 +161,11 @@ pub fn min_clearance(
 ) -> Result<Option<PairClearance>> {
     check(model, data, scene, q)?;
     forward_kinematics(model, data, q)?;
+    scene.check_poses(data)?;
     Ok(min_clearance_after_fk(scene, data, stop_below))
 }
 
-pub(crate) fn min_clearance_after_fk(
-    scene: &Scene,
-    data: &Data,
-    stop_below: f64,
-) -> Option<PairClearance> {
+fn min_clearance_after_fk(scene: &Scene, data: &Data, stop_below: f64) -> Option<PairClearance> {
     let mut best: Option<PairClearance> = None;
     for part in 0..scene.parts().len() {
         for obstacle in 0..scene.obstacles().len() {

@@ -165,6 +165,7 @@ pub fn motion_clearance(
             q[j] = q0[j] + dq[j] * hs;
         }
         forward_kinematics(model, data, &q)?;
+        scene.check_poses(data)?;
         result.poses += 1;
         for (part, slot) in part_min.iter_mut().enumerate() {
             *slot = f64::INFINITY;

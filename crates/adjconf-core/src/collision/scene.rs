@@ -63,6 +63,9 @@ pub struct Scene {
     dof: usize,
 }
 
+/// Largest world coordinate (m) a robot part may reach in a query.
+const MAX_WORLD_COORDINATE: f64 = 1e9;
+
 fn box_corners(placement: &Pose, h: &Vector3<f64>) -> Vec<Vector3<f64>> {
     let mut corners = Vec::with_capacity(8);
     for sx in [-1.0, 1.0] {
@@ -283,6 +286,32 @@ impl Scene {
                 "scene",
                 "was built for another model (joint or part count differs)",
             ));
+        }
+        Ok(())
+    }
+
+    /// After forward kinematics: checks that every body carrying a part has
+    /// a finite pose within the supported workspace (the kernels square
+    /// coordinates; a runaway prismatic joint must be an error, not NaN).
+    pub(crate) fn check_poses(&self, data: &Data) -> Result<()> {
+        for p in &self.parts {
+            let pose = &data.body_poses[p.body];
+            let t = pose.translation;
+            if !(t
+                .iter()
+                .all(|x| x.is_finite() && x.abs() <= MAX_WORLD_COORDINATE)
+                && pose.rotation.iter().all(|x| x.is_finite()))
+            {
+                return Err(Error::invalid(
+                    "q",
+                    format!(
+                        "puts link {} (part '{}') at {:?}, outside the supported workspace (±{MAX_WORLD_COORDINATE:e} m)",
+                        p.body,
+                        p.name,
+                        t.as_slice()
+                    ),
+                ));
+            }
         }
         Ok(())
     }
