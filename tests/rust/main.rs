@@ -2,7 +2,11 @@
 
 mod collision;
 mod common;
+mod dynamics_derivatives;
 mod dynamics_properties;
 mod dynamics_reference;
+mod graph;
 mod model_errors;
+mod optim;
 mod scenario;
+mod trajectory;

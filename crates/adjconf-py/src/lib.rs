@@ -3,9 +3,16 @@
 
 use pyo3::prelude::*;
 
+mod arrays;
+mod errors;
+mod optimize;
+mod robot;
+
 /// The compiled core of the `adjconf` Python package.
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    robot::register(m)?;
+    optimize::register(m)?;
     Ok(())
 }
