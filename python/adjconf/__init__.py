@@ -4,11 +4,15 @@ The main entry points:
 
 * :class:`Robot` — a robot model (presets ``puma560``, ``ur5``, ``panda`` and
   ``planar2r``, URDF, DH tables) with kinematics and dynamics over numpy arrays.
+* :class:`Scenario` — a scenario file (robot, obstacles, task) and its
+  collision queries: ``clearances``, ``clearance_gradient``, ``in_collision``,
+  ``motion_clearance``.
 * :mod:`adjconf.optimize` — ``minimize``, an SQP solver with scipy's interface.
 * :mod:`adjconf.errors` — the exceptions every entry point raises.
 """
 
 from adjconf import errors, optimize
 from adjconf._core import Robot, __version__
+from adjconf._core import Scenario
 
-__all__ = ["Robot", "errors", "optimize", "__version__"]
+__all__ = ["Robot", "Scenario", "errors", "optimize", "__version__"]

@@ -13,7 +13,10 @@ mod hock_schittkowski;
 use hock_schittkowski::{self as hsc, Hs};
 
 fn solve(p: &Hs) -> adjconf::optim::SqpResult {
-    Sqp::new(SqpSettings::default()).unwrap().solve(p, &p.x0).unwrap()
+    Sqp::new(SqpSettings::default())
+        .unwrap()
+        .solve(p, &p.x0)
+        .unwrap()
 }
 
 /// Solves from the published start and checks the published optimum:
@@ -22,17 +25,45 @@ fn check_hs(p: Hs) {
     // the published optimum must be consistent with the problem as written
     if let Some(xs) = &p.x_star {
         let fx = p.value(xs);
-        assert!((fx - p.f_star).abs() <= 1e-5 * p.f_star.abs().max(1.0), "{}: f(x*) = {fx} vs f* = {}", p.name, p.f_star);
+        assert!(
+            (fx - p.f_star).abs() <= 1e-5 * p.f_star.abs().max(1.0),
+            "{}: f(x*) = {fx} vs f* = {}",
+            p.name,
+            p.f_star
+        );
     }
     let r = solve(&p);
-    assert_eq!(r.status, SqpStatus::Converged, "{}: {:?} after {} iterations, f = {}", p.name, r.status, r.iterations, r.objective);
+    assert_eq!(
+        r.status,
+        SqpStatus::Converged,
+        "{}: {:?} after {} iterations, f = {}",
+        p.name,
+        r.status,
+        r.iterations,
+        r.objective
+    );
     let tol = 1e-6 * p.f_star.abs().max(1.0);
-    assert!((r.objective - p.f_star).abs() <= tol, "{}: f = {} vs f* = {}", p.name, r.objective, p.f_star);
-    assert!(r.max_violation <= 1e-7, "{}: violation {}", p.name, r.max_violation);
+    assert!(
+        (r.objective - p.f_star).abs() <= tol,
+        "{}: f = {} vs f* = {}",
+        p.name,
+        r.objective,
+        p.f_star
+    );
+    assert!(
+        r.max_violation <= 1e-7,
+        "{}: violation {}",
+        p.name,
+        r.max_violation
+    );
     if let Some(xs) = &p.x_star {
         let x_tol = x_tolerance(p.name);
         for (j, (a, b)) in r.x.iter().zip(xs).enumerate() {
-            assert!((a - b).abs() <= x_tol * b.abs().max(1.0), "{}: x[{j}] = {a} vs x*[{j}] = {b}", p.name);
+            assert!(
+                (a - b).abs() <= x_tol * b.abs().max(1.0),
+                "{}: x[{j}] = {a} vs x*[{j}] = {b}",
+                p.name
+            );
         }
     }
 }
@@ -58,9 +89,10 @@ macro_rules! hs_tests {
 }
 
 hs_tests!(
-    hs001, hs002, hs003, hs004, hs005, hs006, hs007, hs008, hs009, hs010, hs011, hs012, hs014, hs015, hs021,
-    hs022, hs023, hs026, hs027, hs028, hs029, hs032, hs035, hs038, hs039, hs040, hs042, hs043, hs044, hs046, hs047,
-    hs048, hs049, hs050, hs051, hs052, hs060, hs065, hs071, hs076, hs077, hs078, hs079, hs100, hs110,
+    hs001, hs002, hs003, hs004, hs005, hs006, hs007, hs008, hs009, hs010, hs011, hs012, hs014,
+    hs015, hs021, hs022, hs023, hs026, hs027, hs028, hs029, hs032, hs035, hs038, hs039, hs040,
+    hs042, hs043, hs044, hs046, hs047, hs048, hs049, hs050, hs051, hs052, hs060, hs065, hs071,
+    hs076, hs077, hs078, hs079, hs100, hs110,
 );
 
 /// Prints the results table of docs/optim.md (`cargo test … -- --nocapture hs_table`).
@@ -169,15 +201,24 @@ impl Problem for Closures {
 }
 
 fn assert_infeasible(p: &Closures, x0: &[f64], expect_violated: &[ConstraintRef]) {
-    let r = Sqp::new(SqpSettings::default()).unwrap().solve(p, x0).unwrap();
+    let r = Sqp::new(SqpSettings::default())
+        .unwrap()
+        .solve(p, x0)
+        .unwrap();
     match &r.status {
         SqpStatus::LocallyInfeasible { worst } => {
             assert!(!worst.is_empty());
             for c in expect_violated {
-                assert!(worst.iter().any(|(w, v)| w == c && *v > 0.0), "{c:?} not reported in {worst:?}");
+                assert!(
+                    worst.iter().any(|(w, v)| w == c && *v > 0.0),
+                    "{c:?} not reported in {worst:?}"
+                );
             }
         }
-        other => panic!("expected LocallyInfeasible, got {other:?} at x = {:?} after {} iterations", r.x, r.iterations),
+        other => panic!(
+            "expected LocallyInfeasible, got {other:?} at x = {:?} after {} iterations",
+            r.x, r.iterations
+        ),
     }
 }
 
@@ -196,8 +237,15 @@ fn infeasible_x_squared_plus_one_nonpositive() {
         je: no_jac,
     };
     assert_infeasible(&p, &[3.0], &[ConstraintRef::Inequality(0)]);
-    let r = Sqp::new(SqpSettings::default()).unwrap().solve(&p, &[3.0]).unwrap();
-    assert!(r.x[0].abs() < 1e-3, "should stop where the violation is least, x = {:?}", r.x);
+    let r = Sqp::new(SqpSettings::default())
+        .unwrap()
+        .solve(&p, &[3.0])
+        .unwrap();
+    assert!(
+        r.x[0].abs() < 1e-3,
+        "should stop where the violation is least, x = {:?}",
+        r.x
+    );
 }
 
 #[test]
@@ -217,8 +265,15 @@ fn infeasible_contradicting_linear_constraints() {
         ce: no_rows,
         je: no_jac,
     };
-    let r = Sqp::new(SqpSettings::default()).unwrap().solve(&p, &[5.0, -3.0]).unwrap();
-    assert!(matches!(r.status, SqpStatus::LocallyInfeasible { .. }), "{:?}", r.status);
+    let r = Sqp::new(SqpSettings::default())
+        .unwrap()
+        .solve(&p, &[5.0, -3.0])
+        .unwrap();
+    assert!(
+        matches!(r.status, SqpStatus::LocallyInfeasible { .. }),
+        "{:?}",
+        r.status
+    );
     // the least ℓ1 violation is 1, split between the two constraints
     let h: f64 = match &r.status {
         SqpStatus::LocallyInfeasible { worst } => worst.iter().map(|(_, v)| v).sum(),
@@ -239,8 +294,18 @@ fn infeasible_disjoint_discs() {
             g[0] = 1.0;
             g[1] = 1.0;
         },
-        ci: |x| vec![1.0 - x[0] * x[0] - x[1] * x[1], 1.0 - (x[0] - 3.0).powi(2) - x[1] * x[1]],
-        ji: |x| vec![vec![-2.0 * x[0], -2.0 * x[1]], vec![-2.0 * (x[0] - 3.0), -2.0 * x[1]]],
+        ci: |x| {
+            vec![
+                1.0 - x[0] * x[0] - x[1] * x[1],
+                1.0 - (x[0] - 3.0).powi(2) - x[1] * x[1],
+            ]
+        },
+        ji: |x| {
+            vec![
+                vec![-2.0 * x[0], -2.0 * x[1]],
+                vec![-2.0 * (x[0] - 3.0), -2.0 * x[1]],
+            ]
+        },
         ce: no_rows,
         je: no_jac,
     };
@@ -304,19 +369,32 @@ fn quadratic() -> Closures {
 }
 
 fn solve_err(p: &dyn Problem, x0: &[f64]) -> Error {
-    Sqp::new(SqpSettings::default()).unwrap().solve(p, x0).unwrap_err()
+    Sqp::new(SqpSettings::default())
+        .unwrap()
+        .solve(p, x0)
+        .unwrap_err()
 }
 
 #[test]
 fn bad_x0_length_is_named() {
     let e = solve_err(&quadratic(), &[1.0]);
-    assert_eq!(e, Error::SizeMismatch { what: "x0".into(), expected: 2, got: 1 });
+    assert_eq!(
+        e,
+        Error::SizeMismatch {
+            what: "x0".into(),
+            expected: 2,
+            got: 1
+        }
+    );
 }
 
 #[test]
 fn non_finite_x0_is_named() {
     let e = solve_err(&quadratic(), &[1.0, f64::NAN]);
-    assert!(matches!(&e, Error::NonFinite { what, .. } if what == "x0[1]"), "{e}");
+    assert!(
+        matches!(&e, Error::NonFinite { what, .. } if what == "x0[1]"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -325,26 +403,37 @@ fn crossed_bounds_are_named() {
     p.lo = vec![0.0, 2.0];
     p.hi = vec![1.0, 1.0];
     let e = solve_err(&p, &[0.5, 0.5]);
-    assert!(matches!(&e, Error::InvalidValue { what, .. } if what == "problem.bounds[1]"), "{e}");
+    assert!(
+        matches!(&e, Error::InvalidValue { what, .. } if what == "problem.bounds[1]"),
+        "{e}"
+    );
 }
 
 #[test]
 fn nan_from_each_user_function_is_named() {
     let mut p = quadratic();
     p.f = |_| f64::NAN;
-    assert!(matches!(solve_err(&p, &[2.0, 2.0]), Error::NonFinite { what, .. } if what == "problem.objective"));
+    assert!(
+        matches!(solve_err(&p, &[2.0, 2.0]), Error::NonFinite { what, .. } if what == "problem.objective")
+    );
     let mut p = quadratic();
     p.g = |_, g| {
         g[0] = 0.0;
         g[1] = f64::NAN;
     };
-    assert!(matches!(solve_err(&p, &[2.0, 2.0]), Error::NonFinite { what, .. } if what == "problem.gradient[1]"));
+    assert!(
+        matches!(solve_err(&p, &[2.0, 2.0]), Error::NonFinite { what, .. } if what == "problem.gradient[1]")
+    );
     let mut p = quadratic();
     p.ci = |_| vec![f64::INFINITY];
-    assert!(matches!(solve_err(&p, &[2.0, 2.0]), Error::NonFinite { what, .. } if what == "problem.inequalities[0]"));
+    assert!(
+        matches!(solve_err(&p, &[2.0, 2.0]), Error::NonFinite { what, .. } if what == "problem.inequalities[0]")
+    );
     let mut p = quadratic();
     p.ji = |_| vec![vec![1.0, f64::NAN]];
-    assert!(matches!(solve_err(&p, &[2.0, 2.0]), Error::NonFinite { what, .. } if what == "problem.inequality_jacobian[(0, 1)]"));
+    assert!(
+        matches!(solve_err(&p, &[2.0, 2.0]), Error::NonFinite { what, .. } if what == "problem.inequality_jacobian[(0, 1)]")
+    );
 }
 
 #[test]
@@ -354,14 +443,23 @@ fn nan_only_at_trial_points_backtracks() {
         n: 1,
         lo: vec![],
         hi: vec![],
-        f: |x| if x[0] > 3.0 { f64::NAN } else { (x[0] - 5.0).powi(2) },
+        f: |x| {
+            if x[0] > 3.0 {
+                f64::NAN
+            } else {
+                (x[0] - 5.0).powi(2)
+            }
+        },
         g: |x, g| g[0] = 2.0 * (x[0] - 5.0),
         ci: |x| vec![3.0 - x[0]],
         ji: |_| vec![vec![-1.0]],
         ce: no_rows,
         je: no_jac,
     };
-    let r = Sqp::new(SqpSettings::default()).unwrap().solve(&p, &[0.0]).unwrap();
+    let r = Sqp::new(SqpSettings::default())
+        .unwrap()
+        .solve(&p, &[0.0])
+        .unwrap();
     assert_eq!(r.status, SqpStatus::Converged);
     assert!((r.x[0] - 3.0).abs() < 1e-7);
 }
@@ -375,7 +473,9 @@ fn errors_raised_by_the_problem_propagate_unchanged() {
         }
         fn objective(&self, x: &[f64]) -> adjconf::Result<f64> {
             if x[0] < 1.0 {
-                Err(Error::Solver { reason: "callback failed".into() })
+                Err(Error::Solver {
+                    reason: "callback failed".into(),
+                })
             } else {
                 Ok(x[0] * x[0])
             }
@@ -386,19 +486,67 @@ fn errors_raised_by_the_problem_propagate_unchanged() {
         }
     }
     let e = solve_err(&Failing, &[3.0]);
-    assert_eq!(e, Error::Solver { reason: "callback failed".into() });
+    assert_eq!(
+        e,
+        Error::Solver {
+            reason: "callback failed".into()
+        }
+    );
 }
 
 #[test]
 fn bad_settings_name_the_field() {
     let cases: Vec<(SqpSettings, &str)> = vec![
-        (SqpSettings { max_iterations: 0, ..Default::default() }, "settings.max_iterations"),
-        (SqpSettings { tol_stationarity: -1.0, ..Default::default() }, "settings.tol_stationarity"),
-        (SqpSettings { tol_feasibility: f64::NAN, ..Default::default() }, "settings.tol_feasibility"),
-        (SqpSettings { time_limit: 0.0, ..Default::default() }, "settings.time_limit"),
-        (SqpSettings { backtrack: 1.5, ..Default::default() }, "settings.backtrack"),
-        (SqpSettings { armijo: 0.0, ..Default::default() }, "settings.armijo"),
-        (SqpSettings { rho_initial: 100.0, rho_max: 10.0, ..Default::default() }, "settings.rho_max"),
+        (
+            SqpSettings {
+                max_iterations: 0,
+                ..Default::default()
+            },
+            "settings.max_iterations",
+        ),
+        (
+            SqpSettings {
+                tol_stationarity: -1.0,
+                ..Default::default()
+            },
+            "settings.tol_stationarity",
+        ),
+        (
+            SqpSettings {
+                tol_feasibility: f64::NAN,
+                ..Default::default()
+            },
+            "settings.tol_feasibility",
+        ),
+        (
+            SqpSettings {
+                time_limit: 0.0,
+                ..Default::default()
+            },
+            "settings.time_limit",
+        ),
+        (
+            SqpSettings {
+                backtrack: 1.5,
+                ..Default::default()
+            },
+            "settings.backtrack",
+        ),
+        (
+            SqpSettings {
+                armijo: 0.0,
+                ..Default::default()
+            },
+            "settings.armijo",
+        ),
+        (
+            SqpSettings {
+                rho_initial: 100.0,
+                rho_max: 10.0,
+                ..Default::default()
+            },
+            "settings.rho_max",
+        ),
     ];
     for (s, field) in cases {
         match Sqp::new(s) {
@@ -413,16 +561,34 @@ fn bad_settings_name_the_field() {
 #[test]
 fn iteration_and_time_limits_are_reported() {
     let p = hsc::hs001();
-    let r = Sqp::new(SqpSettings { max_iterations: 2, ..Default::default() }).unwrap().solve(&p, &p.x0).unwrap();
+    let r = Sqp::new(SqpSettings {
+        max_iterations: 2,
+        ..Default::default()
+    })
+    .unwrap()
+    .solve(&p, &p.x0)
+    .unwrap();
     assert_eq!((r.status, r.iterations), (SqpStatus::IterationLimit, 2));
-    let r = Sqp::new(SqpSettings { time_limit: 1e-12, ..Default::default() }).unwrap().solve(&p, &p.x0).unwrap();
+    let r = Sqp::new(SqpSettings {
+        time_limit: 1e-12,
+        ..Default::default()
+    })
+    .unwrap()
+    .solve(&p, &p.x0)
+    .unwrap();
     assert_eq!(r.status, SqpStatus::TimeLimit);
 }
 
 #[test]
 fn history_has_one_row_per_iterate() {
     let p = hsc::hs071();
-    let r = Sqp::new(SqpSettings { record_history: true, ..Default::default() }).unwrap().solve(&p, &p.x0).unwrap();
+    let r = Sqp::new(SqpSettings {
+        record_history: true,
+        ..Default::default()
+    })
+    .unwrap()
+    .solve(&p, &p.x0)
+    .unwrap();
     assert_eq!(r.history.len(), r.iterations + 1);
     assert_eq!(r.history[0].iteration, 0);
     let last = r.history.last().unwrap();
@@ -444,11 +610,18 @@ fn hs071_multipliers_satisfy_kkt_independently() {
     p.inequality_jacobian(&r.x, &mut ji).unwrap();
     let m = &r.multipliers;
     for j in 0..n {
-        let res = g[j] - je[(0, j)] * m.equalities[0] - ji[(0, j)] * m.inequalities[0] - m.bounds[j];
+        let res =
+            g[j] - je[(0, j)] * m.equalities[0] - ji[(0, j)] * m.inequalities[0] - m.bounds[j];
         assert!(res.abs() < 1e-6, "stationarity[{j}] = {res}");
     }
-    assert!(m.inequalities[0] > 0.0, "x1x2x3x4 ≥ 25 is active with a positive multiplier");
-    assert!(m.bounds[0] > 0.0, "x1 ≥ 1 is active: positive bound multiplier");
+    assert!(
+        m.inequalities[0] > 0.0,
+        "x1x2x3x4 ≥ 25 is active with a positive multiplier"
+    );
+    assert!(
+        m.bounds[0] > 0.0,
+        "x1 ≥ 1 is active: positive bound multiplier"
+    );
     assert!(m.bounds[1].abs() < 1e-8 && m.bounds[2].abs() < 1e-8);
 }
 
@@ -486,7 +659,13 @@ impl Problem for Hs071Exact {
     fn inequality_jacobian(&self, x: &[f64], j: &mut DMatrix<f64>) -> adjconf::Result<()> {
         self.0.inequality_jacobian(x, j)
     }
-    fn lagrangian_hessian(&self, x: &[f64], le: &[f64], li: &[f64], h: &mut DMatrix<f64>) -> Option<adjconf::Result<()>> {
+    fn lagrangian_hessian(
+        &self,
+        x: &[f64],
+        le: &[f64],
+        li: &[f64],
+        h: &mut DMatrix<f64>,
+    ) -> Option<adjconf::Result<()>> {
         let (x1, x2, x3, x4) = (x[0], x[1], x[2], x[3]);
         let f = [
             [2.0 * x4, x4, x4, 2.0 * x1 + x2 + x3],
@@ -513,7 +692,10 @@ impl Problem for Hs071Exact {
 #[test]
 fn hs071_with_exact_hessian() {
     let p = Hs071Exact(hsc::hs071());
-    let r = Sqp::new(SqpSettings::default()).unwrap().solve(&p, &[1.0, 5.0, 5.0, 1.0]).unwrap();
+    let r = Sqp::new(SqpSettings::default())
+        .unwrap()
+        .solve(&p, &[1.0, 5.0, 5.0, 1.0])
+        .unwrap();
     assert_eq!(r.status, SqpStatus::Converged);
     assert!((r.objective - 17.0140173).abs() < 1e-6 * 17.0140173);
     assert!(r.evaluations.hessian >= r.iterations);
@@ -524,7 +706,9 @@ fn hs071_with_exact_hessian() {
 mod random_qp {
     use super::*;
     use clarabel::algebra::CscMatrix;
-    use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
+    use clarabel::solver::{
+        DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
+    };
     use proptest::prelude::*;
 
     /// minimise ½xᵀPx + qᵀx  s.t.  A_E x = b_E,  G x ≤ h,  lo ≤ x ≤ hi
@@ -557,7 +741,8 @@ mod random_qp {
         }
         fn objective(&self, x: &[f64]) -> adjconf::Result<f64> {
             let xv = nalgebra::DVector::from_column_slice(x);
-            Ok(0.5 * xv.dot(&(&self.p * &xv)) + self.q.iter().zip(x).map(|(a, b)| a * b).sum::<f64>())
+            Ok(0.5 * xv.dot(&(&self.p * &xv))
+                + self.q.iter().zip(x).map(|(a, b)| a * b).sum::<f64>())
         }
         fn gradient(&self, x: &[f64], g: &mut [f64]) -> adjconf::Result<()> {
             let xv = nalgebra::DVector::from_column_slice(x);
@@ -587,7 +772,13 @@ mod random_qp {
             j.copy_from(&(-&self.gi));
             Ok(())
         }
-        fn lagrangian_hessian(&self, _: &[f64], _: &[f64], _: &[f64], h: &mut DMatrix<f64>) -> Option<adjconf::Result<()>> {
+        fn lagrangian_hessian(
+            &self,
+            _: &[f64],
+            _: &[f64],
+            _: &[f64],
+            h: &mut DMatrix<f64>,
+        ) -> Option<adjconf::Result<()>> {
             h.copy_from(&self.p);
             Some(Ok(()))
         }
@@ -642,7 +833,10 @@ mod random_qp {
             cones.push(SupportedConeT::ZeroConeT(me));
         }
         cones.push(SupportedConeT::NonnegativeConeT(r - me));
-        let settings = DefaultSettings { verbose: false, ..Default::default() };
+        let settings = DefaultSettings {
+            verbose: false,
+            ..Default::default()
+        };
         let mut s = DefaultSolver::new(&p, &qp.q, &a, &b, &cones, settings).unwrap();
         s.solve();
         assert_eq!(s.solution.status, SolverStatus::Solved);
@@ -669,7 +863,11 @@ mod random_qp {
                     let xfv = nalgebra::DVector::from_vec(xf.clone());
                     // constraints built around a known feasible point x_f
                     let be = (&ae * &xfv).iter().copied().collect();
-                    let hi_ = (&gi * &xfv).iter().zip(&slack).map(|(g, s)| g + s).collect();
+                    let hi_ = (&gi * &xfv)
+                        .iter()
+                        .zip(&slack)
+                        .map(|(g, s)| g + s)
+                        .collect();
                     Qp {
                         n,
                         p,
@@ -706,7 +904,13 @@ mod random_qp {
 fn debug_history() {
     let name = std::env::var("HS").unwrap_or("hs026".into());
     let p = hsc::all().into_iter().find(|p| p.name == name).unwrap();
-    let r = Sqp::new(SqpSettings { record_history: true, ..Default::default() }).unwrap().solve(&p, &p.x0).unwrap();
+    let r = Sqp::new(SqpSettings {
+        record_history: true,
+        ..Default::default()
+    })
+    .unwrap()
+    .solve(&p, &p.x0)
+    .unwrap();
     for h in &r.history {
         println!("{:?}", h);
     }

@@ -7,6 +7,7 @@ mod arrays;
 mod errors;
 mod optimize;
 mod robot;
+mod scenario;
 
 /// The compiled core of the `adjconf` Python package.
 #[pymodule]
@@ -14,5 +15,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     robot::register(m)?;
     optimize::register(m)?;
+    scenario::register(m)?;
     Ok(())
 }

@@ -52,15 +52,29 @@ impl<'py> PyProblem<'py> {
     }
 
     fn shape_error(&self, what: &str, expected: &str, got: &[usize]) -> Error {
-        let err = PyValueError::new_err(format!("{what}: expected an array of shape {expected}, got shape {got:?}"));
+        let err = PyValueError::new_err(format!(
+            "{what}: expected an array of shape {expected}, got shape {got:?}"
+        ));
         self.fail(what, err)
     }
 
-    fn call(&self, what: &str, f: &Bound<'py, PyAny>, x: &[f64]) -> adjconf::Result<Bound<'py, PyAny>> {
-        f.call1((PyArray1::from_slice(self.py, x),)).map_err(|e| self.fail(what, e))
+    fn call(
+        &self,
+        what: &str,
+        f: &Bound<'py, PyAny>,
+        x: &[f64],
+    ) -> adjconf::Result<Bound<'py, PyAny>> {
+        f.call1((PyArray1::from_slice(self.py, x),))
+            .map_err(|e| self.fail(what, e))
     }
 
-    fn vector(&self, what: &str, f: &Bound<'py, PyAny>, x: &[f64], out: &mut [f64]) -> adjconf::Result<()> {
+    fn vector(
+        &self,
+        what: &str,
+        f: &Bound<'py, PyAny>,
+        x: &[f64],
+        out: &mut [f64],
+    ) -> adjconf::Result<()> {
         let v = self.call(what, f, x)?;
         let arr: PyReadonlyArray1<f64> = v.extract().map_err(|e| self.fail(what, e))?;
         let arr = arr.as_array();
@@ -73,11 +87,20 @@ impl<'py> PyProblem<'py> {
         Ok(())
     }
 
-    fn matrix(&self, what: &str, value: Bound<'py, PyAny>, out: &mut DMatrix<f64>) -> adjconf::Result<()> {
+    fn matrix(
+        &self,
+        what: &str,
+        value: Bound<'py, PyAny>,
+        out: &mut DMatrix<f64>,
+    ) -> adjconf::Result<()> {
         let arr: PyReadonlyArray2<f64> = value.extract().map_err(|e| self.fail(what, e))?;
         let arr = arr.as_array();
         if arr.shape() != [out.nrows(), out.ncols()] {
-            return Err(self.shape_error(what, &format!("({}, {})", out.nrows(), out.ncols()), arr.shape()));
+            return Err(self.shape_error(
+                what,
+                &format!("({}, {})", out.nrows(), out.ncols()),
+                arr.shape(),
+            ));
         }
         for ((i, j), v) in arr.indexed_iter() {
             out[(i, j)] = *v;
@@ -115,7 +138,11 @@ impl Problem for PyProblem<'_> {
     }
     fn equality_jacobian(&self, x: &[f64], jac: &mut DMatrix<f64>) -> adjconf::Result<()> {
         match &self.eq_jac {
-            Some(f) => self.matrix("constraints (eq) jac", self.call("constraints (eq) jac", f, x)?, jac),
+            Some(f) => self.matrix(
+                "constraints (eq) jac",
+                self.call("constraints (eq) jac", f, x)?,
+                jac,
+            ),
             None => Ok(()),
         }
     }
@@ -127,15 +154,29 @@ impl Problem for PyProblem<'_> {
     }
     fn inequality_jacobian(&self, x: &[f64], jac: &mut DMatrix<f64>) -> adjconf::Result<()> {
         match &self.ineq_jac {
-            Some(f) => self.matrix("constraints (ineq) jac", self.call("constraints (ineq) jac", f, x)?, jac),
+            Some(f) => self.matrix(
+                "constraints (ineq) jac",
+                self.call("constraints (ineq) jac", f, x)?,
+                jac,
+            ),
             None => Ok(()),
         }
     }
-    fn lagrangian_hessian(&self, x: &[f64], le: &[f64], li: &[f64], h: &mut DMatrix<f64>) -> Option<adjconf::Result<()>> {
+    fn lagrangian_hessian(
+        &self,
+        x: &[f64],
+        le: &[f64],
+        li: &[f64],
+        h: &mut DMatrix<f64>,
+    ) -> Option<adjconf::Result<()>> {
         let hess = self.hess.as_ref()?;
         let xa = PyArray1::from_slice(self.py, x);
         let value = if self.hess_lagrangian {
-            hess.call1((xa, PyArray1::from_slice(self.py, le), PyArray1::from_slice(self.py, li)))
+            hess.call1((
+                xa,
+                PyArray1::from_slice(self.py, le),
+                PyArray1::from_slice(self.py, li),
+            ))
         } else {
             hess.call1((xa,))
         };
@@ -149,16 +190,31 @@ impl Problem for PyProblem<'_> {
 /// Status code, name and message of a solve, scipy style (0 is success).
 fn status_fields(status: &SqpStatus) -> (i32, &'static str, String) {
     match status {
-        SqpStatus::Converged => (0, "converged", "Optimization terminated successfully (KKT tolerances met)".into()),
+        SqpStatus::Converged => (
+            0,
+            "converged",
+            "Optimization terminated successfully (KKT tolerances met)".into(),
+        ),
         SqpStatus::IterationLimit => (1, "iteration_limit", "Iteration limit reached".into()),
         SqpStatus::LocallyInfeasible { worst } => (
             2,
             "locally_infeasible",
-            format!("Problem appears locally infeasible: {} constraint(s) violated", worst.len()),
+            format!(
+                "Problem appears locally infeasible: {} constraint(s) violated",
+                worst.len()
+            ),
         ),
         SqpStatus::TimeLimit => (3, "time_limit", "Time limit reached".into()),
-        SqpStatus::QpFailure { status } => (4, "qp_failure", format!("QP subproblem failed: Clarabel status {status}")),
-        SqpStatus::LineSearchFailure => (5, "line_search_failure", "Line search could not decrease the merit function".into()),
+        SqpStatus::QpFailure { status } => (
+            4,
+            "qp_failure",
+            format!("QP subproblem failed: Clarabel status {status}"),
+        ),
+        SqpStatus::LineSearchFailure => (
+            5,
+            "line_search_failure",
+            "Line search could not decrease the merit function".into(),
+        ),
     }
 }
 
@@ -195,14 +251,21 @@ fn _minimize<'py>(
     time_limit: f64,
     record_history: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
-    for (name, f) in [("fun", Some(&fun)), ("jac", Some(&jac)), ("hess", hess.as_ref())] {
+    for (name, f) in [
+        ("fun", Some(&fun)),
+        ("jac", Some(&jac)),
+        ("hess", hess.as_ref()),
+    ] {
         if let Some(f) = f {
             if !f.is_callable() {
                 return Err(PyTypeError::new_err(format!("{name}: must be callable")));
             }
         }
     }
-    let x0 = x0.as_slice().map_err(|_| PyValueError::new_err("x0: must be a contiguous array"))?.to_vec();
+    let x0 = x0
+        .as_slice()
+        .map_err(|_| PyValueError::new_err("x0: must be a contiguous array"))?
+        .to_vec();
     let n = x0.len();
     let to_value_error = |e: Error| PyValueError::new_err(e.to_string());
     adjconf::error::check_len("bounds", n, lo.len()).map_err(to_value_error)?;
@@ -256,7 +319,10 @@ fn _minimize<'py>(
     out.set_item("solve_time", r.solve_time.as_secs_f64())?;
     let multipliers = PyDict::new(py);
     multipliers.set_item("eq", PyArray1::from_slice(py, &r.multipliers.equalities))?;
-    multipliers.set_item("ineq", PyArray1::from_slice(py, &r.multipliers.inequalities))?;
+    multipliers.set_item(
+        "ineq",
+        PyArray1::from_slice(py, &r.multipliers.inequalities),
+    )?;
     multipliers.set_item("bounds", PyArray1::from_slice(py, &r.multipliers.bounds))?;
     out.set_item("multipliers", multipliers)?;
     let violated = PyList::empty(py);

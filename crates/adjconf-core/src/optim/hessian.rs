@@ -48,7 +48,11 @@ impl DampedBfgs {
         if sbs <= 1e-300 || !sbs.is_finite() {
             return false;
         }
-        let theta = if sy >= 0.2 * sbs { 1.0 } else { 0.8 * sbs / (sbs - sy) };
+        let theta = if sy >= 0.2 * sbs {
+            1.0
+        } else {
+            0.8 * sbs / (sbs - sy)
+        };
         self.r.copy_from(y);
         self.r *= theta;
         self.r.axpy(1.0 - theta, &self.bs, 1.0);

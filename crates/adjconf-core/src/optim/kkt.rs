@@ -18,14 +18,25 @@ pub(crate) fn linearised_violation(
     jac_ineq: &DMatrix<f64>,
     d: &[f64],
 ) -> f64 {
-    let row = |jac: &DMatrix<f64>, i: usize| -> f64 { (0..d.len()).map(|j| jac[(i, j)] * d[j]).sum() };
-    let eq: f64 = (0..c_eq.len()).map(|i| (c_eq[i] + row(jac_eq, i)).abs()).sum();
-    let ineq: f64 = (0..c_ineq.len()).map(|i| (-(c_ineq[i] + row(jac_ineq, i))).max(0.0)).sum();
+    let row =
+        |jac: &DMatrix<f64>, i: usize| -> f64 { (0..d.len()).map(|j| jac[(i, j)] * d[j]).sum() };
+    let eq: f64 = (0..c_eq.len())
+        .map(|i| (c_eq[i] + row(jac_eq, i)).abs())
+        .sum();
+    let ineq: f64 = (0..c_ineq.len())
+        .map(|i| (-(c_ineq[i] + row(jac_ineq, i))).max(0.0))
+        .sum();
     eq + ineq
 }
 
 /// Largest violation of an equality, inequality or bound (absolute).
-pub(crate) fn max_violation(c_eq: &[f64], c_ineq: &[f64], x: &[f64], lo: &[f64], hi: &[f64]) -> f64 {
+pub(crate) fn max_violation(
+    c_eq: &[f64],
+    c_ineq: &[f64],
+    x: &[f64],
+    lo: &[f64],
+    hi: &[f64],
+) -> f64 {
     let mut v = 0.0f64;
     for c in c_eq {
         v = v.max(c.abs());
@@ -50,8 +61,17 @@ pub(crate) fn worst_violations(
     limit: usize,
 ) -> Vec<(ConstraintRef, f64)> {
     let mut all: Vec<(ConstraintRef, f64)> = Vec::new();
-    all.extend(c_eq.iter().enumerate().map(|(i, c)| (ConstraintRef::Equality(i), c.abs())));
-    all.extend(c_ineq.iter().enumerate().map(|(i, c)| (ConstraintRef::Inequality(i), -c)));
+    all.extend(
+        c_eq.iter()
+            .enumerate()
+            .map(|(i, c)| (ConstraintRef::Equality(i), c.abs())),
+    );
+    all.extend(
+        c_ineq
+            .iter()
+            .enumerate()
+            .map(|(i, c)| (ConstraintRef::Inequality(i), -c)),
+    );
     for j in 0..x.len() {
         all.push((ConstraintRef::LowerBound(j), lo[j] - x[j]));
         all.push((ConstraintRef::UpperBound(j), x[j] - hi[j]));
@@ -92,20 +112,36 @@ pub(crate) fn residuals(
     grad_lagrangian: &mut [f64],
 ) -> KktResiduals {
     let n = x.len();
-    lagrangian_gradient(grad, jac_eq, jac_ineq, lambda_eq, lambda_ineq, grad_lagrangian);
+    lagrangian_gradient(
+        grad,
+        jac_eq,
+        jac_ineq,
+        lambda_eq,
+        lambda_ineq,
+        grad_lagrangian,
+    );
     let mut stationarity = 0.0f64;
     for j in 0..n {
         stationarity = stationarity.max((grad_lagrangian[j] - mu[j]).abs());
     }
     let count = lambda_eq.len() + lambda_ineq.len() + n;
-    let l1: f64 = lambda_eq.iter().chain(lambda_ineq).chain(mu).map(|v| v.abs()).sum();
+    let l1: f64 = lambda_eq
+        .iter()
+        .chain(lambda_ineq)
+        .chain(mu)
+        .map(|v| v.abs())
+        .sum();
     let s_d = (l1 / count.max(1) as f64 / 100.0).max(1.0);
     let mut complementarity = 0.0f64;
     for (l, c) in lambda_ineq.iter().zip(c_ineq) {
         complementarity = complementarity.max((l * c).abs());
     }
     for j in 0..n {
-        let gap = if mu[j] > 0.0 { x[j] - lo[j] } else { hi[j] - x[j] };
+        let gap = if mu[j] > 0.0 {
+            x[j] - lo[j]
+        } else {
+            hi[j] - x[j]
+        };
         if mu[j] != 0.0 {
             complementarity = complementarity.max(mu[j].abs() * gap.abs());
         }
@@ -141,9 +177,21 @@ pub(crate) fn lagrangian_gradient(
 
 /// The weighted ℓ1 violation `Σ ν_E,i |c_E,i| + Σ ν_I,j max(0, −c_I,j)` of
 /// the merit function.
-pub(crate) fn weighted_violation(c_eq: &[f64], c_ineq: &[f64], nu_eq: &[f64], nu_ineq: &[f64]) -> f64 {
-    c_eq.iter().zip(nu_eq).map(|(c, w)| w * c.abs()).sum::<f64>()
-        + c_ineq.iter().zip(nu_ineq).map(|(c, w)| w * (-c).max(0.0)).sum::<f64>()
+pub(crate) fn weighted_violation(
+    c_eq: &[f64],
+    c_ineq: &[f64],
+    nu_eq: &[f64],
+    nu_ineq: &[f64],
+) -> f64 {
+    c_eq.iter()
+        .zip(nu_eq)
+        .map(|(c, w)| w * c.abs())
+        .sum::<f64>()
+        + c_ineq
+            .iter()
+            .zip(nu_ineq)
+            .map(|(c, w)| w * (-c).max(0.0))
+            .sum::<f64>()
 }
 
 /// The weighted ℓ1 violation of the linearised constraints `c + J d`.
@@ -156,8 +204,13 @@ pub(crate) fn weighted_linearised_violation(
     nu_ineq: &[f64],
     d: &[f64],
 ) -> f64 {
-    let row = |jac: &DMatrix<f64>, i: usize| -> f64 { (0..d.len()).map(|j| jac[(i, j)] * d[j]).sum() };
-    let eq: f64 = (0..c_eq.len()).map(|i| nu_eq[i] * (c_eq[i] + row(jac_eq, i)).abs()).sum();
-    let ineq: f64 = (0..c_ineq.len()).map(|i| nu_ineq[i] * (-(c_ineq[i] + row(jac_ineq, i))).max(0.0)).sum();
+    let row =
+        |jac: &DMatrix<f64>, i: usize| -> f64 { (0..d.len()).map(|j| jac[(i, j)] * d[j]).sum() };
+    let eq: f64 = (0..c_eq.len())
+        .map(|i| nu_eq[i] * (c_eq[i] + row(jac_eq, i)).abs())
+        .sum();
+    let ineq: f64 = (0..c_ineq.len())
+        .map(|i| nu_ineq[i] * (-(c_ineq[i] + row(jac_ineq, i))).max(0.0))
+        .sum();
     eq + ineq
 }

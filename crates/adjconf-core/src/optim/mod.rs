@@ -50,6 +50,8 @@ mod settings;
 mod sqp;
 
 pub use problem::Problem;
-pub use result::{ConstraintRef, EvaluationCounts, IterationRecord, Multipliers, SqpResult, SqpStatus};
+pub use result::{
+    ConstraintRef, EvaluationCounts, IterationRecord, Multipliers, SqpResult, SqpStatus,
+};
 pub use settings::SqpSettings;
 pub use sqp::Sqp;

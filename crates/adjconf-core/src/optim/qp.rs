@@ -35,9 +35,7 @@
 //! before a failure is reported.
 
 use clarabel::algebra::CscMatrix;
-use clarabel::solver::{
-    DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
-};
+use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 use nalgebra::DMatrix;
 
 /// The elastic QP with its fixed pattern, its data, and its last solution.
@@ -303,7 +301,11 @@ impl ElasticQp {
         if !ok(status) {
             return Err(format!("{status:?}"));
         }
-        let solution = &self.solver.as_ref().expect("solver was just built").solution;
+        let solution = &self
+            .solver
+            .as_ref()
+            .expect("solver was just built")
+            .solution;
         let rows = self.rows();
         self.d.copy_from_slice(&solution.x[..self.n]);
         for i in 0..self.m_e {

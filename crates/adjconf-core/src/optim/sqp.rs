@@ -70,10 +70,13 @@ struct Derivatives {
 
 /// Names the first non-finite entry of `values` as `problem.<what>[i]`.
 fn first_non_finite(what: &str, values: &[f64]) -> Option<Error> {
-    values.iter().position(|v| !v.is_finite()).map(|i| Error::NonFinite {
-        what: format!("problem.{what}[{i}]"),
-        value: values[i],
-    })
+    values
+        .iter()
+        .position(|v| !v.is_finite())
+        .map(|i| Error::NonFinite {
+            what: format!("problem.{what}[{i}]"),
+            value: values[i],
+        })
 }
 
 /// Evaluates `f`, `c_E`, `c_I` at `pt.x`. `Ok(Some(err))` reports a
@@ -95,7 +98,8 @@ fn evaluate_values<P: Problem + ?Sized>(
     counts.constraints += 1;
     problem.equalities(&pt.x, &mut pt.c_eq)?;
     problem.inequalities(&pt.x, &mut pt.c_ineq)?;
-    Ok(first_non_finite("equalities", &pt.c_eq).or_else(|| first_non_finite("inequalities", &pt.c_ineq)))
+    Ok(first_non_finite("equalities", &pt.c_eq)
+        .or_else(|| first_non_finite("inequalities", &pt.c_ineq)))
 }
 
 /// Evaluates `∇f`, `J_E`, `J_I` at `x`; a non-finite entry is an error.
@@ -113,7 +117,10 @@ fn evaluate_derivatives<P: Problem + ?Sized>(
     counts.jacobian += 1;
     problem.equality_jacobian(x, &mut der.jac_eq)?;
     problem.inequality_jacobian(x, &mut der.jac_ineq)?;
-    for (what, jac) in [("equality_jacobian", &der.jac_eq), ("inequality_jacobian", &der.jac_ineq)] {
+    for (what, jac) in [
+        ("equality_jacobian", &der.jac_eq),
+        ("inequality_jacobian", &der.jac_ineq),
+    ] {
         if let Some(k) = jac.iter().position(|v| !v.is_finite()) {
             let (i, j) = (k % jac.nrows(), k / jac.nrows());
             return Err(Error::NonFinite {
@@ -151,7 +158,10 @@ impl Sqp {
         let m_e = problem.num_equalities();
         let m_i = problem.num_inequalities();
         if n == 0 {
-            return Err(Error::invalid("problem.num_variables", "must be at least 1"));
+            return Err(Error::invalid(
+                "problem.num_variables",
+                "must be at least 1",
+            ));
         }
         check_len("x0", n, x0.len())?;
         crate::error::check_finite("x0", x0)?;
@@ -161,10 +171,17 @@ impl Sqp {
         let mut hi = vec![f64::INFINITY; n];
         problem.bounds(&mut lo, &mut hi);
         for j in 0..n {
-            if lo[j].is_nan() || hi[j].is_nan() || lo[j] == f64::INFINITY || hi[j] == f64::NEG_INFINITY {
+            if lo[j].is_nan()
+                || hi[j].is_nan()
+                || lo[j] == f64::INFINITY
+                || hi[j] == f64::NEG_INFINITY
+            {
                 return Err(Error::invalid(
                     format!("problem.bounds[{j}]"),
-                    format!("bounds must be numbers with lo < +inf and hi > -inf, got [{}, {}]", lo[j], hi[j]),
+                    format!(
+                        "bounds must be numbers with lo < +inf and hi > -inf, got [{}, {}]",
+                        lo[j], hi[j]
+                    ),
                 ));
             }
             if lo[j] > hi[j] {
@@ -290,7 +307,16 @@ impl Sqp {
                 None
             };
             if let Some(status) = stop {
-                return Ok(finish(status, &cur, iteration, &lambda_eq, &lambda_ineq, &mu, counts, history));
+                return Ok(finish(
+                    status,
+                    &cur,
+                    iteration,
+                    &lambda_eq,
+                    &lambda_ineq,
+                    &mu,
+                    counts,
+                    history,
+                ));
             }
 
             // ── model Hessian B ≈ ∇²L(x_k, λ_k) ────────────────────────────
@@ -320,9 +346,20 @@ impl Sqp {
             // ── solve QP (elastic; steer rho) ──────────────────────────────
             counts.qp_solves += 1;
             if let Err(status) = qp.solve() {
-                return Ok(finish(SqpStatus::QpFailure { status }, &cur, iteration, &lambda_eq, &lambda_ineq, &mu, counts, history));
+                return Ok(finish(
+                    SqpStatus::QpFailure { status },
+                    &cur,
+                    iteration,
+                    &lambda_eq,
+                    &lambda_ineq,
+                    &mu,
+                    counts,
+                    history,
+                ));
             }
-            let lin = |d: &[f64]| kkt::linearised_violation(&cur.c_eq, &der.jac_eq, &cur.c_ineq, &der.jac_ineq, d);
+            let lin = |d: &[f64]| {
+                kkt::linearised_violation(&cur.c_eq, &der.jac_eq, &cur.c_ineq, &der.jac_ineq, d)
+            };
             let mut h_lin = lin(&qp.d);
             // Slack of "linearisation satisfied" for the interior-point QP.
             let lin_tol = 0.1 * st.tol_feasibility;
@@ -333,12 +370,38 @@ impl Sqp {
                 let h_inf = match qp.solve() {
                     Ok(()) => lin(&qp.d),
                     Err(status) => {
-                        return Ok(finish(SqpStatus::QpFailure { status }, &cur, iteration, &lambda_eq, &lambda_ineq, &mu, counts, history));
+                        return Ok(finish(
+                            SqpStatus::QpFailure { status },
+                            &cur,
+                            iteration,
+                            &lambda_eq,
+                            &lambda_ineq,
+                            &mu,
+                            counts,
+                            history,
+                        ));
                     }
                 };
                 if h > st.tol_feasibility && h - h_inf <= st.tol_infeasibility * h.max(1.0) {
-                    let worst = kkt::worst_violations(&cur.c_eq, &cur.c_ineq, &cur.x, &lo, &hi, st.tol_feasibility, 10);
-                    return Ok(finish(SqpStatus::LocallyInfeasible { worst }, &cur, iteration, &lambda_eq, &lambda_ineq, &mu, counts, history));
+                    let worst = kkt::worst_violations(
+                        &cur.c_eq,
+                        &cur.c_ineq,
+                        &cur.x,
+                        &lo,
+                        &hi,
+                        st.tol_feasibility,
+                        10,
+                    );
+                    return Ok(finish(
+                        SqpStatus::LocallyInfeasible { worst },
+                        &cur,
+                        iteration,
+                        &lambda_eq,
+                        &lambda_ineq,
+                        &mu,
+                        counts,
+                        history,
+                    ));
                 }
                 // Raise rho until the step achieves a tenth of the possible reduction.
                 let mut resolved = false;
@@ -347,7 +410,16 @@ impl Sqp {
                     qp.set_cost(&der.grad, rho);
                     counts.qp_solves += 1;
                     if let Err(status) = qp.solve() {
-                        return Ok(finish(SqpStatus::QpFailure { status }, &cur, iteration, &lambda_eq, &lambda_ineq, &mu, counts, history));
+                        return Ok(finish(
+                            SqpStatus::QpFailure { status },
+                            &cur,
+                            iteration,
+                            &lambda_eq,
+                            &lambda_ineq,
+                            &mu,
+                            counts,
+                            history,
+                        ));
                     }
                     resolved = true;
                     h_lin = lin(&qp.d);
@@ -357,7 +429,16 @@ impl Sqp {
                     qp.set_cost(&der.grad, rho);
                     counts.qp_solves += 1;
                     if let Err(status) = qp.solve() {
-                        return Ok(finish(SqpStatus::QpFailure { status }, &cur, iteration, &lambda_eq, &lambda_ineq, &mu, counts, history));
+                        return Ok(finish(
+                            SqpStatus::QpFailure { status },
+                            &cur,
+                            iteration,
+                            &lambda_eq,
+                            &lambda_ineq,
+                            &mu,
+                            counts,
+                            history,
+                        ));
                     }
                     h_lin = lin(&qp.d);
                 }
@@ -373,14 +454,31 @@ impl Sqp {
             // direction) but may decrease towards them: a fixed large
             // penalty lets constraint curvature swamp the objective's
             // decrease on degenerate problems and stalls the line search.
-            for (nu, l) in nu_eq.iter_mut().zip(&lambda_eq_qp).chain(nu_ineq.iter_mut().zip(&lambda_ineq_qp)) {
-                *nu = if first_weights { l.abs() } else { l.abs().max(0.5 * (*nu + l.abs())) };
+            for (nu, l) in nu_eq
+                .iter_mut()
+                .zip(&lambda_eq_qp)
+                .chain(nu_ineq.iter_mut().zip(&lambda_ineq_qp))
+            {
+                *nu = if first_weights {
+                    l.abs()
+                } else {
+                    l.abs().max(0.5 * (*nu + l.abs()))
+                };
             }
             first_weights = false;
-            let merit = |p: &Point| p.f + kkt::weighted_violation(&p.c_eq, &p.c_ineq, &nu_eq, &nu_ineq);
+            let merit =
+                |p: &Point| p.f + kkt::weighted_violation(&p.c_eq, &p.c_ineq, &nu_eq, &nu_ineq);
             let phi = merit(&cur);
             let g_d: f64 = der.grad.iter().zip(&d).map(|(g, d)| g * d).sum();
-            let w_lin = kkt::weighted_linearised_violation(&cur.c_eq, &der.jac_eq, &cur.c_ineq, &der.jac_ineq, &nu_eq, &nu_ineq, &d);
+            let w_lin = kkt::weighted_linearised_violation(
+                &cur.c_eq,
+                &der.jac_eq,
+                &cur.c_ineq,
+                &der.jac_ineq,
+                &nu_eq,
+                &nu_ineq,
+                &d,
+            );
             let w_now = kkt::weighted_violation(&cur.c_eq, &cur.c_ineq, &nu_eq, &nu_ineq);
             let delta = (g_d + w_lin - w_now).min(0.0);
             // Merit differences below round-off of phi cannot be resolved.
@@ -404,7 +502,8 @@ impl Sqp {
                 if phi_trial <= phi + st.armijo * alpha * delta + noise {
                     break true;
                 }
-                if alpha == 1.0 && st.second_order_correction && m_e + m_i > 0 && last_nan.is_none() {
+                if alpha == 1.0 && st.second_order_correction && m_e + m_i > 0 && last_nan.is_none()
+                {
                     // Second-order correction: keep the linearisation's
                     // Jacobian but use the constraint values at x + d.
                     for i in 0..m_e {
@@ -442,7 +541,16 @@ impl Sqp {
                 if let Some(e) = last_nan {
                     return Err(e);
                 }
-                return Ok(finish(SqpStatus::LineSearchFailure, &cur, iteration, &lambda_eq, &lambda_ineq, &mu, counts, history));
+                return Ok(finish(
+                    SqpStatus::LineSearchFailure,
+                    &cur,
+                    iteration,
+                    &lambda_eq,
+                    &lambda_ineq,
+                    &mu,
+                    counts,
+                    history,
+                ));
             }
             lambda_eq.copy_from_slice(&lambda_eq_qp);
             lambda_ineq.copy_from_slice(&lambda_ineq_qp);
@@ -450,7 +558,14 @@ impl Sqp {
 
             // ── evaluate derivatives at x_{k+1} ────────────────────────────
             // ∇L(x_k, λ_{k+1}) first, while the old derivatives are still here.
-            kkt::lagrangian_gradient(&der.grad, &der.jac_eq, &der.jac_ineq, &lambda_eq, &lambda_ineq, &mut grad_lagrangian);
+            kkt::lagrangian_gradient(
+                &der.grad,
+                &der.jac_eq,
+                &der.jac_ineq,
+                &lambda_eq,
+                &lambda_ineq,
+                &mut grad_lagrangian,
+            );
             for j in 0..n {
                 s[j] = trial.x[j] - cur.x[j];
                 y[j] = -grad_lagrangian[j];
@@ -467,7 +582,14 @@ impl Sqp {
 
             // ── update Hessian ─────────────────────────────────────────────
             if !user_hessian {
-                kkt::lagrangian_gradient(&der.grad, &der.jac_eq, &der.jac_ineq, &lambda_eq, &lambda_ineq, &mut grad_lagrangian);
+                kkt::lagrangian_gradient(
+                    &der.grad,
+                    &der.jac_eq,
+                    &der.jac_ineq,
+                    &lambda_eq,
+                    &lambda_ineq,
+                    &mut grad_lagrangian,
+                );
                 for j in 0..n {
                     y[j] += grad_lagrangian[j];
                 }

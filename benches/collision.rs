@@ -1,0 +1,132 @@
+//! Collision queries on the PUMA 560: its 5 capsules against 10 obstacles of
+//! mixed kinds (3 spheres, 2 cylinders, 1 capsule, 2 plates, 2 boxes), with
+//! gradients; the early-stopping feasibility check; a dense motion check.
+
+// criterion's macros generate undocumented items.
+#![allow(missing_docs)]
+
+use adjconf::algorithm::Data;
+use adjconf::collision::{
+    clearance, in_collision, motion_clearance, Clearances, MotionOptions, MotionProfile, Obstacle,
+    Scene,
+};
+use adjconf::model::Model;
+use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use nalgebra::Vector3 as V;
+
+fn obstacles() -> Vec<Obstacle> {
+    vec![
+        Obstacle::Sphere {
+            center: V::new(0.5, 0.1, 0.4),
+            radius: 0.08,
+        },
+        Obstacle::Sphere {
+            center: V::new(0.3, -0.5, 0.8),
+            radius: 0.05,
+        },
+        Obstacle::Sphere {
+            center: V::new(-0.4, 0.3, 0.2),
+            radius: 0.1,
+        },
+        Obstacle::Cylinder {
+            from: V::new(0.6, -0.6, 0.0),
+            to: V::new(0.6, -0.6, 1.2),
+            radius: 0.04,
+        },
+        Obstacle::Capsule {
+            from: V::new(-0.5, -0.5, 0.9),
+            to: V::new(0.5, -0.4, 1.0),
+            radius: 0.03,
+        },
+        Obstacle::Cylinder {
+            from: V::new(0.2, 0.6, 0.1),
+            to: V::new(0.7, 0.5, 0.3),
+            radius: 0.05,
+        },
+        Obstacle::Plate {
+            vertices: [
+                V::new(0.5, -0.45, 0.7),
+                V::new(0.5, -0.28, 0.7),
+                V::new(0.62, -0.45, 0.56),
+            ],
+            half_thickness: 0.01,
+        },
+        Obstacle::Plate {
+            vertices: [
+                V::new(-0.8, -0.8, -0.05),
+                V::new(0.8, -0.8, -0.05),
+                V::new(-0.8, 0.8, -0.05),
+            ],
+            half_thickness: 0.02,
+        },
+        Obstacle::Box {
+            center: V::new(0.5, 0.5, 0.2),
+            half_extents: V::new(0.1, 0.1, 0.2),
+            rpy: [0.0, 0.0, 0.3],
+        },
+        Obstacle::Box {
+            center: V::new(-0.3, -0.6, 0.5),
+            half_extents: V::new(0.05, 0.2, 0.1),
+            rpy: [0.4, -0.2, 1.0],
+        },
+    ]
+}
+
+fn configurations(count: usize) -> Vec<Vec<f64>> {
+    (0..count)
+        .map(|k| {
+            (0..6)
+                .map(|i| 2.0 * (0.37 * i as f64 + 1.3 * k as f64).sin())
+                .collect()
+        })
+        .collect()
+}
+
+fn bench(c: &mut Criterion) {
+    let model = Model::puma560();
+    let scene = Scene::new(&model, &obstacles()).unwrap();
+    let mut data = Data::new(&model);
+    let mut out = Clearances::new(&scene);
+    let qs = configurations(64);
+    let mut group = c.benchmark_group("puma560_5x10");
+    let mut k = 0;
+    group.bench_function("clearance_with_gradients", |b| {
+        b.iter(|| {
+            k = (k + 1) % qs.len();
+            clearance(&model, &mut data, &scene, black_box(&qs[k]), &mut out).unwrap();
+            black_box(out.pairs[0].distance)
+        })
+    });
+    group.bench_function("in_collision", |b| {
+        b.iter(|| {
+            k = (k + 1) % qs.len();
+            black_box(in_collision(&model, &mut data, &scene, black_box(&qs[k])).unwrap())
+        })
+    });
+    let (q0, q1) = (
+        vec![-0.5, 1.07, -3.21, 0.0, 0.3, 0.0],
+        vec![-0.1047, 0.5886, -2.8502, -0.8, 1.3, 0.6],
+    );
+    group.bench_function("motion_clearance_cubic_1mm", |b| {
+        let options = MotionOptions {
+            tolerance: 1e-3,
+            ..Default::default()
+        };
+        b.iter(|| {
+            motion_clearance(
+                &model,
+                &mut data,
+                &scene,
+                black_box(&q0),
+                &q1,
+                MotionProfile::Cubic,
+                &options,
+            )
+            .unwrap()
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
