@@ -10,4 +10,5 @@ mod graph;
 mod model_errors;
 mod optim;
 mod planning;
+mod scenario;
 mod trajectory;
