@@ -6,6 +6,7 @@ use pyo3::prelude::*;
 mod arrays;
 mod errors;
 mod optimize;
+mod planning;
 mod robot;
 mod scenario;
 
@@ -15,6 +16,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     robot::register(m)?;
     optimize::register(m)?;
+    planning::register(m)?;
     scenario::register(m)?;
     Ok(())
 }

@@ -18,9 +18,9 @@ use std::path::PathBuf;
 /// A scenario: robot, obstacles and task, as read from a TOML file.
 #[pyclass(name = "Scenario", module = "adjconf", frozen)]
 pub struct Scenario {
-    inner: scenario::Scenario,
-    scene: Scene,
-    robot: Robot,
+    pub(crate) inner: scenario::Scenario,
+    pub(crate) scene: Scene,
+    pub(crate) robot: Robot,
 }
 
 impl Scenario {
@@ -34,7 +34,7 @@ impl Scenario {
         })
     }
 
-    fn configuration(&self, what: &str, q: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
+    pub(crate) fn configuration(&self, what: &str, q: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
         read_vector(what, &as_array(what, q)?, self.inner.model.dof())
     }
 

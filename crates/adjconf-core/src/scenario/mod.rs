@@ -41,14 +41,7 @@ pub struct Scenario {
     pub solver: SolverSpec,
 }
 
-/// The neighbourhood of the workspace grid (SPEC §4).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Neighbourhood {
-    /// Nodes differing by one increment along one axis.
-    Six,
-    /// Nodes differing by at most one increment along each axis.
-    TwentySix,
-}
+pub use crate::planning::Neighbourhood;
 
 /// Weights of the adjacent-configuration cost `A·t² + B·‖q_f − q‖² +
 /// C·Σ‖p_i(q) − p_i(q_k)‖²` (seed 001 eq. 11), each ≥ 0.
@@ -137,7 +130,40 @@ impl Default for SolverSpec {
     }
 }
 
+impl TaskSpec {
+    /// The planner's task: this `[task]` with the `[solver]` settings.
+    pub fn plan_task(&self, solver: &SolverSpec) -> crate::planning::PlanTask {
+        let mut step = crate::planning::AdjacentSettings {
+            weights: [self.weights.a, self.weights.b, self.weights.c],
+            torque_samples: self.torque_samples,
+            margin: self.margin,
+            r_min: self.r_min,
+            ..Default::default()
+        };
+        step.sqp.max_iterations = solver.max_iterations;
+        step.sqp.tol_stationarity = solver.tolerance;
+        step.sqp.tol_complementarity = solver.tolerance;
+        crate::planning::PlanTask {
+            start: self.start.clone(),
+            goal: self.goal.clone(),
+            cells: self.cells,
+            neighbourhood: self.neighbourhood,
+            step,
+            threads: solver.threads,
+        }
+    }
+}
+
 impl Scenario {
+    /// Plans this scenario's `[task]` (SPEC §3–4); `progress` is called
+    /// after each expansion level with `(level, attempts so far)`.
+    pub fn plan(&self, progress: &(dyn Fn(usize, usize) + Sync)) -> Result<crate::planning::Plan> {
+        let task = self.task.as_ref().ok_or_else(|| Error::invalid("task", "the scenario has no [task] section"))?;
+        let scene = self.scene()?;
+        let scene = (!self.obstacles.is_empty()).then_some(&scene);
+        crate::planning::plan(&self.model, scene, &task.plan_task(&self.solver), progress)
+    }
+
     /// Parses and checks a scenario. `base_dir` resolves relative paths
     /// (a URDF); `None` means the current directory.
     pub fn from_toml_str(text: &str, base_dir: Option<&Path>) -> Result<Scenario> {

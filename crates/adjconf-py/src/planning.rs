@@ -1,0 +1,317 @@
+//! Adjacent-configuration planning from Python: `Scenario.adjacent`,
+//! `Scenario.plan` and the `Plan` result.
+
+use crate::arrays::{as_array, read_vector};
+use crate::errors::{to_py_err, IntoPyResult};
+use crate::scenario::Scenario;
+use adjconf::model::Model;
+use adjconf::planning::{self, solve_adjacent, EdgeKind, Neighbourhood, PlanTask, StepContext, StepResult};
+use adjconf::Error;
+use nalgebra::Vector3;
+use numpy::ndarray::{Array1, Array2};
+use numpy::IntoPyArray;
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+use std::io::Write;
+use std::sync::Arc;
+
+/// The options of `plan` and `adjacent`, named as in the TOML file.
+const OPTION_KEYS: &str = "start, goal, cells, neighbourhood, weights, torque_samples, margin, r_min, \
+                           max_iterations, tolerance, threads, progress";
+
+/// The scenario's task with `options` applied (keys as in the TOML file).
+fn task_with_options(scenario: &Scenario, options: Option<&Bound<'_, PyDict>>) -> PyResult<(PlanTask, bool)> {
+    let inner = &scenario.inner;
+    let spec = inner
+        .task
+        .as_ref()
+        .ok_or_else(|| to_py_err(Error::invalid("task", "the scenario has no [task] section")))?;
+    let mut task = spec.plan_task(&inner.solver);
+    let mut progress = false;
+    let n = inner.model.dof();
+    if let Some(options) = options {
+        for (key, value) in options.iter() {
+            let key: String = key.extract()?;
+            let type_error = |what: &str| pyo3::exceptions::PyTypeError::new_err(format!("{key}: must be {what}"));
+            match key.as_str() {
+                "start" => task.start = read_vector("start", &as_array("start", &value)?, n)?,
+                "goal" => task.goal = read_vector("goal", &as_array("goal", &value)?, n)?,
+                "cells" => task.cells = value.extract().map_err(|_| type_error("three non-negative integers"))?,
+                "neighbourhood" => {
+                    let count: u32 = value.extract().map_err(|_| type_error("6 or 26"))?;
+                    task.neighbourhood = Neighbourhood::from_count(count).py()?;
+                }
+                "weights" => {
+                    let w: std::collections::HashMap<String, f64> =
+                        value.extract().map_err(|_| type_error("a dict with keys a, b, c"))?;
+                    for (k, v) in w {
+                        let i = ["a", "b", "c"].iter().position(|x| *x == k).ok_or_else(|| {
+                            to_py_err(Error::UnknownName { what: "key".into(), name: format!("weights.{k}"), hint: "; keys are a, b, c".into() })
+                        })?;
+                        task.step.weights[i] = v;
+                    }
+                }
+                "torque_samples" => task.step.torque_samples = value.extract().map_err(|_| type_error("an integer >= 2"))?,
+                "margin" => task.step.margin = value.extract().map_err(|_| type_error("a number"))?,
+                "r_min" => task.step.r_min = value.extract().map_err(|_| type_error("a number"))?,
+                "max_iterations" => task.step.sqp.max_iterations = value.extract().map_err(|_| type_error("a positive integer"))?,
+                "tolerance" => {
+                    let t: f64 = value.extract().map_err(|_| type_error("a number"))?;
+                    task.step.sqp.tol_stationarity = t;
+                    task.step.sqp.tol_complementarity = t;
+                }
+                "threads" => task.threads = value.extract().map_err(|_| type_error("a non-negative integer"))?,
+                "progress" => progress = value.extract().map_err(|_| type_error("a bool"))?,
+                other => {
+                    return Err(to_py_err(Error::UnknownName {
+                        what: "option".into(),
+                        name: other.into(),
+                        hint: format!("; options are {OPTION_KEYS}"),
+                    }))
+                }
+            }
+        }
+    }
+    task.step.validate().py()?;
+    Ok((task, progress))
+}
+
+/// Draws `[#####.....] level k/K, N attempts` on stderr.
+fn progress_bar(levels: usize) -> impl Fn(usize, usize) + Sync {
+    move |level: usize, attempts: usize| {
+        let done = (level + 1).min(levels);
+        let width = 30;
+        let filled = width * done / levels.max(1);
+        let mut err = std::io::stderr().lock();
+        let _ = write!(
+            err,
+            "\r[{}{}] level {}/{} (at most), {} attempts",
+            "#".repeat(filled),
+            ".".repeat(width - filled),
+            level + 1,
+            levels,
+            attempts
+        );
+        let _ = err.flush();
+    }
+}
+
+fn step_dict<'py>(py: Python<'py>, r: &StepResult) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("q", r.q.clone().into_pyarray(py))?;
+    d.set_item("t", r.time)?;
+    d.set_item("objective", r.objective)?;
+    d.set_item("status", &r.status)?;
+    d.set_item("converged", r.converged)?;
+    d.set_item("iterations", r.iterations)?;
+    d.set_item("seconds", r.seconds)?;
+    d.set_item("torque_ratio", r.torque_ratio)?;
+    d.set_item("clearance", r.clearance)?;
+    Ok(d)
+}
+
+#[pymethods]
+impl Scenario {
+    /// One adjacent-configuration solve from `q_from` towards the
+    /// workspace point `target` (SPEC §3). Returns a dict: `q`, `t`,
+    /// `objective`, `status`, `converged`, `iterations`, `seconds`,
+    /// `torque_ratio`, `clearance`. Options as in the TOML `[task]` and
+    /// `[solver]` sections.
+    #[pyo3(signature = (q_from, target, **options))]
+    fn adjacent<'py>(
+        &self,
+        py: Python<'py>,
+        q_from: &Bound<'py, PyAny>,
+        target: &Bound<'py, PyAny>,
+        options: Option<&Bound<'py, PyDict>>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let (task, _) = task_with_options(self, options)?;
+        let q_from = self.configuration("q_from", q_from)?;
+        let target = Vector3::from_column_slice(&read_vector("target", &as_array("target", target)?, 3)?);
+        let model = &self.inner.model;
+        let scene = (!self.inner.obstacles.is_empty()).then_some(&self.scene);
+        let result = py.detach(|| {
+            let ctx = StepContext::new(model, scene, task.step.clone())?;
+            solve_adjacent(&ctx, &q_from, &target, &task.goal)
+        });
+        step_dict(py, &result.py()?)
+    }
+
+    /// Plans the scenario's task (SPEC §3–4) with the GIL released and
+    /// returns a `Plan`. Options as in the TOML `[task]` and `[solver]`
+    /// sections, plus `progress=True` for a progress bar on stderr.
+    #[pyo3(signature = (**options))]
+    fn plan(&self, py: Python<'_>, options: Option<&Bound<'_, PyDict>>) -> PyResult<Plan> {
+        let (task, progress) = task_with_options(self, options)?;
+        let model = &self.inner.model;
+        let scene = (!self.inner.obstacles.is_empty()).then_some(&self.scene);
+        let levels: usize = task.cells.iter().sum::<usize>() + 1;
+        let bar = progress_bar(levels);
+        let quiet = |_: usize, _: usize| {};
+        let report: &(dyn Fn(usize, usize) + Sync) = if progress { &bar } else { &quiet };
+        let result = py.detach(|| planning::plan(model, scene, &task, report));
+        if progress {
+            eprintln!();
+        }
+        Ok(Plan {
+            inner: result.py()?,
+            model: Arc::new(model.clone()),
+            name: self.inner.name.clone(),
+        })
+    }
+}
+
+/// The result of `Scenario.plan`: the configured nodes, the graph, the
+/// minimum-time path and the report (the seed's Table 2 and more).
+#[pyclass(name = "Plan", module = "adjconf", frozen)]
+pub struct Plan {
+    inner: planning::Plan,
+    model: Arc<Model>,
+    name: String,
+}
+
+impl Plan {
+    fn configured(&self) -> Vec<usize> {
+        (0..self.inner.space.configurations.len()).filter(|&i| self.inner.space.configurations[i].is_some()).collect()
+    }
+}
+
+#[pymethods]
+impl Plan {
+    /// The scenario's name.
+    #[getter]
+    fn name(&self) -> String {
+        self.name.clone()
+    }
+
+    /// The report: a dict with `attempts`, `converged`,
+    /// `convergence_percent`, `mean_motion_time`, `mean_solve_seconds`,
+    /// `nodes_configured`, `goal_reached`, `connections`,
+    /// `planning_seconds`, `solves_per_second`, `path_time` and more.
+    #[getter]
+    fn report<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let text = serde_json::to_string(&self.inner.report).map_err(|e| to_py_err(Error::Solver { reason: e.to_string() }))?;
+        py.import("json")?.call_method1("loads", (text,))
+    }
+
+    /// Node numbers of the configured nodes, shape (K,).
+    #[getter]
+    fn node_numbers<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray1<usize>> {
+        Array1::from(self.configured()).into_pyarray(py)
+    }
+
+    /// Grid indices `(i, j, k)` of the configured nodes, shape (K, 3).
+    #[getter]
+    fn nodes<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray2<usize>> {
+        let nodes = self.configured();
+        Array2::from_shape_fn((nodes.len(), 3), |(r, c)| self.inner.space.grid.indices(nodes[r])[c]).into_pyarray(py)
+    }
+
+    /// Workspace points of the configured nodes, shape (K, 3).
+    #[getter]
+    fn node_points<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray2<f64>> {
+        let nodes = self.configured();
+        Array2::from_shape_fn((nodes.len(), 3), |(r, c)| self.inner.space.grid.point(nodes[r])[c]).into_pyarray(py)
+    }
+
+    /// Every lattice point, shape (nodes, 3), in node-number order.
+    #[getter]
+    fn grid_points<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray2<f64>> {
+        let g = &self.inner.space.grid;
+        Array2::from_shape_fn((g.node_count(), 3), |(r, c)| g.point(r)[c]).into_pyarray(py)
+    }
+
+    /// Configurations of the configured nodes, shape (K, n), rows as `nodes`.
+    #[getter]
+    fn configurations<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray2<f64>> {
+        let nodes = self.configured();
+        let n = self.model.dof();
+        Array2::from_shape_fn((nodes.len(), n), |(r, c)| self.inner.space.configurations[nodes[r]].as_ref().map_or(f64::NAN, |q| q[c]))
+            .into_pyarray(py)
+    }
+
+    /// Edges as tuples `(source, target, t, kind)` with node numbers and
+    /// kind `"attempt"` or `"connection"`.
+    #[getter]
+    fn edges(&self) -> Vec<(usize, usize, f64, &'static str)> {
+        self.inner
+            .space
+            .edges
+            .iter()
+            .map(|e| (e.from, e.to, e.time, if e.kind == EdgeKind::Attempt { "attempt" } else { "connection" }))
+            .collect()
+    }
+
+    /// Every attempt: dicts with `from`, `to`, `level`, and the step result.
+    #[getter]
+    fn attempts<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
+        let list = PyList::empty(py);
+        for a in &self.inner.space.attempts {
+            let d = step_dict(py, &a.result)?;
+            d.set_item("from", a.from)?;
+            d.set_item("to", a.to)?;
+            d.set_item("level", a.level)?;
+            list.append(d)?;
+        }
+        Ok(list)
+    }
+
+    /// The minimum-time path as node numbers (empty when the goal was not reached).
+    #[getter]
+    fn path(&self) -> Vec<usize> {
+        self.inner.path.clone().unwrap_or_default()
+    }
+
+    /// The path's configurations, shape (L, n).
+    #[getter]
+    fn path_configurations<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray2<f64>> {
+        let configs = self.inner.path_configurations();
+        let n = self.model.dof();
+        Array2::from_shape_fn((configs.len(), n), |(r, c)| configs[r][c]).into_pyarray(py)
+    }
+
+    /// The time of each path edge, shape (L − 1,).
+    #[getter]
+    fn path_edge_times<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray1<f64>> {
+        self.inner.path_edge_times.clone().into_pyarray(py)
+    }
+
+    /// The path's chain of rest-to-rest cubics sampled every `dt` seconds:
+    /// a dict of arrays `t` (N,), `q`, `qd`, `qdd`, `tau` (N, n).
+    #[pyo3(signature = (dt=0.005))]
+    fn trajectory<'py>(&self, py: Python<'py>, dt: f64) -> PyResult<Bound<'py, PyDict>> {
+        let model = &*self.model;
+        let plan = &self.inner;
+        let traj = py.detach(|| plan.trajectory(model, dt)).py()?;
+        let n = model.dof();
+        let rows = traj.t.len();
+        let d = PyDict::new(py);
+        d.set_item("t", traj.t.into_pyarray(py))?;
+        for (key, v) in [("q", traj.q), ("qd", traj.qd), ("qdd", traj.qdd), ("tau", traj.tau)] {
+            let a = Array2::from_shape_vec((rows, n), v).map_err(|e| to_py_err(Error::Solver { reason: e.to_string() }))?;
+            d.set_item(key, a.into_pyarray(py))?;
+        }
+        Ok(d)
+    }
+
+    /// Plots the path (joint positions, velocities, accelerations, torques)
+    /// and the grid in 3D; see `adjconf.plot.plan_figures`.
+    #[pyo3(signature = (**kwargs))]
+    fn plot<'py>(slf: &Bound<'py, Self>, kwargs: Option<&Bound<'py, PyDict>>) -> PyResult<Bound<'py, PyAny>> {
+        let py = slf.py();
+        py.import("adjconf.plot")?.getattr("plan_figures")?.call((slf,), kwargs)
+    }
+
+    fn __repr__(&self) -> String {
+        let r = &self.inner.report;
+        format!(
+            "Plan({:?}: {}/{} attempts converged, goal reached: {}, path time {:.4} s)",
+            self.name, r.converged, r.attempts, r.goal_reached, r.path_time
+        )
+    }
+}
+
+/// Adds the `Plan` class.
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<Plan>()
+}
