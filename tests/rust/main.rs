@@ -1,5 +1,6 @@
 //! Integration tests, a module per topic.
 
+mod cmspace;
 mod common;
 mod dynamics_properties;
 mod dynamics_reference;

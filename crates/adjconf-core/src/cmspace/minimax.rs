@@ -1,0 +1,271 @@
+//! The minimax problem of the planner and its epigraph form.
+//!
+//! A strategy's free variables `z` (bounded) give phase peaks `f_k(z)`
+//! (squared CM accelerations) and constraints `g_j(z) ≥ 0` (clearance along
+//! the path, the annulus, the curvature at a boundary crossing). The
+//! planner wants `min_z max_k f_k(z)` subject to `g(z) ≥ 0`, i.e. the
+//! epigraph NLP
+//!
+//! ```text
+//! min s   s.t.   s − f_k(z) ≥ 0  (every phase),   g_j(z) ≥ 0,   lo ≤ z ≤ hi.
+//! ```
+//!
+//! [`Epigraph`] states that NLP for a gradient-based solver. [`solve`] is the
+//! solver used now: the constraints are minima over dense path samples and
+//! so only piecewise smooth, which a derivative-free method handles without
+//! finite-difference noise. It minimises the exact penalty
+//! `√(max_k f_k) + ρ·Σ max(0, −g_j)` by Nelder–Mead restarts followed by a
+//! random-direction polish (which escapes the kinks where several phases
+//! share the peak, the seed's "each interval has the same peak").
+
+/// A bounded minimax problem `min max_k f_k(z)` s.t. `g(z) ≥ 0`.
+pub trait MinimaxProblem {
+    /// Number of free variables.
+    fn dim(&self) -> usize;
+    /// Lower and upper bounds of the free variables.
+    fn bounds(&self) -> (Vec<f64>, Vec<f64>);
+    /// Fills the phase values `f_k(z)` and the constraints `g_j(z)`;
+    /// `false` when `z` does not define a path (the point is rejected).
+    fn evaluate(&self, z: &[f64], phases: &mut Vec<f64>, constraints: &mut Vec<f64>) -> bool;
+}
+
+/// The epigraph NLP of a [`MinimaxProblem`] over `x = (s, z)`.
+pub struct Epigraph<'a, P: MinimaxProblem> {
+    /// The minimax problem.
+    pub problem: &'a P,
+}
+
+impl<P: MinimaxProblem> Epigraph<'_, P> {
+    /// Objective `s`.
+    pub fn objective(&self, x: &[f64]) -> f64 {
+        x[0]
+    }
+
+    /// Inequality constraints (≥ 0): `s − f_k(z)` then `g_j(z)`; `None`
+    /// when `z` defines no path.
+    pub fn inequalities(&self, x: &[f64]) -> Option<Vec<f64>> {
+        let (mut f, mut g) = (Vec::new(), Vec::new());
+        if !self.problem.evaluate(&x[1..], &mut f, &mut g) {
+            return None;
+        }
+        Some(f.iter().map(|fk| x[0] - fk).chain(g).collect())
+    }
+}
+
+/// Result of [`solve`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct MinimaxSolution {
+    /// The free variables.
+    pub z: Vec<f64>,
+    /// `√(max_k f_k(z))`.
+    pub value: f64,
+    /// `Σ max(0, −g_j(z))`.
+    pub violation: f64,
+    /// Number of evaluations used.
+    pub evaluations: usize,
+}
+
+/// Penalty weight on constraint violation (units of the objective per unit
+/// of constraint).
+const RHO: f64 = 1e4;
+
+/// Value and violation of `z`; `None` when it defines no path.
+pub fn merit<P: MinimaxProblem>(problem: &P, z: &[f64]) -> Option<(f64, f64)> {
+    let (mut f, mut g) = (Vec::new(), Vec::new());
+    if !problem.evaluate(z, &mut f, &mut g) {
+        return None;
+    }
+    let value = f.iter().cloned().fold(0.0, f64::max).sqrt();
+    let violation: f64 = g.iter().map(|gj| (-gj).max(0.0)).sum();
+    Some((value, violation))
+}
+
+struct Scaled<'a, P: MinimaxProblem> {
+    problem: &'a P,
+    lo: Vec<f64>,
+    hi: Vec<f64>,
+    evaluations: usize,
+}
+
+impl<P: MinimaxProblem> Scaled<'_, P> {
+    fn to_z(&self, u: &[f64]) -> Vec<f64> {
+        u.iter()
+            .zip(self.lo.iter().zip(&self.hi))
+            .map(|(ui, (l, h))| l + ui.clamp(0.0, 1.0) * (h - l))
+            .collect()
+    }
+
+    fn penalty(&mut self, u: &[f64]) -> f64 {
+        self.evaluations += 1;
+        let z = self.to_z(u);
+        match merit(self.problem, &z) {
+            Some((v, viol)) => v + RHO * viol,
+            None => f64::INFINITY,
+        }
+    }
+}
+
+/// Minimises the exact penalty from `z0` within `budget` evaluations.
+pub fn solve<P: MinimaxProblem>(problem: &P, z0: &[f64], budget: usize) -> MinimaxSolution {
+    let (lo, hi) = problem.bounds();
+    let n = problem.dim();
+    let mut s = Scaled {
+        problem,
+        lo,
+        hi,
+        evaluations: 0,
+    };
+    let mut u: Vec<f64> = z0
+        .iter()
+        .zip(s.lo.iter().zip(&s.hi))
+        .map(|(z, (l, h))| ((z - l) / (h - l)).clamp(0.0, 1.0))
+        .collect();
+    let mut best = s.penalty(&u);
+    let mut step = 0.15;
+    // Nelder–Mead restarts with shrinking simplices.
+    while s.evaluations < budget * 3 / 4 && step > 1e-6 {
+        let (u2, f2) = nelder_mead(&mut s, &u, step, budget * 3 / 4);
+        if f2 < best - 1e-12 * best.abs().max(1.0) {
+            u = u2;
+            best = f2;
+        } else {
+            step *= 0.25;
+        }
+    }
+    // Random-direction polish: deterministic pseudo-random directions at
+    // decreasing scales.
+    let mut rng = 0x9e37_79b9_7f4a_7c15_u64;
+    let mut scale = 1e-2;
+    while s.evaluations < budget && scale > 1e-9 {
+        let mut improved = false;
+        for _ in 0..4 * n {
+            let d: Vec<f64> = (0..n).map(|_| gaussian(&mut rng)).collect();
+            let norm = d.iter().map(|x| x * x).sum::<f64>().sqrt().max(1e-300);
+            for sign in [1.0, -1.0] {
+                let trial: Vec<f64> = u
+                    .iter()
+                    .zip(&d)
+                    .map(|(ui, di)| (ui + sign * scale * di / norm).clamp(0.0, 1.0))
+                    .collect();
+                let f = s.penalty(&trial);
+                if f < best {
+                    u = trial;
+                    best = f;
+                    improved = true;
+                    break;
+                }
+            }
+        }
+        if !improved {
+            scale *= 0.5;
+        }
+    }
+    let z = s.to_z(&u);
+    let (value, violation) = merit(problem, &z).unwrap_or((f64::INFINITY, f64::INFINITY));
+    MinimaxSolution {
+        z,
+        value,
+        violation,
+        evaluations: s.evaluations,
+    }
+}
+
+fn gaussian(state: &mut u64) -> f64 {
+    let mut uniform = || {
+        // xorshift64*
+        *state ^= *state >> 12;
+        *state ^= *state << 25;
+        *state ^= *state >> 27;
+        ((state.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+    };
+    let (a, b) = (uniform(), uniform());
+    (-2.0 * a.ln()).sqrt() * (2.0 * std::f64::consts::PI * b).cos()
+}
+
+/// One Nelder–Mead run in the unit box from `u0` with simplex size `step`.
+fn nelder_mead<P: MinimaxProblem>(
+    s: &mut Scaled<'_, P>,
+    u0: &[f64],
+    step: f64,
+    budget: usize,
+) -> (Vec<f64>, f64) {
+    let n = u0.len();
+    let clamp = |v: Vec<f64>| v.into_iter().map(|x| x.clamp(0.0, 1.0)).collect::<Vec<_>>();
+    let mut simplex: Vec<(Vec<f64>, f64)> = Vec::with_capacity(n + 1);
+    let f0 = s.penalty(u0);
+    simplex.push((u0.to_vec(), f0));
+    for i in 0..n {
+        let mut v = u0.to_vec();
+        v[i] += if v[i] + step <= 1.0 { step } else { -step };
+        let v = clamp(v);
+        let f = s.penalty(&v);
+        simplex.push((v, f));
+    }
+    let mut stall = 0;
+    while s.evaluations < budget {
+        simplex.sort_by(|a, b| a.1.total_cmp(&b.1));
+        let spread = simplex[n].1 - simplex[0].1;
+        let size = simplex[1..]
+            .iter()
+            .map(|(v, _)| {
+                v.iter()
+                    .zip(&simplex[0].0)
+                    .map(|(a, b)| (a - b).abs())
+                    .fold(0.0, f64::max)
+            })
+            .fold(0.0, f64::max);
+        if size < 1e-9 || (spread.is_finite() && spread < 1e-13 * simplex[0].1.abs().max(1.0)) {
+            break;
+        }
+        let centroid: Vec<f64> = (0..n)
+            .map(|j| simplex[..n].iter().map(|(v, _)| v[j]).sum::<f64>() / n as f64)
+            .collect();
+        let along = |t: f64, worst: &[f64]| -> Vec<f64> {
+            clamp(
+                centroid
+                    .iter()
+                    .zip(worst)
+                    .map(|(c, w)| c + t * (c - w))
+                    .collect(),
+            )
+        };
+        let worst = simplex[n].0.clone();
+        let xr = along(1.0, &worst);
+        let fr = s.penalty(&xr);
+        if fr < simplex[0].1 {
+            let xe = along(2.0, &worst);
+            let fe = s.penalty(&xe);
+            simplex[n] = if fe < fr { (xe, fe) } else { (xr, fr) };
+        } else if fr < simplex[n - 1].1 {
+            simplex[n] = (xr, fr);
+        } else {
+            let xc = if fr < simplex[n].1 {
+                along(0.5, &worst)
+            } else {
+                along(-0.5, &worst)
+            };
+            let fc = s.penalty(&xc);
+            if fc < simplex[n].1.min(fr) {
+                simplex[n] = (xc, fc);
+            } else {
+                let best = simplex[0].0.clone();
+                for item in simplex.iter_mut().skip(1) {
+                    let v: Vec<f64> = item
+                        .0
+                        .iter()
+                        .zip(&best)
+                        .map(|(a, b)| b + 0.5 * (a - b))
+                        .collect();
+                    let f = s.penalty(&v);
+                    *item = (v, f);
+                }
+                stall += 1;
+                if stall > 50 {
+                    break;
+                }
+            }
+        }
+    }
+    simplex.sort_by(|a, b| a.1.total_cmp(&b.1));
+    simplex.swap_remove(0)
+}

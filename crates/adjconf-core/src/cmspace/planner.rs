@@ -1,0 +1,910 @@
+//! The minimax planner: strategies, their free variables, the dense
+//! collision re-check on the robot and the sampled results.
+
+use super::maps::{boundary_clearance, CmMaps};
+use super::minimax::{self, MinimaxProblem};
+use super::path::{CmPath, CmSegment, PathSample, Switch, ViaPoint};
+use super::space::{Boundary, CmSpace, GoalParity, Parity};
+use crate::algorithm::{rnea, Data};
+use crate::collision::Polygon;
+use crate::error::{check_finite, Error, Result};
+use crate::model::{Model, Planar2rParams};
+use std::f64::consts::PI;
+
+/// A CM-space task: move the planar 2R robot from a configuration to a
+/// configuration whose end point is `goal_point`, in `duration` seconds,
+/// at rest at both ends.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CmProblem {
+    /// The robot.
+    pub params: Planar2rParams,
+    /// Convex polygons of the scene.
+    pub obstacles: Vec<Polygon>,
+    /// Start joint angles `(θ1, θ2)` (rad); must not be singular.
+    pub start: [f64; 2],
+    /// The end point to reach (m).
+    pub goal_point: [f64; 2],
+    /// Which configurations of the goal point are accepted.
+    pub goal_parity: GoalParity,
+    /// Duration of the motion (s).
+    pub duration: f64,
+}
+
+/// Options of [`plan`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct CmOptions {
+    /// Grid nodes per axis of the CM maps.
+    pub grid: usize,
+    /// Output samples over the motion (the junctions are added).
+    pub samples: usize,
+    /// Samples of the dense collision re-check on the robot.
+    pub check_samples: usize,
+    /// Path samples per sub-path inside the optimisation.
+    pub opt_samples: usize,
+    /// Starting points per boundary strategy (multi-start).
+    pub starts: usize,
+    /// Evaluation budget per start of the optimiser.
+    pub budget: usize,
+    /// Keep a single CM map (the union of both parities' images, the only
+    /// safe choice for a planner that does not track parity).
+    pub single_map: bool,
+    /// Clearance accepted as contact (m): the goal may touch an obstacle.
+    pub contact_tolerance: f64,
+}
+
+impl Default for CmOptions {
+    fn default() -> Self {
+        CmOptions {
+            grid: 121,
+            samples: 401,
+            check_samples: 4001,
+            opt_samples: 24,
+            starts: 8,
+            budget: 1000,
+            single_map: false,
+            contact_tolerance: 1e-9,
+        }
+    }
+}
+
+impl CmOptions {
+    /// Checks the options; errors name the field.
+    pub fn validate(&self) -> Result<()> {
+        for (what, v, min) in [
+            ("options.grid", self.grid, 8),
+            ("options.samples", self.samples, 2),
+            ("options.check_samples", self.check_samples, 2),
+            ("options.opt_samples", self.opt_samples, 4),
+            ("options.starts", self.starts, 1),
+            ("options.budget", self.budget, 10),
+        ] {
+            if v < min {
+                return Err(Error::invalid(what, format!("must be >= {min}, got {v}")));
+            }
+        }
+        if !(self.contact_tolerance.is_finite() && self.contact_tolerance >= 0.0) {
+            return Err(Error::invalid(
+                "options.contact_tolerance",
+                format!("must be finite and >= 0, got {}", self.contact_tolerance),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Which way a strategy goes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum StrategyKind {
+    /// Stay in one parity (one sub-path `A → E`).
+    Stay(Parity),
+    /// Change parity on a boundary (`A → C → E`).
+    Switch(Boundary),
+}
+
+impl StrategyKind {
+    /// `elbow-up`, `elbow-down`, `inner` or `outer`.
+    pub fn name(self) -> &'static str {
+        match self {
+            StrategyKind::Stay(p) => p.name(),
+            StrategyKind::Switch(b) => b.name(),
+        }
+    }
+
+    /// The four strategies in report order.
+    pub const ALL: [StrategyKind; 4] = [
+        StrategyKind::Stay(Parity::ElbowUp),
+        StrategyKind::Stay(Parity::ElbowDown),
+        StrategyKind::Switch(Boundary::Inner),
+        StrategyKind::Switch(Boundary::Outer),
+    ];
+}
+
+/// Sampled trajectory of a strategy (`N` samples).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct CmSamples {
+    /// Time (s).
+    pub t: Vec<f64>,
+    /// CM position (m).
+    pub cm: Vec<[f64; 2]>,
+    /// CM velocity (m/s).
+    pub cm_velocity: Vec<[f64; 2]>,
+    /// CM acceleration (m/s²).
+    pub cm_acceleration: Vec<[f64; 2]>,
+    /// Joint angles (rad, continuous).
+    pub q: Vec<[f64; 2]>,
+    /// Joint velocities (rad/s).
+    pub qd: Vec<[f64; 2]>,
+    /// Joint accelerations (rad/s²).
+    pub qdd: Vec<[f64; 2]>,
+    /// Joint torques by inverse dynamics (N·m).
+    pub tau: Vec<[f64; 2]>,
+    /// The map of each sample.
+    pub parity: Vec<Parity>,
+    /// Arm clearance of each sample (m).
+    pub clearance: Vec<f64>,
+}
+
+/// The result of one strategy.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CmStrategy {
+    /// Which strategy.
+    pub kind: StrategyKind,
+    /// `elbow-up`, `elbow-down`, `inner`, `outer`.
+    pub name: &'static str,
+    /// Whether a collision-free path was found (dense re-check passed).
+    pub feasible: bool,
+    /// Why the strategy is infeasible, if it is.
+    pub reason: Option<String>,
+    /// Peak base reaction force `M·max‖c̈‖` (N).
+    pub peak_force: f64,
+    /// Peak CM acceleration `max‖c̈‖` (m/s²).
+    pub peak_acceleration: f64,
+    /// Durations of the sub-paths (s).
+    pub segment_times: Vec<f64>,
+    /// The boundary point `C`, its time and tangent speed.
+    pub switch: Option<Switch>,
+    /// Via points where the y-motion splits.
+    pub via_points: Vec<ViaPoint>,
+    /// Smallest arm clearance on the dense re-check (m).
+    pub min_clearance: f64,
+    /// The free variables found by the minimax.
+    pub free_variables: Vec<f64>,
+    /// Path samples per sub-path of the final optimisation (for
+    /// [`strategy_merit`]).
+    pub optimisation_samples: usize,
+    /// The CM path (profiles), when one was found.
+    pub path: Option<CmPath>,
+    /// The sampled trajectory (empty without a path).
+    pub samples: CmSamples,
+}
+
+/// The goal point seen in one parity.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GoalConfig {
+    /// Joint angles of that parity.
+    pub q: [f64; 2],
+    /// Its CM point.
+    pub cm: [f64; 2],
+    /// Its arm clearance (m; ≈ 0 when the end point touches an obstacle).
+    pub clearance: f64,
+}
+
+/// Everything [`plan`] found.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CmPlan {
+    /// The robot's CM space.
+    pub space: CmSpace,
+    /// The obstacles' CM images.
+    pub maps: CmMaps,
+    /// The start configuration.
+    pub start: [f64; 2],
+    /// The start CM point `A`.
+    pub start_cm: [f64; 2],
+    /// The start parity.
+    pub start_parity: Parity,
+    /// The goal per parity (`[elbow-up, elbow-down]`).
+    pub goal: [GoalConfig; 2],
+    /// The parities accepted at the goal.
+    pub goal_parity: GoalParity,
+    /// Whether a single map was used.
+    pub single_map: bool,
+    /// The motion's duration (s).
+    pub duration: f64,
+    /// One entry per [`StrategyKind::ALL`].
+    pub strategies: Vec<CmStrategy>,
+    /// Index of the feasible strategy with the smallest peak force.
+    pub best: Option<usize>,
+}
+
+impl CmPlan {
+    /// The best strategy, if any is feasible.
+    pub fn best_strategy(&self) -> Option<&CmStrategy> {
+        self.best.map(|i| &self.strategies[i])
+    }
+
+    /// The strategy named `name`.
+    pub fn strategy(&self, name: &str) -> Option<&CmStrategy> {
+        self.strategies.iter().find(|s| s.name == name)
+    }
+}
+
+/// What the strategies share.
+struct Context<'a> {
+    space: &'a CmSpace,
+    obstacles: &'a [Polygon],
+    options: &'a CmOptions,
+    duration: f64,
+    a: [f64; 2],
+    single_map: bool,
+}
+
+impl Context<'_> {
+    /// Clearance of the CM point `c` in the map of `parity` (both maps'
+    /// minimum with a single map).
+    fn clearance(&self, c: [f64; 2], parity: Parity) -> f64 {
+        let own = self
+            .space
+            .clearance(self.obstacles, self.space.inverse_clamped(c, parity));
+        if self.single_map {
+            let other = self
+                .space
+                .clearance(self.obstacles, self.space.inverse_clamped(c, parity.other()));
+            own.min(other)
+        } else {
+            own
+        }
+    }
+
+    /// [`Context::clearance`] with the elbow and end point of the
+    /// configuration(s) checked (the second pair repeats the first with two
+    /// maps).
+    fn clearance_and_points(&self, c: [f64; 2], parity: Parity) -> (f64, [[f64; 2]; 4]) {
+        let q = self.space.inverse_clamped(c, parity);
+        let own = self.space.clearance(self.obstacles, q);
+        let (e, p) = (self.space.elbow(q), self.space.end_point(q));
+        if self.single_map {
+            let q2 = self.space.inverse_clamped(c, parity.other());
+            let other = self.space.clearance(self.obstacles, q2);
+            (
+                own.min(other),
+                [e, p, self.space.elbow(q2), self.space.end_point(q2)],
+            )
+        } else {
+            (own, [e, p, e, p])
+        }
+    }
+
+    /// Signed distance of `c` into the annulus (negative outside).
+    fn annulus_margin(&self, c: [f64; 2]) -> f64 {
+        let r = c[0].hypot(c[1]);
+        (r - self.space.inner_radius()).min(self.space.outer_radius() - r)
+    }
+}
+
+/// The minimax problem of one strategy.
+struct StrategyProblem<'a> {
+    ctx: &'a Context<'a>,
+    kind: StrategyKind,
+    /// Parity of each sub-path.
+    parities: Vec<Parity>,
+    /// The goal CM point `E`.
+    e: [f64; 2],
+    lo: Vec<f64>,
+    hi: Vec<f64>,
+    /// Samples per sub-path used in the optimisation.
+    samples: usize,
+}
+
+/// Free variables of a sub-path's split: x-fraction of `B` between the
+/// ends, `y_B`, `v_yB`.
+const SPLIT_VARS: usize = 3;
+
+impl StrategyProblem<'_> {
+    fn vmax(&self) -> f64 {
+        4.0 * self.ctx.space.outer_radius() / self.ctx.duration
+    }
+
+    /// The path of the free variables `z`, `None` when they define none.
+    fn path(&self, z: &[f64]) -> Option<CmPath> {
+        let t = self.ctx.duration;
+        let a = self.ctx.a;
+        match self.kind {
+            StrategyKind::Stay(p) => {
+                let via = split(a, self.e, &z[0..SPLIT_VARS]);
+                let seg = CmSegment::new((a, [0.0; 2]), (self.e, [0.0; 2]), 0.0, t, p, via)?;
+                Some(CmPath {
+                    segments: vec![seg],
+                    switch: None,
+                })
+            }
+            StrategyKind::Switch(b) => {
+                let (tc, phi, v) = (z[0], z[1], z[2]);
+                let r = self.ctx.space.radius(b);
+                let c = [r * phi.cos(), r * phi.sin()];
+                let vc = [-v * phi.sin(), v * phi.cos()];
+                let s1 = CmSegment::new(
+                    (a, [0.0; 2]),
+                    (c, vc),
+                    0.0,
+                    tc,
+                    self.parities[0],
+                    split(a, c, &z[3..3 + SPLIT_VARS]),
+                )?;
+                let s2 = CmSegment::new(
+                    (c, vc),
+                    (self.e, [0.0; 2]),
+                    tc,
+                    t - tc,
+                    self.parities[1],
+                    split(c, self.e, &z[3 + SPLIT_VARS..3 + 2 * SPLIT_VARS]),
+                )?;
+                Some(CmPath {
+                    segments: vec![s1, s2],
+                    switch: Some(Switch {
+                        boundary: b,
+                        time: tc,
+                        point: c,
+                        tangent_speed: v,
+                    }),
+                })
+            }
+        }
+    }
+}
+
+/// The via point of a split: `u = (λ, y_B, v_yB)`, `x_B` at the fraction
+/// `λ` between the ends' abscissae; no split when the ends share their
+/// abscissa (the x-motion could not set the time at `B`).
+fn split(from: [f64; 2], to: [f64; 2], u: &[f64]) -> Option<(f64, f64, f64)> {
+    if (to[0] - from[0]).abs() < 1e-6 {
+        return None;
+    }
+    Some((from[0] + u[0] * (to[0] - from[0]), u[1], u[2]))
+}
+
+impl MinimaxProblem for StrategyProblem<'_> {
+    fn dim(&self) -> usize {
+        self.lo.len()
+    }
+
+    fn bounds(&self) -> (Vec<f64>, Vec<f64>) {
+        (self.lo.clone(), self.hi.clone())
+    }
+
+    fn evaluate(&self, z: &[f64], phases: &mut Vec<f64>, cons: &mut Vec<f64>) -> bool {
+        let Some(path) = self.path(z) else {
+            return false;
+        };
+        phases.clear();
+        cons.clear();
+        let mut clear = f64::INFINITY;
+        let mut ring = f64::INFINITY;
+        let last_segment = path.segments.len() - 1;
+        for (k, seg) in path.segments.iter().enumerate() {
+            seg.phase_peaks_squared(phases);
+            let mut prev: Option<(f64, [[f64; 2]; 4])> = None;
+            for i in 0..=self.samples {
+                let tl = seg.duration * i as f64 / self.samples as f64;
+                let (c, _, _) = seg.state(tl);
+                ring = ring.min(self.ctx.annulus_margin(c));
+                let (clr, points) = self.ctx.clearance_and_points(c, seg.parity);
+                // Between two samples a link point moves at most the largest
+                // displacement of the links' ends, so the clearance on the
+                // interval is at least the mean of the ends' minus half of it.
+                // The last interval ends in contact at the goal: ends only.
+                if let Some((clr0, points0)) = prev {
+                    let moved = points
+                        .iter()
+                        .zip(&points0)
+                        .map(|(p, p0)| (p[0] - p0[0]).hypot(p[1] - p0[1]))
+                        .fold(0.0, f64::max);
+                    let bound = if k == last_segment && i == self.samples {
+                        clr0.min(clr)
+                    } else {
+                        0.5 * (clr0 + clr - moved)
+                    };
+                    clear = clear.min(bound);
+                } else {
+                    clear = clear.min(clr);
+                }
+                prev = Some((clr, points));
+            }
+        }
+        // Touching an obstacle at the goal is allowed, no more.
+        cons.push(clear + self.ctx.options.contact_tolerance);
+        cons.push(ring + 1e-9);
+        if let Some(sw) = path.switch {
+            // Tangent at C, the path must curve away from the boundary on both
+            // sides: r̈ = (c·c̈ + v²)/r ≥ 0 on the inner circle, ≤ 0 on the outer.
+            let sign = match sw.boundary {
+                Boundary::Inner => 1.0,
+                Boundary::Outer => -1.0,
+            };
+            let r = self.ctx.space.radius(sw.boundary);
+            for (k, tl) in [(0, path.segments[0].duration), (1, 0.0)] {
+                let (c, cd, cdd) = path.segments[k].state(tl);
+                let rdd = (c[0] * cdd[0] + c[1] * cdd[1] + cd[0] * cd[0] + cd[1] * cd[1]) / r;
+                cons.push(sign * rdd / self.ctx.duration.powi(-2) * 1e-2);
+            }
+        }
+        true
+    }
+}
+
+/// Plans every strategy of `problem` and picks the best.
+///
+/// Errors name the field for non-finite input, a duration that is not
+/// positive, a start on a singular boundary or in collision, a goal point out
+/// of reach (its CM outside the annulus) and bad options.
+pub fn plan(problem: &CmProblem, options: &CmOptions) -> Result<CmPlan> {
+    options.validate()?;
+    let space = CmSpace::new(&problem.params)?;
+    check_finite("start", &problem.start)?;
+    check_finite("goal_point", &problem.goal_point)?;
+    if !(problem.duration.is_finite() && problem.duration > 0.0) {
+        return Err(Error::invalid(
+            "duration",
+            format!("must be finite and > 0, got {}", problem.duration),
+        ));
+    }
+    let start_parity = space.parity(problem.start).ok_or_else(|| {
+        Error::invalid(
+            "start",
+            "θ2 is 0 or π: the start lies on a singular boundary, its parity is undefined",
+        )
+    })?;
+    let start_clearance = space.clearance(&problem.obstacles, problem.start);
+    if start_clearance < -options.contact_tolerance {
+        return Err(Error::invalid(
+            "start",
+            format!("the start configuration collides (clearance {start_clearance:.4} m)"),
+        ));
+    }
+    let mut goal = [GoalConfig {
+        q: [0.0; 2],
+        cm: [0.0; 2],
+        clearance: 0.0,
+    }; 2];
+    for p in Parity::BOTH {
+        let q = space.end_point_inverse("goal_point", problem.goal_point, p)?;
+        goal[p.index()] = GoalConfig {
+            q,
+            cm: space.cm(q),
+            clearance: space.clearance(&problem.obstacles, q),
+        };
+    }
+    let maps = CmMaps::build(&space, &problem.obstacles, options.grid);
+    let model = Model::planar2r(&problem.params)?;
+    let ctx = Context {
+        space: &space,
+        obstacles: &problem.obstacles,
+        options,
+        duration: problem.duration,
+        a: space.cm(problem.start),
+        single_map: options.single_map,
+    };
+    let strategies: Vec<CmStrategy> = StrategyKind::ALL
+        .iter()
+        .map(|&kind| {
+            plan_strategy(
+                &ctx,
+                &model,
+                kind,
+                problem.start,
+                start_parity,
+                &goal,
+                problem.goal_parity,
+            )
+        })
+        .collect::<Result<_>>()?;
+    let best = strategies
+        .iter()
+        .enumerate()
+        .filter(|(_, s)| s.feasible)
+        .min_by(|a, b| a.1.peak_force.total_cmp(&b.1.peak_force))
+        .map(|(i, _)| i);
+    Ok(CmPlan {
+        start_cm: ctx.a,
+        space: space.clone(),
+        maps,
+        start: problem.start,
+        start_parity,
+        goal,
+        goal_parity: problem.goal_parity,
+        single_map: options.single_map,
+        duration: problem.duration,
+        strategies,
+        best,
+    })
+}
+
+fn infeasible(kind: StrategyKind, reason: String) -> CmStrategy {
+    CmStrategy {
+        kind,
+        name: kind.name(),
+        feasible: false,
+        reason: Some(reason),
+        peak_force: f64::NAN,
+        peak_acceleration: f64::NAN,
+        segment_times: Vec::new(),
+        switch: None,
+        via_points: Vec::new(),
+        min_clearance: f64::NAN,
+        free_variables: Vec::new(),
+        optimisation_samples: 0,
+        path: None,
+        samples: CmSamples::default(),
+    }
+}
+
+fn plan_strategy(
+    ctx: &Context<'_>,
+    model: &Model,
+    kind: StrategyKind,
+    start: [f64; 2],
+    start_parity: Parity,
+    goal: &[GoalConfig; 2],
+    goal_parity: GoalParity,
+) -> Result<CmStrategy> {
+    let (parities, end_parity) = match kind {
+        StrategyKind::Stay(p) => {
+            if p != start_parity {
+                return Ok(infeasible(
+                    kind,
+                    format!("the start is {}", start_parity.name()),
+                ));
+            }
+            (vec![p], p)
+        }
+        StrategyKind::Switch(_) => (vec![start_parity, start_parity.other()], start_parity.other()),
+    };
+    if !goal_parity.allows(end_parity) {
+        return Ok(infeasible(
+            kind,
+            format!(
+                "ends {} but the goal must be {}",
+                end_parity.name(),
+                match goal_parity {
+                    GoalParity::ElbowUp => "elbow-up",
+                    GoalParity::ElbowDown => "elbow-down",
+                    GoalParity::Any => "any",
+                }
+            ),
+        ));
+    }
+    let g = goal[end_parity.index()];
+    let goal_clear = ctx.clearance(g.cm, end_parity);
+    if goal_clear < -ctx.options.contact_tolerance {
+        return Ok(infeasible(
+            kind,
+            format!(
+                "the {} goal configuration collides (clearance {goal_clear:.3} m)",
+                end_parity.name()
+            ),
+        ));
+    }
+    if ctx.single_map && ctx.clearance(ctx.a, start_parity) < -ctx.options.contact_tolerance {
+        return Ok(infeasible(
+            kind,
+            "with a single map the start CM point lies in an obstacle image".into(),
+        ));
+    }
+    let e = g.cm;
+    let rout = ctx.space.outer_radius();
+    let t = ctx.duration;
+    let mut sp = StrategyProblem {
+        ctx,
+        kind,
+        parities,
+        e,
+        lo: Vec::new(),
+        hi: Vec::new(),
+        samples: ctx.options.opt_samples,
+    };
+    let vmax = sp.vmax();
+    let split_lo = [0.02, -1.5 * rout, -vmax];
+    let split_hi = [0.98, 1.5 * rout, vmax];
+    let mut starts: Vec<Vec<f64>> = Vec::new();
+    let mut windows: Vec<(Vec<f64>, Vec<f64>)> = Vec::new();
+    match kind {
+        StrategyKind::Stay(_) => {
+            let lo = split_lo.to_vec();
+            let hi = split_hi.to_vec();
+            let z = no_split_guess(ctx.a, [0.0; 2], e, [0.0; 2], t);
+            starts.push(z.to_vec());
+            windows.push((lo, hi));
+        }
+        StrategyKind::Switch(b) => {
+            let r = ctx.space.radius(b);
+            let free: Vec<f64> = boundary_clearance(ctx.space, ctx.obstacles, b, 360)
+                .into_iter()
+                .filter(|(_, c)| *c > 0.0)
+                .map(|(phi, _)| phi)
+                .collect();
+            if free.is_empty() {
+                return Ok(infeasible(
+                    kind,
+                    format!("the whole {} boundary collides", b.name()),
+                ));
+            }
+            for phi0 in boundary_starts(&free, ctx.a, e, ctx.options.starts) {
+                let c = [r * phi0.cos(), r * phi0.sin()];
+                let tangent = [-phi0.sin(), phi0.cos()];
+                let d_ac = (c[0] - ctx.a[0]).hypot(c[1] - ctx.a[1]);
+                let d_ce = (e[0] - c[0]).hypot(e[1] - c[1]);
+                let tc = (t * d_ac / (d_ac + d_ce)).clamp(0.2 * t, 0.8 * t);
+                // Tangent direction that heads from A towards E.
+                let dir = tangent[0] * (e[0] - ctx.a[0]) + tangent[1] * (e[1] - ctx.a[1]);
+                for (sign, tc, d1, d2) in [
+                    (1.0, tc, 0.0, 0.0),
+                    (-1.0, tc, 0.0, 0.0),
+                    (1.0, 0.7 * t, 0.0, 0.0),
+                    (1.0, 0.3 * t, 0.0, 0.0),
+                    (1.0, tc, 1.0, 0.0),
+                    (1.0, tc, -1.0, 0.0),
+                    (1.0, tc, 0.0, 1.0),
+                    (1.0, tc, 0.0, -1.0),
+                ] {
+                    let v = sign * dir.signum() * (d_ac + d_ce) / t;
+                    let vc = [v * tangent[0], v * tangent[1]];
+                    let mut z = vec![tc, phi0, v];
+                    // Via points nudged up or down (by a quarter of the
+                    // annulus' width) let some starts go around an image.
+                    let nudge = 0.25 * (rout - ctx.space.inner_radius());
+                    let mut s1 = no_split_guess(ctx.a, [0.0; 2], c, vc, tc);
+                    s1[1] += d1 * nudge;
+                    let mut s2 = no_split_guess(c, vc, e, [0.0; 2], t - tc);
+                    s2[1] += d2 * nudge;
+                    z.extend(s1);
+                    z.extend(s2);
+                    let mut lo = vec![0.05 * t, phi0 - PI / 2.0, -vmax];
+                    let mut hi = vec![0.95 * t, phi0 + PI / 2.0, vmax];
+                    for _ in 0..2 {
+                        lo.extend(split_lo);
+                        hi.extend(split_hi);
+                    }
+                    starts.push(z);
+                    windows.push((lo, hi));
+                }
+            }
+        }
+    }
+    // Multi-start: a short run from every start (each with its own bounds
+    // window), then the full budget for the two best.
+    let mut scout: Vec<(minimax::MinimaxSolution, usize)> = starts
+        .iter()
+        .enumerate()
+        .map(|(i, z0)| {
+            sp.lo = windows[i].0.clone();
+            sp.hi = windows[i].1.clone();
+            (minimax::solve(&sp, z0, ctx.options.budget / 6), i)
+        })
+        .collect();
+    scout.sort_by(|a, b| rank(&a.0).partial_cmp(&rank(&b.0)).unwrap());
+    let mut best: Option<(minimax::MinimaxSolution, usize)> = None;
+    for (s0, i) in scout.into_iter().take(2) {
+        sp.lo = windows[i].0.clone();
+        sp.hi = windows[i].1.clone();
+        let sol = minimax::solve(&sp, &s0.z, ctx.options.budget);
+        if best.as_ref().is_none_or(|(b, _)| rank(&sol) < rank(b)) {
+            best = Some((sol, i));
+        }
+    }
+    let (mut sol, wi) = best.expect("at least one start");
+    sp.lo = windows[wi].0.clone();
+    sp.hi = windows[wi].1.clone();
+    // Dense re-check on the robot; when it fails, optimise again with a
+    // four times denser path sampling once.
+    let mut checked = dense_check(ctx, &sp, &sol.z);
+    if sol.violation <= 0.0 && checked.is_none() {
+        sp.samples *= 4;
+        sol = minimax::solve(&sp, &sol.z, ctx.options.budget);
+        checked = dense_check(ctx, &sp, &sol.z);
+    }
+    let path = sp.path(&sol.z);
+    let mut out = match &path {
+        Some(p) => sampled(ctx, model, kind, p, start)?,
+        None => return Ok(infeasible(kind, "the optimiser found no path".into())),
+    };
+    out.free_variables = sol.z.clone();
+    out.optimisation_samples = sp.samples;
+    out.min_clearance = checked.unwrap_or_else(|| dense_min_clearance(ctx, path.as_ref().unwrap()));
+    if sol.violation > 0.0 {
+        out.feasible = false;
+        out.reason = Some(format!(
+            "no collision-free path found (constraint violation {:.3e})",
+            sol.violation
+        ));
+    } else if checked.is_none() {
+        out.feasible = false;
+        out.reason = Some(format!(
+            "the dense re-check on the robot fails (clearance {:.4} m)",
+            out.min_clearance
+        ));
+    } else {
+        out.feasible = true;
+    }
+    Ok(out)
+}
+
+/// Orders solutions: feasible first, then by value.
+fn rank(s: &minimax::MinimaxSolution) -> (bool, f64) {
+    (s.violation > 0.0, if s.violation > 0.0 { s.violation } else { s.value })
+}
+
+/// `(λ, y_B, v_yB)` reproducing the unsplit profile (the split at mid-x).
+fn no_split_guess(a: [f64; 2], va: [f64; 2], c: [f64; 2], vc: [f64; 2], t: f64) -> [f64; 3] {
+    let x = crate::trajectory::bang_bang::BangBang::new_unchecked(a[0], va[0], c[0], vc[0], t);
+    let y = crate::trajectory::bang_bang::BangBang::new_unchecked(a[1], va[1], c[1], vc[1], t);
+    let xb = 0.5 * (a[0] + c[0]);
+    let tb = x.time_at_position(xb).unwrap_or(t / 2.0);
+    [0.5, y.position(tb), y.velocity(tb)]
+}
+
+/// Starting angles on a boundary: the free angles nearest to `A`'s and
+/// `E`'s polar angles and their bisector, then the free arcs' middles.
+fn boundary_starts(free: &[f64], a: [f64; 2], e: [f64; 2], n: usize) -> Vec<f64> {
+    let nearest = |phi: f64| {
+        *free
+            .iter()
+            .min_by(|x, y| {
+                super::space::wrap(**x - phi)
+                    .abs()
+                    .total_cmp(&super::space::wrap(**y - phi).abs())
+            })
+            .unwrap()
+    };
+    let pa = a[1].atan2(a[0]);
+    let pe = e[1].atan2(e[0]);
+    let mid = pa + super::space::wrap(pe - pa) / 2.0;
+    let mut out: Vec<f64> = Vec::new();
+    let push = |phi: f64, out: &mut Vec<f64>| {
+        if out
+            .iter()
+            .all(|o: &f64| super::space::wrap(o - phi).abs() > 0.05)
+        {
+            out.push(phi);
+        }
+    };
+    for phi in [mid, pa, pe] {
+        push(nearest(phi), &mut out);
+    }
+    // Then free angles spread evenly around the circle.
+    for i in 0..free.len() {
+        let phi = free[(i * 7919) % free.len()];
+        if out.len() >= n {
+            break;
+        }
+        if out
+            .iter()
+            .all(|o: &f64| super::space::wrap(o - phi).abs() > PI / n as f64)
+        {
+            out.push(phi);
+        }
+    }
+    out.truncate(n);
+    out
+}
+
+fn check_times(path: &CmPath, n: usize) -> Vec<f64> {
+    let t = path.duration();
+    let mut times: Vec<f64> = (0..n).map(|i| t * i as f64 / (n - 1) as f64).collect();
+    times.extend(path.segments.iter().skip(1).map(|s| s.start_time));
+    times.extend(path.segments.iter().filter_map(|s| s.via.map(|v| v.time)));
+    times.sort_by(f64::total_cmp);
+    times.dedup_by(|a, b| (*a - *b).abs() < 1e-12);
+    times
+}
+
+fn dense_min_clearance(ctx: &Context<'_>, path: &CmPath) -> f64 {
+    check_times(path, ctx.options.check_samples)
+        .into_iter()
+        .map(|t| {
+            let (c, _, _) = path.state(t);
+            ctx.clearance(c, path.segments[path.segment_at(t)].parity)
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// The dense re-check: `Some(min clearance)` when the path stays in the
+/// annulus and collision-free (contact allowed), else `None`.
+fn dense_check(ctx: &Context<'_>, sp: &StrategyProblem<'_>, z: &[f64]) -> Option<f64> {
+    let path = sp.path(z)?;
+    let mut min = f64::INFINITY;
+    for t in check_times(&path, ctx.options.check_samples) {
+        let (c, _, _) = path.state(t);
+        if ctx.annulus_margin(c) < -1e-9 * ctx.space.outer_radius() {
+            return None;
+        }
+        min = min.min(ctx.clearance(c, path.segments[path.segment_at(t)].parity));
+    }
+    (min >= -ctx.options.contact_tolerance).then_some(min)
+}
+
+fn sampled(
+    ctx: &Context<'_>,
+    model: &Model,
+    kind: StrategyKind,
+    path: &CmPath,
+    start: [f64; 2],
+) -> Result<CmStrategy> {
+    let times = check_times(path, ctx.options.samples);
+    let samples: Vec<PathSample> = path.sample(ctx.space, &times, start);
+    let mut data = Data::new(model);
+    let mut out = CmSamples::default();
+    for s in &samples {
+        let [q, qd, qdd] = s.joints;
+        let mut tau = [0.0; 2];
+        rnea(model, &mut data, &q, &qd, &qdd, &mut tau)?;
+        out.t.push(s.t);
+        out.cm.push(s.cm[0]);
+        out.cm_velocity.push(s.cm[1]);
+        out.cm_acceleration.push(s.cm[2]);
+        out.q.push(q);
+        out.qd.push(qd);
+        out.qdd.push(qdd);
+        out.tau.push(tau);
+        out.parity.push(s.parity);
+        out.clearance.push(ctx.clearance(s.cm[0], s.parity));
+    }
+    let peak = path.peak_acceleration();
+    Ok(CmStrategy {
+        kind,
+        name: kind.name(),
+        feasible: false,
+        reason: None,
+        peak_force: ctx.space.total_mass * peak,
+        peak_acceleration: peak,
+        segment_times: path.segments.iter().map(|s| s.duration).collect(),
+        switch: path.switch,
+        via_points: path.segments.iter().filter_map(|s| s.via).collect(),
+        min_clearance: f64::NAN,
+        free_variables: Vec::new(),
+        optimisation_samples: 0,
+        path: Some(path.clone()),
+        samples: out,
+    })
+}
+
+/// The minimax merit `(√max_k f_k, Σ max(0, −g_j))` of the free variables
+/// `z` of strategy `kind` with `samples` path samples per sub-path, as the
+/// planner evaluates it; `Ok(None)` when `z` defines no path or the strategy
+/// does not apply (start or goal parity). For checking optimality.
+pub fn strategy_merit(
+    problem: &CmProblem,
+    options: &CmOptions,
+    kind: StrategyKind,
+    z: &[f64],
+    samples: usize,
+) -> Result<Option<(f64, f64)>> {
+    let space = CmSpace::new(&problem.params)?;
+    let start_parity = space
+        .parity(problem.start)
+        .ok_or_else(|| Error::invalid("start", "the start lies on a singular boundary"))?;
+    let parities = match kind {
+        StrategyKind::Stay(p) if p == start_parity => vec![p],
+        StrategyKind::Stay(_) => return Ok(None),
+        StrategyKind::Switch(_) => vec![start_parity, start_parity.other()],
+    };
+    let end = *parities.last().unwrap();
+    let q = space.end_point_inverse("goal_point", problem.goal_point, end)?;
+    let ctx = Context {
+        space: &space,
+        obstacles: &problem.obstacles,
+        options,
+        duration: problem.duration,
+        a: space.cm(problem.start),
+        single_map: options.single_map,
+    };
+    let n = z.len();
+    let sp = StrategyProblem {
+        ctx: &ctx,
+        kind,
+        parities,
+        e: space.cm(q),
+        lo: vec![f64::NEG_INFINITY; n],
+        hi: vec![f64::INFINITY; n],
+        samples,
+    };
+    Ok(minimax::merit(&sp, z))
+}

@@ -1,0 +1,454 @@
+//! Centre-of-mass-space planning (SPEC §5): bang-bang profiles, the CM map
+//! and its inverses, joint rates through a singularity, and the minimax
+//! planner on the doggett table-and-box scene.
+
+use adjconf::algorithm::{center_of_mass, Data};
+use adjconf::cmspace::motion::joint_rates;
+use adjconf::cmspace::planner::strategy_merit;
+use adjconf::cmspace::{
+    plan, CmOptions, CmPlan, CmProblem, CmSpace, CmStrategy, GoalParity, Parity, StrategyKind,
+};
+use adjconf::collision::Polygon;
+use adjconf::model::{Model, Planar2rParams};
+use adjconf::trajectory::bang_bang::{BangBang, BangBangCase};
+use adjconf::Error;
+use nalgebra::Vector2;
+use proptest::prelude::*;
+use std::sync::OnceLock;
+
+fn table() -> Polygon {
+    Polygon::new(
+        "table",
+        &[[5.0, -1.0], [8.0, -1.0], [8.0, -0.2], [5.0, -0.2]],
+    )
+    .unwrap()
+}
+
+fn boxed() -> Polygon {
+    Polygon::new("box", &[[5.5, -0.2], [6.5, -0.2], [6.5, 0.6], [5.5, 0.6]]).unwrap()
+}
+
+/// The doggett scene built from its numbers (see
+/// `crates/adjconf-core/data/scenarios/doggett_table.toml`).
+fn doggett() -> CmProblem {
+    CmProblem {
+        params: Planar2rParams::default(),
+        obstacles: vec![table(), boxed()],
+        start: [-1.04, 1.43],
+        goal_point: [6.0, 0.6],
+        goal_parity: GoalParity::ElbowUp,
+        duration: 1.0,
+    }
+}
+
+fn doggett_plan() -> &'static CmPlan {
+    static PLAN: OnceLock<CmPlan> = OnceLock::new();
+    PLAN.get_or_init(|| plan(&doggett(), &CmOptions::default()).unwrap())
+}
+
+fn describe(s: &CmStrategy) -> String {
+    format!(
+        "{:>10} feasible={} F={:.2} N times={:?} switch={:?} via={:?} clr={:.4} reason={:?}",
+        s.name,
+        s.feasible,
+        s.peak_force,
+        s.segment_times,
+        s.switch,
+        s.via_points,
+        s.min_clearance,
+        s.reason
+    )
+}
+
+#[test]
+fn doggett_results() {
+    let p = doggett_plan();
+    for s in &p.strategies {
+        println!("{}", describe(s));
+    }
+    assert!(p.goal[Parity::ElbowDown.index()].clearance < -0.1, "elbow-down goal must be blocked");
+    assert!(p.goal[Parity::ElbowUp.index()].clearance.abs() < 1e-9, "elbow-up goal touches the box");
+    assert!(p.strategy("inner").unwrap().feasible);
+    assert!(p.strategy("outer").unwrap().feasible);
+    assert!(!p.strategy("elbow-down").unwrap().feasible);
+    assert!(!p.strategy("elbow-up").unwrap().feasible);
+}
+
+
+// ---------------------------------------------------------------- bang-bang
+
+/// The seed's eqs. (10)–(11) solved with the textbook quadratic formula:
+/// `Δv·τ² − 2D·τ + D·T − Δv·T²/2 = 0`, `τ = T − Ts`, root in `[0, T]`, then
+/// `a = Δv/(T − 2τ)`. Independent of the library's stable form.
+fn seed_quadratic_peak(x0: f64, v0: f64, x1: f64, v1: f64, t: f64) -> Option<f64> {
+    let dv = v1 - v0;
+    let d = x1 - x0 - v0 * t;
+    let (a, b, c) = (dv, -2.0 * d, d * t - dv * t * t / 2.0);
+    let disc = b * b - 4.0 * a * c;
+    let roots = [(-b + disc.sqrt()) / (2.0 * a), (-b - disc.sqrt()) / (2.0 * a)];
+    let tau = roots.into_iter().find(|r| *r >= 0.0 && *r <= t)?;
+    ((t - 2.0 * tau).abs() > 1e-3 * t).then(|| (dv / (t - 2.0 * tau)).abs())
+}
+
+proptest! {
+    #[test]
+    fn bang_bang_meets_boundary_conditions_and_closed_form_peak(
+        x0 in -5.0..5.0f64, v0 in -5.0..5.0f64, x1 in -5.0..5.0f64,
+        v1 in -5.0..5.0f64, t in 0.1..3.0f64,
+    ) {
+        let p = BangBang::new(x0, v0, x1, v1, t).unwrap();
+        // Integrate the two phases by hand from (a, Ts).
+        let (a, ts) = (p.accel(), p.switch_time());
+        prop_assert!((0.0..=t).contains(&ts));
+        let (xs, vs) = (x0 + v0 * ts + 0.5 * a * ts * ts, v0 + a * ts);
+        let r = t - ts;
+        let (xe, ve) = (xs + vs * r - 0.5 * a * r * r, vs - a * r);
+        let scale = 1.0 + x0.abs() + x1.abs() + (v0.abs() + v1.abs()) * t;
+        prop_assert!((xe - x1).abs() < 1e-9 * scale, "x(T) = {xe}, want {x1}");
+        prop_assert!((ve - v1).abs() * t < 1e-9 * scale, "v(T) = {ve}, want {v1}");
+        prop_assert!((p.position(t) - x1).abs() < 1e-9 * scale);
+        // Closed-form peak 2(|E| + R)/T² and the seed's quadratic.
+        let dv = v1 - v0;
+        let e = x1 - x0 - v0 * t - dv * t / 2.0;
+        let closed = 2.0 * (e.abs() + (e * e + dv * dv * t * t / 4.0).sqrt()) / (t * t);
+        prop_assert!((p.peak() - closed).abs() <= 1e-9 * (1.0 + closed));
+        if dv.abs() > 1e-3 {
+            if let Some(seed) = seed_quadratic_peak(x0, v0, x1, v1, t) {
+                prop_assert!((p.peak() - seed).abs() <= 1e-6 * (1.0 + seed), "{} vs {seed}", p.peak());
+            }
+        }
+        // The time at a position in between lands on that position.
+        let xm = p.position(0.37 * t);
+        let tm = p.time_at_position(xm).unwrap();
+        prop_assert!(tm <= 0.37 * t + 1e-9);
+        prop_assert!((p.position(tm) - xm).abs() < 1e-8 * scale);
+    }
+}
+
+#[test]
+fn bang_bang_case_one_when_one_acceleration_fits() {
+    // Seed eq. (3): 2(d − v0·T)/T = v1 − v0.
+    let (v0, t, a) = (0.5, 2.0, -0.75);
+    let x1 = 1.0 + v0 * t + 0.5 * a * t * t;
+    let p = BangBang::new(1.0, v0, x1, v0 + a * t, t).unwrap();
+    assert_eq!(p.case(), BangBangCase::Constant);
+    assert!((p.accel() - a).abs() < 1e-12);
+}
+
+// ---------------------------------------------------------------- CM space
+
+proptest! {
+    #[test]
+    fn cm_matches_model_and_inverse_round_trips_per_parity(
+        t1 in -3.1..3.1f64, t2 in 0.05..3.09f64, up in any::<bool>(),
+        m1 in 0.2..2.0f64, m2 in 0.2..2.0f64, lc1 in 0.5..3.5f64, lc2 in 0.5..2.0f64,
+    ) {
+        let params = Planar2rParams { lengths: [4.0, 2.5], masses: [m1, m2], com: [lc1, lc2], ..Default::default() };
+        let Ok(space) = CmSpace::new(&params) else { return Ok(()) };
+        let q = [t1, if up { -t2 } else { t2 }];
+        let parity = space.parity(q).unwrap();
+        prop_assert_eq!(parity, if up { Parity::ElbowUp } else { Parity::ElbowDown });
+        // The seed's definition: the elbow lies left of base→end seen from +z.
+        let (e, p) = (space.elbow(q), space.end_point(q));
+        prop_assert_eq!(p[0] * e[1] - p[1] * e[0] > 0.0, up);
+        // c(q) against the rigid-body model's centre of mass.
+        let model = Model::planar2r(&params).unwrap();
+        let mut data = Data::new(&model);
+        let com = center_of_mass(&model, &mut data, &q).unwrap();
+        let c = space.cm(q);
+        prop_assert!((c[0] - com.x).abs() < 1e-12 && (c[1] - com.y).abs() < 1e-12);
+        // Round trip through the inverse of the same parity.
+        let back = space.inverse("c", c, parity).unwrap();
+        let c2 = space.cm(back);
+        prop_assert!((c2[0] - c[0]).abs() < 1e-9 && (c2[1] - c[1]).abs() < 1e-9);
+        prop_assert!((back[1] - q[1]).abs() < 1e-7);
+        prop_assert!(((back[0] - q[0] + 3.0 * std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI) - std::f64::consts::PI).abs() < 1e-7);
+        // The other parity has the same CM and the mirrored elbow.
+        let other = space.inverse("c", c, parity.other()).unwrap();
+        let c3 = space.cm(other);
+        prop_assert!((c3[0] - c[0]).abs() < 1e-9 && (c3[1] - c[1]).abs() < 1e-9);
+        prop_assert_eq!(space.parity(other), Some(parity.other()));
+    }
+}
+
+#[test]
+fn seed_robot_has_the_seed_annulus() {
+    let space = CmSpace::new(&Planar2rParams::default()).unwrap();
+    assert!((space.l1 - 3.0).abs() < 1e-15 && (space.l2 - 1.0).abs() < 1e-15);
+    assert_eq!((space.inner_radius(), space.outer_radius()), (2.0, 4.0));
+    // Folded and stretched arms lie on the boundaries.
+    let r = |q: [f64; 2]| space.cm(q)[0].hypot(space.cm(q)[1]);
+    assert!((r([0.3, std::f64::consts::PI]) - 2.0).abs() < 1e-12);
+    assert!((r([0.3, 0.0]) - 4.0).abs() < 1e-12);
+}
+
+#[test]
+fn joint_rates_match_finite_differences() {
+    let space = CmSpace::new(&Planar2rParams::default()).unwrap();
+    // A smooth CM curve inside the annulus, elbow-down.
+    let c = |t: f64| [3.0 * (0.4 * t).cos() + 0.1 * t * t, 3.0 * (0.4 * t).sin()];
+    let q = |t: f64| space.inverse_clamped(c(t), Parity::ElbowDown);
+    let (t, h) = (0.7, 1e-4);
+    let cd = [(c(t + h)[0] - c(t - h)[0]) / (2.0 * h), (c(t + h)[1] - c(t - h)[1]) / (2.0 * h)];
+    let cdd = [
+        (c(t + h)[0] - 2.0 * c(t)[0] + c(t - h)[0]) / (h * h),
+        (c(t + h)[1] - 2.0 * c(t)[1] + c(t - h)[1]) / (h * h),
+    ];
+    let (qd, qdd) = joint_rates(&space, q(t), cd, cdd).unwrap();
+    for j in 0..2 {
+        let fd = (q(t + h)[j] - q(t - h)[j]) / (2.0 * h);
+        let fdd = (q(t + h)[j] - 2.0 * q(t)[j] + q(t - h)[j]) / (h * h);
+        assert!((qd[j] - fd).abs() < 1e-6, "qd[{j}] {} vs {fd}", qd[j]);
+        assert!((qdd[j] - fdd).abs() < 1e-3, "qdd[{j}] {} vs {fdd}", qdd[j]);
+    }
+}
+
+#[test]
+fn maps_show_the_elbow_down_goal_inside_its_image() {
+    let p = doggett_plan();
+    let down = p.goal[Parity::ElbowDown.index()];
+    // The nearest grid node to the elbow-down goal CM lies in that image.
+    let nearest = |v: f64| {
+        p.maps
+            .x
+            .iter()
+            .enumerate()
+            .min_by(|a, b| (a.1 - v).abs().total_cmp(&(b.1 - v).abs()))
+            .unwrap()
+            .0
+    };
+    assert!(p.maps.collides(Parity::ElbowDown, nearest(down.cm[0]), nearest(down.cm[1])));
+    assert!(p.maps.image_area(Parity::ElbowUp) > 0.1);
+    assert!(p.maps.image_area(Parity::ElbowDown) > 0.1);
+}
+
+// ------------------------------------------------------------- the planner
+
+#[test]
+fn doggett_peak_force_is_mass_times_resampled_peak_acceleration() {
+    let p = doggett_plan();
+    for s in p.strategies.iter().filter(|s| s.feasible) {
+        let path = s.path.as_ref().unwrap();
+        // Second differences of the positions only, away from the switches.
+        let n = 20_000;
+        let h = path.duration() / n as f64;
+        let pos = |t: f64| path.state(t).0;
+        let mut peak: f64 = 0.0;
+        for i in 1..n {
+            let t = i as f64 * h;
+            let (a, b, c) = (pos(t - h), pos(t), pos(t + h));
+            let acc = ((a[0] - 2.0 * b[0] + c[0]) / (h * h)).hypot((a[1] - 2.0 * b[1] + c[1]) / (h * h));
+            peak = peak.max(acc);
+        }
+        let m = p.space.total_mass;
+        assert!(
+            (s.peak_force - m * peak).abs() < 1e-4 * s.peak_force,
+            "{}: reported {} N, re-sampled {} N",
+            s.name,
+            s.peak_force,
+            m * peak
+        );
+        // The sampled accelerations never exceed it.
+        let sampled = s.samples.cm_acceleration.iter().map(|a| a[0].hypot(a[1])).fold(0.0, f64::max);
+        assert!(sampled <= s.peak_acceleration * (1.0 + 1e-12));
+    }
+}
+
+/// Brute force: points along both links must not lie strictly inside a
+/// polygon (contact allowed), an independent check of the separating-axis
+/// clearance.
+fn links_inside(space: &CmSpace, obstacles: &[Polygon], q: [f64; 2]) -> bool {
+    let (e, p) = (space.elbow(q), space.end_point(q));
+    let shrink = |poly: &Polygon, v: Vector2<f64>| {
+        // Inside by more than 1 mm in every edge's normal direction.
+        let n = poly.vertices().len();
+        (0..n).all(|i| {
+            let (a, b) = (poly.vertices()[i], poly.vertices()[(i + 1) % n]);
+            let edge = (b - a).normalize();
+            edge.x * (v - a).y - edge.y * (v - a).x > 1e-3
+        })
+    };
+    (0..=400).any(|k| {
+        let s = k as f64 / 400.0;
+        let on1 = Vector2::new(e[0] * s, e[1] * s);
+        let on2 = Vector2::new(e[0] + (p[0] - e[0]) * s, e[1] + (p[1] - e[1]) * s);
+        obstacles.iter().any(|poly| shrink(poly, on1) || shrink(poly, on2))
+    })
+}
+
+#[test]
+fn doggett_paths_are_collision_free_on_a_dense_recheck() {
+    let p = doggett_plan();
+    let problem = doggett();
+    for s in p.strategies.iter().filter(|s| s.feasible) {
+        let path = s.path.as_ref().unwrap();
+        let n = 3000;
+        for i in 0..=n {
+            let t = path.duration() * i as f64 / n as f64;
+            let (c, _, _) = path.state(t);
+            let parity = path.segments[path.segment_at(t)].parity;
+            assert!(p.space.contains(c), "{} leaves the CM space at t = {t}", s.name);
+            let q = p.space.inverse_clamped(c, parity);
+            assert!(!links_inside(&p.space, &problem.obstacles, q), "{} collides at t = {t}", s.name);
+            assert!(p.space.clearance(&problem.obstacles, q) > -1e-6, "{} at t = {t}", s.name);
+        }
+        assert!(s.min_clearance > -1e-9);
+    }
+}
+
+#[test]
+fn doggett_paths_start_and_end_where_asked() {
+    let p = doggett_plan();
+    let problem = doggett();
+    for s in p.strategies.iter().filter(|s| s.feasible) {
+        let q0 = s.samples.q[0];
+        assert!((q0[0] - problem.start[0]).abs() < 1e-9 && (q0[1] - problem.start[1]).abs() < 1e-9);
+        let q1 = *s.samples.q.last().unwrap();
+        let end = p.space.end_point(q1);
+        assert!((end[0] - 6.0).abs() < 1e-9 && (end[1] - 0.6).abs() < 1e-9, "{end:?}");
+        assert_eq!(p.space.parity(q1), Some(Parity::ElbowUp));
+        for v in [s.samples.cm_velocity[0], *s.samples.cm_velocity.last().unwrap()] {
+            assert!(v[0].abs() < 1e-9 && v[1].abs() < 1e-9);
+        }
+        // Tau is finite everywhere.
+        assert!(s.samples.tau.iter().all(|t| t[0].is_finite() && t[1].is_finite()));
+    }
+}
+
+#[test]
+fn joint_velocities_stay_finite_through_the_boundary() {
+    let p = doggett_plan();
+    for name in ["inner", "outer"] {
+        let s = p.strategy(name).unwrap();
+        let sw = s.switch.unwrap();
+        let path = s.path.as_ref().unwrap();
+        // Dense samples around the crossing, the crossing itself included.
+        let times: Vec<f64> = (-200..=200).map(|i| sw.time + i as f64 * 1e-5).collect();
+        let samples = path.sample(&p.space, &times, p.start);
+        let bound = samples.iter().map(|x| x.joints[1][0].abs().max(x.joints[1][1].abs())).fold(0.0, f64::max);
+        assert!(bound.is_finite() && bound < 100.0, "{name}: |qd| up to {bound}");
+        assert!(samples[200].singular, "{name}: the crossing sample is singular");
+        // The parity switches at the crossing.
+        assert_ne!(samples[0].parity, samples[400].parity);
+        // The joint velocity at the crossing matches one-sided differences of
+        // the joint angles (right side: the crossing belongs to the second
+        // sub-path).
+        let h = 1e-5;
+        for j in 0..2 {
+            let fd = (samples[201].joints[0][j] - samples[200].joints[0][j]) / h;
+            let got = samples[200].joints[1][j];
+            assert!((got - fd).abs() < 2e-2 * (1.0 + fd.abs()), "{name} qd[{j}] {got} vs {fd}");
+            let fd_left = (samples[200].joints[0][j] - samples[199].joints[0][j]) / h;
+            assert!(fd_left.abs() < 100.0);
+        }
+        // The angles are continuous across the crossing.
+        for j in 0..2 {
+            assert!((samples[201].joints[0][j] - samples[199].joints[0][j]).abs() < 1e-2);
+        }
+    }
+}
+
+#[test]
+fn minimax_optimum_is_not_improved_by_random_perturbations() {
+    let p = doggett_plan();
+    let problem = doggett();
+    let options = CmOptions::default();
+    let mut state = 12345u64;
+    let mut next = || {
+        state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        ((state >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+    };
+    for name in ["inner", "outer"] {
+        let s = p.strategy(name).unwrap();
+        let (value, violation) =
+            strategy_merit(&problem, &options, s.kind, &s.free_variables, s.optimisation_samples)
+                .unwrap()
+                .unwrap();
+        assert_eq!(violation, 0.0);
+        assert!((value - s.peak_acceleration).abs() < 1e-9 * value);
+        let mut feasible = 0;
+        for scale in [1e-2, 1e-3, 1e-4] {
+            for _ in 0..100 {
+                let z: Vec<f64> = s.free_variables.iter().map(|v| v + scale * next() * v.abs().max(0.1)).collect();
+                let Some((v, viol)) =
+                    strategy_merit(&problem, &options, s.kind, &z, s.optimisation_samples).unwrap()
+                else {
+                    continue;
+                };
+                if viol > 0.0 {
+                    continue;
+                }
+                feasible += 1;
+                assert!(v >= value * (1.0 - 1e-6), "{name}: perturbation improves {value} to {v}");
+            }
+        }
+        assert!(feasible > 30, "{name}: only {feasible} feasible perturbations");
+    }
+}
+
+#[test]
+fn doggett_elbow_down_goal_is_blocked_both_boundaries_found() {
+    let p = doggett_plan();
+    let mut any = doggett();
+    any.goal_parity = GoalParity::Any;
+    let p_any = plan(&any, &CmOptions { starts: 2, budget: 300, ..CmOptions::default() }).unwrap();
+    let down = p_any.strategy("elbow-down").unwrap();
+    assert!(!down.feasible);
+    assert!(down.reason.as_ref().unwrap().contains("collides"), "{:?}", down.reason);
+    println!("| strategy | feasible | peak force (N) | T_AC / T_CE (s) | C (m) | tangent speed (m/s) | min clearance (m) |");
+    for s in &p.strategies {
+        match (&s.switch, s.feasible) {
+            (Some(sw), true) => println!(
+                "| {} | yes | {:.1} | {:.2} / {:.2} | ({:.2}, {:.2}) | {:.1} | {:.3} |",
+                s.name, s.peak_force, s.segment_times[0], s.segment_times[1], sw.point[0], sw.point[1],
+                sw.tangent_speed.abs(), s.min_clearance
+            ),
+            _ => println!("| {} | no: {} | | | | | |", s.name, s.reason.clone().unwrap_or_default()),
+        }
+    }
+    for s in &p.strategies {
+        println!("{}", describe(s));
+    }
+    let best = p.best_strategy().unwrap();
+    assert!(best.name == "inner" || best.name == "outer");
+}
+
+// -------------------------------------------------------------- bad input
+
+fn expect_invalid(problem: &CmProblem, field: &str) {
+    let err = plan(problem, &CmOptions { starts: 1, budget: 50, ..CmOptions::default() }).unwrap_err();
+    assert!(err.to_string().contains(field), "expected '{field}' in: {err}");
+}
+
+#[test]
+fn bad_input_names_the_field() {
+    let mut p = doggett();
+    p.start = [f64::NAN, 1.0];
+    expect_invalid(&p, "start");
+    let mut p = doggett();
+    p.duration = -1.0;
+    expect_invalid(&p, "duration");
+    let mut p = doggett();
+    p.duration = f64::INFINITY;
+    expect_invalid(&p, "duration");
+    let mut p = doggett();
+    p.goal_point = [9.0, 0.0];
+    expect_invalid(&p, "goal_point");
+    let mut p = doggett();
+    p.goal_point = [0.0, f64::NAN];
+    expect_invalid(&p, "goal_point");
+    let mut p = doggett();
+    p.start = [0.0, 0.3]; // the arm lies through the table
+    expect_invalid(&p, "start");
+    let mut p = doggett();
+    p.start = [0.2, 0.0]; // singular
+    expect_invalid(&p, "start");
+    let mut p = doggett();
+    p.params.masses = [0.5, -1.0];
+    expect_invalid(&p, "params.masses[1]");
+    let err = plan(&doggett(), &CmOptions { grid: 1, ..CmOptions::default() }).unwrap_err();
+    assert!(matches!(err, Error::InvalidValue { ref what, .. } if what == "options.grid"), "{err}");
+    // Inverse outside the annulus.
+    let space = CmSpace::new(&Planar2rParams::default()).unwrap();
+    assert!(space.inverse("c", [0.5, 0.0], Parity::ElbowUp).unwrap_err().to_string().contains("c"));
+}
