@@ -10,13 +10,20 @@
 //! min s   s.t.   s − f_k(z) ≥ 0  (every phase),   g_j(z) ≥ 0,   lo ≤ z ≤ hi.
 //! ```
 //!
-//! [`Epigraph`] states that NLP for a gradient-based solver. [`solve`] is the
-//! solver used now: the constraints are minima over dense path samples and
-//! so only piecewise smooth, which a derivative-free method handles without
-//! finite-difference noise. It minimises the exact penalty
-//! `√(max_k f_k) + ρ·Σ max(0, −g_j)` by Nelder–Mead restarts followed by a
-//! random-direction polish (which escapes the kinks where several phases
-//! share the peak, the seed's "each interval has the same peak").
+//! Two stages. [`solve`] searches globally enough for the planner's
+//! multi-start: the clearance constraints come from path samples and are
+//! only piecewise smooth, and a start far from feasibility has no useful
+//! derivatives, so it minimises the exact penalty
+//! `√(max_k f_k) + ρ·Σ max(0, −g_j)` derivative-free (Nelder–Mead restarts,
+//! then a random-direction polish that escapes the kinks where several
+//! phases share the peak — the seed's "each interval has the same peak").
+//! [`polish_with_sqp`] then solves the [`Epigraph`] NLP from that point with
+//! the project's SQP, which handles the kink exactly through the epigraph
+//! variable `s`.
+
+use crate::error::Result;
+use crate::optim::{Problem, Sqp, SqpSettings};
+use nalgebra::DMatrix;
 
 /// A bounded minimax problem `min max_k f_k(z)` s.t. `g(z) ≥ 0`.
 pub trait MinimaxProblem {
@@ -29,27 +36,136 @@ pub trait MinimaxProblem {
     fn evaluate(&self, z: &[f64], phases: &mut Vec<f64>, constraints: &mut Vec<f64>) -> bool;
 }
 
-/// The epigraph NLP of a [`MinimaxProblem`] over `x = (s, z)`.
+/// The epigraph NLP of a [`MinimaxProblem`] over `x = (s, z)`:
+/// `min s` s.t. `s − √f_k(z) ≥ 0`, `g_j(z) ≥ 0`, `lo ≤ z ≤ hi`, for the
+/// project's SQP ([`crate::optim::Sqp`]), with forward-difference Jacobians.
+/// The number of phases and constraints is fixed at the point it is built
+/// from; a point that defines no path (or other counts) reads as violating
+/// every constraint by [`Epigraph::UNDEFINED`].
 pub struct Epigraph<'a, P: MinimaxProblem> {
-    /// The minimax problem.
-    pub problem: &'a P,
+    problem: &'a P,
+    phases: usize,
+    constraints: usize,
 }
 
-impl<P: MinimaxProblem> Epigraph<'_, P> {
-    /// Objective `s`.
-    pub fn objective(&self, x: &[f64]) -> f64 {
-        x[0]
+impl<'a, P: MinimaxProblem> Epigraph<'a, P> {
+    /// The SQP meets `g ≥ 0` to its feasibility tolerance only; asking for
+    /// `g ≥ MARGIN` lands it strictly inside.
+    pub const MARGIN: f64 = 1e-7;
+
+    /// Violation reported for a point that defines no path.
+    pub const UNDEFINED: f64 = -1e3;
+
+    /// The epigraph NLP with the constraint counts of `z0`; `None` when `z0`
+    /// defines no path.
+    pub fn new(problem: &'a P, z0: &[f64]) -> Option<Self> {
+        let (mut f, mut g) = (Vec::new(), Vec::new());
+        problem.evaluate(z0, &mut f, &mut g).then_some(Epigraph {
+            problem,
+            phases: f.len(),
+            constraints: g.len(),
+        })
     }
 
-    /// Inequality constraints (≥ 0): `s − f_k(z)` then `g_j(z)`; `None`
-    /// when `z` defines no path.
-    pub fn inequalities(&self, x: &[f64]) -> Option<Vec<f64>> {
+    fn fill(&self, z: &[f64], c: &mut [f64]) {
         let (mut f, mut g) = (Vec::new(), Vec::new());
-        if !self.problem.evaluate(&x[1..], &mut f, &mut g) {
-            return None;
+        let ok = self.problem.evaluate(z, &mut f, &mut g)
+            && f.len() == self.phases
+            && g.len() == self.constraints;
+        if !ok {
+            c[1..].iter_mut().for_each(|v| *v = Self::UNDEFINED);
+            c[0] = Self::UNDEFINED;
+            return;
         }
-        Some(f.iter().map(|fk| x[0] - fk).chain(g).collect())
+        for (k, fk) in f.iter().enumerate() {
+            c[k] = -fk.sqrt();
+        }
+        for (cj, gj) in c[self.phases..].iter_mut().zip(&g) {
+            *cj = gj - Self::MARGIN;
+        }
     }
+}
+
+impl<P: MinimaxProblem> Problem for Epigraph<'_, P> {
+    fn num_variables(&self) -> usize {
+        1 + self.problem.dim()
+    }
+
+    fn num_inequalities(&self) -> usize {
+        self.phases + self.constraints
+    }
+
+    fn bounds(&self, lo: &mut [f64], hi: &mut [f64]) {
+        let (l, h) = self.problem.bounds();
+        lo[0] = 0.0;
+        lo[1..].copy_from_slice(&l);
+        hi[1..].copy_from_slice(&h);
+    }
+
+    fn objective(&self, x: &[f64]) -> Result<f64> {
+        Ok(x[0])
+    }
+
+    fn gradient(&self, _x: &[f64], grad: &mut [f64]) -> Result<()> {
+        grad.iter_mut().for_each(|g| *g = 0.0);
+        grad[0] = 1.0;
+        Ok(())
+    }
+
+    fn inequalities(&self, x: &[f64], c: &mut [f64]) -> Result<()> {
+        self.fill(&x[1..], c);
+        for v in &mut c[..self.phases] {
+            *v += x[0];
+        }
+        Ok(())
+    }
+
+    fn inequality_jacobian(&self, x: &[f64], jac: &mut DMatrix<f64>) -> Result<()> {
+        let m = self.num_inequalities();
+        let (mut base, mut bumped) = (vec![0.0; m], vec![0.0; m]);
+        let mut z = x[1..].to_vec();
+        self.fill(&z, &mut base);
+        jac.fill(0.0);
+        for k in 0..self.phases {
+            jac[(k, 0)] = 1.0;
+        }
+        let (lo, hi) = self.problem.bounds();
+        for j in 0..z.len() {
+            // Step inwards at an upper bound so the point stays defined.
+            let mut h = 1e-7 * z[j].abs().max(1.0);
+            if z[j] + h > hi[j] && z[j] - h >= lo[j] {
+                h = -h;
+            }
+            let keep = z[j];
+            z[j] = keep + h;
+            self.fill(&z, &mut bumped);
+            z[j] = keep;
+            for i in 0..m {
+                jac[(i, j + 1)] = (bumped[i] - base[i]) / h;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Refines `z` with the project's SQP on the [`Epigraph`] NLP; returns the
+/// new point when the SQP ends at a point with a smaller merit value and no
+/// violation (the merit is what the planner ranks by).
+pub fn polish_with_sqp<P: MinimaxProblem>(problem: &P, z: &[f64]) -> Option<Vec<f64>> {
+    let (value, violation) = merit(problem, z)?;
+    let nlp = Epigraph::new(problem, z)?;
+    let settings = SqpSettings {
+        max_iterations: 200,
+        ..SqpSettings::default()
+    };
+    let sqp = Sqp::new(settings).ok()?;
+    let mut x0 = Vec::with_capacity(z.len() + 1);
+    x0.push(value);
+    x0.extend_from_slice(z);
+    let result = sqp.solve(&nlp, &x0).ok()?;
+    let z2 = result.x[1..].to_vec();
+    let (v2, viol2) = merit(problem, &z2)?;
+    (viol2 <= 0.0 && (v2 < value || violation > 0.0)).then_some(z2)
 }
 
 /// Result of [`solve`].
@@ -65,6 +181,10 @@ pub struct MinimaxSolution {
     pub evaluations: usize,
 }
 
+/// Constraint values down to `−FEASIBILITY_TOLERANCE` count as met (the
+/// constraints are in metres; this is far below any geometric resolution).
+pub const FEASIBILITY_TOLERANCE: f64 = 1e-9;
+
 /// Penalty weight on constraint violation (units of the objective per unit
 /// of constraint).
 const RHO: f64 = 1e4;
@@ -76,7 +196,7 @@ pub fn merit<P: MinimaxProblem>(problem: &P, z: &[f64]) -> Option<(f64, f64)> {
         return None;
     }
     let value = f.iter().cloned().fold(0.0, f64::max).sqrt();
-    let violation: f64 = g.iter().map(|gj| (-gj).max(0.0)).sum();
+    let violation: f64 = g.iter().map(|gj| (-gj - FEASIBILITY_TOLERANCE).max(0.0)).sum();
     Some((value, violation))
 }
 

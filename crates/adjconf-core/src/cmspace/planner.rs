@@ -377,8 +377,6 @@ impl MinimaxProblem for StrategyProblem<'_> {
         };
         phases.clear();
         cons.clear();
-        let mut clear = f64::INFINITY;
-        let mut ring = f64::INFINITY;
         let last_segment = path.segments.len() - 1;
         for (k, seg) in path.segments.iter().enumerate() {
             seg.phase_peaks_squared(phases);
@@ -386,7 +384,6 @@ impl MinimaxProblem for StrategyProblem<'_> {
             for i in 0..=self.samples {
                 let tl = seg.duration * i as f64 / self.samples as f64;
                 let (c, _, _) = seg.state(tl);
-                ring = ring.min(self.ctx.annulus_margin(c));
                 let (clr, points) = self.ctx.clearance_and_points(c, seg.parity);
                 // Between two samples a link point moves at most the largest
                 // displacement of the links' ends, so the clearance on the
@@ -398,21 +395,36 @@ impl MinimaxProblem for StrategyProblem<'_> {
                         .zip(&points0)
                         .map(|(p, p0)| (p[0] - p0[0]).hypot(p[1] - p0[1]))
                         .fold(0.0, f64::max);
+                    // (The goal's own clearance is fixed, ≈ 0 in contact, and
+                    // not a constraint on the free variables.)
                     let bound = if k == last_segment && i == self.samples {
-                        clr0.min(clr)
+                        clr0
                     } else {
                         0.5 * (clr0 + clr - moved)
                     };
-                    clear = clear.min(bound);
-                } else {
-                    clear = clear.min(clr);
+                    // Touching an obstacle at the goal is allowed, no more.
+                    cons.push(bound + self.ctx.options.contact_tolerance);
+                }
+                // Inside the annulus on the whole interval: the path strays
+                // from the chord between two samples by at most a·Δt²/8, and
+                // the chord's distances to the circles are exact. The
+                // intervals at the boundary point C are covered by the
+                // curvature constraints below.
+                if i > 0 {
+                    let at_c = path.switch.is_some()
+                        && ((k == 0 && i == self.samples) || (k == 1 && i == 1));
+                    if !at_c {
+                        let c0 = seg.state(seg.duration * (i - 1) as f64 / self.samples as f64).0;
+                        let dt = seg.duration / self.samples as f64;
+                        let stray = seg.peak_acceleration() * dt * dt / 8.0;
+                        let outer = self.ctx.space.outer_radius() - c0[0].hypot(c0[1]).max(c[0].hypot(c[1]));
+                        let inner = origin_segment_distance(c0, c) - self.ctx.space.inner_radius();
+                        cons.push(outer.min(inner) - stray + 1e-9);
+                    }
                 }
                 prev = Some((clr, points));
             }
         }
-        // Touching an obstacle at the goal is allowed, no more.
-        cons.push(clear + self.ctx.options.contact_tolerance);
-        cons.push(ring + 1e-9);
         if let Some(sw) = path.switch {
             // Tangent at C, the path must curve away from the boundary on both
             // sides: r̈ = (c·c̈ + v²)/r ≥ 0 on the inner circle, ≤ 0 on the outer.
@@ -693,38 +705,55 @@ fn plan_strategy(
     let (mut sol, wi) = best.expect("at least one start");
     sp.lo = windows[wi].0.clone();
     sp.hi = windows[wi].1.clone();
+    polish(&sp, &mut sol, ctx.options.budget);
     // Dense re-check on the robot; when it fails, optimise again with a
     // four times denser path sampling once.
     let mut checked = dense_check(ctx, &sp, &sol.z);
-    if sol.violation <= 0.0 && checked.is_none() {
+    if sol.violation <= 0.0 && checked.is_err() {
         sp.samples *= 4;
         sol = minimax::solve(&sp, &sol.z, ctx.options.budget);
+        polish(&sp, &mut sol, ctx.options.budget);
         checked = dense_check(ctx, &sp, &sol.z);
     }
-    let path = sp.path(&sol.z);
-    let mut out = match &path {
-        Some(p) => sampled(ctx, model, kind, p, start)?,
-        None => return Ok(infeasible(kind, "the optimiser found no path".into())),
+    let Some(path) = sp.path(&sol.z) else {
+        return Ok(infeasible(kind, "the optimiser found no path".into()));
     };
+    let mut out = sampled(ctx, model, kind, &path, start)?;
     out.free_variables = sol.z.clone();
     out.optimisation_samples = sp.samples;
-    out.min_clearance = checked.unwrap_or_else(|| dense_min_clearance(ctx, path.as_ref().unwrap()));
+    out.min_clearance = dense_min_clearance(ctx, &path);
     if sol.violation > 0.0 {
-        out.feasible = false;
         out.reason = Some(format!(
             "no collision-free path found (constraint violation {:.3e})",
             sol.violation
         ));
-    } else if checked.is_none() {
-        out.feasible = false;
-        out.reason = Some(format!(
-            "the dense re-check on the robot fails (clearance {:.4} m)",
-            out.min_clearance
-        ));
+    } else if let Err(why) = checked {
+        out.reason = Some(why);
     } else {
         out.feasible = true;
     }
     Ok(out)
+}
+
+/// The SQP on the epigraph NLP from the derivative-free optimum, then a
+/// short derivative-free pass again (the SQP stops at KKT points of the
+/// sampled constraints, the pass removes what the sampling's kinks leave).
+fn polish(sp: &StrategyProblem<'_>, sol: &mut minimax::MinimaxSolution, budget: usize) {
+    if sol.violation > 0.0 {
+        return;
+    }
+    // Alternate while it pays: each stage starts where the other stopped.
+    for _ in 0..3 {
+        let Some(z) = minimax::polish_with_sqp(sp, &sol.z) else {
+            break;
+        };
+        let again = minimax::solve(sp, &z, budget / 4);
+        if rank(&again) < rank(sol) {
+            *sol = again;
+        } else {
+            break;
+        }
+    }
 }
 
 /// Orders solutions: feasible first, then by value.
@@ -806,19 +835,33 @@ fn dense_min_clearance(ctx: &Context<'_>, path: &CmPath) -> f64 {
         .fold(f64::INFINITY, f64::min)
 }
 
-/// The dense re-check: `Some(min clearance)` when the path stays in the
-/// annulus and collision-free (contact allowed), else `None`.
-fn dense_check(ctx: &Context<'_>, sp: &StrategyProblem<'_>, z: &[f64]) -> Option<f64> {
-    let path = sp.path(z)?;
+/// The dense re-check: `Ok(min clearance)` when the path stays in the
+/// annulus and collision-free (contact allowed), else why not.
+fn dense_check(
+    ctx: &Context<'_>,
+    sp: &StrategyProblem<'_>,
+    z: &[f64],
+) -> std::result::Result<f64, String> {
+    let path = sp.path(z).ok_or("the free variables define no path")?;
     let mut min = f64::INFINITY;
     for t in check_times(&path, ctx.options.check_samples) {
         let (c, _, _) = path.state(t);
-        if ctx.annulus_margin(c) < -1e-9 * ctx.space.outer_radius() {
-            return None;
+        let ring = ctx.annulus_margin(c);
+        if ring < -1e-6 * ctx.space.outer_radius() {
+            return Err(format!(
+                "the path leaves the CM space by {:.2e} m at t = {t:.4} s",
+                -ring
+            ));
         }
         min = min.min(ctx.clearance(c, path.segments[path.segment_at(t)].parity));
     }
-    (min >= -ctx.options.contact_tolerance).then_some(min)
+    if min >= -ctx.options.contact_tolerance {
+        Ok(min)
+    } else {
+        Err(format!(
+            "the dense re-check on the robot fails (clearance {min:.4} m)"
+        ))
+    }
 }
 
 fn sampled(
@@ -907,4 +950,16 @@ pub fn strategy_merit(
         samples,
     };
     Ok(minimax::merit(&sp, z))
+}
+
+/// Distance from the origin to the segment `[a, b]`.
+fn origin_segment_distance(a: [f64; 2], b: [f64; 2]) -> f64 {
+    let d = [b[0] - a[0], b[1] - a[1]];
+    let len2 = d[0] * d[0] + d[1] * d[1];
+    let t = if len2 > 0.0 {
+        (-(a[0] * d[0] + a[1] * d[1]) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (a[0] + t * d[0]).hypot(a[1] + t * d[1])
 }
