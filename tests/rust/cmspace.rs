@@ -452,3 +452,55 @@ fn bad_input_names_the_field() {
     let space = CmSpace::new(&Planar2rParams::default()).unwrap();
     assert!(space.inverse("c", [0.5, 0.0], Parity::ElbowUp).unwrap_err().to_string().contains("c"));
 }
+
+/// A robot whose forearm is longer than its upper arm (l = 2, 4 m): folded,
+/// the forearm reaches back past the base, so a box behind the base blocks
+/// the inner boundary for every reachable θ1 (boxes above and below the
+/// base confine θ1 to about ±56°, a box behind blocks the folded arm for
+/// |θ1| < 72°), while the stretched arm (the outer boundary) stays free.
+fn blocked_inner() -> CmProblem {
+    let poly = |v: &[[f64; 2]]| Polygon::new("obstacle", v).unwrap();
+    CmProblem {
+        params: Planar2rParams {
+            lengths: [2.0, 4.0],
+            masses: [0.5, 0.5],
+            com: [1.0, 2.0],
+            ..Default::default()
+        },
+        obstacles: vec![
+            poly(&[[-1.5, -1.5], [-0.5, -1.5], [-0.5, 1.5], [-1.5, 1.5]]),
+            poly(&[[-0.6, 0.9], [0.6, 0.9], [0.6, 1.5], [-0.6, 1.5]]),
+            poly(&[[-0.6, -1.5], [0.6, -1.5], [0.6, -0.9], [-0.6, -0.9]]),
+        ],
+        start: [-0.5, 1.2],
+        goal_point: [4.5, -1.5],
+        goal_parity: GoalParity::ElbowUp,
+        duration: 1.0,
+    }
+}
+
+#[test]
+fn single_map_planner_reports_infeasible_when_inner_boundary_is_blocked() {
+    let problem = blocked_inner();
+    let two = plan(&problem, &CmOptions::default()).unwrap();
+    for s in &two.strategies {
+        println!("{}", describe(s));
+    }
+    let inner = two.strategy("inner").unwrap();
+    assert!(!inner.feasible);
+    assert!(inner.reason.as_ref().unwrap().contains("inner boundary collides"), "{:?}", inner.reason);
+    let outer = two.strategy("outer").unwrap();
+    assert!(outer.feasible, "{:?}", outer.reason);
+    assert_eq!(two.best_strategy().unwrap().name, "outer");
+    // The same task with one map: nothing is found.
+    let one = plan(&problem, &CmOptions { single_map: true, ..CmOptions::default() }).unwrap();
+    assert!(one.best.is_none());
+    assert!(one.strategies.iter().all(|s| !s.feasible));
+}
+
+#[test]
+fn single_map_planner_misses_the_doggett_task() {
+    let one = plan(&doggett(), &CmOptions { single_map: true, starts: 1, budget: 100, ..CmOptions::default() }).unwrap();
+    assert!(one.best.is_none());
+    assert!(one.strategy("outer").unwrap().reason.as_ref().unwrap().contains("single CM map"));
+}

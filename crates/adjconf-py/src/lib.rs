@@ -3,6 +3,7 @@
 
 use pyo3::prelude::*;
 
+mod cmspace;
 mod optimize;
 
 /// The compiled core of the `adjconf` Python package.
@@ -10,5 +11,6 @@ mod optimize;
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     optimize::register(m)?;
+    cmspace::register(m)?;
     Ok(())
 }

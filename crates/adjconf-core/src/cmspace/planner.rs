@@ -45,8 +45,9 @@ pub struct CmOptions {
     pub starts: usize,
     /// Evaluation budget per start of the optimiser.
     pub budget: usize,
-    /// Keep a single CM map (the union of both parities' images, the only
-    /// safe choice for a planner that does not track parity).
+    /// Keep a single CM map: the planner never changes parity, so only the
+    /// strategy that stays in the start's parity is tried and a goal of the
+    /// other parity is reported infeasible (the planner the seed warns of).
     pub single_map: bool,
     /// Clearance accepted as contact (m): the goal may touch an obstacle.
     pub contact_tolerance: f64,
@@ -239,39 +240,20 @@ struct Context<'a> {
 }
 
 impl Context<'_> {
-    /// Clearance of the CM point `c` in the map of `parity` (both maps'
-    /// minimum with a single map).
+    /// Clearance of the CM point `c` in the map of `parity`.
     fn clearance(&self, c: [f64; 2], parity: Parity) -> f64 {
-        let own = self
-            .space
-            .clearance(self.obstacles, self.space.inverse_clamped(c, parity));
-        if self.single_map {
-            let other = self
-                .space
-                .clearance(self.obstacles, self.space.inverse_clamped(c, parity.other()));
-            own.min(other)
-        } else {
-            own
-        }
+        self.space
+            .clearance(self.obstacles, self.space.inverse_clamped(c, parity))
     }
 
     /// [`Context::clearance`] with the elbow and end point of the
-    /// configuration(s) checked (the second pair repeats the first with two
-    /// maps).
-    fn clearance_and_points(&self, c: [f64; 2], parity: Parity) -> (f64, [[f64; 2]; 4]) {
+    /// configuration checked.
+    fn clearance_and_points(&self, c: [f64; 2], parity: Parity) -> (f64, [[f64; 2]; 2]) {
         let q = self.space.inverse_clamped(c, parity);
-        let own = self.space.clearance(self.obstacles, q);
-        let (e, p) = (self.space.elbow(q), self.space.end_point(q));
-        if self.single_map {
-            let q2 = self.space.inverse_clamped(c, parity.other());
-            let other = self.space.clearance(self.obstacles, q2);
-            (
-                own.min(other),
-                [e, p, self.space.elbow(q2), self.space.end_point(q2)],
-            )
-        } else {
-            (own, [e, p, e, p])
-        }
+        (
+            self.space.clearance(self.obstacles, q),
+            [self.space.elbow(q), self.space.end_point(q)],
+        )
     }
 
     /// Signed distance of `c` into the annulus (negative outside).
@@ -380,7 +362,7 @@ impl MinimaxProblem for StrategyProblem<'_> {
         let last_segment = path.segments.len() - 1;
         for (k, seg) in path.segments.iter().enumerate() {
             seg.phase_peaks_squared(phases);
-            let mut prev: Option<(f64, [[f64; 2]; 4])> = None;
+            let mut prev: Option<(f64, [[f64; 2]; 2])> = None;
             for i in 0..=self.samples {
                 let tl = seg.duration * i as f64 / self.samples as f64;
                 let (c, _, _) = seg.state(tl);
@@ -595,10 +577,10 @@ fn plan_strategy(
             ),
         ));
     }
-    if ctx.single_map && ctx.clearance(ctx.a, start_parity) < -ctx.options.contact_tolerance {
+    if ctx.single_map && matches!(kind, StrategyKind::Switch(_)) {
         return Ok(infeasible(
             kind,
-            "with a single map the start CM point lies in an obstacle image".into(),
+            "a single CM map never changes parity".into(),
         ));
     }
     let e = g.cm;

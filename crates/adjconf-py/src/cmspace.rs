@@ -1,0 +1,196 @@
+//! `adjconf._core._cm_plan`: the centre-of-mass-space planner behind
+//! `adjconf.cmspace.plan`.
+//!
+//! Takes plain arguments (numbers, vertex lists, option dict), runs
+//! [`adjconf::cmspace::plan`] with the GIL released, and returns a dict of
+//! numbers and numpy arrays that `python/adjconf/cmspace.py` wraps.
+
+use adjconf::cmspace::{self, CmOptions, CmPlan, CmProblem, GoalParity, Parity};
+use adjconf::collision::Polygon;
+use adjconf::model::Planar2rParams;
+use numpy::{IntoPyArray, PyArray1, PyArray2};
+use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+
+/// One mapping from the core error to a Python exception (same text).
+fn to_py(err: adjconf::Error) -> PyErr {
+    PyValueError::new_err(err.to_string())
+}
+
+fn pairs<'py>(py: Python<'py>, rows: &[[f64; 2]]) -> Bound<'py, PyArray2<f64>> {
+    let flat: Vec<f64> = rows.iter().flatten().copied().collect();
+    numpy::ndarray::Array2::from_shape_vec((rows.len(), 2), flat)
+        .expect("rows of two")
+        .into_pyarray(py)
+}
+
+fn options_from(dict: Option<&Bound<'_, PyDict>>) -> PyResult<CmOptions> {
+    let mut o = CmOptions::default();
+    let Some(d) = dict else { return Ok(o) };
+    for (k, v) in d.iter() {
+        let key: String = k.extract()?;
+        match key.as_str() {
+            "grid" => o.grid = v.extract()?,
+            "samples" => o.samples = v.extract()?,
+            "check_samples" => o.check_samples = v.extract()?,
+            "opt_samples" => o.opt_samples = v.extract()?,
+            "starts" => o.starts = v.extract()?,
+            "budget" => o.budget = v.extract()?,
+            "single_map" => o.single_map = v.extract()?,
+            "contact_tolerance" => o.contact_tolerance = v.extract()?,
+            other => {
+                return Err(PyTypeError::new_err(format!(
+                    "options: unknown option '{other}'; expected grid, samples, check_samples, opt_samples, starts, budget, single_map, contact_tolerance"
+                )))
+            }
+        }
+    }
+    Ok(o)
+}
+
+fn plan_to_dict<'py>(py: Python<'py>, p: &CmPlan) -> PyResult<Bound<'py, PyDict>> {
+    let out = PyDict::new(py);
+    let space = PyDict::new(py);
+    space.set_item("L1", p.space.l1)?;
+    space.set_item("L2", p.space.l2)?;
+    space.set_item("total_mass", p.space.total_mass)?;
+    space.set_item("inner_radius", p.space.inner_radius())?;
+    space.set_item("outer_radius", p.space.outer_radius())?;
+    space.set_item("lengths", p.space.params.lengths.to_vec())?;
+    out.set_item("space", space)?;
+    let maps = PyDict::new(py);
+    let n = p.maps.x.len();
+    maps.set_item("x", p.maps.x.clone().into_pyarray(py))?;
+    maps.set_item("y", p.maps.y.clone().into_pyarray(py))?;
+    for par in Parity::BOTH {
+        let grid = numpy::ndarray::Array2::from_shape_vec(
+            (p.maps.y.len(), n),
+            p.maps.clearance[par.index()].clone(),
+        )
+        .expect("grid shape");
+        maps.set_item(par.name(), grid.into_pyarray(py))?;
+    }
+    out.set_item("maps", maps)?;
+    out.set_item("start", p.start.to_vec())?;
+    out.set_item("start_cm", p.start_cm.to_vec())?;
+    out.set_item("start_parity", p.start_parity.name())?;
+    let goal = PyDict::new(py);
+    for par in Parity::BOTH {
+        let g = &p.goal[par.index()];
+        let d = PyDict::new(py);
+        d.set_item("q", g.q.to_vec())?;
+        d.set_item("cm", g.cm.to_vec())?;
+        d.set_item("clearance", g.clearance)?;
+        goal.set_item(par.name(), d)?;
+    }
+    out.set_item("goal", goal)?;
+    out.set_item(
+        "goal_parity",
+        match p.goal_parity {
+            GoalParity::ElbowUp => "elbow-up",
+            GoalParity::ElbowDown => "elbow-down",
+            GoalParity::Any => "any",
+        },
+    )?;
+    out.set_item("single_map", p.single_map)?;
+    out.set_item("duration", p.duration)?;
+    let strategies = PyList::empty(py);
+    for s in &p.strategies {
+        let d = PyDict::new(py);
+        d.set_item("name", s.name)?;
+        d.set_item("feasible", s.feasible)?;
+        d.set_item("reason", s.reason.clone())?;
+        d.set_item("peak_force", s.peak_force)?;
+        d.set_item("peak_acceleration", s.peak_acceleration)?;
+        d.set_item("segment_times", s.segment_times.clone())?;
+        match &s.switch {
+            Some(sw) => {
+                let w = PyDict::new(py);
+                w.set_item("boundary", sw.boundary.name())?;
+                w.set_item("time", sw.time)?;
+                w.set_item("point", sw.point.to_vec())?;
+                w.set_item("tangent_speed", sw.tangent_speed)?;
+                d.set_item("switch", w)?;
+            }
+            None => d.set_item("switch", py.None())?,
+        }
+        let vias = PyList::empty(py);
+        for v in &s.via_points {
+            let w = PyDict::new(py);
+            w.set_item("time", v.time)?;
+            w.set_item("position", v.position.to_vec())?;
+            w.set_item("velocity", v.velocity.to_vec())?;
+            vias.append(w)?;
+        }
+        d.set_item("via_points", vias)?;
+        d.set_item("min_clearance", s.min_clearance)?;
+        d.set_item("free_variables", s.free_variables.clone())?;
+        let sm = &s.samples;
+        d.set_item("t", PyArray1::from_slice(py, &sm.t))?;
+        d.set_item("cm", pairs(py, &sm.cm))?;
+        d.set_item("cm_velocity", pairs(py, &sm.cm_velocity))?;
+        d.set_item("cm_acceleration", pairs(py, &sm.cm_acceleration))?;
+        d.set_item("q", pairs(py, &sm.q))?;
+        d.set_item("qd", pairs(py, &sm.qd))?;
+        d.set_item("qdd", pairs(py, &sm.qdd))?;
+        d.set_item("tau", pairs(py, &sm.tau))?;
+        let up: Vec<bool> = sm.parity.iter().map(|p| *p == Parity::ElbowUp).collect();
+        d.set_item("elbow_up", up.into_pyarray(py))?;
+        d.set_item("clearance", PyArray1::from_slice(py, &sm.clearance))?;
+        strategies.append(d)?;
+    }
+    out.set_item("strategies", strategies)?;
+    out.set_item("best", p.best)?;
+    Ok(out)
+}
+
+/// Plans a CM-space task; see `adjconf.cmspace.plan`.
+#[pyfunction]
+#[pyo3(signature = (lengths, masses, com, obstacles, start, goal_point, goal_parity, duration, inertias=None, link_radius=0.0, options=None))]
+fn _cm_plan<'py>(
+    py: Python<'py>,
+    lengths: [f64; 2],
+    masses: [f64; 2],
+    com: [f64; 2],
+    obstacles: Vec<Vec<[f64; 2]>>,
+    start: [f64; 2],
+    goal_point: [f64; 2],
+    goal_parity: &str,
+    duration: f64,
+    inertias: Option<[f64; 2]>,
+    link_radius: f64,
+    options: Option<&Bound<'py, PyDict>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let obstacles = obstacles
+        .iter()
+        .enumerate()
+        .map(|(i, v)| Polygon::new(&format!("obstacles[{i}]"), v))
+        .collect::<adjconf::Result<Vec<_>>>()
+        .map_err(to_py)?;
+    let problem = CmProblem {
+        params: Planar2rParams {
+            lengths,
+            masses,
+            com,
+            inertias,
+            link_radius,
+        },
+        obstacles,
+        start,
+        goal_point,
+        goal_parity: GoalParity::from_name("goal_parity", goal_parity).map_err(to_py)?,
+        duration,
+    };
+    let options = options_from(options)?;
+    let plan = py
+        .detach(|| cmspace::plan(&problem, &options))
+        .map_err(to_py)?;
+    plan_to_dict(py, &plan)
+}
+
+/// Adds the CM-space functions to the module.
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(_cm_plan, m)?)?;
+    Ok(())
+}
