@@ -504,3 +504,4 @@ fn single_map_planner_misses_the_doggett_task() {
     assert!(one.best.is_none());
     assert!(one.strategy("outer").unwrap().reason.as_ref().unwrap().contains("single CM map"));
 }
+

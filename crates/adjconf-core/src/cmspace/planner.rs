@@ -415,11 +415,18 @@ impl MinimaxProblem for StrategyProblem<'_> {
                 Boundary::Outer => -1.0,
             };
             let r = self.ctx.space.radius(sw.boundary);
+            let mut rdd = [0.0; 2];
             for (k, tl) in [(0, path.segments[0].duration), (1, 0.0)] {
                 let (c, cd, cdd) = path.segments[k].state(tl);
-                let rdd = (c[0] * cdd[0] + c[1] * cdd[1] + cd[0] * cd[0] + cd[1] * cd[1]) / r;
-                cons.push(sign * rdd / self.ctx.duration.powi(-2) * 1e-2);
+                rdd[k] = (c[0] * cdd[0] + c[1] * cdd[1] + cd[0] * cd[0] + cd[1] * cd[1]) / r;
+                cons.push(sign * rdd[k] * 1e-2);
             }
+            // (Equal radial accelerations on both sides, r̈⁻ = r̈⁺, would
+            // also keep q̇ continuous through C, since θ̇2² = −cos θ2 · r·r̈
+            // /(L1·L2) there; the seed does not ask it and the bang-bang
+            // family makes it an equality that costs much peak force, so
+            // q̇ may jump by a finite amount at C.)
+            let _ = rdd;
         }
         true
     }
