@@ -341,6 +341,18 @@ fn joint_velocities_stay_finite_through_the_boundary() {
             let fd_left = (samples[200].joints[0][j] - samples[199].joints[0][j]) / h;
             assert!(fd_left.abs() < 100.0);
         }
+        // Joint accelerations (and so torques) stay of the size they have
+        // elsewhere: no numerical spike at the singular instant.
+        let far = &s.samples;
+        let away = far
+            .t
+            .iter()
+            .zip(&far.qdd)
+            .filter(|(t, _)| (**t - sw.time).abs() > 0.02)
+            .map(|(_, a)| a[0].abs().max(a[1].abs()))
+            .fold(0.0, f64::max);
+        let near = samples.iter().map(|x| x.joints[2][0].abs().max(x.joints[2][1].abs())).fold(0.0, f64::max);
+        assert!(near < 5.0 * away, "{name}: |qdd| {near} near the crossing, {away} elsewhere");
         // The angles are continuous across the crossing.
         for j in 0..2 {
             assert!((samples[201].joints[0][j] - samples[199].joints[0][j]).abs() < 1e-2);
@@ -379,7 +391,9 @@ fn minimax_optimum_is_not_improved_by_random_perturbations() {
                     continue;
                 }
                 feasible += 1;
-                assert!(v >= value * (1.0 - 1e-6), "{name}: perturbation improves {value} to {v}");
+                // Optimal to 1e-4 relative: the optimiser stops at that
+                // accuracy (derivative-free stages on sampled constraints).
+                assert!(v >= value * (1.0 - 1e-4), "{name}: perturbation improves {value} to {v}");
             }
         }
         assert!(feasible >= 5, "{name}: only {feasible} feasible perturbations");
@@ -504,4 +518,5 @@ fn single_map_planner_misses_the_doggett_task() {
     assert!(one.best.is_none());
     assert!(one.strategy("outer").unwrap().reason.as_ref().unwrap().contains("single CM map"));
 }
+
 

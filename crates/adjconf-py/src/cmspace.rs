@@ -39,9 +39,10 @@ fn options_from(dict: Option<&Bound<'_, PyDict>>) -> PyResult<CmOptions> {
             "budget" => o.budget = v.extract()?,
             "single_map" => o.single_map = v.extract()?,
             "contact_tolerance" => o.contact_tolerance = v.extract()?,
+            "crossing_radial_acceleration" => o.crossing_radial_acceleration = v.extract()?,
             other => {
                 return Err(PyTypeError::new_err(format!(
-                    "options: unknown option '{other}'; expected grid, samples, check_samples, opt_samples, starts, budget, single_map, contact_tolerance"
+                    "options: unknown option '{other}'; expected grid, samples, check_samples, opt_samples, starts, budget, single_map, contact_tolerance, crossing_radial_acceleration"
                 )))
             }
         }

@@ -12,8 +12,12 @@
 
 use super::space::CmSpace;
 
-/// Below this `|sin θ2|` the Jacobian is treated as singular.
-pub const SINGULAR_SIN: f64 = 1e-7;
+/// Below this `|sin θ2|` the Jacobian is treated as singular. Not smaller:
+/// near the boundary `θ2 = acos k` with `1 ± k ≈ sin²θ2 / 2` known only to
+/// round-off, so at `|sin θ2| = 1e-7` the angles, and `J⁻¹` with them, have
+/// per-cent errors; at `1e-4` they are exact to ~1e-8 while the limit
+/// formula is off by only `q̈·Δt` with `Δt ≈ 1e-4/θ̇2`.
+pub const SINGULAR_SIN: f64 = 1e-4;
 
 /// Joint velocity and acceleration of a regular configuration, `None` when
 /// `|sin θ2| < SINGULAR_SIN`.

@@ -51,6 +51,10 @@ pub struct CmOptions {
     pub single_map: bool,
     /// Clearance accepted as contact (m): the goal may touch an obstacle.
     pub contact_tolerance: f64,
+    /// Smallest radial CM acceleration `|r̈|` (m/s²) away from the boundary
+    /// at the crossing point `C`. The path must curve away from the
+    /// boundary; at `r̈ = 0` the joint accelerations would be unbounded.
+    pub crossing_radial_acceleration: f64,
 }
 
 impl Default for CmOptions {
@@ -64,6 +68,7 @@ impl Default for CmOptions {
             budget: 1000,
             single_map: false,
             contact_tolerance: 1e-9,
+            crossing_radial_acceleration: 0.5,
         }
     }
 }
@@ -82,6 +87,12 @@ impl CmOptions {
             if v < min {
                 return Err(Error::invalid(what, format!("must be >= {min}, got {v}")));
             }
+        }
+        if !(self.crossing_radial_acceleration.is_finite() && self.crossing_radial_acceleration >= 0.0) {
+            return Err(Error::invalid(
+                "options.crossing_radial_acceleration",
+                format!("must be finite and >= 0, got {}", self.crossing_radial_acceleration),
+            ));
         }
         if !(self.contact_tolerance.is_finite() && self.contact_tolerance >= 0.0) {
             return Err(Error::invalid(
@@ -419,7 +430,9 @@ impl MinimaxProblem for StrategyProblem<'_> {
             for (k, tl) in [(0, path.segments[0].duration), (1, 0.0)] {
                 let (c, cd, cdd) = path.segments[k].state(tl);
                 rdd[k] = (c[0] * cdd[0] + c[1] * cdd[1] + cd[0] * cd[0] + cd[1] * cd[1]) / r;
-                cons.push(sign * rdd[k] * 1e-2);
+                // Strictly away: with r̈ → 0 the crossing joint velocity
+                // √(r·r̈/(L1·L2)) vanishes and q̈ grows like |t − t_C|^(−1/2).
+                cons.push((sign * rdd[k] - self.ctx.options.crossing_radial_acceleration) * 1e-2);
             }
             // (Equal radial accelerations on both sides, r̈⁻ = r̈⁺, would
             // also keep q̇ continuous through C, since θ̇2² = −cos θ2 · r·r̈
@@ -732,11 +745,9 @@ fn polish(sp: &StrategyProblem<'_>, sol: &mut minimax::MinimaxSolution, budget: 
         return;
     }
     // Alternate while it pays: each stage starts where the other stopped.
-    for _ in 0..3 {
-        let Some(z) = minimax::polish_with_sqp(sp, &sol.z) else {
-            break;
-        };
-        let again = minimax::solve(sp, &z, budget / 4);
+    for _ in 0..5 {
+        let z = minimax::polish_with_sqp(sp, &sol.z).unwrap_or_else(|| sol.z.clone());
+        let again = minimax::solve(sp, &z, budget / 2);
         if rank(&again) < rank(sol) {
             *sol = again;
         } else {
