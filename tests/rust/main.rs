@@ -1,6 +1,7 @@
 //! Integration tests, a module per topic.
 
 mod adjacent;
+mod cmspace;
 mod collision;
 mod common;
 mod dynamics_derivatives;

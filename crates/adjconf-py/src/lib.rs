@@ -4,6 +4,7 @@
 use pyo3::prelude::*;
 
 mod arrays;
+mod cmspace;
 mod errors;
 mod optimize;
 mod planning;
@@ -18,5 +19,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     optimize::register(m)?;
     planning::register(m)?;
     scenario::register(m)?;
+    cmspace::register(m)?;
     Ok(())
 }

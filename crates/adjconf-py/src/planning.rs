@@ -5,7 +5,9 @@ use crate::arrays::{as_array, read_vector};
 use crate::errors::{to_py_err, IntoPyResult};
 use crate::scenario::Scenario;
 use adjconf::model::Model;
-use adjconf::planning::{self, solve_adjacent, EdgeKind, Neighbourhood, PlanTask, StepContext, StepResult};
+use adjconf::planning::{
+    self, solve_adjacent, EdgeKind, Neighbourhood, PlanTask, StepContext, StepResult,
+};
 use adjconf::Error;
 use nalgebra::Vector3;
 use numpy::ndarray::{Array1, Array2};
@@ -16,11 +18,15 @@ use std::io::Write;
 use std::sync::Arc;
 
 /// The options of `plan` and `adjacent`, named as in the TOML file.
-const OPTION_KEYS: &str = "start, goal, cells, neighbourhood, weights, torque_samples, margin, r_min, \
+const OPTION_KEYS: &str =
+    "start, goal, cells, neighbourhood, weights, torque_samples, margin, r_min, \
                            max_iterations, tolerance, threads, progress";
 
 /// The scenario's task with `options` applied (keys as in the TOML file).
-fn task_with_options(scenario: &Scenario, options: Option<&Bound<'_, PyDict>>) -> PyResult<(PlanTask, bool)> {
+fn task_with_options(
+    scenario: &Scenario,
+    options: Option<&Bound<'_, PyDict>>,
+) -> PyResult<(PlanTask, bool)> {
     let inner = &scenario.inner;
     let spec = inner
         .task
@@ -32,35 +38,62 @@ fn task_with_options(scenario: &Scenario, options: Option<&Bound<'_, PyDict>>) -
     if let Some(options) = options {
         for (key, value) in options.iter() {
             let key: String = key.extract()?;
-            let type_error = |what: &str| pyo3::exceptions::PyTypeError::new_err(format!("{key}: must be {what}"));
+            let type_error = |what: &str| {
+                pyo3::exceptions::PyTypeError::new_err(format!("{key}: must be {what}"))
+            };
             match key.as_str() {
                 "start" => task.start = read_vector("start", &as_array("start", &value)?, n)?,
                 "goal" => task.goal = read_vector("goal", &as_array("goal", &value)?, n)?,
-                "cells" => task.cells = value.extract().map_err(|_| type_error("three non-negative integers"))?,
+                "cells" => {
+                    task.cells = value
+                        .extract()
+                        .map_err(|_| type_error("three non-negative integers"))?
+                }
                 "neighbourhood" => {
                     let count: u32 = value.extract().map_err(|_| type_error("6 or 26"))?;
                     task.neighbourhood = Neighbourhood::from_count(count).py()?;
                 }
                 "weights" => {
-                    let w: std::collections::HashMap<String, f64> =
-                        value.extract().map_err(|_| type_error("a dict with keys a, b, c"))?;
+                    let w: std::collections::HashMap<String, f64> = value
+                        .extract()
+                        .map_err(|_| type_error("a dict with keys a, b, c"))?;
                     for (k, v) in w {
-                        let i = ["a", "b", "c"].iter().position(|x| *x == k).ok_or_else(|| {
-                            to_py_err(Error::UnknownName { what: "key".into(), name: format!("weights.{k}"), hint: "; keys are a, b, c".into() })
-                        })?;
+                        let i = ["a", "b", "c"]
+                            .iter()
+                            .position(|x| *x == k)
+                            .ok_or_else(|| {
+                                to_py_err(Error::UnknownName {
+                                    what: "key".into(),
+                                    name: format!("weights.{k}"),
+                                    hint: "; keys are a, b, c".into(),
+                                })
+                            })?;
                         task.step.weights[i] = v;
                     }
                 }
-                "torque_samples" => task.step.torque_samples = value.extract().map_err(|_| type_error("an integer >= 2"))?,
-                "margin" => task.step.margin = value.extract().map_err(|_| type_error("a number"))?,
+                "torque_samples" => {
+                    task.step.torque_samples =
+                        value.extract().map_err(|_| type_error("an integer >= 2"))?
+                }
+                "margin" => {
+                    task.step.margin = value.extract().map_err(|_| type_error("a number"))?
+                }
                 "r_min" => task.step.r_min = value.extract().map_err(|_| type_error("a number"))?,
-                "max_iterations" => task.step.sqp.max_iterations = value.extract().map_err(|_| type_error("a positive integer"))?,
+                "max_iterations" => {
+                    task.step.sqp.max_iterations = value
+                        .extract()
+                        .map_err(|_| type_error("a positive integer"))?
+                }
                 "tolerance" => {
                     let t: f64 = value.extract().map_err(|_| type_error("a number"))?;
                     task.step.sqp.tol_stationarity = t;
                     task.step.sqp.tol_complementarity = t;
                 }
-                "threads" => task.threads = value.extract().map_err(|_| type_error("a non-negative integer"))?,
+                "threads" => {
+                    task.threads = value
+                        .extract()
+                        .map_err(|_| type_error("a non-negative integer"))?
+                }
                 "progress" => progress = value.extract().map_err(|_| type_error("a bool"))?,
                 other => {
                     return Err(to_py_err(Error::UnknownName {
@@ -127,7 +160,8 @@ impl Scenario {
     ) -> PyResult<Bound<'py, PyDict>> {
         let (task, _) = task_with_options(self, options)?;
         let q_from = self.configuration("q_from", q_from)?;
-        let target = Vector3::from_column_slice(&read_vector("target", &as_array("target", target)?, 3)?);
+        let target =
+            Vector3::from_column_slice(&read_vector("target", &as_array("target", target)?, 3)?);
         let model = &self.inner.model;
         let scene = (!self.inner.obstacles.is_empty()).then_some(&self.scene);
         let result = py.detach(|| {
@@ -172,7 +206,9 @@ pub struct Plan {
 
 impl Plan {
     fn configured(&self) -> Vec<usize> {
-        (0..self.inner.space.configurations.len()).filter(|&i| self.inner.space.configurations[i].is_some()).collect()
+        (0..self.inner.space.configurations.len())
+            .filter(|&i| self.inner.space.configurations[i].is_some())
+            .collect()
     }
 }
 
@@ -190,7 +226,11 @@ impl Plan {
     /// `planning_seconds`, `solves_per_second`, `path_time` and more.
     #[getter]
     fn report<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let text = serde_json::to_string(&self.inner.report).map_err(|e| to_py_err(Error::Solver { reason: e.to_string() }))?;
+        let text = serde_json::to_string(&self.inner.report).map_err(|e| {
+            to_py_err(Error::Solver {
+                reason: e.to_string(),
+            })
+        })?;
         py.import("json")?.call_method1("loads", (text,))
     }
 
@@ -204,14 +244,20 @@ impl Plan {
     #[getter]
     fn nodes<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray2<usize>> {
         let nodes = self.configured();
-        Array2::from_shape_fn((nodes.len(), 3), |(r, c)| self.inner.space.grid.indices(nodes[r])[c]).into_pyarray(py)
+        Array2::from_shape_fn((nodes.len(), 3), |(r, c)| {
+            self.inner.space.grid.indices(nodes[r])[c]
+        })
+        .into_pyarray(py)
     }
 
     /// Workspace points of the configured nodes, shape (K, 3).
     #[getter]
     fn node_points<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray2<f64>> {
         let nodes = self.configured();
-        Array2::from_shape_fn((nodes.len(), 3), |(r, c)| self.inner.space.grid.point(nodes[r])[c]).into_pyarray(py)
+        Array2::from_shape_fn((nodes.len(), 3), |(r, c)| {
+            self.inner.space.grid.point(nodes[r])[c]
+        })
+        .into_pyarray(py)
     }
 
     /// Every lattice point, shape (nodes, 3), in node-number order.
@@ -226,8 +272,12 @@ impl Plan {
     fn configurations<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray2<f64>> {
         let nodes = self.configured();
         let n = self.model.dof();
-        Array2::from_shape_fn((nodes.len(), n), |(r, c)| self.inner.space.configurations[nodes[r]].as_ref().map_or(f64::NAN, |q| q[c]))
-            .into_pyarray(py)
+        Array2::from_shape_fn((nodes.len(), n), |(r, c)| {
+            self.inner.space.configurations[nodes[r]]
+                .as_ref()
+                .map_or(f64::NAN, |q| q[c])
+        })
+        .into_pyarray(py)
     }
 
     /// Edges as tuples `(source, target, t, kind)` with node numbers and
@@ -238,7 +288,18 @@ impl Plan {
             .space
             .edges
             .iter()
-            .map(|e| (e.from, e.to, e.time, if e.kind == EdgeKind::Attempt { "attempt" } else { "connection" }))
+            .map(|e| {
+                (
+                    e.from,
+                    e.to,
+                    e.time,
+                    if e.kind == EdgeKind::Attempt {
+                        "attempt"
+                    } else {
+                        "connection"
+                    },
+                )
+            })
             .collect()
     }
 
@@ -287,8 +348,17 @@ impl Plan {
         let rows = traj.t.len();
         let d = PyDict::new(py);
         d.set_item("t", traj.t.into_pyarray(py))?;
-        for (key, v) in [("q", traj.q), ("qd", traj.qd), ("qdd", traj.qdd), ("tau", traj.tau)] {
-            let a = Array2::from_shape_vec((rows, n), v).map_err(|e| to_py_err(Error::Solver { reason: e.to_string() }))?;
+        for (key, v) in [
+            ("q", traj.q),
+            ("qd", traj.qd),
+            ("qdd", traj.qdd),
+            ("tau", traj.tau),
+        ] {
+            let a = Array2::from_shape_vec((rows, n), v).map_err(|e| {
+                to_py_err(Error::Solver {
+                    reason: e.to_string(),
+                })
+            })?;
             d.set_item(key, a.into_pyarray(py))?;
         }
         Ok(d)
@@ -297,9 +367,14 @@ impl Plan {
     /// Plots the path (joint positions, velocities, accelerations, torques)
     /// and the grid in 3D; see `adjconf.plot.plan_figures`.
     #[pyo3(signature = (**kwargs))]
-    fn plot<'py>(slf: &Bound<'py, Self>, kwargs: Option<&Bound<'py, PyDict>>) -> PyResult<Bound<'py, PyAny>> {
+    fn plot<'py>(
+        slf: &Bound<'py, Self>,
+        kwargs: Option<&Bound<'py, PyDict>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
         let py = slf.py();
-        py.import("adjconf.plot")?.getattr("plan_figures")?.call((slf,), kwargs)
+        py.import("adjconf.plot")?
+            .getattr("plan_figures")?
+            .call((slf,), kwargs)
     }
 
     fn __repr__(&self) -> String {

@@ -158,7 +158,10 @@ impl Scenario {
     /// Plans this scenario's `[task]` (SPEC §3–4); `progress` is called
     /// after each expansion level with `(level, attempts so far)`.
     pub fn plan(&self, progress: &(dyn Fn(usize, usize) + Sync)) -> Result<crate::planning::Plan> {
-        let task = self.task.as_ref().ok_or_else(|| Error::invalid("task", "the scenario has no [task] section"))?;
+        let task = self
+            .task
+            .as_ref()
+            .ok_or_else(|| Error::invalid("task", "the scenario has no [task] section"))?;
         let scene = self.scene()?;
         let scene = (!self.obstacles.is_empty()).then_some(&scene);
         crate::planning::plan(&self.model, scene, &task.plan_task(&self.solver), progress)
