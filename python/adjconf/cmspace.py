@@ -150,7 +150,8 @@ def _from_scenario(scenario: Any) -> Dict[str, Any]:
             return obj.get(name, default)
         return getattr(obj, name, default)
 
-    robot = get(scenario, "robot")
+    # An adjconf.Scenario exposes the planar robot's parameters as `planar2r`.
+    robot = get(scenario, "planar2r") or get(scenario, "robot")
     task = get(scenario, "cm_task")
     if robot is None or task is None:
         raise ValueError("scenario: needs a [robot] and a [cm_task] section")

@@ -171,6 +171,48 @@ impl Scenario {
         step_dict(py, &result.py()?)
     }
 
+    /// The `[cm_task]` section as a dict (`start`, `goal_point`,
+    /// `goal_parity`, `duration`), or `None`.
+    #[getter]
+    fn cm_task<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
+        let Some(t) = &self.inner.cm_task else { return Ok(None) };
+        let d = PyDict::new(py);
+        d.set_item("start", t.start.to_vec())?;
+        d.set_item("goal_point", t.goal_point.to_vec())?;
+        let parity = match t.goal_parity {
+            adjconf::scenario::GoalParity::ElbowUp => "elbow-up",
+            adjconf::scenario::GoalParity::ElbowDown => "elbow-down",
+            adjconf::scenario::GoalParity::Any => "any",
+        };
+        d.set_item("goal_parity", parity)?;
+        d.set_item("duration", t.duration)?;
+        Ok(Some(d))
+    }
+
+    /// The planar 2R robot's parameters (`lengths`, `masses`, `com`,
+    /// `inertias`, `link_radius`) when the robot is one, else `None`.
+    #[getter]
+    fn planar2r<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
+        let m = &self.inner.model;
+        if m.dof() != 2 || m.name != "planar2r" {
+            return Ok(None);
+        }
+        // Standard DH frames {1}, {2} sit at the links' distal ends: `a` is the
+        // length and the centre of mass lies at x = lc − l in that frame.
+        let lengths: Vec<f64> = m.joints.iter().map(|j| j.after.translation.x).collect();
+        let masses: Vec<f64> = m.bodies[1..].iter().map(|b| b.inertia.mass).collect();
+        let com: Vec<f64> = m.bodies[1..].iter().zip(&lengths).map(|(b, l)| l + b.inertia.com.x).collect();
+        let inertias: Vec<f64> = m.bodies[1..].iter().map(|b| b.inertia.rotational[(2, 2)]).collect();
+        let radius = m.capsules.iter().chain(&self.inner.link_segments).map(|c| c.radius).fold(0.0, f64::max);
+        let d = PyDict::new(py);
+        d.set_item("lengths", lengths)?;
+        d.set_item("masses", masses)?;
+        d.set_item("com", com)?;
+        d.set_item("inertias", inertias)?;
+        d.set_item("link_radius", radius)?;
+        Ok(Some(d))
+    }
+
     /// Plans the scenario's task (SPEC §3–4) with the GIL released and
     /// returns a `Plan`. Options as in the TOML `[task]` and `[solver]`
     /// sections, plus `progress=True` for a progress bar on stderr.
