@@ -411,7 +411,8 @@ fn touching_is_not_colliding_but_overlap_is() {
             center: V::new(0.5, 0.3 + gap, 0.0),
             radius: 0.2,
         };
-        let scene = Scene::with_link_segments(&model, &[probe.clone()], &[sphere]).unwrap();
+        let scene =
+            Scene::with_link_segments(&model, std::slice::from_ref(&probe), &[sphere]).unwrap();
         assert_eq!(
             in_collision(&model, &mut data, &scene, &[]).unwrap(),
             colliding,

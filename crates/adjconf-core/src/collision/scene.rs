@@ -137,7 +137,7 @@ impl Scene {
                 b.name.clone(),
                 b.body,
                 PartShape::Box {
-                    placement: b.placement.clone(),
+                    placement: b.placement,
                     half_extents: b.half_extents,
                 },
                 0.0,

@@ -444,7 +444,7 @@ fn torque_limits(
             (None, Some(_)) => -hi,
             (None, None) => lo0,
         };
-        let what = if tau_min.is_some() && !(lo < 0.0) {
+        let what = if tau_min.is_some() && (lo >= 0.0 || lo.is_nan()) {
             format!("robot.tau_min[{i}]")
         } else {
             format!("robot.tau_max[{i}]")
