@@ -1,5 +1,6 @@
 //! Integration tests, a module per topic.
 
+mod adjacent;
 mod collision;
 mod common;
 mod dynamics_derivatives;
@@ -8,5 +9,6 @@ mod dynamics_reference;
 mod graph;
 mod model_errors;
 mod optim;
+mod planning;
 mod scenario;
 mod trajectory;

@@ -1,10 +1,17 @@
-//! The elastic QP subproblem of one SQP iteration, solved by Clarabel.
+//! The QP subproblem of one SQP iteration, solved by Clarabel.
 //!
 //! This is the only file of adjconf that imports `clarabel`.
 //!
 //! Given the current point `x`, the model Hessian `B`, the gradient `g`,
-//! constraint values and Jacobians, and the penalty `ρ`, it solves over the
-//! step `d` and the elastic slacks `v, w ∈ ℝ^{m_E}`, `t ∈ ℝ^{m_I}`:
+//! constraint values and Jacobians, the **plain** QP is, over the step `d`,
+//!
+//! ```text
+//! minimise    gᵀd + ½ dᵀBd
+//! subject to  c_E + J_E d = 0,   c_I + J_I d ≥ 0,   lo − x ≤ d ≤ hi − x
+//! ```
+//!
+//! and the **elastic** QP adds ℓ1 slacks `v, w ∈ ℝ^{m_E}`, `t ∈ ℝ^{m_I}` with
+//! penalty `ρ`:
 //!
 //! ```text
 //! minimise    gᵀd + ½ dᵀBd + ρ (Σ v + Σ w + Σ t)
@@ -38,11 +45,32 @@ use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 use nalgebra::DMatrix;
 
+/// Why a QP solve failed.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) enum QpError {
+    /// Clarabel certified the (plain) QP's constraints infeasible.
+    Infeasible,
+    /// Anything else, with Clarabel's status as text.
+    Failed(String),
+}
+
+impl QpError {
+    /// Clarabel's status as text.
+    pub fn into_status(self) -> String {
+        match self {
+            QpError::Infeasible => "PrimalInfeasible".into(),
+            QpError::Failed(s) => s,
+        }
+    }
+}
+
 /// The elastic QP with its fixed pattern, its data, and its last solution.
 pub(crate) struct ElasticQp {
     n: usize,
     m_e: usize,
     m_i: usize,
+    /// With elastic slacks (always feasible) or without (the plain QP).
+    elastic: bool,
     /// Variables with a finite lower / upper bound, in row order.
     lower: Vec<usize>,
     upper: Vec<usize>,
@@ -77,10 +105,18 @@ struct Rows {
 impl ElasticQp {
     /// Builds the pattern for `n` variables, `m_e` equalities, `m_i`
     /// inequalities and the finite entries of `lo` / `hi`.
-    pub fn new(n: usize, m_e: usize, m_i: usize, lo: &[f64], hi: &[f64], reuse: bool) -> Self {
+    pub fn new(
+        n: usize,
+        m_e: usize,
+        m_i: usize,
+        lo: &[f64],
+        hi: &[f64],
+        elastic: bool,
+        reuse: bool,
+    ) -> Self {
         let lower: Vec<usize> = (0..n).filter(|&j| lo[j].is_finite()).collect();
         let upper: Vec<usize> = (0..n).filter(|&j| hi[j].is_finite()).collect();
-        let nvar = n + 2 * m_e + m_i;
+        let nvar = if elastic { n + 2 * m_e + m_i } else { n };
 
         // P: dense upper triangle of the d-block, nothing for the slacks.
         let mut colptr = Vec::with_capacity(nvar + 1);
@@ -99,6 +135,7 @@ impl ElasticQp {
             n,
             m_e,
             m_i,
+            elastic,
             lower,
             upper,
             p,
@@ -135,18 +172,19 @@ impl ElasticQp {
             }
             colptr.push(rowval.len());
         }
-        for i in 0..m_e {
+        let slacks = if elastic { (m_e, m_i) } else { (0, 0) };
+        for i in 0..slacks.0 {
             // v_i: c_E + J_E d − v + w = 0 and −v ≤ 0
             rowval.extend([i, rows.v + i]);
             nzval.extend([-1.0, -1.0]);
             colptr.push(rowval.len());
         }
-        for i in 0..m_e {
+        for i in 0..slacks.0 {
             rowval.extend([i, rows.w + i]);
             nzval.extend([1.0, -1.0]);
             colptr.push(rowval.len());
         }
-        for i in 0..m_i {
+        for i in 0..slacks.1 {
             // t_i: −J_I d − t ≤ c_I and −t ≤ 0
             rowval.extend([rows.ineq + i, rows.t + i]);
             nzval.extend([-1.0, -1.0]);
@@ -166,11 +204,16 @@ impl ElasticQp {
     }
 
     fn rows(&self) -> Rows {
+        let (se, si) = if self.elastic {
+            (self.m_e, self.m_i)
+        } else {
+            (0, 0)
+        };
         let ineq = self.m_e;
         let v = ineq + self.m_i;
-        let w = v + self.m_e;
-        let t = w + self.m_e;
-        let lower = t + self.m_i;
+        let w = v + se;
+        let t = w + se;
+        let lower = t + si;
         let upper = lower + self.lower.len();
         let total = upper + self.upper.len();
         Rows {
@@ -195,7 +238,8 @@ impl ElasticQp {
         }
     }
 
-    /// Writes the linear cost: `g` on the step, `ρ` on every elastic slack.
+    /// Writes the linear cost: `g` on the step, `ρ` on every elastic slack
+    /// (`rho` is ignored by the plain QP).
     pub fn set_cost(&mut self, grad: &[f64], rho: f64) {
         self.q[..self.n].copy_from_slice(grad);
         self.q[self.n..].fill(rho);
@@ -285,27 +329,37 @@ impl ElasticQp {
     /// Solves the QP with the data set so far. On success the step and the
     /// multipliers are in `d`, `lambda_eq`, `lambda_ineq`, `mu_bounds`; on
     /// failure the error is Clarabel's status as text.
-    pub fn solve(&mut self) -> Result<(), String> {
+    pub fn solve(&mut self) -> Result<(), QpError> {
         let ok = |s: SolverStatus| matches!(s, SolverStatus::Solved | SolverStatus::AlmostSolved);
+        let infeasible = |s: SolverStatus| {
+            matches!(
+                s,
+                SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible
+            )
+        };
         let reused = self.reuse && self.update();
         if !reused {
-            self.build()?;
+            self.build().map_err(QpError::Failed)?;
         }
         let mut status = self.run();
-        if !ok(status) && reused {
+        // A certified-infeasible plain QP is an answer, not a failure.
+        let certified = infeasible(status) && !self.elastic;
+        if reused && !ok(status) && !certified {
             // The equilibration of the first QP may be poor for this one:
             // rebuild from scratch once before reporting a failure.
-            self.build()?;
+            self.build().map_err(QpError::Failed)?;
             status = self.run();
         }
-        if !ok(status) {
-            return Err(format!("{status:?}"));
+        if infeasible(status) && !self.elastic {
+            return Err(QpError::Infeasible);
         }
-        let solution = &self
-            .solver
-            .as_ref()
-            .expect("solver was just built")
-            .solution;
+        if !ok(status) {
+            return Err(QpError::Failed(format!("{status:?}")));
+        }
+        let Some(solver) = self.solver.as_ref() else {
+            return Err(QpError::Failed("no solver".into()));
+        };
+        let solution = &solver.solution;
         let rows = self.rows();
         self.d.copy_from_slice(&solution.x[..self.n]);
         for i in 0..self.m_e {

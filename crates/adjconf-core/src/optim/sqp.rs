@@ -1,27 +1,31 @@
-//! The SQP loop: elastic ℓ1 QP subproblems, an ℓ1 merit line search with a
-//! second-order correction, damped BFGS, and a scaled KKT test.
+//! The SQP loop: QP subproblems (plain, or elastic ℓ1 when the
+//! linearisation is infeasible), an ℓ1 merit line search with a second-order
+//! correction, damped BFGS, and a scaled KKT test.
 //!
-//! One iteration, at `x_k` with multipliers `λ_k`, penalty `ρ` and model
-//! Hessian `B_k`:
+//! One iteration, at `x_k` with multipliers `λ_k` (`lambda`), model Hessian
+//! `B_k`, elastic penalty `ρ` (`rho`) and merit weights `ν` (`nu`):
 //!
 //! 1. **check KKT** at `(x_k, λ_k)`; stop when converged or at a limit;
-//! 2. **build QP**: the elastic QP of [`qp`](super::qp) with `B_k`, `∇f`,
-//!    `c`, `J`, `ρ`;
-//! 3. **solve QP** → step `d`, multipliers `λ_QP`. When the linearised
-//!    violation `h_lin(d)` is not zero, a feasibility QP (cost only on the
-//!    slacks) measures the best linearised violation `h_∞`. If the
-//!    constraints are violated and `h(x) − h_∞` is negligible, the ℓ1
-//!    violation is stationary: **locally infeasible**. Otherwise `ρ` is
-//!    raised (×10, up to `rho_max`) until the step achieves a tenth of the
-//!    possible reduction `h(x) − h_∞` (the steering rule of Byrd, Lopez-Calva
-//!    and Nocedal);
-//! 4. **line search** on `φ(x) = f(x) + ρ h(x)` with the Armijo condition
-//!    `φ(x + αd) ≤ φ(x) + η α Δ`, `Δ = ∇fᵀd + ρ (h_lin(d) − h(x)) < 0`; if
-//!    the full step is rejected, one second-order correction re-solves the QP
-//!    with `c(x + d) − J d` in place of `c` and tries `x + d_soc` (against the
-//!    Maratos effect);
+//! 2. **build QP**: `min ∇fᵀd + ½ dᵀB d` s.t. `c_E + J_E d = 0`,
+//!    `c_I + J_I d ≥ 0`, `lo ≤ x + d ≤ hi` (see [`qp`](super::qp));
+//! 3. **solve QP** → step `d`, multipliers `λ_QP`. If Clarabel finds the
+//!    plain QP infeasible, the **elastic** QP (ℓ1 slacks with penalty `ρ`)
+//!    is solved instead; when its step leaves the linearisation violated, a
+//!    feasibility QP (cost only on the slacks) measures the best linearised
+//!    violation `h_∞`. If the constraints are violated and `h(x) − h_∞` is
+//!    negligible, the ℓ1 violation is stationary: **locally infeasible**.
+//!    Otherwise `ρ` is raised (×10, up to `rho_max`) until the step achieves
+//!    a tenth of the possible reduction `h(x) − h_∞` (the steering rule of
+//!    Byrd, Lopez-Calva and Nocedal);
+//! 4. **line search** on `φ(x) = f(x) + Σ ν_i |c_i(x)|⁻` with Powell's
+//!    weights `ν_i = max(|λ_i|, (ν_i + |λ_i|)/2)` and the Armijo condition
+//!    `φ(x + αd) ≤ φ(x) + η α Δ` (`alpha`), `Δ` the model's directional
+//!    derivative. If the full step is rejected, one second-order correction
+//!    re-solves the QP with `c(x + d) − J d` in place of `c` and tries
+//!    `x + d_soc` (against the Maratos effect);
 //! 5. **update Hessian**: damped BFGS with
-//!    `y = ∇L(x_{k+1}, λ_{k+1}) − ∇L(x_k, λ_{k+1})`, or the user's Hessian.
+//!    `y = ∇L(x_{k+1}, λ_{k+1}) − ∇L(x_k, λ_{k+1})` (restarted from a
+//!    scaled identity after repeated short steps), or the user's Hessian.
 
 use std::time::Instant;
 
@@ -216,7 +220,9 @@ impl Sqp {
         let mut y = DVector::zeros(n);
         let mut b_model = DMatrix::identity(n, n);
         let mut bfgs = DampedBfgs::new(n);
-        let mut qp = ElasticQp::new(n, m_e, m_i, &lo, &hi, st.reuse_qp_solver);
+        let mut plain = ElasticQp::new(n, m_e, m_i, &lo, &hi, false, st.reuse_qp_solver);
+        let mut elastic: Option<ElasticQp> = None;
+        let mut short_steps = 0usize;
         let mut history = Vec::new();
         let mut rho = st.rho_initial;
         // Merit weights nu, one per constraint (Powell's rule, as in SLSQP).
@@ -338,38 +344,73 @@ impl Sqp {
             }
 
             // ── build QP ───────────────────────────────────────────────────
-            qp.set_hessian(&b_model);
-            qp.set_cost(&der.grad, rho);
-            qp.set_jacobians(&der.jac_eq, &der.jac_ineq);
-            qp.set_rhs(&cur.c_eq, &cur.c_ineq, &cur.x, &lo, &hi);
+            // The plain QP first (smaller, and its multipliers are exact);
+            // the elastic QP only when Clarabel finds the plain one infeasible.
+            let load = |qp: &mut ElasticQp, rho: f64| {
+                qp.set_hessian(&b_model);
+                qp.set_cost(&der.grad, rho);
+                qp.set_jacobians(&der.jac_eq, &der.jac_ineq);
+                qp.set_rhs(&cur.c_eq, &cur.c_ineq, &cur.x, &lo, &hi);
+            };
+            let mut use_elastic = false;
 
-            // ── solve QP (elastic; steer rho) ──────────────────────────────
-            counts.qp_solves += 1;
-            if let Err(status) = qp.solve() {
-                return Ok(finish(
-                    SqpStatus::QpFailure { status },
-                    &cur,
-                    iteration,
-                    &lambda_eq,
-                    &lambda_ineq,
-                    &mu,
-                    counts,
-                    history,
-                ));
+            // ── solve QP ───────────────────────────────────────────────────
+            if !use_elastic {
+                load(&mut plain, rho);
+                counts.qp_solves += 1;
+                // Infeasible, or a numerical failure (a nearly inconsistent
+                // linearisation gives huge, badly scaled steps): go elastic.
+                use_elastic = plain.solve().is_err();
             }
+            let qp: &mut ElasticQp = if use_elastic {
+                let qp = elastic.get_or_insert_with(|| {
+                    ElasticQp::new(n, m_e, m_i, &lo, &hi, true, st.reuse_qp_solver)
+                });
+                // rho is not raised to the plain QP's multipliers: near an
+                // inconsistent linearisation those are huge and meaningless;
+                // the steering rule below raises rho when the step needs it.
+                load(qp, rho);
+                counts.qp_solves += 1;
+                if qp.solve().is_err() {
+                    // A badly conditioned model Hessian is the usual cause:
+                    // retry once from the identity before giving up.
+                    b_model.fill_with_identity();
+                    bfgs = DampedBfgs::new(n);
+                    qp.set_hessian(&b_model);
+                    counts.qp_solves += 1;
+                    if let Err(e) = qp.solve() {
+                        return Ok(finish(
+                            SqpStatus::QpFailure {
+                                status: e.into_status(),
+                            },
+                            &cur,
+                            iteration,
+                            &lambda_eq,
+                            &lambda_ineq,
+                            &mu,
+                            counts,
+                            history,
+                        ));
+                    }
+                }
+                qp
+            } else {
+                &mut plain
+            };
             let lin = |d: &[f64]| {
                 kkt::linearised_violation(&cur.c_eq, &der.jac_eq, &cur.c_ineq, &der.jac_ineq, d)
             };
             let mut h_lin = lin(&qp.d);
             // Slack of "linearisation satisfied" for the interior-point QP.
             let lin_tol = 0.1 * st.tol_feasibility;
-            if h_lin > lin_tol && h - h_lin < 0.1 * h {
+            if use_elastic && h_lin > lin_tol && h - h_lin < 0.1 * h {
                 // Feasibility QP: how far can the linearised violation go?
                 qp.set_cost(&zeros, st.rho_max);
                 counts.qp_solves += 1;
                 let h_inf = match qp.solve() {
                     Ok(()) => lin(&qp.d),
-                    Err(status) => {
+                    Err(e) => {
+                        let status = e.into_status();
                         return Ok(finish(
                             SqpStatus::QpFailure { status },
                             &cur,
@@ -409,9 +450,11 @@ impl Sqp {
                     rho = (rho * 10.0).min(st.rho_max);
                     qp.set_cost(&der.grad, rho);
                     counts.qp_solves += 1;
-                    if let Err(status) = qp.solve() {
+                    if let Err(e) = qp.solve() {
                         return Ok(finish(
-                            SqpStatus::QpFailure { status },
+                            SqpStatus::QpFailure {
+                                status: e.into_status(),
+                            },
                             &cur,
                             iteration,
                             &lambda_eq,
@@ -428,9 +471,11 @@ impl Sqp {
                     // the feasibility QP overwrote the step: re-solve with the real cost
                     qp.set_cost(&der.grad, rho);
                     counts.qp_solves += 1;
-                    if let Err(status) = qp.solve() {
+                    if let Err(e) = qp.solve() {
                         return Ok(finish(
-                            SqpStatus::QpFailure { status },
+                            SqpStatus::QpFailure {
+                                status: e.into_status(),
+                            },
                             &cur,
                             iteration,
                             &lambda_eq,
@@ -581,6 +626,14 @@ impl Sqp {
             }
 
             // ── update Hessian ─────────────────────────────────────────────
+            // Repeated short steps mean the model no longer fits: restart
+            // BFGS from a scaled identity rather than crawl.
+            short_steps = if alpha < 1e-2 { short_steps + 1 } else { 0 };
+            if !user_hessian && short_steps >= 2 {
+                b_model.fill_with_identity();
+                bfgs = DampedBfgs::new(n);
+                short_steps = 0;
+            }
             if !user_hessian {
                 kkt::lagrangian_gradient(
                     &der.grad,
