@@ -1,59 +1,177 @@
 """The ``adjconf`` command line.
 
-``adjconf demo`` runs the built-in demonstration; further sub-commands
-(``plan``, ``cm``) plan the scenarios of TOML files.
+* ``adjconf demo`` — plans the built-in PUMA 560 benchmarks and prints the
+  seed's Table 2 for all of them, then plans the centre-of-mass scene;
+  writes reports and plots under ``--out`` (default ``adjconf-demo``).
+* ``adjconf plan SCENARIO.toml [--out DIR]`` — adjacent-configuration
+  planning of one scenario: report, trajectory CSV and plots.
+* ``adjconf cm SCENARIO.toml [--out DIR]`` — centre-of-mass-space planning of
+  a planar scene: the strategies table, report and plots.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import math
+import os
 import sys
 
 import numpy as np
 
 import adjconf
 
-
-def _cubic(q0, q1, t_total, samples):
-    """The rest-to-rest cubic q(s) = q0 + (q1 - q0)(3s² - 2s³) and its derivatives."""
-    s = np.linspace(0.0, 1.0, samples)[:, None]
-    dq = (q1 - q0)[None, :]
-    q = q0 + dq * (3 * s**2 - 2 * s**3)
-    qd = dq * (6 * s - 6 * s**2) / t_total
-    qdd = dq * (6 - 12 * s) / t_total**2
-    return s[:, 0] * t_total, q, qd, qdd
-
-
-def _torque_table(robot, q0, q1, t_total, samples=6):
-    t, q, qd, qdd = _cubic(np.asarray(q0, float), np.asarray(q1, float), t_total, samples)
-    tau = robot.rnea(q, qd, qdd)
-    width = max(11, *(len(name) for name in robot.names)) + 1
-    header = "  t (s) " + "".join(f"{name:>{width}}" for name in robot.names)
-    lines = [header]
-    for tk, row in zip(t, tau):
-        lines.append(f"{tk:7.3f} " + "".join(f"{v:{width}.3f}" for v in row))
-    ratio = np.max(np.abs(tau) / robot.torque_limits[:, 1][None, :])
-    return "\n".join(lines), ratio
+_TABLE_COLUMNS = [
+    ("scenario", "{:<24}"),
+    ("attempts", "{:>8}"),
+    ("converged", "{:>9}"),
+    ("conv. %", "{:>8.1f}"),
+    ("motion t (s)", "{:>12.4f}"),
+    ("solve (ms)", "{:>10.2f}"),
+    ("nodes", "{:>7}"),
+    ("goal", "{:>5}"),
+    ("connections", "{:>11}"),
+    ("plan (s)", "{:>9.2f}"),
+    ("solves/s", "{:>9.0f}"),
+    ("path t (s)", "{:>10.4f}"),
+]
 
 
-def demo(_args) -> int:
-    """Prints the torques of the PUMA 560 and the UR5 along rest-to-rest motions."""
-    puma = adjconf.Robot.preset("puma560")
-    start = [-0.50, 1.07, -3.21, 0.0, 0.3, 0.0]
-    goal = [-0.1047, 0.5886, -2.8502, -0.8, 1.3, 0.6]
-    print("PUMA 560 (rigid body, standard DH): joint torques (N·m) along a 0.5 s rest-to-rest cubic")
-    table, ratio = _torque_table(puma, start, goal, 0.5)
-    print(table)
-    print(f"largest torque ratio |τ|/τ_max: {ratio:.3f}")
-    wrist_link, wrist_at = puma.points["wrist"]
-    print("wrist centre at start:", np.round(puma.point(wrist_link, wrist_at, start), 4),
-          " at goal:", np.round(puma.point(wrist_link, wrist_at, goal), 4))
-    print()
-    ur5 = adjconf.Robot.preset("ur5")
-    print(f"UR5 (from its URDF, {ur5.dof} joints): joint torques (N·m) along a 1 s rest-to-rest cubic")
-    table, _ = _torque_table(ur5, np.zeros(6), [0.8, -1.2, 1.5, -0.8, 0.6, 0.0], 1.0)
-    print(table)
-    print("centre of mass at the start:", np.round(ur5.com(np.zeros(6)), 4))
+def table2(rows):
+    """The seed's Table 2 (and more) for a list of ``(name, report)``."""
+    header = " ".join(fmt.replace(".1f", "").replace(".4f", "").replace(".2f", "").replace(".0f", "").format(name)
+                      for name, fmt in _TABLE_COLUMNS)
+    lines = [header, "-" * len(header)]
+    for name, r in rows:
+        values = [name, r["attempts"], r["converged"], r["convergence_percent"], r["mean_motion_time"],
+                  1e3 * r["mean_solve_seconds"], f"{r['nodes_configured']}/{r['nodes']}",
+                  "yes" if r["goal_reached"] else "no", r["connections"], r["planning_seconds"],
+                  r["solves_per_second"], r["path_time"] if r["goal_reached"] else float("nan")]
+        lines.append(" ".join(fmt.format(v) for (_, fmt), v in zip(_TABLE_COLUMNS, values)))
+    return "\n".join(lines)
+
+
+def _json_safe(value):
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: _json_safe(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_json_safe(v) for v in value]
+    return value
+
+
+def write_plan_outputs(scenario, plan, out_dir, plots=True):
+    """Writes ``report.json``, ``trajectory.csv`` (t, q, qd, qdd, τ) and the
+    plots ``joints.png`` and ``grid.png`` into ``out_dir``."""
+    os.makedirs(out_dir, exist_ok=True)
+    report = dict(plan.report)
+    report["scenario"] = scenario.name
+    report["path"] = plan.path
+    report["path_edge_times"] = plan.path_edge_times.tolist()
+    report["failed_attempts"] = [
+        {k: a[k] for k in ("from", "to", "level", "status", "iterations")} for a in plan.attempts if not a["converged"]
+    ]
+    with open(os.path.join(out_dir, "report.json"), "w") as f:
+        json.dump(_json_safe(report), f, indent=2)
+    if plan.path:
+        traj = plan.trajectory(0.002)
+        n = traj["q"].shape[1]
+        header = ["t"] + [f"{k}{j + 1}" for k in ("q", "qd", "qdd", "tau") for j in range(n)]
+        data = np.column_stack([traj["t"], traj["q"], traj["qd"], traj["qdd"], traj["tau"]])
+        np.savetxt(os.path.join(out_dir, "trajectory.csv"), data, delimiter=",", header=",".join(header), comments="")
+        if plots:
+            import matplotlib
+
+            matplotlib.use("Agg")
+            from adjconf import plot
+
+            figures = plot.plan_figures(plan, obstacles=scenario.obstacles, robot=scenario.robot, out_dir=out_dir)
+            import matplotlib.pyplot as plt
+
+            for fig in figures.values():
+                plt.close(fig)
+
+
+def _plan_one(scenario, out_dir, threads, plots=True, progress=True):
+    options = {"progress": progress}
+    if threads is not None:
+        options["threads"] = threads
+    plan = scenario.plan(**options)
+    if out_dir:
+        write_plan_outputs(scenario, plan, out_dir, plots=plots)
+    return plan
+
+
+def cmd_plan(args) -> int:
+    scenario = adjconf.Scenario.load(args.scenario)
+    out = args.out or "adjconf-out"
+    plan = _plan_one(scenario, out, args.threads)
+    print(table2([(scenario.name, plan.report)]))
+    failures = plan.report["failures"]
+    if failures:
+        print("\nattempts that did not converge, by reason:")
+        for reason, count in failures:
+            print(f"  {count:4d}  {reason}")
+    print(f"\nwrote {out}/report.json" + (", trajectory.csv, joints.png, grid.png" if plan.path else ""))
+    return 0 if plan.report["goal_reached"] else 1
+
+
+def _cm_table(result):
+    lines = [f"{'strategy':<12}{'feasible':>9}{'peak force (N)':>16}{'segment times (s)':>22}{'C (m)':>18}{'tangent (m/s)':>15}"]
+    for s in result.strategies:
+        times = ", ".join(f"{t:.3f}" for t in (s.segment_times or []))
+        c = s.switch_point
+        c_text = f"({c[0]:.2f}, {c[1]:.2f})" if c is not None else "-"
+        v = s.tangent_speed
+        lines.append(f"{s.name:<12}{'yes' if s.feasible else 'no':>9}{s.peak_force:>16.3f}{times:>22}{c_text:>18}"
+                     f"{(f'{v:.2f}' if v is not None else '-'):>15}")
+    best = result.best
+    lines.append(f"best: {best.name} ({best.peak_force:.3f} N)" if best is not None else "best: none (no feasible strategy)")
+    return "\n".join(lines)
+
+
+def cmd_cm(args) -> int:
+    from adjconf import cmspace
+
+    scenario = adjconf.Scenario.load(args.scenario)
+    result = cmspace.plan(scenario)
+    print(f"{scenario.name}: centre-of-mass-space strategies")
+    print(_cm_table(result))
+    out = args.out or "adjconf-out"
+    import matplotlib
+
+    matplotlib.use("Agg")
+    cmspace.write_report(result, out)
+    print(f"\nwrote {out}/report.json and the CM-space figures")
+    return 0 if result.best is not None else 1
+
+
+def cmd_demo(args) -> int:
+    """Plans every built-in PUMA 560 benchmark and prints Table 2, then the CM scene."""
+    out = args.out
+    builtin = adjconf.Scenario.builtin()
+    rows = []
+    for name in sorted(builtin):
+        if not name.startswith("puma560"):
+            continue
+        scenario = adjconf.Scenario.from_toml(builtin[name])
+        print(f"planning {scenario.name} ...", file=sys.stderr)
+        plan = _plan_one(scenario, os.path.join(out, name), args.threads, plots=True, progress=True)
+        rows.append((scenario.name, plan.report))
+    print("\nAdjacent configurations on the PUMA 560 (the seed's Table 2, and more):\n")
+    print(table2(rows))
+    if "doggett_table" in builtin:
+        from adjconf import cmspace
+        import matplotlib
+
+        matplotlib.use("Agg")
+        scenario = adjconf.Scenario.from_toml(builtin["doggett_table"])
+        result = cmspace.plan(scenario)
+        print(f"\nCentre-of-mass space, {scenario.name} (seed: inner 26.8 N, outer 23.2 N on its own scene):\n")
+        print(_cm_table(result))
+        cmspace.write_report(result, os.path.join(out, "doggett_table"))
+    print(f"\nreports, trajectories and plots written under {out}/")
     return 0
 
 
@@ -62,8 +180,19 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="adjconf", description=adjconf.__doc__.splitlines()[0])
     parser.add_argument("--version", action="version", version=adjconf.__version__)
     sub = parser.add_subparsers(dest="command", required=True)
-    p = sub.add_parser("demo", help="run the built-in demonstration")
-    p.set_defaults(run=demo)
+    p = sub.add_parser("demo", help="plan the built-in benchmarks and print the seed's Table 2")
+    p.add_argument("--out", default="adjconf-demo", help="output folder (default: adjconf-demo)")
+    p.add_argument("--threads", type=int, default=None, help="worker threads (default: all cores)")
+    p.set_defaults(run=cmd_demo)
+    p = sub.add_parser("plan", help="adjacent-configuration planning of a scenario file")
+    p.add_argument("scenario", help="scenario file (TOML)")
+    p.add_argument("--out", default=None, help="output folder (default: adjconf-out)")
+    p.add_argument("--threads", type=int, default=None, help="worker threads (default: all cores)")
+    p.set_defaults(run=cmd_plan)
+    p = sub.add_parser("cm", help="centre-of-mass-space planning of a planar scenario file")
+    p.add_argument("scenario", help="scenario file (TOML) with a [cm_task]")
+    p.add_argument("--out", default=None, help="output folder (default: adjconf-out)")
+    p.set_defaults(run=cmd_cm)
     args = parser.parse_args(argv)
     try:
         return args.run(args)

@@ -1,5 +1,10 @@
 """Plots of adjconf results (matplotlib is imported inside each function).
 
+Adjacent-configuration plans (seed 001 figures 10–12): ``plan_joints``
+(positions, velocities, accelerations, torques against time), ``plan_grid``
+(the grid in 3D with reached nodes, obstacles and the path) and
+``plan_figures`` (both, optionally saved).
+
 Centre-of-mass space (seed 000 figures): ``cm_maps`` (figs. 5–6),
 ``cm_paths`` (figs. 7, 8, 11), ``cm_joints`` (figs. 9–10),
 ``cm_accelerations`` (fig. 12), ``cm_torques`` (figs. 13–14).
@@ -9,7 +14,16 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["cm_maps", "cm_paths", "cm_joints", "cm_accelerations", "cm_torques"]
+__all__ = [
+    "plan_joints",
+    "plan_grid",
+    "plan_figures",
+    "cm_maps",
+    "cm_paths",
+    "cm_joints",
+    "cm_accelerations",
+    "cm_torques",
+]
 
 _UP = "tab:blue"
 _DOWN = "tab:red"
@@ -178,3 +192,132 @@ def cm_torques(result):
     13–14). Returns the figure."""
     return _time_figure(result, 2, lambda s: s.tau, ["joint 1 torque [N·m]", "joint 2 torque [N·m]"],
                         "Joint torques")
+
+
+# ── Adjacent-configuration plans ──────────────────────────────────────────
+
+
+def plan_joints(plan, dt=0.002, robot=None):
+    """Joint positions, velocities, accelerations and torques along the
+    plan's path (the chain of rest-to-rest cubics), one panel each, with the
+    torque limits dashed when ``robot`` is given. Returns the figure."""
+    plt = _pyplot()
+    traj = plan.trajectory(dt)
+    fig, axes = plt.subplots(4, 1, figsize=(9, 10), sharex=True)
+    rows = [("q", "position (rad)"), ("qd", "velocity (rad/s)"), ("qdd", "acceleration (rad/s²)"), ("tau", "torque (N·m)")]
+    t = traj["t"]
+    for ax, (key, label) in zip(axes, rows):
+        values = traj[key]
+        for j in range(values.shape[1]):
+            line, = ax.plot(t, values[:, j], lw=1.2, label=f"joint {j + 1}")
+            if key == "tau" and robot is not None:
+                lo, hi = robot.torque_limits[j]
+                if np.isfinite(hi) and np.max(np.abs(values[:, j])) > 0.5 * hi:
+                    ax.axhline(hi, color=line.get_color(), ls="--", lw=0.8)
+                    ax.axhline(lo, color=line.get_color(), ls="--", lw=0.8)
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    # Mark the boundaries between adjacent configurations.
+    for tk in np.cumsum(plan.path_edge_times)[:-1]:
+        for ax in axes:
+            ax.axvline(tk, color="0.8", lw=0.6, zorder=0)
+    axes[0].legend(ncol=min(values.shape[1], 7), fontsize=8, loc="upper right")
+    axes[-1].set_xlabel("time (s)")
+    fig.suptitle(f"{plan.name}: path time {plan.report['path_time']:.3f} s over {len(plan.path_edge_times)} adjacent configurations")
+    fig.tight_layout()
+    return fig
+
+
+def _rpy_matrix(rpy):
+    """R = Rz(yaw) Ry(pitch) Rx(roll), as in scenario files."""
+    r, p, y = rpy
+    rx = np.array([[1, 0, 0], [0, np.cos(r), -np.sin(r)], [0, np.sin(r), np.cos(r)]])
+    ry = np.array([[np.cos(p), 0, np.sin(p)], [0, 1, 0], [-np.sin(p), 0, np.cos(p)]])
+    rz = np.array([[np.cos(y), -np.sin(y), 0], [np.sin(y), np.cos(y), 0], [0, 0, 1]])
+    return rz @ ry @ rx
+
+
+def _draw_obstacle(ax, o):
+    kind = o["kind"]
+    u, v = np.mgrid[0 : 2 * np.pi : 16j, 0 : np.pi : 9j]
+    if kind == "sphere":
+        c, r = np.asarray(o["center"]), o["radius"]
+        ax.plot_surface(c[0] + r * np.cos(u) * np.sin(v), c[1] + r * np.sin(u) * np.sin(v), c[2] + r * np.cos(v),
+                        color="tab:red", alpha=0.35, linewidth=0)
+    elif kind in ("cylinder", "capsule"):
+        a, b, r = np.asarray(o["from"]), np.asarray(o["to"]), o["radius"]
+        axis = b - a
+        length = np.linalg.norm(axis)
+        w = axis / length
+        helper = np.array([1.0, 0, 0]) if abs(w[0]) < 0.9 else np.array([0, 1.0, 0])
+        e1 = np.cross(w, helper)
+        e1 /= np.linalg.norm(e1)
+        e2 = np.cross(w, e1)
+        theta, s = np.mgrid[0 : 2 * np.pi : 16j, 0 : 1 : 2j]
+        pts = a[:, None, None] + axis[:, None, None] * s + r * (e1[:, None, None] * np.cos(theta) + e2[:, None, None] * np.sin(theta))
+        ax.plot_surface(pts[0], pts[1], pts[2], color="tab:red", alpha=0.35, linewidth=0)
+    elif kind == "plate":
+        p1, p2, p3 = (np.asarray(v) for v in o["vertices"])
+        p4 = p2 + p3 - p1
+        quad = np.array([p1, p2, p4, p3, p1])
+        ax.plot(quad[:, 0], quad[:, 1], quad[:, 2], color="tab:red", lw=2)
+        from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+        ax.add_collection3d(Poly3DCollection([quad[:4]], color="tab:red", alpha=0.3))
+    elif kind == "box":
+        c, h = np.asarray(o["center"]), np.asarray(o["half_extents"])
+        corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * h
+        rot = _rpy_matrix(o.get("rotation", (0.0, 0.0, 0.0)))
+        pts = corners @ rot.T + c
+        for i in range(8):
+            for j in range(i + 1, 8):
+                if np.sum(np.abs(corners[i] - corners[j]) > 1e-12) == 1:
+                    ax.plot(*zip(pts[i], pts[j]), color="tab:red", lw=1)
+
+
+def plan_grid(plan, obstacles=(), ax=None):
+    """The workspace grid in 3D: every lattice point, the reached nodes, the
+    kept edges, the obstacles and the path of the tracked point."""
+    plt = _pyplot()
+    if ax is None:
+        fig = plt.figure(figsize=(8, 7))
+        ax = fig.add_subplot(projection="3d")
+    grid = plan.grid_points
+    ax.scatter(grid[:, 0], grid[:, 1], grid[:, 2], s=6, color="0.75", label="grid node")
+    reached = plan.node_points
+    ax.scatter(reached[:, 0], reached[:, 1], reached[:, 2], s=18, color="tab:blue", label="configured node")
+    for a, b, _, kind in plan.edges:
+        pa, pb = grid[a], grid[b]
+        ax.plot(*zip(pa, pb), color="tab:blue" if kind == "attempt" else "0.6", lw=0.5, alpha=0.6)
+    for o in obstacles:
+        _draw_obstacle(ax, o)
+    path = plan.path
+    if path:
+        pts = grid[path]
+        ax.plot(pts[:, 0], pts[:, 1], pts[:, 2], color="tab:green", lw=3, label="minimum-time path")
+    ax.scatter(*grid[0], s=60, color="k", marker="o", label="start")
+    ax.scatter(*grid[-1], s=80, color="k", marker="*", label="goal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_zlabel("z (m)")
+    # Equal scales on the three axes, so spheres look round.
+    limits = np.array([ax.get_xlim3d(), ax.get_ylim3d(), ax.get_zlim3d()])
+    ax.set_box_aspect(limits[:, 1] - limits[:, 0])
+    r = plan.report
+    ax.set_title(f"{plan.name}: {r['nodes_configured']}/{r['nodes']} nodes configured, "
+                 f"{r['converged']}/{r['attempts']} attempts converged")
+    ax.legend(fontsize=8, loc="upper left")
+    return ax.figure
+
+
+def plan_figures(plan, obstacles=(), robot=None, out_dir=None, dt=0.002):
+    """Both plan figures; saved as ``joints.png`` and ``grid.png`` in
+    ``out_dir`` when given. Returns ``{name: figure}``."""
+    figures = {"joints": plan_joints(plan, dt=dt, robot=robot), "grid": plan_grid(plan, obstacles=obstacles)}
+    if out_dir is not None:
+        import os
+
+        os.makedirs(out_dir, exist_ok=True)
+        for name, fig in figures.items():
+            fig.savefig(os.path.join(out_dir, f"{name}.png"), dpi=110)
+    return figures
