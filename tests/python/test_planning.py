@@ -1,0 +1,94 @@
+"""Adjacent-configuration planning through the Python API, every edge of
+the plan re-checked with the robot's own dynamics and kinematics."""
+
+import numpy as np
+import pytest
+
+import adjconf
+from adjconf import errors
+from conftest import SCENARIOS
+
+
+@pytest.fixture(scope="module")
+def free_scenario():
+    return adjconf.Scenario.load(str(SCENARIOS / "puma560_free.toml"))
+
+
+@pytest.fixture(scope="module")
+def free_plan(free_scenario):
+    return free_scenario.plan()
+
+
+def cubic(q0, q1, t, s):
+    d = q1 - q0
+    return q0 + d * (3 * s**2 - 2 * s**3), d * (6 * s - 6 * s**2) / t, d * (6 - 12 * s) / t**2
+
+
+def test_report_has_the_table_2_fields(free_plan):
+    r = free_plan.report
+    for key in ("attempts", "converged", "convergence_percent", "mean_motion_time", "mean_solve_seconds",
+                "nodes_configured", "goal_reached", "connections", "planning_seconds", "path_time"):
+        assert key in r
+    assert r["goal_reached"]
+    assert r["converged"] == r["attempts"], r["failures"]
+    assert r["nodes_configured"] == 80
+    assert r["path_time"] == pytest.approx(free_plan.path_edge_times.sum())
+
+
+def test_every_edge_reaches_its_node_within_the_torque_limits(free_scenario, free_plan):
+    robot = free_scenario.robot
+    numbers = list(free_plan.node_numbers)
+    configs = free_plan.configurations
+    grid = free_plan.grid_points
+    wrist_link, wrist_at = robot.points["wrist"]
+    s = np.linspace(0, 1, 21)[:, None]
+    for a, b, t, kind in free_plan.edges:
+        qa, qb = configs[numbers.index(a)], configs[numbers.index(b)]
+        if kind == "attempt":
+            np.testing.assert_allclose(robot.point(wrist_link, wrist_at, qb), grid[b], atol=1e-6)
+        q, qd, qdd = cubic(qa, qb, t, s)
+        ratio = np.max(np.abs(robot.rnea(q, qd, qdd)) / robot.torque_limits[:, 1])
+        assert ratio <= 1 + 1e-9 and ratio > 1 - 1e-6
+
+
+def test_trajectory_and_path(free_scenario, free_plan):
+    traj = free_plan.trajectory(0.01)
+    n = free_scenario.robot.dof
+    assert traj["q"].shape[1] == n and traj["tau"].shape == traj["q"].shape
+    np.testing.assert_allclose(traj["q"][0], free_plan.path_configurations[0])
+    np.testing.assert_allclose(traj["q"][-1], free_plan.path_configurations[-1])
+    assert traj["t"][-1] == pytest.approx(free_plan.report["path_time"])
+    np.testing.assert_allclose(free_scenario.robot.rnea(traj["q"], traj["qd"], traj["qdd"]), traj["tau"], atol=1e-9)
+    assert free_plan.path[0] == 0 and free_plan.path[-1] == len(free_plan.grid_points) - 1
+
+
+def test_adjacent_step_and_options(free_scenario):
+    robot = free_scenario.robot
+    start = np.array([-0.50, 1.07, -3.21, 0.0, 0.3, 0.0])
+    link, at = robot.points["wrist"]
+    target = robot.point(link, at, start) + [0.06, 0, 0]
+    r = free_scenario.adjacent(start, target)
+    assert r["converged"], r["status"]
+    np.testing.assert_allclose(robot.point(link, at, r["q"]), target, atol=1e-6)
+    assert 0 < r["t"] < 1
+    with pytest.raises(errors.UnknownNameError, match="cels"):
+        free_scenario.plan(cels=[1, 1, 1])
+    with pytest.raises(errors.InvalidInputError, match="task.r_min"):
+        free_scenario.plan(r_min=0.05)
+    with pytest.raises(ValueError, match="target"):
+        free_scenario.adjacent(start, [0.1, np.nan, 0.2])
+
+
+def test_cli_plan_writes_report_csv_and_plots(tmp_path):
+    from adjconf.cli import main
+
+    out = tmp_path / "out"
+    assert main(["plan", str(SCENARIOS / "puma560_sphere.toml"), "--out", str(out)]) == 0
+    for name in ("report.json", "trajectory.csv", "joints.png", "grid.png"):
+        assert (out / name).stat().st_size > 0
+    import json
+
+    report = json.loads((out / "report.json").read_text())
+    assert report["goal_reached"] and report["attempts"] > 0
+    csv = np.loadtxt(out / "trajectory.csv", delimiter=",", skiprows=1)
+    assert csv.shape[1] == 1 + 4 * 6
