@@ -3,7 +3,7 @@
 Same two problems as benches/sqp.rs (HS071 and the 7-variable, 59-constraint
 planar-arm step problem), same analytic gradients, comparable accuracy
 (SLSQP ftol 1e-10; adjconf's KKT tolerances at their defaults). Prints the
-median wall time per solve and the objective values.
+median wall time and the mean CPU time per solve, and the objective values.
 
 Run: python benches/bench_sqp.py   (after `maturin develop --release`)
 """
@@ -127,27 +127,37 @@ def arm():
 
 
 def timeit(call, repeat):
+    """Median wall time, mean CPU time (time.process_time: less disturbed by
+    other processes on a shared machine) and the last result."""
     times = []
+    c0 = time.process_time()
     for _ in range(repeat):
         t0 = time.perf_counter()
         res = call()
         times.append(time.perf_counter() - t0)
-    return statistics.median(times), res
+    cpu = (time.process_time() - c0) / repeat
+    return statistics.median(times), cpu, res
 
 
 def main():
-    print(f"{'problem':<10} {'solver':<22} {'median ms':>10} {'objective':>18} {'nit':>4}  success")
-    for name, make, repeat in [("hs071", hs071, 200), ("arm7x59", arm, 40)]:
+    print(f"{'problem':<10} {'solver':<24} {'wall ms':>9} {'CPU ms':>9} {'objective':>16} {'nit':>4}  success")
+    for name, make, repeat in [("hs071", hs071, 1000), ("arm7x59", arm, 50)]:
         fun, jac, x0, bounds, cons = make()
-        t_ours, r_ours = timeit(lambda: minimize(fun, x0, jac, bounds=bounds, constraints=cons), repeat)
-        t_sl, r_sl = timeit(lambda: so.minimize(fun, x0, jac=jac, bounds=bounds, constraints=cons,
-                                                 method="SLSQP", options={"ftol": 1e-10, "maxiter": 500}), repeat)
-        inner = statistics.median(
-            minimize(fun, x0, jac, bounds=bounds, constraints=cons).solve_time for _ in range(repeat))
-        print(f"{name:<10} {'adjconf (total)':<22} {t_ours * 1e3:>10.3f} {r_ours.fun:>18.10f} {r_ours.nit:>4}  {r_ours.success}")
-        print(f"{name:<10} {'adjconf (inside Rust)':<22} {inner * 1e3:>10.3f}")
-        print(f"{name:<10} {'scipy SLSQP':<22} {t_sl * 1e3:>10.3f} {r_sl.fun:>18.10f} {r_sl.nit:>4}  {r_sl.success} ({r_sl.message})")
-        print(f"{name:<10} speed-up (SLSQP / adjconf total) = {t_sl / t_ours:.2f}x")
+        ours = lambda: minimize(fun, x0, jac, bounds=bounds, constraints=cons)
+        slsqp = lambda start=x0: so.minimize(fun, start, jac=jac, bounds=bounds, constraints=cons, method="SLSQP",
+                                             options={"ftol": 1e-10, "maxiter": 500})
+        t_ours, c_ours, r_ours = timeit(ours, repeat)
+        t_sl, c_sl, r_sl = timeit(slsqp, repeat)
+        inner = statistics.median(ours().solve_time for _ in range(repeat))
+        print(f"{name:<10} {'adjconf (Python API)':<24} {t_ours * 1e3:>9.3f} {c_ours * 1e3:>9.3f} {r_ours.fun:>16.10f} "
+              f"{r_ours.nit:>4}  {r_ours.success}")
+        print(f"{name:<10} {'adjconf (inside solve)':<24} {inner * 1e3:>9.3f}")
+        print(f"{name:<10} {'scipy SLSQP':<24} {t_sl * 1e3:>9.3f} {c_sl * 1e3:>9.3f} {r_sl.fun:>16.10f} {r_sl.nit:>4}  "
+              f"{r_sl.success} ({r_sl.message})")
+        print(f"{name:<10} SLSQP / adjconf: wall {t_sl / t_ours:.2f}x, CPU {c_sl / c_ours:.2f}x")
+        if not r_sl.success:
+            check = slsqp(r_ours.x)
+            print(f"{name:<10} SLSQP restarted from adjconf's x: f = {check.fun:.10f}, success {check.success}")
 
 
 if __name__ == "__main__":

@@ -263,6 +263,27 @@ fn report(name: &str, p: &dyn Problem, x0: &[f64]) {
     );
 }
 
+/// Process CPU time (user + system) in seconds, from `/proc/self/stat`
+/// (Linux). The bench machine is shared: CPU time is far less disturbed by
+/// other processes than wall time, so it is reported beside criterion's.
+fn cpu_seconds() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    let fields: Vec<&str> = stat.rsplit(')').next()?.split_whitespace().collect();
+    let ticks: f64 = fields.get(11)?.parse::<f64>().ok()? + fields.get(12)?.parse::<f64>().ok()?;
+    Some(ticks / 100.0)
+}
+
+/// Mean CPU time per solve over enough solves for the 10 ms clock tick.
+fn cpu_per_solve(name: &str, sqp: &Sqp, p: &dyn Problem, x0: &[f64], count: usize) {
+    let Some(t0) = cpu_seconds() else { return };
+    for _ in 0..count {
+        black_box(sqp.solve(black_box(p), black_box(x0)).unwrap());
+    }
+    if let Some(t1) = cpu_seconds() {
+        eprintln!("{name}: {:.1} µs CPU per solve (mean of {count})", (t1 - t0) / count as f64 * 1e6);
+    }
+}
+
 fn bench(c: &mut Criterion) {
     let hs = Hs071;
     let arm = Arm::new();
@@ -277,6 +298,8 @@ fn bench(c: &mut Criterion) {
         })
         .unwrap();
         let tag = if reuse { "reuse" } else { "rebuild" };
+        cpu_per_solve(&format!("hs071/{tag}"), &sqp, &hs, &x_hs, 4000);
+        cpu_per_solve(&format!("arm7x59/{tag}"), &sqp, &arm, &x_arm, 200);
         c.bench_function(&format!("sqp/hs071/{tag}"), |b| {
             b.iter(|| sqp.solve(black_box(&hs), black_box(&x_hs)).unwrap())
         });

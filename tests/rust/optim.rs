@@ -116,15 +116,17 @@ fn hs_table() {
     }
 }
 
-// ── degenerate problems that do not converge ─────────────────────────────
+// ── a degenerate problem that fails the objective test ───────────────────
 
 /// HS013's solution (1, 0) sits on the cusp of `(1 − x1)³ − x2 ≥ 0` where
-/// the constraint qualification fails: no KKT multipliers exist there, so a
-/// method that stops on KKT residuals cannot report convergence (the QP
-/// subproblems become unbounded-looking to Clarabel as the iterates approach
-/// the cusp). Kept, ignored, so that the failure stays visible.
+/// the constraint qualification fails: no KKT multipliers exist there. The
+/// solver stops at x1 ≈ 1.00008, where the cubic constraint is violated by
+/// only ~6e-13 (inside the 1e-8 feasibility tolerance), with f = 0.99983:
+/// 1.7e-4 below f* = 1, so the 1e-6 objective test fails. The cusp makes f*
+/// ill-conditioned with respect to any feasibility tolerance. Kept, ignored,
+/// so that the failure stays visible.
 #[test]
-#[ignore = "HS013 has no KKT point at its solution (cusp, constraint qualification fails)"]
+#[ignore = "HS013: no KKT point at the cusp; stops 1.7e-4 below f* inside the feasibility tolerance"]
 fn hs013_no_kkt_point_at_the_cusp() {
     check_hs(hsc::hs013());
 }

@@ -33,11 +33,13 @@
 //! `DefaultSolver` is built on the first QP and later QPs only call
 //! `update_P/q/A/b`, which skip allocation and the symbolic factorisation of
 //! the KKT matrix. The updates re-apply the equilibration computed for the
-//! first QP rather than recomputing it. Measured on this crate's benchmarks
-//! (release build, see BENCHMARKS.md): on HS071 reuse took the solve from
-//! ~0.23 ms to ~0.17 ms, and on the 7-variable/60-constraint problem from
-//! ~3.3 ms to ~2.4 ms, with the same iterates to printed precision; so reuse
-//! is the default (`SqpSettings::reuse_qp_solver`). Should an update ever be
+//! first QP rather than recomputing it. Measured with `benches/sqp.rs`
+//! (release build, CPU time per solve on a shared 2-core machine, see
+//! BENCHMARKS.md): HS071 250 µs with reuse vs 273 µs rebuilding every QP;
+//! the 7-variable/59-constraint problem 6.15 ms vs 6.0 ms (within the noise:
+//! its QPs are dominated by the factorisations, not the setup). Same iterates
+//! either way. Reuse is the default (`SqpSettings::reuse_qp_solver`) because
+//! it never lost beyond the noise and wins on small QPs. Should an update be
 //! refused or a reused solve fail, the QP is rebuilt from scratch once
 //! before a failure is reported.
 
@@ -283,6 +285,9 @@ impl ElasticQp {
             verbose: false,
             presolve_enable: false,
             input_sparse_dropzeros: false,
+            // Tighter than Clarabel's 1e-8 defaults: with those, HS071 took
+            // 10 SQP iterations instead of 7 (less accurate multipliers) and
+            // 60 % more CPU time.
             tol_gap_abs: 1e-10,
             tol_gap_rel: 1e-10,
             tol_feas: 1e-10,
