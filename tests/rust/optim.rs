@@ -120,13 +120,14 @@ fn hs_table() {
 
 /// HS013's solution (1, 0) sits on the cusp of `(1 − x1)³ − x2 ≥ 0` where
 /// the constraint qualification fails: no KKT multipliers exist there. The
-/// solver stops at x1 ≈ 1.00008, where the cubic constraint is violated by
-/// only ~6e-13 (inside the 1e-8 feasibility tolerance), with f = 0.99983:
-/// 1.7e-4 below f* = 1, so the 1e-6 objective test fails. The cusp makes f*
-/// ill-conditioned with respect to any feasibility tolerance. Kept, ignored,
-/// so that the failure stays visible.
+/// iterates creep along the cusp with multipliers growing without bound
+/// (~2e6 after 200 iterations) and the solve ends at the iteration limit at
+/// x1 ≈ 1.0005, where the cubic constraint is violated by only ~1e-10
+/// (inside the 1e-8 feasibility tolerance) and f = 0.99890 lies 1.1e-3 below
+/// f* = 1. The cusp makes f* ill-conditioned with respect to any feasibility
+/// tolerance. Kept, ignored, so that the failure stays visible.
 #[test]
-#[ignore = "HS013: no KKT point at the cusp; stops 1.7e-4 below f* inside the feasibility tolerance"]
+#[ignore = "HS013: no KKT point at the cusp; iteration limit, f 1.1e-3 below f* inside the feasibility tolerance"]
 fn hs013_no_kkt_point_at_the_cusp() {
     check_hs(hsc::hs013());
 }

@@ -292,6 +292,10 @@ impl ElasticQp {
             tol_gap_rel: 1e-10,
             tol_feas: 1e-10,
             max_iter: 100,
+            // Our QPs are tiny and well regularised; refinement cost ~20 % of
+            // the CPU time (HS071 250 → 202 µs, arm7x59 6.2 → 4.0 ms) and
+            // changed no iterate.
+            iterative_refinement_enable: false,
             ..DefaultSettings::default()
         }
     }
