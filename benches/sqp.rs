@@ -280,7 +280,10 @@ fn cpu_per_solve(name: &str, sqp: &Sqp, p: &dyn Problem, x0: &[f64], count: usiz
         black_box(sqp.solve(black_box(p), black_box(x0)).unwrap());
     }
     if let Some(t1) = cpu_seconds() {
-        eprintln!("{name}: {:.1} µs CPU per solve (mean of {count})", (t1 - t0) / count as f64 * 1e6);
+        eprintln!(
+            "{name}: {:.1} µs CPU per solve (mean of {count})",
+            (t1 - t0) / count as f64 * 1e6
+        );
     }
 }
 

@@ -35,8 +35,8 @@
 //! the KKT matrix. The updates re-apply the equilibration computed for the
 //! first QP rather than recomputing it. Measured with `benches/sqp.rs`
 //! (release build, CPU time per solve on a shared 2-core machine, see
-//! BENCHMARKS.md): HS071 250 µs with reuse vs 273 µs rebuilding every QP;
-//! the 7-variable/59-constraint problem 6.15 ms vs 6.0 ms (within the noise:
+//! BENCHMARKS.md): HS071 185 µs with reuse vs 220 µs rebuilding every QP;
+//! the 7-variable/59-constraint problem 4.05 ms vs 4.10 ms (within the noise:
 //! its QPs are dominated by the factorisations, not the setup). Same iterates
 //! either way. Reuse is the default (`SqpSettings::reuse_qp_solver`) because
 //! it never lost beyond the noise and wins on small QPs. Should an update be

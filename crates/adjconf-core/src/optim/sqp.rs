@@ -352,16 +352,13 @@ impl Sqp {
                 qp.set_jacobians(&der.jac_eq, &der.jac_ineq);
                 qp.set_rhs(&cur.c_eq, &cur.c_ineq, &cur.x, &lo, &hi);
             };
-            let mut use_elastic = false;
 
             // ── solve QP ───────────────────────────────────────────────────
-            if !use_elastic {
-                load(&mut plain, rho);
-                counts.qp_solves += 1;
-                // Infeasible, or a numerical failure (a nearly inconsistent
-                // linearisation gives huge, badly scaled steps): go elastic.
-                use_elastic = plain.solve().is_err();
-            }
+            load(&mut plain, rho);
+            counts.qp_solves += 1;
+            // Infeasible, or a numerical failure (a nearly inconsistent
+            // linearisation gives huge, badly scaled steps): go elastic.
+            let use_elastic = plain.solve().is_err();
             let qp: &mut ElasticQp = if use_elastic {
                 let qp = elastic.get_or_insert_with(|| {
                     ElasticQp::new(n, m_e, m_i, &lo, &hi, true, st.reuse_qp_solver)
