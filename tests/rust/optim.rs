@@ -923,3 +923,33 @@ fn debug_history() {
     }
     println!("{:?} {:?}", r.x, r.multipliers);
 }
+
+#[test]
+fn elastic_step_from_an_inconsistent_linearisation_reaches_the_solution() {
+    // x² ≥ 1 linearised at x = 0 reads −1 ≥ 0: the plain QP is infeasible and
+    // only the elastic QP gives a step. min (x + 0.3)² then ends at x = −1.
+    let p = Closures {
+        n: 1,
+        lo: vec![],
+        hi: vec![],
+        f: |x| (x[0] + 0.3).powi(2),
+        g: |x, g| g[0] = 2.0 * (x[0] + 0.3),
+        ci: |x| vec![x[0] * x[0] - 1.0],
+        ji: |x| vec![vec![2.0 * x[0]]],
+        ce: no_rows,
+        je: no_jac,
+    };
+    let r = Sqp::new(SqpSettings::default())
+        .unwrap()
+        .solve(&p, &[0.0])
+        .unwrap();
+    assert_eq!(r.status, SqpStatus::Converged);
+    assert!(
+        (r.x[0] + 1.0).abs() < 1e-7 && (r.objective - 0.49).abs() < 1e-7,
+        "{:?}",
+        r.x
+    );
+    // the infeasible plain QP at x0 cost at least one extra QP solve
+    assert!(r.evaluations.qp_solves > r.iterations);
+    assert!(r.multipliers.inequalities[0] > 0.0);
+}

@@ -13,7 +13,8 @@
 //!    is solved instead; when its step leaves the linearisation violated, a
 //!    feasibility QP (cost only on the slacks) measures the best linearised
 //!    violation `h_∞`. If the constraints are violated and `h(x) − h_∞` is
-//!    negligible, the ℓ1 violation is stationary: **locally infeasible**.
+//!    negligible at two consecutive iterates, the ℓ1 violation is
+//!    stationary: **locally infeasible**.
 //!    Otherwise `ρ` is raised (×10, up to `rho_max`) until the step achieves
 //!    a tenth of the possible reduction `h(x) − h_∞` (the steering rule of
 //!    Byrd, Lopez-Calva and Nocedal);
@@ -223,6 +224,7 @@ impl Sqp {
         let mut plain = ElasticQp::new(n, m_e, m_i, &lo, &hi, false, st.reuse_qp_solver);
         let mut elastic: Option<ElasticQp> = None;
         let mut short_steps = 0usize;
+        let mut infeasible_streak = 0usize;
         let mut history = Vec::new();
         let mut rho = st.rho_initial;
         // Merit weights nu, one per constraint (Powell's rule, as in SLSQP).
@@ -398,6 +400,7 @@ impl Sqp {
                 kkt::linearised_violation(&cur.c_eq, &der.jac_eq, &cur.c_ineq, &der.jac_ineq, d)
             };
             let mut h_lin = lin(&qp.d);
+            let mut stationary_violation = false;
             // Slack of "linearisation satisfied" for the interior-point QP.
             let lin_tol = 0.1 * st.tol_feasibility;
             if use_elastic && h_lin > lin_tol && h - h_lin < 0.1 * h {
@@ -420,7 +423,12 @@ impl Sqp {
                         ));
                     }
                 };
-                if h > st.tol_feasibility && h - h_inf <= st.tol_infeasibility * h.max(1.0) {
+                // Stationary ℓ1 violation at two consecutive iterates: one
+                // alone may be a critical point the objective moves us off
+                // (x² ≥ 1 linearised at x = 0).
+                stationary_violation =
+                    h > st.tol_feasibility && h - h_inf <= st.tol_infeasibility * h.max(1.0);
+                if stationary_violation && infeasible_streak >= 1 {
                     let worst = kkt::worst_violations(
                         &cur.c_eq,
                         &cur.c_ineq,
@@ -485,6 +493,11 @@ impl Sqp {
                     h_lin = lin(&qp.d);
                 }
             }
+            infeasible_streak = if stationary_violation {
+                infeasible_streak + 1
+            } else {
+                0
+            };
             d.copy_from_slice(&qp.d);
             lambda_eq_qp.copy_from_slice(&qp.lambda_eq);
             lambda_ineq_qp.copy_from_slice(&qp.lambda_ineq);
