@@ -116,15 +116,18 @@ fn hs_table() {
     }
 }
 
-// ── degenerate problems that do not converge ─────────────────────────────
+// ── a degenerate problem that fails the objective test ───────────────────
 
 /// HS013's solution (1, 0) sits on the cusp of `(1 − x1)³ − x2 ≥ 0` where
-/// the constraint qualification fails: no KKT multipliers exist there, so a
-/// method that stops on KKT residuals cannot report convergence (the QP
-/// subproblems become unbounded-looking to Clarabel as the iterates approach
-/// the cusp). Kept, ignored, so that the failure stays visible.
+/// the constraint qualification fails: no KKT multipliers exist there. The
+/// iterates creep along the cusp with multipliers growing without bound
+/// (~2e6 after 200 iterations) and the solve ends at the iteration limit at
+/// x1 ≈ 1.0005, where the cubic constraint is violated by only ~1e-10
+/// (inside the 1e-8 feasibility tolerance) and f = 0.99890 lies 1.1e-3 below
+/// f* = 1. The cusp makes f* ill-conditioned with respect to any feasibility
+/// tolerance. Kept, ignored, so that the failure stays visible.
 #[test]
-#[ignore = "HS013 has no KKT point at its solution (cusp, constraint qualification fails)"]
+#[ignore = "HS013: no KKT point at the cusp; iteration limit, f 1.1e-3 below f* inside the feasibility tolerance"]
 fn hs013_no_kkt_point_at_the_cusp() {
     check_hs(hsc::hs013());
 }
@@ -919,4 +922,34 @@ fn debug_history() {
         println!("{:?}", h);
     }
     println!("{:?} {:?}", r.x, r.multipliers);
+}
+
+#[test]
+fn elastic_step_from_an_inconsistent_linearisation_reaches_the_solution() {
+    // x² ≥ 1 linearised at x = 0 reads −1 ≥ 0: the plain QP is infeasible and
+    // only the elastic QP gives a step. min (x + 0.3)² then ends at x = −1.
+    let p = Closures {
+        n: 1,
+        lo: vec![],
+        hi: vec![],
+        f: |x| (x[0] + 0.3).powi(2),
+        g: |x, g| g[0] = 2.0 * (x[0] + 0.3),
+        ci: |x| vec![x[0] * x[0] - 1.0],
+        ji: |x| vec![vec![2.0 * x[0]]],
+        ce: no_rows,
+        je: no_jac,
+    };
+    let r = Sqp::new(SqpSettings::default())
+        .unwrap()
+        .solve(&p, &[0.0])
+        .unwrap();
+    assert_eq!(r.status, SqpStatus::Converged);
+    assert!(
+        (r.x[0] + 1.0).abs() < 1e-7 && (r.objective - 0.49).abs() < 1e-7,
+        "{:?}",
+        r.x
+    );
+    // the infeasible plain QP at x0 cost at least one extra QP solve
+    assert!(r.evaluations.qp_solves > r.iterations);
+    assert!(r.multipliers.inequalities[0] > 0.0);
 }
