@@ -175,7 +175,9 @@ impl Scenario {
     /// `goal_parity`, `duration`), or `None`.
     #[getter]
     fn cm_task<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
-        let Some(t) = &self.inner.cm_task else { return Ok(None) };
+        let Some(t) = &self.inner.cm_task else {
+            return Ok(None);
+        };
         let d = PyDict::new(py);
         d.set_item("start", t.start.to_vec())?;
         d.set_item("goal_point", t.goal_point.to_vec())?;
@@ -201,9 +203,21 @@ impl Scenario {
         // length and the centre of mass lies at x = lc − l in that frame.
         let lengths: Vec<f64> = m.joints.iter().map(|j| j.after.translation.x).collect();
         let masses: Vec<f64> = m.bodies[1..].iter().map(|b| b.inertia.mass).collect();
-        let com: Vec<f64> = m.bodies[1..].iter().zip(&lengths).map(|(b, l)| l + b.inertia.com.x).collect();
-        let inertias: Vec<f64> = m.bodies[1..].iter().map(|b| b.inertia.rotational[(2, 2)]).collect();
-        let radius = m.capsules.iter().chain(&self.inner.link_segments).map(|c| c.radius).fold(0.0, f64::max);
+        let com: Vec<f64> = m.bodies[1..]
+            .iter()
+            .zip(&lengths)
+            .map(|(b, l)| l + b.inertia.com.x)
+            .collect();
+        let inertias: Vec<f64> = m.bodies[1..]
+            .iter()
+            .map(|b| b.inertia.rotational[(2, 2)])
+            .collect();
+        let radius = m
+            .capsules
+            .iter()
+            .chain(&self.inner.link_segments)
+            .map(|c| c.radius)
+            .fold(0.0, f64::max);
         let d = PyDict::new(py);
         d.set_item("lengths", lengths)?;
         d.set_item("masses", masses)?;
