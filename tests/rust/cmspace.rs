@@ -62,7 +62,9 @@ fn describe(s: &CmStrategy) -> String {
 
 #[test]
 fn doggett_results() {
+    let t0 = std::time::Instant::now();
     let p = doggett_plan();
+    println!("plan took {:?}", t0.elapsed());
     for s in &p.strategies {
         println!("{}", describe(s));
     }

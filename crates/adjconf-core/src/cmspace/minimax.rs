@@ -155,7 +155,7 @@ pub fn polish_with_sqp<P: MinimaxProblem>(problem: &P, z: &[f64]) -> Option<Vec<
     let (value, violation) = merit(problem, z)?;
     let nlp = Epigraph::new(problem, z)?;
     let settings = SqpSettings {
-        max_iterations: 200,
+        max_iterations: 50,
         ..SqpSettings::default()
     };
     let sqp = Sqp::new(settings).ok()?;

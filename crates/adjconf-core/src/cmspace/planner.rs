@@ -9,6 +9,7 @@ use crate::algorithm::{rnea, Data};
 use crate::collision::Polygon;
 use crate::error::{check_finite, Error, Result};
 use crate::model::{Model, Planar2rParams};
+use rayon::prelude::*;
 use std::f64::consts::PI;
 
 /// A CM-space task: move the planar 2R robot from a configuration to a
@@ -685,21 +686,39 @@ fn plan_strategy(
     }
     // Multi-start: a short run from every start (each with its own bounds
     // window), then the full budget for the two best.
+    // (In parallel; the result does not depend on the thread count: every
+    // start is solved alone and the ranking is stable.)
     let mut scout: Vec<(minimax::MinimaxSolution, usize)> = starts
-        .iter()
+        .par_iter()
         .enumerate()
         .map(|(i, z0)| {
-            sp.lo = windows[i].0.clone();
-            sp.hi = windows[i].1.clone();
-            (minimax::solve(&sp, z0, ctx.options.budget / 6), i)
+            let local = StrategyProblem {
+                lo: windows[i].0.clone(),
+                hi: windows[i].1.clone(),
+                parities: sp.parities.clone(),
+                ..sp
+            };
+            (minimax::solve(&local, z0, ctx.options.budget / 6), i)
         })
         .collect();
     scout.sort_by(|a, b| rank(&a.0).partial_cmp(&rank(&b.0)).unwrap());
+    let finals: Vec<(minimax::MinimaxSolution, usize)> = scout
+        .into_iter()
+        .take(2)
+        .collect::<Vec<_>>()
+        .into_par_iter()
+        .map(|(s0, i)| {
+            let local = StrategyProblem {
+                lo: windows[i].0.clone(),
+                hi: windows[i].1.clone(),
+                parities: sp.parities.clone(),
+                ..sp
+            };
+            (minimax::solve(&local, &s0.z, ctx.options.budget), i)
+        })
+        .collect();
     let mut best: Option<(minimax::MinimaxSolution, usize)> = None;
-    for (s0, i) in scout.into_iter().take(2) {
-        sp.lo = windows[i].0.clone();
-        sp.hi = windows[i].1.clone();
-        let sol = minimax::solve(&sp, &s0.z, ctx.options.budget);
+    for (sol, i) in finals {
         if best.as_ref().is_none_or(|(b, _)| rank(&sol) < rank(b)) {
             best = Some((sol, i));
         }
@@ -745,7 +764,7 @@ fn polish(sp: &StrategyProblem<'_>, sol: &mut minimax::MinimaxSolution, budget: 
         return;
     }
     // Alternate while it pays: each stage starts where the other stopped.
-    for _ in 0..5 {
+    for _ in 0..3 {
         let z = minimax::polish_with_sqp(sp, &sol.z).unwrap_or_else(|| sol.z.clone());
         let again = minimax::solve(sp, &z, budget / 2);
         if rank(&again) < rank(sol) {
