@@ -12,7 +12,11 @@ fn doggett() -> CmProblem {
     CmProblem {
         params: Planar2rParams::default(),
         obstacles: vec![
-            Polygon::new("table", &[[5.0, -1.0], [8.0, -1.0], [8.0, -0.2], [5.0, -0.2]]).unwrap(),
+            Polygon::new(
+                "table",
+                &[[5.0, -1.0], [8.0, -1.0], [8.0, -0.2], [5.0, -0.2]],
+            )
+            .unwrap(),
             Polygon::new("box", &[[5.5, -0.2], [6.5, -0.2], [6.5, 0.6], [5.5, 0.6]]).unwrap(),
         ],
         start: [-1.04, 1.43],

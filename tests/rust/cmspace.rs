@@ -68,14 +68,19 @@ fn doggett_results() {
     for s in &p.strategies {
         println!("{}", describe(s));
     }
-    assert!(p.goal[Parity::ElbowDown.index()].clearance < -0.1, "elbow-down goal must be blocked");
-    assert!(p.goal[Parity::ElbowUp.index()].clearance.abs() < 1e-9, "elbow-up goal touches the box");
+    assert!(
+        p.goal[Parity::ElbowDown.index()].clearance < -0.1,
+        "elbow-down goal must be blocked"
+    );
+    assert!(
+        p.goal[Parity::ElbowUp.index()].clearance.abs() < 1e-9,
+        "elbow-up goal touches the box"
+    );
     assert!(p.strategy("inner").unwrap().feasible);
     assert!(p.strategy("outer").unwrap().feasible);
     assert!(!p.strategy("elbow-down").unwrap().feasible);
     assert!(!p.strategy("elbow-up").unwrap().feasible);
 }
-
 
 // ---------------------------------------------------------------- bang-bang
 
@@ -87,7 +92,10 @@ fn seed_quadratic_peak(x0: f64, v0: f64, x1: f64, v1: f64, t: f64) -> Option<f64
     let d = x1 - x0 - v0 * t;
     let (a, b, c) = (dv, -2.0 * d, d * t - dv * t * t / 2.0);
     let disc = b * b - 4.0 * a * c;
-    let roots = [(-b + disc.sqrt()) / (2.0 * a), (-b - disc.sqrt()) / (2.0 * a)];
+    let roots = [
+        (-b + disc.sqrt()) / (2.0 * a),
+        (-b - disc.sqrt()) / (2.0 * a),
+    ];
     let tau = roots.into_iter().find(|r| *r >= 0.0 && *r <= t)?;
     ((t - 2.0 * tau).abs() > 1e-3 * t).then(|| (dv / (t - 2.0 * tau)).abs())
 }
@@ -191,7 +199,10 @@ fn joint_rates_match_finite_differences() {
     let c = |t: f64| [3.0 * (0.4 * t).cos() + 0.1 * t * t, 3.0 * (0.4 * t).sin()];
     let q = |t: f64| space.inverse_clamped(c(t), Parity::ElbowDown);
     let (t, h) = (0.7, 1e-4);
-    let cd = [(c(t + h)[0] - c(t - h)[0]) / (2.0 * h), (c(t + h)[1] - c(t - h)[1]) / (2.0 * h)];
+    let cd = [
+        (c(t + h)[0] - c(t - h)[0]) / (2.0 * h),
+        (c(t + h)[1] - c(t - h)[1]) / (2.0 * h),
+    ];
     let cdd = [
         (c(t + h)[0] - 2.0 * c(t)[0] + c(t - h)[0]) / (h * h),
         (c(t + h)[1] - 2.0 * c(t)[1] + c(t - h)[1]) / (h * h),
@@ -219,7 +230,9 @@ fn maps_show_the_elbow_down_goal_inside_its_image() {
             .unwrap()
             .0
     };
-    assert!(p.maps.collides(Parity::ElbowDown, nearest(down.cm[0]), nearest(down.cm[1])));
+    assert!(p
+        .maps
+        .collides(Parity::ElbowDown, nearest(down.cm[0]), nearest(down.cm[1])));
     assert!(p.maps.image_area(Parity::ElbowUp) > 0.1);
     assert!(p.maps.image_area(Parity::ElbowDown) > 0.1);
 }
@@ -239,7 +252,8 @@ fn doggett_peak_force_is_mass_times_resampled_peak_acceleration() {
         for i in 1..n {
             let t = i as f64 * h;
             let (a, b, c) = (pos(t - h), pos(t), pos(t + h));
-            let acc = ((a[0] - 2.0 * b[0] + c[0]) / (h * h)).hypot((a[1] - 2.0 * b[1] + c[1]) / (h * h));
+            let acc =
+                ((a[0] - 2.0 * b[0] + c[0]) / (h * h)).hypot((a[1] - 2.0 * b[1] + c[1]) / (h * h));
             peak = peak.max(acc);
         }
         let m = p.space.total_mass;
@@ -251,7 +265,12 @@ fn doggett_peak_force_is_mass_times_resampled_peak_acceleration() {
             m * peak
         );
         // The sampled accelerations never exceed it.
-        let sampled = s.samples.cm_acceleration.iter().map(|a| a[0].hypot(a[1])).fold(0.0, f64::max);
+        let sampled = s
+            .samples
+            .cm_acceleration
+            .iter()
+            .map(|a| a[0].hypot(a[1]))
+            .fold(0.0, f64::max);
         assert!(sampled <= s.peak_acceleration * (1.0 + 1e-12));
     }
 }
@@ -274,7 +293,9 @@ fn links_inside(space: &CmSpace, obstacles: &[Polygon], q: [f64; 2]) -> bool {
         let s = k as f64 / 400.0;
         let on1 = Vector2::new(e[0] * s, e[1] * s);
         let on2 = Vector2::new(e[0] + (p[0] - e[0]) * s, e[1] + (p[1] - e[1]) * s);
-        obstacles.iter().any(|poly| shrink(poly, on1) || shrink(poly, on2))
+        obstacles
+            .iter()
+            .any(|poly| shrink(poly, on1) || shrink(poly, on2))
     })
 }
 
@@ -289,10 +310,22 @@ fn doggett_paths_are_collision_free_on_a_dense_recheck() {
             let t = path.duration() * i as f64 / n as f64;
             let (c, _, _) = path.state(t);
             let parity = path.segments[path.segment_at(t)].parity;
-            assert!(p.space.contains(c), "{} leaves the CM space at t = {t}", s.name);
+            assert!(
+                p.space.contains(c),
+                "{} leaves the CM space at t = {t}",
+                s.name
+            );
             let q = p.space.inverse_clamped(c, parity);
-            assert!(!links_inside(&p.space, &problem.obstacles, q), "{} collides at t = {t}", s.name);
-            assert!(p.space.clearance(&problem.obstacles, q) > -1e-6, "{} at t = {t}", s.name);
+            assert!(
+                !links_inside(&p.space, &problem.obstacles, q),
+                "{} collides at t = {t}",
+                s.name
+            );
+            assert!(
+                p.space.clearance(&problem.obstacles, q) > -1e-6,
+                "{} at t = {t}",
+                s.name
+            );
         }
         assert!(s.min_clearance > -1e-9);
     }
@@ -307,13 +340,23 @@ fn doggett_paths_start_and_end_where_asked() {
         assert!((q0[0] - problem.start[0]).abs() < 1e-9 && (q0[1] - problem.start[1]).abs() < 1e-9);
         let q1 = *s.samples.q.last().unwrap();
         let end = p.space.end_point(q1);
-        assert!((end[0] - 6.0).abs() < 1e-9 && (end[1] - 0.6).abs() < 1e-9, "{end:?}");
+        assert!(
+            (end[0] - 6.0).abs() < 1e-9 && (end[1] - 0.6).abs() < 1e-9,
+            "{end:?}"
+        );
         assert_eq!(p.space.parity(q1), Some(Parity::ElbowUp));
-        for v in [s.samples.cm_velocity[0], *s.samples.cm_velocity.last().unwrap()] {
+        for v in [
+            s.samples.cm_velocity[0],
+            *s.samples.cm_velocity.last().unwrap(),
+        ] {
             assert!(v[0].abs() < 1e-9 && v[1].abs() < 1e-9);
         }
         // Tau is finite everywhere.
-        assert!(s.samples.tau.iter().all(|t| t[0].is_finite() && t[1].is_finite()));
+        assert!(s
+            .samples
+            .tau
+            .iter()
+            .all(|t| t[0].is_finite() && t[1].is_finite()));
     }
 }
 
@@ -327,9 +370,18 @@ fn joint_velocities_stay_finite_through_the_boundary() {
         // Dense samples around the crossing, the crossing itself included.
         let times: Vec<f64> = (-200..=200).map(|i| sw.time + i as f64 * 1e-5).collect();
         let samples = path.sample(&p.space, &times, p.start);
-        let bound = samples.iter().map(|x| x.joints[1][0].abs().max(x.joints[1][1].abs())).fold(0.0, f64::max);
-        assert!(bound.is_finite() && bound < 100.0, "{name}: |qd| up to {bound}");
-        assert!(samples[200].singular, "{name}: the crossing sample is singular");
+        let bound = samples
+            .iter()
+            .map(|x| x.joints[1][0].abs().max(x.joints[1][1].abs()))
+            .fold(0.0, f64::max);
+        assert!(
+            bound.is_finite() && bound < 100.0,
+            "{name}: |qd| up to {bound}"
+        );
+        assert!(
+            samples[200].singular,
+            "{name}: the crossing sample is singular"
+        );
         // The parity switches at the crossing.
         assert_ne!(samples[0].parity, samples[400].parity);
         // The joint velocity at the crossing matches one-sided differences of
@@ -339,7 +391,10 @@ fn joint_velocities_stay_finite_through_the_boundary() {
         for j in 0..2 {
             let fd = (samples[201].joints[0][j] - samples[200].joints[0][j]) / h;
             let got = samples[200].joints[1][j];
-            assert!((got - fd).abs() < 2e-2 * (1.0 + fd.abs()), "{name} qd[{j}] {got} vs {fd}");
+            assert!(
+                (got - fd).abs() < 2e-2 * (1.0 + fd.abs()),
+                "{name} qd[{j}] {got} vs {fd}"
+            );
             let fd_left = (samples[200].joints[0][j] - samples[199].joints[0][j]) / h;
             assert!(fd_left.abs() < 100.0);
         }
@@ -353,8 +408,14 @@ fn joint_velocities_stay_finite_through_the_boundary() {
             .filter(|(t, _)| (**t - sw.time).abs() > 0.02)
             .map(|(_, a)| a[0].abs().max(a[1].abs()))
             .fold(0.0, f64::max);
-        let near = samples.iter().map(|x| x.joints[2][0].abs().max(x.joints[2][1].abs())).fold(0.0, f64::max);
-        assert!(near < 5.0 * away, "{name}: |qdd| {near} near the crossing, {away} elsewhere");
+        let near = samples
+            .iter()
+            .map(|x| x.joints[2][0].abs().max(x.joints[2][1].abs()))
+            .fold(0.0, f64::max);
+        assert!(
+            near < 5.0 * away,
+            "{name}: |qdd| {near} near the crossing, {away} elsewhere"
+        );
         // The angles are continuous across the crossing.
         for j in 0..2 {
             assert!((samples[201].joints[0][j] - samples[199].joints[0][j]).abs() < 1e-2);
@@ -369,21 +430,32 @@ fn minimax_optimum_is_not_improved_by_random_perturbations() {
     let options = CmOptions::default();
     let mut state = 12345u64;
     let mut next = || {
-        state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         ((state >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
     };
     for name in ["inner", "outer"] {
         let s = p.strategy(name).unwrap();
-        let (value, violation) =
-            strategy_merit(&problem, &options, s.kind, &s.free_variables, s.optimisation_samples)
-                .unwrap()
-                .unwrap();
+        let (value, violation) = strategy_merit(
+            &problem,
+            &options,
+            s.kind,
+            &s.free_variables,
+            s.optimisation_samples,
+        )
+        .unwrap()
+        .unwrap();
         assert_eq!(violation, 0.0);
         assert!((value - s.peak_acceleration).abs() < 1e-9 * value);
         let mut feasible = 0;
         for scale in [1e-2, 1e-3, 1e-4] {
             for _ in 0..300 {
-                let z: Vec<f64> = s.free_variables.iter().map(|v| v + scale * next() * v.abs().max(0.1)).collect();
+                let z: Vec<f64> = s
+                    .free_variables
+                    .iter()
+                    .map(|v| v + scale * next() * v.abs().max(0.1))
+                    .collect();
                 let Some((v, viol)) =
                     strategy_merit(&problem, &options, s.kind, &z, s.optimisation_samples).unwrap()
                 else {
@@ -395,10 +467,16 @@ fn minimax_optimum_is_not_improved_by_random_perturbations() {
                 feasible += 1;
                 // Optimal to 1e-4 relative: the optimiser stops at that
                 // accuracy (derivative-free stages on sampled constraints).
-                assert!(v >= value * (1.0 - 1e-4), "{name}: perturbation improves {value} to {v}");
+                assert!(
+                    v >= value * (1.0 - 1e-4),
+                    "{name}: perturbation improves {value} to {v}"
+                );
             }
         }
-        assert!(feasible >= 5, "{name}: only {feasible} feasible perturbations");
+        assert!(
+            feasible >= 5,
+            "{name}: only {feasible} feasible perturbations"
+        );
     }
 }
 
@@ -407,19 +485,41 @@ fn doggett_elbow_down_goal_is_blocked_both_boundaries_found() {
     let p = doggett_plan();
     let mut any = doggett();
     any.goal_parity = GoalParity::Any;
-    let p_any = plan(&any, &CmOptions { starts: 2, budget: 300, ..CmOptions::default() }).unwrap();
+    let p_any = plan(
+        &any,
+        &CmOptions {
+            starts: 2,
+            budget: 300,
+            ..CmOptions::default()
+        },
+    )
+    .unwrap();
     let down = p_any.strategy("elbow-down").unwrap();
     assert!(!down.feasible);
-    assert!(down.reason.as_ref().unwrap().contains("collides"), "{:?}", down.reason);
+    assert!(
+        down.reason.as_ref().unwrap().contains("collides"),
+        "{:?}",
+        down.reason
+    );
     println!("| strategy | feasible | peak force (N) | T_AC / T_CE (s) | C (m) | tangent speed (m/s) | min clearance (m) |");
     for s in &p.strategies {
         match (&s.switch, s.feasible) {
             (Some(sw), true) => println!(
                 "| {} | yes | {:.1} | {:.2} / {:.2} | ({:.2}, {:.2}) | {:.1} | {:.3} |",
-                s.name, s.peak_force, s.segment_times[0], s.segment_times[1], sw.point[0], sw.point[1],
-                sw.tangent_speed.abs(), s.min_clearance
+                s.name,
+                s.peak_force,
+                s.segment_times[0],
+                s.segment_times[1],
+                sw.point[0],
+                sw.point[1],
+                sw.tangent_speed.abs(),
+                s.min_clearance
             ),
-            _ => println!("| {} | no: {} | | | | | |", s.name, s.reason.clone().unwrap_or_default()),
+            _ => println!(
+                "| {} | no: {} | | | | | |",
+                s.name,
+                s.reason.clone().unwrap_or_default()
+            ),
         }
     }
     for s in &p.strategies {
@@ -432,8 +532,19 @@ fn doggett_elbow_down_goal_is_blocked_both_boundaries_found() {
 // -------------------------------------------------------------- bad input
 
 fn expect_invalid(problem: &CmProblem, field: &str) {
-    let err = plan(problem, &CmOptions { starts: 1, budget: 50, ..CmOptions::default() }).unwrap_err();
-    assert!(err.to_string().contains(field), "expected '{field}' in: {err}");
+    let err = plan(
+        problem,
+        &CmOptions {
+            starts: 1,
+            budget: 50,
+            ..CmOptions::default()
+        },
+    )
+    .unwrap_err();
+    assert!(
+        err.to_string().contains(field),
+        "expected '{field}' in: {err}"
+    );
 }
 
 #[test]
@@ -462,11 +573,25 @@ fn bad_input_names_the_field() {
     let mut p = doggett();
     p.params.masses = [0.5, -1.0];
     expect_invalid(&p, "params.masses[1]");
-    let err = plan(&doggett(), &CmOptions { grid: 1, ..CmOptions::default() }).unwrap_err();
-    assert!(matches!(err, Error::InvalidValue { ref what, .. } if what == "options.grid"), "{err}");
+    let err = plan(
+        &doggett(),
+        &CmOptions {
+            grid: 1,
+            ..CmOptions::default()
+        },
+    )
+    .unwrap_err();
+    assert!(
+        matches!(err, Error::InvalidValue { ref what, .. } if what == "options.grid"),
+        "{err}"
+    );
     // Inverse outside the annulus.
     let space = CmSpace::new(&Planar2rParams::default()).unwrap();
-    assert!(space.inverse("c", [0.5, 0.0], Parity::ElbowUp).unwrap_err().to_string().contains("c"));
+    assert!(space
+        .inverse("c", [0.5, 0.0], Parity::ElbowUp)
+        .unwrap_err()
+        .to_string()
+        .contains("c"));
 }
 
 /// A robot whose forearm is longer than its upper arm (l = 2, 4 m): folded,
@@ -504,21 +629,49 @@ fn single_map_planner_reports_infeasible_when_inner_boundary_is_blocked() {
     }
     let inner = two.strategy("inner").unwrap();
     assert!(!inner.feasible);
-    assert!(inner.reason.as_ref().unwrap().contains("inner boundary collides"), "{:?}", inner.reason);
+    assert!(
+        inner
+            .reason
+            .as_ref()
+            .unwrap()
+            .contains("inner boundary collides"),
+        "{:?}",
+        inner.reason
+    );
     let outer = two.strategy("outer").unwrap();
     assert!(outer.feasible, "{:?}", outer.reason);
     assert_eq!(two.best_strategy().unwrap().name, "outer");
     // The same task with one map: nothing is found.
-    let one = plan(&problem, &CmOptions { single_map: true, ..CmOptions::default() }).unwrap();
+    let one = plan(
+        &problem,
+        &CmOptions {
+            single_map: true,
+            ..CmOptions::default()
+        },
+    )
+    .unwrap();
     assert!(one.best.is_none());
     assert!(one.strategies.iter().all(|s| !s.feasible));
 }
 
 #[test]
 fn single_map_planner_misses_the_doggett_task() {
-    let one = plan(&doggett(), &CmOptions { single_map: true, starts: 1, budget: 100, ..CmOptions::default() }).unwrap();
+    let one = plan(
+        &doggett(),
+        &CmOptions {
+            single_map: true,
+            starts: 1,
+            budget: 100,
+            ..CmOptions::default()
+        },
+    )
+    .unwrap();
     assert!(one.best.is_none());
-    assert!(one.strategy("outer").unwrap().reason.as_ref().unwrap().contains("single CM map"));
+    assert!(one
+        .strategy("outer")
+        .unwrap()
+        .reason
+        .as_ref()
+        .unwrap()
+        .contains("single CM map"));
 }
-
-

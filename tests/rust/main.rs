@@ -1,8 +1,15 @@
 //! Integration tests, a module per topic.
 
+mod adjacent;
 mod cmspace;
+mod collision;
 mod common;
+mod dynamics_derivatives;
 mod dynamics_properties;
 mod dynamics_reference;
+mod graph;
 mod model_errors;
 mod optim;
+mod planning;
+mod scenario;
+mod trajectory;

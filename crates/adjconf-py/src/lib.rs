@@ -3,14 +3,22 @@
 
 use pyo3::prelude::*;
 
+mod arrays;
 mod cmspace;
+mod errors;
 mod optimize;
+mod planning;
+mod robot;
+mod scenario;
 
 /// The compiled core of the `adjconf` Python package.
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    robot::register(m)?;
     optimize::register(m)?;
+    planning::register(m)?;
+    scenario::register(m)?;
     cmspace::register(m)?;
     Ok(())
 }

@@ -196,7 +196,10 @@ pub fn merit<P: MinimaxProblem>(problem: &P, z: &[f64]) -> Option<(f64, f64)> {
         return None;
     }
     let value = f.iter().cloned().fold(0.0, f64::max).sqrt();
-    let violation: f64 = g.iter().map(|gj| (-gj - FEASIBILITY_TOLERANCE).max(0.0)).sum();
+    let violation: f64 = g
+        .iter()
+        .map(|gj| (-gj - FEASIBILITY_TOLERANCE).max(0.0))
+        .sum();
     Some((value, violation))
 }
 

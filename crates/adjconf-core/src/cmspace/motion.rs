@@ -56,7 +56,8 @@ pub fn singular_joint_velocity(
     sign: f64,
 ) -> [f64; 2] {
     let k = theta2.cos();
-    let kdd = (cd[0] * cd[0] + cd[1] * cd[1] + c[0] * cdd[0] + c[1] * cdd[1]) / (space.l1 * space.l2);
+    let kdd =
+        (cd[0] * cd[0] + cd[1] * cd[1] + c[0] * cdd[0] + c[1] * cdd[1]) / (space.l1 * space.l2);
     let w2 = sign * (-k * kdd).max(0.0).sqrt();
     let r2 = c[0] * c[0] + c[1] * c[1];
     let phi_dot = (c[0] * cd[1] - c[1] * cd[0]) / r2;

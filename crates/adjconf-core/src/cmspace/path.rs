@@ -58,7 +58,10 @@ impl CmSegment {
         let x = BangBang::new_unchecked(a[0], va[0], c[0], vc[0], duration);
         let (y, via) = match via {
             None => (
-                vec![(0.0, BangBang::new_unchecked(a[1], va[1], c[1], vc[1], duration))],
+                vec![(
+                    0.0,
+                    BangBang::new_unchecked(a[1], va[1], c[1], vc[1], duration),
+                )],
                 None,
             ),
             Some((xb, yb, vyb)) => {
@@ -239,7 +242,11 @@ impl CmPath {
         cdd: [f64; 2],
     ) -> ([f64; 2], [f64; 2]) {
         // Look into the sub-path, away from its nearer end.
-        let dir = if local < seg.duration / 2.0 { 1.0 } else { -1.0 };
+        let dir = if local < seg.duration / 2.0 {
+            1.0
+        } else {
+            -1.0
+        };
         let mut h = 1e-7 * seg.duration;
         let mut regular = None;
         while h < 0.25 * seg.duration {

@@ -89,10 +89,15 @@ impl CmOptions {
                 return Err(Error::invalid(what, format!("must be >= {min}, got {v}")));
             }
         }
-        if !(self.crossing_radial_acceleration.is_finite() && self.crossing_radial_acceleration >= 0.0) {
+        if !(self.crossing_radial_acceleration.is_finite()
+            && self.crossing_radial_acceleration >= 0.0)
+        {
             return Err(Error::invalid(
                 "options.crossing_radial_acceleration",
-                format!("must be finite and >= 0, got {}", self.crossing_radial_acceleration),
+                format!(
+                    "must be finite and >= 0, got {}",
+                    self.crossing_radial_acceleration
+                ),
             ));
         }
         if !(self.contact_tolerance.is_finite() && self.contact_tolerance >= 0.0) {
@@ -408,10 +413,13 @@ impl MinimaxProblem for StrategyProblem<'_> {
                     let at_c = path.switch.is_some()
                         && ((k == 0 && i == self.samples) || (k == 1 && i == 1));
                     if !at_c {
-                        let c0 = seg.state(seg.duration * (i - 1) as f64 / self.samples as f64).0;
+                        let c0 = seg
+                            .state(seg.duration * (i - 1) as f64 / self.samples as f64)
+                            .0;
                         let dt = seg.duration / self.samples as f64;
                         let stray = seg.peak_acceleration() * dt * dt / 8.0;
-                        let outer = self.ctx.space.outer_radius() - c0[0].hypot(c0[1]).max(c[0].hypot(c[1]));
+                        let outer = self.ctx.space.outer_radius()
+                            - c0[0].hypot(c0[1]).max(c[0].hypot(c[1]));
                         let inner = origin_segment_distance(c0, c) - self.ctx.space.inner_radius();
                         cons.push(outer.min(inner) - stray + 1e-9);
                     }
@@ -571,7 +579,10 @@ fn plan_strategy(
             }
             (vec![p], p)
         }
-        StrategyKind::Switch(_) => (vec![start_parity, start_parity.other()], start_parity.other()),
+        StrategyKind::Switch(_) => (
+            vec![start_parity, start_parity.other()],
+            start_parity.other(),
+        ),
     };
     if !goal_parity.allows(end_parity) {
         return Ok(infeasible(
@@ -777,7 +788,14 @@ fn polish(sp: &StrategyProblem<'_>, sol: &mut minimax::MinimaxSolution, budget: 
 
 /// Orders solutions: feasible first, then by value.
 fn rank(s: &minimax::MinimaxSolution) -> (bool, f64) {
-    (s.violation > 0.0, if s.violation > 0.0 { s.violation } else { s.value })
+    (
+        s.violation > 0.0,
+        if s.violation > 0.0 {
+            s.violation
+        } else {
+            s.value
+        },
+    )
 }
 
 /// `(λ, y_B, v_yB)` reproducing the unsplit profile (the split at mid-x).

@@ -163,7 +163,10 @@ impl CmSpace {
         let [m1, m2] = params.masses;
         let total_mass = m1 + m2;
         if total_mass <= 0.0 {
-            return Err(Error::invalid("params.masses", "the total mass must be > 0"));
+            return Err(Error::invalid(
+                "params.masses",
+                "the total mass must be > 0",
+            ));
         }
         let l1 = (m1 * params.com[0] + m2 * params.lengths[0]) / total_mass;
         let l2 = m2 * params.com[1] / total_mass;

@@ -189,11 +189,7 @@ fn smallest_root_in(a: f64, b: f64, c: f64, t_max: f64) -> Option<f64> {
     }
     let sq = disc.sqrt();
     let q = -0.5 * (b + b.signum() * sq);
-    let (r1, r2) = if q == 0.0 {
-        (0.0, 0.0)
-    } else {
-        (q / a, c / q)
-    };
+    let (r1, r2) = if q == 0.0 { (0.0, 0.0) } else { (q / a, c / q) };
     let (lo, hi) = if r1 <= r2 { (r1, r2) } else { (r2, r1) };
     accept(lo).or_else(|| accept(hi))
 }
