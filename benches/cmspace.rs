@@ -2,6 +2,9 @@
 //! both CM maps and all four strategies (multi-start minimax, SQP polish,
 //! dense re-check, sampling with inverse dynamics).
 
+// `criterion_group!` expands to an undocumented `pub fn`.
+#![allow(missing_docs)]
+
 use adjconf::cmspace::{plan, CmMaps, CmOptions, CmProblem, CmSpace, GoalParity};
 use adjconf::collision::Polygon;
 use adjconf::model::Planar2rParams;

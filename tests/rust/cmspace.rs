@@ -6,7 +6,7 @@ use adjconf::algorithm::{center_of_mass, Data};
 use adjconf::cmspace::motion::joint_rates;
 use adjconf::cmspace::planner::strategy_merit;
 use adjconf::cmspace::{
-    plan, CmOptions, CmPlan, CmProblem, CmSpace, CmStrategy, GoalParity, Parity, StrategyKind,
+    plan, CmOptions, CmPlan, CmProblem, CmSpace, CmStrategy, GoalParity, Parity,
 };
 use adjconf::collision::Polygon;
 use adjconf::model::{Model, Planar2rParams};
