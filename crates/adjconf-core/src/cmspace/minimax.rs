@@ -230,6 +230,21 @@ impl<P: MinimaxProblem> Scaled<'_, P> {
 
 /// Minimises the exact penalty from `z0` within `budget` evaluations.
 pub fn solve<P: MinimaxProblem>(problem: &P, z0: &[f64], budget: usize) -> MinimaxSolution {
+    search(problem, z0, budget * 3 / 4, budget)
+}
+
+/// Only the random-direction polish of [`solve`], from `z0`, within
+/// `budget` evaluations: the last refinement of a local optimum.
+pub fn refine<P: MinimaxProblem>(problem: &P, z0: &[f64], budget: usize) -> MinimaxSolution {
+    search(problem, z0, 0, budget)
+}
+
+fn search<P: MinimaxProblem>(
+    problem: &P,
+    z0: &[f64],
+    simplex_budget: usize,
+    budget: usize,
+) -> MinimaxSolution {
     let (lo, hi) = problem.bounds();
     let n = problem.dim();
     let mut s = Scaled {
@@ -246,8 +261,8 @@ pub fn solve<P: MinimaxProblem>(problem: &P, z0: &[f64], budget: usize) -> Minim
     let mut best = s.penalty(&u);
     let mut step = 0.15;
     // Nelder–Mead restarts with shrinking simplices.
-    while s.evaluations < budget * 3 / 4 && step > 1e-6 {
-        let (u2, f2) = nelder_mead(&mut s, &u, step, budget * 3 / 4);
+    while s.evaluations < simplex_budget && step > 1e-6 {
+        let (u2, f2) = nelder_mead(&mut s, &u, step, simplex_budget);
         if f2 < best - 1e-12 * best.abs().max(1.0) {
             u = u2;
             best = f2;

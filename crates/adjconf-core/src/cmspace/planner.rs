@@ -784,6 +784,10 @@ fn polish(sp: &StrategyProblem<'_>, sol: &mut minimax::MinimaxSolution, budget: 
             break;
         }
     }
+    let last = minimax::refine(sp, &sol.z, budget);
+    if rank(&last) < rank(sol) {
+        *sol = last;
+    }
 }
 
 /// Orders solutions: feasible first, then by value.
