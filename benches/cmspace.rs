@@ -2,7 +2,7 @@
 //! both CM maps and all four strategies (multi-start minimax, SQP polish,
 //! dense re-check, sampling with inverse dynamics).
 
-// criterion's macros generate undocumented items.
+// `criterion_group!` expands to an undocumented `pub fn`.
 #![allow(missing_docs)]
 
 use adjconf::cmspace::{plan, CmMaps, CmOptions, CmProblem, CmSpace, GoalParity};
