@@ -72,3 +72,46 @@ fn profile_step() {
         eprintln!("{} it {} {:.2} ms", r.status, r.iterations, r.seconds * 1e3);
     }
 }
+
+/// The six steps of the planning bench (three spheres), for profiling:
+/// status, SQP iterations and time of each.
+#[test]
+#[ignore]
+fn profile_three_spheres() {
+    let model = Model::puma560();
+    let obstacles: Vec<Obstacle> = [
+        [0.47, -0.21, 0.59],
+        [0.48, -0.39, 0.60],
+        [0.70, -0.40, 0.78],
+    ]
+    .into_iter()
+    .map(|c| Obstacle::Sphere {
+        center: Vector3::from(c),
+        radius: 0.05,
+    })
+    .collect();
+    let scene = Scene::new(&model, &obstacles).unwrap();
+    let ctx = StepContext::new(&model, Some(&scene), AdjacentSettings::default()).unwrap();
+    let repeats: usize = std::env::var("PROFILE_REPEATS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(5);
+    for round in 0..repeats {
+        for dir in 0..6 {
+            let mut inc = Vector3::zeros();
+            inc[dir / 2] = if dir % 2 == 0 { 0.06 } else { -0.06 };
+            let target = wrist(&model, &START) + inc;
+            let r = solve_adjacent(&ctx, &START, &target, &GOAL).unwrap();
+            if round == 0 {
+                eprintln!(
+                    "dir {dir}: {} it {} t {:.6} obj {:.8} {:.2} ms",
+                    r.status,
+                    r.iterations,
+                    r.time,
+                    r.objective,
+                    r.seconds * 1e3
+                );
+            }
+        }
+    }
+}

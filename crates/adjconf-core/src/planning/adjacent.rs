@@ -215,6 +215,44 @@ impl TorqueRow {
 /// the final check of every sample catches any that would.
 const TORQUE_ROW_ACTIVATION: f64 = 0.3;
 
+/// Clearance rows (pose, pair) whose clearance at the start guess exceeds the
+/// margin by more than this (m) are left out of the NLP: a step moves every
+/// significant point by at most `r_min/2`, so such a row is far from binding.
+const CLEARANCE_ROW_ACTIVATION: f64 = 0.1;
+/// A left-out clearance row comes back (and the NLP is solved again from the
+/// result) when its clearance at a result is within this of the margin, so
+/// an accepted result satisfies every left-out row with room to spare: a KKT
+/// point of the NLP with the rows is then a KKT point of the NLP without them.
+const CLEARANCE_ROW_RECHECK: f64 = 0.02;
+/// Times left-out clearance rows may be brought back before all come back.
+const CLEARANCE_ROW_ROUNDS: usize = 2;
+
+/// The clearance of each `(s, part, obstacle)` row along the cubic `q_from → q`.
+fn row_clearances(
+    model: &Model,
+    scene: &Scene,
+    data: &mut Data,
+    q_from: &[f64],
+    q: &[f64],
+    rows: &[(f64, usize, usize)],
+) -> Result<Vec<f64>> {
+    let mut pose = vec![0.0; q.len()];
+    let mut last_s = f64::NAN;
+    let mut out = Vec::with_capacity(rows.len());
+    for &(s, part, obstacle) in rows {
+        if s != last_s {
+            let h = blend(s).0;
+            for k in 0..q.len() {
+                pose[k] = q_from[k] + (q[k] - q_from[k]) * h;
+            }
+            forward_kinematics(model, data, &pose)?;
+            last_s = s;
+        }
+        out.push(pair_clearance(scene, data, part, obstacle).distance);
+    }
+    Ok(out)
+}
+
 /// Values and derivatives at the last evaluated point.
 struct Evaluation {
     data: Data,
@@ -740,12 +778,31 @@ pub fn solve_adjacent(
         .collect();
     let mut x: Vec<f64> = q0.iter().copied().chain([1.0]).collect();
     let sqp = Sqp::new(settings.sqp.clone())?;
+    let every_row = |poses: &[f64], pairs: &[(usize, usize)]| -> Vec<(f64, usize, usize)> {
+        poses
+            .iter()
+            .flat_map(|&s| pairs.iter().map(move |&(p, o)| (s, p, o)))
+            .collect()
+    };
+    // Clearance rows far above the margin along the start guess's motion.
+    let mut left_out: Vec<(f64, usize, usize)> = Vec::new();
+    if let Some(scene) = ctx.scene {
+        let rows = every_row(&poses, &pairs);
+        let d = row_clearances(model, scene, &mut data, q_from, &q0, &rows)?;
+        left_out = rows
+            .into_iter()
+            .zip(d)
+            .filter(|(_, d)| *d > settings.margin + CLEARANCE_ROW_ACTIVATION)
+            .map(|(r, _)| r)
+            .collect();
+    }
+    let mut row_rounds = 0;
     let mut iterations = 0;
     let mut rounds = 0;
     loop {
-        let rows: Vec<(f64, usize, usize)> = poses
-            .iter()
-            .flat_map(|&s| pairs.iter().map(move |&(p, o)| (s, p, o)))
+        let rows: Vec<(f64, usize, usize)> = every_row(&poses, &pairs)
+            .into_iter()
+            .filter(|r| !left_out.contains(r))
             .collect();
         let problem = AdjacentProblem::new(
             ctx,
@@ -817,6 +874,28 @@ pub fn solve_adjacent(
                 other => format!("solver stopped: {other:?}"),
             };
             return finish(outcome, why);
+        }
+
+        // Clearance rows left out that come near the margin at the result:
+        // bring back those that are no longer far, solve again.
+        if let (Some(scene), false) = (ctx.scene, left_out.is_empty()) {
+            let d = row_clearances(model, scene, &mut data, q_from, q, &left_out)?;
+            if d.iter()
+                .any(|d| *d < settings.margin + CLEARANCE_ROW_RECHECK)
+            {
+                if row_rounds < CLEARANCE_ROW_ROUNDS {
+                    left_out = left_out
+                        .iter()
+                        .zip(d)
+                        .filter(|(_, d)| *d > settings.margin + CLEARANCE_ROW_ACTIVATION)
+                        .map(|(r, _)| *r)
+                        .collect();
+                } else {
+                    left_out.clear();
+                }
+                row_rounds += 1;
+                continue;
+            }
         }
 
         // Torque rows left out of the NLP that the result violates: add them, solve again.
