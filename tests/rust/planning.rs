@@ -152,3 +152,107 @@ fn print_free_failures() {
         );
     }
 }
+
+/// The wrist joints of `q` re-sampled on a grid, the arm joints moved by
+/// damped least squares so that the wrist centre lies on `target`.
+fn brute_force_candidates(model: &Model, q_from: &[f64], target: &Vector3<f64>) -> Vec<Vec<f64>> {
+    use adjconf::algorithm::point_jacobian;
+    use nalgebra::{Matrix3, Matrix3xX};
+    let mut data = Data::new(model);
+    let wrist = model.point("wrist").unwrap();
+    let mut q = q_from.to_vec();
+    let mut jac = Matrix3xX::zeros(6);
+    for _ in 0..50 {
+        forward_kinematics(model, &mut data, &q).unwrap();
+        let p = point_position(&data, wrist.body, &wrist.at);
+        let err = target - p;
+        if err.norm() < 1e-12 {
+            break;
+        }
+        point_jacobian(model, &data, wrist.body, &p, &mut jac).unwrap();
+        let j3 = jac.fixed_columns::<3>(0).into_owned();
+        let dq = j3.transpose()
+            * (j3 * j3.transpose() + Matrix3::identity() * 1e-10)
+                .try_inverse()
+                .unwrap()
+            * err;
+        for k in 0..3 {
+            q[k] += dq[k];
+        }
+    }
+    let steps: Vec<f64> = (-4..=4).map(|i| 0.2 * i as f64).collect();
+    let mut out = Vec::new();
+    for &a in &steps {
+        for &b in &steps {
+            for &c in &[-0.6, 0.0, 0.6] {
+                let mut candidate = q.clone();
+                candidate[3] += a;
+                candidate[4] += b;
+                candidate[5] += c;
+                if model.check_within_limits("q", &candidate, 0.0).is_ok() {
+                    out.push(candidate);
+                }
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn attempts_declared_infeasible_have_no_brute_force_solution() {
+    let model = Model::puma560();
+    let obstacles = vec![Obstacle::Sphere {
+        center: Vector3::new(0.54, -0.32, 0.57),
+        radius: 0.08,
+    }];
+    let scene = Scene::new(&model, &obstacles).unwrap();
+    let task = benchmark_task(2);
+    let p = plan(&model, Some(&scene), &task, &|_, _| {}).unwrap();
+    let mut data = Data::new(&model);
+    let half_r = 0.5 * task.step.r_min;
+    let failed: Vec<_> = p
+        .space
+        .attempts
+        .iter()
+        .filter(|a| !a.result.converged)
+        .collect();
+    assert!(!failed.is_empty(), "the sphere blocks some targets");
+    for a in failed {
+        let q_from = p.space.configurations[a.from].as_ref().unwrap();
+        let target = p.space.grid.point(a.to);
+        let from_points: Vec<_> = ["elbow", "wrist", "tool"]
+            .iter()
+            .map(|n| point(&model, &mut data, n, q_from))
+            .collect();
+        for candidate in brute_force_candidates(&model, q_from, &target) {
+            if (point(&model, &mut data, "wrist", &candidate) - target).norm() > 1e-6 {
+                continue; // the arm cannot put the wrist there from this branch
+            }
+            let within = ["elbow", "wrist", "tool"]
+                .iter()
+                .zip(&from_points)
+                .all(|(n, p0)| (point(&model, &mut data, n, &candidate) - p0).norm() <= half_r);
+            if !within {
+                continue;
+            }
+            let c = motion_clearance(
+                &model,
+                &mut data,
+                &scene,
+                q_from,
+                &candidate,
+                MotionProfile::Cubic,
+                &MotionOptions::default(),
+            )
+            .unwrap();
+            assert!(
+                c.distance < task.step.margin,
+                "attempt {} -> {} was declared infeasible ({}) but a brute-force step with clearance {} exists",
+                a.from,
+                a.to,
+                a.result.status,
+                c.distance
+            );
+        }
+    }
+}
