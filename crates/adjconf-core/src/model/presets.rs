@@ -184,6 +184,19 @@ impl Model {
                 format!("must be finite and >= 0, got {}", params.link_radius),
             ));
         }
+        for i in 0..2 {
+            // The rod inertia m·l²/12 must stay a finite number.
+            let rod = params.masses[i] * params.lengths[i] * params.lengths[i];
+            if !rod.is_finite() {
+                return Err(Error::invalid(
+                    format!("planar2r.lengths[{i}]"),
+                    format!(
+                        "{} m with mass {} kg is too large: the link inertia overflows",
+                        params.lengths[i], params.masses[i]
+                    ),
+                ));
+            }
+        }
         if params.masses[0] + params.masses[1] <= 0.0 {
             return Err(Error::invalid(
                 "planar2r.masses",

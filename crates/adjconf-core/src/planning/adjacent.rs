@@ -30,6 +30,58 @@ const TORQUE_RELATIVE_TOLERANCE: f64 = 1e-9;
 /// Bounds on `u = 1/t²`: motions between 1 ms and 100 s.
 const U_BOUNDS: [f64; 2] = [1e-4, 1e6];
 
+/// Tolerance of the conservative advancement behind [`dense_clearance`]:
+/// the true minimum along the motion is at least the reported one minus this.
+const ADVANCEMENT_TOLERANCE: f64 = 1e-4;
+
+/// Evenly spaced poses [`dense_clearance`] checks besides the advancement.
+const DENSE_POSES: usize = 101;
+
+/// The smallest clearance along the rest-to-rest cubic `q0 → q1`, checked
+/// densely as SPEC §3 asks: at 101 evenly spaced poses, and between them by
+/// conservative advancement (which cannot step over a thin obstacle), so the
+/// true minimum is at most [`ADVANCEMENT_TOLERANCE`] below the reported one.
+/// (A micrometre advancement tolerance would need thousands of poses next to
+/// a binding contact.) The reported value is a true clearance at pose `s`.
+pub(crate) fn dense_clearance(
+    model: &Model,
+    data: &mut Data,
+    scene: &Scene,
+    q0: &[f64],
+    q1: &[f64],
+) -> Result<crate::collision::MotionClearance> {
+    let mut along = motion_clearance(
+        model,
+        data,
+        scene,
+        q0,
+        q1,
+        MotionProfile::Cubic,
+        &MotionOptions {
+            tolerance: ADVANCEMENT_TOLERANCE,
+            ..MotionOptions::default()
+        },
+    )?;
+    let n = model.dof();
+    let mut q = vec![0.0; n];
+    for j in 0..DENSE_POSES {
+        let s = j as f64 / (DENSE_POSES - 1) as f64;
+        let h = blend(s).0;
+        for k in 0..n {
+            q[k] = q0[k] + (q1[k] - q0[k]) * h;
+        }
+        if let Some(c) = crate::collision::min_clearance(model, data, scene, &q, f64::NEG_INFINITY)?
+        {
+            if c.distance < along.distance {
+                along.distance = c.distance;
+                along.s = s;
+                along.pair = Some(c);
+            }
+        }
+    }
+    Ok(along)
+}
+
 /// Settings of one adjacent-configuration solve.
 #[derive(Debug, Clone, PartialEq)]
 pub struct AdjacentSettings {
@@ -970,18 +1022,7 @@ pub fn solve_adjacent(
         let objective = settings.weights[0] * t.time * t.time;
         outcome.objective = result.objective - settings.weights[0] / (x[n] * u0) + objective;
         if let Some(scene) = ctx.scene {
-            let along = motion_clearance(
-                model,
-                &mut data,
-                scene,
-                q_from,
-                q,
-                MotionProfile::Cubic,
-                &MotionOptions {
-                    tolerance: CLEARANCE_TOLERANCE,
-                    ..MotionOptions::default()
-                },
-            )?;
+            let along = dense_clearance(model, &mut data, scene, q_from, q)?;
             outcome.clearance = along.distance;
             if along.distance < settings.margin - CLEARANCE_TOLERANCE {
                 if rounds < settings.extra_rounds {

@@ -6,7 +6,7 @@ use super::graph::{expand, ConfigurationSpace, StepResult};
 use super::grid::{Grid, Neighbourhood};
 use super::report::PlanReport;
 use crate::algorithm::{gravity_torque, point_position, rnea, Data};
-use crate::collision::{in_collision, motion_clearance, MotionOptions, MotionProfile, Scene};
+use crate::collision::{in_collision, Scene};
 use crate::error::{Error, Result};
 use crate::model::Model;
 use crate::trajectory::{minimum_time, RestToRestCubic, TorqueSamples};
@@ -112,19 +112,7 @@ fn connection_time(ctx: &StepContext<'_>, a: &[f64], b: &[f64]) -> Result<Option
         }
     }
     if let Some(scene) = ctx.scene {
-        let along = motion_clearance(
-            model,
-            &mut data,
-            scene,
-            a,
-            b,
-            MotionProfile::Cubic,
-            &MotionOptions {
-                tolerance: 1e-6,
-                stop_below: ctx.settings.margin - 1e-6,
-                ..MotionOptions::default()
-            },
-        )?;
+        let along = super::adjacent::dense_clearance(model, &mut data, scene, a, b)?;
         if along.distance < ctx.settings.margin - 1e-6 {
             return Ok(None);
         }
