@@ -9,6 +9,7 @@ use nalgebra::{DMatrix, Matrix3, Matrix3xX, Vector3};
 use numpy::PyArrayDyn;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
+use rayon::prelude::*;
 use std::collections::HashMap;
 use std::sync::Arc;
 
@@ -53,7 +54,9 @@ impl Robot {
         }
     }
 
-    /// Runs `per_state(data, q_k, out_k)` over every state of `q`, GIL released.
+    /// Runs `per_state(data, k, q_k, out_k)` over every state of `q` with
+    /// the GIL released; large batches are split over the cores (each state
+    /// is independent, so the numbers do not depend on the split).
     fn map_states<F>(
         &self,
         py: Python<'_>,
@@ -64,20 +67,27 @@ impl Robot {
     where
         F: Fn(&Model, &mut Data, usize, &[f64], &mut [f64]) -> adjconf::Result<()> + Send + Sync,
     {
+        /// States per parallel task: large enough to amortise the task.
+        const CHUNK: usize = 2048;
         let n = self.model.dof();
         let model = &*self.model;
         py.detach(|| {
-            let mut data = Data::new(model);
             let mut out = vec![0.0; q.count * item];
-            for k in 0..q.count {
-                per_state(
-                    model,
-                    &mut data,
-                    k,
-                    q.row(k, n),
-                    &mut out[k * item..(k + 1) * item],
-                )?;
+            if item == 0 {
+                return Ok(out);
             }
+            out.par_chunks_mut(item * CHUNK)
+                .enumerate()
+                .try_for_each_init(
+                    || Data::new(model),
+                    |data, (c, chunk)| {
+                        for (i, o) in chunk.chunks_mut(item).enumerate() {
+                            let k = c * CHUNK + i;
+                            per_state(model, data, k, q.row(k, n), o)?;
+                        }
+                        Ok(())
+                    },
+                )?;
             Ok(out)
         })
         .py()
