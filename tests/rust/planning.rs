@@ -28,6 +28,15 @@ fn point(model: &Model, data: &mut Data, name: &str, q: &[f64]) -> Vector3<f64> 
     point_position(data, p.body, &p.at)
 }
 
+/// The obstacle of `puma560_sphere.toml`.
+fn sphere_scene(model: &Model) -> Scene {
+    let obstacles = vec![Obstacle::Sphere {
+        center: Vector3::new(0.54, -0.32, 0.57),
+        radius: 0.08,
+    }];
+    Scene::new(model, &obstacles).unwrap()
+}
+
 /// Re-checks every edge of a plan with plain RNEA, FK and the dense
 /// collision check, independently of the solver's own verification.
 fn verify_plan(model: &Model, scene: Option<&Scene>, plan: &Plan, task: &PlanTask) {
@@ -129,11 +138,7 @@ fn free_benchmark_plans_verifies_and_is_thread_independent() {
 #[test]
 fn sphere_benchmark_plans_around_the_sphere() {
     let model = Model::puma560();
-    let obstacles = vec![Obstacle::Sphere {
-        center: Vector3::new(0.54, -0.32, 0.57),
-        radius: 0.08,
-    }];
-    let scene = Scene::new(&model, &obstacles).unwrap();
+    let scene = sphere_scene(&model);
     let task = benchmark_task(2);
     let p = plan(&model, Some(&scene), &task, &|_, _| {}).unwrap();
     eprintln!("{:#?}", p.report);
@@ -201,11 +206,7 @@ fn brute_force_candidates(model: &Model, q_from: &[f64], target: &Vector3<f64>) 
 #[test]
 fn attempts_declared_infeasible_have_no_brute_force_solution() {
     let model = Model::puma560();
-    let obstacles = vec![Obstacle::Sphere {
-        center: Vector3::new(0.54, -0.32, 0.57),
-        radius: 0.08,
-    }];
-    let scene = Scene::new(&model, &obstacles).unwrap();
+    let scene = sphere_scene(&model);
     let task = benchmark_task(2);
     let p = plan(&model, Some(&scene), &task, &|_, _| {}).unwrap();
     let mut data = Data::new(&model);
