@@ -32,7 +32,7 @@ def test_batch_dynamics_match_reference(name):
     cases = data["cases"]
     q, qd, qdd = (stacked(cases, k) for k in ("q", "qd", "qdd"))
     np.testing.assert_allclose(robot.rnea(q, qd, qdd), stacked(cases, "tau"), atol=TOL, rtol=0)
-    np.testing.assert_allclose(robot.gravity_torque(q), stacked(cases, "gravity_torque"), atol=TOL, rtol=0)
+    np.testing.assert_allclose(robot.gravity(q), stacked(cases, "gravity_torque"), atol=TOL, rtol=0)
     np.testing.assert_allclose(robot.mass_matrix(q), stacked(cases, "mass_matrix"), atol=TOL, rtol=0)
     np.testing.assert_allclose(robot.com(q), stacked(cases, "com"), atol=TOL, rtol=0)
     np.testing.assert_allclose(robot.com_jacobian(q), stacked(cases, "com_jacobian"), atol=TOL, rtol=0)
@@ -69,6 +69,7 @@ def test_properties_and_limits():
     assert robot.dof == 6
     assert robot.joint_limits.shape == (6, 2)
     np.testing.assert_allclose(robot.torque_limits[:, 1], [97.6, 186.4, 89.4, 24.2, 20.1, 21.3])
+    assert robot.gravity_vector == [0.0, 0.0, -9.81]
     assert robot.tracked_point == "wrist"
     assert robot.significant_points == ["elbow", "wrist", "tool"]
     assert [c["name"] for c in robot.capsules] == ["column", "upper_arm", "elbow_stub", "forearm", "tool"]

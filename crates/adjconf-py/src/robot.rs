@@ -311,9 +311,9 @@ impl Robot {
         pairs(py, self.model.dof(), v)
     }
 
-    /// Gravity in the base frame.
+    /// The gravity vector in the base frame (m/s²).
     #[getter]
-    fn gravity(&self) -> [f64; 3] {
+    fn gravity_vector(&self) -> [f64; 3] {
         self.model.gravity.into()
     }
 
@@ -442,7 +442,7 @@ impl Robot {
     }
 
     /// Gravity torque g(q): (n,) or (N, n).
-    fn gravity_torque<'py>(
+    fn gravity<'py>(
         &self,
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
