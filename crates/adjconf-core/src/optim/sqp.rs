@@ -270,6 +270,21 @@ impl Sqp {
             max_violation: kkt::max_violation(&cur.c_eq, &cur.c_ineq, &cur.x, &lo, &hi),
             history,
         };
+        // Every exit returns the current point with the same bookkeeping.
+        macro_rules! stop_with {
+            ($status:expr) => {
+                Ok(finish(
+                    $status,
+                    &cur,
+                    iteration,
+                    &lambda_eq,
+                    &lambda_ineq,
+                    &mu,
+                    counts,
+                    history,
+                ))
+            };
+        }
 
         loop {
             // ── check KKT ──────────────────────────────────────────────────
@@ -315,16 +330,7 @@ impl Sqp {
                 None
             };
             if let Some(status) = stop {
-                return Ok(finish(
-                    status,
-                    &cur,
-                    iteration,
-                    &lambda_eq,
-                    &lambda_ineq,
-                    &mu,
-                    counts,
-                    history,
-                ));
+                return stop_with!(status);
             }
 
             // ── model Hessian B ≈ ∇²L(x_k, λ_k) ────────────────────────────
@@ -378,18 +384,9 @@ impl Sqp {
                     qp.set_hessian(&b_model);
                     counts.qp_solves += 1;
                     if let Err(e) = qp.solve() {
-                        return Ok(finish(
-                            SqpStatus::QpFailure {
-                                status: e.into_status(),
-                            },
-                            &cur,
-                            iteration,
-                            &lambda_eq,
-                            &lambda_ineq,
-                            &mu,
-                            counts,
-                            history,
-                        ));
+                        return stop_with!(SqpStatus::QpFailure {
+                            status: e.into_status(),
+                        });
                     }
                 }
                 qp
@@ -411,16 +408,7 @@ impl Sqp {
                     Ok(()) => lin(&qp.d),
                     Err(e) => {
                         let status = e.into_status();
-                        return Ok(finish(
-                            SqpStatus::QpFailure { status },
-                            &cur,
-                            iteration,
-                            &lambda_eq,
-                            &lambda_ineq,
-                            &mu,
-                            counts,
-                            history,
-                        ));
+                        return stop_with!(SqpStatus::QpFailure { status });
                     }
                 };
                 // Stationary ℓ1 violation at two consecutive iterates: one
@@ -438,16 +426,7 @@ impl Sqp {
                         st.tol_feasibility,
                         10,
                     );
-                    return Ok(finish(
-                        SqpStatus::LocallyInfeasible { worst },
-                        &cur,
-                        iteration,
-                        &lambda_eq,
-                        &lambda_ineq,
-                        &mu,
-                        counts,
-                        history,
-                    ));
+                    return stop_with!(SqpStatus::LocallyInfeasible { worst });
                 }
                 // Raise rho until the step achieves a tenth of the possible reduction.
                 let mut resolved = false;
@@ -456,18 +435,9 @@ impl Sqp {
                     qp.set_cost(&der.grad, rho);
                     counts.qp_solves += 1;
                     if let Err(e) = qp.solve() {
-                        return Ok(finish(
-                            SqpStatus::QpFailure {
-                                status: e.into_status(),
-                            },
-                            &cur,
-                            iteration,
-                            &lambda_eq,
-                            &lambda_ineq,
-                            &mu,
-                            counts,
-                            history,
-                        ));
+                        return stop_with!(SqpStatus::QpFailure {
+                            status: e.into_status(),
+                        });
                     }
                     resolved = true;
                     h_lin = lin(&qp.d);
@@ -477,18 +447,9 @@ impl Sqp {
                     qp.set_cost(&der.grad, rho);
                     counts.qp_solves += 1;
                     if let Err(e) = qp.solve() {
-                        return Ok(finish(
-                            SqpStatus::QpFailure {
-                                status: e.into_status(),
-                            },
-                            &cur,
-                            iteration,
-                            &lambda_eq,
-                            &lambda_ineq,
-                            &mu,
-                            counts,
-                            history,
-                        ));
+                        return stop_with!(SqpStatus::QpFailure {
+                            status: e.into_status(),
+                        });
                     }
                     h_lin = lin(&qp.d);
                 }
@@ -596,16 +557,7 @@ impl Sqp {
                 if let Some(e) = last_nan {
                     return Err(e);
                 }
-                return Ok(finish(
-                    SqpStatus::LineSearchFailure,
-                    &cur,
-                    iteration,
-                    &lambda_eq,
-                    &lambda_ineq,
-                    &mu,
-                    counts,
-                    history,
-                ));
+                return stop_with!(SqpStatus::LineSearchFailure);
             }
             lambda_eq.copy_from_slice(&lambda_eq_qp);
             lambda_ineq.copy_from_slice(&lambda_ineq_qp);
