@@ -258,8 +258,14 @@ fn report(name: &str, p: &dyn Problem, x0: &[f64]) {
         .filter(|l| **l > 1e-8)
         .count();
     eprintln!(
-        "{name}: f = {:.10}, {} iterations, {} QPs, {} active inequalities, x = {:?}",
-        r.objective, r.iterations, r.evaluations.qp_solves, active, r.x
+        "{name}: f = {:.10}, {} iterations, {} QPs by Clarabel + {} by the working-set guess, \
+         {} active inequalities, x = {:?}",
+        r.objective,
+        r.iterations,
+        r.evaluations.qp_solves,
+        r.evaluations.qp_working_set,
+        active,
+        r.x
     );
 }
 
@@ -294,13 +300,20 @@ fn bench(c: &mut Criterion) {
     let x_arm = Arm::x0();
     report("hs071", &hs, &x_hs);
     report("arm7x59", &arm, &x_arm);
-    for reuse in [true, false] {
+    // The default (working-set guess on, Clarabel solver reused), then the
+    // guess switched off, then reuse switched off too.
+    let variants = [
+        ("default", true, true),
+        ("no-guess", false, true),
+        ("no-guess-rebuild", false, false),
+    ];
+    for (tag, guess, reuse) in variants {
         let sqp = Sqp::new(SqpSettings {
+            working_set_guess: guess,
             reuse_qp_solver: reuse,
             ..Default::default()
         })
         .unwrap();
-        let tag = if reuse { "reuse" } else { "rebuild" };
         cpu_per_solve(&format!("hs071/{tag}"), &sqp, &hs, &x_hs, 4000);
         cpu_per_solve(&format!("arm7x59/{tag}"), &sqp, &arm, &x_arm, 200);
         c.bench_function(&format!("sqp/hs071/{tag}"), |b| {

@@ -950,6 +950,6 @@ fn elastic_step_from_an_inconsistent_linearisation_reaches_the_solution() {
         r.x
     );
     // the infeasible plain QP at x0 cost at least one extra QP solve
-    assert!(r.evaluations.qp_solves > r.iterations);
+    assert!(r.evaluations.qp_solves + r.evaluations.qp_working_set > r.iterations);
     assert!(r.multipliers.inequalities[0] > 0.0);
 }

@@ -48,6 +48,7 @@ mod qp;
 mod result;
 mod settings;
 mod sqp;
+mod working_set;
 
 pub use problem::Problem;
 pub use result::{

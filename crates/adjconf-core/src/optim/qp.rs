@@ -47,6 +47,9 @@ use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 use nalgebra::DMatrix;
 
+use super::result::EvaluationCounts;
+use super::working_set::WorkingSet;
+
 /// Why a QP solve failed.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) enum QpError {
@@ -83,6 +86,9 @@ pub(crate) struct ElasticQp {
     cones: Vec<SupportedConeT<f64>>,
     solver: Option<DefaultSolver<f64>>,
     reuse: bool,
+    /// The checked active-set guess tried before Clarabel (plain QP only;
+    /// see `optim::working_set`).
+    guess: Option<WorkingSet>,
     /// The step `d` of the last solve.
     pub d: Vec<f64>,
     /// `λ_E` of the last solve (Problem sign convention).
@@ -115,6 +121,7 @@ impl ElasticQp {
         hi: &[f64],
         elastic: bool,
         reuse: bool,
+        working_set_guess: bool,
     ) -> Self {
         let lower: Vec<usize> = (0..n).filter(|&j| lo[j].is_finite()).collect();
         let upper: Vec<usize> = (0..n).filter(|&j| hi[j].is_finite()).collect();
@@ -147,6 +154,7 @@ impl ElasticQp {
             cones: Vec::new(),
             solver: None,
             reuse,
+            guess: None,
             d: vec![0.0; n],
             lambda_eq: vec![0.0; m_e],
             lambda_ineq: vec![0.0; m_i],
@@ -201,6 +209,12 @@ impl ElasticQp {
         if rows.total > m_e {
             qp.cones
                 .push(SupportedConeT::NonnegativeConeT(rows.total - m_e));
+        }
+        if working_set_guess && !elastic {
+            let guess = WorkingSet::new(n, m_e, rows.total);
+            if guess.applicable() {
+                qp.guess = Some(guess);
+            }
         }
         qp
     }
@@ -335,10 +349,49 @@ impl ElasticQp {
         }
     }
 
-    /// Solves the QP with the data set so far. On success the step and the
-    /// multipliers are in `d`, `lambda_eq`, `lambda_ineq`, `mu_bounds`; on
-    /// failure the error is Clarabel's status as text.
-    pub fn solve(&mut self) -> Result<(), QpError> {
+    /// Solves the QP with the data set so far, counting it in `counts`. On
+    /// success the step and the multipliers are in `d`, `lambda_eq`,
+    /// `lambda_ineq`, `mu_bounds`; on failure the error is Clarabel's status
+    /// as text. The checked active-set guess, when enabled, is tried first.
+    pub fn solve(&mut self, counts: &mut EvaluationCounts) -> Result<(), QpError> {
+        if let Some(mut guess) = self.guess.take() {
+            self.load_dense(&mut guess);
+            let solved = guess.solve();
+            if solved {
+                self.store(&guess.x, &guess.z);
+                counts.qp_working_set += 1;
+            }
+            self.guess = Some(guess);
+            if solved {
+                return Ok(());
+            }
+        }
+        counts.qp_solves += 1;
+        self.solve_with_clarabel()
+    }
+
+    /// Copies `P` (both triangles), `q`, `A` and `b` into the guess's dense
+    /// workspace (the plain QP has only step columns).
+    fn load_dense(&self, guess: &mut WorkingSet) {
+        let (p, q, a, b) = guess.data_mut();
+        for j in 0..self.n {
+            for k in self.p.colptr[j]..self.p.colptr[j + 1] {
+                let i = self.p.rowval[k];
+                p[(i, j)] = self.p.nzval[k];
+                p[(j, i)] = self.p.nzval[k];
+            }
+        }
+        q.copy_from_slice(&self.q[..self.n]);
+        a.fill(0.0);
+        for j in 0..self.n {
+            for k in self.a.colptr[j]..self.a.colptr[j + 1] {
+                a[(self.a.rowval[k], j)] = self.a.nzval[k];
+            }
+        }
+        b.copy_from_slice(&self.b);
+    }
+
+    fn solve_with_clarabel(&mut self) -> Result<(), QpError> {
         let ok = |s: SolverStatus| matches!(s, SolverStatus::Solved | SolverStatus::AlmostSolved);
         let infeasible = |s: SolverStatus| {
             matches!(
@@ -365,25 +418,34 @@ impl ElasticQp {
         if !ok(status) {
             return Err(QpError::Failed(format!("{status:?}")));
         }
-        let Some(solver) = self.solver.as_ref() else {
+        let Some(solver) = self.solver.take() else {
             return Err(QpError::Failed("no solver".into()));
         };
-        let solution = &solver.solution;
+        self.store(&solver.solution.x, &solver.solution.z);
+        if let Some(guess) = self.guess.as_mut() {
+            guess.record(&solver.solution.x, &solver.solution.z);
+        }
+        self.solver = Some(solver);
+        Ok(())
+    }
+
+    /// Maps a solution in Clarabel's convention (primal `x`, dual `z` per
+    /// row of `A`) to the step and the multipliers.
+    fn store(&mut self, x: &[f64], z: &[f64]) {
         let rows = self.rows();
-        self.d.copy_from_slice(&solution.x[..self.n]);
+        self.d.copy_from_slice(&x[..self.n]);
         for i in 0..self.m_e {
-            self.lambda_eq[i] = -solution.z[i];
+            self.lambda_eq[i] = -z[i];
         }
         for i in 0..self.m_i {
-            self.lambda_ineq[i] = solution.z[rows.ineq + i].max(0.0);
+            self.lambda_ineq[i] = z[rows.ineq + i].max(0.0);
         }
         self.mu_bounds.fill(0.0);
         for (k, &j) in self.lower.iter().enumerate() {
-            self.mu_bounds[j] += solution.z[rows.lower + k];
+            self.mu_bounds[j] += z[rows.lower + k];
         }
         for (k, &j) in self.upper.iter().enumerate() {
-            self.mu_bounds[j] -= solution.z[rows.upper + k];
+            self.mu_bounds[j] -= z[rows.upper + k];
         }
-        Ok(())
     }
 }

@@ -78,6 +78,9 @@ pub struct EvaluationCounts {
     pub hessian: usize,
     /// QP subproblems solved by Clarabel.
     pub qp_solves: usize,
+    /// QP subproblems answered by the checked active-set guess instead
+    /// (see [`SqpSettings::working_set_guess`](super::SqpSettings::working_set_guess)).
+    pub qp_working_set: usize,
 }
 
 /// One row of the optional iteration history.

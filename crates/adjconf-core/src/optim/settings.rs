@@ -40,6 +40,12 @@ pub struct SqpSettings {
     /// Reuse one Clarabel solver across iterations through its data-update
     /// functions (see `optim::qp` for the measurement behind the default).
     pub reuse_qp_solver: bool,
+    /// Before calling Clarabel, try the previous QP's active set: solve its
+    /// KKT system directly and accept the answer only if it satisfies the
+    /// KKT conditions of the whole QP (then it is the QP's exact solution).
+    /// Near convergence this answers most QPs at the cost of one small
+    /// factorisation; see `optim::working_set` and BENCHMARKS.md.
+    pub working_set_guess: bool,
     /// Record one [`IterationRecord`](super::IterationRecord) per iteration.
     pub record_history: bool,
 }
@@ -60,6 +66,7 @@ impl Default for SqpSettings {
             second_order_correction: true,
             tol_infeasibility: 1e-8,
             reuse_qp_solver: true,
+            working_set_guess: true,
             record_history: false,
         }
     }

@@ -221,7 +221,16 @@ impl Sqp {
         let mut y = DVector::zeros(n);
         let mut b_model = DMatrix::identity(n, n);
         let mut bfgs = DampedBfgs::new(n);
-        let mut plain = ElasticQp::new(n, m_e, m_i, &lo, &hi, false, st.reuse_qp_solver);
+        let mut plain = ElasticQp::new(
+            n,
+            m_e,
+            m_i,
+            &lo,
+            &hi,
+            false,
+            st.reuse_qp_solver,
+            st.working_set_guess,
+        );
         let mut elastic: Option<ElasticQp> = None;
         let mut short_steps = 0usize;
         let mut infeasible_streak = 0usize;
@@ -363,27 +372,24 @@ impl Sqp {
 
             // ── solve QP ───────────────────────────────────────────────────
             load(&mut plain, rho);
-            counts.qp_solves += 1;
             // Infeasible, or a numerical failure (a nearly inconsistent
             // linearisation gives huge, badly scaled steps): go elastic.
-            let use_elastic = plain.solve().is_err();
+            let use_elastic = plain.solve(&mut counts).is_err();
             let qp: &mut ElasticQp = if use_elastic {
                 let qp = elastic.get_or_insert_with(|| {
-                    ElasticQp::new(n, m_e, m_i, &lo, &hi, true, st.reuse_qp_solver)
+                    ElasticQp::new(n, m_e, m_i, &lo, &hi, true, st.reuse_qp_solver, false)
                 });
                 // rho is not raised to the plain QP's multipliers: near an
                 // inconsistent linearisation those are huge and meaningless;
                 // the steering rule below raises rho when the step needs it.
                 load(qp, rho);
-                counts.qp_solves += 1;
-                if qp.solve().is_err() {
+                if qp.solve(&mut counts).is_err() {
                     // A badly conditioned model Hessian is the usual cause:
                     // retry once from the identity before giving up.
                     b_model.fill_with_identity();
                     bfgs = DampedBfgs::new(n);
                     qp.set_hessian(&b_model);
-                    counts.qp_solves += 1;
-                    if let Err(e) = qp.solve() {
+                    if let Err(e) = qp.solve(&mut counts) {
                         return stop_with!(SqpStatus::QpFailure {
                             status: e.into_status(),
                         });
@@ -403,8 +409,7 @@ impl Sqp {
             if use_elastic && h_lin > lin_tol && h - h_lin < 0.1 * h {
                 // Feasibility QP: how far can the linearised violation go?
                 qp.set_cost(&zeros, st.rho_max);
-                counts.qp_solves += 1;
-                let h_inf = match qp.solve() {
+                let h_inf = match qp.solve(&mut counts) {
                     Ok(()) => lin(&qp.d),
                     Err(e) => {
                         let status = e.into_status();
@@ -433,8 +438,7 @@ impl Sqp {
                 while rho < st.rho_max && h - h_lin < 0.1 * (h - h_inf) {
                     rho = (rho * 10.0).min(st.rho_max);
                     qp.set_cost(&der.grad, rho);
-                    counts.qp_solves += 1;
-                    if let Err(e) = qp.solve() {
+                    if let Err(e) = qp.solve(&mut counts) {
                         return stop_with!(SqpStatus::QpFailure {
                             status: e.into_status(),
                         });
@@ -445,8 +449,7 @@ impl Sqp {
                 if !resolved {
                     // the feasibility QP overwrote the step: re-solve with the real cost
                     qp.set_cost(&der.grad, rho);
-                    counts.qp_solves += 1;
-                    if let Err(e) = qp.solve() {
+                    if let Err(e) = qp.solve(&mut counts) {
                         return stop_with!(SqpStatus::QpFailure {
                             status: e.into_status(),
                         });
@@ -531,8 +534,7 @@ impl Sqp {
                         c_ineq_soc[i] = trial.c_ineq[i] - jd;
                     }
                     qp.set_rhs(&c_eq_soc, &c_ineq_soc, &cur.x, &lo, &hi);
-                    counts.qp_solves += 1;
-                    if qp.solve().is_ok() {
+                    if qp.solve(&mut counts).is_ok() {
                         for j in 0..n {
                             trial.x[j] = (cur.x[j] + qp.d[j]).clamp(lo[j], hi[j]);
                         }
