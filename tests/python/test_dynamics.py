@@ -126,3 +126,25 @@ def test_bad_inputs_raise_named_errors():
         adjconf.Robot.preset("planar2r", lengths=[1.0, -2.0])
     with pytest.raises(TypeError):
         robot.rnea("abc", np.zeros(6), np.zeros(6))
+
+
+@pytest.mark.parametrize("name", ["puma560", "ur5", "panda"])
+def test_rnea_derivatives_match_central_differences(name):
+    robot = puma() if name == "puma560" else urdf_robot(name)
+    cases = load_fixture(f"{name}_rigid_body.json")["cases"]
+    q, qd, qdd = (stacked(cases, k) for k in ("q", "qd", "qdd"))
+    by_q, by_qd = robot.rnea_derivatives(q, qd, qdd)
+    n, h = robot.dof, 1e-6
+    assert by_q.shape == (len(q), n, n) and by_qd.shape == (len(q), n, n)
+    for j in range(n):
+        e = np.zeros(n)
+        e[j] = h
+        fd_q = (robot.rnea(q + e, qd, qdd) - robot.rnea(q - e, qd, qdd)) / (2 * h)
+        fd_qd = (robot.rnea(q, qd + e, qdd) - robot.rnea(q, qd - e, qdd)) / (2 * h)
+        np.testing.assert_allclose(by_q[:, :, j], fd_q, atol=1e-6, rtol=1e-6)
+        np.testing.assert_allclose(by_qd[:, :, j], fd_qd, atol=1e-6, rtol=1e-6)
+    one_q, one_qd = robot.rnea_derivatives(q[0], qd[0], qdd[0])
+    np.testing.assert_array_equal(one_q, by_q[0])
+    np.testing.assert_array_equal(one_qd, by_qd[0])
+    with pytest.raises(errors.InvalidInputError, match="qd"):
+        robot.rnea_derivatives(q[0], qd[0, :2], qdd[0])

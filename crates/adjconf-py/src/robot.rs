@@ -441,6 +441,59 @@ impl Robot {
         Ok(output(py, &q, &[n], out))
     }
 
+    /// Partial derivatives of inverse dynamics at `(q, q̇, q̈)`, exact (tangent
+    /// RNEA, not finite differences): `(dtau_dq, dtau_dqd)`, each (n, n) or
+    /// (N, n, n) with `[.., i, j] = ∂τ_i/∂x_j`. `∂τ/∂q̈` is
+    /// [`mass_matrix`](Self::mass_matrix).
+    fn rnea_derivatives<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+        qdd: &Bound<'py, PyAny>,
+    ) -> PyResult<(Bound<'py, PyArrayDyn<f64>>, Bound<'py, PyArrayDyn<f64>>)> {
+        let n = self.model.dof();
+        let q = read_states("q", &as_array("q", q)?, n)?;
+        let qd = read_states("qd", &as_array("qd", qd)?, n)?;
+        let qdd = read_states("qdd", &as_array("qdd", qdd)?, n)?;
+        check_same_batch(&q, &qd, "qd")?;
+        check_same_batch(&q, &qdd, "qdd")?;
+        let nn = n * n;
+        let both = self.map_states(py, &q, 2 * nn, |model, data, k, qk, out| {
+            let mut tangent = algorithm::RneaTangent::new(model);
+            let (mut by_q, mut by_qd) = (DMatrix::zeros(n, n), DMatrix::zeros(n, n));
+            let mut tau = vec![0.0; n];
+            algorithm::rnea_partials(
+                model,
+                data,
+                &mut tangent,
+                qk,
+                qd.row(k, n),
+                qdd.row(k, n),
+                &mut tau,
+                &mut by_q,
+                &mut by_qd,
+            )?;
+            // nalgebra stores column-major; numpy wants row-major.
+            let (first, second) = out.split_at_mut(nn);
+            first.copy_from_slice(by_q.transpose().as_slice());
+            second.copy_from_slice(by_qd.transpose().as_slice());
+            Ok(())
+        })?;
+        let (mut by_q, mut by_qd) = (
+            Vec::with_capacity(q.count * nn),
+            Vec::with_capacity(q.count * nn),
+        );
+        for state in both.chunks(2 * nn) {
+            by_q.extend_from_slice(&state[..nn]);
+            by_qd.extend_from_slice(&state[nn..]);
+        }
+        Ok((
+            output(py, &q, &[n, n], by_q),
+            output(py, &q, &[n, n], by_qd),
+        ))
+    }
+
     /// Gravity torque g(q): (n,) or (N, n).
     fn gravity<'py>(
         &self,
