@@ -94,6 +94,9 @@ impl Robot {
     }
 }
 
+/// A numpy array handed back to Python.
+type Array<'py> = Bound<'py, PyArrayDyn<f64>>;
+
 fn extract_rows(what: &str, rows: &Bound<'_, PyAny>) -> PyResult<Vec<DhRow>> {
     let list = rows.downcast::<PyList>().map_err(|_| {
         pyo3::exceptions::PyTypeError::new_err(format!("{what}: must be a list of dicts"))
@@ -451,7 +454,7 @@ impl Robot {
         q: &Bound<'py, PyAny>,
         qd: &Bound<'py, PyAny>,
         qdd: &Bound<'py, PyAny>,
-    ) -> PyResult<(Bound<'py, PyArrayDyn<f64>>, Bound<'py, PyArrayDyn<f64>>)> {
+    ) -> PyResult<(Array<'py>, Array<'py>)> {
         let n = self.model.dof();
         let q = read_states("q", &as_array("q", q)?, n)?;
         let qd = read_states("qd", &as_array("qd", qd)?, n)?;
