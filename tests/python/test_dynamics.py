@@ -148,3 +148,28 @@ def test_rnea_derivatives_match_central_differences(name):
     np.testing.assert_array_equal(one_qd, by_qd[0])
     with pytest.raises(errors.InvalidInputError, match="qd"):
         robot.rnea_derivatives(q[0], qd[0, :2], qdd[0])
+
+
+def test_time_optimal_line_matches_the_published_topp_reference():
+    reference = load_fixture("puma560_toppra_reference.json")
+    problem = reference["problem"]
+    robot = puma()
+    np.testing.assert_array_equal(robot.torque_limits[:, 1], problem["tau_max"])
+    plain = robot.time_optimal_line(problem["q_start"], problem["q_end"], grid_points=100, check_per_interval=0)
+    assert abs(plain["duration"] - reference["duration_s"]) < 1e-6 * reference["duration_s"]
+    np.testing.assert_allclose(plain["sd"], reference["collocation_100"]["sd_at_gridpoints"], rtol=1e-5, atol=1e-5)
+    checked = robot.time_optimal_line(problem["q_start"], problem["q_end"], dt=1e-4)
+    # Sampled motion: starts and ends at rest on the path, torques within the
+    # limits by an independent RNEA of the returned states.
+    np.testing.assert_allclose(checked["q"][0], problem["q_start"], atol=1e-12)
+    np.testing.assert_allclose(checked["q"][-1], problem["q_end"], atol=1e-9)
+    assert np.abs(checked["qd"][[0, -1]]).max() < 1e-9
+    tau = robot.rnea(checked["q"], checked["qd"], checked["qdd"])
+    np.testing.assert_allclose(tau, checked["tau"], atol=1e-9)
+    assert (np.abs(tau) / np.array(problem["tau_max"])).max() <= 1.0 + 1e-3
+    continuous = reference["continuous_optimum_independent"]["duration_s"]
+    assert continuous <= checked["duration"] < 1.01 * continuous
+    with pytest.raises(errors.InvalidInputError, match="grid_points"):
+        robot.time_optimal_line(problem["q_start"], problem["q_end"], grid_points=1)
+    with pytest.raises(errors.InvalidInputError, match="dt"):
+        robot.time_optimal_line(problem["q_start"], problem["q_end"], dt=0.0)

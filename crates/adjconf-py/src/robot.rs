@@ -497,6 +497,80 @@ impl Robot {
         ))
     }
 
+    /// Time-optimal rest-to-rest motion along the straight joint-space
+    /// segment `q_start → q_end` under the torque limits (TOPP by
+    /// reachability on `grid_points` points, torques re-checked at
+    /// `check_per_interval` times per grid interval, 0 for none). Returns a
+    /// dict: `duration`, the grid `s`, `sd` (path speed there), `sdd` (per
+    /// interval), `t_grid`, `torque_ratio` (dense re-check), `limit_scale`,
+    /// and the motion sampled every `dt` seconds: `t`, `q`, `qd`, `qdd`, `tau`.
+    #[pyo3(signature = (q_start, q_end, *, grid_points=100, check_per_interval=10, dt=0.001))]
+    fn time_optimal_line<'py>(
+        &self,
+        py: Python<'py>,
+        q_start: &Bound<'py, PyAny>,
+        q_end: &Bound<'py, PyAny>,
+        grid_points: usize,
+        check_per_interval: usize,
+        dt: f64,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        use adjconf::trajectory::{time_optimal, StraightPath, ToppSettings};
+        use numpy::IntoPyArray;
+        let n = self.model.dof();
+        let q0 = read_vector("q_start", &as_array("q_start", q_start)?, n)?;
+        let q1 = read_vector("q_end", &as_array("q_end", q_end)?, n)?;
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(to_py_err(Error::invalid(
+                "dt",
+                format!("must be finite and > 0, got {dt}"),
+            )));
+        }
+        let model = &*self.model;
+        let settings = ToppSettings {
+            grid_points,
+            check_per_interval,
+            ..ToppSettings::default()
+        };
+        let (timing, samples) = py
+            .detach(|| -> adjconf::Result<_> {
+                let path = StraightPath::new(model, &q0, &q1)?;
+                let mut data = Data::new(model);
+                let timing = time_optimal(model, &mut data, &path, &settings)?;
+                let count = (timing.duration() / dt).ceil() as usize + 1;
+                let mut rows = [(); 5].map(|_| Vec::with_capacity(count * n));
+                let (mut q, mut qd, mut qdd, mut tau) =
+                    (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+                for k in 0..count {
+                    let t = (k as f64 * dt).min(timing.duration());
+                    timing.state(&path, t, &mut q, &mut qd, &mut qdd);
+                    algorithm::rnea(model, &mut data, &q, &qd, &qdd, &mut tau)?;
+                    rows[0].push(t);
+                    rows[1].extend_from_slice(&q);
+                    rows[2].extend_from_slice(&qd);
+                    rows[3].extend_from_slice(&qdd);
+                    rows[4].extend_from_slice(&tau);
+                }
+                Ok((timing, (count, rows)))
+            })
+            .py()?;
+        let (count, [t, q, qd, qdd, tau]) = samples;
+        let d = PyDict::new(py);
+        d.set_item("duration", timing.duration())?;
+        d.set_item("torque_ratio", timing.torque_ratio)?;
+        d.set_item("limit_scale", timing.limit_scale)?;
+        d.set_item("s", timing.s.into_pyarray(py))?;
+        d.set_item("sd", timing.sd.into_pyarray(py))?;
+        d.set_item("sdd", timing.sdd.into_pyarray(py))?;
+        d.set_item("t_grid", timing.t.into_pyarray(py))?;
+        d.set_item("t", t.into_pyarray(py))?;
+        for (key, values) in [("q", q), ("qd", qd), ("qdd", qdd), ("tau", tau)] {
+            let array = numpy::ndarray::Array2::from_shape_vec((count, n), values)
+                .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
+            d.set_item(key, array.into_pyarray(py))?;
+        }
+        Ok(d)
+    }
+
     /// Gravity torque g(q): (n,) or (N, n).
     fn gravity<'py>(
         &self,
