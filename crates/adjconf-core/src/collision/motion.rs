@@ -10,9 +10,16 @@
 //! a pose where part `i` has clearance `d_i`, its clearance stays above
 //! `d_i − V_i·Δh` over a step where the shape function advances by `Δh`
 //! (`V_i = Σ_j |Δq_j| R_j`). Each step is the largest one whose bound keeps
-//! every part above `m − tolerance`, `m` the smallest clearance seen so far;
+//! every part above `m − ε(m)`, `m` the smallest clearance seen so far;
 //! so the reported minimum is a sampled, true clearance and the motion's
-//! true minimum lies within `tolerance` below it.
+//! true minimum lies within `ε(m)` below it. With only an absolute
+//! `tolerance`, `ε = tolerance`; a `relative_tolerance` widens it far from
+//! a reference `level` (`ε = max(tolerance, relative_tolerance·(m − level))`).
+//! Why the relative part: while the clearance falls steadily along a motion,
+//! the running minimum falls with it and every step shrinks to `ε/V`; with
+//! `ε = 0.1 mm` a motion ending 35 mm from an obstacle took 5000 poses,
+//! with a 5 % relative tolerance above the margin it takes a few dozen, and
+//! near the margin (where the answer matters) the absolute bound still holds.
 
 use super::clearance::{pair_clearance, PairClearance};
 use super::Scene;
@@ -55,8 +62,14 @@ impl MotionProfile {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MotionOptions {
     /// The true minimum clearance along the motion is at least the reported
-    /// one minus this (m), > 0.
+    /// one `m` minus `max(tolerance, relative_tolerance·(m − level))` (m);
+    /// `tolerance > 0`.
     pub tolerance: f64,
+    /// Relative part of the tolerance, `≥ 0` (0: absolute only).
+    pub relative_tolerance: f64,
+    /// Clearance the relative tolerance is measured from (m), usually the
+    /// margin the caller will compare the result with.
+    pub level: f64,
     /// Stop as soon as a clearance below this is found (fast infeasibility);
     /// `−∞` to always find the minimum.
     pub stop_below: f64,
@@ -69,6 +82,8 @@ impl Default for MotionOptions {
     fn default() -> Self {
         MotionOptions {
             tolerance: 1e-4,
+            relative_tolerance: 0.0,
+            level: 0.0,
             stop_below: f64::NEG_INFINITY,
             max_poses: 100_000,
         }
@@ -112,6 +127,21 @@ pub fn motion_clearance(
         return Err(Error::invalid(
             "options.tolerance",
             format!("must be a finite number > 0, got {}", options.tolerance),
+        ));
+    }
+    if !(options.relative_tolerance.is_finite() && options.relative_tolerance >= 0.0) {
+        return Err(Error::invalid(
+            "options.relative_tolerance",
+            format!(
+                "must be a finite number >= 0, got {}",
+                options.relative_tolerance
+            ),
+        ));
+    }
+    if !options.level.is_finite() {
+        return Err(Error::invalid(
+            "options.level",
+            format!("must be finite, got {}", options.level),
         ));
     }
     if options.stop_below.is_nan() {
@@ -190,8 +220,11 @@ pub fn motion_clearance(
             result.complete = false;
             return Ok(result);
         }
-        // The largest step that keeps every part above m − tolerance.
-        let floor = result.distance - options.tolerance;
+        // The largest step that keeps every part above m − ε(m).
+        let slack = options
+            .tolerance
+            .max(options.relative_tolerance * (result.distance - options.level));
+        let floor = result.distance - slack;
         let step = part_min
             .iter()
             .zip(&speed)

@@ -31,8 +31,13 @@ const TORQUE_RELATIVE_TOLERANCE: f64 = 1e-9;
 const U_BOUNDS: [f64; 2] = [1e-4, 1e6];
 
 /// Tolerance of the conservative advancement behind [`dense_clearance`]:
-/// the true minimum along the motion is at least the reported one minus this.
+/// the true minimum along the motion is at least the reported one `m` minus
+/// `max(ADVANCEMENT_TOLERANCE, ADVANCEMENT_RELATIVE·(m − margin))`.
 const ADVANCEMENT_TOLERANCE: f64 = 1e-4;
+/// Relative part of that tolerance, above the margin: a clearance 35 mm above
+/// it is certified to 1.75 mm, one at the margin to 0.1 mm. It cut the poses
+/// of a motion whose clearance falls steadily from 5000 to a few dozen.
+const ADVANCEMENT_RELATIVE: f64 = 0.05;
 
 /// Evenly spaced poses [`dense_clearance`] checks besides the advancement.
 const DENSE_POSES: usize = 101;
@@ -40,7 +45,8 @@ const DENSE_POSES: usize = 101;
 /// The smallest clearance along the rest-to-rest cubic `q0 → q1`, checked
 /// densely as SPEC §3 asks: at 101 evenly spaced poses, and between them by
 /// conservative advancement (which cannot step over a thin obstacle), so the
-/// true minimum is at most [`ADVANCEMENT_TOLERANCE`] below the reported one.
+/// true minimum is at most [`ADVANCEMENT_TOLERANCE`] below the reported one
+/// near the `margin` (and a few per cent of the distance to it further away).
 /// (A micrometre advancement tolerance would need thousands of poses next to
 /// a binding contact.) The reported value is a true clearance at pose `s`.
 pub(crate) fn dense_clearance(
@@ -49,6 +55,7 @@ pub(crate) fn dense_clearance(
     scene: &Scene,
     q0: &[f64],
     q1: &[f64],
+    margin: f64,
 ) -> Result<crate::collision::MotionClearance> {
     let mut along = motion_clearance(
         model,
@@ -59,6 +66,8 @@ pub(crate) fn dense_clearance(
         MotionProfile::Cubic,
         &MotionOptions {
             tolerance: ADVANCEMENT_TOLERANCE,
+            relative_tolerance: ADVANCEMENT_RELATIVE,
+            level: margin,
             ..MotionOptions::default()
         },
     )?;
@@ -264,8 +273,11 @@ impl TorqueRow {
 
 /// Torque rows using at least this share of their limit at the start (or
 /// violated at a result) enter the NLP; the others cannot bind nearby, and
-/// the final check of every sample catches any that would.
-const TORQUE_ROW_ACTIVATION: f64 = 0.3;
+/// the final check of every sample catches any that would. (0.3 before: the
+/// PUMA's gravity-loaded shoulder then brought every sample into the NLP,
+/// each costing n + 2 tangent RNEA passes per derivative; 0.6 gave the same
+/// results on the benchmark steps in ~30 % less time.)
+const TORQUE_ROW_ACTIVATION: f64 = 0.6;
 
 /// Clearance rows (pose, pair) whose clearance at the start guess exceeds the
 /// margin by more than this (m) are left out of the NLP: a step moves every
@@ -1022,7 +1034,7 @@ pub fn solve_adjacent(
         let objective = settings.weights[0] * t.time * t.time;
         outcome.objective = result.objective - settings.weights[0] / (x[n] * u0) + objective;
         if let Some(scene) = ctx.scene {
-            let along = dense_clearance(model, &mut data, scene, q_from, q)?;
+            let along = dense_clearance(model, &mut data, scene, q_from, q, settings.margin)?;
             outcome.clearance = along.distance;
             if along.distance < settings.margin - CLEARANCE_TOLERANCE {
                 if rounds < settings.extra_rounds {

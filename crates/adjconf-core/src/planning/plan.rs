@@ -112,7 +112,8 @@ fn connection_time(ctx: &StepContext<'_>, a: &[f64], b: &[f64]) -> Result<Option
         }
     }
     if let Some(scene) = ctx.scene {
-        let along = super::adjacent::dense_clearance(model, &mut data, scene, a, b)?;
+        let along =
+            super::adjacent::dense_clearance(model, &mut data, scene, a, b, ctx.settings.margin)?;
         if along.distance < ctx.settings.margin - 1e-6 {
             return Ok(None);
         }
