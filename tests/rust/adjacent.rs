@@ -96,12 +96,23 @@ fn profile_three_spheres() {
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(5);
+    // CPU time of this thread (ns), from the scheduler's statistics: on a
+    // shared machine it is far steadier than wall time.
+    let cpu_ns = || -> Option<f64> {
+        let text = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+        text.split_whitespace().next()?.parse().ok()
+    };
+    let mut cpu = [0.0f64; 6];
     for round in 0..repeats {
-        for dir in 0..6 {
+        for (dir, total) in cpu.iter_mut().enumerate() {
             let mut inc = Vector3::zeros();
             inc[dir / 2] = if dir % 2 == 0 { 0.06 } else { -0.06 };
             let target = wrist(&model, &START) + inc;
+            let before = cpu_ns();
             let r = solve_adjacent(&ctx, &START, &target, &GOAL).unwrap();
+            if let (Some(a), Some(b)) = (before, cpu_ns()) {
+                *total += b - a;
+            }
             if round == 0 {
                 eprintln!(
                     "dir {dir}: {} it {} t {:.6} obj {:.8} {:.2} ms",
@@ -114,4 +125,12 @@ fn profile_three_spheres() {
             }
         }
     }
+    let per_step: Vec<String> = cpu
+        .iter()
+        .map(|ns| format!("{:.3}", ns / repeats as f64 * 1e-6))
+        .collect();
+    eprintln!(
+        "CPU ms per step (+x, -x, +y, -y, +z, -z): {}",
+        per_step.join(", ")
+    );
 }
