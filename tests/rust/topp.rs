@@ -146,7 +146,38 @@ fn bad_inputs_are_errors_that_say_what() {
     }
     let e = time_optimal(&weak, &mut data, &path, &ToppSettings::default()).unwrap_err();
     assert!(e.to_string().contains("torque limits"), "{e}");
+    // Standing still takes no time.
+    let still = StraightPath::new(&model, &[0.1; 6], &[0.1; 6]).unwrap();
+    let timing = time_optimal(&model, &mut data, &still, &ToppSettings::default()).unwrap();
+    assert_eq!(timing.duration(), 0.0);
     let other = Model::planar2r(&Planar2rParams::default()).unwrap();
     let short = StraightPath::new(&other, &[0.0; 2], &[1.0; 2]).unwrap();
     assert!(time_optimal(&model, &mut data, &short, &ToppSettings::default()).is_err());
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(16))]
+    /// The rest-to-rest cubic follows the same straight path with one
+    /// particular time law, so the time-optimal one can only be faster;
+    /// and whatever the path, the checked timing keeps the torques within
+    /// their limits when re-sampled more finely than it was checked.
+    #[test]
+    fn never_slower_than_the_rest_to_rest_cubic_on_the_same_path(
+        step in proptest::collection::vec(-0.4..0.4f64, 6),
+    ) {
+        use adjconf::trajectory::{minimum_time, TorqueSamples};
+        let model = Model::puma560();
+        let from = [-0.50, 1.07, -3.21, 0.0, 0.3, 0.0];
+        let to: Vec<f64> = from.iter().zip(&step).map(|(a, b)| a + b).collect();
+        let mut data = Data::new(&model);
+        let mut samples = TorqueSamples::new(401, 6).unwrap();
+        samples.compute(&model, &mut data, &from, &to).unwrap();
+        let cubic = minimum_time(&model, &samples).unwrap().time;
+        let path = StraightPath::new(&model, &from, &to).unwrap();
+        let timing = time_optimal(&model, &mut data, &path, &ToppSettings::default()).unwrap();
+        proptest::prop_assert!(timing.duration() > 0.0 && timing.duration().is_finite());
+        proptest::prop_assert!(timing.duration() <= cubic, "TOPP {} > cubic {cubic}", timing.duration());
+        let ratio = dense_torque_ratio(&model, &mut data, &path, &timing, 40).unwrap();
+        proptest::prop_assert!(ratio <= 1.0 + 2e-3, "ratio {ratio}");
+    }
 }

@@ -227,6 +227,20 @@ pub fn time_optimal(
         .map(|&s| path_dynamics(model, data, path, s))
         .collect::<Result<Vec<_>>>()?;
 
+    if dynamics
+        .iter()
+        .all(|d| d.a.iter().chain(&d.b).all(|v| *v == 0.0))
+    {
+        // A path that does not move takes no time (and has no speed to choose).
+        return Ok(PathTiming {
+            sd: vec![0.0; grid.len()],
+            sdd: vec![0.0; grid.len() - 1],
+            t: vec![0.0; grid.len()],
+            s: grid,
+            torque_ratio: f64::NAN,
+            limit_scale: 1.0,
+        });
+    }
     let mut scale = 1.0;
     let mut timing = reachability(model, &grid, &dynamics, scale)?;
     if settings.check_per_interval == 0 {
