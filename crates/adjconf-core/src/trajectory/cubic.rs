@@ -6,6 +6,7 @@
 //! motion: every torque limit is linear in `u = 1/t²` and the minimum time
 //! for given end points is closed-form.
 
+use super::scaling::{largest_u, ratio_of};
 use crate::algorithm::{gravity_torque, rnea_with_gravity, Data};
 use crate::error::{check_len, Error, Result};
 use crate::model::Model;
@@ -128,40 +129,32 @@ pub struct MinimumTime {
 /// an error naming the sample and joint where gravity alone already exceeds
 /// the limits (the robot cannot even hold that pose).
 pub fn minimum_time(model: &Model, torques: &TorqueSamples) -> Result<MinimumTime> {
-    let n = torques.dof;
-    let mut u = f64::INFINITY;
-    let mut binding = None;
-    for j in 0..torques.samples {
-        for (k, joint) in model.joints.iter().enumerate() {
-            let (a, g) = (torques.inertial[j * n + k], torques.gravity[j * n + k]);
-            let [lo, hi] = joint.torque_limits;
-            if g > hi || g < lo {
-                return Err(Error::Infeasible {
-                    what: format!(
-                        "torque of joint '{}' at s = {:.3}",
-                        joint.name,
-                        torques.s(j)
-                    ),
-                    reason: format!(
-                        "gravity alone needs {g:.4} N·m, outside the limits [{lo}, {hi}]"
-                    ),
-                });
-            }
-            let bound = if a > 0.0 {
-                (hi - g) / a
-            } else if a < 0.0 {
-                (lo - g) / a
-            } else {
-                f64::INFINITY
-            };
-            if bound < u {
-                u = bound;
-                binding = Some((j, k));
-            }
+    check_len("torque samples (robot dof)", model.dof(), torques.dof)?;
+    let bound = largest_u(model, &torques.inertial, &torques.gravity).map_err(|o| {
+        let joint = &model.joints[o.joint];
+        let [lo, hi] = joint.torque_limits;
+        Error::Infeasible {
+            what: format!(
+                "torque of joint '{}' at s = {:.3}",
+                joint.name,
+                torques.s(o.sample)
+            ),
+            reason: format!(
+                "gravity alone needs {:.4} N·m, outside the limits [{lo}, {hi}]",
+                o.gravity
+            ),
         }
-    }
-    let time = if u.is_infinite() { 0.0 } else { 1.0 / u.sqrt() };
-    Ok(MinimumTime { time, u, binding })
+    })?;
+    let time = if bound.u.is_infinite() {
+        0.0
+    } else {
+        1.0 / bound.u.sqrt()
+    };
+    Ok(MinimumTime {
+        time,
+        u: bound.u,
+        binding: bound.binding,
+    })
 }
 
 /// The largest torque ratio (`τ/τ_hi` where `τ > 0`, `τ/τ_lo` where
@@ -198,17 +191,7 @@ pub fn torque_ratio(
             &mut qdd,
         );
         crate::algorithm::rnea(model, data, &q, &qd, &qdd, &mut tau)?;
-        for (t, joint) in tau.iter().zip(&model.joints) {
-            let [lo, hi] = joint.torque_limits;
-            let r = if *t > 0.0 {
-                t / hi
-            } else if *t < 0.0 {
-                t / lo
-            } else {
-                0.0
-            };
-            worst = worst.max(r);
-        }
+        worst = worst.max(ratio_of(model, &tau));
     }
     Ok(worst)
 }

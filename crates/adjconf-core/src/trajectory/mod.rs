@@ -4,5 +4,6 @@
 
 pub mod bang_bang;
 pub mod cubic;
+mod scaling;
 
 pub use cubic::{blend, minimum_time, torque_ratio, MinimumTime, RestToRestCubic, TorqueSamples};

@@ -1,0 +1,94 @@
+//! Uniform time scaling of a fixed joint-space path under torque limits.
+//!
+//! Run a path `c` times slower and, at the same point of the path, `q̇`
+//! scales by `1/c` and `q̈` by `1/c²`; the inertial and velocity terms of
+//! the dynamics are linear in `q̈` and quadratic in `q̇`, so the torque is
+//! `τ = a·u + g` with `u = 1/c²`, `a` the gravity-free torque of the
+//! unscaled motion and `g` the gravity torque, which does not scale. Every
+//! torque limit is linear in `u`, and the fastest feasible scaling is
+//! closed-form. The rest-to-rest cubic (SPEC §3) and the smoothed spline
+//! (SPEC §4 b) are both timed this way.
+
+use crate::model::Model;
+
+/// The largest `u = 1/c²` that keeps `a·u + g` within the torque limits.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct ScaleBound {
+    /// `u*` (∞ when nothing moves).
+    pub u: f64,
+    /// The binding (sample, joint), if any.
+    pub binding: Option<(usize, usize)>,
+}
+
+/// Gravity alone exceeds a limit: the robot cannot hold that pose.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct GravityOverload {
+    /// Sample index.
+    pub sample: usize,
+    /// Joint index.
+    pub joint: usize,
+    /// The gravity torque (N·m).
+    pub gravity: f64,
+}
+
+/// `u* = min` over samples and joints of `(τ_hi − g)/a` for `a > 0` and
+/// `(τ_lo − g)/a` for `a < 0`, for row-major `samples × n` arrays `a`
+/// (`inertial`) and `g` (`gravity`) of equal length.
+pub(crate) fn largest_u(
+    model: &Model,
+    inertial: &[f64],
+    gravity: &[f64],
+) -> std::result::Result<ScaleBound, GravityOverload> {
+    let n = model.dof();
+    let mut bound = ScaleBound {
+        u: f64::INFINITY,
+        binding: None,
+    };
+    if n == 0 {
+        return Ok(bound); // a robot without joints has nothing to time
+    }
+    for (j, (a_row, g_row)) in inertial.chunks(n).zip(gravity.chunks(n)).enumerate() {
+        for (k, ((&a, &g), joint)) in a_row.iter().zip(g_row).zip(&model.joints).enumerate() {
+            let [lo, hi] = joint.torque_limits;
+            if g > hi || g < lo {
+                return Err(GravityOverload {
+                    sample: j,
+                    joint: k,
+                    gravity: g,
+                });
+            }
+            let u = if a > 0.0 {
+                (hi - g) / a
+            } else if a < 0.0 {
+                (lo - g) / a
+            } else {
+                f64::INFINITY
+            };
+            if u < bound.u {
+                bound = ScaleBound {
+                    u,
+                    binding: Some((j, k)),
+                };
+            }
+        }
+    }
+    Ok(bound)
+}
+
+/// The largest torque ratio of `tau` (`τ/τ_hi` where `τ > 0`, `τ/τ_lo`
+/// where `τ < 0`, 0 for no torque).
+pub(crate) fn ratio_of(model: &Model, tau: &[f64]) -> f64 {
+    tau.iter()
+        .zip(&model.joints)
+        .map(|(&t, joint)| {
+            let [lo, hi] = joint.torque_limits;
+            if t > 0.0 {
+                t / hi
+            } else if t < 0.0 {
+                t / lo
+            } else {
+                0.0
+            }
+        })
+        .fold(0.0, f64::max)
+}
