@@ -12,4 +12,5 @@ mod model_errors;
 mod optim;
 mod planning;
 mod scenario;
+mod spline;
 mod trajectory;

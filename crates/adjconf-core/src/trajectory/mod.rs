@@ -1,9 +1,14 @@
 //! Joint-space trajectories: rest-to-rest cubics and their minimum time
-//! under torque limits (SPEC §3), and the bang-bang profiles of the
-//! centre-of-mass planner (SPEC §5).
+//! under torque limits (SPEC §3), the C² spline through a path's
+//! configurations and its fastest timing (SPEC §4 b), and the bang-bang
+//! profiles of the centre-of-mass planner (SPEC §5).
 
 pub mod bang_bang;
 pub mod cubic;
 mod scaling;
+pub mod spline;
+pub mod spline_time;
 
 pub use cubic::{blend, minimum_time, torque_ratio, MinimumTime, RestToRestCubic, TorqueSamples};
+pub use spline::{CubicSpline, SplinePiece};
+pub use spline_time::{time_spline, SplineTiming, TimedSpline};

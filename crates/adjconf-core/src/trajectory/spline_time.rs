@@ -1,0 +1,424 @@
+//! The fastest timing of a spline through given waypoints under the torque
+//! limits (SPEC §4 b).
+//!
+//! The problem: choose the knot intervals `h` of the [`CubicSpline`]
+//! through the waypoints to minimise `T = Σ h_i` subject to every joint
+//! torque (RNEA) staying within its limits along the whole spline, and every
+//! joint within its position limits (the spline may overshoot between
+//! waypoints). The intervals change the spline's shape, not only its pace,
+//! so the problem is not a time scaling of one path. The method:
+//!
+//! 1. **Uniform scaling is closed-form.** Scaling every interval by `c`
+//!    scales the matrix of the C² system by `c` and leaves its right side,
+//!    so the knot velocities scale by `1/c`: the spline with intervals
+//!    `c·h` is the spline with `h` run `c` times slower, the same
+//!    poses at the same normalised times, `q̇/c`, `q̈/c²`. Its torques are
+//!    `a/c² + g` at every sample, exactly (`scaling.rs`; gravity does not
+//!    scale, which is why this is affine in `u = 1/c²` and not a power law).
+//!    So for any shape the fastest feasible scale on the samples is exact,
+//!    with no bisection.
+//! 2. **The shape: equalisation, then a compass search.** Start from the
+//!    given intervals (the rest-to-rest edge times) scaled to feasibility;
+//!    each round, every piece `i` whose own samples leave slack (its own
+//!    `u_i` above the binding `u*`) is shortened by `(u*/u_i)^{β/2}`
+//!    (β = [`DAMPING`], at most by half), then the whole spline is scaled
+//!    back to feasibility. Shortening a piece raises the accelerations of
+//!    its neighbours too (the pieces are coupled through the knot
+//!    velocities), hence the damping. The equalisation stops where every
+//!    piece saturates some torque, which is not quite the optimum (on the
+//!    PUMA benchmarks 0–2 % slower than a random local search finds), so a
+//!    compass search follows: lengthen or shorten one interval by a relative
+//!    step, rescale, keep the move if it gains, halve the step when no
+//!    interval gains (10 % down to 0.2 %). Every shape tried is scaled to
+//!    feasibility by step 1 and only gains are kept, so the result is never
+//!    slower than the scaled starting spline, whatever the heuristics do.
+//! 3. **A denser final check.** The kept spline is rescaled once more so that
+//!    the torque limits hold exactly on a grid [`SplineTiming::check_samples`]
+//!    per piece, `check_samples / samples` times denser than the grid it was
+//!    shaped on (a multiple, so the check grid contains the shaping grid and
+//!    the rescaling can only lengthen the spline).
+//!
+//! Why not the SQP of `optim` over the intervals: its constraints would be
+//! one torque row per sample and joint (about a thousand), each depending
+//! on every interval through the C² solve, for a gain the compass search
+//! leaves small (a random local search from its result finds nothing
+//! faster on the benchmarks); and a failed SQP solve would still need this
+//! feasible fallback.
+
+use super::scaling::{largest_u, ratio_of, GravityOverload};
+use super::spline::CubicSpline;
+use crate::algorithm::{gravity_torque, rnea, rnea_with_gravity, Data};
+use crate::error::{check_len, Error, Result};
+use crate::model::Model;
+use nalgebra::Vector3;
+
+/// The exponent β of the equalisation step: 1 would shorten each slack piece
+/// as if it were alone; half of that converges without oscillating on the
+/// PUMA benchmarks.
+pub const DAMPING: f64 = 0.25;
+
+/// Rounds without a gain of at least [`GAIN`] (relative) before the
+/// equalisation stops.
+const PATIENCE: usize = 10;
+/// The smallest relative gain in time that counts as progress.
+const GAIN: f64 = 1e-6;
+/// The compass search's first and last relative step of one interval.
+const COMPASS_STEP: f64 = 0.1;
+const COMPASS_MIN_STEP: f64 = 2e-3;
+
+/// Settings of [`time_spline`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SplineTiming {
+    /// Evenly spaced torque samples per piece the shape is chosen on (≥ 2).
+    pub samples: usize,
+    /// Samples per piece of the final check (a multiple of `samples`).
+    pub check_samples: usize,
+    /// Upper bound on the shapes evaluated, equalisation and polish
+    /// together (≥ 1).
+    pub max_evaluations: usize,
+}
+
+impl Default for SplineTiming {
+    fn default() -> Self {
+        SplineTiming {
+            samples: 16,
+            check_samples: 256,
+            max_evaluations: 1000,
+        }
+    }
+}
+
+impl SplineTiming {
+    /// Checks every field, naming the bad one.
+    pub fn validate(&self) -> Result<()> {
+        if self.samples < 2 {
+            return Err(Error::invalid(
+                "samples",
+                format!("must be >= 2, got {}", self.samples),
+            ));
+        }
+        if self.check_samples < self.samples || self.check_samples % self.samples != 0 {
+            return Err(Error::invalid(
+                "check_samples",
+                format!(
+                    "must be a multiple of samples ({}), got {}",
+                    self.samples, self.check_samples
+                ),
+            ));
+        }
+        if self.max_evaluations == 0 {
+            return Err(Error::invalid("max_evaluations", "must be >= 1"));
+        }
+        Ok(())
+    }
+}
+
+/// The result of [`time_spline`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct TimedSpline {
+    /// The spline, with its final intervals.
+    pub spline: CubicSpline,
+    /// Its duration (s).
+    pub time: f64,
+    /// The largest torque ratio on the check grid, recomputed by RNEA (1 up
+    /// to round-off: some torque saturates there).
+    pub torque_ratio: f64,
+    /// Shapes evaluated.
+    pub evaluations: usize,
+    /// Where the binding torque is: time (s) and joint index.
+    pub binding: Option<(f64, usize)>,
+}
+
+/// The torque split `τ = a·u + g` on a grid of `per_piece` samples per
+/// piece (`s = k / per_piece`, and the spline's end), with buffers for reuse.
+struct TorqueGrid {
+    per_piece: usize,
+    dof: usize,
+    inertial: Vec<f64>,
+    gravity: Vec<f64>,
+    /// `u_i` of each piece, over its samples and both of its ends.
+    piece_u: Vec<f64>,
+    q: Vec<f64>,
+    qd: Vec<f64>,
+    qdd: Vec<f64>,
+}
+
+impl TorqueGrid {
+    fn new(pieces: usize, per_piece: usize, dof: usize) -> Self {
+        let rows = pieces * per_piece + 1;
+        TorqueGrid {
+            per_piece,
+            dof,
+            inertial: vec![0.0; rows * dof],
+            gravity: vec![0.0; rows * dof],
+            piece_u: vec![0.0; pieces],
+            q: vec![0.0; dof],
+            qd: vec![0.0; dof],
+            qdd: vec![0.0; dof],
+        }
+    }
+
+    fn rows(&self) -> usize {
+        self.inertial.len() / self.dof
+    }
+
+    /// Piece and normalised time of sample `row`.
+    fn at(&self, row: usize) -> (usize, f64) {
+        let piece = (row / self.per_piece).min(self.piece_u.len() - 1);
+        (
+            piece,
+            (row - piece * self.per_piece) as f64 / self.per_piece as f64,
+        )
+    }
+
+    /// The time of sample `row` on `spline`.
+    fn time(&self, spline: &CubicSpline, row: usize) -> f64 {
+        let (piece, s) = self.at(row);
+        spline.knots()[piece] + s * spline.intervals()[piece]
+    }
+
+    /// Fills `a` and `g` at every sample of `spline`.
+    fn fill(&mut self, model: &Model, data: &mut Data, spline: &CubicSpline) -> Result<()> {
+        let n = self.dof;
+        for row in 0..self.rows() {
+            let (i, s) = self.at(row);
+            if let Some(piece) = spline.piece(i) {
+                piece.sample(s, &mut self.q, &mut self.qd, &mut self.qdd)?;
+            }
+            rnea_with_gravity(
+                model,
+                data,
+                &self.q,
+                &self.qd,
+                &self.qdd,
+                &Vector3::zeros(),
+                &mut self.inertial[row * n..(row + 1) * n],
+            )?;
+            gravity_torque(model, data, &self.q, &mut self.gravity[row * n..(row + 1) * n])?;
+        }
+        Ok(())
+    }
+
+    /// Each piece's `u_i` into `piece_u`; returns `u* = min u_i` and the
+    /// binding (row, joint).
+    fn bounds(
+        &mut self,
+        model: &Model,
+    ) -> std::result::Result<(f64, Option<(usize, usize)>), GravityOverload> {
+        let (n, m) = (self.dof, self.per_piece);
+        let (mut u, mut binding) = (f64::INFINITY, None);
+        for i in 0..self.piece_u.len() {
+            let rows = i * m * n..(i * m + m + 1) * n;
+            let b = largest_u(model, &self.inertial[rows.clone()], &self.gravity[rows])
+                .map_err(|o| GravityOverload {
+                    sample: o.sample + i * m,
+                    ..o
+                })?;
+            self.piece_u[i] = b.u;
+            if b.u < u {
+                u = b.u;
+                binding = b.binding.map(|(row, joint)| (row + i * m, joint));
+            }
+        }
+        Ok((u, binding))
+    }
+}
+
+/// Why a spline is not acceptable at any scale: a pose gravity alone
+/// overloads (or saturates), a joint leaving its limits, or no motion at all.
+fn shape_error(
+    model: &Model,
+    spline: &CubicSpline,
+    grid: &TorqueGrid,
+    bound: std::result::Result<f64, GravityOverload>,
+) -> Option<Error> {
+    let u = match bound {
+        Ok(u) => u,
+        Err(o) => {
+            let joint = &model.joints[o.joint];
+            let [lo, hi] = joint.torque_limits;
+            return Some(Error::Infeasible {
+                what: format!("smoothed spline at t = {:.4} s", grid.time(spline, o.sample)),
+                reason: format!(
+                    "holding the pose takes {:.3} N·m at joint '{}', outside [{lo}, {hi}]",
+                    o.gravity, joint.name
+                ),
+            });
+        }
+    };
+    if u.is_infinite() {
+        return Some(Error::invalid(
+            "points",
+            "the waypoints coincide: the spline does not move",
+        ));
+    }
+    if u.is_nan() || u <= 0.0 {
+        return Some(Error::Infeasible {
+            what: "smoothed spline".into(),
+            reason: "gravity alone saturates a torque limit on it: no speed is feasible".into(),
+        });
+    }
+    for (j, (joint, [lo, hi])) in model.joints.iter().zip(spline.ranges()).enumerate() {
+        let [min, max] = joint.limits;
+        if lo < min || hi > max {
+            return Some(Error::Infeasible {
+                what: format!("smoothed spline, joint {j} ('{}')", joint.name),
+                reason: format!(
+                    "it spans [{lo:.4}, {hi:.4}] between the waypoints, outside the limits [{min}, {max}]"
+                ),
+            });
+        }
+    }
+    None
+}
+
+/// One spline re-timed over and over on one torque grid.
+struct Timer<'m> {
+    model: &'m Model,
+    spline: CubicSpline,
+    grid: TorqueGrid,
+    /// Shapes evaluated so far.
+    evaluations: usize,
+}
+
+impl Timer<'_> {
+    /// The spline with intervals `h`, scaled to be as fast as its torque
+    /// limits allow on the grid: `Ok(Ok(c))` with the scale `c` (the time is
+    /// `c·Σh`), `Ok(Err(why))` when no scale is feasible. Leaves each
+    /// piece's `u_i` in the grid.
+    fn scale(&mut self, data: &mut Data, h: &[f64]) -> Result<std::result::Result<f64, Error>> {
+        self.evaluations += 1;
+        self.spline.set_intervals(h)?;
+        self.grid.fill(self.model, data, &self.spline)?;
+        let bound = self.grid.bounds(self.model);
+        if let Some(why) = shape_error(self.model, &self.spline, &self.grid, bound.map(|b| b.0)) {
+            return Ok(Err(why));
+        }
+        Ok(Ok(bound.map_or(f64::NAN, |b| 1.0 / b.0.sqrt())))
+    }
+
+    /// The time of shape `h` at its fastest feasible scale (∞ when none),
+    /// and `h` scaled to it.
+    fn time(&mut self, data: &mut Data, h: &mut [f64]) -> Result<f64> {
+        Ok(match self.scale(data, h)? {
+            Ok(c) => {
+                h.iter_mut().for_each(|hi| *hi *= c);
+                h.iter().sum()
+            }
+            Err(_) => f64::INFINITY,
+        })
+    }
+}
+
+/// The fastest spline through `points` (configurations of `model`) within
+/// its torque and joint limits, starting from the knot intervals `initial`
+/// (see the [module docs](self) for the method). An error when no scale of
+/// the starting spline is feasible (a pose on it that gravity alone
+/// overloads, a joint outside its limits) or the waypoints do not move.
+pub fn time_spline<P: AsRef<[f64]>>(
+    model: &Model,
+    data: &mut Data,
+    points: &[P],
+    initial: &[f64],
+    settings: &SplineTiming,
+) -> Result<TimedSpline> {
+    settings.validate()?;
+    let n = model.dof();
+    check_len("data (built for another model)", n, data.dof())?;
+    let spline = CubicSpline::new(points, initial)?;
+    check_len("points[0] (robot dof)", n, spline.dof())?;
+    let pieces = spline.intervals().len();
+    let mut timer = Timer {
+        model,
+        spline,
+        grid: TorqueGrid::new(pieces, settings.samples, n),
+        evaluations: 0,
+    };
+
+    // Equalisation: shorten the pieces with slack, rescale, keep the best.
+    let mut h = initial.to_vec();
+    let (mut best, mut best_time) = (h.clone(), f64::INFINITY);
+    let mut stale = 0;
+    while timer.evaluations < settings.max_evaluations && stale < PATIENCE {
+        let c = match timer.scale(data, &h)? {
+            Ok(c) => c,
+            Err(why) if best_time.is_infinite() => return Err(why),
+            // The equalisation walked into an infeasible shape: keep the best.
+            Err(_) => break,
+        };
+        let time = c * h.iter().sum::<f64>();
+        stale = if time < best_time * (1.0 - GAIN) { 0 } else { stale + 1 };
+        if time < best_time {
+            best_time = time;
+            best.iter_mut().zip(&h).for_each(|(b, hi)| *b = c * hi);
+        }
+        let u_star = 1.0 / (c * c);
+        for (hi, ui) in h.iter_mut().zip(&timer.grid.piece_u) {
+            *hi *= c * (u_star / ui).powf(0.5 * DAMPING).clamp(0.5, 1.0);
+        }
+    }
+
+    // Polish: a compass search, one interval at a time, halving its step
+    // when no move gains.
+    let mut step = COMPASS_STEP;
+    let mut trial = best.clone();
+    while step >= COMPASS_MIN_STEP && timer.evaluations < settings.max_evaluations {
+        let mut gained = false;
+        for i in 0..pieces {
+            for factor in [1.0 - step, 1.0 + step] {
+                trial.copy_from_slice(&best);
+                trial[i] *= factor;
+                let time = timer.time(data, &mut trial)?;
+                if time < best_time * (1.0 - GAIN) {
+                    best_time = time;
+                    best.copy_from_slice(&trial);
+                    gained = true;
+                    break;
+                }
+            }
+        }
+        if !gained {
+            step *= 0.5;
+        }
+    }
+
+    // The final check on the denser grid, rescaled to hold there exactly.
+    let evaluations = timer.evaluations;
+    timer.grid = TorqueGrid::new(pieces, settings.check_samples, n);
+    let c = timer.scale(data, &best)??;
+    best.iter_mut().for_each(|hi| *hi *= c);
+    let mut spline = timer.spline;
+    spline.set_intervals(&best)?;
+    let mut check = timer.grid;
+    let binding = check.bounds(model).ok().and_then(|b| b.1);
+    let torque_ratio = check_ratio(model, data, &spline, &mut check)?;
+    Ok(TimedSpline {
+        time: spline.duration(),
+        binding: binding.map(|(row, joint)| (check.time(&spline, row), joint)),
+        spline,
+        torque_ratio,
+        evaluations,
+    })
+}
+
+/// The largest torque ratio on `grid`'s samples of `spline`, by plain RNEA.
+fn check_ratio(
+    model: &Model,
+    data: &mut Data,
+    spline: &CubicSpline,
+    grid: &mut TorqueGrid,
+) -> Result<f64> {
+    let mut tau = vec![0.0; grid.dof];
+    let mut worst: f64 = 0.0;
+    for row in 0..grid.rows() {
+        spline.evaluate(
+            grid.time(spline, row),
+            &mut grid.q,
+            &mut grid.qd,
+            &mut grid.qdd,
+        )?;
+        rnea(model, data, &grid.q, &grid.qd, &grid.qdd, &mut tau)?;
+        worst = worst.max(ratio_of(model, &tau));
+    }
+    Ok(worst)
+}
