@@ -1,13 +1,15 @@
 //! Collision geometry against independent oracles: the seed's closed-form
 //! cylisphere distances (001 §3.3, written out here), brute-force sampling
-//! of both solids, finite differences, and dense sampling of motions.
+//! of both solids, finite differences, and dense sampling of motions and
+//! spline pieces.
 
 use adjconf::algorithm::{forward_kinematics, point_jacobian, Data};
 use adjconf::collision::{
-    clearance, in_collision, min_clearance, motion_clearance, Clearances, MotionOptions,
-    MotionProfile, Obstacle, PairClearance, Polygon, Scene,
+    clearance, in_collision, min_clearance, motion_clearance, piece_clearance, Clearances,
+    MotionOptions, MotionProfile, Obstacle, PairClearance, Polygon, Scene,
 };
 use adjconf::model::{LinkCapsule, Model, Planar2rParams};
+use adjconf::trajectory::SplinePiece;
 use adjconf::Error;
 use nalgebra::{Matrix3xX, Vector2, Vector3};
 use proptest::prelude::*;
@@ -620,16 +622,11 @@ proptest! {
     }
 }
 
-/// A PUMA forearm sweeping through a thin plate: both end poses are clear,
-/// the motion is not, and conservative advancement finds it.
-#[test]
-fn motion_clearance_finds_a_thin_plate_that_both_end_poses_miss() {
-    let model = Model::puma560();
-    let mut data = Data::new(&model);
-    let q0 = vec![-0.6, 0.6, -2.9, 0.0, 0.5, 0.0];
-    let q1 = vec![0.6, 0.6, -2.9, 0.0, 0.5, 0.0];
-    let qm: Vec<f64> = q0.iter().zip(&q1).map(|(a, b)| 0.5 * (a + b)).collect();
-    forward_kinematics(&model, &mut data, &qm).unwrap();
+/// A 10 cm × 10 cm plate, 4 mm thick, across the path of the PUMA's
+/// forearm centre at `qm` when the arm moves along `dq`.
+fn thin_plate_across_the_forearm(model: &Model, qm: &[f64], dq: &[f64]) -> Obstacle {
+    let mut data = Data::new(model);
+    forward_kinematics(model, &mut data, qm).unwrap();
     let forearm = &model.capsules[3];
     let pose = &data.body_poses[forearm.body];
     let (a, b) = (
@@ -640,17 +637,28 @@ fn motion_clearance_finds_a_thin_plate_that_both_end_poses_miss() {
     let axis = (b - a).normalize();
     // The direction the forearm centre moves in: ∂p/∂q · Δq.
     let mut jac = Matrix3xX::zeros(6);
-    point_jacobian(&model, &data, forearm.body, &centre, &mut jac).unwrap();
-    let dq = nalgebra::DVector::from_iterator(6, q0.iter().zip(&q1).map(|(a, b)| b - a));
-    let motion = (&jac * dq).normalize();
+    point_jacobian(model, &data, forearm.body, &centre, &mut jac).unwrap();
+    let motion = (&jac * nalgebra::DVector::from_column_slice(dq)).normalize();
     let side = motion.cross(&axis).normalize();
     let along = side.cross(&motion);
-    // A 10 cm × 10 cm plate, 4 mm thick, across the path.
     let p1 = centre - along * 0.05 - side * 0.05;
-    let plate = Obstacle::Plate {
+    Obstacle::Plate {
         vertices: [p1, p1 + along * 0.1, p1 + side * 0.1],
         half_thickness: 0.002,
-    };
+    }
+}
+
+/// A PUMA forearm sweeping through a thin plate: both end poses are clear,
+/// the motion is not, and conservative advancement finds it.
+#[test]
+fn motion_clearance_finds_a_thin_plate_that_both_end_poses_miss() {
+    let model = Model::puma560();
+    let mut data = Data::new(&model);
+    let q0 = vec![-0.6, 0.6, -2.9, 0.0, 0.5, 0.0];
+    let q1 = vec![0.6, 0.6, -2.9, 0.0, 0.5, 0.0];
+    let qm: Vec<f64> = q0.iter().zip(&q1).map(|(a, b)| 0.5 * (a + b)).collect();
+    let dq: Vec<f64> = q0.iter().zip(&q1).map(|(a, b)| b - a).collect();
+    let plate = thin_plate_across_the_forearm(&model, &qm, &dq);
     let scene = Scene::new(&model, &[plate]).unwrap();
     assert!(!in_collision(&model, &mut data, &scene, &q0).unwrap());
     assert!(!in_collision(&model, &mut data, &scene, &q1).unwrap());
@@ -683,6 +691,76 @@ fn motion_clearance_finds_a_thin_plate_that_both_end_poses_miss() {
     )
     .unwrap();
     assert!(stop.distance < 0.0 && !stop.complete && stop.poses <= got.poses);
+}
+
+/// A spline piece that leaves a pose and comes back to it (end velocities
+/// of opposite signs) through a thin plate: the rest-to-rest check between
+/// its equal end points sees nothing, the piece check finds the plate.
+#[test]
+fn piece_clearance_finds_a_thin_plate_on_an_excursion_that_returns() {
+    let model = Model::puma560();
+    let mut data = Data::new(&model);
+    let q0 = [-0.6, 0.6, -2.9, 0.0, 0.5, 0.0];
+    // Δ = 0, v0 = −v1 = V: q1(s) = q0 + V·h·s(1 − s), at its peak q0 + V·h/4 = 0.
+    let (v0, v1) = ([2.4, 0.0, 0.0, 0.0, 0.0, 0.0], [-2.4, 0.0, 0.0, 0.0, 0.0, 0.0]);
+    let qm = [0.0, 0.6, -2.9, 0.0, 0.5, 0.0];
+    let plate = thin_plate_across_the_forearm(&model, &qm, &[1.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
+    let scene = Scene::new(&model, &[plate]).unwrap();
+    let options = MotionOptions::default();
+    let still =
+        motion_clearance(&model, &mut data, &scene, &q0, &q0, MotionProfile::Cubic, &options)
+            .unwrap();
+    assert!(still.distance > 0.0);
+    let piece = SplinePiece::new(&q0, &v0, &q0, &v1, 1.0).unwrap();
+    let got = piece_clearance(&model, &mut data, &scene, &piece, &options).unwrap();
+    assert!(got.complete && got.distance < -0.05, "min clearance {}", got.distance);
+    assert!((got.s - 0.5).abs() < 0.05, "at s = {}", got.s);
+    assert_eq!(got.pair.unwrap().part, 3, "the forearm hits it");
+}
+
+/// Random spline pieces (`Δ` and the end velocities scaled by the duration)
+/// of the PUMA among mixed obstacles.
+fn puma_piece() -> impl Strategy<Value = (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>, f64)> {
+    (
+        puma_q(),
+        puma_q(),
+        prop::collection::vec(-3.0..3.0f64, 6),
+        prop::collection::vec(-3.0..3.0f64, 6),
+        0.2..2.0f64,
+    )
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+
+    #[test]
+    fn piece_minimum_is_within_tolerance_of_dense_sampling(
+        (q0, q1, v0, v1, h) in puma_piece(), at_rest in any::<bool>(),
+    ) {
+        let model = Model::puma560();
+        let scene = Scene::new(&model, &mixed_obstacles()).unwrap();
+        let mut data = Data::new(&model);
+        let zero = vec![0.0; 6];
+        let (v0, v1) = if at_rest { (&zero, &zero) } else { (&v0, &v1) };
+        let piece = SplinePiece::new(&q0, v0, &q1, v1, h).unwrap();
+        let options = MotionOptions { tolerance: 1e-3, ..Default::default() };
+        let got = piece_clearance(&model, &mut data, &scene, &piece, &options).unwrap();
+        prop_assert!(got.complete);
+        let (mut q, mut qd, mut qdd) = (vec![0.0; 6], vec![0.0; 6], vec![0.0; 6]);
+        let mut at = |s: f64, data: &mut Data| {
+            piece.sample(s, &mut q, &mut qd, &mut qdd).unwrap();
+            min_clearance(&model, data, &scene, &q, f64::NEG_INFINITY).unwrap().unwrap().distance
+        };
+        let dense = (0..=400).map(|i| at(i as f64 / 400.0, &mut data)).fold(f64::INFINITY, f64::min);
+        // The reported minimum is a true clearance, the true one at most `tolerance` below it.
+        prop_assert!(dense >= got.distance - options.tolerance - 1e-12, "dense {dense} vs reported {}", got.distance);
+        prop_assert!((at(got.s, &mut data) - got.distance).abs() < 1e-9);
+        if at_rest {
+            // The same motion as the rest-to-rest cubic: both within `tolerance` of its minimum.
+            let cubic = motion_clearance(&model, &mut data, &scene, &q0, &q1, MotionProfile::Cubic, &options).unwrap();
+            prop_assert!((cubic.distance - got.distance).abs() <= options.tolerance + 1e-12);
+        }
+    }
 }
 
 // ---------------------------------------------------------------------------
@@ -863,6 +941,13 @@ fn bad_configurations_are_rejected_naming_the_argument() {
         )
         .unwrap_err(),
         "options.tolerance",
+    );
+    let short = [0.0; 5];
+    let piece = SplinePiece::new(&short, &short, &short, &short, 1.0).unwrap();
+    names(
+        &piece_clearance(&model, &mut data, &scene, &piece, &MotionOptions::default())
+            .unwrap_err(),
+        "piece (robot dof)",
     );
     // A scene built for another robot.
     let planar = Model::planar2r(&Planar2rParams::default()).unwrap();

@@ -11,7 +11,7 @@
 //! - [`min_clearance`] and [`in_collision`] answer feasibility, stopping at
 //!   the first pair below a threshold;
 //! - [`motion_clearance`] checks a whole joint-space motion densely by
-//!   conservative advancement.
+//!   conservative advancement, [`piece_clearance`] a cubic spline piece.
 //!
 //! This module is the only one that uses parry; the distances come from it
 //! (the seed's closed forms are the tests' oracle). See `docs/collision.md`.
@@ -27,7 +27,9 @@ mod shape;
 pub use clearance::{
     clearance, in_collision, min_clearance, Clearances, PairClearance, COLLISION_TOLERANCE,
 };
-pub use motion::{motion_clearance, MotionClearance, MotionOptions, MotionProfile};
+pub use motion::{
+    motion_clearance, piece_clearance, MotionClearance, MotionOptions, MotionProfile,
+};
 pub use obstacle::Obstacle;
 pub use polygon::Polygon;
 pub use scene::{PartShape, RobotPart, Scene};

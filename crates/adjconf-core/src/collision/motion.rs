@@ -12,13 +12,16 @@
 //! (`V_i = Σ_j |Δq_j| R_j`). Each step is the largest one whose bound keeps
 //! every part above `m − tolerance`, `m` the smallest clearance seen so far;
 //! so the reported minimum is a sampled, true clearance and the motion's
-//! true minimum lies within `tolerance` below it.
+//! true minimum lies within `tolerance` below it. [`piece_clearance`] does
+//! the same along a cubic spline piece, whose joints need not move
+//! monotonically, with a bound on their excursions instead.
 
 use super::clearance::{pair_clearance, PairClearance};
 use super::Scene;
 use crate::algorithm::{forward_kinematics, Data};
 use crate::error::{check_len, Error, Result};
 use crate::model::{JointKind, Model};
+use crate::trajectory::SplinePiece;
 
 /// The time law of a joint-space motion from `q0` to `q1`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -104,10 +107,133 @@ pub fn motion_clearance(
     profile: MotionProfile,
     options: &MotionOptions,
 ) -> Result<MotionClearance> {
-    scene.check_model(model)?;
-    check_len("data (built for another model)", model.dof(), data.dof())?;
+    check_inputs(model, data, scene, options)?;
     model.check_configuration("q0", q0)?;
     model.check_configuration("q1", q1)?;
+    let n = model.dof();
+    let dq: Vec<f64> = q0.iter().zip(q1).map(|(a, b)| b - a).collect();
+    let q_abs_max: Vec<f64> = q0
+        .iter()
+        .zip(q1)
+        .map(|(a, b)| a.abs().max(b.abs()))
+        .collect();
+    // V_i: bound of part i's displacement per unit of h.
+    let speed: Vec<f64> = levers(model, scene, &q_abs_max)
+        .chunks(n.max(1))
+        .map(|lever| lever.iter().zip(&dq).map(|(r, d)| r * d.abs()).sum())
+        .collect();
+    // The advancement runs on the shape value h, the pose is at s(h).
+    advance(
+        model,
+        data,
+        scene,
+        options,
+        |h, q| {
+            let s = profile.inverse(h);
+            let hs = profile.shape(s);
+            for j in 0..n {
+                q[j] = q0[j] + dq[j] * hs;
+            }
+            s
+        },
+        |h, allowance| {
+            let step = allowance
+                .iter()
+                .zip(&speed)
+                .filter(|(_, v)| **v > 0.0)
+                .map(|(d, v)| d / v)
+                .fold(f64::INFINITY, f64::min);
+            if step.is_finite() {
+                (h + step).min(1.0)
+            } else {
+                1.0
+            }
+        },
+    )
+}
+
+/// The minimum clearance along one cubic spline piece (nonzero end
+/// velocities allowed), by conservative advancement in its normalised time
+/// `s ∈ [0, 1]`; `s` of the result is that normalised time.
+///
+/// A spline piece's joints need not move monotonically, so the bound of
+/// the module docs is taken over the joints' excursions instead: over
+/// `[s, s + Δ]` joint `j` strays from `q_j(s)` by at most
+/// `|q_j'(s)|·Δ + ½·A_j·Δ²`, with `A_j = max |q_j''|` over the piece (at an
+/// end: `q''` is linear in `s`); so part `i` moves by at most
+/// `b_i·Δ + a_i·Δ²` (`b_i = Σ_j R_ij |q_j'(s)|`, `a_i = ½ Σ_j R_ij A_j`),
+/// and each step is the largest `Δ` that keeps this within the part's
+/// allowance. Allocates only its per-call bounds.
+pub fn piece_clearance(
+    model: &Model,
+    data: &mut Data,
+    scene: &Scene,
+    piece: &SplinePiece<'_>,
+    options: &MotionOptions,
+) -> Result<MotionClearance> {
+    check_inputs(model, data, scene, options)?;
+    check_len("piece (robot dof)", model.dof(), piece.dof())?;
+    let n = model.dof();
+    let coefficients: Vec<[f64; 4]> = (0..n).map(|j| piece.coefficients(j)).collect();
+    let q_abs_max: Vec<f64> = (0..n)
+        .map(|j| {
+            let [lo, hi] = piece.range(j);
+            lo.abs().max(hi.abs())
+        })
+        .collect();
+    let levers = levers(model, scene, &q_abs_max);
+    // A_j: q'' = 2c2 + 6c3·s is largest in size at an end.
+    let curvature: Vec<f64> = coefficients
+        .iter()
+        .map(|[_, _, c2, c3]| (2.0 * c2).abs().max((2.0 * c2 + 6.0 * c3).abs()))
+        .collect();
+    let quadratic: Vec<f64> = levers
+        .chunks(n.max(1))
+        .map(|lever| 0.5 * lever.iter().zip(&curvature).map(|(r, a)| r * a).sum::<f64>())
+        .collect();
+    advance(
+        model,
+        data,
+        scene,
+        options,
+        |s, q| {
+            for (qj, [c0, c1, c2, c3]) in q.iter_mut().zip(&coefficients) {
+                *qj = c0 + s * (c1 + s * (c2 + s * c3));
+            }
+            s
+        },
+        |s, allowance| {
+            let mut step = f64::INFINITY;
+            for ((d, lever), a) in allowance
+                .iter()
+                .zip(levers.chunks(n.max(1)))
+                .zip(&quadratic)
+            {
+                let b: f64 = lever
+                    .iter()
+                    .zip(&coefficients)
+                    .map(|(r, [_, c1, c2, c3])| r * (c1 + s * (2.0 * c2 + 3.0 * s * c3)).abs())
+                    .sum();
+                // The positive root of a·Δ² + b·Δ = d, in cancellation-free form.
+                let root = 2.0 * d / (b + (b * b + 4.0 * a * d).sqrt());
+                if root.is_finite() {
+                    step = step.min(root);
+                }
+            }
+            (s + step).min(1.0)
+        },
+    )
+}
+
+/// The checks shared by [`motion_clearance`] and [`piece_clearance`].
+fn check_inputs(
+    model: &Model,
+    data: &Data,
+    scene: &Scene,
+    options: &MotionOptions,
+) -> Result<()> {
+    scene.check_model(model)?;
+    check_len("data (built for another model)", model.dof(), data.dof())?;
     if !(options.tolerance.is_finite() && options.tolerance > 0.0) {
         return Err(Error::invalid(
             "options.tolerance",
@@ -123,30 +249,43 @@ pub fn motion_clearance(
             format!("must be >= 2, got {}", options.max_poses),
         ));
     }
+    Ok(())
+}
+
+/// `R_ij`, row-major parts × n: a bound of the distance of part `i`'s core
+/// from joint `j`'s axis (revolute; 1 for prismatic), 0 for the joints after
+/// the part's body. `q_abs_max` bounds `|q|` along the motion (the reach of
+/// prismatic joints grows with it).
+fn levers(model: &Model, scene: &Scene, q_abs_max: &[f64]) -> Vec<f64> {
     let n = model.dof();
-    let dq: Vec<f64> = q0.iter().zip(q1).map(|(a, b)| b - a).collect();
-    let q_abs_max: Vec<f64> = q0
-        .iter()
-        .zip(q1)
-        .map(|(a, b)| a.abs().max(b.abs()))
-        .collect();
-    // V_i: bound of part i's displacement per unit of h.
-    let speed: Vec<f64> = (0..scene.parts().len())
-        .map(|i| {
-            let body = scene.parts()[i].body;
-            (0..body.min(n))
-                .map(|j| {
-                    let lever = match model.joints[j].kind {
-                        JointKind::Revolute => scene.reach_at(model, i, j, &q_abs_max),
-                        JointKind::Prismatic => 1.0,
-                    };
-                    dq[j].abs() * lever
-                })
-                .sum()
-        })
-        .collect();
+    let mut levers = vec![0.0; scene.parts().len() * n];
+    for (i, row) in levers.chunks_mut(n.max(1)).enumerate() {
+        let body = scene.parts()[i].body;
+        for j in 0..body.min(n) {
+            row[j] = match model.joints[j].kind {
+                JointKind::Revolute => scene.reach_at(model, i, j, q_abs_max),
+                JointKind::Prismatic => 1.0,
+            };
+        }
+    }
+    levers
+}
+
+/// Conservative advancement over a motion parameter `x ∈ [0, 1]`:
+/// `pose(x, q)` writes the pose and returns the `s` to report for it;
+/// `next(x, allowance)` is the largest `x' ∈ (x, 1]` over which no part `i`
+/// moves by more than `allowance[i]`.
+fn advance(
+    model: &Model,
+    data: &mut Data,
+    scene: &Scene,
+    options: &MotionOptions,
+    pose: impl Fn(f64, &mut [f64]) -> f64,
+    next: impl Fn(f64, &[f64]) -> f64,
+) -> Result<MotionClearance> {
     let mut part_min = vec![f64::INFINITY; scene.parts().len()];
-    let mut q = vec![0.0; n];
+    let mut allowance = vec![0.0; scene.parts().len()];
+    let mut q = vec![0.0; model.dof()];
     let mut result = MotionClearance {
         distance: f64::INFINITY,
         s: 0.0,
@@ -157,13 +296,9 @@ pub fn motion_clearance(
     if scene.pair_count() == 0 {
         return Ok(result);
     }
-    let mut h = 0.0;
+    let mut x = 0.0;
     loop {
-        let s = profile.inverse(h);
-        let hs = profile.shape(s);
-        for j in 0..n {
-            q[j] = q0[j] + dq[j] * hs;
-        }
+        let s = pose(x, &mut q);
         forward_kinematics(model, data, &q)?;
         scene.check_poses(data)?;
         result.poses += 1;
@@ -180,10 +315,10 @@ pub fn motion_clearance(
             }
         }
         if result.distance < options.stop_below {
-            result.complete = h >= 1.0;
+            result.complete = x >= 1.0;
             return Ok(result);
         }
-        if h >= 1.0 {
+        if x >= 1.0 {
             return Ok(result);
         }
         if result.poses >= options.max_poses {
@@ -192,16 +327,9 @@ pub fn motion_clearance(
         }
         // The largest step that keeps every part above m − tolerance.
         let floor = result.distance - options.tolerance;
-        let step = part_min
-            .iter()
-            .zip(&speed)
-            .filter(|(_, v)| **v > 0.0)
-            .map(|(d, v)| (d - floor) / v)
-            .fold(f64::INFINITY, f64::min);
-        h = if step.is_finite() {
-            (h + step).min(1.0)
-        } else {
-            1.0
-        };
+        for (a, d) in allowance.iter_mut().zip(&part_min) {
+            *a = d - floor;
+        }
+        x = next(x, &allowance);
     }
 }
