@@ -12,5 +12,6 @@ mod model_errors;
 mod optim;
 mod planning;
 mod scenario;
+mod smoothing;
 mod spline;
 mod trajectory;

@@ -25,14 +25,14 @@ use std::time::Instant;
 
 /// Tolerances of SPEC §3's verification.
 const POINT_TOLERANCE: f64 = 1e-6;
-const CLEARANCE_TOLERANCE: f64 = 1e-6;
+pub(crate) const CLEARANCE_TOLERANCE: f64 = 1e-6;
 const TORQUE_RELATIVE_TOLERANCE: f64 = 1e-9;
 /// Bounds on `u = 1/t²`: motions between 1 ms and 100 s.
 const U_BOUNDS: [f64; 2] = [1e-4, 1e6];
 
 /// Tolerance of the conservative advancement behind [`dense_clearance`]:
 /// the true minimum along the motion is at least the reported one minus this.
-const ADVANCEMENT_TOLERANCE: f64 = 1e-4;
+pub(crate) const ADVANCEMENT_TOLERANCE: f64 = 1e-4;
 
 /// Evenly spaced poses [`dense_clearance`] checks besides the advancement.
 const DENSE_POSES: usize = 101;

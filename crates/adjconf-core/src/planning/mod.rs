@@ -1,17 +1,20 @@
 //! The discrete configuration space and its minimum-time path (SPEC §3–4).
 //!
 //! [`plan`] is the whole planner; below it, [`adjacent`] solves one step,
-//! [`graph`] grows the space over the [`grid`] and searches it, [`report`]
-//! counts the seed's Table 2.
+//! [`graph`] grows the space over the [`grid`] and searches it, [`smooth`]
+//! turns the path into one spline (SPEC §4 b), [`report`] counts the seed's
+//! Table 2.
 
 pub mod adjacent;
 pub mod graph;
 pub mod grid;
 pub mod plan;
 pub mod report;
+pub mod smooth;
 
 pub use adjacent::{solve_adjacent, AdjacentSettings, StepContext};
 pub use graph::{expand, AttemptRecord, ConfigurationSpace, Edge, EdgeKind, StepResult};
 pub use grid::{Grid, Neighbourhood};
 pub use plan::{plan, Plan, PlanTask, SampledTrajectory};
 pub use report::PlanReport;
+pub use smooth::Smoothing;

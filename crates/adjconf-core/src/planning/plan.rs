@@ -1,10 +1,12 @@
 //! The whole planner: validate the task, grow the configuration space, find
-//! the minimum-time path and its trajectory (SPEC §3–4).
+//! the minimum-time path and its trajectories, the chain of rest-to-rest
+//! cubics and the smoothed spline (SPEC §3–4).
 
 use super::adjacent::{solve_adjacent, AdjacentSettings, StepContext};
 use super::graph::{expand, ConfigurationSpace, StepResult};
 use super::grid::{Grid, Neighbourhood};
 use super::report::PlanReport;
+use super::smooth::{smooth, Smoothing};
 use crate::algorithm::{gravity_torque, point_position, rnea, Data};
 use crate::collision::{in_collision, Scene};
 use crate::error::{Error, Result};
@@ -38,6 +40,8 @@ pub struct Plan {
     pub path: Option<Vec<usize>>,
     /// The time of each edge of the path (s).
     pub path_edge_times: Vec<f64>,
+    /// The smoothed trajectory (SPEC §4 b) and whether it is used.
+    pub smoothing: Smoothing,
     /// The seed's Table 2 and more.
     pub report: PlanReport,
 }
@@ -170,65 +174,130 @@ pub fn plan(
         None => (None, Vec::new()),
     };
     let path_time = path.as_ref().map(|_| path_edge_times.iter().sum());
+    // The graph's time ends here: smoothing is timed on its own.
+    let planning_seconds = started.elapsed().as_secs_f64();
+    let smoothing = smooth(
+        &ctx,
+        &configurations_along(&space, path.as_deref()),
+        &path_edge_times,
+    );
     let report = PlanReport::new(
         &space,
         path_time,
         path_edge_times.len(),
-        started.elapsed().as_secs_f64(),
+        planning_seconds,
+        &smoothing,
     );
     Ok(Plan {
         space,
         path,
         path_edge_times,
+        smoothing,
         report,
     })
+}
+
+/// The configurations stored at the nodes of `path`, in order.
+fn configurations_along(space: &ConfigurationSpace, path: Option<&[usize]>) -> Vec<Vec<f64>> {
+    path.into_iter()
+        .flatten()
+        .filter_map(|&node| space.configurations[node].clone())
+        .collect()
 }
 
 impl Plan {
     /// The path's configurations, in order.
     pub fn path_configurations(&self) -> Vec<Vec<f64>> {
-        self.path
-            .iter()
-            .flatten()
-            .filter_map(|&node| self.space.configurations[node].clone())
-            .collect()
+        configurations_along(&self.space, self.path.as_deref())
     }
 
-    /// The path as its chain of rest-to-rest cubics, sampled every `dt`
-    /// seconds (plus each segment's end), with inverse-dynamics torques.
+    /// The path as its chain of rest-to-rest cubics (SPEC §4 a), sampled
+    /// every `dt` seconds (plus each segment's end), with inverse-dynamics
+    /// torques.
     pub fn trajectory(&self, model: &Model, dt: f64) -> Result<SampledTrajectory> {
-        if !(dt.is_finite() && dt > 0.0) {
-            return Err(Error::invalid(
-                "dt",
-                format!("must be finite and > 0, got {dt}"),
-            ));
-        }
-        let n = model.dof();
         let configs = self.path_configurations();
-        let mut out = SampledTrajectory::default();
-        let mut data = Data::new(model);
-        let (mut q, mut qd, mut qdd, mut tau) =
-            (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-        let mut t0 = 0.0;
-        for (k, pair) in configs.windows(2).enumerate() {
-            let duration = self.path_edge_times[k];
+        let pieces = configs.len().saturating_sub(1);
+        let durations = &self.path_edge_times[..pieces.min(self.path_edge_times.len())];
+        sample_pieces(model, durations, dt, |k, s, q, qd, qdd| {
             let cubic = RestToRestCubic {
-                from: &pair[0],
-                to: &pair[1],
+                from: &configs[k],
+                to: &configs[k + 1],
             };
-            let steps = (duration / dt).ceil().max(1.0) as usize;
-            for i in usize::from(k > 0)..=steps {
-                let s = i as f64 / steps as f64;
-                cubic.sample(s, duration, &mut q, &mut qd, &mut qdd);
-                rnea(model, &mut data, &q, &qd, &qdd, &mut tau)?;
-                out.t.push(t0 + s * duration);
-                out.q.extend_from_slice(&q);
-                out.qd.extend_from_slice(&qd);
-                out.qdd.extend_from_slice(&qdd);
-                out.tau.extend_from_slice(&tau);
-            }
-            t0 += duration;
-        }
-        Ok(out)
+            cubic.sample(s, durations[k], q, qd, qdd);
+            Ok(())
+        })
     }
+
+    /// The smoothed trajectory (SPEC §4 b), sampled like
+    /// [`Plan::trajectory`] (every `dt` seconds plus each knot): the spline
+    /// when [`Smoothing::used`], else the chain of rest-to-rest cubics
+    /// itself (see [`Smoothing::status`] for why).
+    pub fn smoothed_trajectory(&self, model: &Model, dt: f64) -> Result<SampledTrajectory> {
+        match &self.smoothing.spline {
+            Some(spline) => sample_pieces(model, spline.intervals(), dt, |k, s, q, qd, qdd| {
+                match spline.piece(k) {
+                    Some(piece) => piece.sample(s, q, qd, qdd),
+                    None => Ok(()),
+                }
+            }),
+            None => self.trajectory(model, dt),
+        }
+    }
+
+    /// The times at which the smoothed trajectory passes the path's
+    /// configurations (its knots; the edge boundaries of (a) when the
+    /// spline is not used). Empty without a path.
+    pub fn smoothed_knot_times(&self) -> Vec<f64> {
+        if let Some(spline) = &self.smoothing.spline {
+            return spline.knots().to_vec();
+        }
+        if self.path.is_none() {
+            return Vec::new();
+        }
+        std::iter::once(0.0)
+            .chain(self.path_edge_times.iter().scan(0.0, |t, h| {
+                *t += h;
+                Some(*t)
+            }))
+            .collect()
+    }
+}
+
+/// Samples consecutive pieces of durations `durations` every `dt` seconds
+/// (each piece split evenly, its ends included once), with inverse-dynamics
+/// torques; `sample(k, s, q, qd, qdd)` evaluates piece `k` at its
+/// normalised time `s`.
+fn sample_pieces(
+    model: &Model,
+    durations: &[f64],
+    dt: f64,
+    sample: impl Fn(usize, f64, &mut [f64], &mut [f64], &mut [f64]) -> Result<()>,
+) -> Result<SampledTrajectory> {
+    if !(dt.is_finite() && dt > 0.0) {
+        return Err(Error::invalid(
+            "dt",
+            format!("must be finite and > 0, got {dt}"),
+        ));
+    }
+    let n = model.dof();
+    let mut out = SampledTrajectory::default();
+    let mut data = Data::new(model);
+    let (mut q, mut qd, mut qdd, mut tau) =
+        (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let mut t0 = 0.0;
+    for (k, &duration) in durations.iter().enumerate() {
+        let steps = (duration / dt).ceil().max(1.0) as usize;
+        for i in usize::from(k > 0)..=steps {
+            let s = i as f64 / steps as f64;
+            sample(k, s, &mut q, &mut qd, &mut qdd)?;
+            rnea(model, &mut data, &q, &qd, &qdd, &mut tau)?;
+            out.t.push(t0 + s * duration);
+            out.q.extend_from_slice(&q);
+            out.qd.extend_from_slice(&qd);
+            out.qdd.extend_from_slice(&qdd);
+            out.tau.extend_from_slice(&tau);
+        }
+        t0 += duration;
+    }
+    Ok(out)
 }

@@ -1,6 +1,7 @@
 //! The report of a planning run: the seed's Table 2 and what it lacked.
 
 use super::graph::{ConfigurationSpace, EdgeKind};
+use super::smooth::Smoothing;
 use serde::Serialize;
 
 /// The seed's Table 2 for one scenario, plus nodes, connections, planning
@@ -32,8 +33,18 @@ pub struct PlanReport {
     pub planning_seconds: f64,
     /// Attempts per second of planning wall time.
     pub solves_per_second: f64,
-    /// Time of the minimum-time path (s; `null`/∞ when the goal is not reached).
+    /// Time of the minimum-time path as its chain of rest-to-rest cubics
+    /// (s; `null`/∞ when the goal is not reached).
     pub path_time: f64,
+    /// Time of the smoothed trajectory (s): the spline's when it is used,
+    /// else `path_time` (the smoothed trajectory is then the chain itself).
+    pub smoothed_path_time: f64,
+    /// Whether the smoothed trajectory is the spline.
+    pub smoothing_used: bool,
+    /// `"used"`, or why the spline is not used.
+    pub smoothing_status: String,
+    /// Wall time of the smoothing (s), not part of `planning_seconds`.
+    pub smoothing_seconds: f64,
     /// Edges on the path.
     pub path_edges: usize,
     /// Expansion levels.
@@ -43,13 +54,16 @@ pub struct PlanReport {
 }
 
 impl PlanReport {
-    /// Counts the space and its path.
+    /// Counts the space, its path and the path's smoothing.
     pub fn new(
         space: &ConfigurationSpace,
         path_time: Option<f64>,
         path_edges: usize,
         planning_seconds: f64,
+        smoothing: &Smoothing,
     ) -> Self {
+        let goal_reached = path_time.is_some();
+        let path_time = path_time.unwrap_or(f64::INFINITY);
         let attempts = space.attempts.len();
         let converged: Vec<_> = space
             .attempts
@@ -90,7 +104,7 @@ impl PlanReport {
             ),
             nodes_configured: space.nodes_configured(),
             nodes: space.configurations.len(),
-            goal_reached: path_time.is_some(),
+            goal_reached,
             connections: space
                 .edges
                 .iter()
@@ -103,7 +117,11 @@ impl PlanReport {
             } else {
                 0.0
             },
-            path_time: path_time.unwrap_or(f64::INFINITY),
+            path_time,
+            smoothed_path_time: smoothing.time(path_time),
+            smoothing_used: smoothing.used(),
+            smoothing_status: smoothing.status.clone(),
+            smoothing_seconds: smoothing.seconds,
             path_edges,
             levels: space
                 .attempts
