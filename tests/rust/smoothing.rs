@@ -4,14 +4,19 @@
 //! configurations, its torques stay within the limits on a grid 16 times
 //! denser than the planner's check grid, its joints within their limits,
 //! and it is collision-free on poses spaced so finely that no part moves
-//! more than 0.1 mm between two of them.
+//! more than 0.1 mm between two of them. And the fallback: a spline slower
+//! than the chain, outside the joint limits or colliding is not used.
 
-use adjconf::algorithm::{rnea, Data};
-use adjconf::collision::min_clearance;
+use adjconf::algorithm::{forward_kinematics, point_position, rnea, Data};
+use adjconf::collision::{
+    min_clearance, motion_clearance, MotionOptions, MotionProfile, Obstacle, Scene,
+};
 use adjconf::model::Model;
-use adjconf::planning::Plan;
+use adjconf::planning::{smooth, AdjacentSettings, Plan, StepContext};
 use adjconf::scenario::{builtin, Scenario};
-use adjconf::trajectory::{CubicSpline, SplineTiming};
+use adjconf::trajectory::{
+    minimum_time, time_spline, CubicSpline, SplineTiming, TorqueSamples,
+};
 
 /// Torque ratio allowed above 1 on the 16 × denser re-sampling: the timing
 /// saturates exactly on its check grid (256 samples per piece); between
@@ -146,4 +151,132 @@ fn smoothed_trajectory_is_no_slower_than_the_cubic_chain_on_every_puma_benchmark
         ));
     }
     eprintln!("{}", rows.join("\n"));
+}
+
+/// A corner in joint space (joint 1, then joint 2) and its rest-to-rest
+/// edge times: the chain of cubics runs along the corner, the spline
+/// overshoots it.
+fn corner(model: &Model) -> (Vec<Vec<f64>>, Vec<f64>) {
+    let a = vec![-0.50, 1.07, -3.21, 0.0, 0.3, 0.0];
+    let mut b = a.clone();
+    b[0] += 1.2;
+    let mut c = b.clone();
+    c[1] -= 0.5;
+    let configs = vec![a, b, c];
+    let mut data = Data::new(model);
+    let mut samples = TorqueSamples::new(21, model.dof()).unwrap();
+    let times = configs
+        .windows(2)
+        .map(|w| {
+            samples.compute(model, &mut data, &w[0], &w[1]).unwrap();
+            minimum_time(model, &samples).unwrap().time
+        })
+        .collect();
+    (configs, times)
+}
+
+#[test]
+fn a_spline_slower_than_the_chain_or_outside_the_limits_is_not_used() {
+    let model = Model::puma560();
+    let (configs, times) = corner(&model);
+    let ctx = StepContext::new(&model, None, AdjacentSettings::default()).unwrap();
+    let used = smooth(&ctx, &configs, &times);
+    assert!(used.used(), "{}", used.status);
+    assert!(used.candidate_time < times.iter().sum::<f64>());
+    // Claim a chain ten times faster than it is: the spline is slower.
+    let fast: Vec<f64> = times.iter().map(|t| 0.1 * t).collect();
+    let slower = smooth(&ctx, &configs, &fast);
+    assert!(!slower.used() && slower.status.contains("more than"), "{}", slower.status);
+    assert!(slower.candidate_time > fast.iter().sum::<f64>());
+    assert_eq!(slower.time(0.5), 0.5, "the smoothed time is then the chain's");
+    // A joint limit just above the corner: the spline overshoots it.
+    let mut tight = Model::puma560();
+    tight.joints[0].limits[1] = configs[1][0] + 1e-9;
+    let ctx = StepContext::new(&tight, None, AdjacentSettings::default()).unwrap();
+    let outside = smooth(&ctx, &configs, &times);
+    assert!(!outside.used() && outside.status.contains("outside the limits"), "{}", outside.status);
+    // No path, or a path the spline cannot take, is a status, not an error.
+    assert!(smooth(&ctx, &configs[..1], &[]).status.contains("no path"));
+    assert!(smooth(&ctx, &configs, &times[..1]).status.contains("intervals"));
+}
+
+#[test]
+fn a_colliding_spline_is_not_used_and_the_plan_falls_back_to_the_chain() {
+    let model = Model::puma560();
+    let (configs, times) = corner(&model);
+    let mut data = Data::new(&model);
+    let timed = time_spline(&model, &mut data, &configs, &times, &SplineTiming::default()).unwrap();
+    // A 1 cm sphere at the tool tip where the spline strays farthest from
+    // the tool tip's path along the chain (its cubics run along the straight
+    // segments between the waypoints).
+    let tool = model.point("tool").unwrap();
+    let tip = |q: &[f64], data: &mut Data| {
+        forward_kinematics(&model, data, q).unwrap();
+        point_position(data, tool.body, &tool.at)
+    };
+    let mut chain_tips = Vec::new();
+    for w in configs.windows(2) {
+        for k in 0..=2000 {
+            let s = k as f64 / 2000.0;
+            let q: Vec<f64> = w[0].iter().zip(&w[1]).map(|(a, b)| a + (b - a) * s).collect();
+            chain_tips.push(tip(&q, &mut data));
+        }
+    }
+    let spline = &timed.spline;
+    let (mut q, mut qd, mut qdd) = (vec![0.0; 6], vec![0.0; 6], vec![0.0; 6]);
+    let (mut farthest, mut centre) = (0.0, chain_tips[0]);
+    for k in 0..=2000 {
+        spline
+            .evaluate(spline.duration() * k as f64 / 2000.0, &mut q, &mut qd, &mut qdd)
+            .unwrap();
+        let x = tip(&q, &mut data);
+        let d = chain_tips.iter().map(|c| (c - x).norm()).fold(f64::INFINITY, f64::min);
+        if d > farthest {
+            (farthest, centre) = (d, x);
+        }
+    }
+    assert!(farthest > 0.06, "the spline strays only {farthest} m from the chain");
+    let sphere = Obstacle::Sphere {
+        center: centre,
+        radius: 0.01,
+    };
+    let scene = Scene::new(&model, &[sphere]).unwrap();
+    // The chain of cubics misses the sphere.
+    for w in configs.windows(2) {
+        let c = motion_clearance(
+            &model,
+            &mut data,
+            &scene,
+            &w[0],
+            &w[1],
+            MotionProfile::Cubic,
+            &MotionOptions::default(),
+        )
+        .unwrap();
+        assert!(c.distance > 0.0, "the chain hits the sphere: {}", c.distance);
+    }
+    let ctx = StepContext::new(&model, Some(&scene), AdjacentSettings::default()).unwrap();
+    let smoothing = smooth(&ctx, &configs, &times);
+    assert!(!smoothing.used(), "{}", smoothing.status);
+    assert!(smoothing.status.contains("clearance") && smoothing.clearance < 0.0, "{}", smoothing.status);
+    assert!((smoothing.candidate_time - timed.time).abs() < 1e-12);
+
+    // In a plan, the smoothed trajectory is then the chain itself.
+    let scenario = Scenario::from_toml_str(
+        builtin().iter().find(|(n, _)| *n == "puma560_free").unwrap().1,
+        None,
+    )
+    .unwrap();
+    let mut plan = scenario.plan(&|_, _| {}).unwrap();
+    assert!(plan.smoothing.used());
+    let spline_samples = plan.smoothed_trajectory(&model, 0.01).unwrap();
+    assert!((spline_samples.t.last().unwrap() - plan.report.smoothed_path_time).abs() < 1e-12);
+    assert_eq!(plan.smoothed_knot_times(), plan.smoothing.spline.as_ref().unwrap().knots());
+    plan.smoothing = smoothing;
+    let chain = plan.trajectory(&model, 0.01).unwrap();
+    assert_eq!(plan.smoothed_trajectory(&model, 0.01).unwrap(), chain);
+    let knots = plan.smoothed_knot_times();
+    assert_eq!(knots.len(), plan.path_edge_times.len() + 1);
+    assert!((knots.last().unwrap() - plan.report.path_time).abs() < 1e-12);
+    assert!(plan.smoothed_trajectory(&model, 0.0).is_err());
 }

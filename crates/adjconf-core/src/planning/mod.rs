@@ -1,7 +1,7 @@
 //! The discrete configuration space and its minimum-time path (SPEC §3–4).
 //!
 //! [`plan`] is the whole planner; below it, [`adjacent`] solves one step,
-//! [`graph`] grows the space over the [`grid`] and searches it, [`smooth`]
+//! [`graph`] grows the space over the [`grid`] and searches it, [`smooth`](mod@smooth)
 //! turns the path into one spline (SPEC §4 b), [`report`] counts the seed's
 //! Table 2.
 
@@ -17,4 +17,4 @@ pub use graph::{expand, AttemptRecord, ConfigurationSpace, Edge, EdgeKind, StepR
 pub use grid::{Grid, Neighbourhood};
 pub use plan::{plan, Plan, PlanTask, SampledTrajectory};
 pub use report::PlanReport;
-pub use smooth::Smoothing;
+pub use smooth::{smooth, Smoothing};

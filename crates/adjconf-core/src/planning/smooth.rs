@@ -59,9 +59,11 @@ impl Smoothing {
     }
 }
 
-/// The smoothed trajectory through `configs` (the path), whose rest-to-rest
-/// edges take `edge_times`: they are also the spline's starting intervals.
-pub(crate) fn smooth(ctx: &StepContext<'_>, configs: &[Vec<f64>], edge_times: &[f64]) -> Smoothing {
+/// The smoothed trajectory through `configs` (a path of `ctx.model`'s
+/// configurations), whose rest-to-rest edges take `edge_times` (also the
+/// spline's starting intervals), among `ctx.scene`'s obstacles with
+/// `ctx.settings.margin`. Never fails: what goes wrong is the status.
+pub fn smooth(ctx: &StepContext<'_>, configs: &[Vec<f64>], edge_times: &[f64]) -> Smoothing {
     let started = Instant::now();
     let mut result = if configs.len() < 2 {
         Smoothing::rejected("not used: no path".into())
