@@ -4,7 +4,8 @@
   seed's Table 2 for all of them, then plans the centre-of-mass scene;
   writes reports and plots under ``--out`` (default ``adjconf-demo``).
 * ``adjconf plan SCENARIO.toml [--out DIR]`` — adjacent-configuration
-  planning of one scenario: report, trajectory CSV and plots.
+  planning of one scenario: report, trajectory CSVs (the chain of
+  rest-to-rest cubics and the smoothed spline) and plots.
 * ``adjconf cm SCENARIO.toml [--out DIR]`` — centre-of-mass-space planning of
   a planar scene: the strategies table, report and plots.
 """
@@ -34,6 +35,7 @@ _TABLE_COLUMNS = [
     ("plan (s)", "{:>9.2f}"),
     ("solves/s", "{:>9.0f}"),
     ("path t (s)", "{:>10.4f}"),
+    ("smooth t (s)", "{:>12.4f}"),
 ]
 
 
@@ -46,7 +48,8 @@ def table2(rows):
         values = [name, r["attempts"], r["converged"], r["convergence_percent"], r["mean_motion_time"],
                   1e3 * r["mean_solve_seconds"], f"{r['nodes_configured']}/{r['nodes']}",
                   "yes" if r["goal_reached"] else "no", r["connections"], r["planning_seconds"],
-                  r["solves_per_second"], r["path_time"] if r["goal_reached"] else float("nan")]
+                  r["solves_per_second"], r["path_time"] if r["goal_reached"] else float("nan"),
+                  r["smoothed_path_time"] if r["goal_reached"] else float("nan")]
         lines.append(" ".join(fmt.format(v) for (_, fmt), v in zip(_TABLE_COLUMNS, values)))
     return "\n".join(lines)
 
@@ -61,25 +64,33 @@ def _json_safe(value):
     return value
 
 
+def _write_trajectory(path, traj):
+    n = traj["q"].shape[1]
+    header = ["t"] + [f"{k}{j + 1}" for k in ("q", "qd", "qdd", "tau") for j in range(n)]
+    data = np.column_stack([traj["t"], traj["q"], traj["qd"], traj["qdd"], traj["tau"]])
+    np.savetxt(path, data, delimiter=",", header=",".join(header), comments="")
+
+
 def write_plan_outputs(scenario, plan, out_dir, plots=True):
-    """Writes ``report.json``, ``trajectory.csv`` (t, q, qd, qdd, τ) and the
-    plots ``joints.png`` and ``grid.png`` into ``out_dir``."""
+    """Writes ``report.json``, ``trajectory.csv`` (the chain of rest-to-rest
+    cubics: t, q, qd, qdd, τ), ``trajectory_smoothed.csv`` (the smoothed
+    trajectory, same columns) and the plots ``joints.png``,
+    ``joints_smoothed.png`` and ``grid.png`` into ``out_dir``."""
     os.makedirs(out_dir, exist_ok=True)
     report = dict(plan.report)
     report["scenario"] = scenario.name
     report["path"] = plan.path
     report["path_edge_times"] = plan.path_edge_times.tolist()
+    report["smoothed_knot_times"] = plan.smoothed_knot_times.tolist()
+    report["smoothing"] = plan.smoothing
     report["failed_attempts"] = [
         {k: a[k] for k in ("from", "to", "level", "status", "iterations")} for a in plan.attempts if not a["converged"]
     ]
     with open(os.path.join(out_dir, "report.json"), "w") as f:
         json.dump(_json_safe(report), f, indent=2)
     if plan.path:
-        traj = plan.trajectory(0.002)
-        n = traj["q"].shape[1]
-        header = ["t"] + [f"{k}{j + 1}" for k in ("q", "qd", "qdd", "tau") for j in range(n)]
-        data = np.column_stack([traj["t"], traj["q"], traj["qd"], traj["qdd"], traj["tau"]])
-        np.savetxt(os.path.join(out_dir, "trajectory.csv"), data, delimiter=",", header=",".join(header), comments="")
+        _write_trajectory(os.path.join(out_dir, "trajectory.csv"), plan.trajectory(0.002))
+        _write_trajectory(os.path.join(out_dir, "trajectory_smoothed.csv"), plan.trajectory(0.002, smoothed=True))
         if plots:
             import matplotlib
 
@@ -113,7 +124,10 @@ def cmd_plan(args) -> int:
         print("\nattempts that did not converge, by reason:")
         for reason, count in failures:
             print(f"  {count:4d}  {reason}")
-    print(f"\nwrote {out}/report.json" + (", trajectory.csv, joints.png, grid.png" if plan.path else ""))
+    if plan.path:
+        print(f"\nsmoothed trajectory: {plan.report['smoothing_status']}")
+    print(f"\nwrote {out}/report.json" + (", trajectory.csv, trajectory_smoothed.csv, joints.png, "
+                                          "joints_smoothed.png, grid.png" if plan.path else ""))
     return 0 if plan.report["goal_reached"] else 1
 
 

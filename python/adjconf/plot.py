@@ -1,9 +1,10 @@
 """Plots of adjconf results (matplotlib is imported inside each function).
 
 Adjacent-configuration plans (seed 001 figures 10–12): ``plan_joints``
-(positions, velocities, accelerations, torques against time), ``plan_grid``
-(the grid in 3D with reached nodes, obstacles and the path) and
-``plan_figures`` (both, optionally saved).
+(positions, velocities, accelerations, torques against time, of the
+rest-to-rest chain or the smoothed trajectory), ``plan_grid`` (the grid in 3D
+with reached nodes, obstacles and the path) and ``plan_figures`` (all,
+optionally saved).
 
 Centre-of-mass space (seed 000 figures): ``cm_maps`` (figs. 5–6),
 ``cm_paths`` (figs. 7, 8, 11), ``cm_joints`` (figs. 9–10),
@@ -197,12 +198,15 @@ def cm_torques(result):
 # ── Adjacent-configuration plans ──────────────────────────────────────────
 
 
-def plan_joints(plan, dt=0.002, robot=None):
+def plan_joints(plan, dt=0.002, robot=None, smoothed=False):
     """Joint positions, velocities, accelerations and torques along the
-    plan's path (the chain of rest-to-rest cubics), one panel each, with the
-    torque limits dashed when ``robot`` is given. Returns the figure."""
+    plan's path, one panel each, with the torque limits dashed when
+    ``robot`` is given: the chain of rest-to-rest cubics, or with
+    ``smoothed=True`` the smoothed trajectory (the spline when it is used).
+    Thin vertical lines mark the path's configurations. Returns the
+    figure."""
     plt = _pyplot()
-    traj = plan.trajectory(dt)
+    traj = plan.trajectory(dt, smoothed=smoothed)
     fig, axes = plt.subplots(4, 1, figsize=(9, 10), sharex=True)
     rows = [("q", "position (rad)"), ("qd", "velocity (rad/s)"), ("qdd", "acceleration (rad/s²)"), ("tau", "torque (N·m)")]
     t = traj["t"]
@@ -217,13 +221,22 @@ def plan_joints(plan, dt=0.002, robot=None):
                     ax.axhline(lo, color=line.get_color(), ls="--", lw=0.8)
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)
-    # Mark the boundaries between adjacent configurations.
-    for tk in np.cumsum(plan.path_edge_times)[:-1]:
+    # Mark where the trajectory passes the adjacent configurations.
+    for tk in plan.smoothed_knot_times[1:-1] if smoothed else np.cumsum(plan.path_edge_times)[:-1]:
         for ax in axes:
             ax.axvline(tk, color="0.8", lw=0.6, zorder=0)
     axes[0].legend(ncol=min(values.shape[1], 7), fontsize=8, loc="upper right")
     axes[-1].set_xlabel("time (s)")
-    fig.suptitle(f"{plan.name}: path time {plan.report['path_time']:.3f} s over {len(plan.path_edge_times)} adjacent configurations")
+    r = plan.report
+    edges = len(plan.path_edge_times)
+    if not smoothed:
+        title = f"{plan.name}: path time {r['path_time']:.3f} s over {edges} adjacent configurations"
+    elif r["smoothing_used"]:
+        title = (f"{plan.name}: smoothed, one C² spline through {edges + 1} configurations, "
+                 f"{r['smoothed_path_time']:.3f} s (rest-to-rest {r['path_time']:.3f} s)")
+    else:
+        title = f"{plan.name}: spline {r['smoothing_status']}; rest-to-rest {r['path_time']:.3f} s"
+    fig.suptitle(title)
     fig.tight_layout()
     return fig
 
@@ -311,9 +324,15 @@ def plan_grid(plan, obstacles=(), ax=None):
 
 
 def plan_figures(plan, obstacles=(), robot=None, out_dir=None, dt=0.002):
-    """Both plan figures; saved as ``joints.png`` and ``grid.png`` in
-    ``out_dir`` when given. Returns ``{name: figure}``."""
-    figures = {"joints": plan_joints(plan, dt=dt, robot=robot), "grid": plan_grid(plan, obstacles=obstacles)}
+    """The plan figures: the rest-to-rest chain's joints, the smoothed
+    trajectory's joints and the grid; saved as ``joints.png``,
+    ``joints_smoothed.png`` and ``grid.png`` in ``out_dir`` when given.
+    Returns ``{name: figure}``."""
+    figures = {
+        "joints": plan_joints(plan, dt=dt, robot=robot),
+        "joints_smoothed": plan_joints(plan, dt=dt, robot=robot, smoothed=True),
+        "grid": plan_grid(plan, obstacles=obstacles),
+    }
     if out_dir is not None:
         import os
 

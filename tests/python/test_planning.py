@@ -62,6 +62,41 @@ def test_trajectory_and_path(free_scenario, free_plan):
     assert free_plan.path[0] == 0 and free_plan.path[-1] == len(free_plan.grid_points) - 1
 
 
+def test_smoothed_trajectory_is_the_clamped_spline_through_the_path(free_scenario, free_plan):
+    from scipy.interpolate import CubicSpline
+
+    r = free_plan.report
+    assert r["smoothing_used"] and r["smoothing_status"] == "used"
+    assert free_plan.smoothing["used"] and free_plan.smoothing["candidate_time"] == r["smoothed_path_time"]
+    assert r["smoothed_path_time"] < r["path_time"]
+    robot = free_scenario.robot
+    configs = free_plan.path_configurations
+    knots = free_plan.smoothed_knot_times
+    assert knots.shape == (len(configs),) and knots[0] == 0
+    traj = free_plan.trajectory(0.002, smoothed=True)
+    assert traj["t"][-1] == pytest.approx(r["smoothed_path_time"])
+    # scipy's clamped cubic spline through the same knots is the same curve.
+    oracle = CubicSpline(knots, configs, bc_type="clamped")
+    np.testing.assert_allclose(traj["q"], oracle(traj["t"]), atol=1e-9)
+    np.testing.assert_allclose(traj["qd"], oracle(traj["t"], 1), atol=1e-7)
+    np.testing.assert_allclose(traj["qdd"], oracle(traj["t"], 2), atol=1e-5)
+    # It passes every configuration (the samples include the knots) and rests at both ends.
+    for t, q in zip(knots, configs):
+        i = np.argmin(np.abs(traj["t"] - t))
+        assert traj["t"][i] == pytest.approx(t, abs=1e-12)
+        np.testing.assert_allclose(traj["q"][i], q, atol=1e-12)
+    np.testing.assert_allclose(traj["qd"][[0, -1]], 0, atol=1e-12)
+    # Torques by the robot's own RNEA, within the limits.
+    np.testing.assert_allclose(robot.rnea(traj["q"], traj["qd"], traj["qdd"]), traj["tau"], atol=1e-9)
+    ratio = np.max(np.abs(traj["tau"]) / robot.torque_limits[:, 1])
+    assert 0.99 < ratio <= 1 + 1e-6
+    # The chain is still there, unchanged.
+    chain = free_plan.trajectory(0.002)
+    assert chain["t"][-1] == pytest.approx(r["path_time"])
+    with pytest.raises(ValueError, match="dt"):
+        free_plan.trajectory(0.0, smoothed=True)
+
+
 def test_adjacent_step_and_options(free_scenario):
     robot = free_scenario.robot
     start = np.array([-0.50, 1.07, -3.21, 0.0, 0.3, 0.0])
@@ -84,11 +119,16 @@ def test_cli_plan_writes_report_csv_and_plots(tmp_path):
 
     out = tmp_path / "out"
     assert main(["plan", str(SCENARIOS / "puma560_sphere.toml"), "--out", str(out)]) == 0
-    for name in ("report.json", "trajectory.csv", "joints.png", "grid.png"):
+    for name in ("report.json", "trajectory.csv", "trajectory_smoothed.csv", "joints.png", "joints_smoothed.png",
+                 "grid.png"):
         assert (out / name).stat().st_size > 0
     import json
 
     report = json.loads((out / "report.json").read_text())
     assert report["goal_reached"] and report["attempts"] > 0
+    assert report["smoothed_path_time"] <= report["path_time"]
     csv = np.loadtxt(out / "trajectory.csv", delimiter=",", skiprows=1)
     assert csv.shape[1] == 1 + 4 * 6
+    smoothed = np.loadtxt(out / "trajectory_smoothed.csv", delimiter=",", skiprows=1)
+    assert smoothed.shape[1] == 1 + 4 * 6
+    assert smoothed[-1, 0] == pytest.approx(report["smoothed_path_time"])

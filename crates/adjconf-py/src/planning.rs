@@ -279,7 +279,9 @@ impl Plan {
     /// The report: a dict with `attempts`, `converged`,
     /// `convergence_percent`, `mean_motion_time`, `mean_solve_seconds`,
     /// `nodes_configured`, `goal_reached`, `connections`,
-    /// `planning_seconds`, `solves_per_second`, `path_time` and more.
+    /// `planning_seconds`, `solves_per_second`, `path_time` (the chain of
+    /// rest-to-rest cubics), `smoothed_path_time`, `smoothing_used`,
+    /// `smoothing_status`, `smoothing_seconds` and more.
     #[getter]
     fn report<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         let text = serde_json::to_string(&self.inner.report).map_err(|e| {
@@ -393,13 +395,30 @@ impl Plan {
         self.inner.path_edge_times.clone().into_pyarray(py)
     }
 
-    /// The path's chain of rest-to-rest cubics sampled every `dt` seconds:
-    /// a dict of arrays `t` (N,), `q`, `qd`, `qdd`, `tau` (N, n).
-    #[pyo3(signature = (dt=0.005))]
-    fn trajectory<'py>(&self, py: Python<'py>, dt: f64) -> PyResult<Bound<'py, PyDict>> {
+    /// The path's trajectory sampled every `dt` seconds (and at each
+    /// configuration of the path): a dict of arrays `t` (N,), `q`, `qd`,
+    /// `qdd`, `tau` (N, n). `smoothed=False`: the chain of rest-to-rest
+    /// cubics (SPEC §4 a); `smoothed=True`: the smoothed trajectory (§4 b),
+    /// the C² spline when `report["smoothing_used"]`, else the chain itself
+    /// (`report["smoothing_status"]` says why).
+    #[pyo3(signature = (dt=0.005, smoothed=false))]
+    fn trajectory<'py>(
+        &self,
+        py: Python<'py>,
+        dt: f64,
+        smoothed: bool,
+    ) -> PyResult<Bound<'py, PyDict>> {
         let model = &*self.model;
         let plan = &self.inner;
-        let traj = py.detach(|| plan.trajectory(model, dt)).py()?;
+        let traj = py
+            .detach(|| {
+                if smoothed {
+                    plan.smoothed_trajectory(model, dt)
+                } else {
+                    plan.trajectory(model, dt)
+                }
+            })
+            .py()?;
         let n = model.dof();
         let rows = traj.t.len();
         let d = PyDict::new(py);
@@ -420,6 +439,31 @@ impl Plan {
         Ok(d)
     }
 
+    /// The times at which the smoothed trajectory passes the path's
+    /// configurations, shape (L,): the spline's knots, or the edge
+    /// boundaries of the chain when the spline is not used.
+    #[getter]
+    fn smoothed_knot_times<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray1<f64>> {
+        self.inner.smoothed_knot_times().into_pyarray(py)
+    }
+
+    /// The smoothing of the path: a dict with `used`, `status`,
+    /// `candidate_time` (the spline's time even when it is not used; NaN when
+    /// it could not be timed), `torque_ratio` (its largest, on its check
+    /// grid), `clearance` (its smallest along its whole length) and `seconds`.
+    #[getter]
+    fn smoothing<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let s = &self.inner.smoothing;
+        let d = PyDict::new(py);
+        d.set_item("used", s.used())?;
+        d.set_item("status", &s.status)?;
+        d.set_item("candidate_time", s.candidate_time)?;
+        d.set_item("torque_ratio", s.torque_ratio)?;
+        d.set_item("clearance", s.clearance)?;
+        d.set_item("seconds", s.seconds)?;
+        Ok(d)
+    }
+
     /// Plots the path (joint positions, velocities, accelerations, torques)
     /// and the grid in 3D; see `adjconf.plot.plan_figures`.
     #[pyo3(signature = (**kwargs))]
@@ -436,8 +480,8 @@ impl Plan {
     fn __repr__(&self) -> String {
         let r = &self.inner.report;
         format!(
-            "Plan({:?}: {}/{} attempts converged, goal reached: {}, path time {:.4} s)",
-            self.name, r.converged, r.attempts, r.goal_reached, r.path_time
+            "Plan({:?}: {}/{} attempts converged, goal reached: {}, path time {:.4} s, smoothed {:.4} s)",
+            self.name, r.converged, r.attempts, r.goal_reached, r.path_time, r.smoothed_path_time
         )
     }
 }
