@@ -702,18 +702,32 @@ fn piece_clearance_finds_a_thin_plate_on_an_excursion_that_returns() {
     let mut data = Data::new(&model);
     let q0 = [-0.6, 0.6, -2.9, 0.0, 0.5, 0.0];
     // Δ = 0, v0 = −v1 = V: q1(s) = q0 + V·h·s(1 − s), at its peak q0 + V·h/4 = 0.
-    let (v0, v1) = ([2.4, 0.0, 0.0, 0.0, 0.0, 0.0], [-2.4, 0.0, 0.0, 0.0, 0.0, 0.0]);
+    let (v0, v1) = (
+        [2.4, 0.0, 0.0, 0.0, 0.0, 0.0],
+        [-2.4, 0.0, 0.0, 0.0, 0.0, 0.0],
+    );
     let qm = [0.0, 0.6, -2.9, 0.0, 0.5, 0.0];
     let plate = thin_plate_across_the_forearm(&model, &qm, &[1.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
     let scene = Scene::new(&model, &[plate]).unwrap();
     let options = MotionOptions::default();
-    let still =
-        motion_clearance(&model, &mut data, &scene, &q0, &q0, MotionProfile::Cubic, &options)
-            .unwrap();
+    let still = motion_clearance(
+        &model,
+        &mut data,
+        &scene,
+        &q0,
+        &q0,
+        MotionProfile::Cubic,
+        &options,
+    )
+    .unwrap();
     assert!(still.distance > 0.0);
     let piece = SplinePiece::new(&q0, &v0, &q0, &v1, 1.0).unwrap();
     let got = piece_clearance(&model, &mut data, &scene, &piece, &options).unwrap();
-    assert!(got.complete && got.distance < -0.05, "min clearance {}", got.distance);
+    assert!(
+        got.complete && got.distance < -0.05,
+        "min clearance {}",
+        got.distance
+    );
     assert!((got.s - 0.5).abs() < 0.05, "at s = {}", got.s);
     assert_eq!(got.pair.unwrap().part, 3, "the forearm hits it");
 }
@@ -945,8 +959,7 @@ fn bad_configurations_are_rejected_naming_the_argument() {
     let short = [0.0; 5];
     let piece = SplinePiece::new(&short, &short, &short, &short, 1.0).unwrap();
     names(
-        &piece_clearance(&model, &mut data, &scene, &piece, &MotionOptions::default())
-            .unwrap_err(),
+        &piece_clearance(&model, &mut data, &scene, &piece, &MotionOptions::default()).unwrap_err(),
         "piece (robot dof)",
     );
     // A scene built for another robot.

@@ -14,15 +14,13 @@ use adjconf::collision::{
 use adjconf::model::Model;
 use adjconf::planning::{smooth, AdjacentSettings, Plan, StepContext};
 use adjconf::scenario::{builtin, Scenario};
-use adjconf::trajectory::{
-    minimum_time, time_spline, CubicSpline, SplineTiming, TorqueSamples,
-};
+use adjconf::trajectory::{minimum_time, time_spline, CubicSpline, SplineTiming, TorqueSamples};
 
 /// Torque ratio allowed above 1 on the 16 × denser re-sampling: the timing
 /// saturates exactly on its check grid (256 samples per piece); between
 /// those samples a torque can only exceed its sampled maximum by about
-/// `(Δt)²/8 · |τ̈|`, measured below 1e-5 on these scenes.
-const DENSE_TORQUE_EPSILON: f64 = 1e-4;
+/// `(Δt)²/8 · |τ̈|`: measured at most 2e-7 above 1 on these scenes.
+const DENSE_TORQUE_EPSILON: f64 = 1e-6;
 
 /// The largest torque ratio of `spline` at `per_piece` evenly spaced times
 /// of each piece, by plain RNEA.
@@ -64,7 +62,11 @@ fn verify_spline(scenario: &Scenario, plan: &Plan) -> (f64, f64) {
     }
     for t in [0.0, spline.duration()] {
         spline.evaluate(t, &mut q, &mut qd, &mut qdd).unwrap();
-        assert!(qd.iter().all(|v| v.abs() < 1e-12), "{}: not at rest", scenario.name);
+        assert!(
+            qd.iter().all(|v| v.abs() < 1e-12),
+            "{}: not at rest",
+            scenario.name
+        );
     }
     let per_piece = 16 * SplineTiming::default().check_samples;
     let ratio = dense_torque_ratio(model, spline, per_piece);
@@ -83,7 +85,12 @@ fn verify_spline(scenario: &Scenario, plan: &Plan) -> (f64, f64) {
     let mut speed: f64 = 0.0; // the largest Σ|q̇_j|, sampled finely
     for k in 0..=20_000 {
         spline
-            .evaluate(spline.duration() * k as f64 / 20_000.0, &mut q, &mut qd, &mut qdd)
+            .evaluate(
+                spline.duration() * k as f64 / 20_000.0,
+                &mut q,
+                &mut qd,
+                &mut qdd,
+            )
             .unwrap();
         speed = speed.max(qd.iter().map(|v| v.abs()).sum());
     }
@@ -141,11 +148,12 @@ fn smoothed_trajectory_is_no_slower_than_the_cubic_chain_on_every_puma_benchmark
             (f64::NAN, f64::NAN)
         };
         rows.push(format!(
-            "{name:<26} path {:.4} s  smoothed {:.4} s ({:.1} %)  {}  dense ratio {ratio:.7}  clearance {clearance:.4}  {:.1} ms  [{}]",
+            "{name:<26} path {:.4} s  smoothed {:.4} s ({:.1} %)  {}  dense ratio − 1 = {:.1e}  clearance {clearance:.4}  {:.1} ms  [{}]",
             r.path_time,
             r.smoothed_path_time,
             100.0 * r.smoothed_path_time / r.path_time,
             if r.smoothing_used { "used" } else { "NOT used" },
+            ratio - 1.0,
             1e3 * r.smoothing_seconds,
             r.smoothing_status
         ));
@@ -186,18 +194,32 @@ fn a_spline_slower_than_the_chain_or_outside_the_limits_is_not_used() {
     // Claim a chain ten times faster than it is: the spline is slower.
     let fast: Vec<f64> = times.iter().map(|t| 0.1 * t).collect();
     let slower = smooth(&ctx, &configs, &fast);
-    assert!(!slower.used() && slower.status.contains("more than"), "{}", slower.status);
+    assert!(
+        !slower.used() && slower.status.contains("more than"),
+        "{}",
+        slower.status
+    );
     assert!(slower.candidate_time > fast.iter().sum::<f64>());
-    assert_eq!(slower.time(0.5), 0.5, "the smoothed time is then the chain's");
+    assert_eq!(
+        slower.time(0.5),
+        0.5,
+        "the smoothed time is then the chain's"
+    );
     // A joint limit just above the corner: the spline overshoots it.
     let mut tight = Model::puma560();
     tight.joints[0].limits[1] = configs[1][0] + 1e-9;
     let ctx = StepContext::new(&tight, None, AdjacentSettings::default()).unwrap();
     let outside = smooth(&ctx, &configs, &times);
-    assert!(!outside.used() && outside.status.contains("outside the limits"), "{}", outside.status);
+    assert!(
+        !outside.used() && outside.status.contains("outside the limits"),
+        "{}",
+        outside.status
+    );
     // No path, or a path the spline cannot take, is a status, not an error.
     assert!(smooth(&ctx, &configs[..1], &[]).status.contains("no path"));
-    assert!(smooth(&ctx, &configs, &times[..1]).status.contains("intervals"));
+    assert!(smooth(&ctx, &configs, &times[..1])
+        .status
+        .contains("intervals"));
 }
 
 #[test]
@@ -205,7 +227,14 @@ fn a_colliding_spline_is_not_used_and_the_plan_falls_back_to_the_chain() {
     let model = Model::puma560();
     let (configs, times) = corner(&model);
     let mut data = Data::new(&model);
-    let timed = time_spline(&model, &mut data, &configs, &times, &SplineTiming::default()).unwrap();
+    let timed = time_spline(
+        &model,
+        &mut data,
+        &configs,
+        &times,
+        &SplineTiming::default(),
+    )
+    .unwrap();
     // A 1 cm sphere at the tool tip where the spline strays farthest from
     // the tool tip's path along the chain (its cubics run along the straight
     // segments between the waypoints).
@@ -218,7 +247,11 @@ fn a_colliding_spline_is_not_used_and_the_plan_falls_back_to_the_chain() {
     for w in configs.windows(2) {
         for k in 0..=2000 {
             let s = k as f64 / 2000.0;
-            let q: Vec<f64> = w[0].iter().zip(&w[1]).map(|(a, b)| a + (b - a) * s).collect();
+            let q: Vec<f64> = w[0]
+                .iter()
+                .zip(&w[1])
+                .map(|(a, b)| a + (b - a) * s)
+                .collect();
             chain_tips.push(tip(&q, &mut data));
         }
     }
@@ -227,15 +260,26 @@ fn a_colliding_spline_is_not_used_and_the_plan_falls_back_to_the_chain() {
     let (mut farthest, mut centre) = (0.0, chain_tips[0]);
     for k in 0..=2000 {
         spline
-            .evaluate(spline.duration() * k as f64 / 2000.0, &mut q, &mut qd, &mut qdd)
+            .evaluate(
+                spline.duration() * k as f64 / 2000.0,
+                &mut q,
+                &mut qd,
+                &mut qdd,
+            )
             .unwrap();
         let x = tip(&q, &mut data);
-        let d = chain_tips.iter().map(|c| (c - x).norm()).fold(f64::INFINITY, f64::min);
+        let d = chain_tips
+            .iter()
+            .map(|c| (c - x).norm())
+            .fold(f64::INFINITY, f64::min);
         if d > farthest {
             (farthest, centre) = (d, x);
         }
     }
-    assert!(farthest > 0.06, "the spline strays only {farthest} m from the chain");
+    assert!(
+        farthest > 0.06,
+        "the spline strays only {farthest} m from the chain"
+    );
     let sphere = Obstacle::Sphere {
         center: centre,
         radius: 0.01,
@@ -253,17 +297,29 @@ fn a_colliding_spline_is_not_used_and_the_plan_falls_back_to_the_chain() {
             &MotionOptions::default(),
         )
         .unwrap();
-        assert!(c.distance > 0.0, "the chain hits the sphere: {}", c.distance);
+        assert!(
+            c.distance > 0.0,
+            "the chain hits the sphere: {}",
+            c.distance
+        );
     }
     let ctx = StepContext::new(&model, Some(&scene), AdjacentSettings::default()).unwrap();
     let smoothing = smooth(&ctx, &configs, &times);
     assert!(!smoothing.used(), "{}", smoothing.status);
-    assert!(smoothing.status.contains("clearance") && smoothing.clearance < 0.0, "{}", smoothing.status);
+    assert!(
+        smoothing.status.contains("clearance") && smoothing.clearance < 0.0,
+        "{}",
+        smoothing.status
+    );
     assert!((smoothing.candidate_time - timed.time).abs() < 1e-12);
 
     // In a plan, the smoothed trajectory is then the chain itself.
     let scenario = Scenario::from_toml_str(
-        builtin().iter().find(|(n, _)| *n == "puma560_free").unwrap().1,
+        builtin()
+            .iter()
+            .find(|(n, _)| *n == "puma560_free")
+            .unwrap()
+            .1,
         None,
     )
     .unwrap();
@@ -271,7 +327,10 @@ fn a_colliding_spline_is_not_used_and_the_plan_falls_back_to_the_chain() {
     assert!(plan.smoothing.used());
     let spline_samples = plan.smoothed_trajectory(&model, 0.01).unwrap();
     assert!((spline_samples.t.last().unwrap() - plan.report.smoothed_path_time).abs() < 1e-12);
-    assert_eq!(plan.smoothed_knot_times(), plan.smoothing.spline.as_ref().unwrap().knots());
+    assert_eq!(
+        plan.smoothed_knot_times(),
+        plan.smoothing.spline.as_ref().unwrap().knots()
+    );
     plan.smoothing = smoothing;
     let chain = plan.trajectory(&model, 0.01).unwrap();
     assert_eq!(plan.smoothed_trajectory(&model, 0.01).unwrap(), chain);

@@ -151,7 +151,10 @@ fn three_equally_spaced_points_match_the_closed_form() {
     let (mut q, mut qd, mut qdd) = ([0.0], [0.0], [0.0]);
     spline.evaluate(h, &mut q, &mut qd, &mut qdd).unwrap();
     let v1 = 3.0 * (q2 - q0) / (4.0 * h);
-    assert!((q[0] - q1).abs() < 1e-14 && (qd[0] - v1).abs() < 1e-12, "{q:?} {qd:?}");
+    assert!(
+        (q[0] - q1).abs() < 1e-14 && (qd[0] - v1).abs() < 1e-12,
+        "{q:?} {qd:?}"
+    );
     spline.evaluate(0.0, &mut q, &mut qd, &mut qdd).unwrap();
     let a0 = (6.0 * (q1 - q0) - 2.0 * h * v1) / (h * h);
     assert!((qdd[0] - a0).abs() < 1e-12, "{} vs {a0}", qdd[0]);
@@ -190,14 +193,25 @@ fn ranges_are_exact_and_catch_the_overshoot_between_waypoints() {
     let k = 200_000;
     for i in 0..=k {
         spline
-            .evaluate(spline.duration() * i as f64 / k as f64, &mut q, &mut qd, &mut qdd)
+            .evaluate(
+                spline.duration() * i as f64 / k as f64,
+                &mut q,
+                &mut qd,
+                &mut qdd,
+            )
             .unwrap();
         min = min.min(q[0]);
         max = max.max(q[0]);
     }
     assert!(max > 1.01, "the spline overshoots: {max}");
-    assert!(hi >= max - 1e-14 && hi <= max + 1e-9, "{hi} vs sampled {max}");
-    assert!(lo <= min + 1e-14 && lo >= min - 1e-9, "{lo} vs sampled {min}");
+    assert!(
+        hi >= max - 1e-14 && hi <= max + 1e-9,
+        "{hi} vs sampled {max}"
+    );
+    assert!(
+        lo <= min + 1e-14 && lo >= min - 1e-9,
+        "{lo} vs sampled {min}"
+    );
 }
 
 fn names(e: &Error, field: &str) {
@@ -216,7 +230,10 @@ fn bad_spline_inputs_give_clear_errors_and_leave_the_spline_unchanged() {
     let e = CubicSpline::new(&[[0.0, 1.0], [f64::NAN, 0.0]], &[1.0]).unwrap_err();
     assert!(matches!(e, Error::NonFinite { .. }), "{e}");
     names(&e, "points[1][0]");
-    names(&CubicSpline::new(&[[0.0], [1.0]], &[1.0, 1.0]).unwrap_err(), "intervals");
+    names(
+        &CubicSpline::new(&[[0.0], [1.0]], &[1.0, 1.0]).unwrap_err(),
+        "intervals",
+    );
     for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
         let e = CubicSpline::new(&[[0.0], [1.0], [2.0]], &[1.0, bad]).unwrap_err();
         names(&e, "intervals[1]");
@@ -231,16 +248,32 @@ fn bad_spline_inputs_give_clear_errors_and_leave_the_spline_unchanged() {
     assert!(spline.set_intervals(&[1.0, -2.0]).is_err());
     assert_eq!(spline, before);
     let (mut q, mut qd, mut qdd) = ([0.0], [0.0], [0.0]);
-    names(&spline.evaluate(f64::NAN, &mut q, &mut qd, &mut qdd).unwrap_err(), "t");
-    names(&spline.evaluate(0.5, &mut q, &mut [0.0; 2], &mut qdd).unwrap_err(), "qd");
+    names(
+        &spline
+            .evaluate(f64::NAN, &mut q, &mut qd, &mut qdd)
+            .unwrap_err(),
+        "t",
+    );
+    names(
+        &spline
+            .evaluate(0.5, &mut q, &mut [0.0; 2], &mut qdd)
+            .unwrap_err(),
+        "qd",
+    );
     // Outside [0, T] the spline rests at its ends.
     spline.evaluate(-1.0, &mut q, &mut qd, &mut qdd).unwrap();
     assert_eq!((q[0], qd[0]), (0.0, 0.0));
     spline.evaluate(99.0, &mut q, &mut qd, &mut qdd).unwrap();
     assert!((q[0] - 0.5).abs() < 1e-15 && qd[0].abs() < 1e-15);
     assert!(spline.piece(2).is_none());
-    names(&SplinePiece::new(&[0.0], &[0.0, 1.0], &[1.0], &[0.0], 1.0).unwrap_err(), "v0");
-    names(&SplinePiece::new(&[0.0], &[0.0], &[1.0], &[0.0], 0.0).unwrap_err(), "duration");
+    names(
+        &SplinePiece::new(&[0.0], &[0.0, 1.0], &[1.0], &[0.0], 1.0).unwrap_err(),
+        "v0",
+    );
+    names(
+        &SplinePiece::new(&[0.0], &[0.0], &[1.0], &[0.0], 0.0).unwrap_err(),
+        "duration",
+    );
     names(
         &SplinePiece::new(&[0.0], &[0.0], &[f64::NAN], &[0.0], 1.0).unwrap_err(),
         "q1[0]",
@@ -264,7 +297,9 @@ fn puma_waypoints() -> Vec<Vec<f64>> {
                 .iter()
                 .zip(&GOAL)
                 .enumerate()
-                .map(|(j, (a, b))| a + (b - a) * s + 0.1 * bump * if j % 2 == 0 { 1.0 } else { -1.0 })
+                .map(|(j, (a, b))| {
+                    a + (b - a) * s + 0.1 * bump * if j % 2 == 0 { 1.0 } else { -1.0 }
+                })
                 .collect()
         })
         .collect()
@@ -314,13 +349,20 @@ fn timed_spline_saturates_the_torques_on_a_denser_grid_and_beats_the_cubic_chain
     let settings = SplineTiming::default();
     let timed = time_spline(&model, &mut data, &points, &edges, &settings).unwrap();
     let chain: f64 = edges.iter().sum();
-    eprintln!("spline {:.4} s, chain {chain:.4} s, {} shapes", timed.time, timed.evaluations);
+    eprintln!(
+        "spline {:.4} s, chain {chain:.4} s, {} shapes",
+        timed.time, timed.evaluations
+    );
     assert!(timed.time < chain, "{} vs {chain}", timed.time);
     assert!((timed.spline.duration() - timed.time).abs() < 1e-15);
     // 16 × denser than the check grid, which is 16 × denser than the shaping grid.
     let dense = sampled_ratio(&model, &timed.spline, 16 * settings.check_samples);
     assert!(dense <= 1.0 + 1e-6, "dense ratio {dense}");
-    assert!((timed.torque_ratio - 1.0).abs() < 1e-9, "check ratio {}", timed.torque_ratio);
+    assert!(
+        (timed.torque_ratio - 1.0).abs() < 1e-9,
+        "check ratio {}",
+        timed.torque_ratio
+    );
     // As fast as the limits allow: 0.5 % faster and some torque is exceeded.
     let faster: Vec<f64> = timed.spline.intervals().iter().map(|h| 0.995 * h).collect();
     let quicker = CubicSpline::new(&points, &faster).unwrap();
@@ -346,7 +388,11 @@ fn a_spline_of_two_waypoints_takes_the_cubics_minimum_time() {
     // The rest-to-rest minimum on the same grid as the spline's check.
     let exact = edge_times(&model, &points, settings.check_samples + 1)[0];
     let timed = time_spline(&model, &mut data, &points, &[1.0], &settings).unwrap();
-    assert!((timed.time - exact).abs() < 1e-12 * exact, "{} vs {exact}", timed.time);
+    assert!(
+        (timed.time - exact).abs() < 1e-12 * exact,
+        "{} vs {exact}",
+        timed.time
+    );
 }
 
 #[test]
@@ -358,8 +404,20 @@ fn bad_timing_inputs_give_clear_errors() {
     let d = SplineTiming::default();
     let bad = [
         (SplineTiming { samples: 1, ..d }, "samples"),
-        (SplineTiming { check_samples: 100, ..d }, "check_samples"),
-        (SplineTiming { max_evaluations: 0, ..d }, "max_evaluations"),
+        (
+            SplineTiming {
+                check_samples: 100,
+                ..d
+            },
+            "check_samples",
+        ),
+        (
+            SplineTiming {
+                max_evaluations: 0,
+                ..d
+            },
+            "max_evaluations",
+        ),
     ];
     for (settings, field) in bad {
         names(
@@ -368,10 +426,19 @@ fn bad_timing_inputs_give_clear_errors() {
         );
     }
     let short: Vec<Vec<f64>> = points.iter().map(|p| p[..5].to_vec()).collect();
-    names(&time_spline(&model, &mut data, &short, &h, &d).unwrap_err(), "points[0]");
-    names(&time_spline(&model, &mut data, &points, &h[..3], &d).unwrap_err(), "intervals");
+    names(
+        &time_spline(&model, &mut data, &short, &h, &d).unwrap_err(),
+        "points[0]",
+    );
+    names(
+        &time_spline(&model, &mut data, &points, &h[..3], &d).unwrap_err(),
+        "intervals",
+    );
     let still = vec![START.to_vec(); 3];
-    names(&time_spline(&model, &mut data, &still, &[0.1, 0.1], &d).unwrap_err(), "coincide");
+    names(
+        &time_spline(&model, &mut data, &still, &[0.1, 0.1], &d).unwrap_err(),
+        "coincide",
+    );
     // A pose on the way that gravity alone overloads.
     let mut weak = Model::puma560();
     weak.joints[1].torque_limits = [-5.0, 5.0];

@@ -189,7 +189,13 @@ pub fn piece_clearance(
         .collect();
     let quadratic: Vec<f64> = levers
         .chunks(n.max(1))
-        .map(|lever| 0.5 * lever.iter().zip(&curvature).map(|(r, a)| r * a).sum::<f64>())
+        .map(|lever| {
+            0.5 * lever
+                .iter()
+                .zip(&curvature)
+                .map(|(r, a)| r * a)
+                .sum::<f64>()
+        })
         .collect();
     advance(
         model,
@@ -226,12 +232,7 @@ pub fn piece_clearance(
 }
 
 /// The checks shared by [`motion_clearance`] and [`piece_clearance`].
-fn check_inputs(
-    model: &Model,
-    data: &Data,
-    scene: &Scene,
-    options: &MotionOptions,
-) -> Result<()> {
+fn check_inputs(model: &Model, data: &Data, scene: &Scene, options: &MotionOptions) -> Result<()> {
     scene.check_model(model)?;
     check_len("data (built for another model)", model.dof(), data.dof())?;
     if !(options.tolerance.is_finite() && options.tolerance > 0.0) {

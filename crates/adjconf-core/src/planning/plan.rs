@@ -234,12 +234,17 @@ impl Plan {
     /// itself (see [`Smoothing::status`] for why).
     pub fn smoothed_trajectory(&self, model: &Model, dt: f64) -> Result<SampledTrajectory> {
         match &self.smoothing.spline {
-            Some(spline) => sample_pieces(model, spline.intervals(), dt, |k, s, q, qd, qdd| {
-                match spline.piece(k) {
-                    Some(piece) => piece.sample(s, q, qd, qdd),
-                    None => Ok(()),
-                }
-            }),
+            Some(spline) => {
+                sample_pieces(
+                    model,
+                    spline.intervals(),
+                    dt,
+                    |k, s, q, qd, qdd| match spline.piece(k) {
+                        Some(piece) => piece.sample(s, q, qd, qdd),
+                        None => Ok(()),
+                    },
+                )
+            }
             None => self.trajectory(model, dt),
         }
     }

@@ -79,7 +79,13 @@ pub fn smooth(ctx: &StepContext<'_>, configs: &[Vec<f64>], edge_times: &[f64]) -
 fn candidate(ctx: &StepContext<'_>, configs: &[Vec<f64>], edge_times: &[f64]) -> Result<Smoothing> {
     let model = ctx.model;
     let mut data = Data::new(model);
-    let timed = time_spline(model, &mut data, configs, edge_times, &SplineTiming::default())?;
+    let timed = time_spline(
+        model,
+        &mut data,
+        configs,
+        edge_times,
+        &SplineTiming::default(),
+    )?;
     let mut result = Smoothing {
         spline: None,
         candidate_time: timed.time,

@@ -51,15 +51,15 @@ impl CubicSpline {
         if points.len() < 2 {
             return Err(Error::invalid(
                 "points",
-                format!(
-                    "a spline needs at least 2 waypoints, got {}",
-                    points.len()
-                ),
+                format!("a spline needs at least 2 waypoints, got {}", points.len()),
             ));
         }
         let dof = points[0].as_ref().len();
         if dof == 0 {
-            return Err(Error::invalid("points[0]", "a waypoint needs at least one coordinate"));
+            return Err(Error::invalid(
+                "points[0]",
+                "a waypoint needs at least one coordinate",
+            ));
         }
         let mut flat = Vec::with_capacity(points.len() * dof);
         for (i, p) in points.iter().enumerate() {
@@ -102,7 +102,11 @@ impl CubicSpline {
         }
         self.intervals.copy_from_slice(intervals);
         let mut t = 0.0;
-        for (k, h) in self.knots.iter_mut().zip(std::iter::once(0.0).chain(intervals.iter().copied())) {
+        for (k, h) in self
+            .knots
+            .iter_mut()
+            .zip(std::iter::once(0.0).chain(intervals.iter().copied()))
+        {
             t += h;
             *k = t;
         }
@@ -226,7 +230,9 @@ impl CubicSpline {
 /// One cubic piece in Hermite form: from `q0` with velocity `v0` to `q1`
 /// with velocity `v1` in `duration` seconds. In the normalised time
 /// `s = τ/duration ∈ [0, 1]`, joint `j` follows
-/// `q(s) = c0 + c1·s + c2·s² + c3·s³` ([`SplinePiece::coefficients`]).
+/// `q(s) = c0 + c1·s + c2·s² + c3·s³` with `c0 = q0`, `c1 = h·v0`,
+/// `c2 = 3Δ − h(2v0 + v1)`, `c3 = h(v0 + v1) − 2Δ` (`Δ = q1 − q0`, `h` the
+/// duration).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SplinePiece<'a> {
     q0: &'a [f64],
@@ -276,9 +282,7 @@ impl<'a> SplinePiece<'a> {
         self.duration
     }
 
-    /// `[c0, c1, c2, c3]` of joint `j < dof` in the normalised time `s`:
-    /// `c0 = q0`, `c1 = h·v0`, `c2 = 3Δ − h(2v0 + v1)`, `c3 = h(v0 + v1) − 2Δ`
-    /// with `Δ = q1 − q0` and `h` the duration.
+    /// `[c0, c1, c2, c3]` of joint `j < dof` (see the type's docs).
     pub(crate) fn coefficients(&self, j: usize) -> [f64; 4] {
         let (h, d) = (self.duration, self.q1[j] - self.q0[j]);
         let (v0, v1) = (h * self.v0[j], h * self.v1[j]);

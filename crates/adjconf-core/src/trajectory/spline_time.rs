@@ -194,7 +194,12 @@ impl TorqueGrid {
                 &Vector3::zeros(),
                 &mut self.inertial[row * n..(row + 1) * n],
             )?;
-            gravity_torque(model, data, &self.q, &mut self.gravity[row * n..(row + 1) * n])?;
+            gravity_torque(
+                model,
+                data,
+                &self.q,
+                &mut self.gravity[row * n..(row + 1) * n],
+            )?;
         }
         Ok(())
     }
@@ -209,11 +214,12 @@ impl TorqueGrid {
         let (mut u, mut binding) = (f64::INFINITY, None);
         for i in 0..self.piece_u.len() {
             let rows = i * m * n..(i * m + m + 1) * n;
-            let b = largest_u(model, &self.inertial[rows.clone()], &self.gravity[rows])
-                .map_err(|o| GravityOverload {
+            let b = largest_u(model, &self.inertial[rows.clone()], &self.gravity[rows]).map_err(
+                |o| GravityOverload {
                     sample: o.sample + i * m,
                     ..o
-                })?;
+                },
+            )?;
             self.piece_u[i] = b.u;
             if b.u < u {
                 u = b.u;
@@ -238,7 +244,10 @@ fn shape_error(
             let joint = &model.joints[o.joint];
             let [lo, hi] = joint.torque_limits;
             return Some(Error::Infeasible {
-                what: format!("smoothed spline at t = {:.4} s", grid.time(spline, o.sample)),
+                what: format!(
+                    "smoothed spline at t = {:.4} s",
+                    grid.time(spline, o.sample)
+                ),
                 reason: format!(
                     "holding the pose takes {:.3} N·m at joint '{}', outside [{lo}, {hi}]",
                     o.gravity, joint.name
@@ -347,7 +356,11 @@ pub fn time_spline<P: AsRef<[f64]>>(
             Err(_) => break,
         };
         let time = c * h.iter().sum::<f64>();
-        stale = if time < best_time * (1.0 - GAIN) { 0 } else { stale + 1 };
+        stale = if time < best_time * (1.0 - GAIN) {
+            0
+        } else {
+            stale + 1
+        };
         if time < best_time {
             best_time = time;
             best.iter_mut().zip(&h).for_each(|(b, hi)| *b = c * hi);
