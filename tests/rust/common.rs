@@ -1,6 +1,8 @@
 //! Shared helpers of the integration tests.
 
+use adjconf::algorithm::{rnea, Data};
 use adjconf::model::{Model, UrdfOptions};
+use adjconf::trajectory::{minimum_time, CubicSpline, TorqueSamples};
 use std::path::PathBuf;
 
 /// The repository root (tests read fixtures from `tests/data/` and robots
@@ -71,4 +73,40 @@ pub fn assert_close(what: &str, a: &[f64], b: &[f64], tol: f64) {
             (x - y).abs()
         );
     }
+}
+
+/// The closed-form minimum time of each rest-to-rest edge between
+/// consecutive `points`, on `samples` torque samples.
+pub fn edge_times(model: &Model, points: &[Vec<f64>], samples: usize) -> Vec<f64> {
+    let mut data = Data::new(model);
+    let mut torques = TorqueSamples::new(samples, model.dof()).unwrap();
+    points
+        .windows(2)
+        .map(|w| {
+            torques.compute(model, &mut data, &w[0], &w[1]).unwrap();
+            minimum_time(model, &torques).unwrap().time
+        })
+        .collect()
+}
+
+/// The largest torque ratio of `spline` at `per_piece + 1` evenly spaced
+/// times of each piece, by plain RNEA.
+pub fn spline_torque_ratio(model: &Model, spline: &CubicSpline, per_piece: usize) -> f64 {
+    let n = model.dof();
+    let mut data = Data::new(model);
+    let (mut q, mut qd, mut qdd, mut tau) =
+        (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let mut worst: f64 = 0.0;
+    for (i, h) in spline.intervals().iter().enumerate() {
+        for k in 0..=per_piece {
+            let t = spline.knots()[i] + h * k as f64 / per_piece as f64;
+            spline.evaluate(t, &mut q, &mut qd, &mut qdd).unwrap();
+            rnea(model, &mut data, &q, &qd, &qdd, &mut tau).unwrap();
+            for (x, joint) in tau.iter().zip(&model.joints) {
+                let [lo, hi] = joint.torque_limits;
+                worst = worst.max(x / hi).max(x / lo);
+            }
+        }
+    }
+    worst
 }

@@ -7,42 +7,21 @@
 //! more than 0.1 mm between two of them. And the fallback: a spline slower
 //! than the chain, outside the joint limits or colliding is not used.
 
-use adjconf::algorithm::{forward_kinematics, point_position, rnea, Data};
+use crate::common::{edge_times, spline_torque_ratio};
+use adjconf::algorithm::{forward_kinematics, point_position, Data};
 use adjconf::collision::{
     min_clearance, motion_clearance, MotionOptions, MotionProfile, Obstacle, Scene,
 };
 use adjconf::model::Model;
 use adjconf::planning::{smooth, AdjacentSettings, Plan, StepContext};
 use adjconf::scenario::{builtin, Scenario};
-use adjconf::trajectory::{minimum_time, time_spline, CubicSpline, SplineTiming, TorqueSamples};
+use adjconf::trajectory::{time_spline, SplineTiming};
 
 /// Torque ratio allowed above 1 on the 16 × denser re-sampling: the timing
 /// saturates exactly on its check grid (256 samples per piece); between
 /// those samples a torque can only exceed its sampled maximum by about
 /// `(Δt)²/8 · |τ̈|`: measured at most 2e-7 above 1 on these scenes.
 const DENSE_TORQUE_EPSILON: f64 = 1e-6;
-
-/// The largest torque ratio of `spline` at `per_piece` evenly spaced times
-/// of each piece, by plain RNEA.
-fn dense_torque_ratio(model: &Model, spline: &CubicSpline, per_piece: usize) -> f64 {
-    let n = model.dof();
-    let mut data = Data::new(model);
-    let (mut q, mut qd, mut qdd, mut tau) =
-        (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-    let mut worst: f64 = 0.0;
-    for (i, h) in spline.intervals().iter().enumerate() {
-        for k in 0..=per_piece {
-            let t = spline.knots()[i] + h * k as f64 / per_piece as f64;
-            spline.evaluate(t, &mut q, &mut qd, &mut qdd).unwrap();
-            rnea(model, &mut data, &q, &qd, &qdd, &mut tau).unwrap();
-            for (x, joint) in tau.iter().zip(&model.joints) {
-                let [lo, hi] = joint.torque_limits;
-                worst = worst.max(x / hi).max(x / lo);
-            }
-        }
-    }
-    worst
-}
 
 /// Re-checks a used spline independently of the planner's own checks;
 /// returns (dense torque ratio, sampled minimum clearance).
@@ -69,7 +48,7 @@ fn verify_spline(scenario: &Scenario, plan: &Plan) -> (f64, f64) {
         );
     }
     let per_piece = 16 * SplineTiming::default().check_samples;
-    let ratio = dense_torque_ratio(model, spline, per_piece);
+    let ratio = spline_torque_ratio(model, spline, per_piece);
     assert!(
         ratio <= 1.0 + DENSE_TORQUE_EPSILON,
         "{}: dense torque ratio {ratio}",
@@ -171,15 +150,7 @@ fn corner(model: &Model) -> (Vec<Vec<f64>>, Vec<f64>) {
     let mut c = b.clone();
     c[1] -= 0.5;
     let configs = vec![a, b, c];
-    let mut data = Data::new(model);
-    let mut samples = TorqueSamples::new(21, model.dof()).unwrap();
-    let times = configs
-        .windows(2)
-        .map(|w| {
-            samples.compute(model, &mut data, &w[0], &w[1]).unwrap();
-            minimum_time(model, &samples).unwrap().time
-        })
-        .collect();
+    let times = edge_times(model, &configs, 21);
     (configs, times)
 }
 

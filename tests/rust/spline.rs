@@ -4,12 +4,10 @@
 //! points, finite differences, the rest-to-rest cubic and its closed-form
 //! minimum time, and plain RNEA on grids denser than the timing's.
 
+use crate::common::{edge_times, spline_torque_ratio};
 use adjconf::algorithm::{rnea, Data};
 use adjconf::model::Model;
-use adjconf::trajectory::{
-    minimum_time, time_spline, CubicSpline, RestToRestCubic, SplinePiece, SplineTiming,
-    TorqueSamples,
-};
+use adjconf::trajectory::{time_spline, CubicSpline, RestToRestCubic, SplinePiece, SplineTiming};
 use adjconf::Error;
 use nalgebra::{DMatrix, DVector};
 use proptest::prelude::*;
@@ -305,41 +303,6 @@ fn puma_waypoints() -> Vec<Vec<f64>> {
         .collect()
 }
 
-/// The closed-form minimum time of each rest-to-rest edge on `samples` samples.
-fn edge_times(model: &Model, points: &[Vec<f64>], samples: usize) -> Vec<f64> {
-    let mut data = Data::new(model);
-    let mut torques = TorqueSamples::new(samples, model.dof()).unwrap();
-    points
-        .windows(2)
-        .map(|w| {
-            torques.compute(model, &mut data, &w[0], &w[1]).unwrap();
-            minimum_time(model, &torques).unwrap().time
-        })
-        .collect()
-}
-
-/// The largest torque ratio of `spline` at `per_piece + 1` evenly spaced
-/// times of each piece, by plain RNEA.
-fn sampled_ratio(model: &Model, spline: &CubicSpline, per_piece: usize) -> f64 {
-    let n = model.dof();
-    let mut data = Data::new(model);
-    let (mut q, mut qd, mut qdd, mut tau) =
-        (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-    let mut worst: f64 = 0.0;
-    for (i, h) in spline.intervals().iter().enumerate() {
-        for k in 0..=per_piece {
-            let t = spline.knots()[i] + h * k as f64 / per_piece as f64;
-            spline.evaluate(t, &mut q, &mut qd, &mut qdd).unwrap();
-            rnea(model, &mut data, &q, &qd, &qdd, &mut tau).unwrap();
-            for (x, joint) in tau.iter().zip(&model.joints) {
-                let [lo, hi] = joint.torque_limits;
-                worst = worst.max(x / hi).max(x / lo);
-            }
-        }
-    }
-    worst
-}
-
 #[test]
 fn timed_spline_saturates_the_torques_on_a_denser_grid_and_beats_the_cubic_chain() {
     let model = Model::puma560();
@@ -356,7 +319,7 @@ fn timed_spline_saturates_the_torques_on_a_denser_grid_and_beats_the_cubic_chain
     assert!(timed.time < chain, "{} vs {chain}", timed.time);
     assert!((timed.spline.duration() - timed.time).abs() < 1e-15);
     // 16 × denser than the check grid, which is 16 × denser than the shaping grid.
-    let dense = sampled_ratio(&model, &timed.spline, 16 * settings.check_samples);
+    let dense = spline_torque_ratio(&model, &timed.spline, 16 * settings.check_samples);
     assert!(dense <= 1.0 + 1e-6, "dense ratio {dense}");
     assert!(
         (timed.torque_ratio - 1.0).abs() < 1e-9,
@@ -366,7 +329,7 @@ fn timed_spline_saturates_the_torques_on_a_denser_grid_and_beats_the_cubic_chain
     // As fast as the limits allow: 0.5 % faster and some torque is exceeded.
     let faster: Vec<f64> = timed.spline.intervals().iter().map(|h| 0.995 * h).collect();
     let quicker = CubicSpline::new(&points, &faster).unwrap();
-    assert!(sampled_ratio(&model, &quicker, settings.check_samples) > 1.0);
+    assert!(spline_torque_ratio(&model, &quicker, settings.check_samples) > 1.0);
     // Within the joint limits, and the binding torque is where it says.
     for (joint, [lo, hi]) in model.joints.iter().zip(timed.spline.ranges()) {
         assert!(lo >= joint.limits[0] && hi <= joint.limits[1]);
