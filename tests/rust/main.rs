@@ -12,5 +12,7 @@ mod model_errors;
 mod optim;
 mod planning;
 mod scenario;
+mod smoothing;
+mod spline;
 mod topp;
 mod trajectory;

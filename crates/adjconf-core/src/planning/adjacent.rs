@@ -25,7 +25,7 @@ use std::time::Instant;
 
 /// Tolerances of SPEC §3's verification.
 const POINT_TOLERANCE: f64 = 1e-6;
-const CLEARANCE_TOLERANCE: f64 = 1e-6;
+pub(crate) const CLEARANCE_TOLERANCE: f64 = 1e-6;
 const TORQUE_RELATIVE_TOLERANCE: f64 = 1e-9;
 /// Bounds on `u = 1/t²`: motions between 1 ms and 100 s.
 const U_BOUNDS: [f64; 2] = [1e-4, 1e6];
@@ -33,11 +33,11 @@ const U_BOUNDS: [f64; 2] = [1e-4, 1e6];
 /// Tolerance of the conservative advancement behind [`dense_clearance`]:
 /// the true minimum along the motion is at least the reported one `m` minus
 /// `max(ADVANCEMENT_TOLERANCE, ADVANCEMENT_RELATIVE·(m − margin))`.
-const ADVANCEMENT_TOLERANCE: f64 = 1e-4;
+pub(crate) const ADVANCEMENT_TOLERANCE: f64 = 1e-4;
 /// Relative part of that tolerance, above the margin: a clearance 35 mm above
 /// it is certified to 1.75 mm, one at the margin to 0.1 mm. It cut the poses
 /// of a motion whose clearance falls steadily from 5000 to a few dozen.
-const ADVANCEMENT_RELATIVE: f64 = 0.05;
+pub(crate) const ADVANCEMENT_RELATIVE: f64 = 0.05;
 
 /// Evenly spaced poses [`dense_clearance`] checks besides the advancement.
 const DENSE_POSES: usize = 101;
