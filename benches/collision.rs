@@ -128,5 +128,40 @@ fn bench(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench);
+/// The full query on scenes of one obstacle kind at a time (the same
+/// obstacles and poses as above): the time above the empty scene (forward
+/// kinematics and checks), divided by the pair count, is the cost of one
+/// pair of that kind with its gradient row.
+fn bench_by_kind(c: &mut Criterion) {
+    let model = Model::puma560();
+    let all = obstacles();
+    let qs = configurations(64);
+    let mut group = c.benchmark_group("puma560_by_kind");
+    group
+        .warm_up_time(std::time::Duration::from_secs(1))
+        .measurement_time(std::time::Duration::from_secs(3));
+    for (kind, indices) in [
+        ("none", &[][..]),
+        ("spheres_3", &[0, 1, 2][..]),
+        ("capsules_and_cylinders_3", &[3, 4, 5][..]),
+        ("plates_2", &[6, 7][..]),
+        ("boxes_2", &[8, 9][..]),
+    ] {
+        let chosen: Vec<Obstacle> = indices.iter().map(|&i| all[i].clone()).collect();
+        let scene = Scene::new(&model, &chosen).unwrap();
+        let mut data = Data::new(&model);
+        let mut out = Clearances::new(&scene);
+        let mut k = 0;
+        group.bench_function(kind, |b| {
+            b.iter(|| {
+                k = (k + 1) % qs.len();
+                clearance(&model, &mut data, &scene, black_box(&qs[k]), &mut out).unwrap();
+                black_box(out.pairs.first().map(|p| p.distance))
+            })
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench, bench_by_kind);
 criterion_main!(benches);
