@@ -395,6 +395,93 @@ fn plate_segment_across_edge_region() {
     );
 }
 
+/// Distance from `x` to the flat parallelogram `P1, P2, P2 + P3 − P1, P3`
+/// (the plate's core), by its own closed form: the projection when it
+/// falls inside, else the nearest edge.
+fn point_parallelogram(x: &V, p: &[V; 3]) -> f64 {
+    let (u, v) = (p[1] - p[0], p[2] - p[0]);
+    let n = u.cross(&v).normalize();
+    let h = (x - p[0]).dot(&n);
+    let q = x - n * h - p[0];
+    // Coordinates of the projection in the (u, v) basis.
+    let (uu, uv, vv) = (u.dot(&u), u.dot(&v), v.dot(&v));
+    let det = uu * vv - uv * uv;
+    let (qu, qv) = (q.dot(&u), q.dot(&v));
+    let (s, t) = ((vv * qu - uv * qv) / det, (uu * qv - uv * qu) / det);
+    if (0.0..=1.0).contains(&s) && (0.0..=1.0).contains(&t) {
+        return h.abs();
+    }
+    let c = [p[0], p[1], p[1] + p[2] - p[0], p[2]];
+    (0..4)
+        .map(|i| seed_point_segment(x, &c[i], &c[(i + 1) % 4]))
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// A segment lying in the plate's plane and meeting the parallelogram: the
+/// cores overlap in a flat set, so the shortest escape is along the plate's
+/// normal, by the two radii. EPA gave up on this overlap (the Minkowski
+/// difference has no volume) and the normal came out in the plane.
+#[test]
+fn segment_lying_flat_in_a_plate_escapes_along_the_plate_normal() {
+    // Points of a plate's plane are o + α·u + β·v: a tilted 0.8 m × 0.5 m
+    // plate, one in the plane x = 0 (where EPA answered a zero normal) and
+    // the benchmark's floor.
+    let plates = [
+        (
+            V::new(0.1, -0.2, 0.3),
+            V::new(0.0, 0.48, 0.64),
+            V::new(0.5, 0.0, 0.0),
+        ),
+        (V::zeros(), V::y(), V::z()),
+        (
+            V::new(-0.8, -0.8, -0.05),
+            V::new(1.6, 0.0, 0.0),
+            V::new(0.0, 1.6, 0.0),
+        ),
+    ];
+    let (r, e) = (0.05, 0.01);
+    for (o, u, v) in plates {
+        let n = u.cross(&v).normalize();
+        let p = [o, o + u, o + v];
+        let at = |alpha: f64, beta: f64| o + u * alpha + v * beta;
+        for (a, b) in [
+            (at(0.2, 0.5), at(0.8, 0.5)),  // inside
+            (at(-0.5, 0.3), at(0.5, 0.6)), // across one edge
+            (at(-0.5, 0.5), at(1.5, 0.4)), // across two edges, both ends outside
+            (at(1.2, -0.3), at(0.5, 0.5)), // across a corner region
+            (at(0.4, 0.4), at(0.4, 0.4)),  // a point (zero-length segment)
+            (at(0.0, 0.2), at(0.0, 0.9)),  // along an edge
+        ] {
+            let got = fixed_pair(
+                a,
+                b,
+                r,
+                Obstacle::Plate {
+                    vertices: p,
+                    half_thickness: e,
+                },
+            );
+            assert!(
+                (got.distance + r + e).abs() < 1e-12,
+                "{a:?}–{b:?}: {} vs {}",
+                got.distance,
+                -r - e
+            );
+            assert!(
+                (got.normal.dot(&n).abs() - 1.0).abs() < 1e-12,
+                "{a:?}–{b:?}: normal {:?} is not the plate's ±{n:?}",
+                got.normal
+            );
+            check_witnesses(&got, &a, &b, r, 1e-12);
+            let on_plate = point_parallelogram(&got.witness_obstacle, &p);
+            assert!(
+                (on_plate - e).abs() < 1e-12,
+                "{a:?}–{b:?}: obstacle witness {on_plate} from the core, not {e}"
+            );
+        }
+    }
+}
+
 #[test]
 fn touching_is_not_colliding_but_overlap_is() {
     let model = fixed_base();

@@ -18,6 +18,7 @@
 
 mod clearance;
 pub(crate) use clearance::pair_clearance;
+mod kernel;
 mod motion;
 mod obstacle;
 pub mod polygon;

@@ -1,7 +1,8 @@
 //! A collision scene: a model's collision parts and the obstacles, with every
 //! parry shape built once so that queries allocate nothing.
 
-use super::shape::{ObstacleCore, Parallelogram, Prism, RobotCore};
+use super::kernel::{OrientedBox, Parallelogram};
+use super::shape::{ObstacleCore, Prism, RobotCore};
 use super::Obstacle;
 use crate::algorithm::{forward_kinematics, Data};
 use crate::error::{check_finite, Error, Result};
@@ -167,17 +168,21 @@ impl Scene {
                     center,
                     half_extents,
                     rpy,
-                } => (
-                    ObstacleCore::Cuboid(
-                        Cuboid::new(*half_extents),
-                        Pose {
-                            rotation: Obstacle::box_rotation(*rpy),
-                            translation: *center,
-                        }
-                        .to_isometry(),
-                    ),
-                    0.0,
-                ),
+                } => {
+                    let rotation = Obstacle::box_rotation(*rpy);
+                    (
+                        ObstacleCore::Cuboid(
+                            OrientedBox::new(*center, rotation, *half_extents),
+                            Cuboid::new(*half_extents),
+                            Pose {
+                                rotation,
+                                translation: *center,
+                            }
+                            .to_isometry(),
+                        ),
+                        0.0,
+                    )
+                }
                 Obstacle::Polygon(p) => (ObstacleCore::Prism(Prism::new(p.vertices())), 0.0),
             });
         }

@@ -1,36 +1,25 @@
-//! The parry side of collision: core shapes and the one kernel that gives
-//! the signed distance between two cores, with witness points and normal.
+//! Core shapes and the one dispatch that gives the signed distance between
+//! a robot core and an obstacle core, with witness points and normal.
 //!
 //! Every solid here is a convex *core* grown by a radius (a link capsule is
 //! a segment and its radius, a plate a flat parallelogram and its
 //! half-thickness, a box a cuboid and 0). For convex sets the signed distance
 //! of the grown solids is the signed distance of the cores minus both radii,
-//! so the kernels only meet flat, polyhedral cores: parry's GJK terminates on
-//! them exactly instead of creeping towards a curved surface, and EPA (used
-//! only when two cores overlap) works on polytopes.
+//! so the kernels only meet points, segments, parallelograms, cuboids and
+//! prisms. A segment core (every link capsule) has a closed-form kernel
+//! against each obstacle core but the prism ([`super::kernel`]); the rest —
+//! link boxes, and segments against polygon prisms — goes through parry's
+//! GJK (exact on polytopes) and, when the cores overlap, EPA.
 
-use nalgebra::{Isometry3, Point3, Unit, Vector3};
+use super::kernel::{
+    any_normal, segment_box, segment_parallelogram, segment_point, segment_segment, CoreContact,
+    OrientedBox, Parallelogram,
+};
+use nalgebra::{Isometry3, Point3, Vector3};
 use parry3d_f64::query::details::{
-    closest_points_segment_segment_with_locations_nD, contact_convex_polyhedron_ball,
-    contact_support_map_support_map,
+    contact_convex_polyhedron_ball, contact_support_map_support_map,
 };
 use parry3d_f64::shape::{Ball, Cuboid, Segment, SupportMap};
-
-/// A flat parallelogram (the core of a plate), in world coordinates.
-#[derive(Debug, Clone, PartialEq)]
-pub(crate) struct Parallelogram {
-    corners: [Point3<f64>; 4],
-}
-
-impl Parallelogram {
-    /// From `P1, P2, P3`; the fourth corner is `P2 + P3 − P1`.
-    pub(crate) fn new(p: &[Vector3<f64>; 3]) -> Self {
-        let p4 = p[1] + p[2] - p[0];
-        Parallelogram {
-            corners: [p[0].into(), p[1].into(), p4.into(), p[2].into()],
-        }
-    }
-}
 
 impl SupportMap for Parallelogram {
     fn local_support_point(&self, dir: &Vector3<f64>) -> Point3<f64> {
@@ -93,14 +82,14 @@ impl SupportMap for Prism {
     }
 }
 
-/// The core of an obstacle, built once, in world coordinates (a box keeps
-/// its own frame).
+/// The core of an obstacle, built once, in world coordinates.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) enum ObstacleCore {
     Point(Point3<f64>),
     Segment(Segment),
     Parallelogram(Parallelogram),
-    Cuboid(Cuboid, Isometry3<f64>),
+    /// A box: its frame for the kernel, its shape and pose for parry.
+    Cuboid(OrientedBox, Cuboid, Isometry3<f64>),
     Prism(Prism),
 }
 
@@ -112,34 +101,10 @@ pub(crate) enum RobotCore {
     Cuboid(Cuboid, Isometry3<f64>),
 }
 
-/// Signed distance between two cores, world frame: `dist` is negative when
-/// the cores overlap; `normal` points from the robot core towards the
-/// obstacle core; `(obstacle − robot)·normal = dist`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) struct CoreContact {
-    pub dist: f64,
-    pub robot: Point3<f64>,
-    pub obstacle: Point3<f64>,
-    pub normal: Vector3<f64>,
-}
-
-/// A unit vector normal to `d` (any one; used where the normal is not
-/// determined, when two cores just touch at a crossing).
-fn any_normal(d: &Vector3<f64>) -> Vector3<f64> {
-    let helper = if d.x.abs() < 0.9 * d.norm() {
-        Vector3::x()
-    } else {
-        Vector3::y()
-    };
-    Unit::try_new(d.cross(&helper), 0.0)
-        .map(|u| u.into_inner())
-        .unwrap_or_else(Vector3::z)
-}
-
 /// Parry's contact of two support-mapped cores with an unbounded prediction
 /// distance, so it always answers with the signed distance (GJK when apart,
-/// EPA when overlapping). `None` only when EPA gives up on a degenerate
-/// (flat) overlap.
+/// EPA when overlapping). `None` when EPA gives up on a degenerate (flat)
+/// overlap, or answers one without a unit normal.
 fn support_contact<G1, G2>(
     iso1: &Isometry3<f64>,
     g1: &G1,
@@ -151,12 +116,14 @@ where
     G2: SupportMap,
 {
     let pos12 = iso1.inv_mul(iso2);
-    contact_support_map_support_map(&pos12, g1, g2, f64::INFINITY).map(|c| CoreContact {
-        dist: c.dist,
-        robot: iso1 * c.point1,
-        obstacle: iso2 * c.point2,
-        normal: iso1 * c.normal1.into_inner(),
-    })
+    contact_support_map_support_map(&pos12, g1, g2, f64::INFINITY)
+        .filter(|c| (c.normal1.norm() - 1.0).abs() < 1e-6)
+        .map(|c| CoreContact {
+            dist: c.dist,
+            robot: iso1 * c.point1,
+            obstacle: iso2 * c.point2,
+            normal: iso1 * c.normal1.into_inner(),
+        })
 }
 
 /// Signed distance between a support-mapped core and a point (exact: a
@@ -177,9 +144,9 @@ where
     })
 }
 
-/// When EPA gives up on an overlap of flat cores (a segment lying in a
-/// plate's plane), the cores touch or cross; report a zero core distance at
-/// the robot core's point nearest the obstacle's support point.
+/// When EPA gives up (only on a flat overlap, which the parry pairs, all
+/// with a solid core, should not produce), the cores touch or cross: report
+/// a zero core distance at the robot core's centre.
 fn degenerate_overlap(robot: &RobotCore) -> CoreContact {
     let (p, d) = match robot {
         RobotCore::Segment(s) => (nalgebra::center(&s.a, &s.b), s.b - s.a),
@@ -193,42 +160,25 @@ fn degenerate_overlap(robot: &RobotCore) -> CoreContact {
     }
 }
 
-/// The kernel: signed distance between a robot core and an obstacle core.
+/// The dispatch: signed distance between a robot core and an obstacle core.
 pub(crate) fn core_contact(robot: &RobotCore, obstacle: &ObstacleCore) -> CoreContact {
     let id = Isometry3::identity();
     let found = match (robot, obstacle) {
-        (RobotCore::Segment(s), ObstacleCore::Point(p)) => point_contact(&id, s, p),
-        (RobotCore::Segment(s1), ObstacleCore::Segment(s2)) => {
-            // Parry's closed-form segment–segment closest points (Ericson).
-            let (l1, l2) =
-                closest_points_segment_segment_with_locations_nD((&s1.a, &s1.b), (&s2.a, &s2.b));
-            let (p1, p2) = (s1.point_at(&l1), s2.point_at(&l2));
-            let dist = (p2 - p1).norm();
-            // Two crossing segments have penetration depth 0: the normal is
-            // then the common perpendicular.
-            let normal = if dist > 1e-14 {
-                (p2 - p1) / dist
-            } else {
-                Unit::try_new((s1.b - s1.a).cross(&(s2.b - s2.a)), 1e-14)
-                    .map(|u| u.into_inner())
-                    .unwrap_or_else(|| any_normal(&(s1.b - s1.a)))
-            };
-            Some(CoreContact {
-                dist,
-                robot: p1,
-                obstacle: p2,
-                normal,
-            })
+        (RobotCore::Segment(s), ObstacleCore::Point(p)) => return segment_point(&s.a, &s.b, p),
+        (RobotCore::Segment(s), ObstacleCore::Segment(o)) => {
+            return segment_segment(&s.a, &s.b, &o.a, &o.b)
         }
-        (RobotCore::Segment(s), ObstacleCore::Parallelogram(g)) => support_contact(&id, s, &id, g),
-        (RobotCore::Segment(s), ObstacleCore::Cuboid(c, iso)) => support_contact(&id, s, iso, c),
+        (RobotCore::Segment(s), ObstacleCore::Parallelogram(g)) => {
+            return segment_parallelogram(&s.a, &s.b, g)
+        }
+        (RobotCore::Segment(s), ObstacleCore::Cuboid(g, ..)) => return segment_box(&s.a, &s.b, g),
         (RobotCore::Segment(s), ObstacleCore::Prism(g)) => support_contact(&id, s, &id, g),
         (RobotCore::Cuboid(c, iso), ObstacleCore::Point(p)) => point_contact(iso, c, p),
         (RobotCore::Cuboid(c, iso), ObstacleCore::Segment(s)) => support_contact(iso, c, &id, s),
         (RobotCore::Cuboid(c, iso), ObstacleCore::Parallelogram(g)) => {
             support_contact(iso, c, &id, g)
         }
-        (RobotCore::Cuboid(c, iso), ObstacleCore::Cuboid(c2, iso2)) => {
+        (RobotCore::Cuboid(c, iso), ObstacleCore::Cuboid(_, c2, iso2)) => {
             support_contact(iso, c, iso2, c2)
         }
         (RobotCore::Cuboid(c, iso), ObstacleCore::Prism(g)) => support_contact(iso, c, &id, g),
