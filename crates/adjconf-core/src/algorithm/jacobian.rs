@@ -43,14 +43,22 @@ pub fn point_jacobian(
     check_jacobian(model, body, jacobian.nrows(), jacobian.ncols(), 3)?;
     for j in 0..model.dof() {
         let column = if j < body {
-            let s = &data.motion_subspaces[j];
-            s.linear + s.angular.cross(p)
+            point_jacobian_column(data, j, p)
         } else {
             Vector3::zeros()
         };
         jacobian.set_column(j, &column);
     }
     Ok(())
+}
+
+/// Column `j` of [`point_jacobian`] for a point `p` on a body that joint `j`
+/// moves: the velocity of `p` under joint `j`'s world motion subspace,
+/// `s_linear + s_angular × p` (for unchecked inner loops).
+#[inline]
+pub(crate) fn point_jacobian_column(data: &Data, j: usize, p: &Vector3<f64>) -> Vector3<f64> {
+    let s = &data.motion_subspaces[j];
+    s.linear + s.angular.cross(p)
 }
 
 /// The 6×n Jacobian of a frame whose origin is `p` on `body`: rows 0–2 the

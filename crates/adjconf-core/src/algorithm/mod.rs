@@ -25,6 +25,7 @@ pub use com::{center_of_mass, com_jacobian};
 pub use crba::mass_matrix;
 pub use data::Data;
 pub use derivatives::{rnea_partials, RneaTangent};
+pub(crate) use jacobian::point_jacobian_column;
 pub use jacobian::{frame_jacobian, point_jacobian, point_position};
 pub use kinematics::{forward_kinematics, frame_pose};
 pub use rnea::{gravity_torque, rnea, rnea_with_gravity};

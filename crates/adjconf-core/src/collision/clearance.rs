@@ -1,12 +1,12 @@
 //! The one clearance query: signed distances of every part × obstacle pair
 //! at a configuration, with witness points, normals and gradients.
 
-use super::shape::core_contact;
+use super::shape::{core_contact, RobotCore};
 use super::Scene;
-use crate::algorithm::{forward_kinematics, point_jacobian, Data};
+use crate::algorithm::{forward_kinematics, point_jacobian_column, Data};
 use crate::error::Result;
 use crate::model::Model;
-use nalgebra::{DMatrix, Matrix3xX, Vector3};
+use nalgebra::{DMatrix, Vector3};
 
 /// A configuration collides when some clearance is below `−COLLISION_TOLERANCE`
 /// (SPEC §2: touching is not colliding).
@@ -54,7 +54,6 @@ pub struct Clearances {
     /// `P × n`: row `k` is `∂ distance_k / ∂q = −normalᵀ · J_p(q)` with `p`
     /// the robot witness point and `J_p` its point Jacobian.
     pub gradient: DMatrix<f64>,
-    jacobian: Matrix3xX<f64>,
 }
 
 impl Clearances {
@@ -64,7 +63,6 @@ impl Clearances {
         Clearances {
             pairs: vec![PairClearance::EMPTY; p],
             gradient: DMatrix::zeros(p, scene.dof()),
-            jacobian: Matrix3xX::zeros(scene.dof()),
         }
     }
 
@@ -89,10 +87,21 @@ pub(crate) fn pair_clearance(
     part: usize,
     obstacle: usize,
 ) -> PairClearance {
-    let robot = scene.robot_core(data, part);
+    part_clearance(scene, &scene.robot_core(data, part), part, obstacle)
+}
+
+/// The clearance of pair (`part`, `obstacle`) from the part's world core
+/// (placed once per part, not once per pair).
+#[inline]
+pub(crate) fn part_clearance(
+    scene: &Scene,
+    robot: &RobotCore,
+    part: usize,
+    obstacle: usize,
+) -> PairClearance {
     let (core, r_obstacle) = scene.core(obstacle);
     let r_robot = scene.parts()[part].radius;
-    let c = core_contact(&robot, core);
+    let c = core_contact(robot, core);
     PairClearance {
         part,
         obstacle,
@@ -132,15 +141,22 @@ pub fn clearance(
     )?;
     forward_kinematics(model, data, q)?;
     scene.check_poses(data)?;
-    let m = scene.obstacles().len();
+    let (m, pairs, dof) = (scene.obstacles().len(), scene.pair_count(), model.dof());
+    // Column-major P × n: entry (k, j) is at j·P + k.
+    let gradient = out.gradient.as_mut_slice();
     for part in 0..scene.parts().len() {
-        let body = scene.parts()[part].body;
+        let robot = scene.robot_core(data, part);
+        // Joints at or after the part's body do not move it.
+        let moving = scene.parts()[part].body.min(dof);
         for obstacle in 0..m {
             let k = part * m + obstacle;
-            let c = pair_clearance(scene, data, part, obstacle);
-            point_jacobian(model, data, body, &c.witness_robot, &mut out.jacobian)?;
-            for j in 0..model.dof() {
-                out.gradient[(k, j)] = -c.normal.dot(&out.jacobian.column(j));
+            let c = part_clearance(scene, &robot, part, obstacle);
+            for j in 0..moving {
+                let column = point_jacobian_column(data, j, &c.witness_robot);
+                gradient[j * pairs + k] = -c.normal.dot(&column);
+            }
+            for j in moving..dof {
+                gradient[j * pairs + k] = 0.0;
             }
             out.pairs[k] = c;
         }
@@ -168,8 +184,9 @@ pub fn min_clearance(
 fn min_clearance_after_fk(scene: &Scene, data: &Data, stop_below: f64) -> Option<PairClearance> {
     let mut best: Option<PairClearance> = None;
     for part in 0..scene.parts().len() {
+        let robot = scene.robot_core(data, part);
         for obstacle in 0..scene.obstacles().len() {
-            let c = pair_clearance(scene, data, part, obstacle);
+            let c = part_clearance(scene, &robot, part, obstacle);
             if best.is_none_or(|b| c.distance < b.distance) {
                 best = Some(c);
             }

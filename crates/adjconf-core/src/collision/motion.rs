@@ -14,7 +14,7 @@
 //! so the reported minimum is a sampled, true clearance and the motion's
 //! true minimum lies within `tolerance` below it.
 
-use super::clearance::{pair_clearance, PairClearance};
+use super::clearance::{part_clearance, PairClearance};
 use super::Scene;
 use crate::algorithm::{forward_kinematics, Data};
 use crate::error::{check_len, Error, Result};
@@ -169,8 +169,9 @@ pub fn motion_clearance(
         result.poses += 1;
         for (part, slot) in part_min.iter_mut().enumerate() {
             *slot = f64::INFINITY;
+            let robot = scene.robot_core(data, part);
             for obstacle in 0..scene.obstacles().len() {
-                let c = pair_clearance(scene, data, part, obstacle);
+                let c = part_clearance(scene, &robot, part, obstacle);
                 *slot = slot.min(c.distance);
                 if c.distance < result.distance {
                     result.distance = c.distance;
