@@ -20,7 +20,7 @@ type V = Vector3<f64>;
 
 /// §3.3.1: distance from a point to a segment (the sphere centre to the
 /// cylisphere's axis): clamp the projection parameter to [0, 1].
-fn seed_point_segment(c: &V, p1: &V, p2: &V) -> f64 {
+pub(crate) fn seed_point_segment(c: &V, p1: &V, p2: &V) -> f64 {
     let d = p2 - p1;
     let len2 = d.norm_squared();
     let t = if len2 > 0.0 {
@@ -34,7 +34,7 @@ fn seed_point_segment(c: &V, p1: &V, p2: &V) -> f64 {
 /// §3.3.2, eqs. 36–42: closest points of the two infinite lines; when both
 /// parameters lie in [0, 1] that is the answer, otherwise the smallest of
 /// the clamped pair and the four end-point-to-segment distances.
-fn seed_segment_segment(p1: &V, p2: &V, p3: &V, p4: &V) -> f64 {
+pub(crate) fn seed_segment_segment(p1: &V, p2: &V, p3: &V, p4: &V) -> f64 {
     let (d1, d2, r) = (p2 - p1, p4 - p3, p1 - p3);
     let (a, e, b) = (d1.dot(&d1), d2.dot(&d2), d1.dot(&d2));
     let (c, f) = (d1.dot(&r), d2.dot(&r));
@@ -66,7 +66,7 @@ fn seed_segment_segment(p1: &V, p2: &V, p3: &V, p4: &V) -> f64 {
 /// intersect. The end points' projections count when they fall inside the
 /// quad (eq. 55); if both do and both ends are on the same side (eq. 56)
 /// that is the answer; otherwise each edge is treated as a cylisphere.
-fn seed_segment_plate(a: &V, b: &V, plate: &[V; 3]) -> f64 {
+pub(crate) fn seed_segment_plate(a: &V, b: &V, plate: &[V; 3]) -> f64 {
     let quad = [plate[0], plate[1], plate[1] + plate[2] - plate[0], plate[2]];
     let n = (quad[1] - quad[0]).cross(&(quad[3] - quad[0])).normalize();
     let inside =
@@ -105,7 +105,7 @@ fn fixed_base() -> Model {
     Model::from_dh("fixed", adjconf::model::DhConvention::Standard, &[]).unwrap()
 }
 
-fn fixed_pair(a: V, b: V, radius: f64, obstacle: Obstacle) -> PairClearance {
+pub(crate) fn fixed_pair(a: V, b: V, radius: f64, obstacle: Obstacle) -> PairClearance {
     let model = fixed_base();
     let capsule = LinkCapsule {
         name: "probe".into(),
@@ -122,7 +122,7 @@ fn fixed_pair(a: V, b: V, radius: f64, obstacle: Obstacle) -> PairClearance {
 }
 
 /// The witness points must lie on the two surfaces and realise the distance.
-fn check_witnesses(c: &PairClearance, a: &V, b: &V, r: f64, tol: f64) {
+pub(crate) fn check_witnesses(c: &PairClearance, a: &V, b: &V, r: f64, tol: f64) {
     assert!(
         (c.normal.norm() - 1.0).abs() < 1e-9,
         "normal not unit: {c:?}"
@@ -139,7 +139,7 @@ fn check_witnesses(c: &PairClearance, a: &V, b: &V, r: f64, tol: f64) {
     );
 }
 
-fn v3() -> impl Strategy<Value = V> {
+pub(crate) fn v3() -> impl Strategy<Value = V> {
     (-1.0..1.0f64, -1.0..1.0f64, -1.0..1.0f64).prop_map(|(x, y, z)| V::new(x, y, z))
 }
 
@@ -398,7 +398,7 @@ fn plate_segment_across_edge_region() {
 /// Distance from `x` to the flat parallelogram `P1, P2, P2 + P3 − P1, P3`
 /// (the plate's core), by its own closed form: the projection when it
 /// falls inside, else the nearest edge.
-fn point_parallelogram(x: &V, p: &[V; 3]) -> f64 {
+pub(crate) fn point_parallelogram(x: &V, p: &[V; 3]) -> f64 {
     let (u, v) = (p[1] - p[0], p[2] - p[0]);
     let n = u.cross(&v).normalize();
     let h = (x - p[0]).dot(&n);

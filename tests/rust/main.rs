@@ -3,6 +3,7 @@
 mod adjacent;
 mod cmspace;
 mod collision;
+mod collision_kernels;
 mod common;
 mod dynamics_derivatives;
 mod dynamics_properties;
