@@ -1,6 +1,6 @@
 //! A segment against a flat parallelogram (the core of a plate).
 
-use super::segment::{closest_on_segment, closest_segment_segment};
+use super::segment::closest_segment_segment;
 use super::CoreContact;
 use nalgebra::{Point3, Vector3};
 
@@ -69,45 +69,27 @@ impl Parallelogram {
         (&self.corners[i], &self.corners[(i + 1) % 4])
     }
 
-    /// The point of the parallelogram closest to `x`: the projection when it
-    /// falls inside, else the closest point of an edge whose line has `x`'s
-    /// projection on its outer side (the closest point of a convex polygon
-    /// to an outside point lies on such an edge; at most two of them).
-    fn closest_point(&self, x: &Point3<f64>) -> Point3<f64> {
-        let (s, t) = self.coordinates(x);
-        if self.contains_projection((s, t)) {
-            return x - self.normal * self.height(x);
-        }
-        // Edges 0 (t = 0), 1 (s = 1), 2 (t = 1), 3 (s = 0).
-        let outside = [t < 0.0, s > 1.0, t > 1.0, s < 0.0];
-        let mut best = (f64::INFINITY, *x);
-        for i in (0..4).filter(|&i| outside[i]) {
-            let (a, b) = self.edge(i);
-            let y = a + (b - a) * closest_on_segment(x, a, b);
-            let d2 = (y - x).norm_squared();
-            if d2 < best.0 {
-                best = (d2, y);
-            }
-        }
-        best.1
-    }
-
     /// The closest points `(x on the segment, y on the parallelogram)` of a
     /// segment that does not cross the parallelogram's interior. The closest
-    /// pair then has an end point on one side or an edge on the other (a
-    /// pair interior to both can slide, keeping its distance, until one
-    /// reaches a boundary).
+    /// pair has an end point over the face, or a point of an edge (a pair
+    /// interior to both can slide, keeping its distance, until one reaches a
+    /// boundary). Only edges whose outer side some end point's projection
+    /// reaches can hold it: a point's nearest point of a convex polygon lies
+    /// on an edge with the point on its outer side, and a segment with both
+    /// ends inside an edge's half-plane lies inside it.
     fn closest_apart(&self, a: &Point3<f64>, b: &Point3<f64>) -> (Point3<f64>, Point3<f64>) {
         let (ha, hb) = (self.height(a), self.height(b));
-        let (inside_a, inside_b) = (
-            self.contains_projection(self.coordinates(a)),
-            self.contains_projection(self.coordinates(b)),
-        );
+        let (ca, cb) = (self.coordinates(a), self.coordinates(b));
+        let (inside_a, inside_b) = (self.contains_projection(ca), self.contains_projection(cb));
         if inside_a && inside_b && ha * hb > 0.0 {
             // The whole segment projects inside, on one side: its height is
             // the distance, linear along it, so the nearer end is closest.
-            let x = if ha.abs() <= hb.abs() { a } else { b };
-            return (*x, x - self.normal * self.height(x));
+            let (x, h) = if ha.abs() <= hb.abs() {
+                (a, ha)
+            } else {
+                (b, hb)
+            };
+            return (*x, x - self.normal * h);
         }
         let mut best = (f64::INFINITY, *a, *a);
         let mut consider = |x: Point3<f64>, y: Point3<f64>| {
@@ -116,9 +98,16 @@ impl Parallelogram {
                 best = (d2, x, y);
             }
         };
-        consider(*a, self.closest_point(a));
-        consider(*b, self.closest_point(b));
-        for i in 0..4 {
+        if inside_a {
+            consider(*a, a - self.normal * ha);
+        }
+        if inside_b {
+            consider(*b, b - self.normal * hb);
+        }
+        // Edges 0 (t = 0), 1 (s = 1), 2 (t = 1), 3 (s = 0).
+        let outside = |(s, t): (f64, f64)| [t < 0.0, s > 1.0, t > 1.0, s < 0.0];
+        let (out_a, out_b) = (outside(ca), outside(cb));
+        for i in (0..4).filter(|&i| out_a[i] || out_b[i]) {
             let (c, d) = self.edge(i);
             let (s, t) = closest_segment_segment(a, b, c, d);
             consider(a + (b - a) * s, c + (d - c) * t);
