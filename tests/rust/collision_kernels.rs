@@ -1,5 +1,6 @@
 //! The closed-form collision kernels against independent oracles: parry's
-//! GJK and EPA on the same cores (the implementation they replaced), the
+//! GJK on the same cores (the implementation they replaced) when apart, a
+//! brute-force hull of the vertex differences for penetration depths, the
 //! seed's closed forms, point-in-box formulas, pushing a penetrating
 //! segment out by the reported depth, and finite differences of rigid
 //! motions. Includes the degenerate cases: zero-length and parallel
@@ -46,13 +47,52 @@ impl SupportMap for Quad {
     }
 }
 
-/// Parry's signed distance (GJK apart, EPA overlapping) between the segment
-/// `a–b` and a support-mapped core placed at `pose`.
-fn parry_signed<G: SupportMap>(a: &V, b: &V, core: &G, pose: &Isometry3<f64>) -> f64 {
+/// Parry's distance (GJK, exact on polytopes) between the segment `a–b`
+/// and a support-mapped core placed at `pose`, when they are apart.
+fn parry_distance<G: SupportMap>(a: &V, b: &V, core: &G, pose: &Isometry3<f64>) -> f64 {
     let segment = Segment::new((*a).into(), (*b).into());
     contact_support_map_support_map(pose, &segment, core, f64::INFINITY)
         .expect("parry answers")
         .dist
+}
+
+/// Penetration depth of two overlapping polytopes given by their vertices:
+/// the distance from the origin to the boundary of the hull of the vertex
+/// differences `y − x`, as the smallest offset of a supporting plane,
+/// trying the plane through every three of them. (EPA is no oracle here:
+/// on a thin box it stopped short of the depth by a third.)
+fn hull_depth(obstacle: &[V], segment: [&V; 2]) -> f64 {
+    let points: Vec<V> = obstacle
+        .iter()
+        .flat_map(|y| segment.iter().map(move |x| y - *x))
+        .collect();
+    let mut best = f64::INFINITY;
+    for i in 0..points.len() {
+        for j in i + 1..points.len() {
+            for k in j + 1..points.len() {
+                let n = (points[j] - points[i]).cross(&(points[k] - points[i]));
+                if n.norm() < 1e-9 {
+                    continue;
+                }
+                let n = n.normalize();
+                let offset = n.dot(&points[i]);
+                let (lo, hi) =
+                    points
+                        .iter()
+                        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+                            let h = n.dot(p) - offset;
+                            (lo.min(h), hi.max(h))
+                        });
+                if hi <= 1e-12 {
+                    best = best.min(offset);
+                }
+                if lo >= -1e-12 {
+                    best = best.min(-offset);
+                }
+            }
+        }
+    }
+    best
 }
 
 #[derive(Debug, Clone)]
@@ -79,12 +119,26 @@ impl BoxCase {
         self.rotation().transpose() * (x - self.center)
     }
 
-    fn parry_signed(&self, a: &V, b: &V) -> f64 {
+    fn parry_distance(&self, a: &V, b: &V) -> f64 {
         let rotation = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(
             self.rotation(),
         ));
         let pose = Isometry3::from_parts(Translation3::from(self.center), rotation);
-        parry_signed(a, b, &Cuboid::new(self.half), &pose)
+        parry_distance(a, b, &Cuboid::new(self.half), &pose)
+    }
+
+    fn corners(&self) -> Vec<V> {
+        let mut out = Vec::new();
+        for s in 0..8 {
+            let sign = |bit: usize| if s >> bit & 1 == 1 { 1.0 } else { -1.0 };
+            let local = V::new(
+                sign(0) * self.half.x,
+                sign(1) * self.half.y,
+                sign(2) * self.half.z,
+            );
+            out.push(self.center + self.rotation() * local);
+        }
+        out
     }
 
     /// Signed distance of a point to the box by the point formulas: the
@@ -143,7 +197,7 @@ proptest! {
     fn capsule_box_apart_matches_gjk(
         a in v3(), b in v3(), g in box_case(), r in 0.01..0.2f64,
     ) {
-        let want = g.parry_signed(&a, &b);
+        let want = g.parry_distance(&a, &b);
         prop_assume!(want > 1e-4);
         let got = fixed_pair(a, b, r, g.obstacle());
         prop_assert!((got.distance + r - want).abs() < 1e-9, "{} vs gjk {want}", got.distance + r);
@@ -151,11 +205,11 @@ proptest! {
         prop_assert!(g.off_surface(&got.witness_obstacle) < 1e-9);
     }
 
-    /// A segment through a random interior point: the depth agrees with
-    /// EPA, the witnesses lie on both surfaces, and pushing the segment out
-    /// by the depth along the normal leaves it just clear of the box.
+    /// A segment through a random interior point: the depth is the hull
+    /// distance, the witnesses lie on both surfaces, and pushing the segment
+    /// out by the depth along the normal leaves it just clear of the box.
     #[test]
-    fn capsule_through_box_depth_matches_epa_and_pushes_out(
+    fn capsule_through_box_depth_is_the_hull_distance_and_pushes_out(
         g in box_case(), inner in prop::array::uniform3(-0.95..0.95f64), dir in unit(),
         before in 0.0..1.0f64, after in 0.0..1.0f64, r in 0.01..0.2f64,
     ) {
@@ -164,13 +218,13 @@ proptest! {
         let got = fixed_pair(a, b, r, g.obstacle());
         let core = got.distance + r;
         prop_assert!(core < 0.0, "an interior point: {core}");
-        let epa = g.parry_signed(&a, &b);
-        prop_assert!((core - epa).abs() < 1e-7, "{core} vs epa {epa}");
+        let hull = hull_depth(&g.corners(), [&a, &b]);
+        prop_assert!((core + hull).abs() < 1e-9, "{core} vs hull {}", -hull);
         check_witnesses(&got, &a, &b, r, 1e-9);
         prop_assert!(g.off_surface(&got.witness_obstacle) < 1e-9);
         let gap = 1e-6;
         let (pa, pb) = pushed_out(&got, &a, &b, r, gap);
-        let after_push = g.parry_signed(&pa, &pb);
+        let after_push = g.parry_distance(&pa, &pb);
         prop_assert!((after_push - gap).abs() < 1e-9, "pushed out by the depth: {after_push}");
     }
 
@@ -245,7 +299,7 @@ fn segment_through_box_face_edge_and_corner() {
         );
         check_witnesses(&got, &a, &b, r, 1e-12);
         assert!(g.off_surface(&got.witness_obstacle) < 1e-12);
-        assert!((g.parry_signed(&a, &b) + depth).abs() < 1e-9);
+        assert!((hull_depth(&g.corners(), [&a, &b]) - depth).abs() < 1e-12);
     }
 }
 
@@ -266,7 +320,7 @@ proptest! {
     fn capsule_plate_apart_matches_gjk(
         a in v3(), b in v3(), p in plate(), r in 0.01..0.2f64, e in 0.001..0.1f64,
     ) {
-        let want = parry_signed(&a, &b, &Quad::new(&p), &Isometry3::identity());
+        let want = parry_distance(&a, &b, &Quad::new(&p), &Isometry3::identity());
         prop_assume!(want > 1e-4);
         let got = fixed_pair(a, b, r, Obstacle::Plate { vertices: p, half_thickness: e });
         prop_assert!((got.distance + r + e - want).abs() < 1e-9, "{} vs gjk {want}", got.distance + r + e);
@@ -274,23 +328,21 @@ proptest! {
         prop_assert!((point_parallelogram(&got.witness_obstacle, &p) - e).abs() < 1e-9);
     }
 
-    /// A segment crossing the plate at a random interior point, not flat:
-    /// the depth agrees with EPA, and pushing the segment out by it leaves
-    /// the cores just apart by the seed's formula.
+    /// A segment crossing the plate at a random interior point: the depth
+    /// is the hull distance, and pushing the segment out by it leaves the
+    /// cores just apart by the seed's formula.
     #[test]
-    fn capsule_through_plate_depth_matches_epa_and_pushes_out(
+    fn capsule_through_plate_depth_is_the_hull_distance_and_pushes_out(
         p in plate(), s in 0.02..0.98f64, t in 0.02..0.98f64, dir in unit(),
         before in 0.0..1.0f64, after in 0.0..1.0f64, r in 0.01..0.2f64, e in 0.001..0.1f64,
     ) {
-        let n = (p[1] - p[0]).cross(&(p[2] - p[0])).normalize();
-        prop_assume!(dir.dot(&n).abs() > 0.05);
         let q = p[0] + (p[1] - p[0]) * s + (p[2] - p[0]) * t;
         let (a, b) = (q - dir * before, q + dir * after);
         let got = fixed_pair(a, b, r, Obstacle::Plate { vertices: p, half_thickness: e });
         let core = got.distance + r + e;
         prop_assert!(core <= 0.0, "a crossing: {core}");
-        let epa = parry_signed(&a, &b, &Quad::new(&p), &Isometry3::identity());
-        prop_assert!((core - epa).abs() < 1e-7, "{core} vs epa {epa}");
+        let hull = hull_depth(&Quad::new(&p).0.map(|c| c.coords), [&a, &b]);
+        prop_assert!((core + hull).abs() < 1e-9, "{core} vs hull {}", -hull);
         check_witnesses(&got, &a, &b, r, 1e-9);
         prop_assert!((point_parallelogram(&got.witness_obstacle, &p) - e).abs() < 1e-9);
         let gap = 1e-6;
