@@ -13,8 +13,9 @@
 //!
 //! The layers, bottom up: [`model`] (the robot as constants), [`algorithm`]
 //! (kinematics and dynamics over `(&Model, &mut Data)`), [`collision`]
-//! (signed clearance through parry), [`optim`] (SQP with Clarabel QPs),
-//! [`trajectory`], [`planning`], [`cmspace`] and [`scenario`] (TOML files).
+//! (signed clearance: closed-form kernels, parry for the rest), [`optim`]
+//! (SQP with Clarabel QPs), [`trajectory`], [`planning`], [`cmspace`] and
+//! [`scenario`] (TOML files).
 //!
 
 pub mod algorithm;

@@ -13,8 +13,11 @@
 //! - [`motion_clearance`] checks a whole joint-space motion densely by
 //!   conservative advancement.
 //!
-//! This module is the only one that uses parry; the distances come from it
-//! (the seed's closed forms are the tests' oracle). See `docs/collision.md`.
+//! A link capsule's segment has a closed-form kernel against every obstacle
+//! core but the polygon prism; link boxes and prisms go through parry, and
+//! this module is the only one that uses it. The tests check the kernels
+//! against the seed's closed forms, parry's GJK and brute force. See
+//! `docs/collision.md`.
 
 mod clearance;
 pub(crate) use clearance::pair_clearance;
