@@ -951,6 +951,13 @@ fn bad_configurations_are_rejected_naming_the_argument() {
         .unwrap_err(),
         "options.tolerance",
     );
+    // Output buffers whose gradient was replaced by one of another shape.
+    let mut reshaped = Clearances::new(&scene);
+    reshaped.gradient = nalgebra::DMatrix::zeros(3, 6);
+    names(
+        &clearance(&model, &mut data, &scene, &q, &mut reshaped).unwrap_err(),
+        "clearances.gradient",
+    );
     // A scene built for another robot.
     let planar = Model::planar2r(&Planar2rParams::default()).unwrap();
     let mut planar_data = Data::new(&planar);

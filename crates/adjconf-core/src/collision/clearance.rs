@@ -4,7 +4,7 @@
 use super::shape::{core_contact, RobotCore};
 use super::Scene;
 use crate::algorithm::{forward_kinematics, point_jacobian_column, Data};
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::model::Model;
 use nalgebra::{DMatrix, Vector3};
 
@@ -139,9 +139,19 @@ pub fn clearance(
         scene.pair_count(),
         out.pairs.len(),
     )?;
+    let (m, pairs, dof) = (scene.obstacles().len(), scene.pair_count(), model.dof());
+    if out.gradient.shape() != (pairs, dof) {
+        return Err(Error::invalid(
+            "clearances.gradient",
+            format!(
+                "must be {pairs}×{dof}, got {}×{}",
+                out.gradient.nrows(),
+                out.gradient.ncols()
+            ),
+        ));
+    }
     forward_kinematics(model, data, q)?;
     scene.check_poses(data)?;
-    let (m, pairs, dof) = (scene.obstacles().len(), scene.pair_count(), model.dof());
     // Column-major P × n: entry (k, j) is at j·P + k.
     let gradient = out.gradient.as_mut_slice();
     for part in 0..scene.parts().len() {

@@ -1,5 +1,6 @@
 //! A collision scene: a model's collision parts and the obstacles, with every
-//! parry shape built once so that queries allocate nothing.
+//! obstacle's core (and its frame) built once so that queries allocate
+//! nothing.
 
 use super::kernel::{OrientedBox, Parallelogram};
 use super::shape::{ObstacleCore, Prism, RobotCore};
