@@ -159,10 +159,5 @@ pub(crate) fn segment_box(a: &Point3<f64>, b: &Point3<f64>, g: &OrientedBox) -> 
     let pushed = la + m * depth;
     let t = closest_parameter(&pushed, &ld, &g.half_extents);
     let y = g.clamp(&(pushed + ld * t));
-    CoreContact {
-        dist: -depth,
-        robot: a + (b - a) * t,
-        obstacle: g.to_world(&y),
-        normal: -(g.rotation * m),
-    }
+    CoreContact::penetrating(depth, g.rotation * m, a + (b - a) * t, g.to_world(&y))
 }

@@ -64,4 +64,22 @@ impl CoreContact {
             normal: along / dist,
         })
     }
+
+    /// The contact of overlapping cores that the robot leaves by moving
+    /// `depth` along the unit `escape` (so the obstacle lies towards
+    /// `−escape`), with witnesses `robot` and `obstacle` that differ by
+    /// `depth · escape`.
+    fn penetrating(
+        depth: f64,
+        escape: Vector3<f64>,
+        robot: Point3<f64>,
+        obstacle: Point3<f64>,
+    ) -> CoreContact {
+        CoreContact {
+            dist: -depth,
+            robot,
+            obstacle,
+            normal: -escape,
+        }
+    }
 }

@@ -173,10 +173,5 @@ pub(crate) fn segment_parallelogram(
     let (depth, m) = g.escape(a, b);
     let shift = m * depth;
     let (x, y) = g.closest_apart(&(a + shift), &(b + shift));
-    CoreContact {
-        dist: -depth,
-        robot: x - shift,
-        obstacle: y,
-        normal: -m,
-    }
+    CoreContact::penetrating(depth, m, x - shift, y)
 }
