@@ -13,42 +13,42 @@ pub(crate) struct OrientedBox {
     half_extents: Vector3<f64>,
 }
 
-/// Squared distance from the local point `x` to the box `|x_i| ≤ h_i`.
-#[inline]
-fn excess_squared(x: &Vector3<f64>, h: &Vector3<f64>) -> f64 {
-    (0..3).map(|i| (x[i].abs() - h[i]).max(0.0).powi(2)).sum()
-}
-
 /// The parameter `t ∈ [0, 1]` of the point of the local segment `a + t·d`
 /// closest to the box `|x_i| ≤ h_i`.
 ///
-/// The squared distance `Σ_i (|a_i + t·d_i| − h_i)₊²` is convex in `t` and
-/// one quadratic between consecutive crossings of the planes `x_i = ±h_i`
-/// (at most six): minimise each piece exactly, in order, and stop once the
-/// piece minima rise again (convexity makes them fall, then rise).
+/// The squared distance `f(t) = Σ_i (|a_i + t·d_i| − h_i)₊²` is convex and
+/// continuously differentiable in `t`, and one quadratic between consecutive
+/// crossings of the planes `x_i = ±h_i` (at most six). If it does not
+/// decrease at `t = 0`, 0 is the answer; otherwise walk right, piece by
+/// piece, until a piece's own minimiser falls inside it (convexity: the
+/// slope only grows). No sorting, and most pairs stop in the first piece.
 fn closest_parameter(a: &Vector3<f64>, d: &Vector3<f64>, h: &Vector3<f64>) -> f64 {
-    let mut breaks = [0.0; 8];
-    let mut n = 1;
+    // The crossings inside (0, 1), unordered.
+    let mut crossings = [0.0; 6];
+    let mut n = 0;
     for i in 0..3 {
         if d[i] != 0.0 {
+            let inv = 1.0 / d[i];
             for bound in [-h[i], h[i]] {
-                let t = (bound - a[i]) / d[i];
-                if t > 0.0 && t < 1.0 {
-                    breaks[n] = t;
+                let tb = (bound - a[i]) * inv;
+                if tb > 0.0 && tb < 1.0 {
+                    crossings[n] = tb;
                     n += 1;
                 }
             }
         }
     }
-    breaks[n] = 1.0;
-    n += 1;
-    breaks[..n].sort_unstable_by(f64::total_cmp);
-    let mut best = (f64::INFINITY, 0.0);
-    for w in breaks[..n].windows(2) {
-        let (t0, t1) = (w[0], w[1]);
-        // The coordinates outside the box on this piece, and on which side:
-        // the piece is Σ (a_i − bound_i + t·d_i)² over them.
-        let mid = 0.5 * (t0 + t1);
+    let mut t = 0.0;
+    loop {
+        // The next crossing after t (or the end of the segment).
+        let next = crossings[..n]
+            .iter()
+            .filter(|&&tb| tb > t)
+            .fold(1.0, |m: f64, &tb| m.min(tb));
+        // The coordinates outside the box on [t, next], and on which side:
+        // there f is Σ (a_i − bound_i + t·d_i)² over them, with its
+        // minimum at −lin/quad.
+        let mid = 0.5 * (t + next);
         let (mut quad, mut lin) = (0.0, 0.0);
         for i in 0..3 {
             let x = a[i] + mid * d[i];
@@ -62,19 +62,15 @@ fn closest_parameter(a: &Vector3<f64>, d: &Vector3<f64>, h: &Vector3<f64>) -> f6
             quad += d[i] * d[i];
             lin += d[i] * (a[i] - bound);
         }
-        let t = if quad > 0.0 {
-            (-lin / quad).clamp(t0, t1)
-        } else {
-            t0
-        };
-        let f = excess_squared(&(a + d * t), h);
-        if f < best.0 {
-            best = (f, t);
-        } else if f > best.0 {
-            break;
+        if quad == 0.0 {
+            return t; // inside the box over the piece: f = 0 already at t
         }
+        let stationary = -lin / quad;
+        if stationary < next || next >= 1.0 {
+            return stationary.clamp(t, next);
+        }
+        t = next;
     }
-    best.1
 }
 
 impl OrientedBox {

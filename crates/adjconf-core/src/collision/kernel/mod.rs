@@ -61,7 +61,7 @@ impl CoreContact {
             dist,
             robot,
             obstacle,
-            normal: along / dist,
+            normal: along * (1.0 / dist),
         })
     }
 
