@@ -419,8 +419,9 @@ pub(crate) fn point_parallelogram(x: &V, p: &[V; 3]) -> f64 {
 
 /// A segment lying in the plate's plane and meeting the parallelogram: the
 /// cores overlap in a flat set, so the shortest escape is along the plate's
-/// normal, by the two radii. EPA gave up on this overlap (the Minkowski
-/// difference has no volume) and the normal came out in the plane.
+/// normal, by the two radii. EPA, which needs the Minkowski difference to
+/// have a volume, answered a zero normal with witnesses at the origin here
+/// (the plate in the plane x = 0).
 #[test]
 fn segment_lying_flat_in_a_plate_escapes_along_the_plate_normal() {
     // Points of a plate's plane are o + α·u + β·v: a tilted 0.8 m × 0.5 m
