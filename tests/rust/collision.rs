@@ -22,7 +22,7 @@ type V = Vector3<f64>;
 
 /// §3.3.1: distance from a point to a segment (the sphere centre to the
 /// cylisphere's axis): clamp the projection parameter to [0, 1].
-fn seed_point_segment(c: &V, p1: &V, p2: &V) -> f64 {
+pub(crate) fn seed_point_segment(c: &V, p1: &V, p2: &V) -> f64 {
     let d = p2 - p1;
     let len2 = d.norm_squared();
     let t = if len2 > 0.0 {
@@ -36,7 +36,7 @@ fn seed_point_segment(c: &V, p1: &V, p2: &V) -> f64 {
 /// §3.3.2, eqs. 36–42: closest points of the two infinite lines; when both
 /// parameters lie in [0, 1] that is the answer, otherwise the smallest of
 /// the clamped pair and the four end-point-to-segment distances.
-fn seed_segment_segment(p1: &V, p2: &V, p3: &V, p4: &V) -> f64 {
+pub(crate) fn seed_segment_segment(p1: &V, p2: &V, p3: &V, p4: &V) -> f64 {
     let (d1, d2, r) = (p2 - p1, p4 - p3, p1 - p3);
     let (a, e, b) = (d1.dot(&d1), d2.dot(&d2), d1.dot(&d2));
     let (c, f) = (d1.dot(&r), d2.dot(&r));
@@ -68,7 +68,7 @@ fn seed_segment_segment(p1: &V, p2: &V, p3: &V, p4: &V) -> f64 {
 /// intersect. The end points' projections count when they fall inside the
 /// quad (eq. 55); if both do and both ends are on the same side (eq. 56)
 /// that is the answer; otherwise each edge is treated as a cylisphere.
-fn seed_segment_plate(a: &V, b: &V, plate: &[V; 3]) -> f64 {
+pub(crate) fn seed_segment_plate(a: &V, b: &V, plate: &[V; 3]) -> f64 {
     let quad = [plate[0], plate[1], plate[1] + plate[2] - plate[0], plate[2]];
     let n = (quad[1] - quad[0]).cross(&(quad[3] - quad[0])).normalize();
     let inside =
@@ -107,7 +107,7 @@ fn fixed_base() -> Model {
     Model::from_dh("fixed", adjconf::model::DhConvention::Standard, &[]).unwrap()
 }
 
-fn fixed_pair(a: V, b: V, radius: f64, obstacle: Obstacle) -> PairClearance {
+pub(crate) fn fixed_pair(a: V, b: V, radius: f64, obstacle: Obstacle) -> PairClearance {
     let model = fixed_base();
     let capsule = LinkCapsule {
         name: "probe".into(),
@@ -124,7 +124,7 @@ fn fixed_pair(a: V, b: V, radius: f64, obstacle: Obstacle) -> PairClearance {
 }
 
 /// The witness points must lie on the two surfaces and realise the distance.
-fn check_witnesses(c: &PairClearance, a: &V, b: &V, r: f64, tol: f64) {
+pub(crate) fn check_witnesses(c: &PairClearance, a: &V, b: &V, r: f64, tol: f64) {
     assert!(
         (c.normal.norm() - 1.0).abs() < 1e-9,
         "normal not unit: {c:?}"
@@ -141,7 +141,7 @@ fn check_witnesses(c: &PairClearance, a: &V, b: &V, r: f64, tol: f64) {
     );
 }
 
-fn v3() -> impl Strategy<Value = V> {
+pub(crate) fn v3() -> impl Strategy<Value = V> {
     (-1.0..1.0f64, -1.0..1.0f64, -1.0..1.0f64).prop_map(|(x, y, z)| V::new(x, y, z))
 }
 
@@ -395,6 +395,94 @@ fn plate_segment_across_edge_region() {
         (core - 0.3 * (0.35f64).atan2(0.7).cos()).abs() < 1e-9,
         "oracle {core}"
     );
+}
+
+/// Distance from `x` to the flat parallelogram `P1, P2, P2 + P3 − P1, P3`
+/// (the plate's core), by its own closed form: the projection when it
+/// falls inside, else the nearest edge.
+pub(crate) fn point_parallelogram(x: &V, p: &[V; 3]) -> f64 {
+    let (u, v) = (p[1] - p[0], p[2] - p[0]);
+    let n = u.cross(&v).normalize();
+    let h = (x - p[0]).dot(&n);
+    let q = x - n * h - p[0];
+    // Coordinates of the projection in the (u, v) basis.
+    let (uu, uv, vv) = (u.dot(&u), u.dot(&v), v.dot(&v));
+    let det = uu * vv - uv * uv;
+    let (qu, qv) = (q.dot(&u), q.dot(&v));
+    let (s, t) = ((vv * qu - uv * qv) / det, (uu * qv - uv * qu) / det);
+    if (0.0..=1.0).contains(&s) && (0.0..=1.0).contains(&t) {
+        return h.abs();
+    }
+    let c = [p[0], p[1], p[1] + p[2] - p[0], p[2]];
+    (0..4)
+        .map(|i| seed_point_segment(x, &c[i], &c[(i + 1) % 4]))
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// A segment lying in the plate's plane and meeting the parallelogram: the
+/// cores overlap in a flat set, so the shortest escape is along the plate's
+/// normal, by the two radii. EPA, which needs the Minkowski difference to
+/// have a volume, answered a zero normal with witnesses at the origin here
+/// (the plate in the plane x = 0).
+#[test]
+fn segment_lying_flat_in_a_plate_escapes_along_the_plate_normal() {
+    // Points of a plate's plane are o + α·u + β·v: a tilted 0.8 m × 0.5 m
+    // plate, one in the plane x = 0 (where EPA answered a zero normal) and
+    // the benchmark's floor.
+    let plates = [
+        (
+            V::new(0.1, -0.2, 0.3),
+            V::new(0.0, 0.48, 0.64),
+            V::new(0.5, 0.0, 0.0),
+        ),
+        (V::zeros(), V::y(), V::z()),
+        (
+            V::new(-0.8, -0.8, -0.05),
+            V::new(1.6, 0.0, 0.0),
+            V::new(0.0, 1.6, 0.0),
+        ),
+    ];
+    let (r, e) = (0.05, 0.01);
+    for (o, u, v) in plates {
+        let n = u.cross(&v).normalize();
+        let p = [o, o + u, o + v];
+        let at = |alpha: f64, beta: f64| o + u * alpha + v * beta;
+        for (a, b) in [
+            (at(0.2, 0.5), at(0.8, 0.5)),  // inside
+            (at(-0.5, 0.3), at(0.5, 0.6)), // across one edge
+            (at(-0.5, 0.5), at(1.5, 0.4)), // across two edges, both ends outside
+            (at(1.2, -0.3), at(0.5, 0.5)), // across a corner region
+            (at(0.4, 0.4), at(0.4, 0.4)),  // a point (zero-length segment)
+            (at(0.0, 0.2), at(0.0, 0.9)),  // along an edge
+        ] {
+            let got = fixed_pair(
+                a,
+                b,
+                r,
+                Obstacle::Plate {
+                    vertices: p,
+                    half_thickness: e,
+                },
+            );
+            assert!(
+                (got.distance + r + e).abs() < 1e-12,
+                "{a:?}–{b:?}: {} vs {}",
+                got.distance,
+                -r - e
+            );
+            assert!(
+                (got.normal.dot(&n).abs() - 1.0).abs() < 1e-12,
+                "{a:?}–{b:?}: normal {:?} is not the plate's ±{n:?}",
+                got.normal
+            );
+            check_witnesses(&got, &a, &b, r, 1e-12);
+            let on_plate = point_parallelogram(&got.witness_obstacle, &p);
+            assert!(
+                (on_plate - e).abs() < 1e-12,
+                "{a:?}–{b:?}: obstacle witness {on_plate} from the core, not {e}"
+            );
+        }
+    }
 }
 
 #[test]
@@ -961,6 +1049,13 @@ fn bad_configurations_are_rejected_naming_the_argument() {
     names(
         &piece_clearance(&model, &mut data, &scene, &piece, &MotionOptions::default()).unwrap_err(),
         "piece (robot dof)",
+    );
+    // Output buffers whose gradient was replaced by one of another shape.
+    let mut reshaped = Clearances::new(&scene);
+    reshaped.gradient = nalgebra::DMatrix::zeros(3, 6);
+    names(
+        &clearance(&model, &mut data, &scene, &q, &mut reshaped).unwrap_err(),
+        "clearances.gradient",
     );
     // A scene built for another robot.
     let planar = Model::planar2r(&Planar2rParams::default()).unwrap();
