@@ -24,16 +24,54 @@
 use crate::error::Result;
 use crate::optim::{Problem, Sqp, SqpSettings};
 use nalgebra::DMatrix;
+use std::ops::ControlFlow;
 
 /// A bounded minimax problem `min max_k f_k(z)` s.t. `g(z) ≥ 0`.
+///
+/// The free variables first define a candidate (the planner: a CM path);
+/// its phases and constraints are read from it separately, so that a search
+/// that only needs to know whether a point beats a value can stop reading
+/// constraints as soon as the answer is no (see [`penalty`]).
 pub trait MinimaxProblem {
+    /// What the free variables define.
+    type Candidate;
     /// Number of free variables.
     fn dim(&self) -> usize;
     /// Lower and upper bounds of the free variables.
     fn bounds(&self) -> (Vec<f64>, Vec<f64>);
-    /// Fills the phase values `f_k(z)` and the constraints `g_j(z)`;
-    /// `false` when `z` does not define a path (the point is rejected).
-    fn evaluate(&self, z: &[f64], phases: &mut Vec<f64>, constraints: &mut Vec<f64>) -> bool;
+    /// The candidate of `z`; `None` when `z` defines none (the point is
+    /// rejected).
+    fn candidate(&self, z: &[f64]) -> Option<Self::Candidate>;
+    /// Appends the phase values `f_k` of `candidate` to `out`.
+    fn phases(&self, candidate: &Self::Candidate, out: &mut Vec<f64>);
+    /// Hands every constraint value `g_j` of `candidate` to `sink`, always
+    /// in the same order, and stops when `sink` breaks.
+    fn constraints(
+        &self,
+        candidate: &Self::Candidate,
+        sink: &mut dyn FnMut(f64) -> ControlFlow<()>,
+    ) -> ControlFlow<()>;
+}
+
+/// Fills the phase values `f_k(z)` and the constraints `g_j(z)`; `false`
+/// when `z` defines no candidate.
+pub fn evaluate<P: MinimaxProblem>(
+    problem: &P,
+    z: &[f64],
+    phases: &mut Vec<f64>,
+    constraints: &mut Vec<f64>,
+) -> bool {
+    phases.clear();
+    constraints.clear();
+    let Some(candidate) = problem.candidate(z) else {
+        return false;
+    };
+    problem.phases(&candidate, phases);
+    let _ = problem.constraints(&candidate, &mut |g| {
+        constraints.push(g);
+        ControlFlow::Continue(())
+    });
+    true
 }
 
 /// The epigraph NLP of a [`MinimaxProblem`] over `x = (s, z)`:
@@ -60,7 +98,7 @@ impl<'a, P: MinimaxProblem> Epigraph<'a, P> {
     /// defines no path.
     pub fn new(problem: &'a P, z0: &[f64]) -> Option<Self> {
         let (mut f, mut g) = (Vec::new(), Vec::new());
-        problem.evaluate(z0, &mut f, &mut g).then_some(Epigraph {
+        evaluate(problem, z0, &mut f, &mut g).then_some(Epigraph {
             problem,
             phases: f.len(),
             constraints: g.len(),
@@ -69,7 +107,7 @@ impl<'a, P: MinimaxProblem> Epigraph<'a, P> {
 
     fn fill(&self, z: &[f64], c: &mut [f64]) {
         let (mut f, mut g) = (Vec::new(), Vec::new());
-        let ok = self.problem.evaluate(z, &mut f, &mut g)
+        let ok = evaluate(self.problem, z, &mut f, &mut g)
             && f.len() == self.phases
             && g.len() == self.constraints;
         if !ok {
@@ -192,15 +230,51 @@ const RHO: f64 = 1e4;
 /// Value and violation of `z`; `None` when it defines no path.
 pub fn merit<P: MinimaxProblem>(problem: &P, z: &[f64]) -> Option<(f64, f64)> {
     let (mut f, mut g) = (Vec::new(), Vec::new());
-    if !problem.evaluate(z, &mut f, &mut g) {
+    if !evaluate(problem, z, &mut f, &mut g) {
         return None;
     }
-    let value = f.iter().cloned().fold(0.0, f64::max).sqrt();
-    let violation: f64 = g
-        .iter()
-        .map(|gj| (-gj - FEASIBILITY_TOLERANCE).max(0.0))
-        .sum();
-    Some((value, violation))
+    let violation = g.iter().fold(0.0, |sum, gj| sum + violation_of(*gj));
+    Some((value_of(&f), violation))
+}
+
+/// `√(max_k f_k)`.
+fn value_of(phases: &[f64]) -> f64 {
+    phases.iter().cloned().fold(0.0, f64::max).sqrt()
+}
+
+/// How far `g_j` misses `g_j ≥ 0`, beyond the tolerance.
+fn violation_of(g: f64) -> f64 {
+    (-g - FEASIBILITY_TOLERANCE).max(0.0)
+}
+
+/// The exact penalty `√(max_k f_k) + ρ·Σ max(0, −g_j)` of `z` (`+∞` when
+/// `z` defines no path) if it is below `cutoff`; otherwise some value
+/// `≥ cutoff`, found without reading the remaining constraints. The
+/// violations are summed in the order the problem gives them, and
+/// floating-point addition of non-negative terms never decreases, so a
+/// partial sum at the cutoff proves the whole one is: every comparison with
+/// `cutoff` comes out as with the full evaluation.
+pub fn penalty<P: MinimaxProblem>(problem: &P, z: &[f64], cutoff: f64) -> f64 {
+    let Some(candidate) = problem.candidate(z) else {
+        return f64::INFINITY;
+    };
+    let mut f = Vec::new();
+    problem.phases(&candidate, &mut f);
+    let value = value_of(&f);
+    if value >= cutoff {
+        return value;
+    }
+    let mut violation = 0.0;
+    let _ = problem.constraints(&candidate, &mut |g| {
+        let v = violation_of(g);
+        violation += v;
+        if v > 0.0 && value + RHO * violation >= cutoff {
+            ControlFlow::Break(())
+        } else {
+            ControlFlow::Continue(())
+        }
+    });
+    value + RHO * violation
 }
 
 struct Scaled<'a, P: MinimaxProblem> {
@@ -218,13 +292,10 @@ impl<P: MinimaxProblem> Scaled<'_, P> {
             .collect()
     }
 
-    fn penalty(&mut self, u: &[f64]) -> f64 {
+    /// [`penalty`] at the unit-box point `u`: exact below `cutoff`.
+    fn penalty(&mut self, u: &[f64], cutoff: f64) -> f64 {
         self.evaluations += 1;
-        let z = self.to_z(u);
-        match merit(self.problem, &z) {
-            Some((v, viol)) => v + RHO * viol,
-            None => f64::INFINITY,
-        }
+        penalty(self.problem, &self.to_z(u), cutoff)
     }
 }
 
@@ -258,7 +329,7 @@ fn search<P: MinimaxProblem>(
         .zip(s.lo.iter().zip(&s.hi))
         .map(|(z, (l, h))| ((z - l) / (h - l)).clamp(0.0, 1.0))
         .collect();
-    let mut best = s.penalty(&u);
+    let mut best = s.penalty(&u, f64::INFINITY);
     let mut step = 0.15;
     // Nelder–Mead restarts with shrinking simplices.
     while s.evaluations < simplex_budget && step > 1e-6 {
@@ -285,7 +356,7 @@ fn search<P: MinimaxProblem>(
                     .zip(&d)
                     .map(|(ui, di)| (ui + sign * scale * di / norm).clamp(0.0, 1.0))
                     .collect();
-                let f = s.penalty(&trial);
+                let f = s.penalty(&trial, best);
                 if f < best {
                     u = trial;
                     best = f;
@@ -330,13 +401,13 @@ fn nelder_mead<P: MinimaxProblem>(
     let n = u0.len();
     let clamp = |v: Vec<f64>| v.into_iter().map(|x| x.clamp(0.0, 1.0)).collect::<Vec<_>>();
     let mut simplex: Vec<(Vec<f64>, f64)> = Vec::with_capacity(n + 1);
-    let f0 = s.penalty(u0);
+    let f0 = s.penalty(u0, f64::INFINITY);
     simplex.push((u0.to_vec(), f0));
     for i in 0..n {
         let mut v = u0.to_vec();
         v[i] += if v[i] + step <= 1.0 { step } else { -step };
         let v = clamp(v);
-        let f = s.penalty(&v);
+        let f = s.penalty(&v, f64::INFINITY);
         simplex.push((v, f));
     }
     let mut stall = 0;
@@ -367,12 +438,16 @@ fn nelder_mead<P: MinimaxProblem>(
                     .collect(),
             )
         };
+        // Each trial is evaluated exactly only as far as a comparison below
+        // needs: a reflection no better than the worst vertex is only ever
+        // compared with it, an expansion only with the reflection, a
+        // contraction only with the smaller of the two.
         let worst = simplex[n].0.clone();
         let xr = along(1.0, &worst);
-        let fr = s.penalty(&xr);
+        let fr = s.penalty(&xr, simplex[n].1);
         if fr < simplex[0].1 {
             let xe = along(2.0, &worst);
-            let fe = s.penalty(&xe);
+            let fe = s.penalty(&xe, fr);
             simplex[n] = if fe < fr { (xe, fe) } else { (xr, fr) };
         } else if fr < simplex[n - 1].1 {
             simplex[n] = (xr, fr);
@@ -382,7 +457,7 @@ fn nelder_mead<P: MinimaxProblem>(
             } else {
                 along(-0.5, &worst)
             };
-            let fc = s.penalty(&xc);
+            let fc = s.penalty(&xc, simplex[n].1.min(fr));
             if fc < simplex[n].1.min(fr) {
                 simplex[n] = (xc, fc);
             } else {
@@ -394,7 +469,7 @@ fn nelder_mead<P: MinimaxProblem>(
                         .zip(&best)
                         .map(|(a, b)| b + 0.5 * (a - b))
                         .collect();
-                    let f = s.penalty(&v);
+                    let f = s.penalty(&v, f64::INFINITY);
                     *item = (v, f);
                 }
                 stall += 1;

@@ -11,6 +11,7 @@ use crate::error::{check_finite, Error, Result};
 use crate::model::{Model, Planar2rParams};
 use rayon::prelude::*;
 use std::f64::consts::PI;
+use std::ops::ControlFlow;
 
 /// A CM-space task: move the planar 2R robot from a configuration to a
 /// configuration whose end point is `goal_point`, in `duration` seconds,
@@ -267,9 +268,10 @@ impl Context<'_> {
     /// configuration checked.
     fn clearance_and_points(&self, c: [f64; 2], parity: Parity) -> (f64, [[f64; 2]; 2]) {
         let q = self.space.inverse_clamped(c, parity);
+        let points = [self.space.elbow(q), self.space.end_point(q)];
         (
-            self.space.clearance(self.obstacles, q),
-            [self.space.elbow(q), self.space.end_point(q)],
+            self.space.clearance_of_links(self.obstacles, points),
+            points,
         )
     }
 
@@ -362,6 +364,8 @@ fn split(from: [f64; 2], to: [f64; 2], u: &[f64]) -> Option<(f64, f64, f64)> {
 }
 
 impl MinimaxProblem for StrategyProblem<'_> {
+    type Candidate = CmPath;
+
     fn dim(&self) -> usize {
         self.lo.len()
     }
@@ -370,61 +374,65 @@ impl MinimaxProblem for StrategyProblem<'_> {
         (self.lo.clone(), self.hi.clone())
     }
 
-    fn evaluate(&self, z: &[f64], phases: &mut Vec<f64>, cons: &mut Vec<f64>) -> bool {
-        let Some(path) = self.path(z) else {
-            return false;
-        };
-        phases.clear();
-        cons.clear();
+    fn candidate(&self, z: &[f64]) -> Option<CmPath> {
+        self.path(z)
+    }
+
+    fn phases(&self, path: &CmPath, out: &mut Vec<f64>) {
+        for seg in &path.segments {
+            seg.phase_peaks_squared(out);
+        }
+    }
+
+    fn constraints(
+        &self,
+        path: &CmPath,
+        sink: &mut dyn FnMut(f64) -> ControlFlow<()>,
+    ) -> ControlFlow<()> {
         let last_segment = path.segments.len() - 1;
         for (k, seg) in path.segments.iter().enumerate() {
-            seg.phase_peaks_squared(phases);
-            let mut prev: Option<(f64, [[f64; 2]; 2])> = None;
+            let dt = seg.duration / self.samples as f64;
+            let stray = seg.peak_acceleration() * dt * dt / 8.0;
+            let mut prev: Option<([f64; 2], f64, [[f64; 2]; 2])> = None;
             for i in 0..=self.samples {
                 let tl = seg.duration * i as f64 / self.samples as f64;
                 let (c, _, _) = seg.state(tl);
                 let (clr, points) = self.ctx.clearance_and_points(c, seg.parity);
-                // Between two samples a link point moves at most the largest
-                // displacement of the links' ends, so the clearance on the
-                // interval is at least the mean of the ends' minus half of it.
-                // The last interval ends in contact at the goal: ends only.
-                if let Some((clr0, points0)) = prev {
+                if let Some((c0, clr0, points0)) = prev {
+                    // Between two samples a link point moves at most the
+                    // largest displacement of the links' ends, so the
+                    // clearance on the interval is at least the mean of the
+                    // ends' minus half of it. The last interval ends in
+                    // contact at the goal: ends only. (The goal's own
+                    // clearance is fixed, ≈ 0 in contact, and not a
+                    // constraint on the free variables.)
                     let moved = points
                         .iter()
                         .zip(&points0)
                         .map(|(p, p0)| (p[0] - p0[0]).hypot(p[1] - p0[1]))
                         .fold(0.0, f64::max);
-                    // (The goal's own clearance is fixed, ≈ 0 in contact, and
-                    // not a constraint on the free variables.)
                     let bound = if k == last_segment && i == self.samples {
                         clr0
                     } else {
                         0.5 * (clr0 + clr - moved)
                     };
                     // Touching an obstacle at the goal is allowed, no more.
-                    cons.push(bound + self.ctx.options.contact_tolerance);
-                }
-                // Inside the annulus on the whole interval: the path strays
-                // from the chord between two samples by at most a·Δt²/8, and
-                // the chord's distances to the circles are exact. The
-                // intervals at the boundary point C are covered by the
-                // curvature constraints below.
-                if i > 0 {
+                    sink(bound + self.ctx.options.contact_tolerance)?;
+                    // Inside the annulus on the whole interval: the path
+                    // strays from the chord between two samples by at most
+                    // a·Δt²/8, and the chord's distances to the circles are
+                    // exact. The intervals at the boundary point C are
+                    // covered by the curvature constraints below.
                     let at_c = path.switch.is_some()
                         && ((k == 0 && i == self.samples) || (k == 1 && i == 1));
                     if !at_c {
-                        let c0 = seg
-                            .state(seg.duration * (i - 1) as f64 / self.samples as f64)
-                            .0;
-                        let dt = seg.duration / self.samples as f64;
-                        let stray = seg.peak_acceleration() * dt * dt / 8.0;
                         let outer = self.ctx.space.outer_radius()
                             - c0[0].hypot(c0[1]).max(c[0].hypot(c[1]));
                         let inner = origin_segment_distance(c0, c) - self.ctx.space.inner_radius();
-                        cons.push(outer.min(inner) - stray + 1e-9);
+                        sink(outer.min(inner) - stray + 1e-9)?;
                     }
                 }
-                prev = Some((clr, points));
+                prev = Some((c, clr, points));
             }
         }
         if let Some(sw) = path.switch {
@@ -435,22 +443,15 @@ impl MinimaxProblem for StrategyProblem<'_> {
                 Boundary::Outer => -1.0,
             };
             let r = self.ctx.space.radius(sw.boundary);
-            let mut rdd = [0.0; 2];
             for (k, tl) in [(0, path.segments[0].duration), (1, 0.0)] {
                 let (c, cd, cdd) = path.segments[k].state(tl);
-                rdd[k] = (c[0] * cdd[0] + c[1] * cdd[1] + cd[0] * cd[0] + cd[1] * cd[1]) / r;
+                let rdd = (c[0] * cdd[0] + c[1] * cdd[1] + cd[0] * cd[0] + cd[1] * cd[1]) / r;
                 // Strictly away: with r̈ → 0 the crossing joint velocity
                 // √(r·r̈/(L1·L2)) vanishes and q̈ grows like |t − t_C|^(−1/2).
-                cons.push((sign * rdd[k] - self.ctx.options.crossing_radial_acceleration) * 1e-2);
+                sink((sign * rdd - self.ctx.options.crossing_radial_acceleration) * 1e-2)?;
             }
-            // (Equal radial accelerations on both sides, r̈⁻ = r̈⁺, would
-            // also keep q̇ continuous through C, since θ̇2² = −cos θ2 · r·r̈
-            // /(L1·L2) there; the seed does not ask it and the bang-bang
-            // family makes it an equality that costs much peak force, so
-            // q̇ may jump by a finite amount at C.)
-            let _ = rdd;
         }
-        true
+        ControlFlow::Continue(())
     }
 }
 

@@ -313,8 +313,12 @@ impl CmSpace {
     /// link radius) to a polygon; negative = penetration depth; `+∞` without
     /// obstacles.
     pub fn clearance(&self, obstacles: &[Polygon], q: [f64; 2]) -> f64 {
-        let e = self.elbow(q);
-        let p = self.end_point(q);
+        self.clearance_of_links(obstacles, [self.elbow(q), self.end_point(q)])
+    }
+
+    /// [`CmSpace::clearance`] of the arm whose elbow and end point are
+    /// `[elbow, end]` (for callers that already have them).
+    pub fn clearance_of_links(&self, obstacles: &[Polygon], [e, p]: [[f64; 2]; 2]) -> f64 {
         let (o, e, p) = (
             Vector2::zeros(),
             Vector2::new(e[0], e[1]),

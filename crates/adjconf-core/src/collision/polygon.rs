@@ -8,6 +8,10 @@ use nalgebra::Vector2;
 #[derive(Debug, Clone, PartialEq)]
 pub struct Polygon {
     vertices: Vec<Vector2<f64>>,
+    /// Unit outward normal of each edge `i → i + 1` with the polygon's own
+    /// extent `(lo, hi)` along it: fixed by the vertices, and the
+    /// separating-axis test of every distance query needs them.
+    edge_axes: Vec<(Vector2<f64>, (f64, f64))>,
 }
 
 fn cross(a: &Vector2<f64>, b: &Vector2<f64>) -> f64 {
@@ -16,6 +20,10 @@ fn cross(a: &Vector2<f64>, b: &Vector2<f64>) -> f64 {
 
 /// Distance from `p` to the segment `[a, b]`.
 pub fn point_segment_distance(p: &Vector2<f64>, a: &Vector2<f64>, b: &Vector2<f64>) -> f64 {
+    point_segment_distance_squared(p, a, b).sqrt()
+}
+
+fn point_segment_distance_squared(p: &Vector2<f64>, a: &Vector2<f64>, b: &Vector2<f64>) -> f64 {
     let ab = b - a;
     let len2 = ab.norm_squared();
     let t = if len2 > 0.0 {
@@ -23,7 +31,7 @@ pub fn point_segment_distance(p: &Vector2<f64>, a: &Vector2<f64>, b: &Vector2<f6
     } else {
         0.0
     };
-    (a + ab * t - p).norm()
+    (a + ab * t - p).norm_squared()
 }
 
 impl Polygon {
@@ -75,7 +83,17 @@ impl Polygon {
                 "must not wind around more than once",
             ));
         }
-        Ok(Polygon { vertices })
+        let edge_axes = (0..n)
+            .map(|i| {
+                let e = vertices[(i + 1) % n] - vertices[i];
+                let axis = Vector2::new(e.y, -e.x).normalize();
+                (axis, Self::project(&vertices, &axis))
+            })
+            .collect();
+        Ok(Polygon {
+            vertices,
+            edge_axes,
+        })
     }
 
     /// The vertices, counter-clockwise.
@@ -113,49 +131,44 @@ impl Polygon {
         // Separating-axis test over the polygon's edge normals and the
         // segment's normal; for convex sets the smallest overlap is the
         // penetration depth.
-        let mut max_gap = f64::NEG_INFINITY;
-        let mut axes = (0..n).map(|i| {
-            let e = self.vertices[(i + 1) % n] - self.vertices[i];
-            Vector2::new(e.y, -e.x).normalize()
-        });
-        let ab = b - a;
-        let segment_axis = (ab.norm() > 0.0).then(|| Vector2::new(-ab.y, ab.x).normalize());
-        let mut check = |axis: Vector2<f64>| {
-            let (p_lo, p_hi) = Self::project(&self.vertices, &axis);
-            let (s_lo, s_hi) = Self::project(&segment, &axis);
-            max_gap = max_gap.max((s_lo - p_hi).max(p_lo - s_hi));
+        let gap = |(p_lo, p_hi): (f64, f64), axis: &Vector2<f64>| {
+            let (s_lo, s_hi) = Self::project(&segment, axis);
+            (s_lo - p_hi).max(p_lo - s_hi)
         };
-        for axis in axes.by_ref() {
-            check(axis);
-        }
-        if let Some(axis) = segment_axis {
-            check(axis);
+        let mut max_gap = self
+            .edge_axes
+            .iter()
+            .fold(f64::NEG_INFINITY, |m, (axis, extent)| {
+                m.max(gap(*extent, axis))
+            });
+        let ab = b - a;
+        if ab.norm() > 0.0 {
+            let axis = Vector2::new(-ab.y, ab.x).normalize();
+            max_gap = max_gap.max(gap(Self::project(&self.vertices, &axis), &axis));
         }
         if max_gap <= 0.0 {
             return max_gap;
         }
-        let mut d = f64::INFINITY;
+        // Apart: the closest pair has a vertex of one set on the other.
+        // (Squared distances, one square root: the root is monotone and
+        // correctly rounded, so the result is the same.)
+        let mut d2 = f64::INFINITY;
         for i in 0..n {
             let (p, q) = (self.vertices[i], self.vertices[(i + 1) % n]);
-            d = d
-                .min(point_segment_distance(a, &p, &q))
-                .min(point_segment_distance(b, &p, &q))
-                .min(point_segment_distance(&p, a, b));
+            d2 = d2
+                .min(point_segment_distance_squared(a, &p, &q))
+                .min(point_segment_distance_squared(b, &p, &q))
+                .min(point_segment_distance_squared(&p, a, b));
         }
-        d
+        d2.sqrt()
     }
 
     /// The smallest characteristic dimension: the smallest width (the
     /// smallest extent over the edge normals).
     pub fn min_width(&self) -> f64 {
-        let n = self.vertices.len();
-        (0..n)
-            .map(|i| {
-                let e = self.vertices[(i + 1) % n] - self.vertices[i];
-                let axis = Vector2::new(e.y, -e.x).normalize();
-                let (lo, hi) = Self::project(&self.vertices, &axis);
-                hi - lo
-            })
+        self.edge_axes
+            .iter()
+            .map(|(_, (lo, hi))| hi - lo)
             .fold(f64::INFINITY, f64::min)
     }
 }
