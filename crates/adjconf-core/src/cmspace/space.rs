@@ -124,6 +124,11 @@ pub struct CmSpace {
     pub total_mass: f64,
 }
 
+/// How much a polygon's distance lower bound must exceed the clearance
+/// found so far before the exact distance is skipped (m): far above the
+/// round-off of either distance, far below any geometric resolution.
+const LOWER_BOUND_MARGIN: f64 = 1e-9;
+
 /// Relative slack when a CM point lies just outside the annulus through
 /// round-off (a path tangent to a boundary touches it exactly).
 const ANNULUS_SLACK: f64 = 1e-9;
@@ -324,11 +329,33 @@ impl CmSpace {
             Vector2::new(e[0], e[1]),
             Vector2::new(p[0], p[1]),
         );
-        let mut d = f64::INFINITY;
-        for poly in obstacles {
-            d = d
-                .min(poly.signed_distance_to_segment(&o, &e))
-                .min(poly.signed_distance_to_segment(&e, &p));
+        // Pair `i`: obstacle `i / 2`, link `i % 2`.
+        let links = [(o, e), (e, p)];
+        let bound = |i: usize| {
+            let (a, b) = &links[i % 2];
+            obstacles[i / 2].distance_lower_bound(a, b)
+        };
+        let exact = |i: usize| {
+            let (a, b) = &links[i % 2];
+            obstacles[i / 2].signed_distance_to_segment(a, b)
+        };
+        // The exact distance of the pair with the smallest lower bound
+        // first; a pair whose lower bound then exceeds the smallest distance
+        // so far cannot lower it. The margin covers the round-off of both
+        // computations, so the minimum is the one over all pairs, bit for bit.
+        let pairs = 2 * obstacles.len();
+        let Some((first, _)) = (0..pairs)
+            .map(|i| (i, bound(i)))
+            .min_by(|x, y| x.1.total_cmp(&y.1))
+        else {
+            return f64::INFINITY;
+        };
+        let mut d = exact(first);
+        for i in (0..pairs).filter(|&i| i != first) {
+            if bound(i) > d + LOWER_BOUND_MARGIN {
+                continue;
+            }
+            d = d.min(exact(i));
         }
         d - self.params.link_radius
     }

@@ -12,6 +12,9 @@ pub struct Polygon {
     /// extent `(lo, hi)` along it: fixed by the vertices, and the
     /// separating-axis test of every distance query needs them.
     edge_axes: Vec<(Vector2<f64>, (f64, f64))>,
+    /// Centre and radius of a circle containing the polygon (centred at the
+    /// vertices' mean), for [`Polygon::distance_lower_bound`].
+    circle: (Vector2<f64>, f64),
 }
 
 fn cross(a: &Vector2<f64>, b: &Vector2<f64>) -> f64 {
@@ -90,9 +93,15 @@ impl Polygon {
                 (axis, Self::project(&vertices, &axis))
             })
             .collect();
+        let centre = vertices.iter().sum::<Vector2<f64>>() / n as f64;
+        let radius = vertices
+            .iter()
+            .map(|v| (v - centre).norm())
+            .fold(0.0, f64::max);
         Ok(Polygon {
             vertices,
             edge_axes,
+            circle: (centre, radius),
         })
     }
 
@@ -161,6 +170,20 @@ impl Polygon {
                 .min(point_segment_distance_squared(&p, a, b));
         }
         d2.sqrt()
+    }
+
+    /// A lower bound of [`Polygon::signed_distance_to_segment`] for the price
+    /// of one point–segment distance: the segment's distance to a circle
+    /// around the polygon, `−∞` when the segment meets the circle (then the
+    /// two may overlap and no such bound holds).
+    pub fn distance_lower_bound(&self, a: &Vector2<f64>, b: &Vector2<f64>) -> f64 {
+        let (centre, radius) = &self.circle;
+        let d = point_segment_distance(centre, a, b) - radius;
+        if d > 0.0 {
+            d
+        } else {
+            f64::NEG_INFINITY
+        }
     }
 
     /// The smallest characteristic dimension: the smallest width (the
