@@ -507,8 +507,10 @@ pub fn plan(problem: &CmProblem, options: &CmOptions) -> Result<CmPlan> {
         a: space.cm(problem.start),
         single_map: options.single_map,
     };
+    // The strategies are independent: solved in parallel, kept in report
+    // order, so the plan does not depend on the thread count.
     let strategies: Vec<CmStrategy> = StrategyKind::ALL
-        .iter()
+        .par_iter()
         .map(|&kind| {
             plan_strategy(
                 &ctx,
