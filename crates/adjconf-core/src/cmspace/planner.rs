@@ -393,12 +393,14 @@ impl MinimaxProblem for StrategyProblem<'_> {
         for (k, seg) in path.segments.iter().enumerate() {
             let dt = seg.duration / self.samples as f64;
             let stray = seg.peak_acceleration() * dt * dt / 8.0;
-            let mut prev: Option<([f64; 2], f64, [[f64; 2]; 2])> = None;
+            // The previous sample: CM point, its radius, clearance, link ends.
+            let mut prev: Option<([f64; 2], f64, f64, [[f64; 2]; 2])> = None;
             for i in 0..=self.samples {
                 let tl = seg.duration * i as f64 / self.samples as f64;
                 let (c, _, _) = seg.state(tl);
+                let radius = c[0].hypot(c[1]);
                 let (clr, points) = self.ctx.clearance_and_points(c, seg.parity);
-                if let Some((c0, clr0, points0)) = prev {
+                if let Some((c0, radius0, clr0, points0)) = prev {
                     // Between two samples a link point moves at most the
                     // largest displacement of the links' ends, so the
                     // clearance on the interval is at least the mean of the
@@ -426,13 +428,12 @@ impl MinimaxProblem for StrategyProblem<'_> {
                     let at_c = path.switch.is_some()
                         && ((k == 0 && i == self.samples) || (k == 1 && i == 1));
                     if !at_c {
-                        let outer = self.ctx.space.outer_radius()
-                            - c0[0].hypot(c0[1]).max(c[0].hypot(c[1]));
+                        let outer = self.ctx.space.outer_radius() - radius0.max(radius);
                         let inner = origin_segment_distance(c0, c) - self.ctx.space.inner_radius();
                         sink(outer.min(inner) - stray + 1e-9)?;
                     }
                 }
-                prev = Some((c, clr, points));
+                prev = Some((c, radius, clr, points));
             }
         }
         if let Some(sw) = path.switch {
@@ -743,20 +744,22 @@ fn plan_strategy(
     polish(&sp, &mut sol, ctx.options.budget);
     // Dense re-check on the robot; when it fails, optimise again with a
     // four times denser path sampling once.
-    let mut checked = dense_check(ctx, &sp, &sol.z);
-    if sol.violation <= 0.0 && checked.is_err() {
+    let mut path = sp.path(&sol.z);
+    let mut checked = path.as_ref().map(|p| dense_check(ctx, p));
+    if sol.violation <= 0.0 && checked.as_ref().is_some_and(|(_, v)| v.is_err()) {
         sp.samples *= 4;
         sol = minimax::solve(&sp, &sol.z, ctx.options.budget);
         polish(&sp, &mut sol, ctx.options.budget);
-        checked = dense_check(ctx, &sp, &sol.z);
+        path = sp.path(&sol.z);
+        checked = path.as_ref().map(|p| dense_check(ctx, p));
     }
-    let Some(path) = sp.path(&sol.z) else {
+    let (Some(path), Some((min_clearance, checked))) = (path, checked) else {
         return Ok(infeasible(kind, "the optimiser found no path".into()));
     };
     let mut out = sampled(ctx, model, kind, &path, start)?;
     out.free_variables = sol.z.clone();
     out.optimisation_samples = sp.samples;
-    out.min_clearance = dense_min_clearance(ctx, &path);
+    out.min_clearance = min_clearance;
     if sol.violation > 0.0 {
         out.reason = Some(format!(
             "no collision-free path found (constraint violation {:.3e})",
@@ -869,43 +872,32 @@ fn check_times(path: &CmPath, n: usize) -> Vec<f64> {
     times
 }
 
-fn dense_min_clearance(ctx: &Context<'_>, path: &CmPath) -> f64 {
-    check_times(path, ctx.options.check_samples)
-        .into_iter()
-        .map(|t| {
-            let (c, _, _) = path.state(t);
-            ctx.clearance(c, path.segments[path.segment_at(t)].parity)
-        })
-        .fold(f64::INFINITY, f64::min)
-}
-
-/// The dense re-check: `Ok(min clearance)` when the path stays in the
-/// annulus and collision-free (contact allowed), else why not.
-fn dense_check(
-    ctx: &Context<'_>,
-    sp: &StrategyProblem<'_>,
-    z: &[f64],
-) -> std::result::Result<f64, String> {
-    let path = sp.path(z).ok_or("the free variables define no path")?;
+/// The dense re-check of a path on the robot: the smallest arm clearance
+/// over the check samples (contact allowed), and `Err(why)` when the path
+/// leaves the annulus or collides.
+fn dense_check(ctx: &Context<'_>, path: &CmPath) -> (f64, std::result::Result<(), String>) {
     let mut min = f64::INFINITY;
-    for t in check_times(&path, ctx.options.check_samples) {
+    let mut outside: Option<(f64, f64)> = None;
+    for t in check_times(path, ctx.options.check_samples) {
         let (c, _, _) = path.state(t);
         let ring = ctx.annulus_margin(c);
-        if ring < -1e-6 * ctx.space.outer_radius() {
-            return Err(format!(
-                "the path leaves the CM space by {:.2e} m at t = {t:.4} s",
-                -ring
-            ));
+        if outside.is_none() && ring < -1e-6 * ctx.space.outer_radius() {
+            outside = Some((t, -ring));
         }
         min = min.min(ctx.clearance(c, path.segments[path.segment_at(t)].parity));
     }
-    if min >= -ctx.options.contact_tolerance {
-        Ok(min)
+    let verdict = if let Some((t, by)) = outside {
+        Err(format!(
+            "the path leaves the CM space by {by:.2e} m at t = {t:.4} s"
+        ))
+    } else if min >= -ctx.options.contact_tolerance {
+        Ok(())
     } else {
         Err(format!(
             "the dense re-check on the robot fails (clearance {min:.4} m)"
         ))
-    }
+    };
+    (min, verdict)
 }
 
 fn sampled(
