@@ -775,18 +775,23 @@ fn plan_strategy(
 
 /// The SQP on the epigraph NLP from the derivative-free optimum, then a
 /// short derivative-free pass again (the SQP stops at KKT points of the
-/// sampled constraints, the pass removes what the sampling's kinks leave).
+/// sampled constraints, the pass removes what the sampling's kinks leave),
+/// repeated while the pass still finds more than [`POLISH_GAIN`]: when it
+/// finds nothing, the next SQP would start where this one ended.
 fn polish(sp: &StrategyProblem<'_>, sol: &mut minimax::MinimaxSolution, budget: usize) {
     if sol.violation > 0.0 {
         return;
     }
-    // Alternate while it pays: each stage starts where the other stopped.
     for _ in 0..3 {
         let z = minimax::polish_with_sqp(sp, &sol.z).unwrap_or_else(|| sol.z.clone());
+        let from = minimax::merit(sp, &z).map_or(sol.value, |(value, _)| value);
         let again = minimax::solve(sp, &z, budget / 2);
-        if rank(&again) < rank(sol) {
-            *sol = again;
-        } else {
+        if rank(&again) >= rank(sol) {
+            break;
+        }
+        let gained = from - again.value > POLISH_GAIN * from;
+        *sol = again;
+        if !gained {
             break;
         }
     }
@@ -795,6 +800,12 @@ fn polish(sp: &StrategyProblem<'_>, sol: &mut minimax::MinimaxSolution, budget: 
         *sol = last;
     }
 }
+
+/// Relative gain of a derivative-free pass after the SQP below which the
+/// polish stops alternating: far below what the plan reports (0.01 N of
+/// tens of newtons), and what a further SQP pass gained on the doggett
+/// scene (about 1e-12) did not pay for its 50 iterations.
+const POLISH_GAIN: f64 = 1e-6;
 
 /// Orders solutions: feasible first, then by value.
 fn rank(s: &minimax::MinimaxSolution) -> (bool, f64) {
