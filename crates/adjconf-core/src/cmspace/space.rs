@@ -329,33 +329,37 @@ impl CmSpace {
             Vector2::new(e[0], e[1]),
             Vector2::new(p[0], p[1]),
         );
-        // Pair `i`: obstacle `i / 2`, link `i % 2`.
+        // Pair `i`: obstacle `i / 2`, link `i % 2`. The exact distance of
+        // the pair with the smallest lower bound first; a pair whose lower
+        // bound then exceeds the smallest distance so far cannot lower it.
+        // The margin covers the round-off of both computations, so the
+        // minimum is the one over all pairs, bit for bit.
         let links = [(o, e), (e, p)];
-        let bound = |i: usize| {
-            let (a, b) = &links[i % 2];
-            obstacles[i / 2].distance_lower_bound(a, b)
+        let pairs = 2 * obstacles.len();
+        let mut on_stack = [0.0; 8];
+        let mut on_heap = Vec::new();
+        let bounds: &mut [f64] = if pairs <= on_stack.len() {
+            &mut on_stack[..pairs]
+        } else {
+            on_heap.resize(pairs, 0.0);
+            &mut on_heap
         };
+        for (i, bound) in bounds.iter_mut().enumerate() {
+            let (a, b) = &links[i % 2];
+            *bound = obstacles[i / 2].distance_lower_bound(a, b);
+        }
         let exact = |i: usize| {
             let (a, b) = &links[i % 2];
             obstacles[i / 2].signed_distance_to_segment(a, b)
         };
-        // The exact distance of the pair with the smallest lower bound
-        // first; a pair whose lower bound then exceeds the smallest distance
-        // so far cannot lower it. The margin covers the round-off of both
-        // computations, so the minimum is the one over all pairs, bit for bit.
-        let pairs = 2 * obstacles.len();
-        let Some((first, _)) = (0..pairs)
-            .map(|i| (i, bound(i)))
-            .min_by(|x, y| x.1.total_cmp(&y.1))
-        else {
+        let Some((first, _)) = bounds.iter().enumerate().min_by(|x, y| x.1.total_cmp(y.1)) else {
             return f64::INFINITY;
         };
         let mut d = exact(first);
-        for i in (0..pairs).filter(|&i| i != first) {
-            if bound(i) > d + LOWER_BOUND_MARGIN {
-                continue;
+        for (i, bound) in bounds.iter().enumerate() {
+            if i != first && *bound <= d + LOWER_BOUND_MARGIN {
+                d = d.min(exact(i));
             }
-            d = d.min(exact(i));
         }
         d - self.params.link_radius
     }
