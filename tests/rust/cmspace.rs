@@ -4,7 +4,7 @@
 
 use adjconf::algorithm::{center_of_mass, Data};
 use adjconf::cmspace::motion::joint_rates;
-use adjconf::cmspace::planner::strategy_merit;
+use adjconf::cmspace::planner::{strategy_merit, CONTINUITY_TOLERANCE};
 use adjconf::cmspace::{
     plan, CmOptions, CmPlan, CmProblem, CmSpace, CmStrategy, GoalParity, Parity,
 };
@@ -419,6 +419,112 @@ fn joint_velocities_stay_finite_through_the_boundary() {
         // The angles are continuous across the crossing.
         for j in 0..2 {
             assert!((samples[201].joints[0][j] - samples[199].joints[0][j]).abs() < 1e-2);
+        }
+    }
+}
+
+/// The joint velocities on both sides of `C` by one-sided differences of
+/// the sampled joint angles, `[before, after]`, with step `h`.
+fn one_sided_joint_velocities(p: &CmPlan, s: &CmStrategy, h: f64) -> [[f64; 2]; 2] {
+    let t = s.switch.unwrap().time;
+    let path = s.path.as_ref().unwrap();
+    let q: Vec<[f64; 2]> = path
+        .sample(&p.space, &[t - 2.0 * h, t - h, t + h, t + 2.0 * h], p.start)
+        .iter()
+        .map(|x| x.joints[0])
+        .collect();
+    // Slopes over [C − 2h, C − h] and [C + h, C + 2h]: within 1.5·h·|q̈| of
+    // the one-sided limits, far below the tolerances used.
+    let slope = |a: [f64; 2], b: [f64; 2]| [(b[0] - a[0]) / h, (b[1] - a[1]) / h];
+    [slope(q[0], q[1]), slope(q[2], q[3])]
+}
+
+#[test]
+fn joint_velocity_jump_at_the_crossing_is_the_radial_acceleration_jump() {
+    // The default bang-bang paths leave the radial CM acceleration free to
+    // jump at C, and the closed form θ̇2(C±)² = ‖c‖·r̈(C±)/(L1·L2) turns that
+    // into a joint-velocity jump: a property of the path, not of the
+    // sampling. After C (right-continuous samples) the sampled motion
+    // follows the closed-form limit.
+    let p = doggett_plan();
+    for name in ["inner", "outer"] {
+        let s = p.strategy(name).unwrap();
+        let [before, after] = s.crossing_joint_velocities.unwrap();
+        let path = s.path.as_ref().unwrap();
+        let [(c0, v0, a0), (_, _, a1)] = path.crossing_states().unwrap();
+        let r = c0[0].hypot(c0[1]);
+        let v2 = v0[0] * v0[0] + v0[1] * v0[1];
+        let rdd = [a0, a1].map(|a| (c0[0] * a[0] + c0[1] * a[1] + v2) / r);
+        let l12 = p.space.l1 * p.space.l2;
+        for (side, w) in [before, after].iter().enumerate() {
+            assert!(
+                (w[1].abs() - (r * rdd[side].abs() / l12).sqrt()).abs() < 1e-9 * w[1].abs(),
+                "{name}: θ̇2 {w:?} vs r̈ {rdd:?}"
+            );
+        }
+        let measured = one_sided_joint_velocities(p, s, 1e-6)[1];
+        for j in 0..2 {
+            assert!(
+                (measured[j] - after[j]).abs() < 1e-3 * (1.0 + after[j].abs()),
+                "{name} qd[{j}] after C: {} measured, {} closed form",
+                measured[j],
+                after[j]
+            );
+        }
+        println!("{name}: r̈ {rdd:?}, q̇ before {before:?}, after {after:?}");
+        assert!(
+            (before[1] - after[1]).abs() > 1e-2 * after[1].abs(),
+            "{name}: the default path happens to be continuous at C"
+        );
+    }
+}
+
+#[test]
+fn continuous_crossing_makes_joint_velocities_agree_through_the_boundary() {
+    let p = plan(
+        &doggett(),
+        &CmOptions {
+            continuous_crossing: true,
+            ..CmOptions::default()
+        },
+    )
+    .unwrap();
+    for s in &p.strategies {
+        println!("{}", describe(s));
+    }
+    let h = 1e-6;
+    for name in ["inner", "outer"] {
+        let s = p.strategy(name).unwrap();
+        assert!(s.feasible, "{name}: {:?}", s.reason);
+        let [before, after] = s.crossing_joint_velocities.unwrap();
+        // θ̇2 ∝ √r̈ and r̈ is continuous to CONTINUITY_TOLERANCE (relative),
+        // so θ̇2 agrees to half of it; θ̇1 = φ̇ − L2·(L2 + L1·cos θ2)/‖c‖²·θ̇2
+        // with φ̇ continuous inherits the same absolute jump times that
+        // factor (≤ 1 here). (1 % slack: the tolerance is relative to the
+        // larger side.)
+        let tol = 0.5 * CONTINUITY_TOLERANCE * after[1].abs() * 1.01;
+        for j in 0..2 {
+            assert!(
+                (before[j] - after[j]).abs() <= tol,
+                "{name} qd[{j}]: {} before C, {} after",
+                before[j],
+                after[j]
+            );
+        }
+        // And the motion on either side follows those limits: one-sided
+        // differences of the sampled angles (no switch of the radial
+        // acceleration within 2 % of a sub-path of C, so the limit holds
+        // over the step; the slopes are within 1.5·h·|q̈| of it).
+        let measured = one_sided_joint_velocities(&p, s, h);
+        for (side, want) in [before, after].iter().enumerate() {
+            for j in 0..2 {
+                assert!(
+                    (measured[side][j] - want[j]).abs() < 1e-3 * (1.0 + want[j].abs()),
+                    "{name} qd[{j}] side {side}: {} measured, {} closed form",
+                    measured[side][j],
+                    want[j]
+                );
+            }
         }
     }
 }

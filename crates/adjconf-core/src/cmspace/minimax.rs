@@ -219,6 +219,20 @@ pub struct MinimaxSolution {
     pub evaluations: usize,
 }
 
+impl MinimaxSolution {
+    /// The solution at `z` as it stands (no evaluations counted); value and
+    /// violation `+∞` when `z` defines no path.
+    pub fn at<P: MinimaxProblem>(problem: &P, z: &[f64]) -> MinimaxSolution {
+        let (value, violation) = merit(problem, z).unwrap_or((f64::INFINITY, f64::INFINITY));
+        MinimaxSolution {
+            z: z.to_vec(),
+            value,
+            violation,
+            evaluations: 0,
+        }
+    }
+}
+
 /// Constraint values down to `−FEASIBILITY_TOLERANCE` count as met (the
 /// constraints are in metres; this is far below any geometric resolution).
 pub const FEASIBILITY_TOLERANCE: f64 = 1e-9;
@@ -369,13 +383,9 @@ fn search<P: MinimaxProblem>(
             scale *= 0.5;
         }
     }
-    let z = s.to_z(&u);
-    let (value, violation) = merit(problem, &z).unwrap_or((f64::INFINITY, f64::INFINITY));
     MinimaxSolution {
-        z,
-        value,
-        violation,
         evaluations: s.evaluations,
+        ..MinimaxSolution::at(problem, &s.to_z(&u))
     }
 }
 

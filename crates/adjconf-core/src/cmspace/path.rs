@@ -183,6 +183,38 @@ impl CmPath {
         s.state(t - s.start_time)
     }
 
+    /// The CM position, velocity and acceleration at the boundary point `C`
+    /// seen from each side, `[C⁻, C⁺]` (the end of the first sub-path and
+    /// the start of the second); `None` without a map change. Position and
+    /// velocity agree on both sides, the acceleration in general does not.
+    pub fn crossing_states(&self) -> Option<[([f64; 2], [f64; 2], [f64; 2]); 2]> {
+        self.switch?;
+        let (before, after) = (self.segments.first()?, self.segments.get(1)?);
+        Some([before.state(before.duration), after.state(0.0)])
+    }
+
+    /// The joint velocities on each side of the boundary point `C`,
+    /// `[q̇(C⁻), q̇(C⁺)]`, from the closed-form limit of
+    /// [`singular_joint_velocity`]: `θ̇2(C±)² = ‖c‖·r̈(C±)/(L1·L2)` with the
+    /// radial CM acceleration `r̈` of that side. They agree only when `r̈`
+    /// is continuous at `C`; a jump of the CM acceleration's radial part at
+    /// the singular point is a jump of the joint velocities (the inverse
+    /// kinematics has a square-root branch point there). `None` without a
+    /// map change.
+    pub fn crossing_joint_velocities(&self, space: &CmSpace) -> Option<[[f64; 2]; 2]> {
+        let sw = self.switch?;
+        let states = self.crossing_states()?;
+        // θ2 passes through its singular value in one direction: from
+        // sin θ2 > 0 (elbow-down) to sin θ2 < 0 it increases through π and
+        // decreases through 0.
+        let (theta2, through) = match sw.boundary {
+            Boundary::Inner => (PI, 1.0),
+            Boundary::Outer => (0.0, -1.0),
+        };
+        let sign = through * self.segments[0].parity.sign();
+        Some(states.map(|(c, cd, cdd)| singular_joint_velocity(space, theta2, c, cd, cdd, sign)))
+    }
+
     /// The largest `‖c̈‖` of the profiles (analytic: the largest phase peak).
     pub fn peak_acceleration(&self) -> f64 {
         self.segments

@@ -57,6 +57,13 @@ pub struct CmOptions {
     /// at the crossing point `C`. The path must curve away from the
     /// boundary; at `r̈ = 0` the joint accelerations would be unbounded.
     pub crossing_radial_acceleration: f64,
+    /// Make the joint velocities continuous through the boundary point `C`:
+    /// the radial CM acceleration must be continuous there (and not switch
+    /// next to it), since the joint velocities at `C` follow from it. The
+    /// bang-bang paths of the seed leave it free, so by default `q̇` jumps
+    /// by a finite amount at `C`; asking for continuity costs peak force
+    /// (docs/cmspace.md).
+    pub continuous_crossing: bool,
 }
 
 impl Default for CmOptions {
@@ -71,6 +78,7 @@ impl Default for CmOptions {
             single_map: false,
             contact_tolerance: 1e-9,
             crossing_radial_acceleration: 0.5,
+            continuous_crossing: false,
         }
     }
 }
@@ -182,6 +190,10 @@ pub struct CmStrategy {
     pub segment_times: Vec<f64>,
     /// The boundary point `C`, its time and tangent speed.
     pub switch: Option<Switch>,
+    /// The joint velocities just before and just after `C`
+    /// ([`CmPath::crossing_joint_velocities`]): equal with
+    /// [`CmOptions::continuous_crossing`], else they jump.
+    pub crossing_joint_velocities: Option<[[f64; 2]; 2]>,
     /// Via points where the y-motion splits.
     pub via_points: Vec<ViaPoint>,
     /// Smallest arm clearance on the dense re-check (m).
@@ -294,6 +306,9 @@ struct StrategyProblem<'a> {
     hi: Vec<f64>,
     /// Samples per sub-path used in the optimisation.
     samples: usize,
+    /// Whether the joint velocities must be continuous through `C`
+    /// ([`crossing_continuity`]); set for the polish only, see [`plan`].
+    continuous_crossing: bool,
 }
 
 /// Free variables of a sub-path's split: x-fraction of `B` between the
@@ -436,7 +451,7 @@ impl MinimaxProblem for StrategyProblem<'_> {
                 prev = Some((c, radius, clr, points));
             }
         }
-        if let Some(sw) = path.switch {
+        if let (Some(sw), Some(sides)) = (path.switch, path.crossing_states()) {
             // Tangent at C, the path must curve away from the boundary on both
             // sides: r̈ = (c·c̈ + v²)/r ≥ 0 on the inner circle, ≤ 0 on the outer.
             let sign = match sw.boundary {
@@ -444,17 +459,72 @@ impl MinimaxProblem for StrategyProblem<'_> {
                 Boundary::Outer => -1.0,
             };
             let r = self.ctx.space.radius(sw.boundary);
-            for (k, tl) in [(0, path.segments[0].duration), (1, 0.0)] {
-                let (c, cd, cdd) = path.segments[k].state(tl);
-                let rdd = (c[0] * cdd[0] + c[1] * cdd[1] + cd[0] * cd[0] + cd[1] * cd[1]) / r;
+            let rdd = sides.map(|(c, cd, cdd)| {
+                (c[0] * cdd[0] + c[1] * cdd[1] + cd[0] * cd[0] + cd[1] * cd[1]) / r
+            });
+            for side in rdd {
                 // Strictly away: with r̈ → 0 the crossing joint velocity
                 // √(r·r̈/(L1·L2)) vanishes and q̈ grows like |t − t_C|^(−1/2).
-                sink((sign * rdd - self.ctx.options.crossing_radial_acceleration) * 1e-2)?;
+                sink((sign * side - self.ctx.options.crossing_radial_acceleration) * 1e-2)?;
+            }
+            if self.continuous_crossing {
+                crossing_continuity(path, sw, rdd, sink)?;
             }
         }
         ControlFlow::Continue(())
     }
 }
+
+/// The constraints of [`CmOptions::continuous_crossing`] on a path through
+/// `C` with the one-sided radial accelerations `rdd = [r̈(C⁻), r̈(C⁺)]`.
+///
+/// At the singular point `θ̇2² = ‖c‖·r̈/(L1·L2)` (see
+/// [`CmPath::crossing_joint_velocities`]), so the joint velocities are
+/// continuous through `C` exactly when `r̈` is: `r̈(C⁻) = r̈(C⁺)` to a
+/// relative [`CONTINUITY_TOLERANCE`]. The one-sided limits describe the
+/// motion near `C` only if no bang-bang switch changes the radial part of the
+/// CM acceleration right next to it (a switch 40 ns before `C`, which the
+/// optimiser produces when a profile is nearly case 1, moves the velocity
+/// jump there and squeezes it into a joint-acceleration spike), so the
+/// radial acceleration must also stay within the tolerance over a window of
+/// [`CONTINUITY_WINDOW`] of each sub-path on either side.
+fn crossing_continuity(
+    path: &CmPath,
+    sw: Switch,
+    rdd: [f64; 2],
+    sink: &mut dyn FnMut(f64) -> ControlFlow<()>,
+) -> ControlFlow<()> {
+    let r = sw.point[0].hypot(sw.point[1]);
+    let radial = |a: [f64; 2]| (sw.point[0] * a[0] + sw.point[1] * a[1]) / r;
+    let [before, after] = [&path.segments[0], &path.segments[1]];
+    let drift = |seg: &CmSegment, edge: f64, inside: f64| {
+        radial(seg.state(inside).2) - radial(seg.state(edge).2)
+    };
+    let tol = CONTINUITY_TOLERANCE * rdd[0].abs().max(rdd[1].abs());
+    for gap in [
+        rdd[0] - rdd[1],
+        drift(
+            before,
+            before.duration,
+            (1.0 - CONTINUITY_WINDOW) * before.duration,
+        ),
+        drift(after, 0.0, CONTINUITY_WINDOW * after.duration),
+    ] {
+        // |gap| ≤ tol as two inequalities, scaled like the curvature rows.
+        sink((tol - gap) * 1e-2)?;
+        sink((tol + gap) * 1e-2)?;
+    }
+    ControlFlow::Continue(())
+}
+
+/// Relative tolerance on the radial acceleration's continuity at `C`: the
+/// joint velocities there go as `√r̈`, so they then agree to half of it
+/// (0.05 %).
+pub const CONTINUITY_TOLERANCE: f64 = 1e-3;
+
+/// The window on each side of `C`, as a fraction of the sub-path's
+/// duration, over which the radial CM acceleration may not switch.
+pub const CONTINUITY_WINDOW: f64 = 0.02;
 
 /// Plans every strategy of `problem` and picks the best.
 ///
@@ -555,6 +625,7 @@ fn infeasible(kind: StrategyKind, reason: String) -> CmStrategy {
         peak_acceleration: f64::NAN,
         segment_times: Vec::new(),
         switch: None,
+        crossing_joint_velocities: None,
         via_points: Vec::new(),
         min_clearance: f64::NAN,
         free_variables: Vec::new(),
@@ -630,6 +701,7 @@ fn plan_strategy(
         lo: Vec::new(),
         hi: Vec::new(),
         samples: ctx.options.opt_samples,
+        continuous_crossing: false,
     };
     let vmax = sp.vmax();
     let split_lo = [0.02, -1.5 * rout, -vmax];
@@ -700,48 +772,54 @@ fn plan_strategy(
         }
     }
     // Multi-start: a short run from every start (each with its own bounds
-    // window), then the full budget for the two best.
-    // (In parallel; the result does not depend on the thread count: every
-    // start is solved alone and the ranking is stable.)
+    // window), then the full budget and the polish for the two best; the
+    // best polished one wins. (The SQP of the polish decides the final
+    // value, and the derivative-free ranking before it misjudged which of
+    // the two it would finish lower in 2 of 17 perturbed doggett runs.)
+    // In parallel; the result does not depend on the thread count: every
+    // start is solved alone and the ranking is stable.
+    let within = |i: usize| StrategyProblem {
+        lo: windows[i].0.clone(),
+        hi: windows[i].1.clone(),
+        parities: sp.parities.clone(),
+        ..sp
+    };
     let mut scout: Vec<(minimax::MinimaxSolution, usize)> = starts
         .par_iter()
         .enumerate()
-        .map(|(i, z0)| {
-            let local = StrategyProblem {
-                lo: windows[i].0.clone(),
-                hi: windows[i].1.clone(),
-                parities: sp.parities.clone(),
-                ..sp
-            };
-            (minimax::solve(&local, z0, ctx.options.budget / 6), i)
-        })
+        .map(|(i, z0)| (minimax::solve(&within(i), z0, ctx.options.budget / 6), i))
         .collect();
-    scout.sort_by(|a, b| rank(&a.0).partial_cmp(&rank(&b.0)).unwrap());
+    scout.sort_by(|a, b| rank(&a.0).total_cmp(&rank(&b.0)));
+    scout.truncate(2);
+    let continuous = ctx.options.continuous_crossing && matches!(kind, StrategyKind::Switch(_));
     let finals: Vec<(minimax::MinimaxSolution, usize)> = scout
-        .into_iter()
-        .take(2)
-        .collect::<Vec<_>>()
         .into_par_iter()
         .map(|(s0, i)| {
-            let local = StrategyProblem {
-                lo: windows[i].0.clone(),
-                hi: windows[i].1.clone(),
-                parities: sp.parities.clone(),
-                ..sp
-            };
-            (minimax::solve(&local, &s0.z, ctx.options.budget), i)
+            let mut local = within(i);
+            let mut sol = minimax::solve(&local, &s0.z, ctx.options.budget);
+            if continuous {
+                // Continuity at C is one more equality. The multi-start
+                // finds the basins of the problem without it and the SQP
+                // meets it from there: imposed on the derivative-free
+                // stages, which cannot follow so narrow a valley, it cost
+                // far more peak force (docs/cmspace.md).
+                local.continuous_crossing = true;
+                sol = minimax::MinimaxSolution::at(&local, &sol.z);
+            }
+            polish(&local, &mut sol, ctx.options.budget);
+            (sol, i)
         })
         .collect();
-    let mut best: Option<(minimax::MinimaxSolution, usize)> = None;
-    for (sol, i) in finals {
-        if best.as_ref().is_none_or(|(b, _)| rank(&sol) < rank(b)) {
-            best = Some((sol, i));
-        }
-    }
-    let (mut sol, wi) = best.expect("at least one start");
-    sp.lo = windows[wi].0.clone();
-    sp.hi = windows[wi].1.clone();
-    polish(&sp, &mut sol, ctx.options.budget);
+    let Some((mut sol, wi)) = finals
+        .into_iter()
+        .min_by(|a, b| rank(&a.0).total_cmp(&rank(&b.0)))
+    else {
+        return Ok(infeasible(kind, "no starting point".into()));
+    };
+    sp = StrategyProblem {
+        continuous_crossing: continuous,
+        ..within(wi)
+    };
     // Dense re-check on the robot; when it fails, optimise again with a
     // four times denser path sampling once.
     let mut path = sp.path(&sol.z);
@@ -777,19 +855,20 @@ fn plan_strategy(
 /// short derivative-free pass again (the SQP stops at KKT points of the
 /// sampled constraints, the pass removes what the sampling's kinks leave),
 /// repeated while the pass still finds more than [`POLISH_GAIN`]: when it
-/// finds nothing, the next SQP would start where this one ended.
+/// finds nothing, the next SQP would start where this one ended. From an
+/// infeasible point (or one that misses only the continuity at `C`, see
+/// [`CmOptions::continuous_crossing`]) the SQP is the attempt to restore
+/// feasibility.
 fn polish(sp: &StrategyProblem<'_>, sol: &mut minimax::MinimaxSolution, budget: usize) {
-    if sol.violation > 0.0 {
-        return;
-    }
     for _ in 0..3 {
         let z = minimax::polish_with_sqp(sp, &sol.z).unwrap_or_else(|| sol.z.clone());
-        let from = minimax::merit(sp, &z).map_or(sol.value, |(value, _)| value);
+        let from = minimax::MinimaxSolution::at(sp, &z);
         let again = minimax::solve(sp, &z, budget / 2);
         if rank(&again) >= rank(sol) {
             break;
         }
-        let gained = from - again.value > POLISH_GAIN * from;
+        // (While the SQP's point is infeasible the pass works on that.)
+        let gained = from.violation > 0.0 || from.value - again.value > POLISH_GAIN * from.value;
         *sol = again;
         if !gained {
             break;
@@ -807,16 +886,33 @@ fn polish(sp: &StrategyProblem<'_>, sol: &mut minimax::MinimaxSolution, budget: 
 /// scene (about 1e-12) did not pay for its 50 iterations.
 const POLISH_GAIN: f64 = 1e-6;
 
-/// Orders solutions: feasible first, then by value.
-fn rank(s: &minimax::MinimaxSolution) -> (bool, f64) {
-    (
-        s.violation > 0.0,
-        if s.violation > 0.0 {
+/// Orders solutions: feasible first, then by value (infeasible ones by
+/// violation).
+fn rank(s: &minimax::MinimaxSolution) -> Rank {
+    Rank {
+        infeasible: s.violation > 0.0,
+        measure: if s.violation > 0.0 {
             s.violation
         } else {
             s.value
         },
-    )
+    }
+}
+
+/// See [`rank`]; compared feasibility first, the measure with
+/// `total_cmp` (so a NaN cannot stop a sort).
+#[derive(Debug, Clone, Copy, PartialEq, PartialOrd)]
+struct Rank {
+    infeasible: bool,
+    measure: f64,
+}
+
+impl Rank {
+    fn total_cmp(&self, other: &Rank) -> std::cmp::Ordering {
+        self.infeasible
+            .cmp(&other.infeasible)
+            .then(self.measure.total_cmp(&other.measure))
+    }
 }
 
 /// `(λ, y_B, v_yB)` reproducing the unsplit profile (the split at mid-x).
@@ -947,6 +1043,7 @@ fn sampled(
         peak_acceleration: peak,
         segment_times: path.segments.iter().map(|s| s.duration).collect(),
         switch: path.switch,
+        crossing_joint_velocities: path.crossing_joint_velocities(ctx.space),
         via_points: path.segments.iter().filter_map(|s| s.via).collect(),
         min_clearance: f64::NAN,
         free_variables: Vec::new(),
@@ -995,6 +1092,7 @@ pub fn strategy_merit(
         lo: vec![f64::NEG_INFINITY; n],
         hi: vec![f64::INFINITY; n],
         samples,
+        continuous_crossing: options.continuous_crossing,
     };
     Ok(minimax::merit(&sp, z))
 }
