@@ -5,8 +5,9 @@
   writes reports and plots under ``--out`` (default ``adjconf-demo``).
 * ``adjconf plan SCENARIO.toml [--out DIR]`` — adjacent-configuration
   planning of one scenario: report, trajectory CSV and plots.
-* ``adjconf cm SCENARIO.toml [--out DIR]`` — centre-of-mass-space planning of
-  a planar scene: the strategies table, report and plots.
+* ``adjconf cm SCENARIO.toml [--out DIR] [--continuous-crossing]`` —
+  centre-of-mass-space planning of a planar scene: the strategies table,
+  report and plots.
 """
 
 from __future__ import annotations
@@ -135,7 +136,8 @@ def cmd_cm(args) -> int:
     from adjconf import cmspace
 
     scenario = adjconf.Scenario.load(args.scenario)
-    result = cmspace.plan(scenario)
+    options = {"continuous_crossing": True} if args.continuous_crossing else None
+    result = cmspace.plan(scenario, options=options)
     print(f"{scenario.name}: centre-of-mass-space strategies")
     print(_cm_table(result))
     out = args.out or "adjconf-out"
@@ -192,6 +194,8 @@ def main(argv=None) -> int:
     p = sub.add_parser("cm", help="centre-of-mass-space planning of a planar scenario file")
     p.add_argument("scenario", help="scenario file (TOML) with a [cm_task]")
     p.add_argument("--out", default=None, help="output folder (default: adjconf-out)")
+    p.add_argument("--continuous-crossing", action="store_true",
+                   help="joint velocities continuous through the boundary point (costs peak force)")
     p.set_defaults(run=cmd_cm)
     args = parser.parse_args(argv)
     try:

@@ -26,6 +26,7 @@ from typing import Any, Dict, List, Optional, Sequence
 import numpy as np
 
 from adjconf import _core
+from adjconf.errors import InvalidInputError, SizeMismatchError
 
 __all__ = ["CmResult", "CmStrategy", "plan", "write_report"]
 
@@ -154,7 +155,7 @@ def _from_scenario(scenario: Any) -> Dict[str, Any]:
     robot = get(scenario, "planar2r") or get(scenario, "robot")
     task = get(scenario, "cm_task")
     if robot is None or task is None:
-        raise ValueError("scenario: needs a [robot] and a [cm_task] section")
+        raise InvalidInputError("scenario: needs a [robot] and a [cm_task] section")
     obstacles = [list(get(o, "vertices")) for o in (get(scenario, "obstacles") or get(scenario, "obstacle") or [])]
     return dict(
         lengths=get(robot, "lengths", (4.0, 4.0)),
@@ -170,10 +171,24 @@ def _from_scenario(scenario: Any) -> Dict[str, Any]:
     )
 
 
+def _numbers(name: str, value: Any) -> np.ndarray:
+    try:
+        return np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise TypeError(f"{name}: must be numbers, got {value!r}") from None
+
+
+def _number(name: str, value: Any) -> float:
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        raise TypeError(f"{name}: must be a number, got {value!r}") from None
+
+
 def _pair(name: str, value: Any) -> List[float]:
-    arr = np.asarray(value, dtype=float)
+    arr = _numbers(name, value)
     if arr.shape != (2,):
-        raise ValueError(f"{name}: expected 2 numbers, got shape {arr.shape}")
+        raise SizeMismatchError(f"{name}: expected 2 numbers, got shape {arr.shape}")
     return [float(arr[0]), float(arr[1])]
 
 
@@ -201,10 +216,17 @@ def plan(
     ``start`` = ``(θ1, θ2)`` (rad), ``goal_point`` (m), ``goal_parity``
     (``"elbow-up"``, ``"elbow-down"`` or ``"any"``), ``duration`` (s) and
     ``options`` (``grid``, ``samples``, ``check_samples``, ``opt_samples``,
-    ``starts``, ``budget``, ``single_map``, ``contact_tolerance``).
+    ``starts``, ``budget``, ``single_map``, ``contact_tolerance``,
+    ``crossing_radial_acceleration``, ``continuous_crossing``: make the joint
+    velocities continuous through the boundary point, at some peak force).
 
-    Raises ``ValueError`` naming the field on bad input (non-finite numbers,
-    a duration that is not positive, a goal out of reach, a colliding start).
+    Bad input raises the :mod:`adjconf.errors` class of the fault, with a
+    message naming the argument or key: ``NonFiniteError`` (NaN or infinite
+    numbers), ``SizeMismatchError`` (wrong shapes), ``UnknownNameError``
+    (an unknown ``goal_parity`` or option), ``InvalidInputError`` (a duration
+    that is not positive, a goal out of reach, a colliding or singular start,
+    a negative mass, a non-convex polygon, a bad option value) — all of them
+    ``ValueError`` — and ``TypeError`` for values of the wrong type.
     """
     if scenario_or_none is not None:
         args = _from_scenario(scenario_or_none)
@@ -216,11 +238,13 @@ def plan(
             obstacles=obstacles, start=start, goal_point=goal_point, goal_parity=goal_parity,
             duration=duration,
         )
+    if options is not None and not isinstance(options, dict):
+        raise TypeError(f"options: must be a dict, got {type(options).__name__}")
     polys = []
     for i, poly in enumerate(args["obstacles"]):
-        arr = np.asarray(poly, dtype=float)
+        arr = _numbers(f"obstacles[{i}]", poly)
         if arr.ndim != 2 or arr.shape[1] != 2:
-            raise ValueError(f"obstacles[{i}]: expected an (n, 2) vertex list, got shape {arr.shape}")
+            raise SizeMismatchError(f"obstacles[{i}]: expected an (n, 2) vertex list, got shape {arr.shape}")
         polys.append(arr)
     raw = _core._cm_plan(
         _pair("lengths", args["lengths"]),
@@ -230,9 +254,9 @@ def plan(
         _pair("start", args["start"]),
         _pair("goal_point", args["goal_point"]),
         str(args["goal_parity"]),
-        float(args["duration"]),
+        _number("duration", args["duration"]),
         None if args["inertias"] is None else _pair("inertias", args["inertias"]),
-        float(args["link_radius"]),
+        _number("link_radius", args["link_radius"]),
         options,
     )
     strategies = [CmStrategy(**s) for s in raw["strategies"]]

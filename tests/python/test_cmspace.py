@@ -2,11 +2,12 @@
 
 import json
 import math
+import re
 
 import numpy as np
 import pytest
 
-from adjconf import cmspace
+from adjconf import cmspace, errors
 
 TABLE = [[5.0, -1.0], [8.0, -1.0], [8.0, -0.2], [5.0, -0.2]]
 BOX = [[5.5, -0.2], [6.5, -0.2], [6.5, 0.6], [5.5, 0.6]]
@@ -74,6 +75,21 @@ def test_joint_velocities_finite_at_crossing(result):
         assert np.all(np.isfinite(window)) and np.abs(window).max() < 100
 
 
+def test_joint_velocities_through_the_crossing(result):
+    # By default the radial CM acceleration jumps at C and q̇ with it; with
+    # continuous_crossing the one-sided joint velocities agree (θ̇2 ∝ √r̈, r̈
+    # continuous to 1e-3 relative, so q̇ to half of that).
+    for name in ("inner", "outer"):
+        sw = result.strategy(name).switch
+        assert abs(sw["qd_before"][1] - sw["qd_after"][1]) > 1e-2 * abs(sw["qd_after"][1])
+    smooth = cmspace.plan(**doggett(options={"continuous_crossing": True}))
+    for name in ("inner", "outer"):
+        s = smooth.strategy(name)
+        assert s.feasible, s.reason
+        before, after = np.array(s.switch["qd_before"]), np.array(s.switch["qd_after"])
+        assert np.max(np.abs(before - after)) <= 0.5e-3 * abs(after[1]) * 1.01
+
+
 def test_single_map_reports_infeasible(result):
     one = cmspace.plan(**doggett(options=dict(FAST, single_map=True)))
     assert one.best is None
@@ -93,30 +109,64 @@ def test_scenario_object_hook():
 
 
 @pytest.mark.parametrize(
-    "change, field",
+    "change, cls, field",
     [
-        (dict(duration=-1.0), "duration"),
-        (dict(duration=float("nan")), "duration"),
-        (dict(start=(float("inf"), 1.0)), "start"),
-        (dict(goal_point=(9.0, 0.0)), "goal_point"),
-        (dict(start=(0.0, 0.3)), "start"),
-        (dict(goal_parity="sideways"), "goal_parity"),
-        (dict(masses=(0.5, -1.0)), "masses"),
-        (dict(obstacles=[[[0, 0], [0, 1], [1, 1], [1, 0]]]), "obstacles[0]"),
+        (dict(duration=-1.0), errors.InvalidInputError, "duration"),
+        (dict(duration=float("nan")), errors.InvalidInputError, "duration"),
+        (dict(start=(float("inf"), 1.0)), errors.NonFiniteError, "start"),
+        (dict(goal_point=(float("nan"), 0.0)), errors.NonFiniteError, "goal_point"),
+        (dict(goal_point=(9.0, 0.0)), errors.InvalidInputError, "goal_point"),
+        (dict(start=(0.0, 0.3)), errors.InvalidInputError, "start"),
+        (dict(start=(0.3, 0.0)), errors.InvalidInputError, "start"),
+        (dict(goal_parity="sideways"), errors.UnknownNameError, "goal_parity"),
+        (dict(masses=(0.5, -1.0)), errors.InvalidInputError, "masses"),
+        (dict(lengths=(0.0, 4.0)), errors.InvalidInputError, "lengths"),
+        (dict(com=(float("nan"), 2.0)), errors.NonFiniteError, "com"),
+        (dict(inertias=(1.0, -1.0)), errors.InvalidInputError, "inertias"),
+        (dict(link_radius=-0.1), errors.InvalidInputError, "link_radius"),
+        (dict(obstacles=[[[0, 0], [0, 1], [1, 1], [1, 0]]]), errors.InvalidInputError, "obstacles[0]"),
+        (dict(obstacles=[TABLE, [[0, 0], [1, 0]]]), errors.InvalidInputError, "obstacles[1]"),
+        (dict(start=(1.0, 2.0, 3.0)), errors.SizeMismatchError, "start"),
+        (dict(goal_point=[[6.0, 0.6]]), errors.SizeMismatchError, "goal_point"),
+        (dict(obstacles=[[1.0, 2.0, 3.0]]), errors.SizeMismatchError, "obstacles[0]"),
+        (dict(options={"colour": 1}), errors.UnknownNameError, "colour"),
+        (dict(options={"grid": 2}), errors.InvalidInputError, "options.grid"),
+        (dict(options={"budget": 3}), errors.InvalidInputError, "options.budget"),
+        (dict(options={"contact_tolerance": -1.0}), errors.InvalidInputError, "options.contact_tolerance"),
+        (dict(options={"crossing_radial_acceleration": float("nan")}), errors.InvalidInputError,
+         "options.crossing_radial_acceleration"),
     ],
 )
-def test_bad_input_raises_value_error_naming_the_field(change, field):
-    with pytest.raises(ValueError, match=field.replace("[", r"\[").replace("]", r"\]")):
-        cmspace.plan(**doggett(options=FAST, **change))
+def test_bad_input_raises_the_adjconf_error_naming_the_field(change, cls, field):
+    args = doggett(options=FAST)
+    args.update(change)
+    with pytest.raises(cls, match=re.escape(field)) as info:
+        cmspace.plan(**args)
+    # Every class is an AdjconfError, and a ValueError for generic callers.
+    assert isinstance(info.value, errors.AdjconfError) and isinstance(info.value, ValueError)
 
 
-def test_wrong_shapes_and_options():
-    with pytest.raises(ValueError, match="start"):
-        cmspace.plan(**doggett(start=(1.0, 2.0, 3.0)))
-    with pytest.raises(ValueError, match=r"obstacles\[0\]"):
-        cmspace.plan(**doggett(obstacles=[[1.0, 2.0, 3.0]]))
-    with pytest.raises(TypeError, match="unknown option"):
-        cmspace.plan(**doggett(options={"colour": 1}))
+@pytest.mark.parametrize(
+    "change, field",
+    [
+        (dict(start=("a", 1.0)), "start"),
+        (dict(duration="long"), "duration"),
+        (dict(obstacles=[[["x", 0], [1, 0], [1, 1]]]), "obstacles[0]"),
+        (dict(options=[("grid", 40)]), "options"),
+        (dict(options={"grid": "fine"}), "options.grid"),
+        (dict(options={"single_map": "yes"}), "options.single_map"),
+    ],
+)
+def test_wrong_types_raise_type_error_naming_the_field(change, field):
+    args = doggett(options=FAST)
+    args.update(change)
+    with pytest.raises(TypeError, match=re.escape(field)):
+        cmspace.plan(**args)
+
+
+def test_scenario_without_cm_task_is_invalid_input():
+    with pytest.raises(errors.InvalidInputError, match="cm_task"):
+        cmspace.plan({"robot": {"lengths": [4.0, 4.0]}})
 
 
 def test_write_report(tmp_path, result):

@@ -5,18 +5,19 @@
 //! [`adjconf::cmspace::plan`] with the GIL released, and returns a dict of
 //! numbers and numpy arrays that `python/adjconf/cmspace.py` wraps.
 
+use crate::errors::{to_py_err, IntoPyResult};
 use adjconf::cmspace::{self, CmOptions, CmPlan, CmProblem, GoalParity, Parity};
 use adjconf::collision::Polygon;
 use adjconf::model::Planar2rParams;
+use adjconf::Error;
 use numpy::{IntoPyArray, PyArray1, PyArray2};
-use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
-/// One mapping from the core error to a Python exception (same text).
-fn to_py(err: adjconf::Error) -> PyErr {
-    PyValueError::new_err(err.to_string())
-}
+/// The keys of the `options` dict, as the fields of [`CmOptions`].
+const OPTION_KEYS: &str = "grid, samples, check_samples, opt_samples, starts, budget, single_map, \
+contact_tolerance, crossing_radial_acceleration, continuous_crossing";
 
 fn pairs<'py>(py: Python<'py>, rows: &[[f64; 2]]) -> Bound<'py, PyArray2<f64>> {
     let flat: Vec<f64> = rows.iter().flatten().copied().collect();
@@ -29,21 +30,38 @@ fn options_from(dict: Option<&Bound<'_, PyDict>>) -> PyResult<CmOptions> {
     let mut o = CmOptions::default();
     let Some(d) = dict else { return Ok(o) };
     for (k, v) in d.iter() {
-        let key: String = k.extract()?;
+        let key: String = k
+            .extract()
+            .map_err(|_| PyTypeError::new_err("options: keys must be strings"))?;
+        // A value of the wrong type names its key, like a bad value does.
+        fn read<'py, T: FromPyObject<'py>>(
+            key: &str,
+            v: &Bound<'py, PyAny>,
+            what: &str,
+        ) -> PyResult<T> {
+            v.extract()
+                .map_err(|_| PyTypeError::new_err(format!("options.{key}: must be {what}")))
+        }
+        let count = "a non-negative integer";
         match key.as_str() {
-            "grid" => o.grid = v.extract()?,
-            "samples" => o.samples = v.extract()?,
-            "check_samples" => o.check_samples = v.extract()?,
-            "opt_samples" => o.opt_samples = v.extract()?,
-            "starts" => o.starts = v.extract()?,
-            "budget" => o.budget = v.extract()?,
-            "single_map" => o.single_map = v.extract()?,
-            "contact_tolerance" => o.contact_tolerance = v.extract()?,
-            "crossing_radial_acceleration" => o.crossing_radial_acceleration = v.extract()?,
+            "grid" => o.grid = read(&key, &v, count)?,
+            "samples" => o.samples = read(&key, &v, count)?,
+            "check_samples" => o.check_samples = read(&key, &v, count)?,
+            "opt_samples" => o.opt_samples = read(&key, &v, count)?,
+            "starts" => o.starts = read(&key, &v, count)?,
+            "budget" => o.budget = read(&key, &v, count)?,
+            "single_map" => o.single_map = read(&key, &v, "a bool")?,
+            "contact_tolerance" => o.contact_tolerance = read(&key, &v, "a number")?,
+            "crossing_radial_acceleration" => {
+                o.crossing_radial_acceleration = read(&key, &v, "a number")?
+            }
+            "continuous_crossing" => o.continuous_crossing = read(&key, &v, "a bool")?,
             other => {
-                return Err(PyTypeError::new_err(format!(
-                    "options: unknown option '{other}'; expected grid, samples, check_samples, opt_samples, starts, budget, single_map, contact_tolerance, crossing_radial_acceleration"
-                )))
+                return Err(to_py_err(Error::UnknownName {
+                    what: "option".into(),
+                    name: other.into(),
+                    hint: format!("; options are {OPTION_KEYS}"),
+                }))
             }
         }
     }
@@ -112,6 +130,10 @@ fn plan_to_dict<'py>(py: Python<'py>, p: &CmPlan) -> PyResult<Bound<'py, PyDict>
                 w.set_item("time", sw.time)?;
                 w.set_item("point", sw.point.to_vec())?;
                 w.set_item("tangent_speed", sw.tangent_speed)?;
+                if let Some([before, after]) = s.crossing_joint_velocities {
+                    w.set_item("qd_before", before.to_vec())?;
+                    w.set_item("qd_after", after.to_vec())?;
+                }
                 d.set_item("switch", w)?;
             }
             None => d.set_item("switch", py.None())?,
@@ -168,7 +190,7 @@ fn _cm_plan<'py>(
         .enumerate()
         .map(|(i, v)| Polygon::new(&format!("obstacles[{i}]"), v))
         .collect::<adjconf::Result<Vec<_>>>()
-        .map_err(to_py)?;
+        .py()?;
     let problem = CmProblem {
         params: Planar2rParams {
             lengths,
@@ -180,13 +202,11 @@ fn _cm_plan<'py>(
         obstacles,
         start,
         goal_point,
-        goal_parity: GoalParity::from_name("goal_parity", goal_parity).map_err(to_py)?,
+        goal_parity: GoalParity::from_name("goal_parity", goal_parity).py()?,
         duration,
     };
     let options = options_from(options)?;
-    let plan = py
-        .detach(|| cmspace::plan(&problem, &options))
-        .map_err(to_py)?;
+    let plan = py.detach(|| cmspace::plan(&problem, &options)).py()?;
     plan_to_dict(py, &plan)
 }
 

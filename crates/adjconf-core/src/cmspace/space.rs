@@ -139,7 +139,8 @@ fn rot(v: f64) -> Vector2<f64> {
 
 impl CmSpace {
     /// The CM space of the robot `params`. Errors name the field when a value
-    /// is not finite, a length or mass is not positive, or the CM arms
+    /// is not finite, a length or mass is not positive, an inertia is
+    /// negative, or the CM arms
     /// `L1`, `L2` vanish (the CM would not move with a joint).
     pub fn new(params: &Planar2rParams) -> Result<CmSpace> {
         check_finite("params.lengths", &params.lengths)?;
@@ -156,6 +157,15 @@ impl CmSpace {
                 return Err(Error::invalid(
                     format!("params.masses[{i}]"),
                     format!("must be >= 0, got {}", params.masses[i]),
+                ));
+            }
+        }
+        if let Some(inertias) = &params.inertias {
+            check_finite("params.inertias", inertias)?;
+            if let Some(i) = inertias.iter().position(|v| *v < 0.0) {
+                return Err(Error::invalid(
+                    format!("params.inertias[{i}]"),
+                    format!("must be >= 0, got {}", inertias[i]),
                 ));
             }
         }
