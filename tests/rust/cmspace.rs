@@ -679,6 +679,12 @@ fn bad_input_names_the_field() {
     let mut p = doggett();
     p.params.masses = [0.5, -1.0];
     expect_invalid(&p, "params.masses[1]");
+    let mut p = doggett();
+    p.params.inertias = Some([0.1, -1.0]);
+    expect_invalid(&p, "params.inertias[1]");
+    let mut p = doggett();
+    p.params.inertias = Some([f64::NAN, 0.1]);
+    expect_invalid(&p, "params.inertias");
     let err = plan(
         &doggett(),
         &CmOptions {
