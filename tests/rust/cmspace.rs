@@ -181,6 +181,45 @@ proptest! {
     }
 }
 
+proptest! {
+    #[test]
+    fn clearance_skipping_far_polygons_is_the_minimum_over_all_pairs(
+        t1 in -3.1..3.1f64, t2 in -3.1..3.1f64,
+        dx in -6.0..6.0f64, dy in -6.0..6.0f64,
+    ) {
+        // The doggett table and box, a copy moved by (dx, dy), and a thin
+        // bar: the bounding-circle skips must leave the minimum bit for bit.
+        let params = Planar2rParams::default();
+        let space = CmSpace::new(&params).unwrap();
+        let moved: Vec<[f64; 2]> = [[5.5, -0.2], [6.5, -0.2], [6.5, 0.6], [5.5, 0.6]]
+            .iter()
+            .map(|v| [v[0] + dx - 6.0, v[1] + dy])
+            .collect();
+        let obstacles = vec![
+            table(),
+            boxed(),
+            Polygon::new("moved", &moved).unwrap(),
+            Polygon::new("bar", &[[-3.0, 2.0], [3.0, 2.0], [3.0, 2.1], [-3.0, 2.1]]).unwrap(),
+        ];
+        let q = [t1, t2];
+        let (o, e, p) = (
+            Vector2::zeros(),
+            Vector2::from(space.elbow(q)),
+            Vector2::from(space.end_point(q)),
+        );
+        let brute = obstacles
+            .iter()
+            .flat_map(|poly| {
+                [
+                    poly.signed_distance_to_segment(&o, &e),
+                    poly.signed_distance_to_segment(&e, &p),
+                ]
+            })
+            .fold(f64::INFINITY, f64::min);
+        prop_assert_eq!(space.clearance(&obstacles, q).to_bits(), brute.to_bits());
+    }
+}
+
 #[test]
 fn seed_robot_has_the_seed_annulus() {
     let space = CmSpace::new(&Planar2rParams::default()).unwrap();

@@ -41,6 +41,9 @@ pub struct CmSegment {
 /// A boundary conditions of one end of a sub-path: position and velocity.
 pub type EndState = ([f64; 2], [f64; 2]);
 
+/// CM position, velocity and acceleration at one instant.
+pub type CmState = ([f64; 2], [f64; 2], [f64; 2]);
+
 impl CmSegment {
     /// The sub-path from `from` to `to` in `duration` seconds, the y-motion
     /// split at the x-position `via.0` with `(y, v_y) = (via.1, via.2)`
@@ -93,7 +96,7 @@ impl CmSegment {
     }
 
     /// CM position, velocity and acceleration at the local time `t`.
-    pub fn state(&self, t: f64) -> ([f64; 2], [f64; 2], [f64; 2]) {
+    pub fn state(&self, t: f64) -> CmState {
         let (x, vx, ax) = self.x.state(t);
         let piece = self
             .y
@@ -178,7 +181,7 @@ impl CmPath {
     }
 
     /// CM position, velocity and acceleration at `t`.
-    pub fn state(&self, t: f64) -> ([f64; 2], [f64; 2], [f64; 2]) {
+    pub fn state(&self, t: f64) -> CmState {
         let s = &self.segments[self.segment_at(t)];
         s.state(t - s.start_time)
     }
@@ -187,7 +190,7 @@ impl CmPath {
     /// seen from each side, `[C⁻, C⁺]` (the end of the first sub-path and
     /// the start of the second); `None` without a map change. Position and
     /// velocity agree on both sides, the acceleration in general does not.
-    pub fn crossing_states(&self) -> Option<[([f64; 2], [f64; 2], [f64; 2]); 2]> {
+    pub fn crossing_states(&self) -> Option<[CmState; 2]> {
         self.switch?;
         let (before, after) = (self.segments.first()?, self.segments.get(1)?);
         Some([before.state(before.duration), after.state(0.0)])

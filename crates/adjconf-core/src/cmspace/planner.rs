@@ -307,7 +307,8 @@ struct StrategyProblem<'a> {
     /// Samples per sub-path used in the optimisation.
     samples: usize,
     /// Whether the joint velocities must be continuous through `C`
-    /// ([`crossing_continuity`]); set for the polish only, see [`plan`].
+    /// ([`crossing_continuity`]); set for the polish only (see the finals
+    /// in `plan_strategy`).
     continuous_crossing: bool,
 }
 
@@ -408,14 +409,19 @@ impl MinimaxProblem for StrategyProblem<'_> {
         for (k, seg) in path.segments.iter().enumerate() {
             let dt = seg.duration / self.samples as f64;
             let stray = seg.peak_acceleration() * dt * dt / 8.0;
-            // The previous sample: CM point, its radius, clearance, link ends.
-            let mut prev: Option<([f64; 2], f64, f64, [[f64; 2]; 2])> = None;
+            let mut prev: Option<OptSample> = None;
             for i in 0..=self.samples {
                 let tl = seg.duration * i as f64 / self.samples as f64;
                 let (c, _, _) = seg.state(tl);
                 let radius = c[0].hypot(c[1]);
                 let (clr, points) = self.ctx.clearance_and_points(c, seg.parity);
-                if let Some((c0, radius0, clr0, points0)) = prev {
+                if let Some(OptSample {
+                    c: c0,
+                    radius: radius0,
+                    clearance: clr0,
+                    points: points0,
+                }) = prev
+                {
                     // Between two samples a link point moves at most the
                     // largest displacement of the links' ends, so the
                     // clearance on the interval is at least the mean of the
@@ -448,7 +454,12 @@ impl MinimaxProblem for StrategyProblem<'_> {
                         sink(outer.min(inner) - stray + 1e-9)?;
                     }
                 }
-                prev = Some((c, radius, clr, points));
+                prev = Some(OptSample {
+                    c,
+                    radius,
+                    clearance: clr,
+                    points,
+                });
             }
         }
         if let (Some(sw), Some(sides)) = (path.switch, path.crossing_states()) {
@@ -473,6 +484,19 @@ impl MinimaxProblem for StrategyProblem<'_> {
         }
         ControlFlow::Continue(())
     }
+}
+
+/// One optimisation sample of a sub-path, kept for the interval to the next.
+#[derive(Clone, Copy)]
+struct OptSample {
+    /// CM point.
+    c: [f64; 2],
+    /// Its distance from the base.
+    radius: f64,
+    /// Arm clearance there.
+    clearance: f64,
+    /// Elbow and end point.
+    points: [[f64; 2]; 2],
 }
 
 /// The constraints of [`CmOptions::continuous_crossing`] on a path through
@@ -840,7 +864,13 @@ fn plan_strategy(
     out.min_clearance = min_clearance;
     if sol.violation > 0.0 {
         out.reason = Some(format!(
-            "no collision-free path found (constraint violation {:.3e})",
+            "no path found that meets every constraint: clearance, CM space{} \
+             (total violation {:.3e})",
+            match (kind, sp.continuous_crossing) {
+                (StrategyKind::Stay(_), _) => "",
+                (_, false) => ", curvature at C",
+                (_, true) => ", curvature and continuity at C",
+            },
             sol.violation
         ));
     } else if let Err(why) = checked {

@@ -227,6 +227,19 @@ mod tests {
     }
 
     #[test]
+    fn circle_bound_is_below_the_distance_and_void_when_the_circle_is_met() {
+        let p = square();
+        let (a, b) = (Vector2::new(3.0, -1.0), Vector2::new(3.0, 4.0));
+        let bound = p.distance_lower_bound(&a, &b);
+        // Circle: centre (0.5, 0.5), radius √2/2; the segment is 2.5 from it.
+        assert!((bound - (2.5 - 0.5f64.sqrt())).abs() < 1e-12, "{bound}");
+        assert!(bound <= p.signed_distance_to_segment(&a, &b));
+        // Through the circle (here even through the square): no bound.
+        let (a, b) = (Vector2::new(-1.0, 0.5), Vector2::new(2.0, 0.5));
+        assert_eq!(p.distance_lower_bound(&a, &b), f64::NEG_INFINITY);
+    }
+
+    #[test]
     fn clockwise_and_nonconvex_are_rejected() {
         assert!(Polygon::new("p", &[[0.0, 0.0], [0.0, 1.0], [1.0, 1.0], [1.0, 0.0]]).is_err());
         assert!(Polygon::new(
