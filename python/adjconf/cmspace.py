@@ -174,8 +174,8 @@ def _from_scenario(scenario: Any) -> Dict[str, Any]:
 def _numbers(name: str, value: Any) -> np.ndarray:
     try:
         return np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise TypeError(f"{name}: must be numbers, got {value!r}") from None
+    except (TypeError, ValueError):  # a non-number, or rows of unequal length
+        raise TypeError(f"{name}: must be a regular array of numbers, got {value!r}") from None
 
 
 def _number(name: str, value: Any) -> float:

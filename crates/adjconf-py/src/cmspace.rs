@@ -26,6 +26,13 @@ fn pairs<'py>(py: Python<'py>, rows: &[[f64; 2]]) -> Bound<'py, PyArray2<f64>> {
         .into_pyarray(py)
 }
 
+/// The option `key`'s value as a `T`; a value of the wrong type is a
+/// `TypeError` naming the key, as a bad value names it.
+fn read<'py, T: FromPyObject<'py>>(key: &str, v: &Bound<'py, PyAny>, what: &str) -> PyResult<T> {
+    v.extract()
+        .map_err(|_| PyTypeError::new_err(format!("options.{key}: must be {what}")))
+}
+
 fn options_from(dict: Option<&Bound<'_, PyDict>>) -> PyResult<CmOptions> {
     let mut o = CmOptions::default();
     let Some(d) = dict else { return Ok(o) };
@@ -33,15 +40,6 @@ fn options_from(dict: Option<&Bound<'_, PyDict>>) -> PyResult<CmOptions> {
         let key: String = k
             .extract()
             .map_err(|_| PyTypeError::new_err("options: keys must be strings"))?;
-        // A value of the wrong type names its key, like a bad value does.
-        fn read<'py, T: FromPyObject<'py>>(
-            key: &str,
-            v: &Bound<'py, PyAny>,
-            what: &str,
-        ) -> PyResult<T> {
-            v.extract()
-                .map_err(|_| PyTypeError::new_err(format!("options.{key}: must be {what}")))
-        }
         let count = "a non-negative integer";
         match key.as_str() {
             "grid" => o.grid = read(&key, &v, count)?,
