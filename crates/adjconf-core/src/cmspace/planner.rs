@@ -11,6 +11,7 @@ use crate::error::{check_finite, Error, Result};
 use crate::model::{Model, Planar2rParams};
 use rayon::prelude::*;
 use std::f64::consts::PI;
+use std::ops::ControlFlow;
 
 /// A CM-space task: move the planar 2R robot from a configuration to a
 /// configuration whose end point is `goal_point`, in `duration` seconds,
@@ -56,6 +57,13 @@ pub struct CmOptions {
     /// at the crossing point `C`. The path must curve away from the
     /// boundary; at `r̈ = 0` the joint accelerations would be unbounded.
     pub crossing_radial_acceleration: f64,
+    /// Make the joint velocities continuous through the boundary point `C`:
+    /// the radial CM acceleration must be continuous there (and not switch
+    /// next to it), since the joint velocities at `C` follow from it. The
+    /// bang-bang paths of the seed leave it free, so by default `q̇` jumps
+    /// by a finite amount at `C`; asking for continuity costs peak force
+    /// (docs/cmspace.md).
+    pub continuous_crossing: bool,
 }
 
 impl Default for CmOptions {
@@ -70,6 +78,7 @@ impl Default for CmOptions {
             single_map: false,
             contact_tolerance: 1e-9,
             crossing_radial_acceleration: 0.5,
+            continuous_crossing: false,
         }
     }
 }
@@ -181,6 +190,10 @@ pub struct CmStrategy {
     pub segment_times: Vec<f64>,
     /// The boundary point `C`, its time and tangent speed.
     pub switch: Option<Switch>,
+    /// The joint velocities just before and just after `C`
+    /// ([`CmPath::crossing_joint_velocities`]): equal with
+    /// [`CmOptions::continuous_crossing`], else they jump.
+    pub crossing_joint_velocities: Option<[[f64; 2]; 2]>,
     /// Via points where the y-motion splits.
     pub via_points: Vec<ViaPoint>,
     /// Smallest arm clearance on the dense re-check (m).
@@ -267,9 +280,10 @@ impl Context<'_> {
     /// configuration checked.
     fn clearance_and_points(&self, c: [f64; 2], parity: Parity) -> (f64, [[f64; 2]; 2]) {
         let q = self.space.inverse_clamped(c, parity);
+        let points = [self.space.elbow(q), self.space.end_point(q)];
         (
-            self.space.clearance(self.obstacles, q),
-            [self.space.elbow(q), self.space.end_point(q)],
+            self.space.clearance_of_links(self.obstacles, points),
+            points,
         )
     }
 
@@ -292,6 +306,10 @@ struct StrategyProblem<'a> {
     hi: Vec<f64>,
     /// Samples per sub-path used in the optimisation.
     samples: usize,
+    /// Whether the joint velocities must be continuous through `C`
+    /// ([`crossing_continuity`]); set for the polish only (see the finals
+    /// in `plan_strategy`).
+    continuous_crossing: bool,
 }
 
 /// Free variables of a sub-path's split: x-fraction of `B` between the
@@ -362,6 +380,8 @@ fn split(from: [f64; 2], to: [f64; 2], u: &[f64]) -> Option<(f64, f64, f64)> {
 }
 
 impl MinimaxProblem for StrategyProblem<'_> {
+    type Candidate = CmPath;
+
     fn dim(&self) -> usize {
         self.lo.len()
     }
@@ -370,64 +390,79 @@ impl MinimaxProblem for StrategyProblem<'_> {
         (self.lo.clone(), self.hi.clone())
     }
 
-    fn evaluate(&self, z: &[f64], phases: &mut Vec<f64>, cons: &mut Vec<f64>) -> bool {
-        let Some(path) = self.path(z) else {
-            return false;
-        };
-        phases.clear();
-        cons.clear();
+    fn candidate(&self, z: &[f64]) -> Option<CmPath> {
+        self.path(z)
+    }
+
+    fn phases(&self, path: &CmPath, out: &mut Vec<f64>) {
+        for seg in &path.segments {
+            seg.phase_peaks_squared(out);
+        }
+    }
+
+    fn constraints(
+        &self,
+        path: &CmPath,
+        sink: &mut dyn FnMut(f64) -> ControlFlow<()>,
+    ) -> ControlFlow<()> {
         let last_segment = path.segments.len() - 1;
         for (k, seg) in path.segments.iter().enumerate() {
-            seg.phase_peaks_squared(phases);
-            let mut prev: Option<(f64, [[f64; 2]; 2])> = None;
+            let dt = seg.duration / self.samples as f64;
+            let stray = seg.peak_acceleration() * dt * dt / 8.0;
+            let mut prev: Option<OptSample> = None;
             for i in 0..=self.samples {
                 let tl = seg.duration * i as f64 / self.samples as f64;
                 let (c, _, _) = seg.state(tl);
+                let radius = c[0].hypot(c[1]);
                 let (clr, points) = self.ctx.clearance_and_points(c, seg.parity);
-                // Between two samples a link point moves at most the largest
-                // displacement of the links' ends, so the clearance on the
-                // interval is at least the mean of the ends' minus half of it.
-                // The last interval ends in contact at the goal: ends only.
-                if let Some((clr0, points0)) = prev {
+                if let Some(OptSample {
+                    c: c0,
+                    radius: radius0,
+                    clearance: clr0,
+                    points: points0,
+                }) = prev
+                {
+                    // Between two samples a link point moves at most the
+                    // largest displacement of the links' ends, so the
+                    // clearance on the interval is at least the mean of the
+                    // ends' minus half of it. The last interval ends in
+                    // contact at the goal: ends only. (The goal's own
+                    // clearance is fixed, ≈ 0 in contact, and not a
+                    // constraint on the free variables.)
                     let moved = points
                         .iter()
                         .zip(&points0)
                         .map(|(p, p0)| (p[0] - p0[0]).hypot(p[1] - p0[1]))
                         .fold(0.0, f64::max);
-                    // (The goal's own clearance is fixed, ≈ 0 in contact, and
-                    // not a constraint on the free variables.)
                     let bound = if k == last_segment && i == self.samples {
                         clr0
                     } else {
                         0.5 * (clr0 + clr - moved)
                     };
                     // Touching an obstacle at the goal is allowed, no more.
-                    cons.push(bound + self.ctx.options.contact_tolerance);
-                }
-                // Inside the annulus on the whole interval: the path strays
-                // from the chord between two samples by at most a·Δt²/8, and
-                // the chord's distances to the circles are exact. The
-                // intervals at the boundary point C are covered by the
-                // curvature constraints below.
-                if i > 0 {
+                    sink(bound + self.ctx.options.contact_tolerance)?;
+                    // Inside the annulus on the whole interval: the path
+                    // strays from the chord between two samples by at most
+                    // a·Δt²/8, and the chord's distances to the circles are
+                    // exact. The intervals at the boundary point C are
+                    // covered by the curvature constraints below.
                     let at_c = path.switch.is_some()
                         && ((k == 0 && i == self.samples) || (k == 1 && i == 1));
                     if !at_c {
-                        let c0 = seg
-                            .state(seg.duration * (i - 1) as f64 / self.samples as f64)
-                            .0;
-                        let dt = seg.duration / self.samples as f64;
-                        let stray = seg.peak_acceleration() * dt * dt / 8.0;
-                        let outer = self.ctx.space.outer_radius()
-                            - c0[0].hypot(c0[1]).max(c[0].hypot(c[1]));
+                        let outer = self.ctx.space.outer_radius() - radius0.max(radius);
                         let inner = origin_segment_distance(c0, c) - self.ctx.space.inner_radius();
-                        cons.push(outer.min(inner) - stray + 1e-9);
+                        sink(outer.min(inner) - stray + 1e-9)?;
                     }
                 }
-                prev = Some((clr, points));
+                prev = Some(OptSample {
+                    c,
+                    radius,
+                    clearance: clr,
+                    points,
+                });
             }
         }
-        if let Some(sw) = path.switch {
+        if let (Some(sw), Some(sides)) = (path.switch, path.crossing_states()) {
             // Tangent at C, the path must curve away from the boundary on both
             // sides: r̈ = (c·c̈ + v²)/r ≥ 0 on the inner circle, ≤ 0 on the outer.
             let sign = match sw.boundary {
@@ -435,24 +470,85 @@ impl MinimaxProblem for StrategyProblem<'_> {
                 Boundary::Outer => -1.0,
             };
             let r = self.ctx.space.radius(sw.boundary);
-            let mut rdd = [0.0; 2];
-            for (k, tl) in [(0, path.segments[0].duration), (1, 0.0)] {
-                let (c, cd, cdd) = path.segments[k].state(tl);
-                rdd[k] = (c[0] * cdd[0] + c[1] * cdd[1] + cd[0] * cd[0] + cd[1] * cd[1]) / r;
+            let rdd = sides.map(|(c, cd, cdd)| {
+                (c[0] * cdd[0] + c[1] * cdd[1] + cd[0] * cd[0] + cd[1] * cd[1]) / r
+            });
+            for side in rdd {
                 // Strictly away: with r̈ → 0 the crossing joint velocity
                 // √(r·r̈/(L1·L2)) vanishes and q̈ grows like |t − t_C|^(−1/2).
-                cons.push((sign * rdd[k] - self.ctx.options.crossing_radial_acceleration) * 1e-2);
+                sink((sign * side - self.ctx.options.crossing_radial_acceleration) * 1e-2)?;
             }
-            // (Equal radial accelerations on both sides, r̈⁻ = r̈⁺, would
-            // also keep q̇ continuous through C, since θ̇2² = −cos θ2 · r·r̈
-            // /(L1·L2) there; the seed does not ask it and the bang-bang
-            // family makes it an equality that costs much peak force, so
-            // q̇ may jump by a finite amount at C.)
-            let _ = rdd;
+            if self.continuous_crossing {
+                crossing_continuity(path, sw, rdd, sink)?;
+            }
         }
-        true
+        ControlFlow::Continue(())
     }
 }
+
+/// One optimisation sample of a sub-path, kept for the interval to the next.
+#[derive(Clone, Copy)]
+struct OptSample {
+    /// CM point.
+    c: [f64; 2],
+    /// Its distance from the base.
+    radius: f64,
+    /// Arm clearance there.
+    clearance: f64,
+    /// Elbow and end point.
+    points: [[f64; 2]; 2],
+}
+
+/// The constraints of [`CmOptions::continuous_crossing`] on a path through
+/// `C` with the one-sided radial accelerations `rdd = [r̈(C⁻), r̈(C⁺)]`.
+///
+/// At the singular point `θ̇2² = ‖c‖·r̈/(L1·L2)` (see
+/// [`CmPath::crossing_joint_velocities`]), so the joint velocities are
+/// continuous through `C` exactly when `r̈` is: `r̈(C⁻) = r̈(C⁺)` to a
+/// relative [`CONTINUITY_TOLERANCE`]. The one-sided limits describe the
+/// motion near `C` only if no bang-bang switch changes the radial part of the
+/// CM acceleration right next to it (a switch 40 ns before `C`, which the
+/// optimiser produces when a profile is nearly case 1, moves the velocity
+/// jump there and squeezes it into a joint-acceleration spike), so the
+/// radial acceleration must also stay within the tolerance over a window of
+/// [`CONTINUITY_WINDOW`] of each sub-path on either side.
+fn crossing_continuity(
+    path: &CmPath,
+    sw: Switch,
+    rdd: [f64; 2],
+    sink: &mut dyn FnMut(f64) -> ControlFlow<()>,
+) -> ControlFlow<()> {
+    let r = sw.point[0].hypot(sw.point[1]);
+    let radial = |a: [f64; 2]| (sw.point[0] * a[0] + sw.point[1] * a[1]) / r;
+    let [before, after] = [&path.segments[0], &path.segments[1]];
+    let drift = |seg: &CmSegment, edge: f64, inside: f64| {
+        radial(seg.state(inside).2) - radial(seg.state(edge).2)
+    };
+    let tol = CONTINUITY_TOLERANCE * rdd[0].abs().max(rdd[1].abs());
+    for gap in [
+        rdd[0] - rdd[1],
+        drift(
+            before,
+            before.duration,
+            (1.0 - CONTINUITY_WINDOW) * before.duration,
+        ),
+        drift(after, 0.0, CONTINUITY_WINDOW * after.duration),
+    ] {
+        // |gap| ≤ tol as two inequalities, scaled like the curvature rows.
+        sink((tol - gap) * 1e-2)?;
+        sink((tol + gap) * 1e-2)?;
+    }
+    ControlFlow::Continue(())
+}
+
+/// Relative tolerance on the radial acceleration's continuity at `C`: the
+/// joint velocities there go as `√r̈`, so they then agree to half of it
+/// (0.05 %).
+pub const CONTINUITY_TOLERANCE: f64 = 1e-3;
+
+/// The window on each side of `C`, as a fraction of the sub-path's
+/// duration, over which the radial CM acceleration may not switch.
+pub const CONTINUITY_WINDOW: f64 = 0.02;
 
 /// Plans every strategy of `problem` and picks the best.
 ///
@@ -506,8 +602,10 @@ pub fn plan(problem: &CmProblem, options: &CmOptions) -> Result<CmPlan> {
         a: space.cm(problem.start),
         single_map: options.single_map,
     };
+    // The strategies are independent: solved in parallel, kept in report
+    // order, so the plan does not depend on the thread count.
     let strategies: Vec<CmStrategy> = StrategyKind::ALL
-        .iter()
+        .par_iter()
         .map(|&kind| {
             plan_strategy(
                 &ctx,
@@ -551,6 +649,7 @@ fn infeasible(kind: StrategyKind, reason: String) -> CmStrategy {
         peak_acceleration: f64::NAN,
         segment_times: Vec::new(),
         switch: None,
+        crossing_joint_velocities: None,
         via_points: Vec::new(),
         min_clearance: f64::NAN,
         free_variables: Vec::new(),
@@ -626,6 +725,7 @@ fn plan_strategy(
         lo: Vec::new(),
         hi: Vec::new(),
         samples: ctx.options.opt_samples,
+        continuous_crossing: false,
     };
     let vmax = sp.vmax();
     let split_lo = [0.02, -1.5 * rout, -vmax];
@@ -696,67 +796,81 @@ fn plan_strategy(
         }
     }
     // Multi-start: a short run from every start (each with its own bounds
-    // window), then the full budget for the two best.
-    // (In parallel; the result does not depend on the thread count: every
-    // start is solved alone and the ranking is stable.)
+    // window), then the full budget and the polish for the two best; the
+    // best polished one wins. (The SQP of the polish decides the final
+    // value, and the derivative-free ranking before it misjudged which of
+    // the two it would finish lower in 2 of 17 perturbed doggett runs.)
+    // In parallel; the result does not depend on the thread count: every
+    // start is solved alone and the ranking is stable.
+    let within = |i: usize| StrategyProblem {
+        lo: windows[i].0.clone(),
+        hi: windows[i].1.clone(),
+        parities: sp.parities.clone(),
+        ..sp
+    };
     let mut scout: Vec<(minimax::MinimaxSolution, usize)> = starts
         .par_iter()
         .enumerate()
-        .map(|(i, z0)| {
-            let local = StrategyProblem {
-                lo: windows[i].0.clone(),
-                hi: windows[i].1.clone(),
-                parities: sp.parities.clone(),
-                ..sp
-            };
-            (minimax::solve(&local, z0, ctx.options.budget / 6), i)
-        })
+        .map(|(i, z0)| (minimax::solve(&within(i), z0, ctx.options.budget / 6), i))
         .collect();
-    scout.sort_by(|a, b| rank(&a.0).partial_cmp(&rank(&b.0)).unwrap());
+    scout.sort_by(|a, b| rank(&a.0).total_cmp(&rank(&b.0)));
+    scout.truncate(2);
+    let continuous = ctx.options.continuous_crossing && matches!(kind, StrategyKind::Switch(_));
     let finals: Vec<(minimax::MinimaxSolution, usize)> = scout
-        .into_iter()
-        .take(2)
-        .collect::<Vec<_>>()
         .into_par_iter()
         .map(|(s0, i)| {
-            let local = StrategyProblem {
-                lo: windows[i].0.clone(),
-                hi: windows[i].1.clone(),
-                parities: sp.parities.clone(),
-                ..sp
-            };
-            (minimax::solve(&local, &s0.z, ctx.options.budget), i)
+            let mut local = within(i);
+            let mut sol = minimax::solve(&local, &s0.z, ctx.options.budget);
+            if continuous {
+                // Continuity at C is one more equality. The multi-start
+                // finds the basins of the problem without it and the SQP
+                // meets it from there: imposed on the derivative-free
+                // stages, which cannot follow so narrow a valley, it cost
+                // far more peak force (docs/cmspace.md).
+                local.continuous_crossing = true;
+                sol = minimax::MinimaxSolution::at(&local, &sol.z);
+            }
+            polish(&local, &mut sol, ctx.options.budget);
+            (sol, i)
         })
         .collect();
-    let mut best: Option<(minimax::MinimaxSolution, usize)> = None;
-    for (sol, i) in finals {
-        if best.as_ref().is_none_or(|(b, _)| rank(&sol) < rank(b)) {
-            best = Some((sol, i));
-        }
-    }
-    let (mut sol, wi) = best.expect("at least one start");
-    sp.lo = windows[wi].0.clone();
-    sp.hi = windows[wi].1.clone();
-    polish(&sp, &mut sol, ctx.options.budget);
+    let Some((mut sol, wi)) = finals
+        .into_iter()
+        .min_by(|a, b| rank(&a.0).total_cmp(&rank(&b.0)))
+    else {
+        return Ok(infeasible(kind, "no starting point".into()));
+    };
+    sp = StrategyProblem {
+        continuous_crossing: continuous,
+        ..within(wi)
+    };
     // Dense re-check on the robot; when it fails, optimise again with a
     // four times denser path sampling once.
-    let mut checked = dense_check(ctx, &sp, &sol.z);
-    if sol.violation <= 0.0 && checked.is_err() {
+    let mut path = sp.path(&sol.z);
+    let mut checked = path.as_ref().map(|p| dense_check(ctx, p));
+    if sol.violation <= 0.0 && checked.as_ref().is_some_and(|(_, v)| v.is_err()) {
         sp.samples *= 4;
         sol = minimax::solve(&sp, &sol.z, ctx.options.budget);
         polish(&sp, &mut sol, ctx.options.budget);
-        checked = dense_check(ctx, &sp, &sol.z);
+        path = sp.path(&sol.z);
+        checked = path.as_ref().map(|p| dense_check(ctx, p));
     }
-    let Some(path) = sp.path(&sol.z) else {
+    let (Some(path), Some((min_clearance, checked))) = (path, checked) else {
         return Ok(infeasible(kind, "the optimiser found no path".into()));
     };
     let mut out = sampled(ctx, model, kind, &path, start)?;
     out.free_variables = sol.z.clone();
     out.optimisation_samples = sp.samples;
-    out.min_clearance = dense_min_clearance(ctx, &path);
+    out.min_clearance = min_clearance;
     if sol.violation > 0.0 {
         out.reason = Some(format!(
-            "no collision-free path found (constraint violation {:.3e})",
+            "no path found that meets every constraint: clearance, CM space{} \
+             (total violation {:.3e})",
+            match (kind, sp.continuous_crossing) {
+                (StrategyKind::Stay(_), _) => "",
+                (_, false) => ", curvature at C",
+                (_, true) => ", curvature and continuity at C",
+            },
             sol.violation
         ));
     } else if let Err(why) = checked {
@@ -769,18 +883,24 @@ fn plan_strategy(
 
 /// The SQP on the epigraph NLP from the derivative-free optimum, then a
 /// short derivative-free pass again (the SQP stops at KKT points of the
-/// sampled constraints, the pass removes what the sampling's kinks leave).
+/// sampled constraints, the pass removes what the sampling's kinks leave),
+/// repeated while the pass still finds more than [`POLISH_GAIN`]: when it
+/// finds nothing, the next SQP would start where this one ended. From an
+/// infeasible point (or one that misses only the continuity at `C`, see
+/// [`CmOptions::continuous_crossing`]) the SQP is the attempt to restore
+/// feasibility.
 fn polish(sp: &StrategyProblem<'_>, sol: &mut minimax::MinimaxSolution, budget: usize) {
-    if sol.violation > 0.0 {
-        return;
-    }
-    // Alternate while it pays: each stage starts where the other stopped.
     for _ in 0..3 {
         let z = minimax::polish_with_sqp(sp, &sol.z).unwrap_or_else(|| sol.z.clone());
+        let from = minimax::MinimaxSolution::at(sp, &z);
         let again = minimax::solve(sp, &z, budget / 2);
-        if rank(&again) < rank(sol) {
-            *sol = again;
-        } else {
+        if rank(&again) >= rank(sol) {
+            break;
+        }
+        // (While the SQP's point is infeasible the pass works on that.)
+        let gained = from.violation > 0.0 || from.value - again.value > POLISH_GAIN * from.value;
+        *sol = again;
+        if !gained {
             break;
         }
     }
@@ -790,16 +910,39 @@ fn polish(sp: &StrategyProblem<'_>, sol: &mut minimax::MinimaxSolution, budget: 
     }
 }
 
-/// Orders solutions: feasible first, then by value.
-fn rank(s: &minimax::MinimaxSolution) -> (bool, f64) {
-    (
-        s.violation > 0.0,
-        if s.violation > 0.0 {
+/// Relative gain of a derivative-free pass after the SQP below which the
+/// polish stops alternating: far below what the plan reports (0.01 N of
+/// tens of newtons), and what a further SQP pass gained on the doggett
+/// scene (about 1e-12) did not pay for its 50 iterations.
+const POLISH_GAIN: f64 = 1e-6;
+
+/// Orders solutions: feasible first, then by value (infeasible ones by
+/// violation).
+fn rank(s: &minimax::MinimaxSolution) -> Rank {
+    Rank {
+        infeasible: s.violation > 0.0,
+        measure: if s.violation > 0.0 {
             s.violation
         } else {
             s.value
         },
-    )
+    }
+}
+
+/// See [`rank`]; compared feasibility first, the measure with
+/// `total_cmp` (so a NaN cannot stop a sort).
+#[derive(Debug, Clone, Copy, PartialEq, PartialOrd)]
+struct Rank {
+    infeasible: bool,
+    measure: f64,
+}
+
+impl Rank {
+    fn total_cmp(&self, other: &Rank) -> std::cmp::Ordering {
+        self.infeasible
+            .cmp(&other.infeasible)
+            .then(self.measure.total_cmp(&other.measure))
+    }
 }
 
 /// `(λ, y_B, v_yB)` reproducing the unsplit profile (the split at mid-x).
@@ -866,43 +1009,32 @@ fn check_times(path: &CmPath, n: usize) -> Vec<f64> {
     times
 }
 
-fn dense_min_clearance(ctx: &Context<'_>, path: &CmPath) -> f64 {
-    check_times(path, ctx.options.check_samples)
-        .into_iter()
-        .map(|t| {
-            let (c, _, _) = path.state(t);
-            ctx.clearance(c, path.segments[path.segment_at(t)].parity)
-        })
-        .fold(f64::INFINITY, f64::min)
-}
-
-/// The dense re-check: `Ok(min clearance)` when the path stays in the
-/// annulus and collision-free (contact allowed), else why not.
-fn dense_check(
-    ctx: &Context<'_>,
-    sp: &StrategyProblem<'_>,
-    z: &[f64],
-) -> std::result::Result<f64, String> {
-    let path = sp.path(z).ok_or("the free variables define no path")?;
+/// The dense re-check of a path on the robot: the smallest arm clearance
+/// over the check samples (contact allowed), and `Err(why)` when the path
+/// leaves the annulus or collides.
+fn dense_check(ctx: &Context<'_>, path: &CmPath) -> (f64, std::result::Result<(), String>) {
     let mut min = f64::INFINITY;
-    for t in check_times(&path, ctx.options.check_samples) {
+    let mut outside: Option<(f64, f64)> = None;
+    for t in check_times(path, ctx.options.check_samples) {
         let (c, _, _) = path.state(t);
         let ring = ctx.annulus_margin(c);
-        if ring < -1e-6 * ctx.space.outer_radius() {
-            return Err(format!(
-                "the path leaves the CM space by {:.2e} m at t = {t:.4} s",
-                -ring
-            ));
+        if outside.is_none() && ring < -1e-6 * ctx.space.outer_radius() {
+            outside = Some((t, -ring));
         }
         min = min.min(ctx.clearance(c, path.segments[path.segment_at(t)].parity));
     }
-    if min >= -ctx.options.contact_tolerance {
-        Ok(min)
+    let verdict = if let Some((t, by)) = outside {
+        Err(format!(
+            "the path leaves the CM space by {by:.2e} m at t = {t:.4} s"
+        ))
+    } else if min >= -ctx.options.contact_tolerance {
+        Ok(())
     } else {
         Err(format!(
             "the dense re-check on the robot fails (clearance {min:.4} m)"
         ))
-    }
+    };
+    (min, verdict)
 }
 
 fn sampled(
@@ -941,6 +1073,7 @@ fn sampled(
         peak_acceleration: peak,
         segment_times: path.segments.iter().map(|s| s.duration).collect(),
         switch: path.switch,
+        crossing_joint_velocities: path.crossing_joint_velocities(ctx.space),
         via_points: path.segments.iter().filter_map(|s| s.via).collect(),
         min_clearance: f64::NAN,
         free_variables: Vec::new(),
@@ -989,6 +1122,7 @@ pub fn strategy_merit(
         lo: vec![f64::NEG_INFINITY; n],
         hi: vec![f64::INFINITY; n],
         samples,
+        continuous_crossing: options.continuous_crossing,
     };
     Ok(minimax::merit(&sp, z))
 }

@@ -124,6 +124,11 @@ pub struct CmSpace {
     pub total_mass: f64,
 }
 
+/// How much a polygon's distance lower bound must exceed the clearance
+/// found so far before the exact distance is skipped (m): far above the
+/// round-off of either distance, far below any geometric resolution.
+const LOWER_BOUND_MARGIN: f64 = 1e-9;
+
 /// Relative slack when a CM point lies just outside the annulus through
 /// round-off (a path tangent to a boundary touches it exactly).
 const ANNULUS_SLACK: f64 = 1e-9;
@@ -134,7 +139,8 @@ fn rot(v: f64) -> Vector2<f64> {
 
 impl CmSpace {
     /// The CM space of the robot `params`. Errors name the field when a value
-    /// is not finite, a length or mass is not positive, or the CM arms
+    /// is not finite, a length or mass is not positive, an inertia is
+    /// negative, or the CM arms
     /// `L1`, `L2` vanish (the CM would not move with a joint).
     pub fn new(params: &Planar2rParams) -> Result<CmSpace> {
         check_finite("params.lengths", &params.lengths)?;
@@ -151,6 +157,15 @@ impl CmSpace {
                 return Err(Error::invalid(
                     format!("params.masses[{i}]"),
                     format!("must be >= 0, got {}", params.masses[i]),
+                ));
+            }
+        }
+        if let Some(inertias) = &params.inertias {
+            check_finite("params.inertias", inertias)?;
+            if let Some(i) = inertias.iter().position(|v| *v < 0.0) {
+                return Err(Error::invalid(
+                    format!("params.inertias[{i}]"),
+                    format!("must be >= 0, got {}", inertias[i]),
                 ));
             }
         }
@@ -313,18 +328,48 @@ impl CmSpace {
     /// link radius) to a polygon; negative = penetration depth; `+∞` without
     /// obstacles.
     pub fn clearance(&self, obstacles: &[Polygon], q: [f64; 2]) -> f64 {
-        let e = self.elbow(q);
-        let p = self.end_point(q);
+        self.clearance_of_links(obstacles, [self.elbow(q), self.end_point(q)])
+    }
+
+    /// [`CmSpace::clearance`] of the arm whose elbow and end point are
+    /// `[elbow, end]` (for callers that already have them).
+    pub fn clearance_of_links(&self, obstacles: &[Polygon], [e, p]: [[f64; 2]; 2]) -> f64 {
         let (o, e, p) = (
             Vector2::zeros(),
             Vector2::new(e[0], e[1]),
             Vector2::new(p[0], p[1]),
         );
-        let mut d = f64::INFINITY;
-        for poly in obstacles {
-            d = d
-                .min(poly.signed_distance_to_segment(&o, &e))
-                .min(poly.signed_distance_to_segment(&e, &p));
+        // Pair `i`: obstacle `i / 2`, link `i % 2`. The exact distance of
+        // the pair with the smallest lower bound first; a pair whose lower
+        // bound then exceeds the smallest distance so far cannot lower it.
+        // The margin covers the round-off of both computations, so the
+        // minimum is the one over all pairs, bit for bit.
+        let links = [(o, e), (e, p)];
+        let pairs = 2 * obstacles.len();
+        let mut on_stack = [0.0; 8];
+        let mut on_heap = Vec::new();
+        let bounds: &mut [f64] = if pairs <= on_stack.len() {
+            &mut on_stack[..pairs]
+        } else {
+            on_heap.resize(pairs, 0.0);
+            &mut on_heap
+        };
+        for (i, bound) in bounds.iter_mut().enumerate() {
+            let (a, b) = &links[i % 2];
+            *bound = obstacles[i / 2].distance_lower_bound(a, b);
+        }
+        let exact = |i: usize| {
+            let (a, b) = &links[i % 2];
+            obstacles[i / 2].signed_distance_to_segment(a, b)
+        };
+        let Some((first, _)) = bounds.iter().enumerate().min_by(|x, y| x.1.total_cmp(y.1)) else {
+            return f64::INFINITY;
+        };
+        let mut d = exact(first);
+        for (i, bound) in bounds.iter().enumerate() {
+            if i != first && *bound <= d + LOWER_BOUND_MARGIN {
+                d = d.min(exact(i));
+            }
         }
         d - self.params.link_radius
     }

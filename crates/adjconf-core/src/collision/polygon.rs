@@ -8,6 +8,13 @@ use nalgebra::Vector2;
 #[derive(Debug, Clone, PartialEq)]
 pub struct Polygon {
     vertices: Vec<Vector2<f64>>,
+    /// Unit outward normal of each edge `i → i + 1` with the polygon's own
+    /// extent `(lo, hi)` along it: fixed by the vertices, and the
+    /// separating-axis test of every distance query needs them.
+    edge_axes: Vec<(Vector2<f64>, (f64, f64))>,
+    /// Centre and radius of a circle containing the polygon (centred at the
+    /// vertices' mean), for [`Polygon::distance_lower_bound`].
+    circle: (Vector2<f64>, f64),
 }
 
 fn cross(a: &Vector2<f64>, b: &Vector2<f64>) -> f64 {
@@ -16,6 +23,10 @@ fn cross(a: &Vector2<f64>, b: &Vector2<f64>) -> f64 {
 
 /// Distance from `p` to the segment `[a, b]`.
 pub fn point_segment_distance(p: &Vector2<f64>, a: &Vector2<f64>, b: &Vector2<f64>) -> f64 {
+    point_segment_distance_squared(p, a, b).sqrt()
+}
+
+fn point_segment_distance_squared(p: &Vector2<f64>, a: &Vector2<f64>, b: &Vector2<f64>) -> f64 {
     let ab = b - a;
     let len2 = ab.norm_squared();
     let t = if len2 > 0.0 {
@@ -23,7 +34,7 @@ pub fn point_segment_distance(p: &Vector2<f64>, a: &Vector2<f64>, b: &Vector2<f6
     } else {
         0.0
     };
-    (a + ab * t - p).norm()
+    (a + ab * t - p).norm_squared()
 }
 
 impl Polygon {
@@ -75,7 +86,23 @@ impl Polygon {
                 "must not wind around more than once",
             ));
         }
-        Ok(Polygon { vertices })
+        let edge_axes = (0..n)
+            .map(|i| {
+                let e = vertices[(i + 1) % n] - vertices[i];
+                let axis = Vector2::new(e.y, -e.x).normalize();
+                (axis, Self::project(&vertices, &axis))
+            })
+            .collect();
+        let centre = vertices.iter().sum::<Vector2<f64>>() / n as f64;
+        let radius = vertices
+            .iter()
+            .map(|v| (v - centre).norm())
+            .fold(0.0, f64::max);
+        Ok(Polygon {
+            vertices,
+            edge_axes,
+            circle: (centre, radius),
+        })
     }
 
     /// The vertices, counter-clockwise.
@@ -113,49 +140,58 @@ impl Polygon {
         // Separating-axis test over the polygon's edge normals and the
         // segment's normal; for convex sets the smallest overlap is the
         // penetration depth.
-        let mut max_gap = f64::NEG_INFINITY;
-        let mut axes = (0..n).map(|i| {
-            let e = self.vertices[(i + 1) % n] - self.vertices[i];
-            Vector2::new(e.y, -e.x).normalize()
-        });
-        let ab = b - a;
-        let segment_axis = (ab.norm() > 0.0).then(|| Vector2::new(-ab.y, ab.x).normalize());
-        let mut check = |axis: Vector2<f64>| {
-            let (p_lo, p_hi) = Self::project(&self.vertices, &axis);
-            let (s_lo, s_hi) = Self::project(&segment, &axis);
-            max_gap = max_gap.max((s_lo - p_hi).max(p_lo - s_hi));
+        let gap = |(p_lo, p_hi): (f64, f64), axis: &Vector2<f64>| {
+            let (s_lo, s_hi) = Self::project(&segment, axis);
+            (s_lo - p_hi).max(p_lo - s_hi)
         };
-        for axis in axes.by_ref() {
-            check(axis);
-        }
-        if let Some(axis) = segment_axis {
-            check(axis);
+        let mut max_gap = self
+            .edge_axes
+            .iter()
+            .fold(f64::NEG_INFINITY, |m, (axis, extent)| {
+                m.max(gap(*extent, axis))
+            });
+        let ab = b - a;
+        if ab.norm() > 0.0 {
+            let axis = Vector2::new(-ab.y, ab.x).normalize();
+            max_gap = max_gap.max(gap(Self::project(&self.vertices, &axis), &axis));
         }
         if max_gap <= 0.0 {
             return max_gap;
         }
-        let mut d = f64::INFINITY;
+        // Apart: the closest pair has a vertex of one set on the other.
+        // (Squared distances, one square root: the root is monotone and
+        // correctly rounded, so the result is the same.)
+        let mut d2 = f64::INFINITY;
         for i in 0..n {
             let (p, q) = (self.vertices[i], self.vertices[(i + 1) % n]);
-            d = d
-                .min(point_segment_distance(a, &p, &q))
-                .min(point_segment_distance(b, &p, &q))
-                .min(point_segment_distance(&p, a, b));
+            d2 = d2
+                .min(point_segment_distance_squared(a, &p, &q))
+                .min(point_segment_distance_squared(b, &p, &q))
+                .min(point_segment_distance_squared(&p, a, b));
         }
-        d
+        d2.sqrt()
+    }
+
+    /// A lower bound of [`Polygon::signed_distance_to_segment`] for the price
+    /// of one point–segment distance: the segment's distance to a circle
+    /// around the polygon, `−∞` when the segment meets the circle (then the
+    /// two may overlap and no such bound holds).
+    pub fn distance_lower_bound(&self, a: &Vector2<f64>, b: &Vector2<f64>) -> f64 {
+        let (centre, radius) = &self.circle;
+        let d = point_segment_distance(centre, a, b) - radius;
+        if d > 0.0 {
+            d
+        } else {
+            f64::NEG_INFINITY
+        }
     }
 
     /// The smallest characteristic dimension: the smallest width (the
     /// smallest extent over the edge normals).
     pub fn min_width(&self) -> f64 {
-        let n = self.vertices.len();
-        (0..n)
-            .map(|i| {
-                let e = self.vertices[(i + 1) % n] - self.vertices[i];
-                let axis = Vector2::new(e.y, -e.x).normalize();
-                let (lo, hi) = Self::project(&self.vertices, &axis);
-                hi - lo
-            })
+        self.edge_axes
+            .iter()
+            .map(|(_, (lo, hi))| hi - lo)
             .fold(f64::INFINITY, f64::min)
     }
 }
@@ -188,6 +224,19 @@ mod tests {
         let d =
             square().signed_distance_to_segment(&Vector2::new(0.5, 1.0), &Vector2::new(0.5, 2.0));
         assert!(d.abs() < 1e-12);
+    }
+
+    #[test]
+    fn circle_bound_is_below_the_distance_and_void_when_the_circle_is_met() {
+        let p = square();
+        let (a, b) = (Vector2::new(3.0, -1.0), Vector2::new(3.0, 4.0));
+        let bound = p.distance_lower_bound(&a, &b);
+        // Circle: centre (0.5, 0.5), radius √2/2; the segment is 2.5 from it.
+        assert!((bound - (2.5 - 0.5f64.sqrt())).abs() < 1e-12, "{bound}");
+        assert!(bound <= p.signed_distance_to_segment(&a, &b));
+        // Through the circle (here even through the square): no bound.
+        let (a, b) = (Vector2::new(-1.0, 0.5), Vector2::new(2.0, 0.5));
+        assert_eq!(p.distance_lower_bound(&a, &b), f64::NEG_INFINITY);
     }
 
     #[test]
