@@ -303,6 +303,29 @@ fn torque_rows(model: &Model, d: &Dynamics, scale: f64, rows: &mut Vec<Row>) {
     }
 }
 
+/// The rows of grid point `i`'s LP: its torque limits, and `x + 2Δu` inside
+/// the next point's controllable interval `next`.
+fn stage_rows(
+    model: &Model,
+    d: &Dynamics,
+    scale: f64,
+    delta: f64,
+    next: (f64, f64),
+    rows: &mut Vec<Row>,
+) {
+    torque_rows(model, d, scale, rows);
+    rows.push(Row {
+        alpha: 2.0 * delta,
+        beta: 1.0,
+        gamma: next.1,
+    });
+    rows.push(Row {
+        alpha: -2.0 * delta,
+        beta: -1.0,
+        gamma: -next.0,
+    });
+}
+
 /// The interval of `x` over `{(u, x): rows}`, by eliminating `u`; `None` if
 /// empty. Rows with `α = 0` bound `x` directly; each pair of a row bounding
 /// `u` from below and one bounding it from above bounds `x`.
@@ -373,18 +396,14 @@ fn reachability(
     // Backward: K_N = {0}; K_i = {x : ∃u, torques ok, x + 2Δu ∈ K_{i+1}}.
     for i in (0..last).rev() {
         let delta = grid[i + 1] - grid[i];
-        let (next_lo, next_hi) = controllable[i + 1];
-        torque_rows(model, &dynamics[i], scale, &mut rows);
-        rows.push(Row {
-            alpha: 2.0 * delta,
-            beta: 1.0,
-            gamma: next_hi,
-        });
-        rows.push(Row {
-            alpha: -2.0 * delta,
-            beta: -1.0,
-            gamma: -next_lo,
-        });
+        stage_rows(
+            model,
+            &dynamics[i],
+            scale,
+            delta,
+            controllable[i + 1],
+            &mut rows,
+        );
         controllable[i] = x_interval(&rows).ok_or_else(|| {
             Error::invalid(
                 "path",
@@ -409,17 +428,14 @@ fn reachability(
     for i in 0..last {
         let delta = grid[i + 1] - grid[i];
         let (next_lo, next_hi) = controllable[i + 1];
-        torque_rows(model, &dynamics[i], scale, &mut rows);
-        rows.push(Row {
-            alpha: 2.0 * delta,
-            beta: 1.0,
-            gamma: next_hi,
-        });
-        rows.push(Row {
-            alpha: -2.0 * delta,
-            beta: -1.0,
-            gamma: -next_lo,
-        });
+        stage_rows(
+            model,
+            &dynamics[i],
+            scale,
+            delta,
+            controllable[i + 1],
+            &mut rows,
+        );
         let u = largest_u(&rows, x).ok_or_else(|| {
             Error::invalid(
                 "path",
