@@ -5,6 +5,11 @@
 // criterion's macros generate undocumented items.
 #![allow(missing_docs)]
 
+// The test scene, the same as the collision tests'.
+#[path = "../tests/rust/mixed_obstacles.rs"]
+mod mixed_obstacles;
+use mixed_obstacles::mixed_obstacles;
+
 use adjconf::algorithm::Data;
 use adjconf::collision::{
     clearance, in_collision, motion_clearance, Clearances, MotionOptions, MotionProfile, Obstacle,
@@ -12,65 +17,6 @@ use adjconf::collision::{
 };
 use adjconf::model::Model;
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
-use nalgebra::Vector3 as V;
-
-fn obstacles() -> Vec<Obstacle> {
-    vec![
-        Obstacle::Sphere {
-            center: V::new(0.5, 0.1, 0.4),
-            radius: 0.08,
-        },
-        Obstacle::Sphere {
-            center: V::new(0.3, -0.5, 0.8),
-            radius: 0.05,
-        },
-        Obstacle::Sphere {
-            center: V::new(-0.4, 0.3, 0.2),
-            radius: 0.1,
-        },
-        Obstacle::Cylinder {
-            from: V::new(0.6, -0.6, 0.0),
-            to: V::new(0.6, -0.6, 1.2),
-            radius: 0.04,
-        },
-        Obstacle::Capsule {
-            from: V::new(-0.5, -0.5, 0.9),
-            to: V::new(0.5, -0.4, 1.0),
-            radius: 0.03,
-        },
-        Obstacle::Cylinder {
-            from: V::new(0.2, 0.6, 0.1),
-            to: V::new(0.7, 0.5, 0.3),
-            radius: 0.05,
-        },
-        Obstacle::Plate {
-            vertices: [
-                V::new(0.5, -0.45, 0.7),
-                V::new(0.5, -0.28, 0.7),
-                V::new(0.62, -0.45, 0.56),
-            ],
-            half_thickness: 0.01,
-        },
-        Obstacle::Plate {
-            vertices: [
-                V::new(-0.8, -0.8, -0.05),
-                V::new(0.8, -0.8, -0.05),
-                V::new(-0.8, 0.8, -0.05),
-            ],
-            half_thickness: 0.02,
-        },
-        Obstacle::Box {
-            center: V::new(0.5, 0.5, 0.2),
-            half_extents: V::new(0.1, 0.1, 0.2),
-            rpy: [0.0, 0.0, 0.3],
-        },
-        Obstacle::Box {
-            center: V::new(-0.3, -0.6, 0.5),
-            half_extents: V::new(0.05, 0.2, 0.1),
-            rpy: [0.4, -0.2, 1.0],
-        },
-    ]
-}
 
 fn configurations(count: usize) -> Vec<Vec<f64>> {
     (0..count)
@@ -84,7 +30,7 @@ fn configurations(count: usize) -> Vec<Vec<f64>> {
 
 fn bench(c: &mut Criterion) {
     let model = Model::puma560();
-    let scene = Scene::new(&model, &obstacles()).unwrap();
+    let scene = Scene::new(&model, &mixed_obstacles()).unwrap();
     let mut data = Data::new(&model);
     let mut out = Clearances::new(&scene);
     let qs = configurations(64);
@@ -134,7 +80,7 @@ fn bench(c: &mut Criterion) {
 /// pair of that kind with its gradient row.
 fn bench_by_kind(c: &mut Criterion) {
     let model = Model::puma560();
-    let all = obstacles();
+    let all = mixed_obstacles();
     let qs = configurations(64);
     let mut group = c.benchmark_group("puma560_by_kind");
     group

@@ -9,6 +9,7 @@ mod dynamics_derivatives;
 mod dynamics_properties;
 mod dynamics_reference;
 mod graph;
+mod mixed_obstacles;
 mod model_errors;
 mod optim;
 mod planning;
