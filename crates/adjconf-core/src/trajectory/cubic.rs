@@ -6,11 +6,10 @@
 //! motion: every torque limit is linear in `u = 1/t²` and the minimum time
 //! for given end points is closed-form.
 
-use super::scaling::{largest_u, ratio_of};
-use crate::algorithm::{gravity_torque, rnea_with_gravity, Data};
+use super::scaling::{largest_u, ratio_of, split_torque};
+use crate::algorithm::Data;
 use crate::error::{check_len, Error, Result};
 use crate::model::Model;
-use nalgebra::Vector3;
 
 /// The blend `h(s) = 3s² − 2s³` and its first two derivatives in `s`.
 #[inline]
@@ -99,16 +98,15 @@ impl TorqueSamples {
         let cubic = RestToRestCubic { from, to };
         for j in 0..self.samples {
             cubic.sample(self.s(j), 1.0, &mut self.q, &mut self.qd, &mut self.qdd);
-            rnea_with_gravity(
+            split_torque(
                 model,
                 data,
                 &self.q,
                 &self.qd,
                 &self.qdd,
-                &Vector3::zeros(),
                 &mut self.inertial[j * n..(j + 1) * n],
+                &mut self.gravity[j * n..(j + 1) * n],
             )?;
-            gravity_torque(model, data, &self.q, &mut self.gravity[j * n..(j + 1) * n])?;
         }
         Ok(())
     }

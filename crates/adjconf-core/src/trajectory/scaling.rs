@@ -9,7 +9,26 @@
 //! closed-form. The rest-to-rest cubic (SPEC §3) and the smoothed spline
 //! (SPEC §4 b) are both timed this way.
 
+use crate::algorithm::{gravity_torque, rnea_with_gravity, Data};
+use crate::error::Result;
 use crate::model::Model;
+use nalgebra::Vector3;
+
+/// The split `τ = a·u + g` of one state of the unscaled motion: writes the
+/// gravity-free torque `a` into `inertial` and the gravity torque `g` into
+/// `gravity` (both of length n).
+pub(crate) fn split_torque(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    qd: &[f64],
+    qdd: &[f64],
+    inertial: &mut [f64],
+    gravity: &mut [f64],
+) -> Result<()> {
+    rnea_with_gravity(model, data, q, qd, qdd, &Vector3::zeros(), inertial)?;
+    gravity_torque(model, data, q, gravity)
+}
 
 /// The largest `u = 1/c²` that keeps `a·u + g` within the torque limits.
 #[derive(Debug, Clone, Copy, PartialEq)]

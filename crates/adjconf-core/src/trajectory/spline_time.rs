@@ -45,12 +45,11 @@
 //! faster on the benchmarks); and a failed SQP solve would still need this
 //! feasible fallback.
 
-use super::scaling::{largest_u, ratio_of, GravityOverload};
+use super::scaling::{largest_u, ratio_of, split_torque, GravityOverload};
 use super::spline::CubicSpline;
-use crate::algorithm::{gravity_torque, rnea, rnea_with_gravity, Data};
+use crate::algorithm::{rnea, Data};
 use crate::error::{check_len, Error, Result};
 use crate::model::Model;
-use nalgebra::Vector3;
 
 /// The exponent β of the equalisation step: 1 would shorten each slack piece
 /// as if it were alone; half of that converges without oscillating on the
@@ -185,19 +184,13 @@ impl TorqueGrid {
             if let Some(piece) = spline.piece(i) {
                 piece.sample(s, &mut self.q, &mut self.qd, &mut self.qdd)?;
             }
-            rnea_with_gravity(
+            split_torque(
                 model,
                 data,
                 &self.q,
                 &self.qd,
                 &self.qdd,
-                &Vector3::zeros(),
                 &mut self.inertial[row * n..(row + 1) * n],
-            )?;
-            gravity_torque(
-                model,
-                data,
-                &self.q,
                 &mut self.gravity[row * n..(row + 1) * n],
             )?;
         }

@@ -27,9 +27,11 @@
 //! [`time_optimal`] therefore re-samples the torques densely and, when a
 //! limit is exceeded, tightens the limits by the excess and solves again.
 
-use crate::algorithm::{rnea, Data};
+use super::scaling::split_torque;
+use crate::algorithm::{rnea, rnea_with_gravity, Data};
 use crate::error::{Error, Result};
 use crate::model::Model;
+use nalgebra::Vector3;
 
 /// A differentiable joint-space path `q(s)` for `s ∈ [0, length]`.
 pub trait JointPath {
@@ -267,16 +269,11 @@ fn path_dynamics(model: &Model, data: &mut Data, path: &dyn JointPath, s: f64) -
     let (mut q, mut dq, mut ddq) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
     path.evaluate(s, &mut q, &mut dq, &mut ddq);
     let zero = vec![0.0; n];
-    let mut g = vec![0.0; n];
-    let mut a = vec![0.0; n];
-    let mut b = vec![0.0; n];
-    rnea(model, data, &q, &zero, &zero, &mut g)?;
-    rnea(model, data, &q, &zero, &dq, &mut a)?;
-    rnea(model, data, &q, &dq, &ddq, &mut b)?;
-    for k in 0..n {
-        a[k] -= g[k];
-        b[k] -= g[k];
-    }
+    let (mut a, mut b, mut g) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    // a = M q' (the gravity-free torque of q̇ = 0, q̈ = q'); b and g are the
+    // split of τ(q, q', q'') that the time scaling of the cubic uses.
+    rnea_with_gravity(model, data, &q, &zero, &dq, &Vector3::zeros(), &mut a)?;
+    split_torque(model, data, &q, &dq, &ddq, &mut b, &mut g)?;
     Ok(Dynamics { a, b, g })
 }
 
