@@ -14,7 +14,9 @@ use super::graph::StepResult;
 use crate::algorithm::{
     forward_kinematics, point_jacobian, point_position, rnea, Data, RneaTangent,
 };
-use crate::collision::{motion_clearance, pair_clearance, MotionOptions, MotionProfile, Scene};
+use crate::collision::{
+    motion_clearance, pair_clearance, MotionOptions, MotionProfile, PairClearance, Scene,
+};
 use crate::error::{check_finite, Error, Result};
 use crate::model::Model;
 use crate::optim::{ConstraintRef, Problem, Sqp, SqpSettings, SqpStatus};
@@ -291,6 +293,36 @@ const CLEARANCE_ROW_RECHECK: f64 = 0.02;
 /// Times left-out clearance rows may be brought back before all come back.
 const CLEARANCE_ROW_ROUNDS: usize = 2;
 
+/// Walks the clearance rows `(s, part, obstacle)` along the cubic
+/// `q_from → q`, placing the robot (into `data`, pose in `pose`) once per
+/// run of rows at the same `s`, and hands each row's index, `h(s)`, the
+/// placed robot and its pair clearance to `visit`.
+fn for_each_clearance_row(
+    model: &Model,
+    scene: &Scene,
+    data: &mut Data,
+    pose: &mut [f64],
+    q_from: &[f64],
+    q: &[f64],
+    rows: &[(f64, usize, usize)],
+    mut visit: impl FnMut(usize, f64, &Data, PairClearance) -> Result<()>,
+) -> Result<()> {
+    let mut last_s = f64::NAN;
+    let mut h = 0.0;
+    for (r, &(s, part, obstacle)) in rows.iter().enumerate() {
+        if s != last_s {
+            h = blend(s).0;
+            for k in 0..q.len() {
+                pose[k] = q_from[k] + (q[k] - q_from[k]) * h;
+            }
+            forward_kinematics(model, data, pose)?;
+            last_s = s;
+        }
+        visit(r, h, data, pair_clearance(scene, data, part, obstacle))?;
+    }
+    Ok(())
+}
+
 /// The clearance of each `(s, part, obstacle)` row along the cubic `q_from → q`.
 fn row_clearances(
     model: &Model,
@@ -301,19 +333,20 @@ fn row_clearances(
     rows: &[(f64, usize, usize)],
 ) -> Result<Vec<f64>> {
     let mut pose = vec![0.0; q.len()];
-    let mut last_s = f64::NAN;
     let mut out = Vec::with_capacity(rows.len());
-    for &(s, part, obstacle) in rows {
-        if s != last_s {
-            let h = blend(s).0;
-            for k in 0..q.len() {
-                pose[k] = q_from[k] + (q[k] - q_from[k]) * h;
-            }
-            forward_kinematics(model, data, &pose)?;
-            last_s = s;
-        }
-        out.push(pair_clearance(scene, data, part, obstacle).distance);
-    }
+    for_each_clearance_row(
+        model,
+        scene,
+        data,
+        &mut pose,
+        q_from,
+        q,
+        rows,
+        |_, _, _, c| {
+            out.push(c.distance);
+            Ok(())
+        },
+    )?;
     Ok(out)
 }
 
@@ -469,15 +502,20 @@ impl<'c, 'a> AdjacentProblem<'c, 'a> {
             )?;
         }
         if let Some(scene) = self.ctx.scene {
-            let mut last_s = f64::NAN;
-            for (r, &(s, part, obstacle)) in self.clearance_rows.iter().enumerate() {
-                if s != last_s {
-                    self.sample(e, q, u, s);
-                    forward_kinematics(model, &mut e.data, &e.q_s)?;
-                    last_s = s;
-                }
-                e.clearance[r] = pair_clearance(scene, &e.data, part, obstacle).distance;
-            }
+            let clearance = &mut e.clearance;
+            for_each_clearance_row(
+                model,
+                scene,
+                &mut e.data,
+                &mut e.q_s,
+                self.q_from,
+                q,
+                &self.clearance_rows,
+                |r, _, _, c| {
+                    clearance[r] = c.distance;
+                    Ok(())
+                },
+            )?;
         }
         e.x_values.copy_from_slice(x);
         // Kinematic buffers now hold sample poses: derivatives must recompute.
@@ -554,21 +592,24 @@ impl<'c, 'a> AdjacentProblem<'c, 'a> {
         }
         e.column = tau;
         if let Some(scene) = self.ctx.scene {
-            let mut last_s = f64::NAN;
-            let mut h = 0.0;
-            for (r, &(s, part, obstacle)) in self.clearance_rows.iter().enumerate() {
-                if s != last_s {
-                    h = self.sample(e, q, u, s).0;
-                    forward_kinematics(model, &mut e.data, &e.q_s)?;
-                    last_s = s;
-                }
-                let c = pair_clearance(scene, &e.data, part, obstacle);
-                let body = scene.parts()[part].body;
-                point_jacobian(model, &e.data, body, &c.witness_robot, &mut e.jac)?;
-                for l in 0..n {
-                    e.clearance_gradient[(r, l)] = -c.normal.dot(&e.jac.column(l)) * h;
-                }
-            }
+            let (jac, gradient) = (&mut e.jac, &mut e.clearance_gradient);
+            for_each_clearance_row(
+                model,
+                scene,
+                &mut e.data,
+                &mut e.q_s,
+                self.q_from,
+                q,
+                &self.clearance_rows,
+                |r, h, data, c| {
+                    let body = scene.parts()[c.part].body;
+                    point_jacobian(model, data, body, &c.witness_robot, jac)?;
+                    for l in 0..n {
+                        gradient[(r, l)] = -c.normal.dot(&jac.column(l)) * h;
+                    }
+                    Ok(())
+                },
+            )?;
         }
         e.x_derivatives.copy_from_slice(x);
         Ok(())
