@@ -207,7 +207,14 @@ impl CubicSpline {
             .saturating_sub(1)
             .min(self.intervals.len() - 1);
         let piece = self.piece_at(i);
-        let s = ((t - self.knots[i]) / piece.duration).clamp(0.0, 1.0);
+        // At (or past) the piece's end knot, its end exactly: the knot times
+        // are running sums of the intervals, so (t − t_i)/h_i can round to
+        // just below 1 there.
+        let s = if t >= self.knots[i + 1] {
+            1.0
+        } else {
+            ((t - self.knots[i]) / piece.duration).clamp(0.0, 1.0)
+        };
         piece.sample(s, q, qd, qdd)
     }
 
@@ -301,7 +308,17 @@ impl<'a> SplinePiece<'a> {
         for j in 0..self.dof() {
             let [c0, c1, c2, c3] = self.coefficients(j);
             q[j] = c0 + s * (c1 + s * (c2 + s * c3));
-            qd[j] = (c1 + s * (2.0 * c2 + 3.0 * s * c3)) * i1;
+            // The velocity in Hermite form rather than from the coefficients:
+            // the same cubic, but its weights are exactly (0, 1, 0) and
+            // (0, 0, 1) at the ends, so a piece ending at rest returns exactly
+            // zero there instead of a cancellation residue of ~1e-12.
+            let d = self.q1[j] - self.q0[j];
+            let (w_d, w_0, w_1) = (
+                6.0 * s * (1.0 - s),
+                1.0 - s * (4.0 - 3.0 * s),
+                s * (3.0 * s - 2.0),
+            );
+            qd[j] = w_d * d * i1 + w_0 * self.v0[j] + w_1 * self.v1[j];
             qdd[j] = (2.0 * c2 + 6.0 * s * c3) * i2;
         }
         Ok(())
