@@ -143,46 +143,9 @@ impl CmSpace {
     /// negative, or the CM arms
     /// `L1`, `L2` vanish (the CM would not move with a joint).
     pub fn new(params: &Planar2rParams) -> Result<CmSpace> {
-        check_finite("params.lengths", &params.lengths)?;
-        check_finite("params.masses", &params.masses)?;
-        check_finite("params.com", &params.com)?;
-        for i in 0..2 {
-            if params.lengths[i] <= 0.0 {
-                return Err(Error::invalid(
-                    format!("params.lengths[{i}]"),
-                    format!("must be > 0, got {}", params.lengths[i]),
-                ));
-            }
-            if params.masses[i] < 0.0 {
-                return Err(Error::invalid(
-                    format!("params.masses[{i}]"),
-                    format!("must be >= 0, got {}", params.masses[i]),
-                ));
-            }
-        }
-        if let Some(inertias) = &params.inertias {
-            check_finite("params.inertias", inertias)?;
-            if let Some(i) = inertias.iter().position(|v| *v < 0.0) {
-                return Err(Error::invalid(
-                    format!("params.inertias[{i}]"),
-                    format!("must be >= 0, got {}", inertias[i]),
-                ));
-            }
-        }
-        if !(params.link_radius.is_finite() && params.link_radius >= 0.0) {
-            return Err(Error::invalid(
-                "params.link_radius",
-                format!("must be finite and >= 0, got {}", params.link_radius),
-            ));
-        }
+        params.validate("params.")?;
         let [m1, m2] = params.masses;
         let total_mass = m1 + m2;
-        if total_mass <= 0.0 {
-            return Err(Error::invalid(
-                "params.masses",
-                "the total mass must be > 0",
-            ));
-        }
         let l1 = (m1 * params.com[0] + m2 * params.lengths[0]) / total_mass;
         let l2 = m2 * params.com[1] / total_mass;
         if l1 <= 0.0 || l2 <= 0.0 {

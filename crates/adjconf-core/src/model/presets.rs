@@ -53,6 +53,68 @@ pub struct Planar2rParams {
     pub link_radius: f64,
 }
 
+impl Planar2rParams {
+    /// Checks every field; errors name it with `prefix` (`"planar2r."`
+    /// for the preset, `"params."` for the CM space): values must be finite,
+    /// lengths positive, masses and inertias non-negative with a positive
+    /// total mass, the link radius non-negative, and the rod inertias
+    /// `m·l²` representable.
+    pub(crate) fn validate(&self, prefix: &str) -> Result<()> {
+        check_finite(&format!("{prefix}lengths"), &self.lengths)?;
+        check_finite(&format!("{prefix}masses"), &self.masses)?;
+        check_finite(&format!("{prefix}com"), &self.com)?;
+        for i in 0..2 {
+            if self.lengths[i] <= 0.0 {
+                return Err(Error::invalid(
+                    format!("{prefix}lengths[{i}]"),
+                    format!("must be > 0, got {}", self.lengths[i]),
+                ));
+            }
+            if self.masses[i] < 0.0 {
+                return Err(Error::invalid(
+                    format!("{prefix}masses[{i}]"),
+                    format!("must be >= 0, got {}", self.masses[i]),
+                ));
+            }
+        }
+        if let Some(inertias) = &self.inertias {
+            check_finite(&format!("{prefix}inertias"), inertias)?;
+            if let Some(i) = inertias.iter().position(|v| *v < 0.0) {
+                return Err(Error::invalid(
+                    format!("{prefix}inertias[{i}]"),
+                    format!("must be >= 0, got {}", inertias[i]),
+                ));
+            }
+        }
+        if !(self.link_radius.is_finite() && self.link_radius >= 0.0) {
+            return Err(Error::invalid(
+                format!("{prefix}link_radius"),
+                format!("must be finite and >= 0, got {}", self.link_radius),
+            ));
+        }
+        for i in 0..2 {
+            // The rod inertia m·l²/12 must stay a finite number.
+            let rod = self.masses[i] * self.lengths[i] * self.lengths[i];
+            if !rod.is_finite() {
+                return Err(Error::invalid(
+                    format!("{prefix}lengths[{i}]"),
+                    format!(
+                        "{} m with mass {} kg is too large: the link inertia overflows",
+                        self.lengths[i], self.masses[i]
+                    ),
+                ));
+            }
+        }
+        if self.masses[0] + self.masses[1] <= 0.0 {
+            return Err(Error::invalid(
+                format!("{prefix}masses"),
+                "the total mass must be > 0",
+            ));
+        }
+        Ok(())
+    }
+}
+
 impl Default for Planar2rParams {
     /// The second seed's robot: `l = 4 m`, `m = 0.5 kg`, `lc = 2 m`.
     fn default() -> Self {
@@ -161,48 +223,7 @@ impl Model {
     /// `link2` only when `link_radius > 0`. Joint limits are ±∞, torque
     /// limits ±∞.
     pub fn planar2r(params: &Planar2rParams) -> Result<Model> {
-        check_finite("planar2r.lengths", &params.lengths)?;
-        check_finite("planar2r.masses", &params.masses)?;
-        check_finite("planar2r.com", &params.com)?;
-        for i in 0..2 {
-            if params.lengths[i] <= 0.0 {
-                return Err(Error::invalid(
-                    format!("planar2r.lengths[{i}]"),
-                    format!("must be > 0, got {}", params.lengths[i]),
-                ));
-            }
-            if params.masses[i] < 0.0 {
-                return Err(Error::invalid(
-                    format!("planar2r.masses[{i}]"),
-                    format!("must be >= 0, got {}", params.masses[i]),
-                ));
-            }
-        }
-        if !(params.link_radius.is_finite() && params.link_radius >= 0.0) {
-            return Err(Error::invalid(
-                "planar2r.link_radius",
-                format!("must be finite and >= 0, got {}", params.link_radius),
-            ));
-        }
-        for i in 0..2 {
-            // The rod inertia m·l²/12 must stay a finite number.
-            let rod = params.masses[i] * params.lengths[i] * params.lengths[i];
-            if !rod.is_finite() {
-                return Err(Error::invalid(
-                    format!("planar2r.lengths[{i}]"),
-                    format!(
-                        "{} m with mass {} kg is too large: the link inertia overflows",
-                        params.lengths[i], params.masses[i]
-                    ),
-                ));
-            }
-        }
-        if params.masses[0] + params.masses[1] <= 0.0 {
-            return Err(Error::invalid(
-                "planar2r.masses",
-                "the total mass must be > 0",
-            ));
-        }
+        params.validate("planar2r.")?;
         let rows: Vec<DhRow> = (0..2)
             .map(|i| {
                 let (l, m, lc) = (params.lengths[i], params.masses[i], params.com[i]);
