@@ -37,6 +37,7 @@ _TABLE_COLUMNS = [
     ("solves/s", "{:>9.0f}"),
     ("path t (s)", "{:>10.4f}"),
     ("smooth t (s)", "{:>12.4f}"),
+    ("fastest t (s)", "{:>13.4f}"),
 ]
 
 
@@ -50,7 +51,8 @@ def table2(rows):
                   1e3 * r["mean_solve_seconds"], f"{r['nodes_configured']}/{r['nodes']}",
                   "yes" if r["goal_reached"] else "no", r["connections"], r["planning_seconds"],
                   r["solves_per_second"], r["path_time"] if r["goal_reached"] else float("nan"),
-                  r["smoothed_path_time"] if r["goal_reached"] else float("nan")]
+                  r["smoothed_path_time"] if r["goal_reached"] else float("nan"),
+                  r["fastest_time"] if r["goal_reached"] else float("nan")]
         lines.append(" ".join(fmt.format(v) for (_, fmt), v in zip(_TABLE_COLUMNS, values)))
     return "\n".join(lines)
 
@@ -75,8 +77,9 @@ def _write_trajectory(path, traj):
 def write_plan_outputs(scenario, plan, out_dir, plots=True):
     """Writes ``report.json``, ``trajectory.csv`` (the chain of rest-to-rest
     cubics: t, q, qd, qdd, τ), ``trajectory_smoothed.csv`` (the smoothed
-    trajectory, same columns) and the plots ``joints.png``,
-    ``joints_smoothed.png`` and ``grid.png`` into ``out_dir``."""
+    trajectory, same columns), ``trajectory_fastest.csv`` (the fastest
+    trajectory) and the plots ``joints.png``, ``joints_smoothed.png``,
+    ``joints_fastest.png`` and ``grid.png`` into ``out_dir``."""
     os.makedirs(out_dir, exist_ok=True)
     report = dict(plan.report)
     report["scenario"] = scenario.name
@@ -84,6 +87,7 @@ def write_plan_outputs(scenario, plan, out_dir, plots=True):
     report["path_edge_times"] = plan.path_edge_times.tolist()
     report["smoothed_knot_times"] = plan.smoothed_knot_times.tolist()
     report["smoothing"] = plan.smoothing
+    report["fastest"] = plan.fastest
     report["failed_attempts"] = [
         {k: a[k] for k in ("from", "to", "level", "status", "iterations")} for a in plan.attempts if not a["converged"]
     ]
@@ -91,7 +95,8 @@ def write_plan_outputs(scenario, plan, out_dir, plots=True):
         json.dump(_json_safe(report), f, indent=2)
     if plan.path:
         _write_trajectory(os.path.join(out_dir, "trajectory.csv"), plan.trajectory(0.002))
-        _write_trajectory(os.path.join(out_dir, "trajectory_smoothed.csv"), plan.trajectory(0.002, smoothed=True))
+        _write_trajectory(os.path.join(out_dir, "trajectory_smoothed.csv"), plan.trajectory(0.002, kind="smoothed"))
+        _write_trajectory(os.path.join(out_dir, "trajectory_fastest.csv"), plan.trajectory(0.001, kind="fastest"))
         if plots:
             import matplotlib
 
@@ -127,8 +132,10 @@ def cmd_plan(args) -> int:
             print(f"  {count:4d}  {reason}")
     if plan.path:
         print(f"\nsmoothed trajectory: {plan.report['smoothing_status']}")
-    print(f"\nwrote {out}/report.json" + (", trajectory.csv, trajectory_smoothed.csv, joints.png, "
-                                          "joints_smoothed.png, grid.png" if plan.path else ""))
+        print(f"fastest trajectory: {plan.report['fastest_status']}")
+    print(f"\nwrote {out}/report.json" + (", trajectory.csv, trajectory_smoothed.csv, trajectory_fastest.csv, "
+                                          "joints.png, joints_smoothed.png, joints_fastest.png, grid.png"
+                                          if plan.path else ""))
     return 0 if plan.report["goal_reached"] else 1
 
 

@@ -198,15 +198,19 @@ def cm_torques(result):
 # ── Adjacent-configuration plans ──────────────────────────────────────────
 
 
-def plan_joints(plan, dt=0.002, robot=None, smoothed=False):
+def plan_joints(plan, dt=0.002, robot=None, smoothed=False, kind=None):
     """Joint positions, velocities, accelerations and torques along the
     plan's path, one panel each, with the torque limits dashed when
-    ``robot`` is given: the chain of rest-to-rest cubics, or with
-    ``smoothed=True`` the smoothed trajectory (the spline when it is used).
-    Thin vertical lines mark the path's configurations. Returns the
+    ``robot`` is given: ``kind="chain"`` (the default) the chain of
+    rest-to-rest cubics, ``"smoothed"`` (or ``smoothed=True``) the smoothed
+    trajectory (the spline when it is used), ``"fastest"`` the fastest
+    trajectory (the smoothed one when it is not used). Thin vertical lines
+    mark the path's configurations on the chain and the spline. Returns the
     figure."""
     plt = _pyplot()
-    traj = plan.trajectory(dt, smoothed=smoothed)
+    kind = kind or ("smoothed" if smoothed else "chain")
+    smoothed = kind == "smoothed"
+    traj = plan.trajectory(dt, kind=kind)
     fig, axes = plt.subplots(4, 1, figsize=(9, 10), sharex=True)
     rows = [("q", "position (rad)"), ("qd", "velocity (rad/s)"), ("qdd", "acceleration (rad/s²)"), ("tau", "torque (N·m)")]
     t = traj["t"]
@@ -222,14 +226,19 @@ def plan_joints(plan, dt=0.002, robot=None, smoothed=False):
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)
     # Mark where the trajectory passes the adjacent configurations.
-    for tk in plan.smoothed_knot_times[1:-1] if smoothed else np.cumsum(plan.path_edge_times)[:-1]:
+    knots = {"smoothed": plan.smoothed_knot_times[1:-1], "chain": np.cumsum(plan.path_edge_times)[:-1]}
+    for tk in knots.get(kind, ()):
         for ax in axes:
             ax.axvline(tk, color="0.8", lw=0.6, zorder=0)
     axes[0].legend(ncol=min(values.shape[1], 7), fontsize=8, loc="upper right")
     axes[-1].set_xlabel("time (s)")
     r = plan.report
     edges = len(plan.path_edge_times)
-    if not smoothed:
+    if kind == "fastest":
+        title = (f"{plan.name}: fastest, {r['fastest_time']:.3f} s (smoothed {r['smoothed_path_time']:.3f} s, "
+                 f"rest-to-rest {r['path_time']:.3f} s)" if r["fastest_used"]
+                 else f"{plan.name}: fastest {r['fastest_status']}")
+    elif not smoothed:
         title = f"{plan.name}: path time {r['path_time']:.3f} s over {edges} adjacent configurations"
     elif r["smoothing_used"]:
         title = (f"{plan.name}: smoothed, one C² spline through {edges + 1} configurations, "
@@ -324,13 +333,14 @@ def plan_grid(plan, obstacles=(), ax=None):
 
 
 def plan_figures(plan, obstacles=(), robot=None, out_dir=None, dt=0.002):
-    """The plan figures: the rest-to-rest chain's joints, the smoothed
-    trajectory's joints and the grid; saved as ``joints.png``,
-    ``joints_smoothed.png`` and ``grid.png`` in ``out_dir`` when given.
-    Returns ``{name: figure}``."""
+    """The plan figures: the joints of the rest-to-rest chain, of the
+    smoothed trajectory and of the fastest one, and the grid; saved as
+    ``joints.png``, ``joints_smoothed.png``, ``joints_fastest.png`` and
+    ``grid.png`` in ``out_dir`` when given. Returns ``{name: figure}``."""
     figures = {
         "joints": plan_joints(plan, dt=dt, robot=robot),
-        "joints_smoothed": plan_joints(plan, dt=dt, robot=robot, smoothed=True),
+        "joints_smoothed": plan_joints(plan, dt=dt, robot=robot, kind="smoothed"),
+        "joints_fastest": plan_joints(plan, dt=min(dt, 0.001), robot=robot, kind="fastest"),
         "grid": plan_grid(plan, obstacles=obstacles),
     }
     if out_dir is not None:

@@ -7,6 +7,7 @@ use crate::scenario::Scenario;
 use adjconf::model::Model;
 use adjconf::planning::{
     self, solve_adjacent, EdgeKind, Neighbourhood, PlanTask, StepContext, StepResult,
+    TrajectoryKind,
 };
 use adjconf::Error;
 use nalgebra::Vector3;
@@ -20,7 +21,7 @@ use std::sync::Arc;
 /// The options of `plan` and `adjacent`, named as in the TOML file.
 const OPTION_KEYS: &str =
     "start, goal, cells, neighbourhood, weights, torque_samples, margin, r_min, \
-                           max_iterations, tolerance, threads, progress";
+                           max_iterations, tolerance, threads, fastest, progress";
 
 /// The scenario's task with `options` applied (keys as in the TOML file).
 fn task_with_options(
@@ -93,6 +94,9 @@ fn task_with_options(
                     task.threads = value
                         .extract()
                         .map_err(|_| type_error("a non-negative integer"))?
+                }
+                "fastest" => {
+                    task.fastest.enabled = value.extract().map_err(|_| type_error("a bool"))?
                 }
                 "progress" => progress = value.extract().map_err(|_| type_error("a bool"))?,
                 other => {
@@ -395,30 +399,37 @@ impl Plan {
         self.inner.path_edge_times.clone().into_pyarray(py)
     }
 
-    /// The path's trajectory sampled every `dt` seconds (and at each
-    /// configuration of the path): a dict of arrays `t` (N,), `q`, `qd`,
-    /// `qdd`, `tau` (N, n). `smoothed=False`: the chain of rest-to-rest
-    /// cubics (SPEC §4 a); `smoothed=True`: the smoothed trajectory (§4 b),
-    /// the C² spline when `report["smoothing_used"]`, else the chain itself
-    /// (`report["smoothing_status"]` says why).
-    #[pyo3(signature = (dt=0.005, smoothed=false))]
+    /// One of the path's trajectories sampled at `t = 0, dt, 2·dt, …` and
+    /// at its end: a dict of arrays `t` (N,), `q`, `qd`, `qdd`, `tau`
+    /// (N, n). `kind="chain"` (the default): the chain of rest-to-rest
+    /// cubics (SPEC §4 a); `"smoothed"`: the smoothed trajectory (§4 b), the
+    /// C² spline when `report["smoothing_used"]`, else the chain itself
+    /// (`report["smoothing_status"]` says why); `"fastest"`: the fastest
+    /// trajectory (§4 c) when `report["fastest_used"]`, else the smoothed
+    /// one (`report["fastest_status"]` says why). `smoothed=True` is kept
+    /// as an alias of `kind="smoothed"`.
+    #[pyo3(signature = (dt=0.005, kind=None, smoothed=None))]
     fn trajectory<'py>(
         &self,
         py: Python<'py>,
         dt: f64,
-        smoothed: bool,
+        kind: Option<&str>,
+        smoothed: Option<bool>,
     ) -> PyResult<Bound<'py, PyDict>> {
+        let kind = match (kind, smoothed) {
+            (Some(k), None) => k.parse::<TrajectoryKind>().py()?,
+            (None, Some(true)) => TrajectoryKind::Smoothed,
+            (None, Some(false) | None) => TrajectoryKind::Chain,
+            (Some(_), Some(_)) => {
+                return Err(to_py_err(Error::invalid(
+                    "smoothed",
+                    "give either kind= or its alias smoothed=, not both",
+                )))
+            }
+        };
         let model = &*self.model;
         let plan = &self.inner;
-        let traj = py
-            .detach(|| {
-                if smoothed {
-                    plan.smoothed_trajectory(model, dt)
-                } else {
-                    plan.trajectory(model, dt)
-                }
-            })
-            .py()?;
+        let traj = py.detach(|| plan.sampled(model, kind, dt)).py()?;
         let n = model.dof();
         let rows = traj.t.len();
         let d = PyDict::new(py);
@@ -464,6 +475,27 @@ impl Plan {
         Ok(d)
     }
 
+    /// The fastest trajectory's stage: a dict with `used`, `status`,
+    /// `candidate_time` (the best verified candidate's time even when it is
+    /// not used; NaN when there was none), `shortcut` (indices of the path
+    /// configurations the shortcut kept), `iterations` (SQP),
+    /// `torque_ratio` and `clearance` (of the used trajectory, on its dense
+    /// check) and `seconds`.
+    #[getter]
+    fn fastest<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let f = &self.inner.fastest;
+        let d = PyDict::new(py);
+        d.set_item("used", f.used())?;
+        d.set_item("status", &f.status)?;
+        d.set_item("candidate_time", f.candidate_time)?;
+        d.set_item("shortcut", f.shortcut.clone())?;
+        d.set_item("iterations", f.iterations)?;
+        d.set_item("torque_ratio", f.torque_ratio)?;
+        d.set_item("clearance", f.clearance)?;
+        d.set_item("seconds", f.seconds)?;
+        Ok(d)
+    }
+
     /// Plots the path (joint positions, velocities, accelerations, torques)
     /// and the grid in 3D; see `adjconf.plot.plan_figures`.
     #[pyo3(signature = (**kwargs))]
@@ -480,8 +512,14 @@ impl Plan {
     fn __repr__(&self) -> String {
         let r = &self.inner.report;
         format!(
-            "Plan({:?}: {}/{} attempts converged, goal reached: {}, path time {:.4} s, smoothed {:.4} s)",
-            self.name, r.converged, r.attempts, r.goal_reached, r.path_time, r.smoothed_path_time
+            "Plan({:?}: {}/{} attempts converged, goal reached: {}, path time {:.4} s, smoothed {:.4} s, fastest {:.4} s)",
+            self.name,
+            r.converged,
+            r.attempts,
+            r.goal_reached,
+            r.path_time,
+            r.smoothed_path_time,
+            r.fastest_time
         )
     }
 }

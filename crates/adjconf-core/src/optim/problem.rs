@@ -8,12 +8,12 @@
 //! ```
 //!
 //! Every evaluation writes into a buffer owned by the solver, so the SQP loop
-//! allocates nothing per iteration. Jacobians are dense `m × n`
-//! [`DMatrix`]es: our problems have ≤ ~10 variables and ≤ ~200 constraints,
-//! where a dense Jacobian is both simpler and faster than a sparse one. A
-//! sparse variant would be a new optional method returning a sparsity
-//! pattern, with the dense methods kept as the default, so existing
-//! implementations would not change.
+//! allocates nothing per iteration. Jacobians are written into dense `m × n`
+//! [`DMatrix`]es, which is simplest for small problems. A problem whose
+//! Jacobians are mostly zeros (a trajectory optimisation: each sample's rows
+//! depend on a few variables) also states their structure with
+//! [`Problem::jacobian_sparsity`]; the QP subproblems then carry only those
+//! entries, so Clarabel's factorisations see the real sparsity.
 //!
 //! Evaluations return [`Result`] so that a caller whose functions can fail
 //! (a Python callback raising an exception, a kinematic model rejecting a
@@ -77,6 +77,15 @@ pub trait Problem {
     fn inequality_jacobian(&self, x: &[f64], jac: &mut DMatrix<f64>) -> Result<()> {
         let _ = (x, jac);
         Ok(())
+    }
+
+    /// Optionally, the structural nonzeros of the constraint Jacobians:
+    /// entry `j` lists, in increasing order, the rows of the stacked
+    /// Jacobian `[J_E; J_I]` (equalities `0 … m_E − 1`, then inequalities
+    /// `m_E …`) where column `j` may be nonzero. Entries outside it must be
+    /// zero in every evaluation. The default `None` means dense.
+    fn jacobian_sparsity(&self) -> Option<Vec<Vec<usize>>> {
+        None
     }
 
     /// Optionally writes the `n × n` Hessian of the Lagrangian

@@ -82,6 +82,9 @@ pub(crate) struct ElasticQp {
     p: CscMatrix<f64>,
     q: Vec<f64>,
     a: CscMatrix<f64>,
+    /// Per step column, the stacked Jacobian rows stored in `a` (see
+    /// `Problem::jacobian_sparsity`), in order.
+    pattern: Vec<Vec<usize>>,
     b: Vec<f64>,
     cones: Vec<SupportedConeT<f64>>,
     solver: Option<DefaultSolver<f64>>,
@@ -112,17 +115,24 @@ struct Rows {
 
 impl ElasticQp {
     /// Builds the pattern for `n` variables, `m_e` equalities, `m_i`
-    /// inequalities and the finite entries of `lo` / `hi`.
+    /// inequalities, the Jacobians' structural nonzeros (`None`: dense;
+    /// see `Problem::jacobian_sparsity`, checked by the caller) and the
+    /// finite entries of `lo` / `hi`.
     pub fn new(
         n: usize,
         m_e: usize,
         m_i: usize,
+        sparsity: Option<&[Vec<usize>]>,
         lo: &[f64],
         hi: &[f64],
         elastic: bool,
         reuse: bool,
         working_set_guess: bool,
     ) -> Self {
+        let pattern: Vec<Vec<usize>> = match sparsity {
+            Some(columns) => columns.to_vec(),
+            None => vec![(0..m_e + m_i).collect(); n],
+        };
         let lower: Vec<usize> = (0..n).filter(|&j| lo[j].is_finite()).collect();
         let upper: Vec<usize> = (0..n).filter(|&j| hi[j].is_finite()).collect();
         let nvar = if elastic { n + 2 * m_e + m_i } else { n };
@@ -150,6 +160,7 @@ impl ElasticQp {
             p,
             q: vec![0.0; nvar],
             a: CscMatrix::zeros((0, 0)),
+            pattern,
             b: Vec::new(),
             cones: Vec::new(),
             solver: None,
@@ -168,7 +179,7 @@ impl ElasticQp {
         let mut nzval = Vec::new();
         colptr.push(0);
         for j in 0..n {
-            for r in 0..(m_e + m_i) {
+            for &r in &qp.pattern[j] {
                 rowval.push(r);
                 nzval.push(0.0);
             }
@@ -261,15 +272,17 @@ impl ElasticQp {
         self.q[self.n..].fill(rho);
     }
 
-    /// Writes the constraint Jacobians into the step columns of `A`.
+    /// Writes the constraint Jacobians into the step columns of `A` (the
+    /// entries of the pattern).
     pub fn set_jacobians(&mut self, jac_eq: &DMatrix<f64>, jac_ineq: &DMatrix<f64>) {
         for j in 0..self.n {
             let start = self.a.colptr[j];
-            for i in 0..self.m_e {
-                self.a.nzval[start + i] = jac_eq[(i, j)];
-            }
-            for i in 0..self.m_i {
-                self.a.nzval[start + self.m_e + i] = -jac_ineq[(i, j)];
+            for (k, &r) in self.pattern[j].iter().enumerate() {
+                self.a.nzval[start + k] = if r < self.m_e {
+                    jac_eq[(r, j)]
+                } else {
+                    -jac_ineq[(r - self.m_e, j)]
+                };
             }
         }
     }

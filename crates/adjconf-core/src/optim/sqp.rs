@@ -221,10 +221,13 @@ impl Sqp {
         let mut y = DVector::zeros(n);
         let mut b_model = DMatrix::identity(n, n);
         let mut bfgs = DampedBfgs::new(n);
+        let sparsity = problem.jacobian_sparsity();
+        check_sparsity(sparsity.as_deref(), n, m_e + m_i)?;
         let mut plain = ElasticQp::new(
             n,
             m_e,
             m_i,
+            sparsity.as_deref(),
             &lo,
             &hi,
             false,
@@ -377,7 +380,17 @@ impl Sqp {
             let use_elastic = plain.solve(&mut counts).is_err();
             let qp: &mut ElasticQp = if use_elastic {
                 let qp = elastic.get_or_insert_with(|| {
-                    ElasticQp::new(n, m_e, m_i, &lo, &hi, true, st.reuse_qp_solver, false)
+                    ElasticQp::new(
+                        n,
+                        m_e,
+                        m_i,
+                        sparsity.as_deref(),
+                        &lo,
+                        &hi,
+                        true,
+                        st.reuse_qp_solver,
+                        false,
+                    )
                 });
                 // rho is not raised to the plain QP's multipliers: near an
                 // inconsistent linearisation those are huge and meaningless;
@@ -615,4 +628,28 @@ impl Sqp {
             iteration += 1;
         }
     }
+}
+
+/// Checks a problem's Jacobian structure: one sorted list of distinct rows
+/// below `rows` per variable.
+fn check_sparsity(sparsity: Option<&[Vec<usize>]>, n: usize, rows: usize) -> Result<()> {
+    let Some(columns) = sparsity else {
+        return Ok(());
+    };
+    if columns.len() != n {
+        return Err(Error::invalid(
+            "problem.jacobian_sparsity",
+            format!("must list {n} columns, got {}", columns.len()),
+        ));
+    }
+    for (j, column) in columns.iter().enumerate() {
+        let sorted = column.windows(2).all(|w| w[0] < w[1]);
+        if !sorted || column.last().is_some_and(|&r| r >= rows) {
+            return Err(Error::invalid(
+                format!("problem.jacobian_sparsity[{j}]"),
+                format!("must be increasing rows below {rows}"),
+            ));
+        }
+    }
+    Ok(())
 }

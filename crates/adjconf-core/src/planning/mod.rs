@@ -2,10 +2,12 @@
 //!
 //! [`plan`] is the whole planner; below it, [`adjacent`] solves one step,
 //! [`graph`] grows the space over the [`grid`] and searches it, [`smooth`](mod@smooth)
-//! turns the path into one spline (SPEC §4 b), [`report`] counts the seed's
+//! turns the path into one spline (SPEC §4 b), [`fastest`](mod@fastest) into
+//! the minimum-time trajectory (SPEC §4 c), [`report`] counts the seed's
 //! Table 2.
 
 pub mod adjacent;
+pub mod fastest;
 pub mod graph;
 pub mod grid;
 pub mod plan;
@@ -13,8 +15,9 @@ pub mod report;
 pub mod smooth;
 
 pub use adjacent::{solve_adjacent, AdjacentSettings, StepContext};
+pub use fastest::{fastest, Fastest, FastestSettings, FastestTiming, FastestTrajectory};
 pub use graph::{expand, AttemptRecord, ConfigurationSpace, Edge, EdgeKind, StepResult};
 pub use grid::{Grid, Neighbourhood};
-pub use plan::{plan, Plan, PlanTask, SampledTrajectory};
+pub use plan::{plan, Plan, PlanTask, SampledTrajectory, TrajectoryKind, MAX_TRAJECTORY_SAMPLES};
 pub use report::PlanReport;
 pub use smooth::{smooth, Smoothing};

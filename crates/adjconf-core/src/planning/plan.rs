@@ -1,8 +1,9 @@
 //! The whole planner: validate the task, grow the configuration space, find
-//! the minimum-time path and its trajectories, the chain of rest-to-rest
-//! cubics and the smoothed spline (SPEC §3–4).
+//! the minimum-time path and its three trajectories: the chain of
+//! rest-to-rest cubics, the smoothed spline and the fastest (SPEC §3–4).
 
 use super::adjacent::{solve_adjacent, AdjacentSettings, StepContext};
+use super::fastest::{fastest, Fastest, FastestSettings};
 use super::graph::{expand, ConfigurationSpace, StepResult};
 use super::grid::{Grid, Neighbourhood};
 use super::report::PlanReport;
@@ -29,6 +30,8 @@ pub struct PlanTask {
     pub step: AdjacentSettings,
     /// Worker threads (0 = all cores). The plan does not depend on it.
     pub threads: usize,
+    /// Settings of the fastest trajectory (SPEC §4 c).
+    pub fastest: FastestSettings,
 }
 
 /// A planning run's result.
@@ -42,6 +45,8 @@ pub struct Plan {
     pub path_edge_times: Vec<f64>,
     /// The smoothed trajectory (SPEC §4 b) and whether it is used.
     pub smoothing: Smoothing,
+    /// The fastest trajectory (SPEC §4 c) and whether it is used.
+    pub fastest: Fastest,
     /// The seed's Table 2 and more.
     pub report: PlanReport,
 }
@@ -177,23 +182,31 @@ pub fn plan(
     let path_time = path.as_ref().map(|_| path_edge_times.iter().sum());
     // The graph's time ends here: smoothing is timed on its own.
     let planning_seconds = started.elapsed().as_secs_f64();
-    let smoothing = smooth(
-        &ctx,
-        &configurations_along(&space, path.as_deref()),
-        &path_edge_times,
+    let configs = configurations_along(&space, path.as_deref());
+    let smoothing = smooth(&ctx, &configs, &path_edge_times);
+    let smoothed_time = smoothing.time(path_time.unwrap_or(f64::INFINITY));
+    let fastest = fastest(
+        model,
+        scene,
+        task.step.margin,
+        &configs,
+        smoothed_time,
+        &task.fastest,
     );
-    let report = PlanReport::new(
+    let mut report = PlanReport::new(
         &space,
         path_time,
         path_edge_times.len(),
         planning_seconds,
         &smoothing,
     );
+    report.record_fastest(&fastest);
     Ok(Plan {
         space,
         path,
         path_edge_times,
         smoothing,
+        fastest,
         report,
     })
 }
@@ -213,7 +226,7 @@ impl Plan {
     }
 
     /// The path as its chain of rest-to-rest cubics (SPEC §4 a), sampled
-    /// every `dt` seconds (plus each segment's end), with inverse-dynamics
+    /// at `t = 0, dt, 2·dt, …` and at its end, with inverse-dynamics
     /// torques.
     pub fn trajectory(&self, model: &Model, dt: f64) -> Result<SampledTrajectory> {
         let configs = self.path_configurations();
@@ -230,9 +243,9 @@ impl Plan {
     }
 
     /// The smoothed trajectory (SPEC §4 b), sampled like
-    /// [`Plan::trajectory`] (every `dt` seconds plus each knot): the spline
-    /// when [`Smoothing::used`], else the chain of rest-to-rest cubics
-    /// itself (see [`Smoothing::status`] for why).
+    /// [`Plan::trajectory`]: the spline when [`Smoothing::used`], else the
+    /// chain of rest-to-rest cubics itself (see [`Smoothing::status`] for
+    /// why).
     pub fn smoothed_trajectory(&self, model: &Model, dt: f64) -> Result<SampledTrajectory> {
         match &self.smoothing.spline {
             Some(spline) => {
@@ -247,6 +260,33 @@ impl Plan {
                 )
             }
             None => self.trajectory(model, dt),
+        }
+    }
+
+    /// The fastest trajectory (SPEC §4 c), sampled like
+    /// [`Plan::trajectory`]: its own when [`Fastest::used`], else the
+    /// smoothed trajectory (see [`Fastest::status`] for why).
+    pub fn fastest_trajectory(&self, model: &Model, dt: f64) -> Result<SampledTrajectory> {
+        match &self.fastest.trajectory {
+            Some(fast) => sample_pieces(model, &[fast.duration()], dt, |_, s, q, qd, qdd| {
+                fast.state(s * fast.duration(), q, qd, qdd);
+                Ok(())
+            }),
+            None => self.smoothed_trajectory(model, dt),
+        }
+    }
+
+    /// One of the three trajectories, sampled like [`Plan::trajectory`].
+    pub fn sampled(
+        &self,
+        model: &Model,
+        kind: TrajectoryKind,
+        dt: f64,
+    ) -> Result<SampledTrajectory> {
+        match kind {
+            TrajectoryKind::Chain => self.trajectory(model, dt),
+            TrajectoryKind::Smoothed => self.smoothed_trajectory(model, dt),
+            TrajectoryKind::Fastest => self.fastest_trajectory(model, dt),
         }
     }
 
@@ -269,10 +309,39 @@ impl Plan {
     }
 }
 
-/// Samples consecutive pieces of durations `durations` every `dt` seconds
-/// (each piece split evenly, its ends included once), with inverse-dynamics
-/// torques; `sample(k, s, q, qd, qdd)` evaluates piece `k` at its
-/// normalised time `s`.
+/// The three trajectories of a plan (SPEC §4 a–c).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TrajectoryKind {
+    /// The chain of rest-to-rest cubics along the path.
+    Chain,
+    /// The smoothed C² spline (or the chain when it is not used).
+    Smoothed,
+    /// The fastest trajectory (or the smoothed one when it is not used).
+    Fastest,
+}
+
+impl std::str::FromStr for TrajectoryKind {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        match s {
+            "chain" => Ok(TrajectoryKind::Chain),
+            "smoothed" => Ok(TrajectoryKind::Smoothed),
+            "fastest" => Ok(TrajectoryKind::Fastest),
+            other => Err(Error::invalid(
+                "kind",
+                format!("must be \"chain\", \"smoothed\" or \"fastest\", got {other:?}"),
+            )),
+        }
+    }
+}
+
+/// Most samples one call returns: beyond this, `dt` is too small for the
+/// trajectory's duration (the arrays would take gigabytes).
+pub const MAX_TRAJECTORY_SAMPLES: usize = 2_000_000;
+
+/// Samples consecutive pieces of durations `durations` at `t = 0, dt,
+/// 2·dt, …` and at the end, with inverse-dynamics torques; `sample(k, s,
+/// q, qd, qdd)` evaluates piece `k` at its normalised time `s`.
 fn sample_pieces(
     model: &Model,
     durations: &[f64],
@@ -285,25 +354,55 @@ fn sample_pieces(
             format!("must be finite and > 0, got {dt}"),
         ));
     }
+    let total: f64 = durations.iter().sum();
+    let steps = (total / dt).floor();
+    if !(steps < MAX_TRAJECTORY_SAMPLES as f64) {
+        return Err(Error::invalid(
+            "dt",
+            format!(
+                "{dt} s over {total:.4} s would give more than {MAX_TRAJECTORY_SAMPLES} samples"
+            ),
+        ));
+    }
     let n = model.dof();
-    let mut out = SampledTrajectory::default();
+    let mut times: Vec<f64> = (0..=steps as usize).map(|i| i as f64 * dt).collect();
+    if durations.is_empty() {
+        times.clear();
+    } else if times
+        .last()
+        .is_some_and(|&t| total - t > 1e-12 * total.max(1.0))
+    {
+        times.push(total);
+    }
+    let mut out = SampledTrajectory {
+        t: Vec::with_capacity(times.len()),
+        q: Vec::with_capacity(times.len() * n),
+        qd: Vec::with_capacity(times.len() * n),
+        qdd: Vec::with_capacity(times.len() * n),
+        tau: Vec::with_capacity(times.len() * n),
+    };
     let mut data = Data::new(model);
     let (mut q, mut qd, mut qdd, mut tau) =
         (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-    let mut t0 = 0.0;
-    for (k, &duration) in durations.iter().enumerate() {
-        let steps = (duration / dt).ceil().max(1.0) as usize;
-        for i in usize::from(k > 0)..=steps {
-            let s = i as f64 / steps as f64;
-            sample(k, s, &mut q, &mut qd, &mut qdd)?;
-            rnea(model, &mut data, &q, &qd, &qdd, &mut tau)?;
-            out.t.push(t0 + s * duration);
-            out.q.extend_from_slice(&q);
-            out.qd.extend_from_slice(&qd);
-            out.qdd.extend_from_slice(&qdd);
-            out.tau.extend_from_slice(&tau);
+    let (mut k, mut t0) = (0, 0.0);
+    for &t in &times {
+        // Advance to the piece holding t (the last one holds the end).
+        while k + 1 < durations.len() && t >= t0 + durations[k] {
+            t0 += durations[k];
+            k += 1;
         }
-        t0 += duration;
+        let s = if durations[k] > 0.0 {
+            ((t - t0) / durations[k]).clamp(0.0, 1.0)
+        } else {
+            1.0
+        };
+        sample(k, s, &mut q, &mut qd, &mut qdd)?;
+        rnea(model, &mut data, &q, &qd, &qdd, &mut tau)?;
+        out.t.push(t);
+        out.q.extend_from_slice(&q);
+        out.qd.extend_from_slice(&qd);
+        out.qdd.extend_from_slice(&qdd);
+        out.tau.extend_from_slice(&tau);
     }
     Ok(out)
 }

@@ -1,5 +1,6 @@
 //! The report of a planning run: the seed's Table 2 and what it lacked.
 
+use super::fastest::Fastest;
 use super::graph::{ConfigurationSpace, EdgeKind};
 use super::smooth::Smoothing;
 use serde::Serialize;
@@ -45,6 +46,16 @@ pub struct PlanReport {
     pub smoothing_status: String,
     /// Wall time of the smoothing (s), not part of `planning_seconds`.
     pub smoothing_seconds: f64,
+    /// Time of the fastest trajectory (s): its own when it is used, else
+    /// `smoothed_path_time` (the fastest trajectory is then the smoothed
+    /// one).
+    pub fastest_time: f64,
+    /// Whether the fastest trajectory is its own.
+    pub fastest_used: bool,
+    /// What the fastest stage did, or why the smoothed trajectory stands in.
+    pub fastest_status: String,
+    /// Wall time of the fastest stage (s), not part of `planning_seconds`.
+    pub fastest_seconds: f64,
     /// Edges on the path.
     pub path_edges: usize,
     /// Expansion levels.
@@ -122,6 +133,10 @@ impl PlanReport {
             smoothing_used: smoothing.used(),
             smoothing_status: smoothing.status.clone(),
             smoothing_seconds: smoothing.seconds,
+            fastest_time: smoothing.time(path_time),
+            fastest_used: false,
+            fastest_status: "not computed".into(),
+            fastest_seconds: 0.0,
             path_edges,
             levels: space
                 .attempts
@@ -131,6 +146,17 @@ impl PlanReport {
                 .unwrap_or(0),
             failures,
         }
+    }
+}
+
+impl PlanReport {
+    /// Records the fastest stage (computed after the report's other
+    /// fields, from the smoothed time).
+    pub fn record_fastest(&mut self, fastest: &Fastest) {
+        self.fastest_time = fastest.time(self.smoothed_path_time);
+        self.fastest_used = fastest.used();
+        self.fastest_status = fastest.status.clone();
+        self.fastest_seconds = fastest.seconds;
     }
 }
 

@@ -150,6 +150,7 @@ impl TaskSpec {
             neighbourhood: self.neighbourhood,
             step,
             threads: solver.threads,
+            fastest: crate::planning::FastestSettings::default(),
         }
     }
 }

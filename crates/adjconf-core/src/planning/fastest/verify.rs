@@ -1,0 +1,205 @@
+//! The dense re-verification of the fastest trajectory, and the motion
+//! checks its stages share.
+//!
+//! A candidate counts only when, checked independently of how it was
+//! found: its whole curve stays within the joint limits (each span's exact
+//! extrema); its clearance along the whole curve, by conservative
+//! advancement span by span, stays at or above the margin (the tolerances
+//! of every edge of the graph); and its torques and joint speeds hold the
+//! limits on a time grid [`CHECK_PER_INTERVAL`] times finer than the
+//! time-optimal parameterisation's own grid, where the time law is exact.
+
+use super::FastestTrajectory;
+use crate::algorithm::{rnea, Data};
+use crate::collision::{
+    motion_clearance, piece_clearance, MotionOptions, MotionProfile, PairClearance, Scene,
+};
+use crate::error::Result;
+use crate::model::Model;
+use crate::planning::adjacent::{ADVANCEMENT_RELATIVE, ADVANCEMENT_TOLERANCE, CLEARANCE_TOLERANCE};
+use crate::trajectory::BSplinePath;
+
+/// Torque and speed samples per grid interval of the time law in the
+/// final check (10× is the least the SPEC allows; the time law is exact,
+/// so this costs a few milliseconds).
+pub(crate) const CHECK_PER_INTERVAL: usize = 20;
+
+/// Relative tolerance of the torque and speed limits in the final check.
+const LIMIT_TOLERANCE: f64 = 1e-9;
+
+/// The obstacles and the clearance to keep from them.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct MotionCheck<'a> {
+    /// The obstacles (`None`: free space).
+    pub scene: Option<&'a Scene>,
+    /// Clearance margin δ (m).
+    pub margin: f64,
+}
+
+impl MotionCheck<'_> {
+    fn options(&self) -> MotionOptions {
+        MotionOptions {
+            tolerance: ADVANCEMENT_TOLERANCE,
+            relative_tolerance: ADVANCEMENT_RELATIVE,
+            level: self.margin,
+            stop_below: self.floor(),
+            ..MotionOptions::default()
+        }
+    }
+
+    /// The smallest clearance accepted.
+    pub fn floor(&self) -> f64 {
+        self.margin - CLEARANCE_TOLERANCE
+    }
+}
+
+/// Whether the straight joint-space segment `a → b` keeps the margin along
+/// its whole length.
+pub(crate) fn segment_clearance_ok(
+    model: &Model,
+    data: &mut Data,
+    check: &MotionCheck<'_>,
+    a: &[f64],
+    b: &[f64],
+) -> Result<bool> {
+    let Some(scene) = check.scene else {
+        return Ok(true);
+    };
+    let along = motion_clearance(
+        model,
+        data,
+        scene,
+        a,
+        b,
+        MotionProfile::Straight,
+        &check.options(),
+    )?;
+    Ok(along.complete && along.distance >= check.floor())
+}
+
+/// The smallest clearance along a B-spline path and, when it is below the
+/// margin, where (`s`) and for which pair.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct PathClearance {
+    /// The smallest clearance found (m; ∞ without obstacles).
+    pub distance: f64,
+    /// The first place below the margin, if any.
+    pub dip: Option<(f64, PairClearance)>,
+    /// Whether the check covered the whole path.
+    pub complete: bool,
+}
+
+/// The clearance along the whole of `path`, span by span.
+pub(crate) fn path_clearance(
+    model: &Model,
+    data: &mut Data,
+    check: &MotionCheck<'_>,
+    path: &BSplinePath,
+) -> Result<PathClearance> {
+    let mut result = PathClearance {
+        distance: f64::INFINITY,
+        dip: None,
+        complete: true,
+    };
+    let Some(scene) = check.scene else {
+        return Ok(result);
+    };
+    let options = check.options();
+    let spans = path.spans() as f64;
+    path.for_each_piece(|i, piece| {
+        let along = piece_clearance(model, data, scene, piece, &options)?;
+        result.distance = result.distance.min(along.distance);
+        if along.distance < check.floor() {
+            if let Some(pair) = along.pair {
+                result.dip = Some(((i as f64 + along.s) / spans, pair));
+            }
+            return Ok(false);
+        }
+        if !along.complete {
+            result.complete = false;
+            return Ok(false);
+        }
+        Ok(true)
+    })?;
+    Ok(result)
+}
+
+/// What the final check measured on an accepted trajectory.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Verified {
+    /// The largest torque ratio on the check grid.
+    pub torque_ratio: f64,
+    /// The largest joint speed ratio `|q̇|/q̇_max` on the check grid (0
+    /// without speed limits).
+    pub speed_ratio: f64,
+    /// The smallest clearance along the whole curve (m).
+    pub clearance: f64,
+}
+
+/// The final, independent check of a candidate (see the module docs):
+/// `Ok(Ok(verified))`, or `Ok(Err(why))` when it fails.
+pub(crate) fn verify(
+    model: &Model,
+    data: &mut Data,
+    check: &MotionCheck<'_>,
+    trajectory: &FastestTrajectory,
+) -> Result<std::result::Result<Verified, String>> {
+    let ranges = trajectory.path.ranges()?;
+    for (k, ([lo, hi], joint)) in ranges.iter().zip(&model.joints).enumerate() {
+        let [qlo, qhi] = joint.limits;
+        if *lo < qlo - 1e-12 || *hi > qhi + 1e-12 {
+            return Ok(Err(format!(
+                "joint {k} ('{}') reaches [{lo:.4}, {hi:.4}] rad, outside its limits [{qlo}, {qhi}]",
+                joint.name
+            )));
+        }
+    }
+    let clearance = path_clearance(model, data, check, &trajectory.path)?;
+    if let Some((s, pair)) = clearance.dip {
+        return Ok(Err(format!(
+            "its clearance {:.4} m is below the margin {} m at s = {s:.4} (part {} against obstacle {})",
+            pair.distance, check.margin, pair.part, pair.obstacle
+        )));
+    }
+    if !clearance.complete {
+        return Ok(Err(
+            "the dense collision check did not cover the whole path".into(),
+        ));
+    }
+    let n = model.dof();
+    let (mut q, mut qd, mut qdd, mut tau) =
+        (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let (mut torque_ratio, mut speed_ratio) = (0.0f64, 0.0f64);
+    let times = trajectory.check_times(CHECK_PER_INTERVAL);
+    for &t in &times {
+        trajectory.state(t, &mut q, &mut qd, &mut qdd);
+        rnea(model, data, &q, &qd, &qdd, &mut tau)?;
+        for (k, joint) in model.joints.iter().enumerate() {
+            let [lo, hi] = joint.torque_limits;
+            let r = if tau[k] >= 0.0 {
+                tau[k] / hi
+            } else {
+                tau[k] / lo
+            };
+            torque_ratio = torque_ratio.max(r);
+            if joint.velocity_limit.is_finite() {
+                speed_ratio = speed_ratio.max(qd[k].abs() / joint.velocity_limit);
+            }
+        }
+    }
+    if torque_ratio > 1.0 + LIMIT_TOLERANCE {
+        return Ok(Err(format!(
+            "a torque reaches {torque_ratio:.6} of its limit between the optimiser's samples"
+        )));
+    }
+    if speed_ratio > 1.0 + LIMIT_TOLERANCE {
+        return Ok(Err(format!(
+            "a joint speed reaches {speed_ratio:.6} of its limit"
+        )));
+    }
+    Ok(Ok(Verified {
+        torque_ratio,
+        speed_ratio,
+        clearance: clearance.distance,
+    }))
+}
