@@ -8,6 +8,7 @@ mod common;
 mod dynamics_derivatives;
 mod dynamics_properties;
 mod dynamics_reference;
+mod fastest;
 mod graph;
 mod mixed_obstacles;
 mod model_errors;

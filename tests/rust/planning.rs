@@ -19,6 +19,7 @@ pub fn benchmark_task(threads: usize) -> PlanTask {
         neighbourhood: Neighbourhood::Six,
         step: AdjacentSettings::default(),
         threads,
+        fastest: Default::default(),
     }
 }
 

@@ -464,7 +464,8 @@ fn reachability(
 }
 
 /// The largest `|τ_j| / τ_max,j` over `per_interval` evenly spaced times per
-/// grid interval of `timing` (and the grid points themselves).
+/// grid interval of `timing`, both ends of every interval included (each
+/// grid point from both sides).
 pub fn dense_torque_ratio(
     model: &Model,
     data: &mut Data,
@@ -479,7 +480,11 @@ pub fn dense_torque_ratio(
     let per = per_interval.max(1);
     for i in 0..timing.sdd.len() {
         for k in 0..=per {
-            let t = timing.t[i] + (timing.t[i + 1] - timing.t[i]) * k as f64 / per as f64;
+            let h = timing.t[i + 1] - timing.t[i];
+            // The far end is taken just inside interval i: the path
+            // acceleration jumps at a grid point, and the collocation
+            // constraints hold only its right-hand value there.
+            let t = (timing.t[i] + h * k as f64 / per as f64).min(timing.t[i + 1] - 1e-9 * h);
             timing.state(path, t, &mut q, &mut qd, &mut qdd);
             rnea(model, data, &q, &qd, &qdd, &mut tau)?;
             for (j, joint) in model.joints.iter().enumerate() {

@@ -158,6 +158,23 @@ pub(crate) fn blend_law(tau: f64) -> (f64, f64, f64) {
     )
 }
 
+/// The unit times `τ ∈ [0, 1]` of a dense check of the blend law along a
+/// curve of `spans` spans: `count + 1` even steps, and the times at which
+/// the curve passes its knots. Between knots the torque is smooth, so a
+/// grid of even steps misses its maximum by second-order terms only; at a
+/// knot the curve's third derivative jumps and the torque can have a
+/// corner, which a grid must hit exactly.
+fn blend_times(spans: usize, count: usize) -> Vec<f64> {
+    let mut times: Vec<f64> = (0..=count).map(|k| k as f64 / count as f64).collect();
+    // σ(τ) = s has the closed-form root τ = ½ − sin(asin(1 − 2s)/3).
+    times.extend((1..spans).map(|i| {
+        let s = i as f64 / spans as f64;
+        0.5 - ((1.0 - 2.0 * s).asin() / 3.0).sin()
+    }));
+    times.sort_by(f64::total_cmp);
+    times
+}
+
 /// How a fastest trajectory runs along its curve.
 #[derive(Debug, Clone, PartialEq)]
 pub enum FastestTiming {
@@ -214,12 +231,15 @@ impl FastestTrajectory {
     /// The times of the dense check: for the time-optimal law,
     /// `per_interval` even steps in every interval of its grid, both ends
     /// included (the torque may jump at a grid point, so each side is
-    /// sampled); for the blend, [`BLEND_CHECK_TIMES`] even steps.
+    /// sampled; the grid holds the curve's knots, see [`Retimer`]); for the
+    /// blend, [`BLEND_CHECK_TIMES`] even steps and the knots
+    /// ([`blend_times`]).
     fn check_times(&self, per_interval: usize) -> Vec<f64> {
         let FastestTiming::TimeOptimal(timing) = &self.timing else {
             let d = self.duration();
-            return (0..=BLEND_CHECK_TIMES)
-                .map(|k| d * k as f64 / BLEND_CHECK_TIMES as f64)
+            return blend_times(self.path.spans(), BLEND_CHECK_TIMES)
+                .into_iter()
+                .map(|tau| d * tau)
                 .collect();
         };
         let t = &timing.t;
@@ -419,11 +439,13 @@ fn search(
 
 /// The time-optimal parameterisation of a candidate curve, on a model
 /// whose torque limits are tightened by [`TOPP_SAFETY`] so that the final
-/// check (finer than the TOPP's own re-check grid) passes on the true
-/// limits with room to spare.
+/// check passes on the true limits with room to spare. Its even grid holds
+/// every knot of the curve (at least `grid_points` points, a whole number
+/// per span), so the torque's corners at the knots fall on grid points,
+/// where the dense check samples both sides.
 struct Retimer {
     strict: Model,
-    settings: ToppSettings,
+    grid_points: usize,
 }
 
 /// Relative tightening of the torque limits for the time-optimal timing.
@@ -438,16 +460,19 @@ impl Retimer {
         }
         Retimer {
             strict,
-            settings: ToppSettings {
-                grid_points,
-                check_per_interval: CHECK_PER_INTERVAL,
-                max_tightenings: 5,
-            },
+            grid_points,
         }
     }
 
     fn time(&self, data: &mut Data, path: &BSplinePath) -> Result<FastestTrajectory> {
-        let timing = time_optimal(&self.strict, data, path, &self.settings)?;
+        let spans = path.spans();
+        let per_span = (self.grid_points - 1).div_ceil(spans).max(1);
+        let settings = ToppSettings {
+            grid_points: spans * per_span + 1,
+            check_per_interval: CHECK_PER_INTERVAL,
+            max_tightenings: 5,
+        };
+        let timing = time_optimal(&self.strict, data, path, &settings)?;
         Ok(FastestTrajectory {
             path: path.clone(),
             timing: FastestTiming::TimeOptimal(timing),
@@ -456,14 +481,13 @@ impl Retimer {
 }
 
 /// `path` run along the blend law as fast as the torque and speed limits
-/// allow on [`BLEND_CHECK_TIMES`] samples (the closed form of SPEC §3),
+/// allow at the times of its dense check (the closed form of SPEC §3),
 /// less [`TOPP_SAFETY`] so that the dense check passes between samples.
 fn blend_timing(model: &Model, data: &mut Data, path: &BSplinePath) -> Result<FastestTrajectory> {
-    let u = largest_blend_u(model, data, path, BLEND_CHECK_TIMES + 1)?.ok_or_else(|| {
-        Error::Infeasible {
-            what: "fastest".into(),
-            reason: "gravity alone exceeds a torque limit on the curve".into(),
-        }
+    let times = blend_times(path.spans(), BLEND_CHECK_TIMES);
+    let u = largest_blend_u(model, data, path, &times)?.ok_or_else(|| Error::Infeasible {
+        what: "fastest".into(),
+        reason: "gravity alone exceeds a torque limit on the curve".into(),
     })?;
     Ok(FastestTrajectory {
         path: path.clone(),
@@ -547,7 +571,10 @@ fn optimise(
     check: &MotionCheck<'_>,
 ) -> Result<Option<(BSplinePath, usize, String)>> {
     let samples = settings.samples_per_span * initial.spans() + 1;
-    let Some(u0) = largest_blend_u(model, data, initial, samples)? else {
+    let sample_times: Vec<f64> = (0..samples)
+        .map(|j| j as f64 / (samples - 1) as f64)
+        .collect();
+    let Some(u0) = largest_blend_u(model, data, initial, &sample_times)? else {
         return Ok(None);
     };
     let mut poses = initial_clearance_poses(model, data, scene, initial, samples, settings)?;
@@ -589,22 +616,23 @@ fn optimise(
     unreachable!("the last round returns")
 }
 
-/// The largest `u = 1/T²` of the blend law along `path` at `samples`
-/// evenly spaced unit times (the closed form of SPEC §3, and the speed
+/// The largest `u = 1/T²` of the blend law along `path` at the unit
+/// `times` (the closed form of SPEC §3, and the speed
 /// limits `u·ċ² ≤ q̇_max²`), or `None` when gravity alone exceeds a limit
 /// or nothing moves.
 fn largest_blend_u(
     model: &Model,
     data: &mut Data,
     path: &BSplinePath,
-    samples: usize,
+    times: &[f64],
 ) -> Result<Option<f64>> {
     let n = model.dof();
+    let samples = times.len();
     let (mut q, mut c1, mut c2) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
     let (mut a, mut g) = (vec![0.0; samples * n], vec![0.0; samples * n]);
     let mut u_speed = f64::INFINITY;
-    for j in 0..samples {
-        let basis = timed_basis(path, j as f64 / (samples - 1) as f64);
+    for (j, &tau) in times.iter().enumerate() {
+        let basis = timed_basis(path, tau);
         path.evaluate_with(&basis, &mut q, &mut c1, &mut c2);
         split_torque(
             model,
@@ -685,4 +713,122 @@ fn clearance_pose(
         }
     }
     Ok(ClearancePose { basis, pairs })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Distance of `p` from the segment `a → b`.
+    fn segment_distance(p: &[f64], a: &[f64], b: &[f64]) -> f64 {
+        let ab: Vec<f64> = a.iter().zip(b).map(|(x, y)| y - x).collect();
+        let ap: Vec<f64> = a.iter().zip(p).map(|(x, y)| y - x).collect();
+        let len2: f64 = ab.iter().map(|v| v * v).sum();
+        let f = (ap.iter().zip(&ab).map(|(x, y)| x * y).sum::<f64>() / len2).clamp(0.0, 1.0);
+        ap.iter()
+            .zip(&ab)
+            .map(|(x, y)| (x - f * y).powi(2))
+            .sum::<f64>()
+            .sqrt()
+    }
+
+    #[test]
+    fn the_polyline_spline_runs_exactly_along_the_polyline_and_stops_at_its_corners() {
+        let w: [&[f64]; 3] = [&[0.0, 0.0], &[1.0, 0.0], &[1.0, 2.0]];
+        let path = polyline_spline(2, &w, 12).unwrap();
+        assert_eq!(path.control_point_count(), 12 + 3);
+        let (mut q, mut dq, mut ddq) = ([0.0; 2], [0.0; 2], [0.0; 2]);
+        let mut corner_distance = f64::INFINITY;
+        for k in 0..=10_000 {
+            path.evaluate(k as f64 / 10_000.0, &mut q, &mut dq, &mut ddq);
+            let d = segment_distance(&q, w[0], w[1]).min(segment_distance(&q, w[1], w[2]));
+            assert!(
+                d < 1e-12,
+                "off the polyline by {d} at s = {}",
+                k as f64 / 1e4
+            );
+            corner_distance = corner_distance.min(((q[0] - 1.0).powi(2) + q[1].powi(2)).sqrt());
+        }
+        // The curve reaches the corner (its speed vanishes there, so the
+        // samples bunch up around it).
+        assert!(corner_distance < 1e-6, "{corner_distance}");
+        path.evaluate(0.0, &mut q, &mut dq, &mut ddq);
+        assert_eq!(q, [0.0, 0.0]);
+        path.evaluate(1.0, &mut q, &mut dq, &mut ddq);
+        assert!((q[0] - 1.0).abs() < 1e-12 && (q[1] - 2.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_blend_law_starts_and_ends_at_rest() {
+        assert_eq!(blend_law(0.0), (0.0, 0.0, 6.0));
+        let (s, d1, d2) = blend_law(1.0);
+        assert_eq!((s, d1, d2), (1.0, 0.0, -6.0));
+        let h = 1e-6;
+        for k in 1..10 {
+            let t = k as f64 / 10.0;
+            let (a, b) = (blend_law(t + h), blend_law(t - h));
+            assert!(((a.0 - b.0) / (2.0 * h) - blend_law(t).1).abs() < 1e-8);
+            assert!(((a.1 - b.1) / (2.0 * h) - blend_law(t).2).abs() < 1e-6);
+        }
+    }
+
+    #[test]
+    fn bad_settings_are_named_errors() {
+        let bad = [
+            FastestSettings {
+                control_points: 4,
+                ..Default::default()
+            },
+            FastestSettings {
+                control_points: 10_000,
+                ..Default::default()
+            },
+            FastestSettings {
+                samples_per_span: 1,
+                ..Default::default()
+            },
+            FastestSettings {
+                grid_points: 3,
+                ..Default::default()
+            },
+            FastestSettings {
+                clearance_buffer: f64::NAN,
+                ..Default::default()
+            },
+            FastestSettings {
+                activation_distance: -1.0,
+                ..Default::default()
+            },
+        ];
+        for (settings, field) in bad.iter().zip([
+            "fastest.control_points",
+            "fastest.control_points",
+            "fastest.samples_per_span",
+            "fastest.grid_points",
+            "fastest.clearance_buffer",
+            "fastest.activation_distance",
+        ]) {
+            let e = settings.validate().unwrap_err().to_string();
+            assert!(e.contains(field), "{e} does not name {field}");
+        }
+        assert!(FastestSettings::default().validate().is_ok());
+    }
+
+    #[test]
+    fn a_polyline_with_a_corner_is_timed_time_optimally() {
+        let model = Model::puma560();
+        let mut data = Data::new(&model);
+        let a = [0.0, 0.7854, -3.1416, 0.0, 0.7854, 0.0];
+        let b = [0.3, 0.6, -3.0, 0.0, 0.7, 0.0];
+        let c = [0.6, 0.5, -2.9, 0.0, 0.6, 0.0];
+        let path = polyline_spline(6, &[&a, &b, &c], 12).unwrap();
+        let timer = Retimer::new(&model, 300);
+        let timed = timer.time(&mut data, &path).unwrap();
+        let check = MotionCheck {
+            scene: None,
+            margin: 0.0,
+        };
+        let verified = verify(&model, &mut data, &check, &timed).unwrap();
+        assert!(verified.is_ok(), "{verified:?}");
+    }
 }
