@@ -80,11 +80,12 @@ def test_smoothed_trajectory_is_the_clamped_spline_through_the_path(free_scenari
     np.testing.assert_allclose(traj["q"], oracle(traj["t"]), atol=1e-9)
     np.testing.assert_allclose(traj["qd"], oracle(traj["t"], 1), atol=1e-7)
     np.testing.assert_allclose(traj["qdd"], oracle(traj["t"], 2), atol=1e-5)
-    # It passes every configuration (the samples include the knots) and rests at both ends.
-    for t, q in zip(knots, configs):
-        i = np.argmin(np.abs(traj["t"] - t))
-        assert traj["t"][i] == pytest.approx(t, abs=1e-12)
-        np.testing.assert_allclose(traj["q"][i], q, atol=1e-12)
+    # Samples every dt exactly (the knots are not samples: the oracle through
+    # them is the check that the curve passes them), ends at the last knot,
+    # rests at both ends.
+    np.testing.assert_array_equal(traj["t"][:-1], 0.002 * np.arange(len(traj["t"]) - 1))
+    assert traj["t"][-1] == knots[-1]
+    np.testing.assert_allclose(traj["q"][[0, -1]], configs[[0, -1]], atol=1e-12)
     np.testing.assert_allclose(traj["qd"][[0, -1]], 0, atol=1e-12)
     # Torques by the robot's own RNEA, within the limits.
     np.testing.assert_allclose(robot.rnea(traj["q"], traj["qd"], traj["qdd"]), traj["tau"], atol=1e-9)
@@ -95,6 +96,47 @@ def test_smoothed_trajectory_is_the_clamped_spline_through_the_path(free_scenari
     assert chain["t"][-1] == pytest.approx(r["path_time"])
     with pytest.raises(ValueError, match="dt"):
         free_plan.trajectory(0.0, smoothed=True)
+    # kind= names the same trajectories; smoothed= stays as its alias.
+    np.testing.assert_array_equal(free_plan.trajectory(0.002, kind="smoothed")["q"], traj["q"])
+    np.testing.assert_array_equal(free_plan.trajectory(0.002, kind="chain")["q"], chain["q"])
+
+
+def test_fastest_trajectory_holds_the_limits_and_beats_the_straight_line(free_scenario, free_plan):
+    robot = free_scenario.robot
+    r = free_plan.report
+    assert r["fastest_used"], r["fastest_status"]
+    assert r["fastest_time"] <= r["smoothed_path_time"] <= r["path_time"]
+    assert free_plan.fastest["used"] and free_plan.fastest["status"] == r["fastest_status"]
+    traj = free_plan.trajectory(1e-4, kind="fastest")
+    assert traj["t"][-1] == pytest.approx(r["fastest_time"], abs=1e-12)
+    np.testing.assert_array_equal(traj["t"][:-1], 1e-4 * np.arange(len(traj["t"]) - 1))
+    configs = free_plan.path_configurations
+    np.testing.assert_allclose(traj["q"][[0, -1]], configs[[0, -1]], atol=1e-9)
+    np.testing.assert_allclose(traj["qd"][[0, -1]], 0, atol=1e-9)
+    # Velocities and accelerations are the derivatives of the positions.
+    np.testing.assert_allclose(np.gradient(traj["q"], traj["t"], axis=0)[1:-1], traj["qd"][1:-1], atol=2e-2)
+    tau = robot.rnea(traj["q"], traj["qd"], traj["qdd"])
+    assert np.max(np.abs(tau) / robot.torque_limits[:, 1]) <= 1 + 1e-6
+    lo, hi = robot.joint_limits[:, 0], robot.joint_limits[:, 1]
+    assert np.all(traj["q"] >= lo) and np.all(traj["q"] <= hi)
+    # The straight start-goal line is free here: the fastest motion is no slower than its time-optimal timing.
+    line = robot.time_optimal_line(configs[0], configs[-1])
+    assert r["fastest_time"] <= 1.005 * line["duration"]
+    with pytest.raises(ValueError, match="kind"):
+        free_plan.trajectory(0.01, kind="quickest")
+    with pytest.raises(ValueError, match="smoothed"):
+        free_plan.trajectory(0.01, kind="chain", smoothed=True)
+    with pytest.raises(ValueError, match="dt"):
+        free_plan.trajectory(1e-12, kind="fastest")
+
+
+def test_the_fastest_stage_can_be_switched_off(free_scenario):
+    plan = free_scenario.plan(fastest=False)
+    r = plan.report
+    assert not r["fastest_used"] and "switched off" in r["fastest_status"]
+    assert r["fastest_time"] == r["smoothed_path_time"]
+    with pytest.raises(TypeError, match="fastest"):
+        free_scenario.plan(fastest="yes")
 
 
 def test_adjacent_step_and_options(free_scenario):
@@ -119,8 +161,8 @@ def test_cli_plan_writes_report_csv_and_plots(tmp_path):
 
     out = tmp_path / "out"
     assert main(["plan", str(SCENARIOS / "puma560_sphere.toml"), "--out", str(out)]) == 0
-    for name in ("report.json", "trajectory.csv", "trajectory_smoothed.csv", "joints.png", "joints_smoothed.png",
-                 "grid.png"):
+    for name in ("report.json", "trajectory.csv", "trajectory_smoothed.csv", "trajectory_fastest.csv", "joints.png",
+                 "joints_smoothed.png", "joints_fastest.png", "grid.png"):
         assert (out / name).stat().st_size > 0
     import json
 
@@ -132,3 +174,6 @@ def test_cli_plan_writes_report_csv_and_plots(tmp_path):
     smoothed = np.loadtxt(out / "trajectory_smoothed.csv", delimiter=",", skiprows=1)
     assert smoothed.shape[1] == 1 + 4 * 6
     assert smoothed[-1, 0] == pytest.approx(report["smoothed_path_time"])
+    fastest = np.loadtxt(out / "trajectory_fastest.csv", delimiter=",", skiprows=1)
+    assert fastest[-1, 0] == pytest.approx(report["fastest_time"])
+    assert report["fastest_time"] <= report["smoothed_path_time"]

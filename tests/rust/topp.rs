@@ -6,7 +6,7 @@ use crate::common::{fixture, vec_of};
 use adjconf::algorithm::{rnea, Data};
 use adjconf::model::{Model, Planar2rParams};
 use adjconf::trajectory::topp::dense_torque_ratio;
-use adjconf::trajectory::{time_optimal, StraightPath, ToppSettings};
+use adjconf::trajectory::{time_optimal, Discretisation, StraightPath, ToppSettings};
 use nalgebra::Vector3;
 
 /// The PUMA with the reference problem's torque limits and its path.
@@ -33,6 +33,7 @@ fn the_discretised_optimum_matches_toppra_on_its_grid() {
     let settings = ToppSettings {
         grid_points: 100,
         check_per_interval: 0,
+        discretisation: Discretisation::Collocation,
         ..ToppSettings::default()
     };
     let timing = time_optimal(&model, &mut data, &path, &settings).unwrap();
@@ -50,6 +51,38 @@ fn the_discretised_optimum_matches_toppra_on_its_grid() {
             "sd[{i}]: {ours} vs {theirs}"
         );
     }
+}
+
+#[test]
+fn the_interpolation_scheme_matches_toppra_on_its_grid_and_holds_both_sides_of_every_grid_point() {
+    let (model, path, reference) = reference_problem();
+    let mut data = Data::new(&model);
+    let settings = ToppSettings {
+        grid_points: 100,
+        check_per_interval: 0,
+        discretisation: Discretisation::Interpolation,
+        ..ToppSettings::default()
+    };
+    let timing = time_optimal(&model, &mut data, &path, &settings).unwrap();
+    let expected = reference["interpolation_100"]["duration_ParametrizeConstAccel_s"]
+        .as_f64()
+        .unwrap();
+    assert!(
+        (timing.duration() - expected).abs() < 1e-6 * expected,
+        "{} vs toppra {expected}",
+        timing.duration()
+    );
+    let sd = vec_of(&reference["interpolation_100"]["sd_at_gridpoints"]);
+    for (i, (ours, theirs)) in timing.sd.iter().zip(&sd).enumerate() {
+        assert!(
+            (ours - theirs).abs() < 1e-5 * (1.0 + theirs),
+            "sd[{i}]: {ours} vs {theirs}"
+        );
+    }
+    // At the end of each interval (path acceleration still u_i) the torques
+    // hold the limits up to the toppra value's own rounding.
+    let ratio = dense_torque_ratio(&model, &mut data, &path, &timing, 1).unwrap();
+    assert!(ratio <= 1.0 + 1e-9, "{ratio}");
 }
 
 #[test]

@@ -17,4 +17,4 @@ pub use bspline::{BSplinePath, Basis};
 pub use cubic::{blend, minimum_time, torque_ratio, MinimumTime, RestToRestCubic, TorqueSamples};
 pub use spline::{CubicSpline, SplinePiece};
 pub use spline_time::{time_spline, SplineTiming, TimedSpline};
-pub use topp::{time_optimal, JointPath, PathTiming, StraightPath, ToppSettings};
+pub use topp::{time_optimal, Discretisation, JointPath, PathTiming, StraightPath, ToppSettings};

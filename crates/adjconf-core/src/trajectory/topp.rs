@@ -79,11 +79,28 @@ impl JointPath for StraightPath {
     }
 }
 
+/// Where the torque limits are imposed on the grid (toppra's two schemes).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Discretisation {
+    /// At each grid point `i` on `(u_i, x_i)` only: the torque just before
+    /// grid point `i + 1`, where the path acceleration is still `u_i`, is not
+    /// constrained (it can exceed the limits by a first-order amount when
+    /// `u` switches there).
+    Collocation,
+    /// Also at `(u_i, x_{i+1})` with the dynamics of grid point `i + 1`, so
+    /// both sides of every grid point hold the limits: the state at the end
+    /// of interval `i` is `x_i + 2Δ_i u_i`, still linear in `(u_i, x_i)`.
+    Interpolation,
+}
+
 /// Settings of [`time_optimal`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct ToppSettings {
     /// Grid points `N + 1 ≥ 2`, evenly spaced in `s`.
     pub grid_points: usize,
+    /// Where the limits are imposed (default: on both sides of every grid
+    /// point).
+    pub discretisation: Discretisation,
     /// Torque samples per grid interval of the dense re-check (0: none, the
     /// plain discretised optimum as TOPP-RA returns it).
     pub check_per_interval: usize,
@@ -96,6 +113,7 @@ impl Default for ToppSettings {
     fn default() -> Self {
         ToppSettings {
             grid_points: 100,
+            discretisation: Discretisation::Interpolation,
             check_per_interval: 10,
             max_tightenings: 5,
         }
@@ -244,7 +262,8 @@ pub fn time_optimal(
         });
     }
     let mut scale = 1.0;
-    let mut timing = reachability(model, &grid, &dynamics, scale)?;
+    let interpolate = settings.discretisation == Discretisation::Interpolation;
+    let mut timing = reachability(model, &grid, &dynamics, scale, interpolate)?;
     if settings.check_per_interval == 0 {
         return Ok(timing);
     }
@@ -258,7 +277,7 @@ pub fn time_optimal(
         // Tighten by the excess (a little more, so that the next round
         // usually passes), then solve again.
         scale *= (1.0 / ratio) * (1.0 - 1e-4);
-        timing = reachability(model, &grid, &dynamics, scale)?;
+        timing = reachability(model, &grid, &dynamics, scale, interpolate)?;
     }
     Ok(timing)
 }
@@ -277,9 +296,8 @@ fn path_dynamics(model: &Model, data: &mut Data, path: &dyn JointPath, s: f64) -
     Ok(Dynamics { a, b, g })
 }
 
-/// The torque rows of one grid point, limits scaled by `scale`.
+/// Appends the torque rows of one grid point, limits scaled by `scale`.
 fn torque_rows(model: &Model, d: &Dynamics, scale: f64, rows: &mut Vec<Row>) {
-    rows.clear();
     for (k, joint) in model.joints.iter().enumerate() {
         let [lo, hi] = joint.torque_limits;
         // An infinite limit constrains nothing.
@@ -300,17 +318,29 @@ fn torque_rows(model: &Model, d: &Dynamics, scale: f64, rows: &mut Vec<Row>) {
     }
 }
 
-/// The rows of grid point `i`'s LP: its torque limits, and `x + 2Δu` inside
-/// the next point's controllable interval `next`.
+/// The rows of grid point `i`'s LP: its torque limits, with
+/// `next_dynamics` (interpolation) those of grid point `i + 1` at the end
+/// of the interval (`x + 2Δu`), and `x + 2Δu` inside the next point's
+/// controllable interval `next`.
 fn stage_rows(
     model: &Model,
     d: &Dynamics,
+    next_dynamics: Option<&Dynamics>,
     scale: f64,
     delta: f64,
     next: (f64, f64),
     rows: &mut Vec<Row>,
 ) {
+    rows.clear();
     torque_rows(model, d, scale, rows);
+    if let Some(d1) = next_dynamics {
+        // τ_{i+1}(u, x + 2Δu) = (a_{i+1} + 2Δ b_{i+1}) u + b_{i+1} x + g_{i+1}.
+        let own = rows.len();
+        torque_rows(model, d1, scale, rows);
+        for row in &mut rows[own..] {
+            row.alpha += 2.0 * delta * row.beta;
+        }
+    }
     rows.push(Row {
         alpha: 2.0 * delta,
         beta: 1.0,
@@ -380,22 +410,25 @@ fn largest_u(rows: &[Row], x: f64) -> Option<f64> {
     Some(hi.max(lo))
 }
 
-/// The two passes of TOPP-RA on the grid with the limits scaled by `scale`.
+/// The two passes of TOPP-RA on the grid with the limits scaled by `scale`
+/// (`interpolate`: the limits also at the end of each interval).
 fn reachability(
     model: &Model,
     grid: &[f64],
     dynamics: &[Dynamics],
     scale: f64,
+    interpolate: bool,
 ) -> Result<PathTiming> {
     let last = grid.len() - 1;
     let mut controllable = vec![(0.0, 0.0); grid.len()];
-    let mut rows = Vec::with_capacity(2 * model.dof() + 2);
+    let mut rows = Vec::with_capacity(4 * model.dof() + 2);
     // Backward: K_N = {0}; K_i = {x : ∃u, torques ok, x + 2Δu ∈ K_{i+1}}.
     for i in (0..last).rev() {
         let delta = grid[i + 1] - grid[i];
         stage_rows(
             model,
             &dynamics[i],
+            interpolate.then(|| &dynamics[i + 1]),
             scale,
             delta,
             controllable[i + 1],
@@ -428,6 +461,7 @@ fn reachability(
         stage_rows(
             model,
             &dynamics[i],
+            interpolate.then(|| &dynamics[i + 1]),
             scale,
             delta,
             controllable[i + 1],

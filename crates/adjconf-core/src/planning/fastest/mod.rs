@@ -79,7 +79,7 @@ impl Default for FastestSettings {
             enabled: true,
             control_points: 12,
             samples_per_span: 5,
-            grid_points: 300,
+            grid_points: 1000,
             activation_distance: 0.15,
             clearance_buffer: 0.002,
             extra_rounds: 3,
@@ -355,38 +355,44 @@ fn search(
 
     let mut best: Option<(FastestTrajectory, Verified)> = None;
     let mut notes = Vec::new();
-    let mut consider = |path: &BSplinePath, what: &str, data: &mut Data| -> Result<()> {
-        for (law, timed) in [
-            ("its own time law", blend_timing(model, data, path)),
-            ("time-optimally", timer.time(data, path)),
-        ] {
-            let trajectory = match timed {
-                Ok(t) => t,
-                Err(e) => {
-                    notes.push(format!("{what} timed {law}: not timed ({e})"));
-                    continue;
-                }
-            };
-            match verify(model, data, &check, &trajectory)? {
-                Ok(v) => {
-                    if best
-                        .as_ref()
-                        .is_none_or(|(b, _)| trajectory.duration() < b.duration())
-                    {
-                        best = Some((trajectory, v));
-                    }
-                }
-                Err(why) => notes.push(format!("{what} timed {law}: rejected ({why})")),
+    // A curve that stops on the way (a polyline's corner: the curve's
+    // tangent vanishes there) is not retimed time-optimally: at a grid point
+    // where the path stands still its path acceleration is unconstrained,
+    // and the discretised time law is no longer close to a feasible motion.
+    let mut consider =
+        |path: &BSplinePath, what: &str, retime: bool, data: &mut Data| -> Result<()> {
+            let mut laws = vec![("its own time law", blend_timing(model, data, path))];
+            if retime {
+                laws.push(("time-optimally", timer.time(data, path)));
             }
-        }
-        Ok(())
-    };
-    consider(&initial, "shortcut polyline", &mut data)?;
+            for (law, timed) in laws {
+                let trajectory = match timed {
+                    Ok(t) => t,
+                    Err(e) => {
+                        notes.push(format!("{what} timed {law}: not timed ({e})"));
+                        continue;
+                    }
+                };
+                match verify(model, data, &check, &trajectory)? {
+                    Ok(v) => {
+                        if best
+                            .as_ref()
+                            .is_none_or(|(b, _)| trajectory.duration() < b.duration())
+                        {
+                            best = Some((trajectory, v));
+                        }
+                    }
+                    Err(why) => notes.push(format!("{what} timed {law}: rejected ({why})")),
+                }
+            }
+            Ok(())
+        };
+    consider(&initial, "shortcut polyline", kept.len() == 2, &mut data)?;
     let optimised = optimise(model, scene, margin, &initial, settings, &mut data, &check)?;
     let iterations = optimised.as_ref().map_or(0, |o| o.1);
     match optimised {
         Some((path, _, sqp_status)) => {
-            consider(&path, "optimised curve", &mut data)?;
+            consider(&path, "optimised curve", true, &mut data)?;
             if !sqp_status.is_empty() {
                 notes.push(sqp_status);
             }
@@ -471,6 +477,7 @@ impl Retimer {
             grid_points: spans * per_span + 1,
             check_per_interval: CHECK_PER_INTERVAL,
             max_tightenings: 5,
+            ..ToppSettings::default()
         };
         let timing = time_optimal(&self.strict, data, path, &settings)?;
         Ok(FastestTrajectory {
@@ -815,20 +822,49 @@ mod tests {
     }
 
     #[test]
-    fn a_polyline_with_a_corner_is_timed_time_optimally() {
+    fn polylines_are_timed_and_pass_the_dense_check() {
         let model = Model::puma560();
         let mut data = Data::new(&model);
         let a = [0.0, 0.7854, -3.1416, 0.0, 0.7854, 0.0];
         let b = [0.3, 0.6, -3.0, 0.0, 0.7, 0.0];
         let c = [0.6, 0.5, -2.9, 0.0, 0.6, 0.0];
-        let path = polyline_spline(6, &[&a, &b, &c], 12).unwrap();
-        let timer = Retimer::new(&model, 300);
-        let timed = timer.time(&mut data, &path).unwrap();
         let check = MotionCheck {
             scene: None,
             margin: 0.0,
         };
+        // With a corner: along the blend law (the curve stops at the corner).
+        let corner = polyline_spline(6, &[&a, &b, &c], 12).unwrap();
+        let timed = blend_timing(&model, &mut data, &corner).unwrap();
         let verified = verify(&model, &mut data, &check, &timed).unwrap();
         assert!(verified.is_ok(), "{verified:?}");
+        // A straight segment, time-optimally: within 1 % of the straight
+        // line's own time-optimal timing on a fine grid (the same curve,
+        // parameterised unevenly, so the grid's discretisation differs).
+        let line = polyline_spline(6, &[&a, &c], 12).unwrap();
+        let timed = Retimer::new(&model, 1000).time(&mut data, &line).unwrap();
+        let verified = verify(&model, &mut data, &check, &timed).unwrap();
+        assert!(verified.is_ok(), "{verified:?}");
+        let straight = crate::trajectory::StraightPath::new(&model, &a, &c).unwrap();
+        let reference = time_optimal(
+            &model,
+            &mut data,
+            &straight,
+            &ToppSettings {
+                grid_points: 1000,
+                ..Default::default()
+            },
+        )
+        .unwrap()
+        .duration();
+        assert!(
+            timed.duration() <= 1.01 * reference,
+            "{} vs {reference}",
+            timed.duration()
+        );
+        assert!(
+            timed.duration() >= 0.99 * reference,
+            "{} vs {reference}",
+            timed.duration()
+        );
     }
 }

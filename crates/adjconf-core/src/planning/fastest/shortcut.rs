@@ -35,6 +35,7 @@ pub(crate) fn shortcut(
         grid_points: 60,
         check_per_interval: 0,
         max_tightenings: 0,
+        ..ToppSettings::default()
     };
     // Dijkstra over a DAG in order: best[j] = min_i best[i] + time(i, j).
     let mut best = vec![f64::INFINITY; w];
