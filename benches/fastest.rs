@@ -4,6 +4,9 @@
 //! dense re-verification).
 //! `cargo bench -p adjconf --bench fastest`.
 
+// `criterion_group!` expands to an undocumented `pub fn`.
+#![allow(missing_docs)]
+
 use adjconf::planning::{fastest, FastestSettings};
 use adjconf::scenario::{builtin, Scenario};
 use criterion::{criterion_group, criterion_main, Criterion};

@@ -26,6 +26,12 @@ fn main() -> adjconf::Result<()> {
         let scenario = Scenario::from_toml_str(text, None)?;
         let spec = scenario.task.as_ref().expect("a [task]");
         let mut task = spec.plan_task(&scenario.solver);
+        if let Some(e) = args
+            .iter()
+            .find_map(|a| a.strip_prefix("smoothness=").and_then(|v| v.parse().ok()))
+        {
+            task.fastest.smoothness = e;
+        }
         if let Some(k) = iterations {
             task.fastest.sqp.max_iterations = k;
         }
@@ -37,6 +43,20 @@ fn main() -> adjconf::Result<()> {
         let scene = (!scenario.obstacles.is_empty()).then_some(&scene);
         let result = plan(&scenario.model, scene, &task, &|_, _| {})?;
         let r = &result.report;
+        let fast = result.fastest_trajectory(&scenario.model, 1e-4)?;
+        let n = scenario.model.dof();
+        let peak: Vec<String> = (0..n)
+            .map(|j| {
+                let v = fast
+                    .qd
+                    .iter()
+                    .skip(j)
+                    .step_by(n)
+                    .fold(0.0f64, |m, v| m.max(v.abs()));
+                format!("{v:.1}")
+            })
+            .collect();
+        eprintln!("{name}: peak joint speeds (rad/s) {}", peak.join(" "));
         println!(
             "| {name} | {:.4} | {:.4} | {:.4} | {:.2} | {:.2} | {} |",
             r.path_time,

@@ -356,7 +356,7 @@ fn sample_pieces(
     }
     let total: f64 = durations.iter().sum();
     let steps = (total / dt).floor();
-    if !(steps < MAX_TRAJECTORY_SAMPLES as f64) {
+    if steps.is_nan() || steps >= MAX_TRAJECTORY_SAMPLES as f64 {
         return Err(Error::invalid(
             "dt",
             format!(

@@ -64,6 +64,9 @@ pub struct FastestSettings {
     /// starting curve get no clearance row there; the dense check still
     /// covers them and adds rows where needed.
     pub activation_distance: f64,
+    /// Weight `ε ≥ 0` of the smoothness term of the objective (see
+    /// `problem.rs`): second differences of the control points.
+    pub smoothness: f64,
     /// Clearance demanded above the margin at the optimisation's samples
     /// (m), so that the curve between samples keeps the margin itself.
     pub clearance_buffer: f64,
@@ -82,6 +85,7 @@ impl Default for FastestSettings {
             grid_points: 1000,
             activation_distance: 0.15,
             clearance_buffer: 0.002,
+            smoothness: 1e-2,
             extra_rounds: 3,
             sqp: SqpSettings {
                 max_iterations: 30,
@@ -128,6 +132,12 @@ impl FastestSettings {
             return Err(Error::invalid(
                 "fastest.grid_points",
                 format!("must be <= 100000, got {}", self.grid_points),
+            ));
+        }
+        if !(self.smoothness.is_finite() && self.smoothness >= 0.0) {
+            return Err(Error::invalid(
+                "fastest.smoothness",
+                format!("must be finite and >= 0, got {}", self.smoothness),
             ));
         }
         if !(self.clearance_buffer.is_finite() && self.clearance_buffer >= 0.0) {
@@ -595,6 +605,7 @@ fn optimise(
             margin + settings.clearance_buffer,
             initial,
             u0,
+            settings.smoothness,
             samples,
             poses,
         );
