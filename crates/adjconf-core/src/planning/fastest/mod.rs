@@ -5,14 +5,14 @@
 //!
 //! Stages, each in its own file:
 //!
-//! 1. [`shortcut`](mod@shortcut): the graph's path, shortcut by straight
+//! 1. `shortcut.rs`: the graph's path, shortcut by straight
 //!    joint-space segments that keep the margin (the best polyline through
 //!    the path's configurations, each segment timed rest to rest).
 //! 2. The polyline as a clamped cubic B-spline that follows it exactly
 //!    (each corner a triple control point, where the curve stops), timed
 //!    by the time-optimal parameterisation: the first candidate, feasible
 //!    by construction.
-//! 3. [`problem`](mod@problem): the minimum-time trajectory optimisation of
+//! 3. `problem.rs`: the minimum-time trajectory optimisation of
 //!    that B-spline (free control points and duration; torques, joint
 //!    speeds and clearance at samples, joint limits through the control
 //!    points), solved by the project's SQP from the first candidate, with
@@ -20,7 +20,7 @@
 //!    problem does).
 //! 4. The optimised curve, retimed by the time-optimal parameterisation:
 //!    the second candidate.
-//! 5. [`verify`](mod@verify): every candidate is re-checked densely (joint
+//! 5. `verify.rs`: every candidate is re-checked densely (joint
 //!    limits exactly, clearance by conservative advancement along the whole
 //!    curve, torques and speeds on a grid 20× finer than the time law's);
 //!    the fastest that passes is kept, and it is used only when it beats
