@@ -3,7 +3,7 @@
 Usage:
     python benches/bench_fastest.py                       # the seven PUMA 560 scenes, 4x3x3 grid
     python benches/bench_fastest.py --fine-grid           # also the cells=[8,6,6], neighbourhood=26 variant
-    python benches/bench_fastest.py --cached              # peers and collocation from the cache
+    python benches/bench_fastest.py --cached              # collocation limit from the cache (re-checked)
     python benches/bench_fastest.py --no-collocation      # skip the (slow) collocation limit
     python benches/bench_fastest.py --scenes free,plate --seeds 3
 
@@ -26,8 +26,10 @@ puma560_*.toml), between the scene's own start and goal configurations:
               +-tau_max, joint limits, clearance >= margin, free final time)
               by direct collocation in casadi/IPOPT, the PUMA's RNEA and
               the capsule clearances written symbolically (RNEA checked
-              against Pinocchio to 1e-9 N m first), started from the RRT
-              trajectory and from the straight line; the best verified one.
+              against Pinocchio to 1e-9 N m first), started from adjconf's
+              smoothed trajectory, the RRT trajectory and the straight line
+              (N/2 intervals), the fastest refined on N intervals and
+              re-checked.
 
 Every trajectory is re-checked by one independent checker
 (benches/peers/check.py): Pinocchio torques on a 0.1 ms grid, coal
@@ -38,9 +40,11 @@ plan: the peers and the limit solve the same start/goal/scene problem, so
 they are computed once per scene and shown in both tables.
 
 Writes benches/results/fastest.md and benches/results/fastest.json;
-collocation solutions and peer results are cached in
-benches/results/fastest_cache.json (--cached reuses them, re-checking the
-cached collocation trajectories).
+the collocation solutions (and, for reference, the peer results) are cached
+in benches/results/fastest_cache.json: --cached reuses the collocation
+solutions and re-checks them; --no-collocation shows them unchecked, marked
+"(cached)". A full run takes about 25 minutes on 2 loaded cores, a --cached
+one about 10 (the fine grid's plans and the dense checks).
 """
 
 from __future__ import annotations
@@ -140,7 +144,7 @@ def run_line(task: Task) -> dict:
     timed, why = pipeline.straight_line(task)
     if timed is None:
         return {"collides": True, "why": why}
-    return {"collides": False, "time": timed.duration, "toppra_seconds": timed.seconds,
+    return {"collides": False, "time": timed.duration, "toppra_seconds": timed.seconds, "toppra_gridpoints": timed.gridpoints,
             "check": check_dict(check_trajectory(task, timed.sample)), "_timed": timed}
 
 
@@ -153,11 +157,11 @@ def run_rrt(task: Task, seeds: int) -> dict:
         row = {
             "seed": seed, "time": r.duration, "waypoints": r.waypoints, "raw_waypoints": r.raw_waypoints,
             "configuration_checks": r.configuration_checks, "edge_checks": r.edge_checks,
-            "planning_s": r.planning_seconds, "toppra_s": r.timing_seconds, "path": r.path,
+            "planning_s": r.planning_seconds, "toppra_s": r.timing_seconds, "toppra_gridpoints": r.gridpoints, "path": r.path,
             "check": check_dict(chk),
         }
         runs.append(row)
-        log(f"    RRT seed {seed}: {r.duration:.4f} s, {r.waypoints} waypoints, {chk.summary()}")
+        log(f"    RRT seed {seed}: {r.duration:.4f} s, {r.waypoints} waypoints, toppra grid {r.gridpoints}, {chk.summary()}")
         if chk.ok and (best is None or r.duration < best[0]["time"]):
             best = (row, r)
     out = {"runs": runs}
@@ -170,6 +174,11 @@ def run_rrt(task: Task, seeds: int) -> dict:
 
 def run_collocation(task: Task, line: dict, rrt: dict, intervals: int) -> dict:
     guesses = []
+    # adjconf's own smoothed trajectory follows the graph's way round the obstacles,
+    # which may be another (faster) homotopy class than the RRT's or the line's.
+    plan = task.scenario.plan()
+    if plan.report.get("goal_reached"):
+        guesses.append(("adjconf smoothed", lambda dt: plan.trajectory(dt, smoothed=True)))
     if "_best" in rrt and rrt["_best"].waypoints > 2:
         guesses.append(("RRT pipeline", rrt["_best"].timed.sample))
     straight = line["_timed"] if "_timed" in line else pipeline.toppra_time(task, pipeline.line_path(task.q_start, task.q_goal))
@@ -190,6 +199,15 @@ def run_collocation(task: Task, line: dict, rrt: dict, intervals: int) -> dict:
     if best is None:
         tried.append({"solution": s.as_dict(), "check": check_dict(chk)})
     return {"tried": tried, "best": best, "verification": collocation.verification_report()}
+
+
+def compact(d):
+    """`d` without the collocation trajectories' arrays (they live in the cache)."""
+    if isinstance(d, dict):
+        return {k: compact(v) for k, v in d.items() if not ("intervals" in d and k in ("q", "qd", "a"))}
+    if isinstance(d, list):
+        return [compact(v) for v in d]
+    return d
 
 
 def strip_private(d):
@@ -307,11 +325,9 @@ def machine() -> str:
 
 def main():
     parser = argparse.ArgumentParser(
-        description="Fastest motion on the seven PUMA 560 scenes: adjconf's chain / smoothed / fastest "
-        "trajectories against a straight line + toppra, an RRT-Connect + shortcut + spline + toppra "
-        "pipeline and the direct-collocation minimum-time limit (casadi/IPOPT); every trajectory "
-        "re-checked by benches/peers/check.py (Pinocchio torques on a 0.1 ms grid, coal clearances).",
-        epilog="Outputs: benches/results/fastest.md, fastest.json; cache: benches/results/fastest_cache.json.",
+        prog="python benches/bench_fastest.py",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument("--scenes", default=",".join(SCENES),
                         help=f"comma-separated scene keys (default: all: {','.join(SCENES)})")
@@ -321,10 +337,11 @@ def main():
     parser.add_argument("--no-collocation", action="store_true",
                         help="do not solve the collocation problem (cached results are still shown, marked)")
     parser.add_argument("--cached", action="store_true",
-                        help="take the peers and the collocation from the cache where present (re-checking "
-                        "the cached collocation trajectories); only adjconf is run afresh")
+                        help="take the collocation limit from the cache where present (its trajectories are "
+                        "re-checked); adjconf and the two pipelines (a few minutes in all) are always run afresh")
     parser.add_argument("--intervals", type=int, default=160, help="collocation intervals N (default 160)")
     parser.add_argument("--out", default=str(RESULTS / "fastest"), help="output path without extension")
+    parser.add_argument("--cache", default=str(CACHE), help=f"cache file (default {CACHE.relative_to(ROOT)})")
     args = parser.parse_args()
 
     scenes = [s.strip() for s in args.scenes.split(",") if s.strip()]
@@ -337,7 +354,7 @@ def main():
         parser.error("--intervals must be in 20..1000")
 
     RESULTS.mkdir(parents=True, exist_ok=True)
-    cache = json.loads(CACHE.read_text()) if CACHE.exists() else {}
+    cache_path = Path(args.cache)
     header = machine()
     log(header)
     grids = [("4 × 3 × 3 cells, 6-neighbourhood (the scenario files)", {})]
@@ -349,18 +366,17 @@ def main():
         path = SCENARIOS / f"puma560_{scene}.toml"
         task = Task.from_scenario(path)
         log(f"[{scene}] peers")
+        line = run_line(task)
+        rrt = run_rrt(task, args.seeds)
+        # Re-read per scene: another run may have cached other scenes meanwhile.
+        cache = json.loads(cache_path.read_text()) if cache_path.exists() else {}
         cached = cache.get(scene, {})
-        if args.cached and "line" in cached and "rrt" in cached and len(cached["rrt"]["runs"]) >= args.seeds:
-            line, rrt = cached["line"], cached["rrt"]
-            line["cached"] = rrt["cached"] = True
-        else:
-            line = run_line(task)
-            rrt = run_rrt(task, args.seeds)
         col = None
         if args.no_collocation or args.cached:
             if cached.get("collocation"):
                 col = dict(cached["collocation"])
-                col["cached"] = True
+                col["cached"] = args.no_collocation  # shown without a new check
+                col["from_cache"] = True
                 if col.get("best") and args.cached and not args.no_collocation:
                     s = collocation.Solution.from_dict(col["best"]["solution"])
                     col["best"] = {"solution": col["best"]["solution"], "check": check_dict(check_trajectory(task, s.sample))}
@@ -368,8 +384,10 @@ def main():
             log(f"[{scene}] collocation")
             col = run_collocation(task, line, rrt, args.intervals)
         peers_by_scene[scene] = {"line": line, "rrt": rrt, "collocation": col}
-        cache[scene] = strip_private({"line": line, "rrt": rrt, "collocation": col if col and not col.get("cached") else cached.get("collocation")})
-        CACHE.write_text(json.dumps(cache))
+        entry = strip_private({"line": line, "rrt": rrt, "collocation": col if col and not col.get("from_cache") else cached.get("collocation")})
+        cache = json.loads(cache_path.read_text()) if cache_path.exists() else {}
+        cache[scene] = entry
+        cache_path.write_text(json.dumps(cache))
     for label, options in grids:
         rows = []
         for scene in scenes:
@@ -391,7 +409,7 @@ def main():
     print(text)
     out = Path(args.out)
     out.with_suffix(".md").write_text(text)
-    out.with_suffix(".json").write_text(json.dumps(strip_private(results), indent=1, default=float))
+    out.with_suffix(".json").write_text(json.dumps(compact(strip_private(results)), indent=1, default=float))
     log(f"wrote {out.with_suffix('.md')} and {out.with_suffix('.json')}")
 
 

@@ -191,8 +191,11 @@ def _derivative_error(t, x, xd) -> float:
     return float(excess.max() / max(np.abs(xd).max(), 1e-12))
 
 
-def check_trajectory(task: Task, sampler, *, torque_dt=TORQUE_DT, pose_step=POSE_STEP) -> CheckResult:
-    """Check one trajectory of `task` (see the module docs); never raises on a bad trajectory."""
+def check_trajectory(task: Task, sampler, *, torque_dt=TORQUE_DT, pose_step=POSE_STEP, clearance=True) -> CheckResult:
+    """Check one trajectory of `task` (see the module docs); never raises on a bad trajectory.
+
+    `clearance=False` skips the (slow) clearance part: a quick torque/limits/ends check.
+    """
     kin = kinematics()
     failures = []
     t, q, qd, qdd = _sample(sampler, torque_dt)
@@ -206,7 +209,10 @@ def check_trajectory(task: Task, sampler, *, torque_dt=TORQUE_DT, pose_step=POSE
         failures.append(f"torque {torque_ratio:.4f} x limit (joint {torque_joint} at t={torque_time:.4f} s)")
     derivative_error = max(_derivative_error(t, q, qd), _derivative_error(t, qd, qdd))
     if derivative_error > DERIVATIVE_TOLERANCE:
-        failures.append(f"derivatives inconsistent with positions ({derivative_error:.3g})")
+        failures.append(
+            f"derivatives inconsistent with positions: a step's mean rate lies {derivative_error:.3g} "
+            "(relative) outside its end samples (a motion between the samples is not represented)"
+        )
     excess = float(max((task.q_lo - q).max(), (q - task.q_hi).max()))
     if excess > JOINT_LIMIT_TOLERANCE:
         failures.append(f"joint limit exceeded by {excess:.3g} rad")
@@ -220,7 +226,7 @@ def check_trajectory(task: Task, sampler, *, torque_dt=TORQUE_DT, pose_step=POSE
 
     # Clearance on poses at most `pose_step` apart (re-sampled finer when needed).
     min_clearance, pair, clearance_time, poses = np.inf, "no obstacle", 0.0, 0
-    if task.obstacles:
+    if task.obstacles and clearance:
         model = ClearanceModel(task, kin)
         tp, qp = t, q
         step = np.abs(np.diff(qp, axis=0)).max()

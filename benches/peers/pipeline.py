@@ -102,19 +102,44 @@ def toppra_time(task: Task, path, gridpoints=None) -> Timed:
     return Timed(float(trajectory.duration), trajectory, path, gridpoints, seconds)
 
 
+#: toppra grid sizes tried in turn by :func:`toppra_holding_limits`.
+GRIDPOINTS = (1000, 3000, 10000)
+
+
+def toppra_holding_limits(task: Task, path) -> Timed:
+    """toppra on the finest of GRIDPOINTS needed for its trajectory to hold the torque limits.
+
+    TOPP-RA's Interpolation scheme bounds the torque at both ends of every
+    grid interval; inside an interval of a sharply curved spline it can still
+    exceed the limit (0.2–0.6 % at 1000 grid points on some RRT splines here).
+    A careful user refines the grid until the trajectory is feasible; so
+    does the pipeline: the first grid whose trajectory passes the
+    independent checker's torque test (0.1 ms grid, 0.1 % tolerance) is
+    kept, else the finest.
+    """
+    from .check import check_trajectory
+
+    timed = None
+    for gridpoints in GRIDPOINTS:
+        timed = toppra_time(task, path, gridpoints)
+        if check_trajectory(task, timed.sample, clearance=False).ok:
+            break
+    return timed
+
+
 def line_path(q0, q1):
     import toppra as ta
 
     return ta.SplineInterpolator([0.0, 1.0], np.vstack([q0, q1]))
 
 
-def straight_line(task: Task, gridpoints=None):
+def straight_line(task: Task):
     """Peer A: (timed line, None) when the line is free, else (None, why)."""
     collision = Collision(task)
     if not collision.edge_free(task.q_start, task.q_goal):
         m = task.scenario.motion_clearance(task.q_start, task.q_goal, profile="straight")
         return None, f"collides (clearance {m['distance']:.4f} m at s = {m['s']:.3f})"
-    return toppra_time(task, line_path(task.q_start, task.q_goal), gridpoints), None
+    return toppra_holding_limits(task, line_path(task.q_start, task.q_goal)), None
 
 
 def _steer(a, b, step):
@@ -243,11 +268,12 @@ class PipelineRun:
     edge_checks: int
     planning_seconds: float
     timing_seconds: float
+    gridpoints: int
     timed: Timed = field(repr=False)
     path: list = field(repr=False)
 
 
-def rrt_pipeline(task: Task, seed: int, gridpoints=None) -> PipelineRun:
+def rrt_pipeline(task: Task, seed: int) -> PipelineRun:
     """Peer B for one seed: RRT-Connect → shortcut → spline → toppra."""
     rng = np.random.default_rng(seed)
     collision = Collision(task)
@@ -256,7 +282,7 @@ def rrt_pipeline(task: Task, seed: int, gridpoints=None) -> PipelineRun:
     short = shortcut(raw, rng, collision)
     spline, final = smooth_path(task, short, collision)
     planning = time.perf_counter() - t0
-    timed = toppra_time(task, spline, gridpoints)
+    timed = toppra_holding_limits(task, spline)
     return PipelineRun(
         seed=seed,
         duration=timed.duration,
@@ -266,6 +292,7 @@ def rrt_pipeline(task: Task, seed: int, gridpoints=None) -> PipelineRun:
         edge_checks=collision.edges,
         planning_seconds=planning,
         timing_seconds=timed.seconds,
+        gridpoints=timed.gridpoints,
         timed=timed,
         path=[p.tolist() for p in final],
     )
