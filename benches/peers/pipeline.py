@@ -7,7 +7,7 @@
   by toppra when adjconf's dense motion check says it is collision-free.
 - :func:`rrt_connect`, :func:`shortcut`, :func:`smooth_path`: peer B,
   RRT-Connect in joint space (joint limits respected; configurations checked
-  with ``Scenario.in_collision``, edges with ``Scenario.motion_clearance``
+  with ``Scenario.clearances`` ≥ margin, edges with ``Scenario.motion_clearance``
   along the straight segment, conservative advancement), random
   shortcutting, a cubic spline through the shortcut waypoints (re-checked
   densely; where it strays into an obstacle, waypoints are added on the
