@@ -39,8 +39,6 @@ def test_casadi_rnea_and_frames_match_pinocchio():
 
 @pytest.mark.parametrize("scene", ["sphere", "cylinder", "plate", "sphere_cylinder"])
 def test_coal_clearances_match_adjconf_and_the_symbolic_ones(scene):
-    import casadi as ca
-
     t = task(scene)
     model = ClearanceModel(t, kinematics())
     g, _ = symbolic.clearance_function(t.capsules, t.obstacles, 0.0)
@@ -60,7 +58,6 @@ def test_coal_clearances_match_adjconf_and_the_symbolic_ones(scene):
             assert core - need == pytest.approx(moving.ravel(), abs=1e-6)
         else:  # plate: the smallest row decides
             assert (rows.min() >= 0) == (moving.min() >= 0)
-        assert isinstance(ca.DM(rows), ca.DM)
 
 
 def test_checker_passes_the_time_optimal_line_and_fails_it_faster():
