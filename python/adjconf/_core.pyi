@@ -86,6 +86,7 @@ class Robot:
         grid_points: int = 100,
         check_per_interval: int = 10,
         dt: float = 0.001,
+        discretisation: str = "interpolation",
     ) -> dict[str, Any]: ...
 
 @final

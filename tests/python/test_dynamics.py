@@ -155,9 +155,17 @@ def test_time_optimal_line_matches_the_published_topp_reference():
     problem = reference["problem"]
     robot = puma()
     np.testing.assert_array_equal(robot.torque_limits[:, 1], problem["tau_max"])
-    plain = robot.time_optimal_line(problem["q_start"], problem["q_end"], grid_points=100, check_per_interval=0)
+    plain = robot.time_optimal_line(problem["q_start"], problem["q_end"], grid_points=100, check_per_interval=0,
+                                    discretisation="collocation")
     assert abs(plain["duration"] - reference["duration_s"]) < 1e-6 * reference["duration_s"]
     np.testing.assert_allclose(plain["sd"], reference["collocation_100"]["sd_at_gridpoints"], rtol=1e-5, atol=1e-5)
+    both_sides = robot.time_optimal_line(problem["q_start"], problem["q_end"], grid_points=100, check_per_interval=0)
+    expected = reference["interpolation_100"]["duration_ParametrizeConstAccel_s"]
+    assert abs(both_sides["duration"] - expected) < 1e-6 * expected
+    np.testing.assert_allclose(both_sides["sd"], reference["interpolation_100"]["sd_at_gridpoints"], rtol=1e-5,
+                               atol=1e-5)
+    with pytest.raises(errors.InvalidInputError, match="discretisation"):
+        robot.time_optimal_line(problem["q_start"], problem["q_end"], discretisation="spline")
     checked = robot.time_optimal_line(problem["q_start"], problem["q_end"], dt=1e-4)
     # Sampled motion: starts and ends at rest on the path, torques within the
     # limits by an independent RNEA of the returned states.

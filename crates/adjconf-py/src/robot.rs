@@ -500,11 +500,14 @@ impl Robot {
     /// Time-optimal rest-to-rest motion along the straight joint-space
     /// segment `q_start → q_end` under the torque limits (TOPP by
     /// reachability on `grid_points` points, torques re-checked at
-    /// `check_per_interval` times per grid interval, 0 for none). Returns a
+    /// `check_per_interval` times per grid interval, 0 for none; the limits
+    /// imposed on both sides of every grid point with
+    /// `discretisation="interpolation"`, the default, or at each grid point
+    /// only with `"collocation"`, toppra's two schemes). Returns a
     /// dict: `duration`, the grid `s`, `sd` (path speed there), `sdd` (per
     /// interval), `t_grid`, `torque_ratio` (dense re-check), `limit_scale`,
     /// and the motion sampled every `dt` seconds: `t`, `q`, `qd`, `qdd`, `tau`.
-    #[pyo3(signature = (q_start, q_end, *, grid_points=100, check_per_interval=10, dt=0.001))]
+    #[pyo3(signature = (q_start, q_end, *, grid_points=100, check_per_interval=10, dt=0.001, discretisation="interpolation"))]
     fn time_optimal_line<'py>(
         &self,
         py: Python<'py>,
@@ -513,8 +516,19 @@ impl Robot {
         grid_points: usize,
         check_per_interval: usize,
         dt: f64,
+        discretisation: &str,
     ) -> PyResult<Bound<'py, PyDict>> {
-        use adjconf::trajectory::{time_optimal, StraightPath, ToppSettings};
+        use adjconf::trajectory::{time_optimal, Discretisation, StraightPath, ToppSettings};
+        let discretisation = match discretisation {
+            "interpolation" => Discretisation::Interpolation,
+            "collocation" => Discretisation::Collocation,
+            other => {
+                return Err(to_py_err(Error::invalid(
+                    "discretisation",
+                    format!("must be \"interpolation\" or \"collocation\", got {other:?}"),
+                )))
+            }
+        };
         use numpy::IntoPyArray;
         let n = self.model.dof();
         let q0 = read_vector("q_start", &as_array("q_start", q_start)?, n)?;
@@ -529,6 +543,7 @@ impl Robot {
         let settings = ToppSettings {
             grid_points,
             check_per_interval,
+            discretisation,
             ..ToppSettings::default()
         };
         let (timing, samples) = py
