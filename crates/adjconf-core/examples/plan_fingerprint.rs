@@ -1,0 +1,77 @@
+//! Prints, as JSON, what the planner returns on every PUMA 560 benchmark
+//! (and on the three-spheres scene with two finer grids): Table 2's counts,
+//! the converged and failed attempts, the nodes, the path, its edge times
+//! and configurations. `tests/data/planning_baseline.json` was written by
+//! this program before the step shortcuts existed; the test
+//! `plan_equivalence` compares today's plans with it.
+//!
+//! Run: `cargo run --release -p adjconf --example plan_fingerprint > tests/data/planning_baseline.json`
+
+use adjconf::planning::Neighbourhood;
+use adjconf::scenario::{builtin, Scenario};
+use serde_json::{json, Value};
+
+fn fingerprint(name: &str, scenario: &Scenario) -> Value {
+    let plan = scenario.plan(&|_, _| {}).expect("the benchmark plans");
+    let r = &plan.report;
+    let attempts = &plan.space.attempts;
+    let pairs = |converged: bool| -> Vec<[usize; 2]> {
+        attempts
+            .iter()
+            .filter(|a| a.result.converged == converged)
+            .map(|a| [a.from, a.to])
+            .collect()
+    };
+    let task = scenario.task.as_ref().expect("a [task]");
+    eprintln!(
+        "{name}: {} attempts, {} converged, {:.2} s",
+        r.attempts, r.converged, r.planning_seconds
+    );
+    json!({
+        "name": name,
+        "cells": task.cells,
+        "neighbourhood": if task.neighbourhood == Neighbourhood::Six { 6 } else { 26 },
+        "attempts": r.attempts,
+        "converged": r.converged,
+        "mean_motion_time": r.mean_motion_time,
+        "nodes_configured": r.nodes_configured,
+        "connections": r.connections,
+        "connections_tried": r.connections_tried,
+        "levels": r.levels,
+        "goal_reached": r.goal_reached,
+        "path": plan.path,
+        "path_time": r.path_time,
+        "path_edge_times": plan.path_edge_times,
+        "path_configurations": plan.path_configurations(),
+        "converged_attempts": pairs(true),
+        "failed_attempts": pairs(false),
+        "planning_seconds": r.planning_seconds,
+    })
+}
+
+fn main() {
+    let mut out = Vec::new();
+    for (name, text) in builtin().iter().filter(|(n, _)| n.starts_with("puma560")) {
+        let scenario = Scenario::from_toml_str(text, None).expect("a builtin scenario");
+        out.push(fingerprint(name, &scenario));
+    }
+    let (_, text) = builtin()
+        .iter()
+        .find(|(n, _)| *n == "puma560_three_spheres")
+        .expect("the three-spheres benchmark");
+    for (cells, neighbourhood) in [([8, 6, 6], Neighbourhood::TwentySix), ([12, 9, 9], Neighbourhood::Six)] {
+        let mut scenario = Scenario::from_toml_str(text, None).expect("a builtin scenario");
+        let task = scenario.task.as_mut().expect("a [task]");
+        task.cells = cells;
+        task.neighbourhood = neighbourhood;
+        let name = format!(
+            "puma560_three_spheres_{}x{}x{}_n{}",
+            cells[0],
+            cells[1],
+            cells[2],
+            if neighbourhood == Neighbourhood::Six { 6 } else { 26 }
+        );
+        out.push(fingerprint(&name, &scenario));
+    }
+    println!("{}", serde_json::to_string_pretty(&out).expect("JSON"));
+}
