@@ -35,7 +35,7 @@ fn a_free_step_reaches_its_target_in_the_closed_form_time() {
             r.torque_ratio,
             r.seconds * 1e3
         );
-        assert!(r.converged, "{}", r.status);
+        assert!(r.converged(), "{}", r.status);
         assert!((wrist(&model, &r.q) - target).norm() < 1e-6);
     }
 }

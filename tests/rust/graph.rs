@@ -3,7 +3,7 @@
 //! point itself, with blocked nodes and time = distance × a node-dependent
 //! factor), checked against brute force.
 
-use adjconf::planning::{expand, EdgeKind, Grid, Neighbourhood, StepResult};
+use adjconf::planning::{expand, EdgeKind, Grid, Neighbourhood, StepResult, StepStatus};
 use nalgebra::Vector3;
 use proptest::prelude::*;
 
@@ -14,17 +14,16 @@ fn point_step(grid: &Grid, blocked: &[bool], from: usize, to: usize) -> StepResu
     let time =
         (grid.point(to) - grid.point(from)).norm() * (1.0 + 0.1 * ((from * 7 + to * 3) % 5) as f64);
     StepResult {
-        converged,
+        status: if converged {
+            StepStatus::Converged
+        } else {
+            StepStatus::Error("blocked".into())
+        },
         q: p.as_slice().to_vec(),
         time,
         objective: 0.0,
         iterations: 1,
         seconds: 0.0,
-        status: if converged {
-            "converged".into()
-        } else {
-            "blocked".into()
-        },
         torque_ratio: 0.5,
         clearance: f64::INFINITY,
     }
@@ -88,7 +87,7 @@ proptest! {
         for (to, parent) in one.parent.iter().enumerate() {
             if let Some(p) = parent {
                 let level = one.attempts.iter().find(|a| a.to == to && a.from == *p).unwrap().level;
-                let best = one.attempts.iter().filter(|a| a.to == to && a.level == level && a.result.converged)
+                let best = one.attempts.iter().filter(|a| a.to == to && a.level == level && a.result.converged())
                     .map(|a| one.arrival[a.from] + a.result.time).fold(f64::INFINITY, f64::min);
                 prop_assert!((one.arrival[to] - best).abs() < 1e-15);
             }

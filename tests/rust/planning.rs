@@ -150,7 +150,7 @@ fn sphere_benchmark_plans_around_the_sphere() {
 fn print_free_failures() {
     let model = Model::puma560();
     let p = plan(&model, None, &benchmark_task(2), &|_, _| {}).unwrap();
-    for a in p.space.attempts.iter().filter(|a| !a.result.converged) {
+    for a in p.space.attempts.iter().filter(|a| !a.result.converged()) {
         eprintln!(
             "{} -> {} (level {}): {} it {}",
             a.from, a.to, a.level, a.result.status, a.result.iterations
@@ -215,7 +215,7 @@ fn attempts_declared_infeasible_have_no_brute_force_solution() {
         .space
         .attempts
         .iter()
-        .filter(|a| !a.result.converged)
+        .filter(|a| !a.result.converged())
         .collect();
     assert!(!failed.is_empty(), "the sphere blocks some targets");
     for a in failed {

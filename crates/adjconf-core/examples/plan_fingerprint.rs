@@ -6,26 +6,35 @@
 //! `plan_equivalence` compares today's plans with it.
 //!
 //! Run: `cargo run --release -p adjconf --example plan_fingerprint > tests/data/planning_baseline.json`
+//! (`--no-shortcuts`: every attempt solved; `--small`: the seven benchmarks only).
 
-use adjconf::planning::Neighbourhood;
+use adjconf::planning::{plan, Neighbourhood};
 use adjconf::scenario::{builtin, Scenario};
 use serde_json::{json, Value};
 
-fn fingerprint(name: &str, scenario: &Scenario) -> Value {
-    let plan = scenario.plan(&|_, _| {}).expect("the benchmark plans");
+fn fingerprint(name: &str, scenario: &Scenario, shortcuts: bool) -> Value {
+    let mut task = scenario
+        .task
+        .as_ref()
+        .expect("a [task]")
+        .plan_task(&scenario.solver);
+    task.step.shortcuts = shortcuts;
+    let scene = scenario.scene().expect("the benchmark's scene");
+    let scene = (!scenario.obstacles.is_empty()).then_some(&scene);
+    let plan = plan(&scenario.model, scene, &task, &|_, _| {}).expect("the benchmark plans");
     let r = &plan.report;
     let attempts = &plan.space.attempts;
     let pairs = |converged: bool| -> Vec<[usize; 2]> {
         attempts
             .iter()
-            .filter(|a| a.result.converged == converged)
+            .filter(|a| a.result.converged() == converged)
             .map(|a| [a.from, a.to])
             .collect()
     };
     let task = scenario.task.as_ref().expect("a [task]");
     eprintln!(
-        "{name}: {} attempts, {} converged, {:.2} s",
-        r.attempts, r.converged, r.planning_seconds
+        "{name}: {} attempts, {} converged, {:.3} s, failures {:?}",
+        r.attempts, r.converged, r.planning_seconds, r.failures
     );
     json!({
         "name": name,
@@ -50,16 +59,26 @@ fn fingerprint(name: &str, scenario: &Scenario) -> Value {
 }
 
 fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let shortcuts = !args.iter().any(|a| a == "--no-shortcuts");
+    let small = args.iter().any(|a| a == "--small");
     let mut out = Vec::new();
     for (name, text) in builtin().iter().filter(|(n, _)| n.starts_with("puma560")) {
         let scenario = Scenario::from_toml_str(text, None).expect("a builtin scenario");
-        out.push(fingerprint(name, &scenario));
+        out.push(fingerprint(name, &scenario, shortcuts));
+    }
+    if small {
+        println!("{}", serde_json::to_string_pretty(&out).expect("JSON"));
+        return;
     }
     let (_, text) = builtin()
         .iter()
         .find(|(n, _)| *n == "puma560_three_spheres")
         .expect("the three-spheres benchmark");
-    for (cells, neighbourhood) in [([8, 6, 6], Neighbourhood::TwentySix), ([12, 9, 9], Neighbourhood::Six)] {
+    for (cells, neighbourhood) in [
+        ([8, 6, 6], Neighbourhood::TwentySix),
+        ([12, 9, 9], Neighbourhood::Six),
+    ] {
         let mut scenario = Scenario::from_toml_str(text, None).expect("a builtin scenario");
         let task = scenario.task.as_mut().expect("a [task]");
         task.cells = cells;
@@ -69,9 +88,13 @@ fn main() {
             cells[0],
             cells[1],
             cells[2],
-            if neighbourhood == Neighbourhood::Six { 6 } else { 26 }
+            if neighbourhood == Neighbourhood::Six {
+                6
+            } else {
+                26
+            }
         );
-        out.push(fingerprint(&name, &scenario));
+        out.push(fingerprint(&name, &scenario, shortcuts));
     }
     println!("{}", serde_json::to_string_pretty(&out).expect("JSON"));
 }

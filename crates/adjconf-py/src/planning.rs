@@ -134,8 +134,9 @@ fn step_dict<'py>(py: Python<'py>, r: &StepResult) -> PyResult<Bound<'py, PyDict
     d.set_item("q", r.q.clone().into_pyarray(py))?;
     d.set_item("t", r.time)?;
     d.set_item("objective", r.objective)?;
-    d.set_item("status", &r.status)?;
-    d.set_item("converged", r.converged)?;
+    d.set_item("status", r.status.to_string())?;
+    d.set_item("converged", r.converged())?;
+    d.set_item("failure", (!r.converged()).then(|| r.status.kind()))?;
     d.set_item("iterations", r.iterations)?;
     d.set_item("seconds", r.seconds)?;
     d.set_item("torque_ratio", r.torque_ratio)?;

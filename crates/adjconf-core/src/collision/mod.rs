@@ -11,7 +11,9 @@
 //! - [`min_clearance`] and [`in_collision`] answer feasibility, stopping at
 //!   the first pair below a threshold;
 //! - [`motion_clearance`] checks a whole joint-space motion densely by
-//!   conservative advancement, [`piece_clearance`] a cubic spline piece.
+//!   conservative advancement, [`piece_clearance`] a cubic spline piece;
+//! - [`dense_clearance`] is the planner's motion-check policy (SPEC §3),
+//!   with its tolerances.
 //!
 //! A link capsule's segment has a closed-form kernel against every obstacle
 //! core but the polygon prism; link boxes and prisms go through parry, and
@@ -23,6 +25,7 @@ mod clearance;
 pub(crate) use clearance::pair_clearance;
 mod kernel;
 mod motion;
+mod motion_check;
 mod obstacle;
 pub mod polygon;
 mod scene;
@@ -33,6 +36,9 @@ pub use clearance::{
 };
 pub use motion::{
     motion_clearance, piece_clearance, MotionClearance, MotionOptions, MotionProfile,
+};
+pub use motion_check::{
+    dense_clearance, ADVANCEMENT_RELATIVE, ADVANCEMENT_TOLERANCE, CLEARANCE_TOLERANCE, DENSE_POSES,
 };
 pub use obstacle::Obstacle;
 pub use polygon::Polygon;

@@ -8,33 +8,11 @@
 //! fixed order, so the graph is the same whatever the thread count.
 
 use super::grid::Grid;
+pub use super::step::StepResult;
 use crate::error::{Error, Result};
 use rayon::prelude::*;
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
-
-/// The outcome of one adjacent-configuration attempt.
-#[derive(Debug, Clone, PartialEq)]
-pub struct StepResult {
-    /// The solver met its tolerances and the result passed verification.
-    pub converged: bool,
-    /// The configuration found (the solver's last iterate when not converged).
-    pub q: Vec<f64>,
-    /// The closed-form minimum motion time for `q` (s).
-    pub time: f64,
-    /// The objective (seed eq. 11) at `q`.
-    pub objective: f64,
-    /// SQP iterations, over all verification rounds.
-    pub iterations: usize,
-    /// Wall time of the solve (s).
-    pub seconds: f64,
-    /// `"converged"`, or why the attempt failed (which constraint, by how much).
-    pub status: String,
-    /// The largest torque ratio along the motion, densely sampled.
-    pub torque_ratio: f64,
-    /// The smallest clearance along the motion (m; ∞ without obstacles).
-    pub clearance: f64,
-}
 
 /// One attempt of the expansion.
 #[derive(Debug, Clone, PartialEq)]
@@ -165,7 +143,7 @@ where
         // earlier task, i.e. the smaller parent, then the earlier direction.
         let mut best: Vec<Option<usize>> = vec![None; count];
         for (t, ((from, _, to), r)) in tasks.iter().zip(&results).enumerate() {
-            if !r.converged {
+            if !r.converged() {
                 continue;
             }
             let arrival = space.arrival[*from] + r.time;

@@ -1,20 +1,27 @@
 //! The discrete configuration space and its minimum-time path (SPEC §3–4).
 //!
-//! [`plan`] is the whole planner; below it, [`adjacent`] solves one step,
+//! [`plan`] is the whole planner; below it, [`step`] solves one step,
 //! [`graph`] grows the space over the [`grid`] and searches it, [`smooth`](mod@smooth)
 //! turns the path into one spline (SPEC §4 b), [`report`] counts the seed's
 //! Table 2.
 
-pub mod adjacent;
 pub mod graph;
 pub mod grid;
 pub mod plan;
 pub mod report;
 pub mod smooth;
+pub mod step;
 
-pub use adjacent::{solve_adjacent, AdjacentSettings, StepContext};
-pub use graph::{expand, AttemptRecord, ConfigurationSpace, Edge, EdgeKind, StepResult};
+/// The step's former module path (`planning::adjacent`), kept for code
+/// written against it.
+pub use self::step as adjacent;
+
+pub use graph::{expand, AttemptRecord, ConfigurationSpace, Edge, EdgeKind};
 pub use grid::{Grid, Neighbourhood};
 pub use plan::{plan, Plan, PlanTask, SampledTrajectory};
 pub use report::PlanReport;
 pub use smooth::{smooth, Smoothing};
+pub use step::{
+    solve_adjacent, AdjacentSettings, NodeCertificate, Rejection, StepConstraint, StepContext,
+    StepResult, StepStatus, Violation,
+};

@@ -2,16 +2,18 @@
 //! the minimum-time path and its trajectories, the chain of rest-to-rest
 //! cubics and the smoothed spline (SPEC §3–4).
 
-use super::adjacent::{solve_adjacent, AdjacentSettings, StepContext};
 use super::graph::{expand, ConfigurationSpace, StepResult};
 use super::grid::{Grid, Neighbourhood};
 use super::report::PlanReport;
 use super::smooth::{smooth, Smoothing};
-use crate::algorithm::{gravity_torque, point_position, rnea, Data};
+use super::step::{
+    solve_adjacent, verify_motion, AdjacentSettings, StepContext, StepStatus, Verdict,
+};
+use crate::algorithm::{gravity_torque, rnea, Data};
 use crate::collision::{in_collision, Scene};
 use crate::error::{Error, Result};
 use crate::model::Model;
-use crate::trajectory::{minimum_time, RestToRestCubic, TorqueSamples};
+use crate::trajectory::{RestToRestCubic, TorqueSamples};
 use std::time::Instant;
 
 /// An adjacent-configuration planning task (a scenario's `[task]`).
@@ -96,35 +98,20 @@ fn check_endpoint(
     Ok(())
 }
 
-/// The time of a valid cubic between two stored configurations
-/// (condition 2 on the significant points, no collision along the whole
-/// motion), or `None`.
+/// The time of a valid cubic between two stored configurations, or
+/// `None`: the motion passes the same SPEC §3 verification as a step
+/// ([`verify_motion`]) but for the target (condition 2 on the significant
+/// points, the limits, the torques, the clearance along the whole motion).
 fn connection_time(ctx: &StepContext<'_>, a: &[f64], b: &[f64]) -> Result<Option<f64>> {
-    let model = ctx.model;
-    let mut data = Data::new(model);
-    crate::algorithm::forward_kinematics(model, &mut data, a)?;
-    let from: Vec<_> = ctx
-        .significant
-        .iter()
-        .map(|(_, body, at)| point_position(&data, *body, at))
-        .collect();
-    crate::algorithm::forward_kinematics(model, &mut data, b)?;
-    let half_r = 0.5 * ctx.settings.r_min;
-    for ((_, body, at), p) in ctx.significant.iter().zip(&from) {
-        if (point_position(&data, *body, at) - p).norm() > half_r + 1e-9 {
-            return Ok(None);
-        }
-    }
-    if let Some(scene) = ctx.scene {
-        let along =
-            super::adjacent::dense_clearance(model, &mut data, scene, a, b, ctx.settings.margin)?;
-        if along.distance < ctx.settings.margin - 1e-6 {
-            return Ok(None);
-        }
-    }
-    let mut samples = TorqueSamples::new(ctx.settings.torque_samples, model.dof())?;
-    samples.compute(model, &mut data, a, b)?;
-    Ok(minimum_time(model, &samples).ok().map(|t| t.time))
+    let mut data = Data::new(ctx.model);
+    let mut samples = TorqueSamples::new(ctx.settings.torque_samples, ctx.model.dof())?;
+    let from = ctx.significant_positions(&mut data, a)?;
+    Ok(
+        match verify_motion(ctx, &mut data, &mut samples, a, &from, b, None)? {
+            Verdict::Verified(v) => Some(v.timing.time),
+            Verdict::Rejected(_) => None,
+        },
+    )
 }
 
 /// Plans `task` for `model` among the obstacles of `scene`; `progress` is
@@ -147,17 +134,8 @@ pub fn plan(
 
     let step = |q_from: &[f64], _from: usize, to: usize| -> StepResult {
         let target = grid.point(to);
-        solve_adjacent(&ctx, q_from, &target, &task.goal).unwrap_or_else(|e| StepResult {
-            converged: false,
-            q: q_from.to_vec(),
-            time: f64::NAN,
-            objective: f64::NAN,
-            iterations: 0,
-            seconds: 0.0,
-            status: e.to_string(),
-            torque_ratio: f64::NAN,
-            clearance: f64::NAN,
-        })
+        solve_adjacent(&ctx, q_from, &target, &task.goal)
+            .unwrap_or_else(|e| StepResult::unsolved(q_from, StepStatus::Error(e.to_string()), 0.0))
     };
     let connect = |a: &[f64], b: &[f64]| connection_time(&ctx, a, b).ok().flatten();
     let space = expand(

@@ -49,7 +49,8 @@ pub struct PlanReport {
     pub path_edges: usize,
     /// Expansion levels.
     pub levels: usize,
-    /// Failed attempts grouped by reason (first words of the status).
+    /// Failed attempts grouped by the kind of their outcome
+    /// ([`super::StepStatus::kind`]), most frequent first.
     pub failures: Vec<(String, usize)>,
 }
 
@@ -68,7 +69,7 @@ impl PlanReport {
         let converged: Vec<_> = space
             .attempts
             .iter()
-            .filter(|a| a.result.converged)
+            .filter(|a| a.result.converged())
             .collect();
         let mean = |v: &mut dyn Iterator<Item = f64>, count: usize| {
             if count == 0 {
@@ -78,8 +79,8 @@ impl PlanReport {
             }
         };
         let mut failures: Vec<(String, usize)> = Vec::new();
-        for a in space.attempts.iter().filter(|a| !a.result.converged) {
-            let reason = failure_class(&a.result.status);
+        for a in space.attempts.iter().filter(|a| !a.result.converged()) {
+            let reason = a.result.status.kind();
             match failures.iter_mut().find(|(r, _)| *r == reason) {
                 Some((_, c)) => *c += 1,
                 None => failures.push((reason, 1)),
@@ -132,14 +133,4 @@ impl PlanReport {
             failures,
         }
     }
-}
-
-/// The kind of a failure, for grouping: the status up to its first number.
-fn failure_class(status: &str) -> String {
-    let cut = status
-        .find(|c: char| c.is_ascii_digit() || c == '-')
-        .unwrap_or(status.len());
-    status[..cut]
-        .trim_end_matches([' ', '(', '=', ':'])
-        .to_string()
 }

@@ -1,0 +1,293 @@
+//! Certificates that an attempt cannot succeed, proved before the SQP runs.
+//!
+//! On a robot whose tracked point is fixed by its first joints (the PUMA's
+//! wrist centre by joints 1–3: joint 4 turns about an axis through it), the
+//! step's end pose has those joints on one of a few inverse-kinematics
+//! branches, and condition 2 on the points they carry (the elbow) keeps
+//! only the branches near the source. When the parts those joints carry
+//! (column, upper arm, forearm) collide on every such branch, no wrist
+//! orientation helps: the attempt fails whatever the solver does.
+//!
+//! The proof is a branch and bound over the box of those joints' limits.
+//! For a box with centre `c` and half-widths `w`, a point of the chain moves
+//! by at most `Σ_j w_j·R_j` between `c` and any `q` of the box, `R_j` the
+//! chain-length bound of its distance from joint `j`'s axis (the bound the
+//! conservative advancement uses, [`crate::collision::Scene`]), and a
+//! signed clearance changes by at most the largest motion of its part. A
+//! box is discarded when, for every `q` in it, the tracked point misses the
+//! target by more than 1e-6 m, or a point moves more than `r_min/2 + 1e-6`
+//! m from where it was at the source, or some part's clearance is below
+//! `margin − 1e-6` m: each is a check the verification of SPEC §3 makes, so
+//! no result there would count. When every box is discarded within a budget
+//! the attempt is certified; otherwise nothing is claimed and the SQP runs.
+
+use super::verify::POINT_TOLERANCE;
+use super::StepContext;
+use crate::algorithm::{forward_kinematics, point_position, Data};
+use crate::collision::{pair_clearance, CLEARANCE_TOLERANCE};
+use crate::error::Result;
+use crate::model::JointKind;
+use nalgebra::Vector3;
+use std::fmt;
+
+/// Boxes a certificate may evaluate before it gives up (each costs one
+/// forward kinematics and the arm's pair clearances, ~1 µs on the PUMA).
+const CERTIFICATE_BOXES: usize = 4000;
+/// Extra room (m) on every bound, for the round-off of the kernels.
+const CERTIFICATE_SLACK: f64 = 1e-6;
+
+/// Why no attempt from this source reaches this target.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct NodeCertificate {
+    /// Some part carried by the position joints collides wherever those
+    /// joints put the tracked point on the target within condition 2
+    /// (`false`: the target cannot be reached within condition 2 at all).
+    pub collides: bool,
+    /// Boxes the proof evaluated.
+    pub boxes: usize,
+}
+
+impl NodeCertificate {
+    /// The kind of certificate, without numbers.
+    pub fn kind(&self) -> &'static str {
+        if self.collides {
+            "the arm collides at the target"
+        } else {
+            "the target is out of reach within condition 2"
+        }
+    }
+}
+
+impl fmt::Display for NodeCertificate {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{} (proved over {} joint boxes)",
+            self.kind(),
+            self.boxes
+        )
+    }
+}
+
+/// The joints that place the tracked point, and the bounds of the proof:
+/// built once per context.
+#[derive(Debug, Clone)]
+pub(crate) struct PositionChain {
+    /// Joints `0..joints` place the tracked point; later ones do not move it.
+    joints: usize,
+    /// Lever bounds of the tracked point, per joint.
+    tracked_reach: Vec<f64>,
+    /// Significant points carried by those joints: index into
+    /// `ctx.significant` and lever bounds.
+    points: Vec<(usize, Vec<f64>)>,
+    /// Parts carried by those joints: index and lever bounds.
+    parts: Vec<(usize, Vec<f64>)>,
+    /// The joints' ranges (limits, a turn for unlimited revolute joints).
+    ranges: Vec<[f64; 2]>,
+}
+
+impl PositionChain {
+    /// The chain of `ctx`'s robot, or `None` when no certificate applies
+    /// (a prismatic joint among the position joints, no obstacle).
+    pub(crate) fn new(ctx: &StepContext<'_>) -> Result<Option<Self>> {
+        let model = ctx.model;
+        let Some(scene) = ctx.scene else {
+            return Ok(None);
+        };
+        let n = model.dof();
+        let (tracked_body, at) = ctx.tracked;
+        // Body b is moved by joints 0..b. The last of them does not move
+        // the tracked point when its axis passes through it (the point lies
+        // on the axis in the joint's own frame: joint = before·Rot(axis)·after).
+        let mut joints = tracked_body.min(n);
+        if joints > 0 {
+            let joint = &model.joints[joints - 1];
+            let local = joint.after.transform_point(&at);
+            if joint.kind == JointKind::Revolute
+                && local.cross(&joint.axis).norm() <= 1e-12 * (1.0 + local.norm())
+            {
+                joints -= 1;
+            }
+        }
+        if joints == 0
+            || model.joints[..joints]
+                .iter()
+                .any(|j| j.kind != JointKind::Revolute)
+        {
+            return Ok(None);
+        }
+        let mut data = Data::new(model);
+        forward_kinematics(model, &mut data, &vec![0.0; n])?;
+        let origins: Vec<Vector3<f64>> = (0..n)
+            .map(|k| {
+                data.body_poses[k]
+                    .compose(&model.joints[k].before)
+                    .translation
+            })
+            .collect();
+        // Lever bound of a point p (at q = 0) carried by joints 0..last+1.
+        let levers = |p: Vector3<f64>, last: usize| -> Vec<f64> {
+            let mut reach = vec![0.0; joints];
+            let mut acc = (p - origins[last]).norm();
+            for j in (0..=last).rev() {
+                reach[j] = acc;
+                if j > 0 {
+                    acc += (origins[j] - origins[j - 1]).norm();
+                }
+            }
+            reach
+        };
+        let tracked_reach = levers(
+            data.body_poses[tracked_body].transform_point(&at),
+            joints - 1,
+        );
+        let points = ctx
+            .significant
+            .iter()
+            .enumerate()
+            .filter(|(_, (_, body, _))| *body <= joints && *body > 0)
+            .map(|(i, (_, body, at))| {
+                let mut reach = levers(data.body_poses[*body].transform_point(at), body - 1);
+                reach.resize(joints, 0.0);
+                (i, reach)
+            })
+            .collect();
+        let zeros = vec![0.0; n];
+        let parts = scene
+            .parts()
+            .iter()
+            .enumerate()
+            .filter(|(_, p)| p.body <= joints)
+            .map(|(i, _)| {
+                let reach = (0..joints)
+                    .map(|j| scene.reach_at(model, i, j, &zeros))
+                    .collect();
+                (i, reach)
+            })
+            .collect::<Vec<_>>();
+        if parts.is_empty() {
+            return Ok(None);
+        }
+        let ranges = model.joints[..joints]
+            .iter()
+            .map(|j| {
+                let [lo, hi] = j.limits;
+                if hi - lo >= 2.0 * std::f64::consts::PI || !lo.is_finite() || !hi.is_finite() {
+                    [-std::f64::consts::PI, std::f64::consts::PI]
+                } else {
+                    [lo - 1e-9, hi + 1e-9]
+                }
+            })
+            .collect();
+        Ok(Some(PositionChain {
+            joints,
+            tracked_reach,
+            points,
+            parts,
+            ranges,
+        }))
+    }
+
+    /// Tries to prove that no step from `q_from` (significant points
+    /// `from_points` there) ends with the tracked point on `target`; `data`
+    /// is scratch.
+    pub(crate) fn certify(
+        &self,
+        ctx: &StepContext<'_>,
+        data: &mut Data,
+        q_from: &[f64],
+        from_points: &[Vector3<f64>],
+        target: &Vector3<f64>,
+    ) -> Result<Option<NodeCertificate>> {
+        let Some(scene) = ctx.scene else {
+            return Ok(None);
+        };
+        let model = ctx.model;
+        let k = self.joints;
+        let half_r = 0.5 * ctx.settings.r_min;
+        let floor = ctx.settings.margin - CLEARANCE_TOLERANCE - CERTIFICATE_SLACK;
+        let obstacles = scene.obstacles().len();
+        let mut q = q_from.to_vec();
+        // Boxes as (lo, hi) pairs, flattened k values each.
+        let mut stack: Vec<f64> = Vec::with_capacity(64 * k);
+        for r in &self.ranges {
+            stack.push(r[0]);
+        }
+        for r in &self.ranges {
+            stack.push(r[1]);
+        }
+        let mut boxes = 0;
+        let mut collides = false;
+        let mut lo = vec![0.0; k];
+        let mut hi = vec![0.0; k];
+        while stack.len() >= 2 * k {
+            let base = stack.len() - 2 * k;
+            lo.copy_from_slice(&stack[base..base + k]);
+            hi.copy_from_slice(&stack[base + k..]);
+            stack.truncate(base);
+            boxes += 1;
+            if boxes > CERTIFICATE_BOXES {
+                return Ok(None);
+            }
+            for j in 0..k {
+                q[j] = 0.5 * (lo[j] + hi[j]);
+            }
+            forward_kinematics(model, data, &q)?;
+            let motion = |reach: &[f64]| -> f64 {
+                reach
+                    .iter()
+                    .zip(lo.iter().zip(&hi))
+                    .map(|(r, (l, h))| r * 0.5 * (h - l))
+                    .sum::<f64>()
+                    + CERTIFICATE_SLACK
+            };
+            let tracked = point_position(data, ctx.tracked.0, &ctx.tracked.1);
+            if (tracked - target).norm() > motion(&self.tracked_reach) + POINT_TOLERANCE {
+                continue;
+            }
+            let moved_too_far = self.points.iter().any(|(i, reach)| {
+                let (_, body, at) = &ctx.significant[*i];
+                (point_position(data, *body, at) - from_points[*i]).norm() - motion(reach)
+                    > half_r + POINT_TOLERANCE
+            });
+            if moved_too_far {
+                continue;
+            }
+            let colliding = self.parts.iter().any(|(part, reach)| {
+                let slack = motion(reach);
+                (0..obstacles)
+                    .any(|o| pair_clearance(scene, data, *part, o).distance + slack < floor)
+            });
+            if colliding {
+                collides = true;
+                continue;
+            }
+            // Split the dimension that moves the arm the most.
+            let widest = (0..k)
+                .max_by(|&a, &b| {
+                    let weight = |j: usize| {
+                        (hi[j] - lo[j])
+                            * self
+                                .parts
+                                .iter()
+                                .map(|(_, r)| r[j])
+                                .fold(self.tracked_reach[j], f64::max)
+                    };
+                    weight(a).total_cmp(&weight(b))
+                })
+                .unwrap_or(0);
+            let mid = 0.5 * (lo[widest] + hi[widest]);
+            for half in 0..2 {
+                let start = stack.len();
+                stack.extend_from_slice(&lo);
+                stack.extend_from_slice(&hi);
+                if half == 0 {
+                    stack[start + k + widest] = mid;
+                } else {
+                    stack[start + widest] = mid;
+                }
+            }
+        }
+        Ok(Some(NodeCertificate { collides, boxes }))
+    }
+}

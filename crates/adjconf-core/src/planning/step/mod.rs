@@ -1,0 +1,349 @@
+//! One step of the planner: the adjacent-configuration problem of SPEC §3
+//! (seed 001 eq. 11), solved by SQP and verified before it counts.
+//!
+//! [`solve_adjacent`] reads as the stages, one file each:
+//! [`start`] (where the SQP starts) → [`certificate`] (is the attempt
+//! provably hopeless?) → [`rows`] (which inequality rows the NLP holds) →
+//! [`problem`] (the NLP itself) → rounds (re-solve while rows come back or a
+//! dip is found) → [`verify`] (SPEC §3's checks, shared with the
+//! connections). [`outcome`] holds the typed result.
+
+pub mod certificate;
+pub mod outcome;
+mod problem;
+mod rows;
+mod start;
+pub mod verify;
+
+pub use certificate::NodeCertificate;
+pub use outcome::{Rejection, StepConstraint, StepResult, StepStatus, Violation};
+pub use verify::{verify_motion, Verdict, Verified};
+// The motion-check policy lives in `collision`; these names are kept here
+// for code that imported them from the step.
+pub(crate) use crate::collision::{
+    ADVANCEMENT_RELATIVE, ADVANCEMENT_TOLERANCE, CLEARANCE_TOLERANCE,
+};
+
+use crate::algorithm::{forward_kinematics, point_position, Data};
+use crate::collision::Scene;
+use crate::error::{check_finite, Error, Result};
+use crate::model::Model;
+use crate::optim::{Sqp, SqpResult, SqpSettings, SqpStatus};
+use crate::trajectory::{torque_ratio, TorqueSamples};
+use certificate::PositionChain;
+use nalgebra::Vector3;
+use problem::AdjacentProblem;
+use rows::{nearby_pairs, ActiveRows};
+use std::time::Instant;
+
+/// Settings of one adjacent-configuration solve.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AdjacentSettings {
+    /// Weights `A, B, C ≥ 0` of the objective `A·t² + B‖q_f − q‖² + C Σ‖Δp_i‖²`.
+    pub weights: [f64; 3],
+    /// Torque samples `N_s ≥ 2` along the cubic.
+    pub torque_samples: usize,
+    /// Clearance margin `δ ≥ 0` (m).
+    pub margin: f64,
+    /// The obstacles' smallest characteristic dimension `r_min` (m).
+    pub r_min: f64,
+    /// Part–obstacle pairs whose clearance at the start of the step exceeds
+    /// this (m) are left out of the NLP; the dense check still covers them.
+    pub activation_distance: f64,
+    /// Extra solves allowed when the dense check finds a dip between samples.
+    pub extra_rounds: usize,
+    /// Settings of the SQP solver.
+    pub sqp: SqpSettings,
+    /// Prove hopeless attempts infeasible before solving them
+    /// ([`certificate`]; default on). Off, every attempt is solved: the
+    /// converged set, the nodes and the path are the same either way.
+    pub shortcuts: bool,
+}
+
+impl Default for AdjacentSettings {
+    fn default() -> Self {
+        AdjacentSettings {
+            weights: [1.0, 1.0, 1.0],
+            torque_samples: 21,
+            margin: 0.0,
+            r_min: 0.16,
+            activation_distance: 0.25,
+            extra_rounds: 3,
+            sqp: SqpSettings {
+                max_iterations: 100,
+                tol_stationarity: 1e-6,
+                tol_feasibility: 1e-8,
+                tol_complementarity: 1e-6,
+                ..SqpSettings::default()
+            },
+            shortcuts: true,
+        }
+    }
+}
+
+impl AdjacentSettings {
+    /// Checks every field, naming the bad one.
+    pub fn validate(&self) -> Result<()> {
+        check_finite("weights", &self.weights)?;
+        if self.weights.iter().any(|w| *w < 0.0) {
+            return Err(Error::invalid("weights", "must be >= 0"));
+        }
+        if self.torque_samples < 2 {
+            return Err(Error::invalid(
+                "torque_samples",
+                format!("must be >= 2, got {}", self.torque_samples),
+            ));
+        }
+        if !(self.margin.is_finite() && self.margin >= 0.0) {
+            return Err(Error::invalid(
+                "margin",
+                format!("must be finite and >= 0, got {}", self.margin),
+            ));
+        }
+        if !(self.r_min.is_finite() && self.r_min > 0.0) {
+            return Err(Error::invalid(
+                "r_min",
+                format!("must be finite and > 0, got {}", self.r_min),
+            ));
+        }
+        if self.activation_distance.is_nan() || self.activation_distance < 0.0 {
+            return Err(Error::invalid("activation_distance", "must be >= 0"));
+        }
+        self.sqp.validate()
+    }
+}
+
+/// What one step needs that does not change from step to step: the robot,
+/// the obstacles, the tracked and significant points.
+#[derive(Debug, Clone)]
+pub struct StepContext<'a> {
+    /// The robot.
+    pub model: &'a Model,
+    /// The obstacles (`None` for a free workspace).
+    pub scene: Option<&'a Scene>,
+    /// The tracked point: body and position in the body frame.
+    pub tracked: (usize, Vector3<f64>),
+    /// The significant points of condition 2, with their names.
+    pub significant: Vec<(String, usize, Vector3<f64>)>,
+    /// Settings.
+    pub settings: AdjacentSettings,
+    /// The joints that place the tracked point, for certificates (`None`
+    /// when none apply).
+    pub(crate) chain: Option<PositionChain>,
+}
+
+impl<'a> StepContext<'a> {
+    /// The context for `model`'s tracked and significant points.
+    pub fn new(
+        model: &'a Model,
+        scene: Option<&'a Scene>,
+        settings: AdjacentSettings,
+    ) -> Result<Self> {
+        settings.validate()?;
+        let tracked_name = model
+            .tracked_point
+            .as_deref()
+            .ok_or_else(|| Error::invalid("robot.tracked", "the robot names no tracked point"))?;
+        let tracked = model.point(tracked_name)?;
+        let significant = model
+            .significant_points
+            .iter()
+            .map(|name| model.point(name).map(|p| (name.clone(), p.body, p.at)))
+            .collect::<Result<Vec<_>>>()?;
+        if let Some(scene) = scene {
+            if scene.dof() != model.dof() {
+                return Err(Error::invalid("scene", "was built for another robot"));
+            }
+        }
+        let mut ctx = StepContext {
+            model,
+            scene,
+            tracked: (tracked.body, tracked.at),
+            significant,
+            settings,
+            chain: None,
+        };
+        ctx.chain = PositionChain::new(&ctx)?;
+        Ok(ctx)
+    }
+
+    /// The significant points' positions at `q`.
+    pub fn significant_positions(&self, data: &mut Data, q: &[f64]) -> Result<Vec<Vector3<f64>>> {
+        forward_kinematics(self.model, data, q)?;
+        Ok(self
+            .significant
+            .iter()
+            .map(|(_, body, at)| point_position(data, *body, at))
+            .collect())
+    }
+
+    /// The tracked point's position at `q`.
+    pub fn tracked_position(&self, data: &mut Data, q: &[f64]) -> Result<Vector3<f64>> {
+        forward_kinematics(self.model, data, q)?;
+        Ok(point_position(data, self.tracked.0, &self.tracked.1))
+    }
+}
+
+/// Solves one adjacent-configuration attempt from `q_from` towards the
+/// workspace point `target` (SPEC §3): start, certificate, rows, rounds of
+/// SQP, verification. A converged NLP is solved again while left-out rows
+/// come back ([`rows::ActiveRows::readmit`]) or the dense check finds a dip
+/// between the samples (at most `extra_rounds` extra rounds in all).
+pub fn solve_adjacent(
+    ctx: &StepContext<'_>,
+    q_from: &[f64],
+    target: &Vector3<f64>,
+    q_goal: &[f64],
+) -> Result<StepResult> {
+    let started = Instant::now();
+    let model = ctx.model;
+    let n = model.dof();
+    model.check_configuration("q_from", q_from)?;
+    model.check_configuration("q_goal", q_goal)?;
+    check_finite("target", target.as_slice())?;
+    let settings = &ctx.settings;
+    let mut data = Data::new(model);
+    let mut samples = TorqueSamples::new(settings.torque_samples, n)?;
+    let finish = |mut r: StepResult| {
+        r.seconds = started.elapsed().as_secs_f64();
+        Ok(r)
+    };
+
+    // ── Start ──
+    let significant_from = ctx.significant_positions(&mut data, q_from)?;
+    let pairs = nearby_pairs(ctx, &data);
+    if let (true, Some(chain)) = (settings.shortcuts, &ctx.chain) {
+        if let Some(c) = chain.certify(ctx, &mut data, q_from, &significant_from, target)? {
+            return finish(StepResult::unsolved(q_from, StepStatus::Certified(c), 0.0));
+        }
+    }
+    let q0 = start::damped_least_squares_start(ctx, &mut data, q_from, target)?;
+    let u0 = start::closed_form_u(model, &mut data, &mut samples, q_from, &q0)?;
+    let mut rows = ActiveRows::new(ctx, &mut data, &samples, q_from, &q0, u0, pairs)?;
+    let sqp = Sqp::new(settings.sqp.clone())?;
+    let mut x: Vec<f64> = q0.iter().copied().chain([1.0]).collect();
+    let mut iterations = 0;
+
+    loop {
+        // ── Solve this round's NLP ──
+        let problem = AdjacentProblem::new(
+            ctx,
+            q_from,
+            q_goal,
+            *target,
+            significant_from.clone(),
+            rows.torque().to_vec(),
+            rows.clearance(),
+            u0,
+        );
+        let first_round = rows.extra_rounds() == 0;
+        let result = solve_round(&sqp, &problem, &x, q_from, first_round, &mut iterations)?;
+        x.clone_from(&result.x);
+        let q = &x[..n];
+        let mut outcome = StepResult {
+            status: StepStatus::Converged,
+            q: q.to_vec(),
+            time: f64::NAN,
+            objective: result.objective,
+            iterations,
+            seconds: 0.0,
+            torque_ratio: f64::NAN,
+            clearance: f64::INFINITY,
+        };
+        if !result.status.is_converged() {
+            outcome.status = sqp_failure(&problem, result.status);
+            return finish(outcome);
+        }
+
+        // ── Rows that come back ──
+        let u = x[n] * problem.u_scale();
+        if rows
+            .readmit(ctx, &mut data, &mut samples, q_from, q, u)?
+            .is_some()
+        {
+            continue;
+        }
+
+        // ── Verification (SPEC §3) ──
+        let verdict = verify_motion(
+            ctx,
+            &mut data,
+            &mut samples,
+            q_from,
+            &significant_from,
+            q,
+            Some(target),
+        )?;
+        match verdict {
+            Verdict::Verified(v) => {
+                outcome.time = v.timing.time;
+                outcome.clearance = v.clearance;
+                outcome.torque_ratio = torque_ratio(
+                    model,
+                    &mut data,
+                    q_from,
+                    q,
+                    v.timing.time,
+                    10 * (settings.torque_samples - 1) + 1,
+                )?;
+                let w = settings.weights[0];
+                outcome.objective = result.objective - w / u + w * v.timing.time * v.timing.time;
+                return finish(outcome);
+            }
+            // A dip between the sample poses: constrain that pose too and solve again.
+            Verdict::Rejected(Rejection::Clearance { s, pair, .. })
+                if rows.add_dip(ctx, s, pair) =>
+            {
+                continue
+            }
+            Verdict::Rejected(r) => {
+                if let Rejection::Clearance { distance, .. } = r {
+                    outcome.clearance = distance;
+                }
+                outcome.status = StepStatus::Rejected(r);
+                return finish(outcome);
+            }
+        }
+    }
+}
+
+/// One round's SQP solve from `x`; in the first round a failure is retried
+/// from the configuration the step starts from (which satisfies every
+/// constraint but the target), and the better of the two kept.
+fn solve_round(
+    sqp: &Sqp,
+    problem: &AdjacentProblem<'_, '_>,
+    x: &[f64],
+    q_from: &[f64],
+    first_round: bool,
+    iterations: &mut usize,
+) -> Result<SqpResult> {
+    let mut result = sqp.solve(problem, x)?;
+    *iterations += result.iterations;
+    if !result.status.is_converged() && first_round {
+        let from_start: Vec<f64> = q_from.iter().copied().chain([1.0]).collect();
+        let retry = sqp.solve(problem, &from_start)?;
+        *iterations += retry.iterations;
+        if retry.status.is_converged() || retry.max_violation < result.max_violation {
+            result = retry;
+        }
+    }
+    Ok(result)
+}
+
+/// The step status of an SQP that did not converge.
+fn sqp_failure(problem: &AdjacentProblem<'_, '_>, status: SqpStatus) -> StepStatus {
+    match status {
+        SqpStatus::LocallyInfeasible { worst } => StepStatus::Infeasible(
+            worst
+                .iter()
+                .take(3)
+                .map(|(c, by)| Violation {
+                    constraint: problem.describe(c),
+                    by: *by,
+                })
+                .collect(),
+        ),
+        other => StepStatus::Stopped(other),
+    }
+}

@@ -1,0 +1,485 @@
+//! The step NLP of SPEC §3 (seed 001 eq. 11) in variables `x = (q, u/u₀)`
+//! with `u = 1/t²`: along the rest-to-rest cubic every torque is
+//! `τ_j = a_j(q)·u + g_j(q)`, linear in `u`. Equalities: the tracked point
+//! on the target. Inequalities, in three blocks whose row ranges are fixed
+//! at construction: condition 2 on each significant point; the torque rows
+//! in the NLP; the clearance rows in the NLP. Torque derivatives are exact
+//! (tangent RNEA), clearance gradients are `−nᵀJ_p·h(s)` at the witness.
+
+use super::outcome::StepConstraint;
+use super::rows::{for_each_clearance_row, ClearanceRow, TorqueRow};
+use super::start::U_BOUNDS;
+use super::StepContext;
+use crate::algorithm::{
+    forward_kinematics, point_jacobian, point_position, rnea, Data, RneaTangent,
+};
+use crate::error::Result;
+use crate::optim::{ConstraintRef, Problem};
+use crate::trajectory::blend;
+use nalgebra::{DMatrix, Matrix3xX, Vector3};
+use std::cell::RefCell;
+use std::ops::Range;
+
+/// Values and derivatives at the last evaluated point.
+pub(super) struct Evaluation {
+    data: Data,
+    tangent: RneaTangent,
+    x_values: Vec<f64>,
+    x_derivatives: Vec<f64>,
+    tracked: Vector3<f64>,
+    significant: Vec<Vector3<f64>>,
+    /// τ at each sample, `N_s × n`.
+    tau: Vec<f64>,
+    clearance: Vec<f64>,
+    tracked_jacobian: Matrix3xX<f64>,
+    significant_jacobians: Vec<Matrix3xX<f64>>,
+    /// `∂τ_jk/∂q_l` at `[(j·n + k)·n + l]`, and `∂τ_jk/∂u` at `[j·n + k]`.
+    dtau_dq: Vec<f64>,
+    dtau_du: Vec<f64>,
+    clearance_gradient: DMatrix<f64>,
+    jac: Matrix3xX<f64>,
+    q_s: Vec<f64>,
+    qd_s: Vec<f64>,
+    qdd_s: Vec<f64>,
+    zero: Vec<f64>,
+    dq: Vec<f64>,
+    dqd: Vec<f64>,
+    dqdd: Vec<f64>,
+    column: Vec<f64>,
+}
+
+/// One round's NLP: the step from `q_from` towards `target` with the rows
+/// of [`super::rows::ActiveRows`] at that round.
+pub(super) struct AdjacentProblem<'c, 'a> {
+    ctx: &'c StepContext<'a>,
+    q_from: &'c [f64],
+    q_goal: &'c [f64],
+    target: Vector3<f64>,
+    significant_from: Vec<Vector3<f64>>,
+    torque_rows: Vec<TorqueRow>,
+    /// The samples that some torque row refers to, ascending.
+    torque_sample_set: Vec<usize>,
+    /// Every clearance row in the NLP.
+    clearance_rows: Vec<ClearanceRow>,
+    /// Row ranges of the three inequality blocks.
+    condition2_block: Range<usize>,
+    torque_block: Range<usize>,
+    clearance_block: Range<usize>,
+    /// The last variable is `u / u_scale` (≈ 1), so that the QPs see
+    /// all variables at one scale.
+    u_scale: f64,
+    eval: RefCell<Evaluation>,
+}
+
+impl<'c, 'a> AdjacentProblem<'c, 'a> {
+    pub fn new(
+        ctx: &'c StepContext<'a>,
+        q_from: &'c [f64],
+        q_goal: &'c [f64],
+        target: Vector3<f64>,
+        significant_from: Vec<Vector3<f64>>,
+        torque_rows: Vec<TorqueRow>,
+        clearance_rows: Vec<ClearanceRow>,
+        u_scale: f64,
+    ) -> Self {
+        let model = ctx.model;
+        let n = model.dof();
+        let ns = ctx.settings.torque_samples;
+        let m = ctx.significant.len();
+        let rows = clearance_rows.len();
+        let eval = Evaluation {
+            data: Data::new(model),
+            tangent: RneaTangent::new(model),
+            x_values: vec![f64::NAN; n + 1],
+            x_derivatives: vec![f64::NAN; n + 1],
+            tracked: Vector3::zeros(),
+            significant: vec![Vector3::zeros(); m],
+            tau: vec![0.0; ns * n],
+            clearance: vec![0.0; rows],
+            tracked_jacobian: Matrix3xX::zeros(n),
+            significant_jacobians: vec![Matrix3xX::zeros(n); m],
+            dtau_dq: vec![0.0; ns * n * n],
+            dtau_du: vec![0.0; ns * n],
+            clearance_gradient: DMatrix::zeros(rows, n),
+            jac: Matrix3xX::zeros(n),
+            q_s: vec![0.0; n],
+            qd_s: vec![0.0; n],
+            qdd_s: vec![0.0; n],
+            zero: vec![0.0; n],
+            dq: vec![0.0; n],
+            dqd: vec![0.0; n],
+            dqdd: vec![0.0; n],
+            column: vec![0.0; n],
+        };
+        let mut torque_sample_set: Vec<usize> = torque_rows.iter().map(|r| r.sample).collect();
+        torque_sample_set.sort_unstable();
+        torque_sample_set.dedup();
+        let condition2_block = 0..m;
+        let torque_block = m..m + torque_rows.len();
+        let clearance_block = torque_block.end..torque_block.end + rows;
+        AdjacentProblem {
+            ctx,
+            condition2_block,
+            torque_block,
+            clearance_block,
+            q_from,
+            q_goal,
+            target,
+            significant_from,
+            torque_rows,
+            torque_sample_set,
+            clearance_rows,
+            u_scale,
+            eval: RefCell::new(eval),
+        }
+    }
+
+    fn n(&self) -> usize {
+        self.ctx.model.dof()
+    }
+
+    fn half_r(&self) -> f64 {
+        0.5 * self.ctx.settings.r_min
+    }
+
+    /// The cubic's sample pose and its unit-time-scaled rates at `s` for
+    /// `u = 1/t²` into the evaluation buffers; returns `h(s)`.
+    fn sample(&self, e: &mut Evaluation, q: &[f64], u: f64, s: f64) -> (f64, f64, f64) {
+        let (h, h1, h2) = blend(s);
+        let root_u = u.sqrt();
+        for k in 0..self.n() {
+            let d = q[k] - self.q_from[k];
+            e.q_s[k] = self.q_from[k] + d * h;
+            e.qd_s[k] = d * h1 * root_u;
+            e.qdd_s[k] = d * h2 * u;
+        }
+        (h, h1, h2)
+    }
+
+    fn values(&self, x: &[f64]) -> Result<()> {
+        let mut e = self.eval.borrow_mut();
+        if e.x_values == x {
+            return Ok(());
+        }
+        let model = self.ctx.model;
+        let n = self.n();
+        let (q, u) = (&x[..n], x[n] * self.u_scale);
+        forward_kinematics(model, &mut e.data, q)?;
+        e.tracked = point_position(&e.data, self.ctx.tracked.0, &self.ctx.tracked.1);
+        for (i, (_, body, at)) in self.ctx.significant.iter().enumerate() {
+            e.significant[i] = point_position(&e.data, *body, at);
+        }
+        let ns = self.ctx.settings.torque_samples;
+        let e = &mut *e;
+        // Only the samples some torque row looks at.
+        for &j in &self.torque_sample_set {
+            self.sample(e, q, u, j as f64 / (ns - 1) as f64);
+            rnea(
+                model,
+                &mut e.data,
+                &e.q_s,
+                &e.qd_s,
+                &e.qdd_s,
+                &mut e.tau[j * n..(j + 1) * n],
+            )?;
+        }
+        if let Some(scene) = self.ctx.scene {
+            let clearance = &mut e.clearance;
+            for_each_clearance_row(
+                model,
+                scene,
+                &mut e.data,
+                &mut e.q_s,
+                self.q_from,
+                q,
+                &self.clearance_rows,
+                |r, _, _, c| {
+                    clearance[r] = c.distance;
+                    Ok(())
+                },
+            )?;
+        }
+        e.x_values.copy_from_slice(x);
+        // Kinematic buffers now hold sample poses: derivatives must recompute.
+        e.x_derivatives.fill(f64::NAN);
+        Ok(())
+    }
+
+    fn derivatives(&self, x: &[f64]) -> Result<()> {
+        self.values(x)?;
+        let mut e = self.eval.borrow_mut();
+        if e.x_derivatives == x {
+            return Ok(());
+        }
+        let model = self.ctx.model;
+        let n = self.n();
+        let (q, u) = (&x[..n], x[n] * self.u_scale);
+        let e = &mut *e;
+        forward_kinematics(model, &mut e.data, q)?;
+        let tracked = e.tracked;
+        point_jacobian(
+            model,
+            &e.data,
+            self.ctx.tracked.0,
+            &tracked,
+            &mut e.tracked_jacobian,
+        )?;
+        for (i, (_, body, _)) in self.ctx.significant.iter().enumerate() {
+            let p = e.significant[i];
+            point_jacobian(model, &e.data, *body, &p, &mut e.significant_jacobians[i])?;
+        }
+        let ns = self.ctx.settings.torque_samples;
+        let root_u = u.sqrt();
+        let mut tau = vec_scratch(&mut e.column);
+        for &j in &self.torque_sample_set {
+            let (h, h1, h2) = self.sample(e, q, u, j as f64 / (ns - 1) as f64);
+            e.tangent.primal(
+                model,
+                &mut e.data,
+                &e.q_s,
+                &e.qd_s,
+                &e.qdd_s,
+                &model.gravity,
+                &mut tau,
+            )?;
+            // ∂τ/∂u: τ = a·u + g with a the unit-time inertial torque: a = (τ − g)/u,
+            // obtained exactly as the tangent along (δq̇, δq̈) = (q̇/(2u), q̈/u).
+            for k in 0..n {
+                e.dqd[k] = e.qd_s[k] / (2.0 * u);
+                e.dqdd[k] = e.qdd_s[k] / u;
+            }
+            let mut du = std::mem::take(&mut e.dq);
+            e.tangent
+                .directional(&e.data, &e.zero, &e.dqd, &e.dqdd, &mut du)?;
+            for (d, v) in e.dtau_du[j * n..(j + 1) * n].iter_mut().zip(&du) {
+                *d = v * self.u_scale;
+            }
+            e.dq = du;
+            for l in 0..n {
+                e.dq.fill(0.0);
+                e.dqd.fill(0.0);
+                e.dqdd.fill(0.0);
+                e.dq[l] = h;
+                e.dqd[l] = h1 * root_u;
+                e.dqdd[l] = h2 * u;
+                let mut col = std::mem::take(&mut e.qd_s);
+                // The primal's q̇ was copied into the tangent, so the buffer can be reused.
+                e.tangent
+                    .directional(&e.data, &e.dq, &e.dqd, &e.dqdd, &mut col)?;
+                for k in 0..n {
+                    e.dtau_dq[(j * n + k) * n + l] = col[k];
+                }
+                e.qd_s = col;
+            }
+        }
+        e.column = tau;
+        if let Some(scene) = self.ctx.scene {
+            let (jac, gradient) = (&mut e.jac, &mut e.clearance_gradient);
+            for_each_clearance_row(
+                model,
+                scene,
+                &mut e.data,
+                &mut e.q_s,
+                self.q_from,
+                q,
+                &self.clearance_rows,
+                |r, h, data, c| {
+                    let body = scene.parts()[c.part].body;
+                    point_jacobian(model, data, body, &c.witness_robot, jac)?;
+                    for l in 0..n {
+                        gradient[(r, l)] = -c.normal.dot(&jac.column(l)) * h;
+                    }
+                    Ok(())
+                },
+            )?;
+        }
+        e.x_derivatives.copy_from_slice(x);
+        Ok(())
+    }
+
+    /// The `u = 1/t²` scale of the last variable.
+    pub fn u_scale(&self) -> f64 {
+        self.u_scale
+    }
+
+    /// Which constraint of the step `c` is (for failure reports).
+    pub fn describe(&self, c: &ConstraintRef) -> StepConstraint {
+        let n = self.n();
+        match *c {
+            ConstraintRef::Equality(axis) => StepConstraint::Target { axis },
+            ConstraintRef::LowerBound(i) | ConstraintRef::UpperBound(i) if i == n => {
+                StepConstraint::TimeBounds
+            }
+            ConstraintRef::LowerBound(i) | ConstraintRef::UpperBound(i) => {
+                StepConstraint::JointLimit {
+                    joint: self.ctx.model.joints[i].name.clone(),
+                }
+            }
+            ConstraintRef::Inequality(i) if self.condition2_block.contains(&i) => {
+                StepConstraint::Condition2 {
+                    point: self.ctx.significant[i].0.clone(),
+                }
+            }
+            ConstraintRef::Inequality(i) if self.torque_block.contains(&i) => {
+                let r = self.torque_rows[i - self.torque_block.start];
+                StepConstraint::Torque {
+                    joint: self.ctx.model.joints[r.joint].name.clone(),
+                    upper: r.upper,
+                    s: r.sample as f64 / (self.ctx.settings.torque_samples - 1) as f64,
+                }
+            }
+            ConstraintRef::Inequality(i) => {
+                let row = self.clearance_rows[i - self.clearance_block.start];
+                StepConstraint::Clearance {
+                    part: self
+                        .ctx
+                        .scene
+                        .map_or(String::new(), |sc| sc.parts()[row.part].name.clone()),
+                    obstacle: row.obstacle,
+                    s: row.s,
+                }
+            }
+        }
+    }
+}
+
+fn vec_scratch(buffer: &mut Vec<f64>) -> Vec<f64> {
+    std::mem::take(buffer)
+}
+
+impl Problem for AdjacentProblem<'_, '_> {
+    fn num_variables(&self) -> usize {
+        self.n() + 1
+    }
+
+    fn num_equalities(&self) -> usize {
+        3
+    }
+
+    fn num_inequalities(&self) -> usize {
+        self.clearance_block.end
+    }
+
+    fn bounds(&self, lo: &mut [f64], hi: &mut [f64]) {
+        let n = self.n();
+        for (k, j) in self.ctx.model.joints.iter().enumerate() {
+            lo[k] = j.limits[0];
+            hi[k] = j.limits[1];
+        }
+        lo[n] = U_BOUNDS[0] / self.u_scale;
+        hi[n] = U_BOUNDS[1] / self.u_scale;
+    }
+
+    fn objective(&self, x: &[f64]) -> Result<f64> {
+        self.values(x)?;
+        let e = self.eval.borrow();
+        let n = self.n();
+        let [a, b, c] = self.ctx.settings.weights;
+        let goal: f64 = x[..n]
+            .iter()
+            .zip(self.q_goal)
+            .map(|(q, g)| (g - q).powi(2))
+            .sum();
+        let moved: f64 = e
+            .significant
+            .iter()
+            .zip(&self.significant_from)
+            .map(|(p, p0)| (p - p0).norm_squared())
+            .sum();
+        Ok(a / (x[n] * self.u_scale) + b * goal + c * moved)
+    }
+
+    fn gradient(&self, x: &[f64], grad: &mut [f64]) -> Result<()> {
+        self.derivatives(x)?;
+        let e = self.eval.borrow();
+        let n = self.n();
+        let [a, b, c] = self.ctx.settings.weights;
+        for k in 0..n {
+            grad[k] = -2.0 * b * (self.q_goal[k] - x[k]);
+        }
+        for (i, (p, p0)) in e.significant.iter().zip(&self.significant_from).enumerate() {
+            let d = (p - p0) * (2.0 * c);
+            let jt = e.significant_jacobians[i].transpose() * d;
+            for k in 0..n {
+                grad[k] += jt[k];
+            }
+        }
+        grad[n] = -a / (x[n] * x[n] * self.u_scale);
+        Ok(())
+    }
+
+    fn equalities(&self, x: &[f64], c: &mut [f64]) -> Result<()> {
+        self.values(x)?;
+        let e = self.eval.borrow();
+        c.copy_from_slice((e.tracked - self.target).as_slice());
+        Ok(())
+    }
+
+    fn equality_jacobian(&self, x: &[f64], jac: &mut DMatrix<f64>) -> Result<()> {
+        self.derivatives(x)?;
+        let e = self.eval.borrow();
+        let n = self.n();
+        for r in 0..3 {
+            for k in 0..n {
+                jac[(r, k)] = e.tracked_jacobian[(r, k)];
+            }
+            jac[(r, n)] = 0.0;
+        }
+        Ok(())
+    }
+
+    fn inequalities(&self, x: &[f64], c: &mut [f64]) -> Result<()> {
+        self.values(x)?;
+        let e = self.eval.borrow();
+        let n = self.n();
+        let budget = self.half_r().powi(2);
+        for i in self.condition2_block.clone() {
+            c[i] = 1.0 - (e.significant[i] - self.significant_from[i]).norm_squared() / budget;
+        }
+        let torque = &mut c[self.torque_block.clone()];
+        for (c, row) in torque.iter_mut().zip(&self.torque_rows) {
+            let tau = e.tau[row.sample * n + row.joint];
+            *c = if row.upper {
+                row.limit - tau
+            } else {
+                tau - row.limit
+            } / row.scale;
+        }
+        let margin = self.ctx.settings.margin;
+        let clearance = &mut c[self.clearance_block.clone()];
+        for (c, d) in clearance.iter_mut().zip(&e.clearance) {
+            *c = d - margin;
+        }
+        Ok(())
+    }
+
+    fn inequality_jacobian(&self, x: &[f64], jac: &mut DMatrix<f64>) -> Result<()> {
+        self.derivatives(x)?;
+        let e = self.eval.borrow();
+        let n = self.n();
+        let budget = self.half_r().powi(2);
+        for i in self.condition2_block.clone() {
+            let d = (e.significant[i] - self.significant_from[i]) * (-2.0 / budget);
+            let row = e.significant_jacobians[i].transpose() * d;
+            for k in 0..n {
+                jac[(i, k)] = row[k];
+            }
+            jac[(i, n)] = 0.0;
+        }
+        for (i, row) in self.torque_block.clone().zip(&self.torque_rows) {
+            let sign = if row.upper { -1.0 } else { 1.0 } / row.scale;
+            let base = (row.sample * n + row.joint) * n;
+            for l in 0..n {
+                jac[(i, l)] = sign * e.dtau_dq[base + l];
+            }
+            jac[(i, n)] = sign * e.dtau_du[row.sample * n + row.joint];
+        }
+        for (r, i) in self.clearance_block.clone().enumerate() {
+            for l in 0..n {
+                jac[(i, l)] = e.clearance_gradient[(r, l)];
+            }
+            jac[(i, n)] = 0.0;
+        }
+        Ok(())
+    }
+}
