@@ -8,7 +8,7 @@
 //! Run: `cargo run --release -p adjconf --example plan_fingerprint > tests/data/planning_baseline.json`
 //! (`--no-shortcuts`: every attempt solved; `--small`: the seven benchmarks only).
 
-use adjconf::planning::{plan, Neighbourhood};
+use adjconf::planning::{plan, Neighbourhood, StepStatus};
 use adjconf::scenario::{builtin, Scenario};
 use serde_json::{json, Value};
 
@@ -32,6 +32,39 @@ fn fingerprint(name: &str, scenario: &Scenario, shortcuts: bool) -> Value {
             .collect()
     };
     let task = scenario.task.as_ref().expect("a [task]");
+    // Where the time goes: attempt seconds by outcome (median and total, ms).
+    let mut by_kind: Vec<(String, Vec<f64>)> = Vec::new();
+    let mut boxes = Vec::new();
+    for a in attempts {
+        let kind = match &a.result.status {
+            StepStatus::Converged => "converged".to_string(),
+            StepStatus::Certified(c) => {
+                boxes.push(c.boxes as f64);
+                "certified".to_string()
+            }
+            other => other.kind(),
+        };
+        match by_kind.iter_mut().find(|(k, _)| *k == kind) {
+            Some((_, v)) => v.push(1e3 * a.result.seconds),
+            None => by_kind.push((kind, vec![1e3 * a.result.seconds])),
+        }
+    }
+    let median = |v: &mut Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
+    };
+    for (kind, v) in &mut by_kind {
+        let total: f64 = v.iter().sum();
+        eprintln!(
+            "  {kind}: {} attempts, median {:.3} ms, total {:.1} ms",
+            v.len(),
+            median(v),
+            total
+        );
+    }
+    if !boxes.is_empty() {
+        eprintln!("  certificate boxes: median {}", median(&mut boxes));
+    }
     eprintln!(
         "{name}: {} attempts, {} converged, {:.3} s, failures {:?}",
         r.attempts, r.converged, r.planning_seconds, r.failures

@@ -17,24 +17,33 @@
 //! box is discarded when, for every `q` in it, the tracked point misses the
 //! target by more than 1e-6 m, or a point moves more than `r_min/2 + 1e-6`
 //! m from where it was at the source, or some part's clearance is below
-//! `margin − 1e-6` m: each is a check the verification of SPEC §3 makes, so
-//! no result there would count. When every box is discarded within a budget
+//! `margin − 1e-6` m at the end pose (or below that minus the advancement
+//! tolerance at a pose on the way, where the dense check may overstate the
+//! minimum by that much): each is a check the verification of SPEC §3
+//! makes, so no result there would count. A start guess that no check
+//! excludes shows at once that no proof exists (the feasible steps' case). When every box is discarded within a budget
 //! the attempt is certified; otherwise nothing is claimed and the SQP runs.
 
 use super::verify::POINT_TOLERANCE;
 use super::StepContext;
-use crate::algorithm::{forward_kinematics, point_position, Data};
-use crate::collision::{pair_clearance, CLEARANCE_TOLERANCE};
+use crate::algorithm::{forward_kinematics, point_jacobian, point_position, Data};
+use crate::collision::{pair_clearance, ADVANCEMENT_TOLERANCE, CLEARANCE_TOLERANCE};
 use crate::error::Result;
 use crate::model::JointKind;
-use nalgebra::Vector3;
+use crate::trajectory::blend;
+use nalgebra::{Matrix3xX, Vector3};
 use std::fmt;
 
-/// Boxes a certificate may evaluate before it gives up (each costs one
-/// forward kinematics and the arm's pair clearances, ~1 µs on the PUMA).
-const CERTIFICATE_BOXES: usize = 4000;
+/// Boxes a certificate may evaluate before it gives up (each costs one to
+/// four forward kinematics and the arm's pair clearances, ~1 µs on the
+/// PUMA; the benchmarks' proofs take 1.1–1.9 thousand).
+const CERTIFICATE_BOXES: usize = 20_000;
 /// Extra room (m) on every bound, for the round-off of the kernels.
 const CERTIFICATE_SLACK: f64 = 1e-6;
+/// The poses `s` of the cubic at which the parts are checked, the end pose
+/// first: the position joints' motion is fixed by their end values, so a
+/// collision on the way dooms the step too.
+const MOTION_POSES: [f64; 4] = [1.0, 0.5, 0.25, 0.75];
 
 /// Why no attempt from this source reaches this target.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -188,9 +197,101 @@ impl PositionChain {
         }))
     }
 
+    /// Which check of the verification fails for every end configuration
+    /// within `w` (half-widths) of `centre` (the position joints; the others
+    /// are those of `q`), if one does: the robot is placed in `data`, the
+    /// poses of the cubic from `q_from` in `q`.
+    fn excluded(
+        &self,
+        ctx: &StepContext<'_>,
+        data: &mut Data,
+        q: &mut [f64],
+        q_from: &[f64],
+        from_points: &[Vector3<f64>],
+        target: &Vector3<f64>,
+        centre: &[f64],
+        w: &[f64],
+        jac: &mut Matrix3xX<f64>,
+    ) -> Result<Option<Exclusion>> {
+        let Some(scene) = ctx.scene else {
+            return Ok(None);
+        };
+        let model = ctx.model;
+        let k = self.joints;
+        let motion = |reach: &[f64], h: f64| -> f64 {
+            h * reach.iter().zip(w).map(|(r, w)| r * w).sum::<f64>() + CERTIFICATE_SLACK
+        };
+        let obstacles = scene.obstacles().len();
+        for (p, &s) in MOTION_POSES.iter().enumerate() {
+            let h = blend(s).0;
+            for j in 0..k {
+                q[j] = q_from[j] + (centre[j] - q_from[j]) * h;
+            }
+            forward_kinematics(model, data, q)?;
+            if p == 0 {
+                // The end pose: the target and condition 2.
+                // Zero order: a point moves at most Σ R_j·w_j over the box.
+                // First order: p(c + δ) = p(c) + J(c)·δ + r, with
+                // |∂²p/∂q_i∂q_j| ≤ 2·R_max(i,j) (two rotations of a point at
+                // most R from the later axis), so |r| ≤ Σ_ij R_max(i,j)·w_i·w_j.
+                // `nearest(body, p, p0, reach)` bounds |p(q) − p0| below on the box.
+                let mut nearest =
+                    |body: usize, p: Vector3<f64>, p0: &Vector3<f64>, reach: &[f64]| {
+                        let d = p - p0;
+                        let zero_order = d.norm() - motion(reach, 1.0);
+                        if point_jacobian(model, data, body, &p, jac).is_err() {
+                            return zero_order;
+                        }
+                        let mut remainder = CERTIFICATE_SLACK;
+                        for i in 0..k {
+                            for j in 0..k {
+                                remainder += reach[i.max(j)] * w[i] * w[j];
+                            }
+                        }
+                        let first_order = (0..3)
+                            .map(|axis| {
+                                let spread: f64 = (0..k).map(|j| jac[(axis, j)].abs() * w[j]).sum();
+                                d[axis].abs() - spread - remainder
+                            })
+                            .fold(f64::NEG_INFINITY, f64::max);
+                        zero_order.max(first_order)
+                    };
+                let tracked = point_position(data, ctx.tracked.0, &ctx.tracked.1);
+                if nearest(ctx.tracked.0, tracked, target, &self.tracked_reach) > POINT_TOLERANCE {
+                    return Ok(Some(Exclusion::Target));
+                }
+                let half_r = 0.5 * ctx.settings.r_min;
+                let moved_too_far = self.points.iter().any(|(i, reach)| {
+                    let (_, body, at) = &ctx.significant[*i];
+                    let p = point_position(data, *body, at);
+                    nearest(*body, p, &from_points[*i], reach) > half_r + POINT_TOLERANCE
+                });
+                if moved_too_far {
+                    return Ok(Some(Exclusion::Condition2));
+                }
+            }
+            // The end pose is one of the dense check's poses; elsewhere the
+            // dense check may report up to the advancement tolerance above
+            // the true minimum.
+            let floor = ctx.settings.margin
+                - CLEARANCE_TOLERANCE
+                - if p == 0 { 0.0 } else { ADVANCEMENT_TOLERANCE };
+            let colliding = self.parts.iter().any(|(part, reach)| {
+                let slack = motion(reach, h);
+                (0..obstacles)
+                    .any(|o| pair_clearance(scene, data, *part, o).distance + slack < floor)
+            });
+            if colliding {
+                return Ok(Some(Exclusion::Collision));
+            }
+        }
+        Ok(None)
+    }
+
     /// Tries to prove that no step from `q_from` (significant points
-    /// `from_points` there) ends with the tracked point on `target`; `data`
-    /// is scratch.
+    /// `from_points` there) ends with the tracked point on `target`;
+    /// `witness` is a configuration that may show at once that no proof
+    /// exists (the step's start guess); `data` is scratch.
     pub(crate) fn certify(
         &self,
         ctx: &StepContext<'_>,
@@ -198,28 +299,37 @@ impl PositionChain {
         q_from: &[f64],
         from_points: &[Vector3<f64>],
         target: &Vector3<f64>,
+        witness: &[f64],
     ) -> Result<Option<NodeCertificate>> {
-        let Some(scene) = ctx.scene else {
-            return Ok(None);
-        };
-        let model = ctx.model;
         let k = self.joints;
-        let half_r = 0.5 * ctx.settings.r_min;
-        let floor = ctx.settings.margin - CLEARANCE_TOLERANCE - CERTIFICATE_SLACK;
-        let obstacles = scene.obstacles().len();
         let mut q = q_from.to_vec();
+        let zero = vec![0.0; k];
+        let mut jac = Matrix3xX::zeros(ctx.model.dof());
+        // A configuration no check excludes lies in a box no check can discard.
+        if self
+            .excluded(
+                ctx,
+                data,
+                &mut q,
+                q_from,
+                from_points,
+                target,
+                &witness[..k],
+                &zero,
+                &mut jac,
+            )?
+            .is_none()
+        {
+            return Ok(None);
+        }
         // Boxes as (lo, hi) pairs, flattened k values each.
         let mut stack: Vec<f64> = Vec::with_capacity(64 * k);
-        for r in &self.ranges {
-            stack.push(r[0]);
-        }
-        for r in &self.ranges {
-            stack.push(r[1]);
-        }
+        stack.extend(self.ranges.iter().map(|r| r[0]));
+        stack.extend(self.ranges.iter().map(|r| r[1]));
         let mut boxes = 0;
         let mut collides = false;
-        let mut lo = vec![0.0; k];
-        let mut hi = vec![0.0; k];
+        let (mut lo, mut hi) = (vec![0.0; k], vec![0.0; k]);
+        let (mut centre, mut w) = (vec![0.0; k], vec![0.0; k]);
         while stack.len() >= 2 * k {
             let base = stack.len() - 2 * k;
             lo.copy_from_slice(&stack[base..base + k]);
@@ -230,64 +340,58 @@ impl PositionChain {
                 return Ok(None);
             }
             for j in 0..k {
-                q[j] = 0.5 * (lo[j] + hi[j]);
+                centre[j] = 0.5 * (lo[j] + hi[j]);
+                w[j] = 0.5 * (hi[j] - lo[j]);
             }
-            forward_kinematics(model, data, &q)?;
-            let motion = |reach: &[f64]| -> f64 {
-                reach
-                    .iter()
-                    .zip(lo.iter().zip(&hi))
-                    .map(|(r, (l, h))| r * 0.5 * (h - l))
-                    .sum::<f64>()
-                    + CERTIFICATE_SLACK
+            match self.excluded(
+                ctx,
+                data,
+                &mut q,
+                q_from,
+                from_points,
+                target,
+                &centre,
+                &w,
+                &mut jac,
+            )? {
+                Some(Exclusion::Collision) => {
+                    collides = true;
+                    continue;
+                }
+                Some(_) => continue,
+                None => {}
+            }
+            // Split the dimension that moves the tracked and significant
+            // points the most (the far field is discarded by their tests,
+            // so a joint that moves none of them is split last).
+            let weight = |j: usize| {
+                w[j] * (self.tracked_reach[j] + self.points.iter().map(|(_, r)| r[j]).sum::<f64>())
             };
-            let tracked = point_position(data, ctx.tracked.0, &ctx.tracked.1);
-            if (tracked - target).norm() > motion(&self.tracked_reach) + POINT_TOLERANCE {
-                continue;
-            }
-            let moved_too_far = self.points.iter().any(|(i, reach)| {
-                let (_, body, at) = &ctx.significant[*i];
-                (point_position(data, *body, at) - from_points[*i]).norm() - motion(reach)
-                    > half_r + POINT_TOLERANCE
-            });
-            if moved_too_far {
-                continue;
-            }
-            let colliding = self.parts.iter().any(|(part, reach)| {
-                let slack = motion(reach);
-                (0..obstacles)
-                    .any(|o| pair_clearance(scene, data, *part, o).distance + slack < floor)
-            });
-            if colliding {
-                collides = true;
-                continue;
-            }
-            // Split the dimension that moves the arm the most.
             let widest = (0..k)
-                .max_by(|&a, &b| {
-                    let weight = |j: usize| {
-                        (hi[j] - lo[j])
-                            * self
-                                .parts
-                                .iter()
-                                .map(|(_, r)| r[j])
-                                .fold(self.tracked_reach[j], f64::max)
-                    };
-                    weight(a).total_cmp(&weight(b))
-                })
+                .max_by(|&a, &b| weight(a).total_cmp(&weight(b)))
                 .unwrap_or(0);
-            let mid = 0.5 * (lo[widest] + hi[widest]);
             for half in 0..2 {
                 let start = stack.len();
                 stack.extend_from_slice(&lo);
                 stack.extend_from_slice(&hi);
                 if half == 0 {
-                    stack[start + k + widest] = mid;
+                    stack[start + k + widest] = centre[widest];
                 } else {
-                    stack[start + widest] = mid;
+                    stack[start + widest] = centre[widest];
                 }
             }
         }
         Ok(Some(NodeCertificate { collides, boxes }))
     }
+}
+
+/// The check that excludes a box.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Exclusion {
+    /// The tracked point misses the target.
+    Target,
+    /// A point carried by the position joints breaks condition 2.
+    Condition2,
+    /// A part carried by them collides at some pose of the motion.
+    Collision,
 }

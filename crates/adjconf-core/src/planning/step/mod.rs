@@ -212,12 +212,14 @@ pub fn solve_adjacent(
     // ── Start ──
     let significant_from = ctx.significant_positions(&mut data, q_from)?;
     let pairs = nearby_pairs(ctx, &data);
+    let q0 = start::damped_least_squares_start(ctx, &mut data, q_from, target)?;
+
+    // ── Certificate: is the attempt hopeless whatever the solver does? ──
     if let (true, Some(chain)) = (settings.shortcuts, &ctx.chain) {
-        if let Some(c) = chain.certify(ctx, &mut data, q_from, &significant_from, target)? {
+        if let Some(c) = chain.certify(ctx, &mut data, q_from, &significant_from, target, &q0)? {
             return finish(StepResult::unsolved(q_from, StepStatus::Certified(c), 0.0));
         }
     }
-    let q0 = start::damped_least_squares_start(ctx, &mut data, q_from, target)?;
     let u0 = start::closed_form_u(model, &mut data, &mut samples, q_from, &q0)?;
     let mut rows = ActiveRows::new(ctx, &mut data, &samples, q_from, &q0, u0, pairs)?;
     let sqp = Sqp::new(settings.sqp.clone())?;
