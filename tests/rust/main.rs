@@ -12,6 +12,7 @@ mod graph;
 mod mixed_obstacles;
 mod model_errors;
 mod optim;
+mod plan_equivalence;
 mod planning;
 mod scenario;
 mod smoothing;

@@ -2,7 +2,9 @@
 //! by an independent checker, and thread-count independence.
 
 use adjconf::algorithm::{forward_kinematics, point_position, rnea, Data};
-use adjconf::collision::{motion_clearance, MotionOptions, MotionProfile, Obstacle, Scene};
+use adjconf::collision::{
+    clearance, motion_clearance, Clearances, MotionOptions, MotionProfile, Obstacle, Scene,
+};
 use adjconf::model::Model;
 use adjconf::planning::{plan, AdjacentSettings, EdgeKind, Neighbourhood, Plan, PlanTask};
 use adjconf::trajectory::RestToRestCubic;
@@ -19,6 +21,7 @@ pub fn benchmark_task(threads: usize) -> PlanTask {
         neighbourhood: Neighbourhood::Six,
         step: AdjacentSettings::default(),
         threads,
+        time_limit: f64::INFINITY,
     }
 }
 
@@ -203,57 +206,93 @@ fn brute_force_candidates(model: &Model, q_from: &[f64], target: &Vector3<f64>) 
     out
 }
 
+/// Every attempt of a plan that failed (certified or solved) has no
+/// brute-force solution: no wrist orientation on a grid, with the arm on the
+/// source's inverse-kinematics branch putting the wrist on the target,
+/// gives a step within condition 2 that is collision-free along the whole
+/// motion (checked to 1e-6 m). On every obstacle benchmark.
 #[test]
 fn attempts_declared_infeasible_have_no_brute_force_solution() {
+    use adjconf::planning::StepStatus;
+    use adjconf::scenario::{builtin, Scenario};
     let model = Model::puma560();
-    let scene = sphere_scene(&model);
-    let task = benchmark_task(2);
-    let p = plan(&model, Some(&scene), &task, &|_, _| {}).unwrap();
-    let mut data = Data::new(&model);
-    let half_r = 0.5 * task.step.r_min;
-    let failed: Vec<_> = p
-        .space
-        .attempts
+    let mut certified = 0;
+    for (name, text) in builtin()
         .iter()
-        .filter(|a| !a.result.converged())
-        .collect();
-    assert!(!failed.is_empty(), "the sphere blocks some targets");
-    for a in failed {
-        let q_from = p.space.configurations[a.from].as_ref().unwrap();
-        let target = p.space.grid.point(a.to);
-        let from_points: Vec<_> = ["elbow", "wrist", "tool"]
+        .filter(|(n, _)| n.starts_with("puma560") && *n != "puma560_free")
+    {
+        let scenario = Scenario::from_toml_str(text, None).unwrap();
+        let scene = scenario.scene().unwrap();
+        let p = scenario.plan(&|_, _| {}).unwrap();
+        let margin = scenario.task.as_ref().unwrap().margin;
+        let half_r = 0.5 * scenario.task.as_ref().unwrap().r_min;
+        let mut data = Data::new(&model);
+        let failed: Vec<_> = p
+            .space
+            .attempts
             .iter()
-            .map(|n| point(&model, &mut data, n, q_from))
+            .filter(|a| !a.result.converged())
             .collect();
-        for candidate in brute_force_candidates(&model, q_from, &target) {
-            if (point(&model, &mut data, "wrist", &candidate) - target).norm() > 1e-6 {
-                continue; // the arm cannot put the wrist there from this branch
-            }
-            let within = ["elbow", "wrist", "tool"]
+        assert!(
+            !failed.is_empty(),
+            "{name}: the obstacles block some targets"
+        );
+        for a in failed {
+            certified += usize::from(matches!(a.result.status, StepStatus::Certified(_)));
+            let q_from = p.space.configurations[a.from].as_ref().unwrap();
+            let target = p.space.grid.point(a.to);
+            let from_points: Vec<_> = ["elbow", "wrist", "tool"]
                 .iter()
-                .zip(&from_points)
-                .all(|(n, p0)| (point(&model, &mut data, n, &candidate) - p0).norm() <= half_r);
-            if !within {
-                continue;
+                .map(|n| point(&model, &mut data, n, q_from))
+                .collect();
+            for candidate in brute_force_candidates(&model, q_from, &target) {
+                if (point(&model, &mut data, "wrist", &candidate) - target).norm() > 1e-6 {
+                    continue; // the arm cannot put the wrist there from this branch
+                }
+                let within = ["elbow", "wrist", "tool"]
+                    .iter()
+                    .zip(&from_points)
+                    .all(|(n, p0)| (point(&model, &mut data, n, &candidate) - p0).norm() <= half_r);
+                if !within {
+                    continue;
+                }
+                // The end pose by the one clearance query, the way there by
+                // conservative advancement (default options: complete runs).
+                let mut end = Clearances::new(&scene);
+                clearance(&model, &mut data, &scene, &candidate, &mut end).unwrap();
+                let end_min = end
+                    .pairs
+                    .iter()
+                    .map(|c| c.distance)
+                    .fold(f64::INFINITY, f64::min);
+                let mut c = motion_clearance(
+                    &model,
+                    &mut data,
+                    &scene,
+                    q_from,
+                    &candidate,
+                    MotionProfile::Cubic,
+                    &MotionOptions::default(),
+                )
+                .unwrap();
+                assert!(
+                    c.complete || c.distance < margin,
+                    "{name}: an incomplete motion check"
+                );
+                c.distance = c.distance.min(end_min);
+                assert!(
+                    c.distance < margin,
+                    "{name}: attempt {} -> {} was declared infeasible ({}) but a brute-force step with clearance {} exists",
+                    a.from,
+                    a.to,
+                    a.result.status,
+                    c.distance
+                );
             }
-            let c = motion_clearance(
-                &model,
-                &mut data,
-                &scene,
-                q_from,
-                &candidate,
-                MotionProfile::Cubic,
-                &MotionOptions::default(),
-            )
-            .unwrap();
-            assert!(
-                c.distance < task.step.margin,
-                "attempt {} -> {} was declared infeasible ({}) but a brute-force step with clearance {} exists",
-                a.from,
-                a.to,
-                a.result.status,
-                c.distance
-            );
         }
     }
+    assert!(
+        certified > 100,
+        "only {certified} certified attempts were checked"
+    );
 }

@@ -20,7 +20,7 @@ use std::sync::Arc;
 /// The options of `plan` and `adjacent`, named as in the TOML file.
 const OPTION_KEYS: &str =
     "start, goal, cells, neighbourhood, weights, torque_samples, margin, r_min, \
-                           max_iterations, tolerance, threads, progress";
+                           max_iterations, tolerance, threads, time_limit, progress";
 
 /// The scenario's task with `options` applied (keys as in the TOML file).
 fn task_with_options(
@@ -93,6 +93,11 @@ fn task_with_options(
                     task.threads = value
                         .extract()
                         .map_err(|_| type_error("a non-negative integer"))?
+                }
+                "time_limit" => {
+                    task.time_limit = value
+                        .extract()
+                        .map_err(|_| type_error("a number of seconds > 0"))?
                 }
                 "progress" => progress = value.extract().map_err(|_| type_error("a bool"))?,
                 other => {

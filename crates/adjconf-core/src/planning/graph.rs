@@ -13,6 +13,8 @@ use crate::error::{Error, Result};
 use rayon::prelude::*;
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
+use std::sync::atomic::{AtomicUsize, Ordering as AtomicOrdering};
+use std::time::Instant;
 
 /// One attempt of the expansion.
 #[derive(Debug, Clone, PartialEq)]
@@ -70,6 +72,10 @@ pub struct ConfigurationSpace {
     pub edges: Vec<Edge>,
     /// Lattice edges between configured nodes that were tried as connections.
     pub connections_tried: usize,
+    /// The expansion or the connections stopped at the time limit: what is
+    /// here is what was done by then (attempts and connections not made are
+    /// not counted).
+    pub time_limited: bool,
 }
 
 /// Progress reports of the expansion: `(level, attempts so far)`.
@@ -93,6 +99,34 @@ where
     S: Fn(&[f64], usize, usize) -> StepResult + Sync,
     C: Fn(&[f64], &[f64]) -> Option<f64> + Sync,
 {
+    expand_until(
+        grid, q_start, q_goal, threads, step, connect, progress, None,
+    )
+}
+
+/// Attempts between two progress reports inside a level, so that a large
+/// level shows movement.
+const PROGRESS_EVERY: usize = 64;
+
+/// [`expand`] that stops at `deadline`: no attempt or connection starts
+/// after it (those running finish), the level under way is merged with
+/// what finished, no further level starts, and
+/// [`ConfigurationSpace::time_limited`] says so.
+pub fn expand_until<S, C>(
+    grid: &Grid,
+    q_start: &[f64],
+    q_goal: &[f64],
+    threads: usize,
+    step: S,
+    connect: C,
+    progress: Progress<'_>,
+    deadline: Option<Instant>,
+) -> Result<ConfigurationSpace>
+where
+    S: Fn(&[f64], usize, usize) -> StepResult + Sync,
+    C: Fn(&[f64], &[f64]) -> Option<f64> + Sync,
+{
+    let past = || deadline.is_some_and(|d| Instant::now() >= d);
     let count = grid.node_count();
     let goal = grid.goal();
     let mut space = ConfigurationSpace {
@@ -103,6 +137,7 @@ where
         attempts: Vec::new(),
         edges: Vec::new(),
         connections_tried: 0,
+        time_limited: false,
     };
     space.configurations[0] = Some(q_start.to_vec());
     space.arrival[0] = 0.0;
@@ -118,6 +153,10 @@ where
     let mut frontier = vec![0usize];
     let mut level = 0;
     while !frontier.is_empty() {
+        if past() {
+            space.time_limited = true;
+            break;
+        }
         // The attempts of this level, in a fixed order: frontier node, then direction.
         let tasks: Vec<(usize, usize, usize)> = frontier
             .iter()
@@ -130,15 +169,33 @@ where
             .filter(|&(_, _, to)| to != goal && space.configurations[to].is_none())
             .collect();
         let configurations = &space.configurations;
-        let results: Vec<StepResult> = pool.install(|| {
+        let before = space.attempts.len();
+        let done = AtomicUsize::new(0);
+        let results: Vec<Option<StepResult>> = pool.install(|| {
             tasks
                 .par_iter()
                 .map(|&(from, _, to)| {
+                    if past() {
+                        return None;
+                    }
                     let q_from = configurations[from].as_deref().unwrap_or(q_start);
-                    step(q_from, from, to)
+                    let r = step(q_from, from, to);
+                    let finished = done.fetch_add(1, AtomicOrdering::Relaxed) + 1;
+                    if finished % PROGRESS_EVERY == 0 {
+                        progress(level, before + finished);
+                    }
+                    Some(r)
                 })
                 .collect()
         });
+        // Attempts the time limit left out are not made: drop them.
+        let planned = tasks.len();
+        let (tasks, results): (Vec<_>, Vec<StepResult>) = tasks
+            .into_iter()
+            .zip(results)
+            .filter_map(|(t, r)| r.map(|r| (t, r)))
+            .unzip();
+        let cut_short = tasks.len() < planned;
         // Each newly reached node keeps its fastest arrival; ties go to the
         // earlier task, i.e. the smaller parent, then the earlier direction.
         let mut best: Vec<Option<usize>> = vec![None; count];
@@ -184,6 +241,10 @@ where
         progress(level, space.attempts.len());
         frontier = next;
         level += 1;
+        if cut_short {
+            space.time_limited = true;
+            break;
+        }
     }
 
     // ── Connections: every other lattice edge between configured nodes ──
@@ -201,19 +262,28 @@ where
             }
         }
     }
-    space.connections_tried = pairs.len();
     let configurations = &space.configurations;
-    let times: Vec<Option<f64>> = pool.install(|| {
+    let times: Vec<Option<Option<f64>>> = pool.install(|| {
         pairs
             .par_iter()
-            .map(|&(a, b)| match (&configurations[a], &configurations[b]) {
-                (Some(qa), Some(qb)) => connect(qa, qb),
-                _ => None,
+            .map(|&(a, b)| {
+                if past() {
+                    return None;
+                }
+                Some(match (&configurations[a], &configurations[b]) {
+                    (Some(qa), Some(qb)) => connect(qa, qb),
+                    _ => None,
+                })
             })
             .collect()
     });
+    let tried = times.iter().filter(|t| t.is_some()).count();
+    space.connections_tried = tried;
+    if tried < pairs.len() {
+        space.time_limited = true;
+    }
     for ((a, b), t) in pairs.into_iter().zip(times) {
-        if let Some(time) = t {
+        if let Some(Some(time)) = t {
             space.edges.push(Edge {
                 from: a,
                 to: b,

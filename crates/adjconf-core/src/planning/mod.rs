@@ -16,7 +16,7 @@ pub mod step;
 /// written against it.
 pub use self::step as adjacent;
 
-pub use graph::{expand, AttemptRecord, ConfigurationSpace, Edge, EdgeKind};
+pub use graph::{expand, expand_until, AttemptRecord, ConfigurationSpace, Edge, EdgeKind};
 pub use grid::{Grid, Neighbourhood};
 pub use plan::{plan, Plan, PlanTask, SampledTrajectory};
 pub use report::PlanReport;

@@ -2,7 +2,7 @@
 //! the minimum-time path and its trajectories, the chain of rest-to-rest
 //! cubics and the smoothed spline (SPEC §3–4).
 
-use super::graph::{expand, ConfigurationSpace, StepResult};
+use super::graph::{expand_until, ConfigurationSpace, StepResult};
 use super::grid::{Grid, Neighbourhood};
 use super::report::PlanReport;
 use super::smooth::{smooth, Smoothing};
@@ -31,6 +31,10 @@ pub struct PlanTask {
     pub step: AdjacentSettings,
     /// Worker threads (0 = all cores). The plan does not depend on it.
     pub threads: usize,
+    /// Wall-time limit of the graph (s, `> 0`; ∞ = none): at the limit the
+    /// plan ends with the nodes, edges and path found so far and its report
+    /// says [`PlanReport::time_limit_reached`].
+    pub time_limit: f64,
 }
 
 /// A planning run's result.
@@ -123,6 +127,16 @@ pub fn plan(
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Plan> {
     let started = Instant::now();
+    if task.time_limit.is_nan() || task.time_limit <= 0.0 {
+        return Err(Error::invalid(
+            "solver.time_limit",
+            format!("must be > 0 seconds, got {}", task.time_limit),
+        ));
+    }
+    let deadline = task
+        .time_limit
+        .is_finite()
+        .then(|| started + std::time::Duration::from_secs_f64(task.time_limit.min(1e9)));
     let ctx = StepContext::new(model, scene, task.step.clone())?;
     let mut data = Data::new(model);
     check_endpoint(model, &mut data, scene, "task.start", &task.start)?;
@@ -138,7 +152,7 @@ pub fn plan(
             .unwrap_or_else(|e| StepResult::unsolved(q_from, StepStatus::Error(e.to_string()), 0.0))
     };
     let connect = |a: &[f64], b: &[f64]| connection_time(&ctx, a, b).ok().flatten();
-    let space = expand(
+    let space = expand_until(
         &grid,
         &task.start,
         &task.goal,
@@ -146,6 +160,7 @@ pub fn plan(
         step,
         connect,
         progress,
+        deadline,
     )?;
     let shortest = space.shortest_path();
     let (path, path_edge_times) = match shortest {

@@ -31,6 +31,9 @@ pub struct PlanReport {
     pub connections_tried: usize,
     /// Wall time of the whole planning run (s).
     pub planning_seconds: f64,
+    /// The plan stopped at `time_limit`: the counts are those of the work
+    /// done by then, and the path (if any) is the best among it.
+    pub time_limit_reached: bool,
     /// Attempts per second of planning wall time.
     pub solves_per_second: f64,
     /// Time of the minimum-time path as its chain of rest-to-rest cubics
@@ -113,6 +116,7 @@ impl PlanReport {
                 .count(),
             connections_tried: space.connections_tried,
             planning_seconds,
+            time_limit_reached: space.time_limited,
             solves_per_second: if planning_seconds > 0.0 {
                 attempts as f64 / planning_seconds
             } else {

@@ -790,9 +790,17 @@ fn solver(s: Option<&SolverSection>) -> Result<SolverSpec> {
             format!("must be a finite number > 0, got {tolerance}"),
         ));
     }
+    let time_limit = s.time_limit.unwrap_or(d.time_limit);
+    if !(time_limit > 0.0) {
+        return Err(Error::invalid(
+            "solver.time_limit",
+            format!("must be a number of seconds > 0, got {time_limit}"),
+        ));
+    }
     Ok(SolverSpec {
         max_iterations: count("solver.max_iterations", s.max_iterations.unwrap_or(100), 1)?,
         tolerance,
         threads: count("solver.threads", s.threads.unwrap_or(0), 0)?,
+        time_limit,
     })
 }

@@ -118,6 +118,8 @@ pub struct SolverSpec {
     pub tolerance: f64,
     /// Worker threads, 0 = all cores (default 0).
     pub threads: usize,
+    /// Wall-time limit of a plan (s, > 0; default ∞: none).
+    pub time_limit: f64,
 }
 
 impl Default for SolverSpec {
@@ -126,6 +128,7 @@ impl Default for SolverSpec {
             max_iterations: 100,
             tolerance: 1e-6,
             threads: 0,
+            time_limit: f64::INFINITY,
         }
     }
 }
@@ -150,6 +153,7 @@ impl TaskSpec {
             neighbourhood: self.neighbourhood,
             step,
             threads: solver.threads,
+            time_limit: solver.time_limit,
         }
     }
 }

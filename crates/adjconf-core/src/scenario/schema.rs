@@ -231,4 +231,6 @@ pub struct SolverSection {
     pub tolerance: Option<f64>,
     /// Worker threads, 0 = all cores (default 0).
     pub threads: Option<i64>,
+    /// Wall-time limit of a plan (s, > 0; default none).
+    pub time_limit: Option<f64>,
 }

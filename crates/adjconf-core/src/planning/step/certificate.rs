@@ -238,10 +238,20 @@ impl PositionChain {
                 let mut nearest =
                     |body: usize, p: Vector3<f64>, p0: &Vector3<f64>, reach: &[f64]| {
                         let d = p - p0;
-                        let zero_order = d.norm() - motion(reach, 1.0);
+                        let chain = d.norm() - motion(reach, 1.0);
                         if point_jacobian(model, data, body, &p, jac).is_err() {
-                            return zero_order;
+                            return chain;
                         }
+                        // Centred zero order: turning joints k−1, …, 0 in turn,
+                        // joint j turns p about an axis at most |J_j(c)| away
+                        // plus what the later joints moved it (a turn keeps the
+                        // distance to its own axis): the motion is at most
+                        // Σ_j w_j·lever_j.
+                        let mut moved = CERTIFICATE_SLACK;
+                        for j in (0..k).rev() {
+                            moved += w[j] * (jac.column(j).norm() + moved);
+                        }
+                        let zero_order = chain.max(d.norm() - moved);
                         let mut remainder = CERTIFICATE_SLACK;
                         for i in 0..k {
                             for j in 0..k {
