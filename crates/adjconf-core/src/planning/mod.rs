@@ -1,6 +1,6 @@
 //! The discrete configuration space and its minimum-time path (SPEC §3–4).
 //!
-//! [`plan`] is the whole planner; below it, [`step`] solves one step,
+//! [`plan()`] is the whole planner; below it, [`step`] solves one step,
 //! [`graph`] grows the space over the [`grid`] and searches it, [`smooth`](mod@smooth)
 //! turns the path into one spline (SPEC §4 b), [`report`] counts the seed's
 //! Table 2.

@@ -791,7 +791,7 @@ fn solver(s: Option<&SolverSection>) -> Result<SolverSpec> {
         ));
     }
     let time_limit = s.time_limit.unwrap_or(d.time_limit);
-    if !(time_limit > 0.0) {
+    if time_limit.is_nan() || time_limit <= 0.0 {
         return Err(Error::invalid(
             "solver.time_limit",
             format!("must be a number of seconds > 0, got {time_limit}"),

@@ -2,10 +2,10 @@
 //! (seed 001 eq. 11), solved by SQP and verified before it counts.
 //!
 //! [`solve_adjacent`] reads as the stages, one file each:
-//! [`start`] (where the SQP starts) → [`certificate`] (is the attempt
-//! provably hopeless?) → [`rows`] (which inequality rows the NLP holds) →
-//! [`problem`] (the NLP itself) → rounds (re-solve while rows come back or a
-//! dip is found) → [`verify`] (SPEC §3's checks, shared with the
+//! `start.rs` (where the SQP starts) → [`certificate`] (is the attempt
+//! provably hopeless?) → `rows.rs` (which inequality rows the NLP holds) →
+//! `problem.rs` (the NLP itself) → rounds (re-solve while rows come back or
+//! a dip is found) → [`verify`] (SPEC §3's checks, shared with the
 //! connections). [`outcome`] holds the typed result.
 
 pub mod certificate;
@@ -187,7 +187,7 @@ impl<'a> StepContext<'a> {
 /// Solves one adjacent-configuration attempt from `q_from` towards the
 /// workspace point `target` (SPEC §3): start, certificate, rows, rounds of
 /// SQP, verification. A converged NLP is solved again while left-out rows
-/// come back ([`rows::ActiveRows::readmit`]) or the dense check finds a dip
+/// come back (`ActiveRows::readmit` in `rows.rs`) or the dense check finds a dip
 /// between the samples (at most `extra_rounds` extra rounds in all).
 pub fn solve_adjacent(
     ctx: &StepContext<'_>,
