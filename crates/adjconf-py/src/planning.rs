@@ -114,7 +114,11 @@ fn task_with_options(
     Ok((task, progress))
 }
 
-/// Draws `[#####.....] level k/K, N attempts` on stderr.
+/// Draws `[#####.....] level k of about K, N attempts` on stderr. `K` is
+/// the number of levels of the same grid without obstacles: blocked nodes
+/// can end the expansion earlier or make it take detours (more levels), so
+/// the bar is an estimate and the counts are what was done. It is redrawn
+/// inside large levels too (every 64 attempts).
 fn progress_bar(levels: usize) -> impl Fn(usize, usize) + Sync {
     move |level: usize, attempts: usize| {
         let done = (level + 1).min(levels);
@@ -123,7 +127,7 @@ fn progress_bar(levels: usize) -> impl Fn(usize, usize) + Sync {
         let mut err = std::io::stderr().lock();
         let _ = write!(
             err,
-            "\r[{}{}] level {}/{} (at most), {} attempts",
+            "\r[{}{}] level {} of about {}, {} attempts",
             "#".repeat(filled),
             ".".repeat(width - filled),
             level + 1,
@@ -241,7 +245,11 @@ impl Scenario {
         let (task, progress) = task_with_options(self, options)?;
         let model = &self.inner.model;
         let scene = (!self.inner.obstacles.is_empty()).then_some(&self.scene);
-        let levels: usize = task.cells.iter().sum::<usize>() + 1;
+        // BFS levels of the free grid: the lattice distance to the far corner.
+        let levels: usize = match task.neighbourhood {
+            Neighbourhood::Six => task.cells.iter().sum::<usize>(),
+            Neighbourhood::TwentySix => task.cells.iter().copied().max().unwrap_or(0),
+        } + 1;
         let bar = progress_bar(levels);
         let quiet = |_: usize, _: usize| {};
         let report: &(dyn Fn(usize, usize) + Sync) = if progress { &bar } else { &quiet };
