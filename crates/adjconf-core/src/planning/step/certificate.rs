@@ -287,9 +287,33 @@ impl PositionChain {
                 - CLEARANCE_TOLERANCE
                 - if p == 0 { 0.0 } else { ADVANCEMENT_TOLERANCE };
             let colliding = self.parts.iter().any(|(part, reach)| {
-                let slack = motion(reach, h);
-                (0..obstacles)
-                    .any(|o| pair_clearance(scene, data, *part, o).distance + slack < floor)
+                let d = (0..obstacles)
+                    .map(|o| pair_clearance(scene, data, *part, o).distance)
+                    .fold(f64::INFINITY, f64::min);
+                if d >= floor {
+                    return false;
+                }
+                if d + motion(reach, h) < floor {
+                    return true;
+                }
+                // The centred bound of the part's vertices (as for the
+                // points above; a core point moves at most as far as the
+                // farthest vertex).
+                let placed = &data.body_poses[scene.parts()[*part].body];
+                let mut slack: f64 = 0.0;
+                for v in &scene.parts()[*part].vertices {
+                    let world = placed.transform_point(v);
+                    if point_jacobian(model, data, scene.parts()[*part].body, &world, jac).is_err()
+                    {
+                        return false;
+                    }
+                    let mut moved = CERTIFICATE_SLACK;
+                    for j in (0..k).rev() {
+                        moved += h * w[j] * (jac.column(j).norm() + moved);
+                    }
+                    slack = slack.max(moved);
+                }
+                d + slack < floor
             });
             if colliding {
                 return Ok(Some(Exclusion::Collision));
