@@ -1,7 +1,7 @@
 //! The PUMA 560 adjacent-configuration step among three spheres (the
 //! obstacles of `puma560_three_spheres.toml`): six steps from the benchmark
 //! start, one increment of ±0.06 m along each axis, and one whole `plan` of
-//! that scenario.
+//! that scenario with and without the step shortcuts.
 //!
 //! Run: `cargo bench -p adjconf --bench planning`.
 
@@ -12,7 +12,7 @@
 use adjconf::algorithm::{forward_kinematics, point_position, Data};
 use adjconf::collision::{Obstacle, Scene};
 use adjconf::model::Model;
-use adjconf::planning::{solve_adjacent, AdjacentSettings, StepContext};
+use adjconf::planning::{plan, solve_adjacent, AdjacentSettings, StepContext};
 use adjconf::scenario::Scenario;
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use nalgebra::Vector3;
@@ -64,14 +64,24 @@ fn steps(c: &mut Criterion) {
 fn whole_plan(c: &mut Criterion) {
     let text = include_str!("../crates/adjconf-core/data/scenarios/puma560_three_spheres.toml");
     let scenario = Scenario::from_toml_str(text, None).unwrap();
+    let scene = scenario.scene().unwrap();
     let mut group = c.benchmark_group("plan");
     group
         .sample_size(10)
         .warm_up_time(Duration::from_secs(1))
         .measurement_time(Duration::from_secs(10));
-    group.bench_function("puma560_three_spheres", |b| {
-        b.iter(|| scenario.plan(&|_, _| {}).unwrap())
-    });
+    // With the step shortcuts (certificates, the default) and without: the
+    // same plan, the difference is the time of the failed attempts.
+    for (name, shortcuts) in [
+        ("puma560_three_spheres", true),
+        ("puma560_three_spheres_no_shortcuts", false),
+    ] {
+        let mut task = scenario.task.as_ref().unwrap().plan_task(&scenario.solver);
+        task.step.shortcuts = shortcuts;
+        group.bench_function(name, |b| {
+            b.iter(|| plan(&scenario.model, Some(&scene), &task, &|_, _| {}).unwrap())
+        });
+    }
     group.finish();
 }
 
