@@ -21,7 +21,7 @@ use std::sync::Arc;
 /// The options of `plan` and `adjacent`, named as in the TOML file.
 const OPTION_KEYS: &str =
     "start, goal, cells, neighbourhood, weights, torque_samples, margin, r_min, \
-                           max_iterations, tolerance, threads, fastest, progress";
+                           max_iterations, tolerance, threads, time_limit, fastest, progress";
 
 /// The scenario's task with `options` applied (keys as in the TOML file).
 fn task_with_options(
@@ -98,6 +98,11 @@ fn task_with_options(
                 "fastest" => {
                     task.fastest.enabled = value.extract().map_err(|_| type_error("a bool"))?
                 }
+                "time_limit" => {
+                    task.time_limit = value
+                        .extract()
+                        .map_err(|_| type_error("a number of seconds > 0"))?
+                }
                 "progress" => progress = value.extract().map_err(|_| type_error("a bool"))?,
                 other => {
                     return Err(to_py_err(Error::UnknownName {
@@ -113,7 +118,11 @@ fn task_with_options(
     Ok((task, progress))
 }
 
-/// Draws `[#####.....] level k/K, N attempts` on stderr.
+/// Draws `[#####.....] level k of about K, N attempts` on stderr. `K` is
+/// the number of levels of the same grid without obstacles: blocked nodes
+/// can end the expansion earlier or make it take detours (more levels), so
+/// the bar is an estimate and the counts are what was done. It is redrawn
+/// inside large levels too (every 64 attempts).
 fn progress_bar(levels: usize) -> impl Fn(usize, usize) + Sync {
     move |level: usize, attempts: usize| {
         let done = (level + 1).min(levels);
@@ -122,7 +131,7 @@ fn progress_bar(levels: usize) -> impl Fn(usize, usize) + Sync {
         let mut err = std::io::stderr().lock();
         let _ = write!(
             err,
-            "\r[{}{}] level {}/{} (at most), {} attempts",
+            "\r[{}{}] level {} of about {}, {} attempts",
             "#".repeat(filled),
             ".".repeat(width - filled),
             level + 1,
@@ -138,8 +147,9 @@ fn step_dict<'py>(py: Python<'py>, r: &StepResult) -> PyResult<Bound<'py, PyDict
     d.set_item("q", r.q.clone().into_pyarray(py))?;
     d.set_item("t", r.time)?;
     d.set_item("objective", r.objective)?;
-    d.set_item("status", &r.status)?;
-    d.set_item("converged", r.converged)?;
+    d.set_item("status", r.status.to_string())?;
+    d.set_item("converged", r.converged())?;
+    d.set_item("failure", (!r.converged()).then(|| r.status.kind()))?;
     d.set_item("iterations", r.iterations)?;
     d.set_item("seconds", r.seconds)?;
     d.set_item("torque_ratio", r.torque_ratio)?;
@@ -239,7 +249,11 @@ impl Scenario {
         let (task, progress) = task_with_options(self, options)?;
         let model = &self.inner.model;
         let scene = (!self.inner.obstacles.is_empty()).then_some(&self.scene);
-        let levels: usize = task.cells.iter().sum::<usize>() + 1;
+        // BFS levels of the free grid: the lattice distance to the far corner.
+        let levels: usize = match task.neighbourhood {
+            Neighbourhood::Six => task.cells.iter().sum::<usize>(),
+            Neighbourhood::TwentySix => task.cells.iter().copied().max().unwrap_or(0),
+        } + 1;
         let bar = progress_bar(levels);
         let quiet = |_: usize, _: usize| {};
         let report: &(dyn Fn(usize, usize) + Sync) = if progress { &bar } else { &quiet };

@@ -32,6 +32,9 @@ pub struct PlanReport {
     pub connections_tried: usize,
     /// Wall time of the whole planning run (s).
     pub planning_seconds: f64,
+    /// The plan stopped at `time_limit`: the counts are those of the work
+    /// done by then, and the path (if any) is the best among it.
+    pub time_limit_reached: bool,
     /// Attempts per second of planning wall time.
     pub solves_per_second: f64,
     /// Time of the minimum-time path as its chain of rest-to-rest cubics
@@ -60,7 +63,8 @@ pub struct PlanReport {
     pub path_edges: usize,
     /// Expansion levels.
     pub levels: usize,
-    /// Failed attempts grouped by reason (first words of the status).
+    /// Failed attempts grouped by the kind of their outcome
+    /// ([`super::StepStatus::kind`]), most frequent first.
     pub failures: Vec<(String, usize)>,
 }
 
@@ -79,7 +83,7 @@ impl PlanReport {
         let converged: Vec<_> = space
             .attempts
             .iter()
-            .filter(|a| a.result.converged)
+            .filter(|a| a.result.converged())
             .collect();
         let mean = |v: &mut dyn Iterator<Item = f64>, count: usize| {
             if count == 0 {
@@ -89,8 +93,8 @@ impl PlanReport {
             }
         };
         let mut failures: Vec<(String, usize)> = Vec::new();
-        for a in space.attempts.iter().filter(|a| !a.result.converged) {
-            let reason = failure_class(&a.result.status);
+        for a in space.attempts.iter().filter(|a| !a.result.converged()) {
+            let reason = a.result.status.kind();
             match failures.iter_mut().find(|(r, _)| *r == reason) {
                 Some((_, c)) => *c += 1,
                 None => failures.push((reason, 1)),
@@ -123,6 +127,7 @@ impl PlanReport {
                 .count(),
             connections_tried: space.connections_tried,
             planning_seconds,
+            time_limit_reached: space.time_limited,
             solves_per_second: if planning_seconds > 0.0 {
                 attempts as f64 / planning_seconds
             } else {
@@ -158,14 +163,4 @@ impl PlanReport {
         self.fastest_status = fastest.status.clone();
         self.fastest_seconds = fastest.seconds;
     }
-}
-
-/// The kind of a failure, for grouping: the status up to its first number.
-fn failure_class(status: &str) -> String {
-    let cut = status
-        .find(|c: char| c.is_ascii_digit() || c == '-')
-        .unwrap_or(status.len());
-    status[..cut]
-        .trim_end_matches([' ', '(', '=', ':'])
-        .to_string()
 }

@@ -5,11 +5,12 @@
 //! (a). Otherwise the plan says why and its smoothed trajectory is (a)
 //! itself, so it is never worse than (a).
 
-use super::adjacent::{
-    StepContext, ADVANCEMENT_RELATIVE, ADVANCEMENT_TOLERANCE, CLEARANCE_TOLERANCE,
-};
+use super::step::StepContext;
 use crate::algorithm::Data;
-use crate::collision::{piece_clearance, MotionOptions, Scene};
+use crate::collision::{
+    piece_clearance, MotionOptions, Scene, ADVANCEMENT_RELATIVE, ADVANCEMENT_TOLERANCE,
+    CLEARANCE_TOLERANCE,
+};
 use crate::error::Result;
 use crate::model::Model;
 use crate::trajectory::{time_spline, CubicSpline, SplineTiming};

@@ -13,10 +13,10 @@ use super::FastestTrajectory;
 use crate::algorithm::{rnea, Data};
 use crate::collision::{
     motion_clearance, piece_clearance, MotionOptions, MotionProfile, PairClearance, Scene,
+    ADVANCEMENT_RELATIVE, ADVANCEMENT_TOLERANCE, CLEARANCE_TOLERANCE,
 };
 use crate::error::Result;
 use crate::model::Model;
-use crate::planning::adjacent::{ADVANCEMENT_RELATIVE, ADVANCEMENT_TOLERANCE, CLEARANCE_TOLERANCE};
 use crate::trajectory::BSplinePath;
 
 /// Torque and speed samples per grid interval of the time law in the

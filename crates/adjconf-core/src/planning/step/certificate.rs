@@ -1,0 +1,431 @@
+//! Certificates that an attempt cannot succeed, proved before the SQP runs.
+//!
+//! On a robot whose tracked point is fixed by its first joints (the PUMA's
+//! wrist centre by joints 1–3: joint 4 turns about an axis through it), the
+//! step's end pose has those joints on one of a few inverse-kinematics
+//! branches, and condition 2 on the points they carry (the elbow) keeps
+//! only the branches near the source. When the parts those joints carry
+//! (column, upper arm, forearm) collide on every such branch, no wrist
+//! orientation helps: the attempt fails whatever the solver does.
+//!
+//! The proof is a branch and bound over the box of those joints' limits.
+//! For a box with centre `c` and half-widths `w`, a point of the chain moves
+//! by at most `Σ_j w_j·R_j` between `c` and any `q` of the box, `R_j` the
+//! chain-length bound of its distance from joint `j`'s axis (the bound the
+//! conservative advancement uses, [`crate::collision::Scene`]), and a
+//! signed clearance changes by at most the largest motion of its part. A
+//! box is discarded when, for every `q` in it, the tracked point misses the
+//! target by more than 1e-6 m, or a point moves more than `r_min/2 + 1e-6`
+//! m from where it was at the source, or some part's clearance is below
+//! `margin − 1e-6` m at the end pose (or below that minus the advancement
+//! tolerance at a pose on the way, where the dense check may overstate the
+//! minimum by that much): each is a check the verification of SPEC §3
+//! makes, so no result there would count. A start guess that no check
+//! excludes shows at once that no proof exists (the feasible steps' case). When every box is discarded within a budget
+//! the attempt is certified; otherwise nothing is claimed and the SQP runs.
+
+use super::verify::POINT_TOLERANCE;
+use super::StepContext;
+use crate::algorithm::{forward_kinematics, point_jacobian, point_position, Data};
+use crate::collision::{pair_clearance, ADVANCEMENT_TOLERANCE, CLEARANCE_TOLERANCE};
+use crate::error::Result;
+use crate::model::JointKind;
+use crate::trajectory::blend;
+use nalgebra::{Matrix3xX, Vector3};
+use std::fmt;
+
+/// Boxes a certificate may evaluate before it gives up (each costs one to
+/// four forward kinematics and the arm's pair clearances, ~1 µs on the
+/// PUMA; the benchmarks' proofs take 1.1–1.9 thousand).
+const CERTIFICATE_BOXES: usize = 20_000;
+/// Extra room (m) on every bound, for the round-off of the kernels.
+const CERTIFICATE_SLACK: f64 = 1e-6;
+/// The poses `s` of the cubic at which the parts are checked, the end pose
+/// first: the position joints' motion is fixed by their end values, so a
+/// collision on the way dooms the step too.
+const MOTION_POSES: [f64; 4] = [1.0, 0.5, 0.25, 0.75];
+
+/// Why no attempt from this source reaches this target.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct NodeCertificate {
+    /// Some part carried by the position joints collides wherever those
+    /// joints put the tracked point on the target within condition 2
+    /// (`false`: the target cannot be reached within condition 2 at all).
+    pub collides: bool,
+    /// Boxes the proof evaluated.
+    pub boxes: usize,
+}
+
+impl NodeCertificate {
+    /// The kind of certificate, without numbers.
+    pub fn kind(&self) -> &'static str {
+        if self.collides {
+            "the arm collides at the target"
+        } else {
+            "the target is out of reach within condition 2"
+        }
+    }
+}
+
+impl fmt::Display for NodeCertificate {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{} (proved over {} joint boxes)",
+            self.kind(),
+            self.boxes
+        )
+    }
+}
+
+/// The joints that place the tracked point, and the bounds of the proof:
+/// built once per context.
+#[derive(Debug, Clone)]
+pub(crate) struct PositionChain {
+    /// Joints `0..joints` place the tracked point; later ones do not move it.
+    joints: usize,
+    /// Lever bounds of the tracked point, per joint.
+    tracked_reach: Vec<f64>,
+    /// Significant points carried by those joints: index into
+    /// `ctx.significant` and lever bounds.
+    points: Vec<(usize, Vec<f64>)>,
+    /// Parts carried by those joints: index and lever bounds.
+    parts: Vec<(usize, Vec<f64>)>,
+    /// The joints' ranges (limits, a turn for unlimited revolute joints).
+    ranges: Vec<[f64; 2]>,
+}
+
+impl PositionChain {
+    /// The chain of `ctx`'s robot, or `None` when no certificate applies
+    /// (a prismatic joint among the position joints, no obstacle).
+    pub(crate) fn new(ctx: &StepContext<'_>) -> Result<Option<Self>> {
+        let model = ctx.model;
+        let Some(scene) = ctx.scene else {
+            return Ok(None);
+        };
+        let n = model.dof();
+        let (tracked_body, at) = ctx.tracked;
+        // Body b is moved by joints 0..b. The last of them does not move
+        // the tracked point when its axis passes through it (the point lies
+        // on the axis in the joint's own frame: joint = before·Rot(axis)·after).
+        let mut joints = tracked_body.min(n);
+        if joints > 0 {
+            let joint = &model.joints[joints - 1];
+            let local = joint.after.transform_point(&at);
+            if joint.kind == JointKind::Revolute
+                && local.cross(&joint.axis).norm() <= 1e-12 * (1.0 + local.norm())
+            {
+                joints -= 1;
+            }
+        }
+        if joints == 0
+            || model.joints[..joints]
+                .iter()
+                .any(|j| j.kind != JointKind::Revolute)
+        {
+            return Ok(None);
+        }
+        let mut data = Data::new(model);
+        forward_kinematics(model, &mut data, &vec![0.0; n])?;
+        let origins: Vec<Vector3<f64>> = (0..n)
+            .map(|k| {
+                data.body_poses[k]
+                    .compose(&model.joints[k].before)
+                    .translation
+            })
+            .collect();
+        // Lever bound of a point p (at q = 0) carried by joints 0..last+1.
+        let levers = |p: Vector3<f64>, last: usize| -> Vec<f64> {
+            let mut reach = vec![0.0; joints];
+            let mut acc = (p - origins[last]).norm();
+            for j in (0..=last).rev() {
+                reach[j] = acc;
+                if j > 0 {
+                    acc += (origins[j] - origins[j - 1]).norm();
+                }
+            }
+            reach
+        };
+        let tracked_reach = levers(
+            data.body_poses[tracked_body].transform_point(&at),
+            joints - 1,
+        );
+        let points = ctx
+            .significant
+            .iter()
+            .enumerate()
+            .filter(|(_, (_, body, _))| *body <= joints && *body > 0)
+            .map(|(i, (_, body, at))| {
+                let mut reach = levers(data.body_poses[*body].transform_point(at), body - 1);
+                reach.resize(joints, 0.0);
+                (i, reach)
+            })
+            .collect();
+        let zeros = vec![0.0; n];
+        let parts = scene
+            .parts()
+            .iter()
+            .enumerate()
+            .filter(|(_, p)| p.body <= joints)
+            .map(|(i, _)| {
+                let reach = (0..joints)
+                    .map(|j| scene.reach_at(model, i, j, &zeros))
+                    .collect();
+                (i, reach)
+            })
+            .collect::<Vec<_>>();
+        if parts.is_empty() {
+            return Ok(None);
+        }
+        let ranges = model.joints[..joints]
+            .iter()
+            .map(|j| {
+                let [lo, hi] = j.limits;
+                if hi - lo >= 2.0 * std::f64::consts::PI || !lo.is_finite() || !hi.is_finite() {
+                    [-std::f64::consts::PI, std::f64::consts::PI]
+                } else {
+                    [lo - 1e-9, hi + 1e-9]
+                }
+            })
+            .collect();
+        Ok(Some(PositionChain {
+            joints,
+            tracked_reach,
+            points,
+            parts,
+            ranges,
+        }))
+    }
+
+    /// Which check of the verification fails for every end configuration
+    /// within `w` (half-widths) of `centre` (the position joints; the others
+    /// are those of `q`), if one does: the robot is placed in `data`, the
+    /// poses of the cubic from `q_from` in `q`.
+    fn excluded(
+        &self,
+        ctx: &StepContext<'_>,
+        data: &mut Data,
+        q: &mut [f64],
+        q_from: &[f64],
+        from_points: &[Vector3<f64>],
+        target: &Vector3<f64>,
+        centre: &[f64],
+        w: &[f64],
+        jac: &mut Matrix3xX<f64>,
+    ) -> Result<Option<Exclusion>> {
+        let Some(scene) = ctx.scene else {
+            return Ok(None);
+        };
+        let model = ctx.model;
+        let k = self.joints;
+        let motion = |reach: &[f64], h: f64| -> f64 {
+            h * reach.iter().zip(w).map(|(r, w)| r * w).sum::<f64>() + CERTIFICATE_SLACK
+        };
+        let obstacles = scene.obstacles().len();
+        for (p, &s) in MOTION_POSES.iter().enumerate() {
+            let h = blend(s).0;
+            for j in 0..k {
+                q[j] = q_from[j] + (centre[j] - q_from[j]) * h;
+            }
+            forward_kinematics(model, data, q)?;
+            if p == 0 {
+                // The end pose: the target and condition 2.
+                // Zero order: a point moves at most Σ R_j·w_j over the box.
+                // First order: p(c + δ) = p(c) + J(c)·δ + r, with
+                // |∂²p/∂q_i∂q_j| ≤ 2·R_max(i,j) (two rotations of a point at
+                // most R from the later axis), so |r| ≤ Σ_ij R_max(i,j)·w_i·w_j.
+                // `nearest(body, p, p0, reach)` bounds |p(q) − p0| below on the box.
+                let mut nearest =
+                    |body: usize, p: Vector3<f64>, p0: &Vector3<f64>, reach: &[f64]| {
+                        let d = p - p0;
+                        let chain = d.norm() - motion(reach, 1.0);
+                        if point_jacobian(model, data, body, &p, jac).is_err() {
+                            return chain;
+                        }
+                        // Centred zero order: turning joints k−1, …, 0 in turn,
+                        // joint j turns p about an axis at most |J_j(c)| away
+                        // plus what the later joints moved it (a turn keeps the
+                        // distance to its own axis): the motion is at most
+                        // Σ_j w_j·lever_j.
+                        let mut moved = CERTIFICATE_SLACK;
+                        for j in (0..k).rev() {
+                            moved += w[j] * (jac.column(j).norm() + moved);
+                        }
+                        let zero_order = chain.max(d.norm() - moved);
+                        let mut remainder = CERTIFICATE_SLACK;
+                        for i in 0..k {
+                            for j in 0..k {
+                                remainder += reach[i.max(j)] * w[i] * w[j];
+                            }
+                        }
+                        let first_order = (0..3)
+                            .map(|axis| {
+                                let spread: f64 = (0..k).map(|j| jac[(axis, j)].abs() * w[j]).sum();
+                                d[axis].abs() - spread - remainder
+                            })
+                            .fold(f64::NEG_INFINITY, f64::max);
+                        zero_order.max(first_order)
+                    };
+                let tracked = point_position(data, ctx.tracked.0, &ctx.tracked.1);
+                if nearest(ctx.tracked.0, tracked, target, &self.tracked_reach) > POINT_TOLERANCE {
+                    return Ok(Some(Exclusion::Target));
+                }
+                let half_r = 0.5 * ctx.settings.r_min;
+                let moved_too_far = self.points.iter().any(|(i, reach)| {
+                    let (_, body, at) = &ctx.significant[*i];
+                    let p = point_position(data, *body, at);
+                    nearest(*body, p, &from_points[*i], reach) > half_r + POINT_TOLERANCE
+                });
+                if moved_too_far {
+                    return Ok(Some(Exclusion::Condition2));
+                }
+            }
+            // The end pose is one of the dense check's poses; elsewhere the
+            // dense check may report up to the advancement tolerance above
+            // the true minimum.
+            let floor = ctx.settings.margin
+                - CLEARANCE_TOLERANCE
+                - if p == 0 { 0.0 } else { ADVANCEMENT_TOLERANCE };
+            let colliding = self.parts.iter().any(|(part, reach)| {
+                let d = (0..obstacles)
+                    .map(|o| pair_clearance(scene, data, *part, o).distance)
+                    .fold(f64::INFINITY, f64::min);
+                if d >= floor {
+                    return false;
+                }
+                if d + motion(reach, h) < floor {
+                    return true;
+                }
+                // The centred bound of the part's vertices (as for the
+                // points above; a core point moves at most as far as the
+                // farthest vertex).
+                let placed = &data.body_poses[scene.parts()[*part].body];
+                let mut slack: f64 = 0.0;
+                for v in &scene.parts()[*part].vertices {
+                    let world = placed.transform_point(v);
+                    if point_jacobian(model, data, scene.parts()[*part].body, &world, jac).is_err()
+                    {
+                        return false;
+                    }
+                    let mut moved = CERTIFICATE_SLACK;
+                    for j in (0..k).rev() {
+                        moved += h * w[j] * (jac.column(j).norm() + moved);
+                    }
+                    slack = slack.max(moved);
+                }
+                d + slack < floor
+            });
+            if colliding {
+                return Ok(Some(Exclusion::Collision));
+            }
+        }
+        Ok(None)
+    }
+
+    /// Tries to prove that no step from `q_from` (significant points
+    /// `from_points` there) ends with the tracked point on `target`;
+    /// `witness` is a configuration that may show at once that no proof
+    /// exists (the step's start guess); `data` is scratch.
+    pub(crate) fn certify(
+        &self,
+        ctx: &StepContext<'_>,
+        data: &mut Data,
+        q_from: &[f64],
+        from_points: &[Vector3<f64>],
+        target: &Vector3<f64>,
+        witness: &[f64],
+    ) -> Result<Option<NodeCertificate>> {
+        let k = self.joints;
+        let mut q = q_from.to_vec();
+        let zero = vec![0.0; k];
+        let mut jac = Matrix3xX::zeros(ctx.model.dof());
+        // A configuration no check excludes lies in a box no check can discard.
+        if self
+            .excluded(
+                ctx,
+                data,
+                &mut q,
+                q_from,
+                from_points,
+                target,
+                &witness[..k],
+                &zero,
+                &mut jac,
+            )?
+            .is_none()
+        {
+            return Ok(None);
+        }
+        // Boxes as (lo, hi) pairs, flattened k values each.
+        let mut stack: Vec<f64> = Vec::with_capacity(64 * k);
+        stack.extend(self.ranges.iter().map(|r| r[0]));
+        stack.extend(self.ranges.iter().map(|r| r[1]));
+        let mut boxes = 0;
+        let mut collides = false;
+        let (mut lo, mut hi) = (vec![0.0; k], vec![0.0; k]);
+        let (mut centre, mut w) = (vec![0.0; k], vec![0.0; k]);
+        while stack.len() >= 2 * k {
+            let base = stack.len() - 2 * k;
+            lo.copy_from_slice(&stack[base..base + k]);
+            hi.copy_from_slice(&stack[base + k..]);
+            stack.truncate(base);
+            boxes += 1;
+            if boxes > CERTIFICATE_BOXES {
+                return Ok(None);
+            }
+            for j in 0..k {
+                centre[j] = 0.5 * (lo[j] + hi[j]);
+                w[j] = 0.5 * (hi[j] - lo[j]);
+            }
+            match self.excluded(
+                ctx,
+                data,
+                &mut q,
+                q_from,
+                from_points,
+                target,
+                &centre,
+                &w,
+                &mut jac,
+            )? {
+                Some(Exclusion::Collision) => {
+                    collides = true;
+                    continue;
+                }
+                Some(_) => continue,
+                None => {}
+            }
+            // Split the dimension that moves the tracked and significant
+            // points the most (the far field is discarded by their tests,
+            // so a joint that moves none of them is split last).
+            let weight = |j: usize| {
+                w[j] * (self.tracked_reach[j] + self.points.iter().map(|(_, r)| r[j]).sum::<f64>())
+            };
+            let widest = (0..k)
+                .max_by(|&a, &b| weight(a).total_cmp(&weight(b)))
+                .unwrap_or(0);
+            for half in 0..2 {
+                let start = stack.len();
+                stack.extend_from_slice(&lo);
+                stack.extend_from_slice(&hi);
+                if half == 0 {
+                    stack[start + k + widest] = centre[widest];
+                } else {
+                    stack[start + widest] = centre[widest];
+                }
+            }
+        }
+        Ok(Some(NodeCertificate { collides, boxes }))
+    }
+}
+
+/// The check that excludes a box.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Exclusion {
+    /// The tracked point misses the target.
+    Target,
+    /// A point carried by the position joints breaks condition 2.
+    Condition2,
+    /// A part carried by them collides at some pose of the motion.
+    Collision,
+}
