@@ -128,6 +128,18 @@ fn panda_urdf_with_locked_fingers_matches_pinocchio() {
 
 #[test]
 fn shipped_urdf_presets_equal_the_files() {
-    assert_eq!(Model::ur5(), ur5());
-    assert_eq!(Model::panda(), panda());
+    // The presets read their meshes from the crate and their SRDF: the same
+    // model as the files, up to where the meshes came from.
+    let same = |mut preset: Model, mut file: Model, srdf: &str| {
+        let text = std::fs::read_to_string(crate::common::robot_path(srdf)).unwrap();
+        let sc = preset.self_collision.take().unwrap();
+        assert_eq!(sc.disabled.len(), text.matches("<disable_collisions").count());
+        file.self_collision = None;
+        for m in preset.meshes.iter_mut().chain(file.meshes.iter_mut()) {
+            m.source.clear();
+        }
+        assert_eq!(preset, file);
+    };
+    same(Model::ur5(), ur5(), "ur5.srdf");
+    same(Model::panda(), panda(), "panda.srdf");
 }

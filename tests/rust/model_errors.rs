@@ -15,9 +15,11 @@ fn ur5_text() -> String {
     std::fs::read_to_string(robot_path("ur5.urdf")).unwrap()
 }
 
+/// The UR5's meshes resolve from the folder of the shipped file.
 fn with_tip(tip: &str) -> UrdfOptions {
     UrdfOptions {
         tip: Some(tip.into()),
+        urdf_dir: robot_path("ur5.urdf").parent().map(Into::into),
         ..Default::default()
     }
 }

@@ -1,7 +1,8 @@
 //! The one clearance query: signed distances of every part × obstacle pair
-//! at a configuration, with witness points, normals and gradients.
+//! and every self-collision pair at a configuration, with witness points,
+//! normals and gradients.
 
-use super::shape::{core_contact, RobotCore};
+use super::shape::{core_contact, robot_robot_contact, RobotCore};
 use super::Scene;
 use crate::algorithm::{forward_kinematics, point_jacobian_column, Data};
 use crate::error::{Error, Result};
@@ -12,18 +13,22 @@ use nalgebra::{DMatrix, Vector3};
 /// (SPEC §2: touching is not colliding).
 pub const COLLISION_TOLERANCE: f64 = 1e-9;
 
-/// The clearance of one robot part against one obstacle.
+/// The clearance of one robot part against one obstacle, or against
+/// another part of the robot (a self-collision pair).
 ///
 /// `distance` is the signed distance between the two solids (m): positive
 /// when apart, negative when they overlap (then its magnitude is the
 /// penetration depth, the shortest translation that separates them).
 /// `normal` is a unit vector pointing **from the robot towards the
 /// obstacle**, and `witness_obstacle − witness_robot = distance · normal`.
+/// In a self-collision pair the part on the deeper body plays the robot
+/// and the other part the obstacle.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PairClearance {
     /// Index of the robot part in [`Scene::parts`].
     pub part: usize,
-    /// Index of the obstacle in [`Scene::obstacles`].
+    /// Index of the obstacle in [`Scene::obstacles`]; `M + s` for the
+    /// self-collision pair `Scene::self_pairs()[s]` (`M` obstacles).
     pub obstacle: usize,
     /// Signed distance (m).
     pub distance: f64,
@@ -52,7 +57,9 @@ pub struct Clearances {
     /// One entry per pair, in pair order (see [`Scene`]).
     pub pairs: Vec<PairClearance>,
     /// `P × n`: row `k` is `∂ distance_k / ∂q = −normalᵀ · J_p(q)` with `p`
-    /// the robot witness point and `J_p` its point Jacobian.
+    /// the robot witness point and `J_p` its point Jacobian (for a
+    /// self-collision pair, only the columns of the joints between the two
+    /// bodies: the others move both parts together).
     pub gradient: DMatrix<f64>,
 }
 
@@ -79,7 +86,8 @@ impl Clearances {
     }
 }
 
-/// The clearance of pair (`part`, `obstacle`) after forward kinematics.
+/// The clearance of pair (`part`, `obstacle`) after forward kinematics
+/// (`obstacle ≥ M`: a self-collision pair, see [`Scene::pair`]).
 #[inline]
 pub(crate) fn pair_clearance(
     scene: &Scene,
@@ -87,7 +95,41 @@ pub(crate) fn pair_clearance(
     part: usize,
     obstacle: usize,
 ) -> PairClearance {
+    let m = scene.obstacles().len();
+    if obstacle >= m {
+        return self_clearance(scene, data, obstacle - m);
+    }
     part_clearance(scene, &scene.robot_core(data, part), part, obstacle)
+}
+
+/// Entry `j` of the gradient of a pair's distance (`∂ distance / ∂q_j`)
+/// after forward kinematics: `−n·J_p` in the joints that move the pair
+/// ([`Scene::moving_joints`]), 0 elsewhere.
+#[inline]
+pub(crate) fn pair_gradient_entry(scene: &Scene, data: &Data, c: &PairClearance, j: usize) -> f64 {
+    if scene.moving_joints(c.part, c.obstacle).contains(&j) {
+        -c.normal.dot(&point_jacobian_column(data, j, &c.witness_robot))
+    } else {
+        0.0
+    }
+}
+
+/// The clearance of self-collision pair `s` after forward kinematics.
+pub(crate) fn self_clearance(scene: &Scene, data: &Data, s: usize) -> PairClearance {
+    let (part, other) = scene.self_pairs()[s];
+    let (r_robot, r_other) = (scene.parts()[part].radius, scene.parts()[other].radius);
+    let c = robot_robot_contact(
+        &scene.robot_core(data, part),
+        &scene.robot_core(data, other),
+    );
+    PairClearance {
+        part,
+        obstacle: scene.obstacles().len() + s,
+        distance: c.dist - r_robot - r_other,
+        witness_robot: c.robot.coords + c.normal * r_robot,
+        witness_obstacle: c.obstacle.coords - c.normal * r_other,
+        normal: c.normal,
+    }
 }
 
 /// The clearance of pair (`part`, `obstacle`) from the part's world core
@@ -119,7 +161,8 @@ fn check(model: &Model, data: &Data, scene: &Scene, q: &[f64]) -> Result<()> {
 }
 
 /// THE clearance query: for configuration `q`, the signed distance of every
-/// part × obstacle pair with witness points and normal (`out.pairs`), and
+/// part × obstacle pair and every self-collision pair with witness points
+/// and normal (`out.pairs`), and
 /// its gradient with respect to `q` (`out.gradient`). Runs forward
 /// kinematics into `data`; allocates nothing.
 ///
@@ -171,6 +214,20 @@ pub fn clearance(
             out.pairs[k] = c;
         }
     }
+    let first = scene.obstacle_pair_count();
+    for s in 0..scene.self_pairs().len() {
+        let k = first + s;
+        let c = self_clearance(scene, data, s);
+        let moving = scene.moving_joints(c.part, c.obstacle);
+        for j in 0..dof {
+            gradient[j * pairs + k] = if moving.contains(&j) {
+                -c.normal.dot(&point_jacobian_column(data, j, &c.witness_robot))
+            } else {
+                0.0
+            };
+        }
+        out.pairs[k] = c;
+    }
     Ok(())
 }
 
@@ -203,6 +260,15 @@ fn min_clearance_after_fk(scene: &Scene, data: &Data, stop_below: f64) -> Option
             if c.distance < stop_below {
                 return best;
             }
+        }
+    }
+    for s in 0..scene.self_pairs().len() {
+        let c = self_clearance(scene, data, s);
+        if best.is_none_or(|b| c.distance < b.distance) {
+            best = Some(c);
+        }
+        if c.distance < stop_below {
+            return best;
         }
     }
     best

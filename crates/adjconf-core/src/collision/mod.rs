@@ -1,12 +1,14 @@
 //! Obstacles, robot collision parts and signed clearance (SPEC §2).
 //!
 //! The robot's links are capsules ("cylispheres", seed 001 §3.3) and, from
-//! URDF files, boxes; obstacles are spheres, cylinders (treated as capsules,
+//! URDF files, boxes and the convex hulls of collision meshes; obstacles are spheres, cylinders (treated as capsules,
 //! as the seed does), capsules, plates, boxes and, in planar scenes,
 //! polygons ([`Obstacle`]). A [`Scene`] builds every shape once; then
 //!
 //! - [`clearance`] is the one query: the signed distance of every part ×
-//!   obstacle pair (negative = penetration depth), witness points, the
+//!   obstacle pair and every self-collision pair (parts of the robot on
+//!   bodies neither equal nor adjacent, minus an SRDF's disabled pairs;
+//!   negative = penetration depth), witness points, the
 //!   normal (from robot to obstacle) and the gradient `−nᵀ·J_p(q)`;
 //! - [`min_clearance`] and [`in_collision`] answer feasibility, stopping at
 //!   the first pair below a threshold;
@@ -14,13 +16,14 @@
 //!   conservative advancement, [`piece_clearance`] a cubic spline piece.
 //!
 //! A link capsule's segment has a closed-form kernel against every obstacle
-//! core but the polygon prism; link boxes and prisms go through parry, and
+//! core but the polygon prism; link boxes, mesh hulls, self-collision pairs
+//! (but capsule–capsule) and prisms go through parry's GJK / EPA, and
 //! this module is the only one that uses it. The tests check the kernels
 //! against the seed's closed forms, parry's GJK and brute force. See
 //! `docs/collision.md`.
 
 mod clearance;
-pub(crate) use clearance::pair_clearance;
+pub(crate) use clearance::{pair_clearance, pair_gradient_entry};
 mod kernel;
 mod motion;
 mod obstacle;

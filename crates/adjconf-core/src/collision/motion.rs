@@ -24,7 +24,7 @@
 //! joints need not move monotonically, with a bound on their excursions
 //! instead.
 
-use super::clearance::{part_clearance, PairClearance};
+use super::clearance::{part_clearance, self_clearance, PairClearance};
 use super::Scene;
 use crate::algorithm::{forward_kinematics, Data};
 use crate::error::{check_len, Error, Result};
@@ -316,6 +316,7 @@ fn advance(
     next: impl Fn(f64, &[f64]) -> f64,
 ) -> Result<MotionClearance> {
     let mut part_min = vec![f64::INFINITY; scene.parts().len()];
+    let mut self_min = vec![f64::INFINITY; scene.self_pairs().len()];
     let mut allowance = vec![0.0; scene.parts().len()];
     let mut q = vec![0.0; model.dof()];
     let mut result = MotionClearance {
@@ -347,6 +348,15 @@ fn advance(
                 }
             }
         }
+        for (pair, slot) in self_min.iter_mut().enumerate() {
+            let c = self_clearance(scene, data, pair);
+            *slot = c.distance;
+            if c.distance < result.distance {
+                result.distance = c.distance;
+                result.s = s;
+                result.pair = Some(c);
+            }
+        }
         if result.distance < options.stop_below {
             result.complete = x >= 1.0;
             return Ok(result);
@@ -365,6 +375,13 @@ fn advance(
         let floor = result.distance - slack;
         for (a, d) in allowance.iter_mut().zip(&part_min) {
             *a = d - floor;
+        }
+        // A self-collision pair's distance changes by at most the sum of
+        // both parts' displacements: each part gets half of its room.
+        for (&(part, other), d) in scene.self_pairs().iter().zip(&self_min) {
+            let half = 0.5 * (d - floor);
+            allowance[part] = allowance[part].min(half);
+            allowance[other] = allowance[other].min(half);
         }
         x = next(x, &allowance);
     }

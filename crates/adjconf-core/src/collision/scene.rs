@@ -7,9 +7,9 @@ use super::shape::{ObstacleCore, Prism, RobotCore};
 use super::Obstacle;
 use crate::algorithm::{forward_kinematics, Data};
 use crate::error::{check_finite, Error, Result};
-use crate::model::{JointKind, LinkCapsule, Model, Pose};
+use crate::model::{part_link, JointKind, LinkCapsule, Model, Pose};
 use nalgebra::{Point3, Vector3};
-use parry3d_f64::shape::{Cuboid, Segment};
+use parry3d_f64::shape::{ConvexPolyhedron, Cuboid, Segment};
 
 /// The geometry of one robot part, in its body frame.
 #[derive(Debug, Clone, PartialEq)]
@@ -29,9 +29,14 @@ pub enum PartShape {
         /// Half-extents (m).
         half_extents: Vector3<f64>,
     },
+    /// The convex hull of a URDF collision mesh.
+    Hull {
+        /// The hull's vertices in the body frame.
+        vertices: Vec<Vector3<f64>>,
+    },
 }
 
-/// A collision part of the robot: a link capsule or a link box.
+/// A collision part of the robot: a link capsule, box or mesh hull.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RobotPart {
     /// Name, for reports.
@@ -40,9 +45,9 @@ pub struct RobotPart {
     pub body: usize,
     /// Its core geometry.
     pub shape: PartShape,
-    /// Radius grown around the core (m); 0 for boxes.
+    /// Radius grown around the core (m); 0 for boxes and hulls.
     pub radius: f64,
-    /// Core vertices (segment ends or box corners) in the body frame: every
+    /// Core vertices (segment ends, box corners, hull vertices) in the body frame: every
     /// core point is a convex combination of them (motion bounds).
     pub(crate) vertices: Vec<Vector3<f64>>,
     /// For each joint `j`, a bound of the distance from joint `j`'s axis of
@@ -54,14 +59,26 @@ pub struct RobotPart {
 }
 
 /// Everything a clearance query needs, built once from a [`Model`] and the
-/// obstacles. Pairs are numbered part-major: pair `k = part · M + obstacle`
-/// with `M` obstacles; parts are the model's capsules in model order (a
-/// preset's first), then its boxes.
+/// obstacles. Obstacle pairs are numbered part-major: pair
+/// `k = part · M + obstacle` with `M` obstacles; after them come the
+/// self-collision pairs, `k = P · M + s` for the `s`-th of
+/// [`Scene::self_pairs`] (its [`PairClearance::obstacle`](super::PairClearance)
+/// is then `M + s`). Parts are the model's capsules in model order (a
+/// preset's first), the extra segments, its boxes, then its mesh hulls.
+///
+/// Self-collision pairs (when the model asks for them,
+/// [`Model::self_collision`]) are every two parts on bodies that are
+/// neither the same nor adjacent in the chain, minus the link pairs the
+/// model disables (an SRDF's `<disable_collisions>`).
 #[derive(Debug, Clone)]
 pub struct Scene {
     parts: Vec<RobotPart>,
+    /// The convex hull of each part that is a mesh (`None` otherwise).
+    hulls: Vec<Option<ConvexPolyhedron>>,
     obstacles: Vec<Obstacle>,
     cores: Vec<(ObstacleCore, f64)>,
+    /// `(part, other)`: `part` on the deeper body.
+    self_pairs: Vec<(usize, usize)>,
     dof: usize,
 }
 
@@ -145,7 +162,21 @@ impl Scene {
                 0.0,
             ));
         }
+        let mut hulls: Vec<Option<ConvexPolyhedron>> = vec![None; parts.len()];
+        for m in &model.meshes {
+            let points: Vec<Point3<f64>> = m.vertices.iter().map(|v| Point3::from(*v)).collect();
+            let hull = ConvexPolyhedron::from_convex_hull(&points).ok_or_else(|| {
+                Error::invalid(
+                    format!("mesh '{}' ({})", m.name, m.source),
+                    "has no convex hull (its vertices are degenerate)",
+                )
+            })?;
+            let vertices = hull.points().iter().map(|p| p.coords).collect();
+            parts.push((m.name.clone(), m.body, PartShape::Hull { vertices }, 0.0));
+            hulls.push(Some(hull));
+        }
         let parts = Self::with_reach(model, parts)?;
+        let self_pairs = Self::self_pairs_of(model, &parts);
         let mut cores = Vec::with_capacity(obstacles.len());
         for (i, o) in obstacles.iter().enumerate() {
             o.validate(&format!("obstacle[{i}]"))?;
@@ -189,10 +220,34 @@ impl Scene {
         }
         Ok(Scene {
             parts,
+            hulls,
             obstacles: obstacles.to_vec(),
             cores,
+            self_pairs,
             dof: model.dof(),
         })
+    }
+
+    /// The self-collision pairs `(part, other)` of the model's parts, the
+    /// first on the deeper body: parts on bodies neither equal nor adjacent,
+    /// whose links the model does not disable.
+    fn self_pairs_of(model: &Model, parts: &[RobotPart]) -> Vec<(usize, usize)> {
+        let Some(sc) = &model.self_collision else {
+            return Vec::new();
+        };
+        let mut pairs = Vec::new();
+        for i in 0..parts.len() {
+            for j in i + 1..parts.len() {
+                let (a, b) = (&parts[i], &parts[j]);
+                if a.body.abs_diff(b.body) <= 1
+                    || sc.is_disabled(part_link(&a.name), part_link(&b.name))
+                {
+                    continue;
+                }
+                pairs.push(if a.body > b.body { (i, j) } else { (j, i) });
+            }
+        }
+        pairs
     }
 
     /// Chain-length bounds of the distance of each part's core points from
@@ -224,6 +279,7 @@ impl Scene {
                         placement,
                         half_extents,
                     } => box_corners(placement, half_extents),
+                    PartShape::Hull { vertices } => vertices.clone(),
                 };
                 let mut reach = vec![0.0; n];
                 if body > 0 {
@@ -255,9 +311,38 @@ impl Scene {
             .collect())
     }
 
-    /// The robot parts (capsules, then boxes).
+    /// The robot parts (capsules, segments, boxes, then mesh hulls).
     pub fn parts(&self) -> &[RobotPart] {
         &self.parts
+    }
+
+    /// The self-collision pairs `(part, other)`, `part` on the deeper body;
+    /// pair `P · M + s` is `self_pairs()[s]`.
+    pub fn self_pairs(&self) -> &[(usize, usize)] {
+        &self.self_pairs
+    }
+
+    /// A readable name of the pair whose clearance is `c`, e.g.
+    /// `"part 'forearm_link#0' against obstacle[1] (sphere)"` or
+    /// `"part 'wrist_3_link#0' against part 'upper_arm_link#0' (self-collision)"`.
+    pub fn describe_pair(&self, c: &super::PairClearance) -> String {
+        let m = self.obstacles.len();
+        let name = |p: usize| self.parts.get(p).map_or("?", |p| p.name.as_str());
+        if c.obstacle < m {
+            format!(
+                "part '{}' against obstacle[{}] ({})",
+                name(c.part),
+                c.obstacle,
+                self.obstacles[c.obstacle].kind()
+            )
+        } else {
+            let other = self.self_pairs.get(c.obstacle - m).map_or(usize::MAX, |p| p.1);
+            format!(
+                "part '{}' against part '{}' (self-collision)",
+                name(c.part),
+                name(other)
+            )
+        }
     }
 
     /// The obstacles, in the order given.
@@ -265,14 +350,41 @@ impl Scene {
         &self.obstacles
     }
 
-    /// Number of part × obstacle pairs.
+    /// Number of pairs: part × obstacle, then the self-collision pairs.
     pub fn pair_count(&self) -> usize {
+        self.obstacle_pair_count() + self.self_pairs.len()
+    }
+
+    /// Number of part × obstacle pairs (the first pairs).
+    pub fn obstacle_pair_count(&self) -> usize {
         self.parts.len() * self.obstacles.len()
     }
 
-    /// `(part, obstacle)` of pair `k`.
+    /// `(part, obstacle)` of pair `k`; for a self-collision pair `s` the
+    /// "obstacle" is `M + s` (see [`Scene`]).
     pub fn pair(&self, k: usize) -> (usize, usize) {
-        (k / self.obstacles.len(), k % self.obstacles.len())
+        let m = self.obstacles.len();
+        let first = self.obstacle_pair_count();
+        if k < first {
+            (k / m, k % m)
+        } else {
+            (self.self_pairs[k - first].0, m + (k - first))
+        }
+    }
+
+    /// The joints whose motion changes pair `(part, obstacle)`'s distance:
+    /// those before the part's body for an obstacle pair; for a
+    /// self-collision pair only those between the two bodies (the joints
+    /// before both move them rigidly together).
+    pub fn moving_joints(&self, part: usize, obstacle: usize) -> std::ops::Range<usize> {
+        let last = self.parts[part].body.min(self.dof);
+        let m = self.obstacles.len();
+        if obstacle < m {
+            0..last
+        } else {
+            let other = self.self_pairs[obstacle - m].1;
+            self.parts[other].body.min(last)..last
+        }
     }
 
     /// Number of joints of the model the scene was built for.
@@ -287,7 +399,9 @@ impl Scene {
     /// Checks that the scene was built for a model with `model.dof()` joints
     /// and as many parts.
     pub(crate) fn check_model(&self, model: &Model) -> Result<()> {
-        if model.dof() != self.dof || model.capsules.len() + model.boxes.len() > self.parts.len() {
+        if model.dof() != self.dof
+            || model.capsules.len() + model.boxes.len() + model.meshes.len() > self.parts.len()
+        {
             return Err(Error::invalid(
                 "scene",
                 "was built for another model (joint or part count differs)",
@@ -324,7 +438,7 @@ impl Scene {
 
     /// The world core of `part` after forward kinematics.
     #[inline]
-    pub(crate) fn robot_core(&self, data: &Data, part: usize) -> RobotCore {
+    pub(crate) fn robot_core(&self, data: &Data, part: usize) -> RobotCore<'_> {
         let p = &self.parts[part];
         let pose = &data.body_poses[p.body];
         match &p.shape {
@@ -339,6 +453,10 @@ impl Scene {
                 Cuboid::new(*half_extents),
                 pose.compose(placement).to_isometry(),
             ),
+            PartShape::Hull { .. } => match &self.hulls[part] {
+                Some(hull) => RobotCore::Hull(hull, pose.to_isometry()),
+                None => unreachable!("every hull part has its hull"),
+            },
         }
     }
 

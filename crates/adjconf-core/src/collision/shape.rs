@@ -19,7 +19,7 @@ use nalgebra::{Isometry3, Point3, Vector3};
 use parry3d_f64::query::details::{
     contact_convex_polyhedron_ball, contact_support_map_support_map,
 };
-use parry3d_f64::shape::{Ball, Cuboid, Segment, SupportMap};
+use parry3d_f64::shape::{Ball, ConvexPolyhedron, Cuboid, Segment, SupportMap};
 
 impl SupportMap for Parallelogram {
     fn local_support_point(&self, dir: &Vector3<f64>) -> Point3<f64> {
@@ -94,11 +94,31 @@ pub(crate) enum ObstacleCore {
 }
 
 /// The core of a robot part at the current configuration, in world
-/// coordinates (a box keeps its own frame).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) enum RobotCore {
+/// coordinates (a box and a hull keep their own frame).
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum RobotCore<'s> {
     Segment(Segment),
     Cuboid(Cuboid, Isometry3<f64>),
+    /// A mesh's convex hull (built once by the scene), at its pose.
+    Hull(&'s ConvexPolyhedron, Isometry3<f64>),
+}
+
+/// A robot core as a support map in world coordinates, so that any two
+/// robot cores can meet in GJK / EPA (self-collision pairs).
+struct Placed<'c, 's>(&'c RobotCore<'s>);
+
+impl SupportMap for Placed<'_, '_> {
+    fn local_support_point(&self, dir: &Vector3<f64>) -> Point3<f64> {
+        match self.0 {
+            RobotCore::Segment(s) => s.local_support_point(dir),
+            RobotCore::Cuboid(c, iso) => {
+                iso * c.local_support_point(&iso.inverse_transform_vector(dir))
+            }
+            RobotCore::Hull(h, iso) => {
+                iso * h.local_support_point(&iso.inverse_transform_vector(dir))
+            }
+        }
+    }
 }
 
 /// Parry's contact of two support-mapped cores with an unbounded prediction
@@ -150,7 +170,9 @@ where
 fn degenerate_overlap(robot: &RobotCore) -> CoreContact {
     let (p, d) = match robot {
         RobotCore::Segment(s) => (nalgebra::center(&s.a, &s.b), s.b - s.a),
-        RobotCore::Cuboid(_, iso) => (Point3::from(iso.translation.vector), Vector3::z()),
+        RobotCore::Cuboid(_, iso) | RobotCore::Hull(_, iso) => {
+            (Point3::from(iso.translation.vector), Vector3::z())
+        }
     };
     CoreContact {
         dist: 0.0,
@@ -182,6 +204,27 @@ pub(crate) fn core_contact(robot: &RobotCore, obstacle: &ObstacleCore) -> CoreCo
             support_contact(iso, c, iso2, c2)
         }
         (RobotCore::Cuboid(c, iso), ObstacleCore::Prism(g)) => support_contact(iso, c, &id, g),
+        (RobotCore::Hull(h, iso), ObstacleCore::Point(p)) => point_contact(iso, *h, p),
+        (RobotCore::Hull(h, iso), ObstacleCore::Segment(s)) => support_contact(iso, *h, &id, s),
+        (RobotCore::Hull(h, iso), ObstacleCore::Parallelogram(g)) => {
+            support_contact(iso, *h, &id, g)
+        }
+        (RobotCore::Hull(h, iso), ObstacleCore::Cuboid(_, c2, iso2)) => {
+            support_contact(iso, *h, iso2, c2)
+        }
+        (RobotCore::Hull(h, iso), ObstacleCore::Prism(g)) => support_contact(iso, *h, &id, g),
     };
     found.unwrap_or_else(|| degenerate_overlap(robot))
+}
+
+/// Signed distance between two robot cores (a self-collision pair), the
+/// normal pointing from `robot` towards `other`: closed form for two
+/// segments, GJK / EPA otherwise.
+pub(crate) fn robot_robot_contact(robot: &RobotCore, other: &RobotCore) -> CoreContact {
+    if let (RobotCore::Segment(a), RobotCore::Segment(b)) = (robot, other) {
+        return segment_segment(&a.a, &a.b, &b.a, &b.b);
+    }
+    let id = Isometry3::identity();
+    support_contact(&id, &Placed(robot), &id, &Placed(other))
+        .unwrap_or_else(|| degenerate_overlap(robot))
 }

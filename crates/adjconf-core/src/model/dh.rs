@@ -129,6 +129,9 @@ impl Model {
             points: Vec::new(),
             capsules: Vec::new(),
             boxes: Vec::new(),
+            meshes: Vec::new(),
+            self_collision: None,
+            warnings: Vec::new(),
             tracked_point: None,
             significant_points: Vec::new(),
         };

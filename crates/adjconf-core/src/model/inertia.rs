@@ -3,6 +3,9 @@
 use crate::error::{check_finite, Error, Result};
 use nalgebra::{Matrix3, SymmetricEigen, Vector3};
 
+/// Negative inertia eigenvalues down to this (kg·m²) are rounding of zero.
+const ROUNDING_INERTIA: f64 = 1e-15;
+
 /// Mass, centre of mass and rotational inertia of a body, in its frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Inertia {
@@ -96,7 +99,10 @@ impl Inertia {
         }
         let eig = SymmetricEigen::new(self.rotational).eigenvalues;
         let min = eig.min();
-        if min < -1e-9 * scale {
+        // Files round zero inertias to values like 1e-20 kg·m²: negative
+        // eigenvalues below 1e-15 kg·m² (far under any physical inertia)
+        // are rounding, whatever the scale.
+        if min < -(1e-9 * scale).max(ROUNDING_INERTIA) {
             return Err(Error::invalid(
                 format!("{what}.inertia"),
                 format!("must be positive semi-definite (smallest eigenvalue {min:.6e})"),

@@ -18,14 +18,19 @@
 
 mod dh;
 mod inertia;
+mod mesh;
 pub(crate) mod pose;
 mod presets;
+mod srdf;
 mod urdf;
 
 pub use dh::{DhConvention, DhRow};
 pub use inertia::Inertia;
+pub use mesh::{LinkMesh, MeshCollision};
 pub use pose::Pose;
-pub use presets::{Planar2rParams, PANDA_URDF, PUMA560_TAU_MAX, UR5_URDF};
+pub use presets::{
+    Planar2rParams, PANDA_SRDF, PANDA_URDF, PUMA560_TAU_MAX, UR5_SRDF, UR5_URDF,
+};
 pub use urdf::UrdfOptions;
 
 use crate::error::{check_finite, Error, Result};
@@ -120,6 +125,30 @@ pub struct LinkBox {
     pub half_extents: Vector3<f64>,
 }
 
+/// Self-collision between the robot's own parts: every pair of parts on
+/// bodies that are neither the same nor adjacent in the chain, minus the
+/// link pairs disabled (by an SRDF).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct SelfCollision {
+    /// Link-name pairs never checked against each other (order irrelevant).
+    pub disabled: Vec<(String, String)>,
+}
+
+impl SelfCollision {
+    /// Whether the pair of links `a`, `b` is disabled.
+    pub fn is_disabled(&self, a: &str, b: &str) -> bool {
+        self.disabled
+            .iter()
+            .any(|(x, y)| (x == a && y == b) || (x == b && y == a))
+    }
+}
+
+/// The link a collision part belongs to: the `<link>` of a `"<link>#<k>"`
+/// part name, or the whole name for a part named otherwise.
+pub fn part_link(name: &str) -> &str {
+    name.rsplit_once('#').map_or(name, |(link, _)| link)
+}
+
 /// An immutable robot description. See the [module docs](self).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Model {
@@ -139,6 +168,14 @@ pub struct Model {
     pub capsules: Vec<LinkCapsule>,
     /// Collision boxes on the links.
     pub boxes: Vec<LinkBox>,
+    /// Collision meshes on the links (each checked as its convex hull).
+    pub meshes: Vec<LinkMesh>,
+    /// Self-collision checking (`None`: off, as for the presets built from
+    /// tables).
+    pub self_collision: Option<SelfCollision>,
+    /// What the import could not honour and the caller chose to skip (e.g.
+    /// an unreadable mesh with `ignore_missing_meshes`), for reports.
+    pub warnings: Vec<String>,
     /// The point that tracks the workspace grid, if the model names one.
     pub tracked_point: Option<String>,
     /// The significant points of condition 2 (seed 001 eq. 1).
@@ -369,6 +406,19 @@ impl Model {
                         b.half_extents.as_slice()
                     ),
                 ));
+            }
+        }
+        for m in &self.meshes {
+            let what = format!("mesh '{}'", m.name);
+            self.check_body(&format!("{what}.link"), m.body)?;
+            if m.vertices.len() < 4 {
+                return Err(Error::invalid(
+                    format!("{what}.vertices"),
+                    format!("a solid needs at least 4 vertices, got {}", m.vertices.len()),
+                ));
+            }
+            for v in &m.vertices {
+                check_finite(&format!("{what}.vertices"), v.as_slice())?;
             }
         }
         if let Some(t) = &self.tracked_point {

@@ -15,6 +15,42 @@ pub const UR5_URDF: &str = include_str!("../../data/robots/ur5.urdf");
 /// The Franka Emika Panda URDF (example-robot-data 6.0.0), shipped with the crate.
 pub const PANDA_URDF: &str = include_str!("../../data/robots/panda.urdf");
 
+/// The UR5 SRDF (example-robot-data 6.0.0): the link pairs its
+/// self-collision check skips.
+pub const UR5_SRDF: &str = include_str!("../../data/robots/ur5.srdf");
+
+/// The Panda SRDF (example-robot-data 6.0.0).
+pub const PANDA_SRDF: &str = include_str!("../../data/robots/panda.srdf");
+
+macro_rules! shipped_meshes {
+    ($($path:literal),* $(,)?) => {
+        &[$((
+            concat!("package://example-robot-data/robots/", $path),
+            include_bytes!(concat!("../../data/robots/example-robot-data/robots/", $path)),
+        )),*]
+    };
+}
+
+/// The collision meshes of the shipped URDFs, by their `package://` URI.
+const SHIPPED_MESHES: &[(&str, &[u8])] = shipped_meshes!(
+    "ur_description/meshes/ur5/collision/base.stl",
+    "ur_description/meshes/ur5/collision/shoulder.stl",
+    "ur_description/meshes/ur5/collision/upperarm.stl",
+    "ur_description/meshes/ur5/collision/forearm.stl",
+    "ur_description/meshes/ur5/collision/wrist1.stl",
+    "ur_description/meshes/ur5/collision/wrist2.stl",
+    "ur_description/meshes/ur5/collision/wrist3.stl",
+    "panda_description/meshes/collision/link0.stl",
+    "panda_description/meshes/collision/link1.stl",
+    "panda_description/meshes/collision/link2.stl",
+    "panda_description/meshes/collision/link3.stl",
+    "panda_description/meshes/collision/link4.stl",
+    "panda_description/meshes/collision/link5.stl",
+    "panda_description/meshes/collision/link6.stl",
+    "panda_description/meshes/collision/link7.stl",
+    "panda_description/meshes/collision/hand.stl",
+);
+
 /// PUMA 560 actuator torque limits (N·m), the values used by the seed's
 /// experiments and the scenario format's default.
 pub const PUMA560_TAU_MAX: [f64; 6] = [97.6, 186.4, 89.4, 24.2, 20.1, 21.3];
@@ -139,24 +175,35 @@ impl Model {
         Self::puma560_from_json(PUMA560_JSON).expect("embedded PUMA 560 parameters are valid")
     }
 
-    /// The UR5 from its shipped URDF, chain `world` → `tool0`.
+    /// The UR5 from its shipped URDF, chain `world` → `tool0`, with its
+    /// collision meshes (convex hulls) and self-collision minus the pairs
+    /// of its SRDF.
     pub fn ur5() -> Model {
         let options = super::UrdfOptions {
             tip: Some("tool0".into()),
+            srdf: Some(UR5_SRDF.into()),
             ..Default::default()
         };
-        // Shipped file, covered by the reference-vector tests.
-        Model::from_urdf_str(UR5_URDF, &options).expect("shipped UR5 URDF is valid")
+        // Shipped files, covered by the reference-vector tests.
+        Model::from_urdf_text(UR5_URDF, &options, super::mesh::MeshFiles::Embedded(SHIPPED_MESHES))
+            .expect("shipped UR5 URDF is valid")
     }
 
     /// The Panda arm from its shipped URDF, chain `panda_link0` →
-    /// `panda_hand_tcp`, fingers locked at 0 (7 joints).
+    /// `panda_hand_tcp`, fingers locked at 0 (7 joints), with its collision
+    /// meshes and self-collision minus the pairs of its SRDF.
     pub fn panda() -> Model {
         let options = super::UrdfOptions {
             tip: Some("panda_hand_tcp".into()),
+            srdf: Some(PANDA_SRDF.into()),
             ..Default::default()
         };
-        Model::from_urdf_str(PANDA_URDF, &options).expect("shipped Panda URDF is valid")
+        Model::from_urdf_text(
+            PANDA_URDF,
+            &options,
+            super::mesh::MeshFiles::Embedded(SHIPPED_MESHES),
+        )
+        .expect("shipped Panda URDF is valid")
     }
 
     fn puma560_from_json(text: &str) -> Result<Model> {

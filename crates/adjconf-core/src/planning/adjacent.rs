@@ -15,7 +15,7 @@ use crate::algorithm::{
     forward_kinematics, point_jacobian, point_position, rnea, Data, RneaTangent,
 };
 use crate::collision::{
-    motion_clearance, pair_clearance, MotionOptions, MotionProfile, PairClearance, Scene,
+    motion_clearance, pair_clearance, pair_gradient_entry, MotionOptions, MotionProfile, PairClearance, Scene,
 };
 use crate::error::{check_finite, Error, Result};
 use crate::model::Model;
@@ -367,7 +367,6 @@ struct Evaluation {
     dtau_dq: Vec<f64>,
     dtau_du: Vec<f64>,
     clearance_gradient: DMatrix<f64>,
-    jac: Matrix3xX<f64>,
     q_s: Vec<f64>,
     qd_s: Vec<f64>,
     qdd_s: Vec<f64>,
@@ -425,7 +424,6 @@ impl<'c, 'a> AdjacentProblem<'c, 'a> {
             dtau_dq: vec![0.0; ns * n * n],
             dtau_du: vec![0.0; ns * n],
             clearance_gradient: DMatrix::zeros(rows, n),
-            jac: Matrix3xX::zeros(n),
             q_s: vec![0.0; n],
             qd_s: vec![0.0; n],
             qdd_s: vec![0.0; n],
@@ -592,7 +590,7 @@ impl<'c, 'a> AdjacentProblem<'c, 'a> {
         }
         e.column = tau;
         if let Some(scene) = self.ctx.scene {
-            let (jac, gradient) = (&mut e.jac, &mut e.clearance_gradient);
+            let gradient = &mut e.clearance_gradient;
             for_each_clearance_row(
                 model,
                 scene,
@@ -602,10 +600,10 @@ impl<'c, 'a> AdjacentProblem<'c, 'a> {
                 q,
                 &self.clearance_rows,
                 |r, h, data, c| {
-                    let body = scene.parts()[c.part].body;
-                    point_jacobian(model, data, body, &c.witness_robot, jac)?;
+                    // Through the scene: a self-collision pair's distance
+                    // does not change with the joints before both parts.
                     for l in 0..n {
-                        gradient[(r, l)] = -c.normal.dot(&jac.column(l)) * h;
+                        gradient[(r, l)] = pair_gradient_entry(scene, data, &c, l) * h;
                     }
                     Ok(())
                 },
@@ -860,14 +858,11 @@ pub fn solve_adjacent(
     let ns = settings.torque_samples;
     let mut pairs = Vec::new();
     if let Some(scene) = ctx.scene {
-        let m = scene.obstacles().len();
-        for part in 0..scene.parts().len() {
-            for obstacle in 0..m {
-                if pair_clearance(scene, &data, part, obstacle).distance
-                    < settings.activation_distance
-                {
-                    pairs.push((part, obstacle));
-                }
+        // Every pair, obstacle and self-collision alike.
+        for k in 0..scene.pair_count() {
+            let (part, obstacle) = scene.pair(k);
+            if pair_clearance(scene, &data, part, obstacle).distance < settings.activation_distance {
+                pairs.push((part, obstacle));
             }
         }
     }

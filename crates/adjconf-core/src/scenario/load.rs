@@ -10,8 +10,8 @@ use crate::algorithm::{forward_kinematics, gravity_torque, point_position, Data}
 use crate::collision::{min_clearance, Obstacle, Polygon, Scene, COLLISION_TOLERANCE};
 use crate::error::{check_finite, check_len, Error, Result};
 use crate::model::{
-    DhConvention, DhRow, Inertia, JointKind, LinkCapsule, Model, NamedPoint, Planar2rParams,
-    UrdfOptions,
+    DhConvention, DhRow, Inertia, JointKind, LinkCapsule, MeshCollision, Model, NamedPoint,
+    Planar2rParams, SelfCollision, UrdfOptions,
 };
 use nalgebra::{Matrix3, Vector3};
 use std::path::Path;
@@ -140,6 +140,14 @@ fn robot(r: &RobotSection, base_dir: Option<&Path>) -> Result<(Model, Vec<LinkCa
         r.tip.is_some() && r.urdf.is_none(),
         "only with `urdf`",
     )?;
+    for (key, present) in [
+        ("robot.package_dirs", r.package_dirs.is_some()),
+        ("robot.srdf", r.srdf.is_some()),
+        ("robot.collision", r.collision.is_some()),
+        ("robot.ignore_missing_meshes", r.ignore_missing_meshes.is_some()),
+    ] {
+        not_for(key, present && r.urdf.is_none(), "only with `urdf`")?;
+    }
     not_for(
         "robot.joint",
         !r.joints.is_empty() && r.dh.is_none(),
@@ -202,9 +210,44 @@ fn robot(r: &RobotSection, base_dir: Option<&Path>) -> Result<(Model, Vec<LinkCa
             Some(dir) => dir.join(urdf),
             None => Path::new(urdf).to_path_buf(),
         };
+        let relative = |p: &str| match base_dir {
+            Some(dir) => dir.join(p),
+            None => Path::new(p).to_path_buf(),
+        };
+        let collision = match r.collision.as_deref() {
+            None | Some("hulls") => MeshCollision::Hulls,
+            Some("capsules") => MeshCollision::Capsules,
+            Some(other) => {
+                return Err(Error::UnknownName {
+                    what: "robot.collision".into(),
+                    name: other.into(),
+                    hint: "; choose \"hulls\" or \"capsules\"".into(),
+                })
+            }
+        };
+        let srdf = match &r.srdf {
+            Some(file) => {
+                let p = relative(file);
+                Some(std::fs::read_to_string(&p).map_err(|e| Error::Parse {
+                    what: "robot.srdf".into(),
+                    reason: format!("{}: cannot read the file: {e}", p.display()),
+                })?)
+            }
+            None => None,
+        };
         let options = UrdfOptions {
             base: r.base.clone(),
             tip: r.tip.clone(),
+            package_dirs: r
+                .package_dirs
+                .iter()
+                .flatten()
+                .map(|d| relative(d))
+                .collect(),
+            collision,
+            ignore_missing_meshes: r.ignore_missing_meshes.unwrap_or(false),
+            self_collision: r.self_collision.unwrap_or(true),
+            srdf,
             ..Default::default()
         };
         Model::from_urdf_file(&path, &options).map_err(|e| match e {
@@ -240,6 +283,9 @@ fn robot(r: &RobotSection, base_dir: Option<&Path>) -> Result<(Model, Vec<LinkCa
             .collect::<Result<Vec<_>>>()?;
         Model::from_dh("dh", convention, &rows)?
     };
+    if r.urdf.is_none() && r.self_collision == Some(true) {
+        model.self_collision = Some(SelfCollision::default());
+    }
     let n = model.dof();
     if let Some(g) = &r.gravity {
         model.gravity = vec3("robot.gravity", g)?;
@@ -248,6 +294,7 @@ fn robot(r: &RobotSection, base_dir: Option<&Path>) -> Result<(Model, Vec<LinkCa
     if r.preset_capsules == Some(false) {
         model.capsules.clear();
         model.boxes.clear();
+        model.meshes.clear();
         segments.clear();
     }
     for (i, p) in r.points.iter().enumerate() {
@@ -578,10 +625,8 @@ fn check_pose(model: &Model, scene: &Scene, data: &mut Data, what: &str, q: &[f6
             return Err(Error::Infeasible {
                 what: what.into(),
                 reason: format!(
-                    "the configuration collides: part '{}' penetrates obstacle[{}] ({}) by {:.6} m",
-                    scene.parts()[c.part].name,
-                    c.obstacle,
-                    scene.obstacles()[c.obstacle].kind(),
+                    "the configuration collides: {} penetrates by {:.6} m",
+                    scene.describe_pair(&c),
                     -c.distance
                 ),
             });

@@ -163,7 +163,8 @@ impl Scenario {
             .as_ref()
             .ok_or_else(|| Error::invalid("task", "the scenario has no [task] section"))?;
         let scene = self.scene()?;
-        let scene = (!self.obstacles.is_empty()).then_some(&scene);
+        // Self-collision pairs need the scene even without obstacles.
+        let scene = (scene.pair_count() > 0).then_some(&scene);
         crate::planning::plan(&self.model, scene, &task.plan_task(&self.solver), progress)
     }
 

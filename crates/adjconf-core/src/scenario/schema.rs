@@ -49,6 +49,19 @@ pub struct RobotSection {
     pub base: Option<String>,
     /// URDF tip link.
     pub tip: Option<String>,
+    /// URDF: folders in which `package://NAME/...` mesh paths are looked
+    /// up (relative to the scenario file; default: the URDF's folder and
+    /// those above it).
+    pub package_dirs: Option<Vec<String>>,
+    /// URDF: an SRDF file whose `<disable_collisions>` pairs are skipped.
+    pub srdf: Option<String>,
+    /// Self-collision between the robot's parts (default: on for a URDF,
+    /// off for presets and DH tables).
+    pub self_collision: Option<bool>,
+    /// URDF: `"hulls"` (default) or `"capsules"` for collision meshes.
+    pub collision: Option<String>,
+    /// URDF: a mesh that cannot be loaded is a warning, not an error.
+    pub ignore_missing_meshes: Option<bool>,
     /// `"standard"` or `"modified"`, with `[[robot.joint]]` rows.
     pub dh: Option<String>,
     /// planar2r: `l1, l2` (m).

@@ -1,0 +1,168 @@
+//! Self-collision: the pairs of the robot's own parts, against Pinocchio +
+//! coal hull distances (tests/data/self_collision.json), folded arms
+//! detected, adjacent and SRDF-disabled pairs skipped, gradients.
+
+use crate::common::{fixture, robot_path, vec_of};
+use adjconf::algorithm::Data;
+use adjconf::collision::{clearance, in_collision, Clearances, Scene};
+use adjconf::model::{part_link, Model, UrdfOptions};
+
+fn pair_names(scene: &Scene) -> Vec<(String, String)> {
+    scene
+        .self_pairs()
+        .iter()
+        .map(|&(a, b)| (scene.parts()[a].name.clone(), scene.parts()[b].name.clone()))
+        .collect()
+}
+
+fn find(scene: &Scene, a: &str, b: &str) -> Option<usize> {
+    pair_names(scene)
+        .iter()
+        .position(|(x, y)| (x == a && y == b) || (x == b && y == a))
+}
+
+fn check_robot(model: &Model, cases: &serde_json::Value) -> (usize, usize) {
+    let scene = Scene::new(model, &[]).unwrap();
+    let sc = model.self_collision.as_ref().unwrap();
+    let mut data = Data::new(model);
+    let mut out = Clearances::new(&scene);
+    let (mut compared, mut folded) = (0, 0);
+    for case in cases.as_array().unwrap() {
+        let q = vec_of(&case["q"]);
+        clearance(model, &mut data, &scene, &q, &mut out).unwrap();
+        let mut any_enabled_hit = false;
+        for p in case["pairs"].as_array().unwrap() {
+            let (a, b) = (p["a"].as_str().unwrap(), p["b"].as_str().unwrap());
+            let bodies = |n: &str| scene.parts().iter().find(|x| x.name == n).unwrap().body;
+            let adjacent = bodies(a).abs_diff(bodies(b)) <= 1;
+            let disabled = sc.is_disabled(part_link(a), part_link(b));
+            match find(&scene, a, b) {
+                None => assert!(adjacent || disabled, "pair {a}–{b} missing"),
+                Some(s) => {
+                    assert!(!adjacent && !disabled, "pair {a}–{b} should be skipped");
+                    let got = out.pairs[scene.obstacle_pair_count() + s].distance;
+                    let want = p["hull_distance"].as_f64().unwrap();
+                    assert!(
+                        (got - want).abs() < 1e-6,
+                        "{a}–{b} at {q:?}: adjconf {got} vs coal {want}"
+                    );
+                    compared += 1;
+                    if p["meshes_collide"].as_bool().unwrap() {
+                        // The hulls hold the meshes: colliding meshes mean colliding hulls.
+                        assert!(got < 0.0, "{a}–{b}: meshes collide, hull distance {got}");
+                        any_enabled_hit = true;
+                    }
+                }
+            }
+        }
+        if any_enabled_hit {
+            assert!(in_collision(model, &mut data, &scene, &q).unwrap());
+            folded += 1;
+        }
+    }
+    (compared, folded)
+}
+
+#[test]
+fn self_collision_distances_match_pinocchio_and_coal() {
+    let reference = fixture("self_collision.json");
+    let (c_ur5, _) = check_robot(&Model::ur5(), &reference["robots"]["ur5"]);
+    let (c_panda, folded) = check_robot(&Model::panda(), &reference["robots"]["panda"]);
+    assert!(c_ur5 > 20 && c_panda > 50, "{c_ur5} {c_panda}");
+    // A folded Panda (link 1 against link 5) is seen.
+    assert!(folded >= 1);
+}
+
+#[test]
+fn srdf_disabled_and_adjacent_pairs_are_skipped() {
+    let with = Model::ur5();
+    let scene = Scene::new(&with, &[]).unwrap();
+    // UR5 SRDF disables base_link–upper_arm_link (not adjacent: bodies 0 and 2).
+    assert!(find(&scene, "base_link#0", "upper_arm_link#0").is_none());
+    assert!(find(&scene, "forearm_link#0", "wrist_1_link#0").is_none()); // adjacent
+    // Without the SRDF the pair is checked.
+    let without = Model::from_urdf_file(
+        &robot_path("ur5.urdf"),
+        &UrdfOptions {
+            tip: Some("tool0".into()),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let scene = Scene::new(&without, &[]).unwrap();
+    assert!(find(&scene, "base_link#0", "upper_arm_link#0").is_some());
+    // The reference pose where base and upper-arm meshes collide: a
+    // collision without the SRDF, none of its pairs with it.
+    let reference = fixture("self_collision.json");
+    let case = reference["robots"]["ur5"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| {
+            c["pairs"].as_array().unwrap().iter().any(|p| {
+                p["a"] == "base_link#0" && p["b"] == "upper_arm_link#0" && p["meshes_collide"] == true
+            })
+        })
+        .expect("a reference pose with base–upper arm contact");
+    let q = vec_of(&case["q"]);
+    let mut data = Data::new(&without);
+    let mut out = Clearances::new(&scene);
+    clearance(&without, &mut data, &scene, &q, &mut out).unwrap();
+    let s = find(&scene, "base_link#0", "upper_arm_link#0").unwrap();
+    assert!(out.pairs[scene.obstacle_pair_count() + s].distance < 0.0);
+    assert!(in_collision(&without, &mut data, &scene, &q).unwrap());
+    // Off: no self pairs at all; presets from tables have none either.
+    let off = Model::from_urdf_file(
+        &robot_path("ur5.urdf"),
+        &UrdfOptions {
+            tip: Some("tool0".into()),
+            self_collision: false,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert!(Scene::new(&off, &[]).unwrap().self_pairs().is_empty());
+    assert!(Scene::new(&Model::puma560(), &[]).unwrap().self_pairs().is_empty());
+}
+
+/// A self pair's gradient: central differences, and zero in the joints
+/// before both parts (they move the two together).
+#[test]
+fn self_collision_gradient_matches_finite_differences() {
+    let model = Model::panda();
+    let scene = Scene::new(&model, &[]).unwrap();
+    let mut data = Data::new(&model);
+    let mut out = Clearances::new(&scene);
+    let q = [0.2, 0.4, -0.3, -2.0, 0.5, 1.8, 0.3];
+    clearance(&model, &mut data, &scene, &q, &mut out).unwrap();
+    let base = out.clone();
+    let first = scene.obstacle_pair_count();
+    let h = 1e-6;
+    let mut checked = 0;
+    for j in 0..7 {
+        let (mut qp, mut qm) = (q, q);
+        qp[j] += h;
+        qm[j] -= h;
+        clearance(&model, &mut data, &scene, &qp, &mut out).unwrap();
+        let plus: Vec<f64> = out.pairs.iter().map(|p| p.distance).collect();
+        clearance(&model, &mut data, &scene, &qm, &mut out).unwrap();
+        for k in first..scene.pair_count() {
+            if base.pairs[k].distance <= 1e-3 {
+                continue;
+            }
+            let fd = (plus[k] - out.pairs[k].distance) / (2.0 * h);
+            let g = base.gradient[(k, j)];
+            assert!(
+                (fd - g).abs() < 1e-4 * (1.0 + g.abs()),
+                "{}: joint {j}: gradient {g} vs finite difference {fd}",
+                scene.describe_pair(&base.pairs[k])
+            );
+            let (part, other) = scene.self_pairs()[k - first];
+            if j < scene.parts()[other].body.min(scene.parts()[part].body) {
+                assert_eq!(g, 0.0);
+            }
+            checked += 1;
+        }
+    }
+    assert!(checked > 20, "{checked}");
+}
