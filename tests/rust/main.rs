@@ -20,3 +20,4 @@ mod smoothing;
 mod spline;
 mod topp;
 mod trajectory;
+mod urdf_loader;

@@ -136,7 +136,16 @@ struct CheckedXml {
 fn check_xml(text: &str) -> Result<CheckedXml> {
     let doc = roxmltree::Document::parse(text).map_err(|e| Error::Parse {
         what: "urdf".into(),
-        reason: format!("invalid XML: {e}"),
+        reason: match e {
+            roxmltree::Error::UnclosedRootNode => {
+                let line = text.lines().count().max(1);
+                let column = text.lines().last().map_or(0, |l| l.chars().count()) + 1;
+                format!(
+                    "invalid XML: the text ends (line {line}, column {column}) before the root element is closed: the file is truncated"
+                )
+            }
+            other => format!("invalid XML: {other}"),
+        },
     })?;
     let root = doc.root_element();
     if root.tag_name().name() != "robot" {
