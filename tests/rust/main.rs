@@ -21,3 +21,4 @@ mod spline;
 mod topp;
 mod trajectory;
 mod urdf_loader;
+mod urdf_scenario;
