@@ -109,5 +109,69 @@ fn bench_by_kind(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench, bench_by_kind);
+/// The 7-DOF Panda with its mesh hulls (9) and finger boxes (8) among 5
+/// obstacles, plus its self-collision pairs (SRDF-filtered): the clearance
+/// query with gradients, and the early-stopping check.
+fn bench_panda_meshes(c: &mut Criterion) {
+    use nalgebra::Vector3;
+    let model = Model::panda();
+    let obstacles = [
+        Obstacle::Sphere {
+            center: Vector3::new(0.45, 0.2, 0.5),
+            radius: 0.08,
+        },
+        Obstacle::Sphere {
+            center: Vector3::new(-0.3, -0.4, 0.6),
+            radius: 0.1,
+        },
+        Obstacle::Box {
+            center: Vector3::new(0.5, -0.3, 0.15),
+            half_extents: Vector3::new(0.1, 0.15, 0.15),
+            rpy: [0.0, 0.0, 0.3],
+        },
+        Obstacle::Box {
+            center: Vector3::new(0.0, 0.0, -0.05),
+            half_extents: Vector3::new(1.0, 1.0, 0.04),
+            rpy: [0.0, 0.0, 0.0],
+        },
+        Obstacle::Capsule {
+            from: Vector3::new(-0.5, 0.5, 0.2),
+            to: Vector3::new(0.5, 0.5, 0.9),
+            radius: 0.04,
+        },
+    ];
+    let scene = Scene::new(&model, &obstacles).unwrap();
+    let mut data = Data::new(&model);
+    let mut out = Clearances::new(&scene);
+    let qs: Vec<Vec<f64>> = (0..64)
+        .map(|k| {
+            (0..7)
+                .map(|i| 1.2 * (0.37 * i as f64 + 1.3 * k as f64).sin())
+                .collect()
+        })
+        .collect();
+    let name = format!(
+        "panda_{}parts_x5_{}self",
+        scene.parts().len(),
+        scene.self_pairs().len()
+    );
+    let mut group = c.benchmark_group(name);
+    let mut k = 0;
+    group.bench_function("clearance_with_gradients", |b| {
+        b.iter(|| {
+            k = (k + 1) % qs.len();
+            clearance(&model, &mut data, &scene, black_box(&qs[k]), &mut out).unwrap();
+            black_box(out.pairs[0].distance)
+        })
+    });
+    group.bench_function("in_collision", |b| {
+        b.iter(|| {
+            k = (k + 1) % qs.len();
+            black_box(in_collision(&model, &mut data, &scene, black_box(&qs[k])).unwrap())
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bench, bench_by_kind, bench_panda_meshes);
 criterion_main!(benches);

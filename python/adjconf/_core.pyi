@@ -37,6 +37,11 @@ class Robot:
         base: Optional[str] = None,
         tip: Optional[str] = None,
         locked: Optional[dict[str, float]] = None,
+        package_dirs: Optional[list[Union[str, PathLike[str]]]] = None,
+        srdf: Optional[Union[str, PathLike[str]]] = None,
+        self_collision: bool = True,
+        collision: str = "hulls",
+        ignore_missing_meshes: bool = False,
     ) -> Robot: ...
     @staticmethod
     def from_urdf_string(
@@ -44,11 +49,18 @@ class Robot:
         base: Optional[str] = None,
         tip: Optional[str] = None,
         locked: Optional[dict[str, float]] = None,
+        package_dirs: Optional[list[Union[str, PathLike[str]]]] = None,
+        srdf: Optional[Union[str, PathLike[str]]] = None,
+        self_collision: bool = True,
+        collision: str = "hulls",
+        ignore_missing_meshes: bool = False,
     ) -> Robot: ...
     @staticmethod
     def from_dh(rows: list[dict[str, Any]], convention: str = "standard", name: str = "dh") -> Robot: ...
     @property
     def name(self) -> str: ...
+    @property
+    def warnings(self) -> list[str]: ...
     @property
     def dof(self) -> int: ...
     @property
@@ -106,6 +118,10 @@ class Scenario:
     def obstacles(self) -> list[dict[str, Any]]: ...
     @property
     def parts(self) -> list[str]: ...
+    @property
+    def self_pairs(self) -> list[tuple[int, int]]: ...
+    @property
+    def warnings(self) -> list[str]: ...
     @property
     def cm_task(self) -> Optional[dict[str, Any]]: ...
     @property

@@ -133,7 +133,10 @@ fn shipped_urdf_presets_equal_the_files() {
     let same = |mut preset: Model, mut file: Model, srdf: &str| {
         let text = std::fs::read_to_string(crate::common::robot_path(srdf)).unwrap();
         let sc = preset.self_collision.take().unwrap();
-        assert_eq!(sc.disabled.len(), text.matches("<disable_collisions").count());
+        assert_eq!(
+            sc.disabled.len(),
+            text.matches("<disable_collisions").count()
+        );
         file.self_collision = None;
         for m in preset.meshes.iter_mut().chain(file.meshes.iter_mut()) {
             m.source.clear();

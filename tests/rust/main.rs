@@ -22,3 +22,4 @@ mod topp;
 mod trajectory;
 mod urdf_loader;
 mod urdf_scenario;
+mod velocity_limits;

@@ -52,7 +52,10 @@ fn box_corners() -> Vec<V> {
 fn assert_same_points(what: &str, got: &[V], want: &[V], tol: f64) {
     assert_eq!(got.len(), want.len(), "{what}: {got:?}");
     for w in want {
-        let nearest = got.iter().map(|g| (g - w).norm()).fold(f64::INFINITY, f64::min);
+        let nearest = got
+            .iter()
+            .map(|g| (g - w).norm())
+            .fold(f64::INFINITY, f64::min);
         assert!(nearest < tol, "{what}: no vertex near {w:?} in {got:?}");
     }
 }
@@ -94,7 +97,10 @@ fn package_paths_resolve_through_package_dirs() {
         .map(|c| c.component_mul(&V::new(2.0, 1.0, 0.5)) + V::new(0.5, 0.0, 0.0))
         .collect();
     assert_same_points("package://", &model.meshes[0].vertices, &scaled, 1e-7);
-    let lifted: Vec<V> = box_corners().iter().map(|c| c + V::new(0.0, 0.0, 1.0)).collect();
+    let lifted: Vec<V> = box_corners()
+        .iter()
+        .map(|c| c + V::new(0.0, 0.0, 1.0))
+        .collect();
     assert_same_points("relative", &model.meshes[1].vertices, &lifted, 1e-7);
     // Explicit package_dirs, from a string (relative paths against urdf_dir).
     let text = std::fs::read_to_string(&urdf_path).unwrap();
@@ -103,14 +109,19 @@ fn package_paths_resolve_through_package_dirs() {
         urdf_dir: urdf_path.parent().map(PathBuf::from),
         ..Default::default()
     };
-    assert_eq!(Model::from_urdf_str(&text, &options).unwrap().meshes.len(), 2);
+    assert_eq!(
+        Model::from_urdf_str(&text, &options).unwrap().meshes.len(),
+        2
+    );
     // A package that is nowhere: the error names the link, the file, the reason.
     let options = UrdfOptions {
         package_dirs: vec![data_dir()],
         urdf_dir: urdf_path.parent().map(PathBuf::from),
         ..Default::default()
     };
-    let msg = Model::from_urdf_str(&text, &options).unwrap_err().to_string();
+    let msg = Model::from_urdf_str(&text, &options)
+        .unwrap_err()
+        .to_string();
     assert!(msg.contains("link 'arm'"), "{msg}");
     assert!(msg.contains("package://mypkg/meshes/box.stl"), "{msg}");
     assert!(msg.contains("not found"), "{msg}");
@@ -132,10 +143,16 @@ fn a_missing_mesh_is_an_error_unless_ignored_then_a_warning() {
     let model = Model::from_urdf_str(&urdf, &options).unwrap();
     assert!(model.meshes.is_empty());
     assert_eq!(model.warnings.len(), 1);
-    assert!(model.warnings[0].contains("no_such_file.stl"), "{:?}", model.warnings);
+    assert!(
+        model.warnings[0].contains("no_such_file.stl"),
+        "{:?}",
+        model.warnings
+    );
     // An unreadable file (not a mesh) is an error too, with the parser's reason.
     let urdf = one_mesh_urdf("../README.md", [0.0; 3], [0.0; 3], None);
-    let msg = Model::from_urdf_str(&urdf, &in_data_dir()).unwrap_err().to_string();
+    let msg = Model::from_urdf_str(&urdf, &in_data_dir())
+        .unwrap_err()
+        .to_string();
     assert!(msg.contains("README.md"), "{msg}");
 }
 
@@ -145,8 +162,13 @@ fn ur5_and_panda_have_one_part_per_collision_element() {
     let scene = Scene::new(&ur5, &[]).unwrap();
     let names: Vec<&str> = scene.parts().iter().map(|p| p.name.as_str()).collect();
     for link in [
-        "base_link", "shoulder_link", "upper_arm_link", "forearm_link", "wrist_1_link",
-        "wrist_2_link", "wrist_3_link",
+        "base_link",
+        "shoulder_link",
+        "upper_arm_link",
+        "forearm_link",
+        "wrist_1_link",
+        "wrist_2_link",
+        "wrist_3_link",
     ] {
         assert!(names.contains(&format!("{link}#0").as_str()), "{names:?}");
     }
@@ -210,7 +232,10 @@ fn hull_clearance_matches_coal() {
             c.distance
         );
         let along = c.witness_obstacle - c.witness_robot;
-        assert!((along - c.normal * c.distance).norm() < 1e-8, "case {i}: {c:?}");
+        assert!(
+            (along - c.normal * c.distance).norm() < 1e-8,
+            "case {i}: {c:?}"
+        );
     }
     eprintln!("hull clearance vs coal: worst difference {worst:.3e} m");
 }
@@ -322,7 +347,11 @@ fn bounding_capsules_hold_every_mesh_vertex() {
     .unwrap();
     assert!(capsules.meshes.is_empty());
     for mesh in &hulls.meshes {
-        let c = capsules.capsules.iter().find(|c| c.name == mesh.name).unwrap();
+        let c = capsules
+            .capsules
+            .iter()
+            .find(|c| c.name == mesh.name)
+            .unwrap();
         assert_eq!(c.body, mesh.body);
         let d = c.to - c.from;
         let mut max_gap: f64 = f64::NEG_INFINITY;
@@ -333,10 +362,18 @@ fn bounding_capsules_hold_every_mesh_vertex() {
                 0.0
             };
             let dist = (v - (c.from + d * t)).norm();
-            assert!(dist <= c.radius + 1e-12, "{}: vertex {v:?} outside", mesh.name);
+            assert!(
+                dist <= c.radius + 1e-12,
+                "{}: vertex {v:?} outside",
+                mesh.name
+            );
             max_gap = max_gap.max(dist - c.radius);
         }
         // Tight: some vertex touches the surface.
-        assert!(max_gap > -1e-9, "{}: capsule not tight ({max_gap})", mesh.name);
+        assert!(
+            max_gap > -1e-9,
+            "{}: capsule not tight ({max_gap})",
+            mesh.name
+        );
     }
 }

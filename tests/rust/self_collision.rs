@@ -80,7 +80,7 @@ fn srdf_disabled_and_adjacent_pairs_are_skipped() {
     // UR5 SRDF disables base_link–upper_arm_link (not adjacent: bodies 0 and 2).
     assert!(find(&scene, "base_link#0", "upper_arm_link#0").is_none());
     assert!(find(&scene, "forearm_link#0", "wrist_1_link#0").is_none()); // adjacent
-    // Without the SRDF the pair is checked.
+                                                                         // Without the SRDF the pair is checked.
     let without = Model::from_urdf_file(
         &robot_path("ur5.urdf"),
         &UrdfOptions {
@@ -100,7 +100,9 @@ fn srdf_disabled_and_adjacent_pairs_are_skipped() {
         .iter()
         .find(|c| {
             c["pairs"].as_array().unwrap().iter().any(|p| {
-                p["a"] == "base_link#0" && p["b"] == "upper_arm_link#0" && p["meshes_collide"] == true
+                p["a"] == "base_link#0"
+                    && p["b"] == "upper_arm_link#0"
+                    && p["meshes_collide"] == true
             })
         })
         .expect("a reference pose with base–upper arm contact");
@@ -122,7 +124,10 @@ fn srdf_disabled_and_adjacent_pairs_are_skipped() {
     )
     .unwrap();
     assert!(Scene::new(&off, &[]).unwrap().self_pairs().is_empty());
-    assert!(Scene::new(&Model::puma560(), &[]).unwrap().self_pairs().is_empty());
+    assert!(Scene::new(&Model::puma560(), &[])
+        .unwrap()
+        .self_pairs()
+        .is_empty());
 }
 
 /// A self pair's gradient: central differences, and zero in the joints

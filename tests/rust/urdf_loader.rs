@@ -50,9 +50,7 @@ fn err(text: &str, tip: Option<&str>) -> String {
 
 #[test]
 fn an_empty_texture_is_ignored() {
-    let text = robot(
-        r#"<material name="m"><color rgba="1 0 0 1"/><texture/></material>"#,
-    );
+    let text = robot(r#"<material name="m"><color rgba="1 0 0 1"/><texture/></material>"#);
     assert_eq!(load(&text, Some("b")).unwrap().dof(), 2);
 }
 
@@ -78,9 +76,16 @@ fn a_bad_inertia_fixed_to_the_base_is_a_warning() {
     ));
     let model = load(&text, Some("b")).unwrap();
     assert_eq!(model.warnings.len(), 1);
-    assert!(model.warnings[0].contains("pedestal"), "{:?}", model.warnings);
+    assert!(
+        model.warnings[0].contains("pedestal"),
+        "{:?}",
+        model.warnings
+    );
     // On a moving body it stays an error.
-    let moving = text.replace(r#"<parent link="base"/><child link="pedestal"/>"#, r#"<parent link="b"/><child link="pedestal"/>"#);
+    let moving = text.replace(
+        r#"<parent link="base"/><child link="pedestal"/>"#,
+        r#"<parent link="b"/><child link="pedestal"/>"#,
+    );
     assert!(err(&moving, Some("b")).contains("pedestal"));
 }
 
@@ -94,7 +99,10 @@ fn tip_ties_list_the_candidates_and_harmless_ties_are_resolved() {
         ""
     ));
     let m = err(&text, None);
-    assert!(m.contains("several tip links") && m.contains("b") && m.contains("c"), "{m}");
+    assert!(
+        m.contains("several tip links") && m.contains("b") && m.contains("c"),
+        "{m}"
+    );
     // Two frames fixed to the same last link (ee_link and tool0 on a UR): one chain.
     let text = robot(&format!(
         "{}{}{}{}",
@@ -113,10 +121,7 @@ fn tip_ties_list_the_candidates_and_harmless_ties_are_resolved() {
 #[test]
 fn mimic_joints_are_never_silent() {
     // On the chain: an error naming both joints.
-    let text = robot("").replace(
-        &format!("{LIMIT}</joint><link"),
-        &format!("{LIMIT}</joint><link"),
-    );
+    let text = robot("");
     let on_chain = text.replacen(
         &format!(r#"<child link="b"/><origin xyz="0 0 0.1"/><axis xyz="0 0 1"/>{LIMIT}"#),
         &format!(r#"<child link="b"/><origin xyz="0 0 0.1"/><axis xyz="0 0 1"/>{LIMIT}<mimic joint="j1"/>"#),
@@ -124,14 +129,29 @@ fn mimic_joints_are_never_silent() {
     );
     assert_ne!(on_chain, text);
     let m = err(&on_chain, Some("b"));
-    assert!(m.contains("j2") && m.contains("mimic") && m.contains("j1"), "{m}");
+    assert!(
+        m.contains("j2") && m.contains("mimic") && m.contains("j1"),
+        "{m}"
+    );
     // Off the chain: locked at multiplier · value + offset of the joint it follows.
     let fingers = robot(&format!(
         "{}{}{}{}",
         link("f1"),
         link("f2"),
-        joint("g1", "prismatic", "b", "f1", r#"<limit lower="0" upper="0.04" effort="5" velocity="1"/>"#),
-        joint("g2", "prismatic", "b", "f2", r#"<limit lower="-0.1" upper="0.1" effort="5" velocity="1"/><mimic joint="g1" multiplier="-2" offset="0.01"/>"#),
+        joint(
+            "g1",
+            "prismatic",
+            "b",
+            "f1",
+            r#"<limit lower="0" upper="0.04" effort="5" velocity="1"/>"#
+        ),
+        joint(
+            "g2",
+            "prismatic",
+            "b",
+            "f2",
+            r#"<limit lower="-0.1" upper="0.1" effort="5" velocity="1"/><mimic joint="g1" multiplier="-2" offset="0.01"/>"#
+        ),
     ));
     let options = UrdfOptions {
         tip: Some("b".into()),
@@ -148,20 +168,29 @@ fn mimic_joints_are_never_silent() {
         locked: HashMap::from([("g2".to_string(), 0.0)]),
         ..Default::default()
     };
-    let m = Model::from_urdf_str(&fingers, &options).unwrap_err().to_string();
+    let m = Model::from_urdf_str(&fingers, &options)
+        .unwrap_err()
+        .to_string();
     assert!(m.contains("g2") && m.contains("mimics"), "{m}");
 }
 
 #[test]
 fn planar_floating_spherical_joints_off_the_chain_are_locked() {
     for kind in ["planar", "floating", "spherical"] {
-        let text = robot(&format!("{}{}", link("free"), joint("odd", kind, "a", "free", "")));
+        let text = robot(&format!(
+            "{}{}",
+            link("free"),
+            joint("odd", kind, "a", "free", "")
+        ));
         let model = load(&text, Some("b")).unwrap();
         assert_eq!(model.dof(), 2, "{kind}");
         assert!(model.frame("free").is_ok());
         // On the chain it is an error naming the joint.
         let m = err(&text, Some("free"));
-        assert!(m.contains("odd") && m.contains("not supported"), "{kind}: {m}");
+        assert!(
+            m.contains("odd") && m.contains("not supported"),
+            "{kind}: {m}"
+        );
     }
 }
 
@@ -171,7 +200,11 @@ fn a_revolute_joint_without_limit_is_rejected_by_name() {
     let m = err(&text, Some("b"));
     assert!(m.contains("'j1'") && m.contains("<limit>"), "{m}");
     // A continuous joint needs none.
-    let text = text.replacen(r#"name="j1" type="revolute""#, r#"name="j1" type="continuous""#, 1);
+    let text = text.replacen(
+        r#"name="j1" type="revolute""#,
+        r#"name="j1" type="continuous""#,
+        1,
+    );
     assert_eq!(load(&text, Some("b")).unwrap().dof(), 2);
 }
 

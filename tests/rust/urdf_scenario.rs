@@ -29,24 +29,38 @@ fn urdf_scenarios_have_mesh_parts_and_self_collision() {
     // Capsules: no hulls, one capsule per mesh.
     let caps = ur5_scenario("collision = \"capsules\"").unwrap();
     assert!(caps.model.meshes.is_empty());
-    assert!(caps.model.capsules.iter().any(|c| c.name == "forearm_link#0"));
+    assert!(caps
+        .model
+        .capsules
+        .iter()
+        .any(|c| c.name == "forearm_link#0"));
 }
 
 #[test]
 fn package_dirs_and_missing_meshes() {
     // A folder that does not hold the package: an error naming the file…
-    let e = ur5_scenario("package_dirs = [\"/nonexistent\"]").unwrap_err().to_string();
-    assert!(e.contains("link 'base_link'") && e.contains("base.stl"), "{e}");
+    let e = ur5_scenario("package_dirs = [\"/nonexistent\"]")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("link 'base_link'") && e.contains("base.stl"),
+        "{e}"
+    );
     // …or, on request, warnings and no meshes.
-    let s = ur5_scenario("package_dirs = [\"/nonexistent\"]\nignore_missing_meshes = true")
-        .unwrap();
+    let s =
+        ur5_scenario("package_dirs = [\"/nonexistent\"]\nignore_missing_meshes = true").unwrap();
     assert!(s.model.meshes.is_empty());
     assert_eq!(s.model.warnings.len(), 7, "{:?}", s.model.warnings);
     // The right folder, relative to the scenario.
     let s = ur5_scenario("package_dirs = [\".\"]").unwrap();
     assert_eq!(s.model.meshes.len(), 7);
-    let e = ur5_scenario("collision = \"spheres\"").unwrap_err().to_string();
-    assert!(e.contains("robot.collision") && e.contains("capsules"), "{e}");
+    let e = ur5_scenario("collision = \"spheres\"")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("robot.collision") && e.contains("capsules"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -58,7 +72,9 @@ fn urdf_keys_are_refused_for_presets() {
         "ignore_missing_meshes = true",
     ] {
         let text = format!("name = \"p\"\n[robot]\npreset = \"puma560\"\n{key}\n");
-        let e = Scenario::from_toml_str(&text, None).unwrap_err().to_string();
+        let e = Scenario::from_toml_str(&text, None)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("only with `urdf`"), "{key}: {e}");
     }
 }
@@ -74,7 +90,9 @@ fn a_self_colliding_start_is_rejected_by_name() {
         .iter()
         .find(|c| {
             c["pairs"].as_array().unwrap().iter().any(|p| {
-                p["a"] == "base_link#0" && p["b"] == "upper_arm_link#0" && p["meshes_collide"] == true
+                p["a"] == "base_link#0"
+                    && p["b"] == "upper_arm_link#0"
+                    && p["meshes_collide"] == true
             })
         })
         .unwrap();
@@ -95,5 +113,8 @@ fn a_self_colliding_start_is_rejected_by_name() {
     let e = Scenario::from_toml_str(&text, Some(&robots_dir()))
         .unwrap_err()
         .to_string();
-    assert!(e.contains("self-collision") && e.contains("task.start"), "{e}");
+    assert!(
+        e.contains("self-collision") && e.contains("task.start"),
+        "{e}"
+    );
 }

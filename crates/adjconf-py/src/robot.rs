@@ -3,7 +3,9 @@
 use crate::arrays::{as_array, check_same_batch, output, read_states, read_vector, States};
 use crate::errors::{to_py_err, IntoPyResult};
 use adjconf::algorithm::{self, Data};
-use adjconf::model::{DhConvention, DhRow, Inertia, JointKind, Model, Planar2rParams, UrdfOptions};
+use adjconf::model::{
+    DhConvention, DhRow, Inertia, JointKind, MeshCollision, Model, Planar2rParams, UrdfOptions,
+};
 use adjconf::Error;
 use nalgebra::{DMatrix, Matrix3, Matrix3xX, Vector3};
 use numpy::PyArrayDyn;
@@ -96,6 +98,49 @@ impl Robot {
 
 /// A numpy array handed back to Python.
 type Array<'py> = Bound<'py, PyArrayDyn<f64>>;
+
+/// The URDF import options of `from_urdf` / `from_urdf_string`.
+fn urdf_options(
+    base: Option<String>,
+    tip: Option<String>,
+    locked: Option<HashMap<String, f64>>,
+    package_dirs: Option<Vec<std::path::PathBuf>>,
+    srdf: Option<std::path::PathBuf>,
+    self_collision: bool,
+    collision: &str,
+    ignore_missing_meshes: bool,
+) -> PyResult<UrdfOptions> {
+    let collision = match collision {
+        "hulls" => MeshCollision::Hulls,
+        "capsules" => MeshCollision::Capsules,
+        other => {
+            return Err(to_py_err(Error::invalid(
+                "collision",
+                format!("must be 'hulls' or 'capsules', got '{other}'"),
+            )))
+        }
+    };
+    let srdf = match srdf {
+        Some(path) => Some(std::fs::read_to_string(&path).map_err(|e| {
+            to_py_err(Error::Parse {
+                what: "srdf".into(),
+                reason: format!("{}: cannot read the file: {e}", path.display()),
+            })
+        })?),
+        None => None,
+    };
+    Ok(UrdfOptions {
+        base,
+        tip,
+        locked: locked.unwrap_or_default(),
+        package_dirs: package_dirs.unwrap_or_default(),
+        srdf,
+        self_collision,
+        collision,
+        ignore_missing_meshes,
+        ..Default::default()
+    })
+}
 
 fn extract_rows(what: &str, rows: &Bound<'_, PyAny>) -> PyResult<Vec<DhRow>> {
     let list = rows.downcast::<PyList>().map_err(|_| {
@@ -211,41 +256,74 @@ impl Robot {
     /// A robot from a URDF file: the chain from `base` (default: the root
     /// link) to `tip` (default: the deepest link when unique); joints off the
     /// chain are locked at 0 or at the values of `locked` (name → value).
+    /// Collision meshes (`package://NAME/...` looked up in `package_dirs`,
+    /// default the folders above the file) become convex hulls, or bounding
+    /// capsules with `collision="capsules"`; `srdf` (a file) disables
+    /// self-collision pairs; a mesh that cannot be read is an error unless
+    /// `ignore_missing_meshes`, then listed in `warnings`.
     #[staticmethod]
-    #[pyo3(signature = (path, base=None, tip=None, locked=None))]
+    #[pyo3(signature = (path, base=None, tip=None, locked=None, package_dirs=None, srdf=None, self_collision=true, collision="hulls", ignore_missing_meshes=false))]
     fn from_urdf(
         path: std::path::PathBuf,
         base: Option<String>,
         tip: Option<String>,
         locked: Option<HashMap<String, f64>>,
+        package_dirs: Option<Vec<std::path::PathBuf>>,
+        srdf: Option<std::path::PathBuf>,
+        self_collision: bool,
+        collision: &str,
+        ignore_missing_meshes: bool,
     ) -> PyResult<Robot> {
-        let options = UrdfOptions {
+        let options = urdf_options(
             base,
             tip,
-            locked: locked.unwrap_or_default(),
-        };
+            locked,
+            package_dirs,
+            srdf,
+            self_collision,
+            collision,
+            ignore_missing_meshes,
+        )?;
         Model::from_urdf_file(&path, &options)
             .map(Robot::from_model)
             .py()
     }
 
-    /// A robot from URDF text (see `from_urdf`).
+    /// A robot from URDF text (see `from_urdf`); relative mesh paths resolve
+    /// against the current directory, `package://` through `package_dirs`.
     #[staticmethod]
-    #[pyo3(signature = (text, base=None, tip=None, locked=None))]
+    #[pyo3(signature = (text, base=None, tip=None, locked=None, package_dirs=None, srdf=None, self_collision=true, collision="hulls", ignore_missing_meshes=false))]
     fn from_urdf_string(
         text: &str,
         base: Option<String>,
         tip: Option<String>,
         locked: Option<HashMap<String, f64>>,
+        package_dirs: Option<Vec<std::path::PathBuf>>,
+        srdf: Option<std::path::PathBuf>,
+        self_collision: bool,
+        collision: &str,
+        ignore_missing_meshes: bool,
     ) -> PyResult<Robot> {
-        let options = UrdfOptions {
+        let options = urdf_options(
             base,
             tip,
-            locked: locked.unwrap_or_default(),
-        };
+            locked,
+            package_dirs,
+            srdf,
+            self_collision,
+            collision,
+            ignore_missing_meshes,
+        )?;
         Model::from_urdf_str(text, &options)
             .map(Robot::from_model)
             .py()
+    }
+
+    /// What the import left out on request (`ignore_missing_meshes`), and
+    /// invalid inertias of links fixed to the base.
+    #[getter]
+    fn warnings(&self) -> Vec<String> {
+        self.model.warnings.clone()
     }
 
     /// A robot from a DH table: a list of dicts with keys `kind`

@@ -142,11 +142,27 @@ impl Scenario {
             .collect()
     }
 
-    /// Names of the collision parts (capsules in model order, then boxes and
-    /// bare link segments), indexing `clearances(q)["capsule"]`.
+    /// Names of the collision parts (capsules in model order, bare link
+    /// segments, boxes, then mesh hulls; URDF parts are `"<link>#<k>"`),
+    /// indexing `clearances(q)["capsule"]`.
     #[getter]
     fn parts(&self) -> Vec<String> {
         self.scene.parts().iter().map(|p| p.name.clone()).collect()
+    }
+
+    /// The self-collision pairs `(part, other)` as part indices; pair
+    /// `P·M + s` of `clearances(q)` is `self_pairs[s]` (its "obstacle"
+    /// index is then `M + s`).
+    #[getter]
+    fn self_pairs(&self) -> Vec<(usize, usize)> {
+        self.scene.self_pairs().to_vec()
+    }
+
+    /// What loading left out on request (`ignore_missing_meshes`) and other
+    /// warnings of the robot import; plans report them too.
+    #[getter]
+    fn warnings(&self) -> Vec<String> {
+        self.inner.model.warnings.clone()
     }
 
     /// The signed clearance of every part × obstacle pair at `q` (shape

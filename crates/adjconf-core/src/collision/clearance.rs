@@ -108,7 +108,8 @@ pub(crate) fn pair_clearance(
 #[inline]
 pub(crate) fn pair_gradient_entry(scene: &Scene, data: &Data, c: &PairClearance, j: usize) -> f64 {
     if scene.moving_joints(c.part, c.obstacle).contains(&j) {
-        -c.normal.dot(&point_jacobian_column(data, j, &c.witness_robot))
+        -c.normal
+            .dot(&point_jacobian_column(data, j, &c.witness_robot))
     } else {
         0.0
     }
@@ -221,7 +222,8 @@ pub fn clearance(
         let moving = scene.moving_joints(c.part, c.obstacle);
         for j in 0..dof {
             gradient[j * pairs + k] = if moving.contains(&j) {
-                -c.normal.dot(&point_jacobian_column(data, j, &c.witness_robot))
+                -c.normal
+                    .dot(&point_jacobian_column(data, j, &c.witness_robot))
             } else {
                 0.0
             };

@@ -20,6 +20,8 @@
 //! `ε = 0.1 mm` a motion ending 35 mm from an obstacle took 5000 poses,
 //! with a 5 % relative tolerance above the margin it takes a few dozen, and
 //! near the margin (where the answer matters) the absolute bound still holds.
+//! A self-collision pair's distance is 1-Lipschitz in the sum of its two
+//! parts' displacements, so each of its parts gets half of the pair's room.
 //! [`piece_clearance`] does the same along a cubic spline piece, whose
 //! joints need not move monotonically, with a bound on their excursions
 //! instead.

@@ -336,7 +336,10 @@ impl Scene {
                 self.obstacles[c.obstacle].kind()
             )
         } else {
-            let other = self.self_pairs.get(c.obstacle - m).map_or(usize::MAX, |p| p.1);
+            let other = self
+                .self_pairs
+                .get(c.obstacle - m)
+                .map_or(usize::MAX, |p| p.1);
             format!(
                 "part '{}' against part '{}' (self-collision)",
                 name(c.part),

@@ -162,7 +162,7 @@ pub(crate) fn place_vertices(
     }
     let (_, spread) = principal_axes(&placed);
     let size = spread.max();
-    if !(size > 0.0) || spread.min() <= 1e-12 * size {
+    if size.is_nan() || size <= 0.0 || spread.min() <= 1e-12 * size {
         return Err("the mesh is flat (its vertices lie in one plane)".into());
     }
     Ok(placed)

@@ -28,9 +28,7 @@ pub use dh::{DhConvention, DhRow};
 pub use inertia::Inertia;
 pub use mesh::{LinkMesh, MeshCollision};
 pub use pose::Pose;
-pub use presets::{
-    Planar2rParams, PANDA_SRDF, PANDA_URDF, PUMA560_TAU_MAX, UR5_SRDF, UR5_URDF,
-};
+pub use presets::{Planar2rParams, PANDA_SRDF, PANDA_URDF, PUMA560_TAU_MAX, UR5_SRDF, UR5_URDF};
 pub use urdf::UrdfOptions;
 
 use crate::error::{check_finite, Error, Result};
@@ -414,7 +412,10 @@ impl Model {
             if m.vertices.len() < 4 {
                 return Err(Error::invalid(
                     format!("{what}.vertices"),
-                    format!("a solid needs at least 4 vertices, got {}", m.vertices.len()),
+                    format!(
+                        "a solid needs at least 4 vertices, got {}",
+                        m.vertices.len()
+                    ),
                 ));
             }
             for v in &m.vertices {

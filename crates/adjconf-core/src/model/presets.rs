@@ -185,8 +185,12 @@ impl Model {
             ..Default::default()
         };
         // Shipped files, covered by the reference-vector tests.
-        Model::from_urdf_text(UR5_URDF, &options, super::mesh::MeshFiles::Embedded(SHIPPED_MESHES))
-            .expect("shipped UR5 URDF is valid")
+        Model::from_urdf_text(
+            UR5_URDF,
+            &options,
+            super::mesh::MeshFiles::Embedded(SHIPPED_MESHES),
+        )
+        .expect("shipped UR5 URDF is valid")
     }
 
     /// The Panda arm from its shipped URDF, chain `panda_link0` →

@@ -10,13 +10,18 @@ pub(crate) fn disabled_pairs(text: &str) -> Result<Vec<(String, String)>> {
         reason: format!("invalid XML: {e}"),
     })?;
     let mut pairs = Vec::new();
-    for n in doc.descendants().filter(|n| n.has_tag_name("disable_collisions")) {
+    for n in doc
+        .descendants()
+        .filter(|n| n.has_tag_name("disable_collisions"))
+    {
         let pos = doc.text_pos_at(n.range().start);
         let attr = |name: &str| {
-            n.attribute(name).map(str::to_string).ok_or_else(|| Error::Parse {
-                what: "srdf".into(),
-                reason: format!("<disable_collisions> at {pos} has no '{name}' attribute"),
-            })
+            n.attribute(name)
+                .map(str::to_string)
+                .ok_or_else(|| Error::Parse {
+                    what: "srdf".into(),
+                    reason: format!("<disable_collisions> at {pos} has no '{name}' attribute"),
+                })
         };
         pairs.push((attr("link1")?, attr("link2")?));
     }

@@ -166,7 +166,8 @@ fn check_xml(text: &str) -> Result<CheckedXml> {
     let mut joints_without_limit = Vec::new();
     for j in root.children().filter(|c| c.has_tag_name("joint")) {
         let kind = j.attribute("type").unwrap_or("");
-        if matches!(kind, "revolute" | "prismatic") && !j.children().any(|c| c.has_tag_name("limit"))
+        if matches!(kind, "revolute" | "prismatic")
+            && !j.children().any(|c| c.has_tag_name("limit"))
         {
             joints_without_limit.push(j.attribute("name").unwrap_or("").to_string());
         }
@@ -760,8 +761,11 @@ impl<'a> Builder<'_, 'a> {
                 (mesh::read_vertices(bytes, filename)?, filename.to_string())
             }
             MeshFiles::Disk => {
-                let path =
-                    mesh::resolve(filename, &self.package_dirs, self.options.urdf_dir.as_deref())?;
+                let path = mesh::resolve(
+                    filename,
+                    &self.package_dirs,
+                    self.options.urdf_dir.as_deref(),
+                )?;
                 let bytes = std::fs::read(&path)
                     .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
                 let name = path.display().to_string();
@@ -836,7 +840,9 @@ impl<'a> Builder<'_, 'a> {
                     });
                 }
                 urdf_rs::Geometry::Mesh { filename, scale } => {
-                    let scale = scale.as_ref().map_or(Vector3::repeat(1.0), |s| Vector3::from(s.0));
+                    let scale = scale
+                        .as_ref()
+                        .map_or(Vector3::repeat(1.0), |s| Vector3::from(s.0));
                     match self.mesh_vertices(filename, &scale, &at) {
                         Ok((vertices, source)) => match self.options.collision {
                             MeshCollision::Hulls => self.meshes.push(LinkMesh {

@@ -15,7 +15,8 @@ use crate::algorithm::{
     forward_kinematics, point_jacobian, point_position, rnea, Data, RneaTangent,
 };
 use crate::collision::{
-    motion_clearance, pair_clearance, pair_gradient_entry, MotionOptions, MotionProfile, PairClearance, Scene,
+    motion_clearance, pair_clearance, pair_gradient_entry, MotionOptions, MotionProfile,
+    PairClearance, Scene,
 };
 use crate::error::{check_finite, Error, Result};
 use crate::model::Model;
@@ -861,7 +862,8 @@ pub fn solve_adjacent(
         // Every pair, obstacle and self-collision alike.
         for k in 0..scene.pair_count() {
             let (part, obstacle) = scene.pair(k);
-            if pair_clearance(scene, &data, part, obstacle).distance < settings.activation_distance {
+            if pair_clearance(scene, &data, part, obstacle).distance < settings.activation_distance
+            {
                 pairs.push((part, obstacle));
             }
         }

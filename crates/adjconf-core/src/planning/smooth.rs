@@ -142,13 +142,9 @@ fn spline_clearance(
         smallest = smallest.min(along.distance);
         let t = spline.knots()[i] + along.s * piece.duration();
         if along.distance < floor {
-            let pair = along.pair.map_or(String::new(), |p| {
-                format!(
-                    " ({} against obstacle {})",
-                    scene.parts()[p.part].name,
-                    p.obstacle
-                )
-            });
+            let pair = along
+                .pair
+                .map_or(String::new(), |p| format!(" ({})", scene.describe_pair(&p)));
             let why = format!(
                 "the spline's clearance {:.4} m is below the margin {margin} m at t = {t:.4} s{pair}",
                 along.distance

@@ -144,7 +144,10 @@ fn robot(r: &RobotSection, base_dir: Option<&Path>) -> Result<(Model, Vec<LinkCa
         ("robot.package_dirs", r.package_dirs.is_some()),
         ("robot.srdf", r.srdf.is_some()),
         ("robot.collision", r.collision.is_some()),
-        ("robot.ignore_missing_meshes", r.ignore_missing_meshes.is_some()),
+        (
+            "robot.ignore_missing_meshes",
+            r.ignore_missing_meshes.is_some(),
+        ),
     ] {
         not_for(key, present && r.urdf.is_none(), "only with `urdf`")?;
     }

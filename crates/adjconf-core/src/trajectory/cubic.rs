@@ -53,6 +53,10 @@ pub struct TorqueSamples {
     pub inertial: Vec<f64>,
     /// `g_j`, row-major `N_s × n`: gravity torque at the sample pose.
     pub gravity: Vec<f64>,
+    /// `|to − from|` per joint of the last [`TorqueSamples::compute`]: the
+    /// cubic's peak velocity is `1.5·|Δq|/t`, so velocity limits bound `u`
+    /// in closed form.
+    span: Vec<f64>,
     q: Vec<f64>,
     qd: Vec<f64>,
     qdd: Vec<f64>,
@@ -72,6 +76,7 @@ impl TorqueSamples {
             dof,
             inertial: vec![0.0; samples * dof],
             gravity: vec![0.0; samples * dof],
+            span: vec![0.0; dof],
             q: vec![0.0; dof],
             qd: vec![0.0; dof],
             qdd: vec![0.0; dof],
@@ -95,6 +100,9 @@ impl TorqueSamples {
         check_len("torque samples (robot dof)", model.dof(), n)?;
         model.check_configuration("from", from)?;
         model.check_configuration("to", to)?;
+        for k in 0..n {
+            self.span[k] = (to[k] - from[k]).abs();
+        }
         let cubic = RestToRestCubic { from, to };
         for j in 0..self.samples {
             cubic.sample(self.s(j), 1.0, &mut self.q, &mut self.qd, &mut self.qdd);
@@ -112,19 +120,22 @@ impl TorqueSamples {
     }
 }
 
-/// The closed-form minimum time of a cubic under torque limits.
+/// The closed-form minimum time of a cubic under torque and velocity limits.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MinimumTime {
     /// The motion time `t` (s); 0 when the end points coincide.
     pub time: f64,
     /// `u = 1/t²` (∞ for a motion of no length).
     pub u: f64,
-    /// The binding (sample, joint), if any.
+    /// The binding torque (sample, joint), if a torque limit binds.
     pub binding: Option<(usize, usize)>,
+    /// The joint whose velocity limit binds instead, if one does.
+    pub velocity_binding: Option<usize>,
 }
 
-/// `u* = min_{j,k} (τ_hi − g)/a` for `a > 0` and `(τ_lo − g)/a` for `a < 0`;
-/// an error naming the sample and joint where gravity alone already exceeds
+/// `u* = min_{j,k} (τ_hi − g)/a` for `a > 0` and `(τ_lo − g)/a` for `a < 0`,
+/// and `(v_k / (1.5·|Δq_k|))²` for each joint with a velocity limit `v_k`
+/// (the cubic's peak velocity); an error naming the sample and joint where gravity alone already exceeds
 /// the limits (the robot cannot even hold that pose).
 pub fn minimum_time(model: &Model, torques: &TorqueSamples) -> Result<MinimumTime> {
     check_len("torque samples (robot dof)", model.dof(), torques.dof)?;
@@ -143,15 +154,24 @@ pub fn minimum_time(model: &Model, torques: &TorqueSamples) -> Result<MinimumTim
             ),
         }
     })?;
-    let time = if bound.u.is_infinite() {
-        0.0
-    } else {
-        1.0 / bound.u.sqrt()
-    };
+    // The cubic's peak velocity is 1.5·|Δq_k|/t (at s = ½), so
+    // |q̇_k| ≤ v_k means u = 1/t² ≤ (v_k / (1.5·|Δq_k|))².
+    let (mut u, mut binding, mut velocity_binding) = (bound.u, bound.binding, None);
+    for (k, joint) in model.joints.iter().enumerate() {
+        let (v, span) = (joint.velocity_limit, torques.span[k]);
+        if v.is_finite() && span > 0.0 {
+            let u_v = (v / (1.5 * span)).powi(2);
+            if u_v < u {
+                (u, binding, velocity_binding) = (u_v, None, Some(k));
+            }
+        }
+    }
+    let time = if u.is_infinite() { 0.0 } else { 1.0 / u.sqrt() };
     Ok(MinimumTime {
         time,
-        u: bound.u,
-        binding: bound.binding,
+        u,
+        binding,
+        velocity_binding,
     })
 }
 

@@ -135,8 +135,11 @@ struct TorqueGrid {
     dof: usize,
     inertial: Vec<f64>,
     gravity: Vec<f64>,
-    /// `u_i` of each piece, over its samples and both of its ends.
+    /// `u_i` of each piece, over its samples and both of its ends (torque
+    /// and velocity limits).
     piece_u: Vec<f64>,
+    /// `|q̇|` at every sample at unit scale, row-major.
+    speed: Vec<f64>,
     q: Vec<f64>,
     qd: Vec<f64>,
     qdd: Vec<f64>,
@@ -151,6 +154,7 @@ impl TorqueGrid {
             inertial: vec![0.0; rows * dof],
             gravity: vec![0.0; rows * dof],
             piece_u: vec![0.0; pieces],
+            speed: vec![0.0; rows * dof],
             q: vec![0.0; dof],
             qd: vec![0.0; dof],
             qdd: vec![0.0; dof],
@@ -193,6 +197,9 @@ impl TorqueGrid {
                 &mut self.inertial[row * n..(row + 1) * n],
                 &mut self.gravity[row * n..(row + 1) * n],
             )?;
+            for k in 0..n {
+                self.speed[row * n + k] = self.qd[k].abs();
+            }
         }
         Ok(())
     }
@@ -213,10 +220,26 @@ impl TorqueGrid {
                     ..o
                 },
             )?;
-            self.piece_u[i] = b.u;
-            if b.u < u {
-                u = b.u;
-                binding = b.binding.map(|(row, joint)| (row + i * m, joint));
+            // Scaling the intervals by c divides the velocities by c: a
+            // joint of speed w (unit scale) within its limit v needs
+            // u = 1/c² ≤ (v / w)².
+            let mut piece_u = b.u;
+            let mut piece_binding = b.binding.map(|(row, joint)| (row + i * m, joint));
+            for row in i * m..=i * m + m {
+                for (k, joint) in model.joints.iter().enumerate() {
+                    let w = self.speed[row * n + k];
+                    if joint.velocity_limit.is_finite() && w > 0.0 {
+                        let u_v = (joint.velocity_limit / w).powi(2);
+                        if u_v < piece_u {
+                            (piece_u, piece_binding) = (u_v, Some((row, k)));
+                        }
+                    }
+                }
+            }
+            self.piece_u[i] = piece_u;
+            if piece_u < u {
+                u = piece_u;
+                binding = piece_binding;
             }
         }
         Ok((u, binding))

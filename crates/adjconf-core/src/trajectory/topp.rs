@@ -169,6 +169,8 @@ struct Dynamics {
     a: Vec<f64>,
     b: Vec<f64>,
     g: Vec<f64>,
+    /// The path tangent `q'(s)`: velocity limits bound `x = ṡ²`.
+    dq: Vec<f64>,
 }
 
 /// One constraint `α u + β x ≤ γ` of a grid point's LP.
@@ -274,12 +276,24 @@ fn path_dynamics(model: &Model, data: &mut Data, path: &dyn JointPath, s: f64) -
     // split of τ(q, q', q'') that the time scaling of the cubic uses.
     rnea_with_gravity(model, data, &q, &zero, &dq, &Vector3::zeros(), &mut a)?;
     split_torque(model, data, &q, &dq, &ddq, &mut b, &mut g)?;
-    Ok(Dynamics { a, b, g })
+    Ok(Dynamics { a, b, g, dq })
 }
 
-/// The torque rows of one grid point, limits scaled by `scale`.
+/// The torque rows of one grid point, limits scaled by `scale`, and its
+/// velocity rows: `|q'_k(s)|·ṡ ≤ v_k` is `x ≤ (v_k / |q'_k(s)|)²` (not
+/// scaled: the tightening rounds answer torque overshoots between points).
 fn torque_rows(model: &Model, d: &Dynamics, scale: f64, rows: &mut Vec<Row>) {
     rows.clear();
+    for (k, joint) in model.joints.iter().enumerate() {
+        let (v, tangent) = (joint.velocity_limit, d.dq[k].abs());
+        if v.is_finite() && tangent > 0.0 {
+            rows.push(Row {
+                alpha: 0.0,
+                beta: 1.0,
+                gamma: (v / tangent).powi(2),
+            });
+        }
+    }
     for (k, joint) in model.joints.iter().enumerate() {
         let [lo, hi] = joint.torque_limits;
         // An infinite limit constrains nothing.
