@@ -114,7 +114,7 @@ pub struct MotionClearance {
 }
 
 /// The minimum clearance along the motion from `q0` to `q1` with time law
-/// `profile`, by conservative advancement (see the [module docs](self)).
+/// `profile`, by conservative advancement (see the module docs of `collision::motion`).
 /// Allocates only its per-call bounds (one vector per part).
 pub fn motion_clearance(
     model: &Model,

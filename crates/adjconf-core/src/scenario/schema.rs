@@ -1,7 +1,7 @@
 //! The scenario file as plain data: exactly the keys of `SCENARIO.md`, every
 //! table with `deny_unknown_fields` so a typo is an error that names the key.
 //! Meaning, defaults that depend on other keys, and checks live in
-//! [`super::load`].
+//! `scenario::load`.
 //!
 //! Integers are read as `i64` and lists as `Vec` so that a negative count or
 //! a wrong length gets a message naming the key instead of a type error.
@@ -161,7 +161,7 @@ pub struct JointEntry {
     pub tau_min: Option<f64>,
 }
 
-/// `[[obstacle]]`: the keys of every kind; [`super::load`] checks that each
+/// `[[obstacle]]`: the keys of every kind; `scenario::load` checks that each
 /// kind gets exactly its own.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
