@@ -171,3 +171,46 @@ fn self_collision_gradient_matches_finite_differences() {
     }
     assert!(checked > 20, "{checked}");
 }
+
+/// The early-stopping minimum skips pairs by bounding spheres; it is still
+/// the exact minimum of every pair (obstacles and self-collision).
+#[test]
+fn min_clearance_is_the_minimum_of_every_pair() {
+    use adjconf::collision::{min_clearance, Obstacle};
+    use nalgebra::Vector3;
+    let model = Model::panda();
+    let obstacles = [
+        Obstacle::Sphere {
+            center: Vector3::new(0.45, 0.2, 0.5),
+            radius: 0.08,
+        },
+        Obstacle::Box {
+            center: Vector3::new(0.5, -0.3, 0.15),
+            half_extents: Vector3::new(0.1, 0.15, 0.15),
+            rpy: [0.0, 0.0, 0.3],
+        },
+        Obstacle::Capsule {
+            from: Vector3::new(-0.5, 0.5, 0.2),
+            to: Vector3::new(0.5, 0.5, 0.9),
+            radius: 0.04,
+        },
+    ];
+    let scene = Scene::new(&model, &obstacles).unwrap();
+    let mut data = Data::new(&model);
+    let mut out = Clearances::new(&scene);
+    for k in 0..40 {
+        let q: Vec<f64> = (0..7)
+            .map(|i| 1.5 * (0.37 * i as f64 + 1.3 * k as f64).sin())
+            .collect();
+        clearance(&model, &mut data, &scene, &q, &mut out).unwrap();
+        let all = out.min_distance();
+        let fast = min_clearance(&model, &mut data, &scene, &q, f64::NEG_INFINITY)
+            .unwrap()
+            .unwrap();
+        assert_eq!(fast.distance, all, "q = {q:?}");
+        assert_eq!(
+            in_collision(&model, &mut data, &scene, &q).unwrap(),
+            all < -1e-9
+        );
+    }
+}

@@ -250,11 +250,20 @@ pub fn min_clearance(
     Ok(min_clearance_after_fk(scene, data, stop_below))
 }
 
+/// The minimum by branch and bound: a pair whose bounding spheres are
+/// already farther apart than the best distance so far cannot be the
+/// minimum, nor below `stop_below` (the best is not, or the search would
+/// have stopped), so it is skipped; the answer is the exact minimum.
 fn min_clearance_after_fk(scene: &Scene, data: &Data, stop_below: f64) -> Option<PairClearance> {
     let mut best: Option<PairClearance> = None;
+    let beaten =
+        |best: &Option<PairClearance>, bound: f64| best.is_some_and(|b| bound >= b.distance);
     for part in 0..scene.parts().len() {
         let robot = scene.robot_core(data, part);
         for obstacle in 0..scene.obstacles().len() {
+            if beaten(&best, scene.distance_lower_bound(data, part, obstacle)) {
+                continue;
+            }
             let c = part_clearance(scene, &robot, part, obstacle);
             if best.is_none_or(|b| c.distance < b.distance) {
                 best = Some(c);
@@ -264,7 +273,12 @@ fn min_clearance_after_fk(scene: &Scene, data: &Data, stop_below: f64) -> Option
             }
         }
     }
+    let m = scene.obstacles().len();
     for s in 0..scene.self_pairs().len() {
+        let part = scene.self_pairs()[s].0;
+        if beaten(&best, scene.distance_lower_bound(data, part, m + s)) {
+            continue;
+        }
         let c = self_clearance(scene, data, s);
         if best.is_none_or(|b| c.distance < b.distance) {
             best = Some(c);

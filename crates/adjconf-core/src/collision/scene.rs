@@ -79,7 +79,22 @@ pub struct Scene {
     cores: Vec<(ObstacleCore, f64)>,
     /// `(part, other)`: `part` on the deeper body.
     self_pairs: Vec<(usize, usize)>,
+    /// A sphere holding each part (centre in the body frame, radius with
+    /// the part's own), for lower bounds of its distances.
+    part_spheres: Vec<(Vector3<f64>, f64)>,
+    /// A sphere holding each obstacle (world frame); radius ∞ for a prism.
+    obstacle_spheres: Vec<(Vector3<f64>, f64)>,
     dof: usize,
+}
+
+/// The centroid of `points` and the largest distance from it.
+fn bounding_sphere(points: &[Vector3<f64>]) -> (Vector3<f64>, f64) {
+    let centre = points.iter().sum::<Vector3<f64>>() / points.len().max(1) as f64;
+    let radius = points
+        .iter()
+        .map(|p| (p - centre).norm())
+        .fold(0.0, f64::max);
+    (centre, radius)
 }
 
 /// Largest world coordinate (m) a robot part may reach in a query.
@@ -218,12 +233,51 @@ impl Scene {
                 Obstacle::Polygon(p) => (ObstacleCore::Prism(Prism::new(p.vertices())), 0.0),
             });
         }
+        let part_spheres = parts
+            .iter()
+            .map(|p| {
+                let (c, r) = bounding_sphere(&p.vertices);
+                (c, r + p.radius)
+            })
+            .collect();
+        let obstacle_spheres = obstacles
+            .iter()
+            .map(|o| match o {
+                Obstacle::Sphere { center, radius } => (*center, *radius),
+                Obstacle::Cylinder { from, to, radius }
+                | Obstacle::Capsule { from, to, radius } => {
+                    let (c, r) = bounding_sphere(&[*from, *to]);
+                    (c, r + radius)
+                }
+                Obstacle::Plate {
+                    vertices,
+                    half_thickness,
+                } => {
+                    let corners = [
+                        vertices[0],
+                        vertices[1],
+                        vertices[2],
+                        vertices[1] + vertices[2] - vertices[0],
+                    ];
+                    let (c, r) = bounding_sphere(&corners);
+                    (c, r + half_thickness)
+                }
+                Obstacle::Box {
+                    center,
+                    half_extents,
+                    ..
+                } => (*center, half_extents.norm()),
+                Obstacle::Polygon(_) => (Vector3::zeros(), f64::INFINITY),
+            })
+            .collect();
         Ok(Scene {
             parts,
             hulls,
             obstacles: obstacles.to_vec(),
             cores,
             self_pairs,
+            part_spheres,
+            obstacle_spheres,
             dof: model.dof(),
         })
     }
@@ -393,6 +447,26 @@ impl Scene {
     /// Number of joints of the model the scene was built for.
     pub fn dof(&self) -> usize {
         self.dof
+    }
+
+    /// A lower bound of pair (`part`, `obstacle`)'s signed distance from
+    /// bounding spheres (−∞ when none is known), after forward kinematics.
+    #[inline]
+    pub(crate) fn distance_lower_bound(&self, data: &Data, part: usize, obstacle: usize) -> f64 {
+        let (c, r) = &self.part_spheres[part];
+        let centre = data.body_poses[self.parts[part].body].transform_point(c);
+        let m = self.obstacles.len();
+        let (c2, r2) = if obstacle < m {
+            self.obstacle_spheres[obstacle]
+        } else {
+            let other = self.self_pairs[obstacle - m].1;
+            let (c2, r2) = &self.part_spheres[other];
+            (
+                data.body_poses[self.parts[other].body].transform_point(c2),
+                *r2,
+            )
+        };
+        (centre - c2).norm() - r - r2
     }
 
     pub(crate) fn core(&self, obstacle: usize) -> &(ObstacleCore, f64) {
