@@ -20,11 +20,13 @@
 //! `ε = 0.1 mm` a motion ending 35 mm from an obstacle took 5000 poses,
 //! with a 5 % relative tolerance above the margin it takes a few dozen, and
 //! near the margin (where the answer matters) the absolute bound still holds.
+//! A self-collision pair's distance is 1-Lipschitz in the sum of its two
+//! parts' displacements, so each of its parts gets half of the pair's room.
 //! [`piece_clearance`] does the same along a cubic spline piece, whose
 //! joints need not move monotonically, with a bound on their excursions
 //! instead.
 
-use super::clearance::{part_clearance, PairClearance};
+use super::clearance::{part_clearance, self_clearance, PairClearance};
 use super::Scene;
 use crate::algorithm::{forward_kinematics, Data};
 use crate::error::{check_len, Error, Result};
@@ -112,7 +114,7 @@ pub struct MotionClearance {
 }
 
 /// The minimum clearance along the motion from `q0` to `q1` with time law
-/// `profile`, by conservative advancement (see the [module docs](self)).
+/// `profile`, by conservative advancement (see the module docs of `collision::motion`).
 /// Allocates only its per-call bounds (one vector per part).
 pub fn motion_clearance(
     model: &Model,
@@ -316,6 +318,7 @@ fn advance(
     next: impl Fn(f64, &[f64]) -> f64,
 ) -> Result<MotionClearance> {
     let mut part_min = vec![f64::INFINITY; scene.parts().len()];
+    let mut self_min = vec![f64::INFINITY; scene.self_pairs().len()];
     let mut allowance = vec![0.0; scene.parts().len()];
     let mut q = vec![0.0; model.dof()];
     let mut result = MotionClearance {
@@ -347,6 +350,15 @@ fn advance(
                 }
             }
         }
+        for (pair, slot) in self_min.iter_mut().enumerate() {
+            let c = self_clearance(scene, data, pair);
+            *slot = c.distance;
+            if c.distance < result.distance {
+                result.distance = c.distance;
+                result.s = s;
+                result.pair = Some(c);
+            }
+        }
         if result.distance < options.stop_below {
             result.complete = x >= 1.0;
             return Ok(result);
@@ -365,6 +377,13 @@ fn advance(
         let floor = result.distance - slack;
         for (a, d) in allowance.iter_mut().zip(&part_min) {
             *a = d - floor;
+        }
+        // A self-collision pair's distance changes by at most the sum of
+        // both parts' displacements: each part gets half of its room.
+        for (&(part, other), d) in scene.self_pairs().iter().zip(&self_min) {
+            let half = 0.5 * (d - floor);
+            allowance[part] = allowance[part].min(half);
+            allowance[other] = allowance[other].min(half);
         }
         x = next(x, &allowance);
     }

@@ -13,6 +13,7 @@ use super::StepContext;
 use crate::algorithm::{
     forward_kinematics, point_jacobian, point_position, rnea, Data, RneaTangent,
 };
+use crate::collision::pair_gradient_entry;
 use crate::error::Result;
 use crate::optim::{ConstraintRef, Problem};
 use crate::trajectory::blend;
@@ -37,7 +38,6 @@ pub(super) struct Evaluation {
     dtau_dq: Vec<f64>,
     dtau_du: Vec<f64>,
     clearance_gradient: DMatrix<f64>,
-    jac: Matrix3xX<f64>,
     q_s: Vec<f64>,
     qd_s: Vec<f64>,
     qdd_s: Vec<f64>,
@@ -101,7 +101,6 @@ impl<'c, 'a> AdjacentProblem<'c, 'a> {
             dtau_dq: vec![0.0; ns * n * n],
             dtau_du: vec![0.0; ns * n],
             clearance_gradient: DMatrix::zeros(rows, n),
-            jac: Matrix3xX::zeros(n),
             q_s: vec![0.0; n],
             qd_s: vec![0.0; n],
             qdd_s: vec![0.0; n],
@@ -274,7 +273,7 @@ impl<'c, 'a> AdjacentProblem<'c, 'a> {
         }
         e.column = tau;
         if let Some(scene) = self.ctx.scene {
-            let (jac, gradient) = (&mut e.jac, &mut e.clearance_gradient);
+            let gradient = &mut e.clearance_gradient;
             for_each_clearance_row(
                 model,
                 scene,
@@ -284,10 +283,10 @@ impl<'c, 'a> AdjacentProblem<'c, 'a> {
                 q,
                 &self.clearance_rows,
                 |r, h, data, c| {
-                    let body = scene.parts()[c.part].body;
-                    point_jacobian(model, data, body, &c.witness_robot, jac)?;
+                    // Through the scene: a self-collision pair's distance
+                    // does not change with the joints before both parts.
                     for l in 0..n {
-                        gradient[(r, l)] = -c.normal.dot(&jac.column(l)) * h;
+                        gradient[(r, l)] = pair_gradient_entry(scene, data, &c, l) * h;
                     }
                     Ok(())
                 },

@@ -264,13 +264,13 @@ impl ActiveRows {
 pub(super) fn nearby_pairs(ctx: &StepContext<'_>, data: &Data) -> Vec<(usize, usize)> {
     let mut pairs = Vec::new();
     if let Some(scene) = ctx.scene {
-        for part in 0..scene.parts().len() {
-            for obstacle in 0..scene.obstacles().len() {
-                if pair_clearance(scene, data, part, obstacle).distance
-                    < ctx.settings.activation_distance
-                {
-                    pairs.push((part, obstacle));
-                }
+        // Every pair, obstacle and self-collision alike.
+        for k in 0..scene.pair_count() {
+            let (part, obstacle) = scene.pair(k);
+            if pair_clearance(scene, data, part, obstacle).distance
+                < ctx.settings.activation_distance
+            {
+                pairs.push((part, obstacle));
             }
         }
     }
