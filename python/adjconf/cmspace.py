@@ -39,7 +39,11 @@ class CmStrategy:
     Arrays have one row per sample: ``t`` (N,), ``cm``, ``cm_velocity``,
     ``cm_acceleration``, ``q``, ``qd``, ``qdd``, ``tau`` (N, 2), ``elbow_up``
     (N,) bool and ``clearance`` (N,). Infeasible strategies without a path
-    have empty arrays and NaN numbers.
+    have empty arrays and NaN numbers. ``search`` describes the scan that
+    started the search (``variables``, ``values`` and ``steps`` per
+    variable: the grid's resolution; ``candidates``, ``checked``,
+    ``grid_peak_force``, ``refined``), ``None`` when the strategy does not
+    apply.
     """
 
     name: str
@@ -52,6 +56,7 @@ class CmStrategy:
     via_points: List[Dict[str, Any]]
     min_clearance: float
     free_variables: List[float]
+    search: Optional[Dict[str, Any]]
     t: np.ndarray
     cm: np.ndarray
     cm_velocity: np.ndarray
@@ -70,8 +75,9 @@ class CmStrategy:
 
     @property
     def tangent_speed(self) -> Optional[float]:
-        """The tangent speed at ``C`` (m/s, magnitude), or ``None``."""
-        return None if self.switch is None else abs(self.switch["tangent_speed"])
+        """The signed tangent speed at ``C`` (m/s, positive =
+        counter-clockwise, as ``switch["tangent_speed"]``), or ``None``."""
+        return None if self.switch is None else self.switch["tangent_speed"]
 
 
 @dataclass
@@ -131,6 +137,7 @@ class CmResult:
                     "switch": s.switch,
                     "via_points": s.via_points,
                     "min_clearance": num(s.min_clearance),
+                    "search": s.search,
                 }
                 for s in self.strategies
             ],
@@ -143,7 +150,9 @@ def _from_scenario(scenario: Any) -> Dict[str, Any]:
     The hook for ``adjconf.Scenario``: it reads ``scenario.robot`` (lengths,
     masses, com, optional inertias / link_radius), ``scenario.obstacles``
     (polygons with ``vertices``) and ``scenario.cm_task`` (start, goal_point,
-    goal_parity, duration), by attribute or by key.
+    goal_parity, duration), by attribute or by key. The robot's ``tau_max``
+    (``[robot]`` of a planar2r scenario), if any, becomes the
+    ``torque_limits`` option unless the options give their own.
     """
 
     def get(obj, name, default=None):
@@ -168,6 +177,7 @@ def _from_scenario(scenario: Any) -> Dict[str, Any]:
         goal_point=get(task, "goal_point"),
         goal_parity=get(task, "goal_parity", "any"),
         duration=get(task, "duration"),
+        tau_max=get(robot, "tau_max"),
     )
 
 
@@ -218,7 +228,11 @@ def plan(
     ``options`` (``grid``, ``samples``, ``check_samples``, ``opt_samples``,
     ``starts``, ``budget``, ``single_map``, ``contact_tolerance``,
     ``crossing_radial_acceleration``, ``continuous_crossing``: make the joint
-    velocities continuous through the boundary point, at some peak force).
+    velocities continuous through the boundary point, at some peak force;
+    ``singular_margin``: the distance (m, default 0.02) the path keeps from
+    both singular circles away from the boundary point; ``torque_limits``:
+    ``(τ1, τ2)`` (N·m) bounds on ``|τ|`` of the robot's inverse dynamics;
+    ``scan``: the search grid ``(t_C values, angles, tangent speeds)``).
 
     Bad input raises the :mod:`adjconf.errors` class of the fault, with a
     message naming the argument or key: ``NonFiniteError`` (NaN or infinite
@@ -240,6 +254,8 @@ def plan(
         )
     if options is not None and not isinstance(options, dict):
         raise TypeError(f"options: must be a dict, got {type(options).__name__}")
+    if args.get("tau_max") is not None and "torque_limits" not in (options or {}):
+        options = dict(options or {}, torque_limits=_pair("robot.tau_max", args["tau_max"]))
     polys = []
     for i, poly in enumerate(args["obstacles"]):
         arr = _numbers(f"obstacles[{i}]", poly)

@@ -178,3 +178,220 @@ def test_write_report(tmp_path, result):
     for name in ("cm_maps", "cm_paths", "cm_joints", "cm_accelerations", "cm_torques"):
         assert (tmp_path / f"{name}.png").stat().st_size > 10_000, name
     assert len(written) == 6
+
+
+# --------------------------------------------------------------------------
+# Brute force of the plain profile family (SPEC §5), written from the seed's
+# formulas with numpy only: each sub-path A -> C -> E a per-axis bang-bang
+# profile (no obstacle-peak split), scanned over (t_C, C's polar angle, the
+# signed tangent speed) and checked densely against the obstacles. The
+# planner's family contains this one, so its peak may not exceed the brute
+# force's (by more than the brute force's own grid error).
+
+
+def _bang_bang(x0, v0, x1, v1, T):
+    """Acceleration ``a`` and switch time ``Ts`` of the minimum-peak
+    one-switch profile (seed eqs. 3, 10-11), broadcasting."""
+    dv = v1 - v0
+    D = x1 - x0 - v0 * T
+    E = D - dv * T / 2.0
+    R = np.sqrt(E * E + dv * dv * T * T / 4.0)
+    const = np.abs(E) <= 1e-13 * (np.abs(D) + np.abs(dv) * T + np.maximum(np.abs(x0), np.abs(x1)) + 1e-300)
+    sgn = np.where(E >= 0, 1.0, -1.0)
+    a = np.where(const, dv / T, 2.0 * (E + sgn * R) / (T * T))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ts = np.where(const, T, np.clip(T / 2.0 + dv / (2.0 * a), 0.0, T))
+    return a, ts
+
+
+def _bb_position(x0, v0, a, ts, t):
+    """Position of the profile at ``t`` (broadcasting)."""
+    before = x0 + v0 * t + 0.5 * a * t * t
+    xs = x0 + v0 * ts + 0.5 * a * ts * ts
+    vs = v0 + a * ts
+    tau = t - ts
+    after = xs + vs * tau - 0.5 * a * tau * tau
+    return np.where(t < ts, before, after)
+
+
+class _Scene:
+    def __init__(self, lengths, masses, com, obstacles, start, goal_point, goal_parity, duration):
+        (self.l1, self.l2), (m1, m2), (c1, c2) = lengths, masses, com
+        M = m1 + m2
+        self.L1, self.L2 = (m1 * c1 + m2 * self.l1) / M, m2 * c2 / M
+        self.mass = M
+        self.rin, self.rout = abs(self.L1 - self.L2), self.L1 + self.L2
+        self.obstacles = [np.asarray(o, float) for o in obstacles]
+        self.T = duration
+        t1, t2 = start
+        self.A = self.L1 * np.array([math.cos(t1), math.sin(t1)]) + self.L2 * np.array([math.cos(t1 + t2), math.sin(t1 + t2)])
+        self.start_up = math.sin(t2) < 0
+        # The goal configuration of the parity the path ends in.
+        up = (not self.start_up) if goal_parity == "switch" else goal_parity == "elbow-up"
+        px, py = goal_point
+        k = (px * px + py * py - self.l1 ** 2 - self.l2 ** 2) / (2 * self.l1 * self.l2)
+        g2 = (-1.0 if up else 1.0) * math.acos(max(-1.0, min(1.0, k)))
+        g1 = math.atan2(py, px) - math.atan2(self.l2 * math.sin(g2), self.l1 + self.l2 * math.cos(g2))
+        self.E = self.L1 * np.array([math.cos(g1), math.sin(g1)]) + self.L2 * np.array([math.cos(g1 + g2), math.sin(g1 + g2)])
+
+    def arm(self, cx, cy, up):
+        """Elbow and end point of the CM points (cx, cy) in the parity
+        ``up`` (array of bools), by the two-link inverse of the CM."""
+        k = np.clip((cx * cx + cy * cy - self.L1 ** 2 - self.L2 ** 2) / (2 * self.L1 * self.L2), -1.0, 1.0)
+        t2 = np.where(up, -1.0, 1.0) * np.arccos(k)
+        t1 = np.arctan2(cy, cx) - np.arctan2(self.L2 * np.sin(t2), self.L1 + self.L2 * np.cos(t2))
+        ex, ey = self.l1 * np.cos(t1), self.l1 * np.sin(t1)
+        return ex, ey, ex + self.l2 * np.cos(t1 + t2), ey + self.l2 * np.sin(t1 + t2)
+
+    def collides(self, cx, cy, up):
+        """Whether either link strictly overlaps a polygon (separating
+        axes: the polygon's edge normals and the link's normal; touching
+        is allowed)."""
+        ex, ey, px, py = self.arm(cx, cy, up)
+        hit = np.zeros(cx.shape, bool)
+        for (ax, ay, bx, by) in ((0.0 * ex, 0.0 * ey, ex, ey), (ex, ey, px, py)):
+            for poly in self.obstacles:
+                overlap = np.ones(cx.shape, bool)
+                normals = [(e[1], -e[0]) for e in np.roll(poly, -1, axis=0) - poly]
+                axes = [(np.full(cx.shape, n[0]), np.full(cx.shape, n[1])) for n in normals]
+                axes.append((-(by - ay), bx - ax))
+                for nx, ny in axes:
+                    pa, pb = ax * nx + ay * ny, bx * nx + by * ny
+                    proj = poly[:, 0][:, None] * nx.reshape(1, -1) + poly[:, 1][:, None] * ny.reshape(1, -1)
+                    lo_p, hi_p = proj.min(axis=0).reshape(cx.shape), proj.max(axis=0).reshape(cx.shape)
+                    scale = np.hypot(nx, ny) + 1e-300
+                    gap = np.maximum(np.minimum(pa, pb) - hi_p, lo_p - np.maximum(pa, pb)) / scale
+                    overlap &= gap < -1e-9
+                hit |= overlap
+        return hit
+
+
+def _brute_force(scene, boundary, n_t=61, n_phi=360, n_v=97, samples=200, rdd_min=0.5, margin=0.0,
+                 zoom=None):
+    """Best collision-free path of the plain family through ``boundary``:
+    ``(peak force, (t_C, phi, v))``; ``zoom = (centre, half widths)`` scans
+    a box around a point instead of the whole range."""
+    T, r = scene.T, (scene.rin if boundary == "inner" else scene.rout)
+    sign = 1.0 if boundary == "inner" else -1.0
+    vmax = 4.0 * scene.rout / T
+    if zoom is None:
+        tcs = np.linspace(0.05 * T, 0.95 * T, n_t)
+        phis = np.linspace(-math.pi, math.pi, n_phi, endpoint=False)
+        vs = np.linspace(-vmax, vmax, n_v)
+    else:
+        (t0, p0, v0), (dt, dp, dv) = zoom
+        tcs = np.linspace(max(0.05 * T, t0 - dt), min(0.95 * T, t0 + dt), n_t)
+        phis = np.linspace(p0 - dp, p0 + dp, n_phi)
+        vs = np.linspace(v0 - dv, v0 + dv, n_v)
+    TC, PH, V = [g.ravel() for g in np.meshgrid(tcs, phis, vs, indexing="ij")]
+    cx, cy = r * np.cos(PH), r * np.sin(PH)
+    vx, vy = -V * np.sin(PH), V * np.cos(PH)
+    A, E = scene.A, scene.E
+    prof = [
+        _bang_bang(A[0], 0.0, cx, vx, TC), _bang_bang(A[1], 0.0, cy, vy, TC),
+        _bang_bang(cx, vx, E[0], 0.0, T - TC), _bang_bang(cy, vy, E[1], 0.0, T - TC),
+    ]
+    peak = np.maximum(np.hypot(prof[0][0], prof[1][0]), np.hypot(prof[2][0], prof[3][0]))
+    # Accelerations at C from each side; r'' = (c.c'' + v^2)/r away from the circle.
+    acc_end = [np.where(ts < TC, -a, a) for a, ts in prof[:2]]
+    acc_start = [np.where(ts > 0, a, -a) for a, ts in prof[2:]]
+    rdd1 = (cx * acc_end[0] + cy * acc_end[1] + V * V) / r
+    rdd2 = (cx * acc_start[0] + cy * acc_start[1] + V * V) / r
+    ok = (sign * rdd1 >= rdd_min) & (sign * rdd2 >= rdd_min)
+    order = np.argsort(np.where(ok, peak, np.inf), kind="stable")
+    order = order[ok[order]]
+    s = np.linspace(0.0, 1.0, samples + 1)
+    for start in range(0, len(order), 4000):
+        idx = order[start:start + 4000]
+        tc = TC[idx][:, None]
+        bad = np.zeros(len(idx), bool)
+        dist = []
+        for k, (px, py, up, t0, dur) in enumerate((
+            (prof[0], prof[1], scene.start_up, 0.0, tc),
+            (prof[2], prof[3], not scene.start_up, tc, T - tc),
+        )):
+            t = s[None, :] * dur
+            x0 = (A[0] if k == 0 else cx[idx][:, None])
+            y0 = (A[1] if k == 0 else cy[idx][:, None])
+            vx0 = 0.0 if k == 0 else vx[idx][:, None]
+            vy0 = 0.0 if k == 0 else vy[idx][:, None]
+            X = _bb_position(x0, vx0, px[0][idx][:, None], px[1][idx][:, None], t)
+            Y = _bb_position(y0, vy0, py[0][idx][:, None], py[1][idx][:, None], t)
+            R = np.hypot(X, Y)
+            bad |= np.any((R < scene.rin - 1e-6) | (R > scene.rout + 1e-6), axis=1)
+            bad |= np.any(scene.collides(X, Y, np.full(X.shape, up)), axis=1)
+            dist.append(np.minimum(R - scene.rin, scene.rout - R))
+        if margin > 0:
+            # Closer than the margin only on the run of samples next to C.
+            for d in (dist[0][:, ::-1], dist[1]):
+                run = np.cumprod(d < margin, axis=1).astype(bool)
+                bad |= np.any(~run & (d < margin - 1e-6), axis=1)
+        good = np.flatnonzero(~bad)
+        if len(good):
+            i = idx[good[0]]
+            return scene.mass * peak[i], (TC[i], PH[i], V[i])
+    return math.inf, None
+
+
+def _brute_force_refined(scene, boundary, margin=0.0):
+    """The brute force on the whole grid, then on a finer grid around its
+    best point (cells of the coarse grid, both sides)."""
+    force, best = _brute_force(scene, boundary, margin=margin)
+    if best is None:
+        return force, best
+    T, vmax = scene.T, 4.0 * scene.rout / scene.T
+    cells = (0.9 * T / 60, 2 * math.pi / 360, 2 * vmax / 96)
+    fine, at = _brute_force(scene, boundary, n_t=41, n_phi=41, n_v=41, margin=margin,
+                            zoom=(best, tuple(2 * c for c in cells)))
+    return (fine, at) if fine < force else (force, best)
+
+
+TALL = [[3.6, -3.2], [4.2, -3.2], [4.2, 2.6], [3.6, 2.6]]
+
+# Scenes: the public doggett table; a lighter forearm of other lengths with a
+# tall wall in front of the base; a start and goal near the stretched arm,
+# where the outer boundary is the better crossing (as in the seed).
+SCENES = {
+    "doggett": dict(lengths=(4.0, 4.0), masses=(0.5, 0.5), com=(2.0, 2.0), obstacles=[TABLE, BOX],
+                    start=(-1.04, 1.43), goal_point=(6.0, 0.6), goal_parity="elbow-up", duration=1.0),
+    "tall_wall": dict(lengths=(3.0, 2.5), masses=(1.2, 0.6), com=(1.4, 1.1), obstacles=[TALL],
+                      start=(-2.2, 1.2), goal_point=(-1.0, 4.2), goal_parity="elbow-up", duration=1.2),
+    "outer_wins": dict(lengths=(4.0, 4.0), masses=(0.5, 0.5), com=(2.0, 2.0),
+                       obstacles=[[[2.0, -7.5], [3.0, -7.5], [3.0, -6.6], [2.0, -6.6]]],
+                       start=(-0.9, 0.5), goal_point=(6.5, 3.5), goal_parity="elbow-up", duration=1.0),
+}
+
+
+def _plan_scene(name, **options):
+    args = dict(SCENES[name])
+    return cmspace.plan(options=dict(options), **args)
+
+
+@pytest.mark.parametrize("name", sorted(SCENES))
+def test_planner_reaches_the_brute_force_optimum_of_the_plain_family(name):
+    args = SCENES[name]
+    result = _plan_scene(name, singular_margin=0.0)
+    scene = _Scene(**{**args, "goal_parity": "switch" if args["goal_parity"] == "any" else args["goal_parity"]})
+    found = {}
+    for boundary in ("inner", "outer"):
+        force, at = _brute_force_refined(scene, boundary)
+        s = result.strategy(boundary)
+        found[boundary] = (force, s.peak_force if s.feasible else math.inf)
+        if math.isfinite(force):
+            assert s.feasible, f"{name} {boundary}: brute force {force:.3f} N at {at}, planner: {s.reason}"
+            assert s.peak_force <= 1.005 * force, f"{name} {boundary}: {s.peak_force:.3f} N vs brute force {force:.3f} N at {at}"
+    print(name, found)
+    if name == "doggett":
+        assert result.strategy("inner").peak_force <= 30.2
+    if name == "outer_wins":
+        assert result.best.name == "outer"
+
+
+def test_planner_reaches_the_brute_force_optimum_with_the_singular_margin():
+    args = SCENES["doggett"]
+    result = _plan_scene("doggett")
+    scene = _Scene(**args)
+    for boundary in ("inner", "outer"):
+        force, at = _brute_force_refined(scene, boundary, margin=0.02)
+        s = result.strategy(boundary)
+        assert s.feasible and s.peak_force <= 1.005 * force, (boundary, s.peak_force, force, at)

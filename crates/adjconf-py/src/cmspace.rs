@@ -17,7 +17,8 @@ use pyo3::types::{PyDict, PyList};
 
 /// The keys of the `options` dict, as the fields of [`CmOptions`].
 const OPTION_KEYS: &str = "grid, samples, check_samples, opt_samples, starts, budget, single_map, \
-contact_tolerance, crossing_radial_acceleration, continuous_crossing";
+contact_tolerance, crossing_radial_acceleration, continuous_crossing, singular_margin, torque_limits, \
+scan";
 
 fn pairs<'py>(py: Python<'py>, rows: &[[f64; 2]]) -> Bound<'py, PyArray2<f64>> {
     let flat: Vec<f64> = rows.iter().flatten().copied().collect();
@@ -54,6 +55,11 @@ fn options_from(dict: Option<&Bound<'_, PyDict>>) -> PyResult<CmOptions> {
                 o.crossing_radial_acceleration = read(&key, &v, "a number")?
             }
             "continuous_crossing" => o.continuous_crossing = read(&key, &v, "a bool")?,
+            "singular_margin" => o.singular_margin = read(&key, &v, "a number")?,
+            "torque_limits" => {
+                o.torque_limits = read(&key, &v, "None or two numbers (N·m)")?;
+            }
+            "scan" => o.scan = read(&key, &v, "three non-negative integers")?,
             other => {
                 return Err(to_py_err(Error::UnknownName {
                     what: "option".into(),
@@ -102,20 +108,13 @@ fn plan_to_dict<'py>(py: Python<'py>, p: &CmPlan) -> PyResult<Bound<'py, PyDict>
         goal.set_item(par.name(), d)?;
     }
     out.set_item("goal", goal)?;
-    out.set_item(
-        "goal_parity",
-        match p.goal_parity {
-            GoalParity::ElbowUp => "elbow-up",
-            GoalParity::ElbowDown => "elbow-down",
-            GoalParity::Any => "any",
-        },
-    )?;
+    out.set_item("goal_parity", p.goal_parity.name())?;
     out.set_item("single_map", p.single_map)?;
     out.set_item("duration", p.duration)?;
     let strategies = PyList::empty(py);
     for s in &p.strategies {
         let d = PyDict::new(py);
-        d.set_item("name", s.name)?;
+        d.set_item("name", s.name())?;
         d.set_item("feasible", s.feasible)?;
         d.set_item("reason", s.reason.clone())?;
         d.set_item("peak_force", s.peak_force)?;
@@ -147,6 +146,20 @@ fn plan_to_dict<'py>(py: Python<'py>, p: &CmPlan) -> PyResult<Bound<'py, PyDict>
         d.set_item("via_points", vias)?;
         d.set_item("min_clearance", s.min_clearance)?;
         d.set_item("free_variables", s.free_variables.clone())?;
+        match &s.search {
+            Some(r) => {
+                let w = PyDict::new(py);
+                w.set_item("variables", r.variables.to_vec())?;
+                w.set_item("values", r.values.to_vec())?;
+                w.set_item("steps", r.steps.to_vec())?;
+                w.set_item("candidates", r.candidates)?;
+                w.set_item("checked", r.checked)?;
+                w.set_item("grid_peak_force", r.grid_peak_force)?;
+                w.set_item("refined", r.refined)?;
+                d.set_item("search", w)?;
+            }
+            None => d.set_item("search", py.None())?,
+        }
         let sm = &s.samples;
         d.set_item("t", PyArray1::from_slice(py, &sm.t))?;
         d.set_item("cm", pairs(py, &sm.cm))?;

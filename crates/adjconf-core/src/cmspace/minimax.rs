@@ -186,14 +186,33 @@ impl<P: MinimaxProblem> Problem for Epigraph<'_, P> {
     }
 }
 
-/// Refines `z` with the project's SQP on the [`Epigraph`] NLP; returns the
-/// new point when the SQP ends at a point with a smaller merit value and no
-/// violation (the merit is what the planner ranks by).
-pub fn polish_with_sqp<P: MinimaxProblem>(problem: &P, z: &[f64]) -> Option<Vec<f64>> {
+/// Refines `z` with the project's SQP on the [`Epigraph`] NLP (at most
+/// `max_iterations`); returns the new point when the SQP ends at a point
+/// with no violation and, if `z` had none, a smaller merit value (the merit
+/// is what the planner ranks by).
+pub fn polish_with_sqp<P: MinimaxProblem>(
+    problem: &P,
+    z: &[f64],
+    max_iterations: usize,
+) -> Option<Vec<f64>> {
     let (value, violation) = merit(problem, z)?;
+    let z2 = sqp_endpoint(problem, z, max_iterations)?;
+    let (v2, viol2) = merit(problem, &z2)?;
+    (viol2 <= 0.0 && (v2 < value || violation > 0.0)).then_some(z2)
+}
+
+/// Where the project's SQP on the [`Epigraph`] NLP from `z` ends (at most
+/// `max_iterations`), whatever its status; `None` when `z` defines no
+/// path or the SQP cannot start.
+pub fn sqp_endpoint<P: MinimaxProblem>(
+    problem: &P,
+    z: &[f64],
+    max_iterations: usize,
+) -> Option<Vec<f64>> {
+    let (value, _) = merit(problem, z)?;
     let nlp = Epigraph::new(problem, z)?;
     let settings = SqpSettings {
-        max_iterations: 50,
+        max_iterations,
         ..SqpSettings::default()
     };
     let sqp = Sqp::new(settings).ok()?;
@@ -201,9 +220,7 @@ pub fn polish_with_sqp<P: MinimaxProblem>(problem: &P, z: &[f64]) -> Option<Vec<
     x0.push(value);
     x0.extend_from_slice(z);
     let result = sqp.solve(&nlp, &x0).ok()?;
-    let z2 = result.x[1..].to_vec();
-    let (v2, viol2) = merit(problem, &z2)?;
-    (viol2 <= 0.0 && (v2 < value || violation > 0.0)).then_some(z2)
+    Some(result.x[1..].to_vec())
 }
 
 /// Result of [`solve`].

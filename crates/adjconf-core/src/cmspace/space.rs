@@ -77,6 +77,15 @@ impl GoalParity {
         }
     }
 
+    /// `"elbow-up"`, `"elbow-down"` or `"any"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            GoalParity::ElbowUp => "elbow-up",
+            GoalParity::ElbowDown => "elbow-down",
+            GoalParity::Any => "any",
+        }
+    }
+
     /// Parses `"elbow-up"`, `"elbow-down"` or `"any"` (also with `_`).
     pub fn from_name(what: &str, name: &str) -> Result<GoalParity> {
         match name.to_ascii_lowercase().replace('_', "-").as_str() {
