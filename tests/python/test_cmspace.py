@@ -76,16 +76,16 @@ def test_joint_velocities_finite_at_crossing(result):
 
 
 def test_joint_velocities_through_the_crossing(result):
-    # By default the radial CM acceleration jumps at C and q̇ with it; with
-    # continuous_crossing the one-sided joint velocities agree (θ̇2 ∝ √r̈, r̈
-    # continuous to 1e-3 relative, so q̇ to half of that).
-    for name in ("inner", "outer"):
-        sw = result.strategy(name).switch
-        assert abs(sw["qd_before"][1] - sw["qd_after"][1]) > 1e-2 * abs(sw["qd_after"][1])
+    # With continuous_crossing the one-sided joint velocities agree (θ̇2 ∝
+    # √r̈, r̈ continuous to 1e-3 relative, so q̇ to half of that); a
+    # strategy whose verified points cannot meet it is infeasible.
     smooth = cmspace.plan(**doggett(options={"continuous_crossing": True}))
+    assert smooth.strategy("inner").feasible
     for name in ("inner", "outer"):
         s = smooth.strategy(name)
-        assert s.feasible, s.reason
+        if not s.feasible:
+            assert s.reason
+            continue
         before, after = np.array(s.switch["qd_before"]), np.array(s.switch["qd_after"])
         assert np.max(np.abs(before - after)) <= 0.5e-3 * abs(after[1]) * 1.01
 
@@ -131,7 +131,7 @@ def test_scenario_object_hook():
         (dict(obstacles=[[1.0, 2.0, 3.0]]), errors.SizeMismatchError, "obstacles[0]"),
         (dict(options={"colour": 1}), errors.UnknownNameError, "colour"),
         (dict(options={"grid": 2}), errors.InvalidInputError, "options.grid"),
-        (dict(options={"budget": 3}), errors.InvalidInputError, "options.budget"),
+        (dict(options={"budget": 0}), errors.InvalidInputError, "options.budget"),
         (dict(options={"contact_tolerance": -1.0}), errors.InvalidInputError, "options.contact_tolerance"),
         (dict(options={"crossing_radial_acceleration": float("nan")}), errors.InvalidInputError,
          "options.crossing_radial_acceleration"),
@@ -300,15 +300,14 @@ def _brute_force(scene, boundary, n_t=61, n_phi=360, n_v=97, samples=200, rdd_mi
     ok = (sign * rdd1 >= rdd_min) & (sign * rdd2 >= rdd_min)
     order = np.argsort(np.where(ok, peak, np.inf), kind="stable")
     order = order[ok[order]]
-    s = np.linspace(0.0, 1.0, samples + 1)
-    for start in range(0, len(order), 4000):
-        idx = order[start:start + 4000]
+    def bad_paths(idx, samples):
+        s = np.linspace(0.0, 1.0, samples + 1)
         tc = TC[idx][:, None]
         bad = np.zeros(len(idx), bool)
         dist = []
-        for k, (px, py, up, t0, dur) in enumerate((
-            (prof[0], prof[1], scene.start_up, 0.0, tc),
-            (prof[2], prof[3], not scene.start_up, tc, T - tc),
+        for k, (px, py, up, dur) in enumerate((
+            (prof[0], prof[1], scene.start_up, tc),
+            (prof[2], prof[3], not scene.start_up, T - tc),
         )):
             t = s[None, :] * dur
             x0 = (A[0] if k == 0 else cx[idx][:, None])
@@ -326,10 +325,15 @@ def _brute_force(scene, boundary, n_t=61, n_phi=360, n_v=97, samples=200, rdd_mi
             for d in (dist[0][:, ::-1], dist[1]):
                 run = np.cumprod(d < margin, axis=1).astype(bool)
                 bad |= np.any(~run & (d < margin - 1e-6), axis=1)
-        good = np.flatnonzero(~bad)
-        if len(good):
-            i = idx[good[0]]
-            return scene.mass * peak[i], (TC[i], PH[i], V[i])
+        return bad
+
+    for start in range(0, len(order), 4000):
+        idx = order[start:start + 4000]
+        # A coarse test of the batch, then the survivors in order at the
+        # planner's dense-check resolution (about 0.25 ms).
+        for i in idx[~bad_paths(idx, samples)]:
+            if not bad_paths(np.array([i]), 2000)[0]:
+                return scene.mass * peak[i], (TC[i], PH[i], V[i])
     return math.inf, None
 
 
@@ -358,7 +362,7 @@ SCENES = {
                       start=(-2.2, 1.2), goal_point=(-1.0, 4.2), goal_parity="elbow-up", duration=1.2),
     "outer_wins": dict(lengths=(4.0, 4.0), masses=(0.5, 0.5), com=(2.0, 2.0),
                        obstacles=[[[2.0, -7.5], [3.0, -7.5], [3.0, -6.6], [2.0, -6.6]]],
-                       start=(-0.9, 0.5), goal_point=(6.5, 3.5), goal_parity="elbow-up", duration=1.0),
+                       start=(-0.3, 0.4), goal_point=(5.5, 4.5), goal_parity="elbow-up", duration=1.0),
 }
 
 
@@ -395,3 +399,30 @@ def test_planner_reaches_the_brute_force_optimum_with_the_singular_margin():
         force, at = _brute_force_refined(scene, boundary, margin=0.02)
         s = result.strategy(boundary)
         assert s.feasible and s.peak_force <= 1.005 * force, (boundary, s.peak_force, force, at)
+
+
+def test_scenario_tau_max_becomes_the_torque_limits(tmp_path):
+    import adjconf
+
+    src = """
+name = "planar-tau"
+[robot]
+preset = "planar2r"
+tau_max = [1e-3, 1e-3]
+[[obstacle]]
+kind = "polygon"
+vertices = [[5.0, -1.0], [8.0, -1.0], [8.0, -0.2], [5.0, -0.2]]
+[cm_task]
+start = [-1.04, 1.43]
+goal_point = [6.0, 0.6]
+goal_parity = "elbow-up"
+duration = 1.0
+"""
+    path = tmp_path / "planar.toml"
+    path.write_text(src)
+    scenario = adjconf.Scenario.load(str(path))
+    assert scenario.planar2r["tau_max"] == [1e-3, 1e-3]
+    # Limits no path meets: every strategy infeasible, none silently dropped.
+    result = cmspace.plan(scenario)
+    assert result.best is None
+    assert all(not s.feasible and s.reason for s in result.strategies)

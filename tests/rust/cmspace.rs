@@ -1075,3 +1075,19 @@ fn doggett_inner_reaches_the_plain_family_optimum_without_margin() {
     assert_eq!(report.values[0], CmOptions::default().scan[0]);
     assert!(report.checked >= 1 && report.grid_peak_force >= inner.peak_force - 1e-9);
 }
+
+#[test]
+fn planar2r_tau_max_in_robot_sets_the_joint_torque_limits() {
+    let toml = include_str!("../../crates/adjconf-core/data/scenarios/doggett_table.toml").replace(
+        "com = [2.0, 2.0]",
+        "com = [2.0, 2.0]\ntau_max = [400.0, 150.0]",
+    );
+    let scenario = adjconf::scenario::Scenario::from_toml_str(&toml, None).unwrap();
+    let limits: Vec<[f64; 2]> = scenario
+        .model
+        .joints
+        .iter()
+        .map(|j| j.torque_limits)
+        .collect();
+    assert_eq!(limits, vec![[-400.0, 400.0], [-150.0, 150.0]]);
+}

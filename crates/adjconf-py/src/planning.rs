@@ -192,7 +192,8 @@ impl Scenario {
     }
 
     /// The planar 2R robot's parameters (`lengths`, `masses`, `com`,
-    /// `inertias`, `link_radius`) when the robot is one, else `None`.
+    /// `inertias`, `link_radius`, and `tau_max` when `[robot]` gives
+    /// torque limits) when the robot is one, else `None`.
     #[getter]
     fn planar2r<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
         let m = &self.inner.model;
@@ -224,6 +225,11 @@ impl Scenario {
         d.set_item("com", com)?;
         d.set_item("inertias", inertias)?;
         d.set_item("link_radius", radius)?;
+        // `tau_max` of `[robot]`, when every joint has a finite limit.
+        let tau_max: Vec<f64> = m.joints.iter().map(|j| j.torque_limits[1]).collect();
+        if tau_max.iter().all(|t| t.is_finite()) {
+            d.set_item("tau_max", tau_max)?;
+        }
         Ok(Some(d))
     }
 
