@@ -181,12 +181,7 @@ impl Scenario {
         let d = PyDict::new(py);
         d.set_item("start", t.start.to_vec())?;
         d.set_item("goal_point", t.goal_point.to_vec())?;
-        let parity = match t.goal_parity {
-            adjconf::scenario::GoalParity::ElbowUp => "elbow-up",
-            adjconf::scenario::GoalParity::ElbowDown => "elbow-down",
-            adjconf::scenario::GoalParity::Any => "any",
-        };
-        d.set_item("goal_parity", parity)?;
+        d.set_item("goal_parity", t.goal_parity.name())?;
         d.set_item("duration", t.duration)?;
         Ok(Some(d))
     }

@@ -754,18 +754,7 @@ fn cm_task(t: &CmTaskSection, model: &Model) -> Result<CmTaskSpec> {
     let start = arr2("cm_task.start", &t.start)?;
     let goal_point = arr2("cm_task.goal_point", &t.goal_point)?;
     bounded("cm_task.goal_point", &goal_point)?;
-    let goal_parity = match t.goal_parity.as_str() {
-        "elbow-up" => GoalParity::ElbowUp,
-        "elbow-down" => GoalParity::ElbowDown,
-        "any" => GoalParity::Any,
-        other => {
-            return Err(Error::UnknownName {
-                what: "cm_task.goal_parity".into(),
-                name: other.into(),
-                hint: "; parities are: elbow-up, elbow-down, any".into(),
-            })
-        }
-    };
+    let goal_parity = GoalParity::from_name("cm_task.goal_parity", &t.goal_parity)?;
     if !(t.duration.is_finite() && t.duration > 0.0) {
         return Err(Error::invalid(
             "cm_task.duration",

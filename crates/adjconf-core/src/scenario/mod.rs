@@ -85,16 +85,9 @@ pub struct TaskSpec {
     pub r_min: f64,
 }
 
-/// Which elbow parity the goal of a centre-of-mass task must have.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum GoalParity {
-    /// Elbow left of the base→end-point vector, seen from +z.
-    ElbowUp,
-    /// Elbow right of it.
-    ElbowDown,
-    /// Either.
-    Any,
-}
+/// Which elbow parity the goal of a centre-of-mass task must have: the
+/// CM planner's own type, one parser and one name for TOML and Python.
+pub use crate::cmspace::GoalParity;
 
 /// `[cm_task]`: centre-of-mass-space planning of a planar 2R robot (SPEC §5).
 #[derive(Debug, Clone, PartialEq)]
