@@ -1,14 +1,14 @@
 //! The minimax planner: the public problem, options and results, and
 //! [`plan`], which runs every strategy through its stages:
 //!
-//! 1. [`search`]: an exhaustive scan of the plain profile family (no
+//! 1. `search`: an exhaustive scan of the plain profile family (no
 //!    obstacle-peak split) on a grid of the boundary strategy's free
 //!    variables, in order of increasing peak force, then the project's SQP
 //!    on the epigraph from the best distinct grid points, first on the
 //!    plain variables, then with the obstacle-peak variables;
-//! 2. [`strategy`]: the minimax problem those stages solve (the path of a
+//! 2. `strategy`: the minimax problem those stages solve (the path of a
 //!    point, its phase peaks and constraint rows);
-//! 3. [`check`]: the dense re-check on the robot and the sampled result.
+//! 3. `check`: the dense re-check on the robot and the sampled result.
 
 mod check;
 mod search;
