@@ -195,18 +195,14 @@ impl Scenario {
         let d = PyDict::new(py);
         d.set_item("start", t.start.to_vec())?;
         d.set_item("goal_point", t.goal_point.to_vec())?;
-        let parity = match t.goal_parity {
-            adjconf::scenario::GoalParity::ElbowUp => "elbow-up",
-            adjconf::scenario::GoalParity::ElbowDown => "elbow-down",
-            adjconf::scenario::GoalParity::Any => "any",
-        };
-        d.set_item("goal_parity", parity)?;
+        d.set_item("goal_parity", t.goal_parity.name())?;
         d.set_item("duration", t.duration)?;
         Ok(Some(d))
     }
 
     /// The planar 2R robot's parameters (`lengths`, `masses`, `com`,
-    /// `inertias`, `link_radius`) when the robot is one, else `None`.
+    /// `inertias`, `link_radius`, and `tau_max` when `[robot]` gives
+    /// torque limits) when the robot is one, else `None`.
     #[getter]
     fn planar2r<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
         let m = &self.inner.model;
@@ -238,6 +234,11 @@ impl Scenario {
         d.set_item("com", com)?;
         d.set_item("inertias", inertias)?;
         d.set_item("link_radius", radius)?;
+        // `tau_max` of `[robot]`, when every joint has a finite limit.
+        let tau_max: Vec<f64> = m.joints.iter().map(|j| j.torque_limits[1]).collect();
+        if tau_max.iter().all(|t| t.is_finite()) {
+            d.set_item("tau_max", tau_max)?;
+        }
         Ok(Some(d))
     }
 
