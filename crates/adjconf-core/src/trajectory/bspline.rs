@@ -11,7 +11,7 @@
 //!   (`q'(0) = 3L (P_1 − P_0)`), with the end accelerations free;
 //! - **Joint limits from the control points**: each span lies in the hull of
 //!   its four control points, so control points within the limits keep the
-//!   whole curve within them (exact extrema come from [`SplinePiece::range`]).
+//!   whole curve within them (exact extrema come from each span as a [`SplinePiece`]).
 //!
 //! Each span converts exactly to a Hermite [`SplinePiece`] (its end points
 //! and end derivatives in `s`), so the dense collision check of spline
