@@ -88,7 +88,7 @@ impl Default for FastestSettings {
             smoothness: 1e-2,
             extra_rounds: 3,
             sqp: SqpSettings {
-                max_iterations: 30,
+                max_iterations: 20,
                 tol_stationarity: 1e-6,
                 tol_feasibility: 1e-7,
                 tol_complementarity: 1e-6,
