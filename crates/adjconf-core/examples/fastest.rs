@@ -32,6 +32,12 @@ fn main() -> adjconf::Result<()> {
         {
             task.fastest.smoothness = e;
         }
+        if let Some(k) = args
+            .iter()
+            .find_map(|a| a.strip_prefix("samples=").and_then(|v| v.parse().ok()))
+        {
+            task.fastest.samples_per_span = k;
+        }
         if let Some(k) = iterations {
             task.fastest.sqp.max_iterations = k;
         }

@@ -81,7 +81,7 @@ impl Default for FastestSettings {
         FastestSettings {
             enabled: true,
             control_points: 12,
-            samples_per_span: 5,
+            samples_per_span: 3,
             grid_points: 1000,
             activation_distance: 0.15,
             clearance_buffer: 0.002,
