@@ -119,3 +119,15 @@ pub fn check_vector(what: &str, expected: usize, values: &[f64]) -> Result<()> {
     check_len(what, expected, values.len())?;
     check_finite(what, values)
 }
+
+/// Checks that `value` is finite and `≥ 0`, naming it `what`.
+pub fn check_nonnegative(what: &str, value: f64) -> Result<()> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(())
+    } else {
+        Err(Error::invalid(
+            what,
+            format!("must be finite and >= 0, got {value}"),
+        ))
+    }
+}

@@ -40,7 +40,7 @@ use self::shortcut::shortcut;
 use self::verify::{path_clearance, verify, MotionCheck, Verified, CHECK_PER_INTERVAL};
 use crate::algorithm::Data;
 use crate::collision::{clearance, Clearances, Scene};
-use crate::error::{Error, Result};
+use crate::error::{check_nonnegative, Error, Result};
 use crate::model::Model;
 use crate::optim::{Sqp, SqpSettings};
 use crate::trajectory::scaling::{largest_u, split_torque};
@@ -102,56 +102,23 @@ impl Default for FastestSettings {
 impl FastestSettings {
     /// Checks every field, naming the first bad one as `fastest.<field>`.
     pub fn validate(&self) -> Result<()> {
-        let at_least = |what: &str, v: usize, min: usize| {
-            if v < min {
+        // The upper bounds refuse sizes that would only exhaust memory or time.
+        let within = |what: &str, v: usize, min: usize, max: usize| {
+            if (min..=max).contains(&v) {
+                Ok(())
+            } else {
                 Err(Error::invalid(
                     format!("fastest.{what}"),
-                    format!("must be >= {min}, got {v}"),
+                    format!("must be in [{min}, {max}], got {v}"),
                 ))
-            } else {
-                Ok(())
             }
         };
-        at_least("control_points", self.control_points, 5)?;
-        at_least("samples_per_span", self.samples_per_span, 2)?;
-        at_least("grid_points", self.grid_points, 10)?;
-        // Sizes that would only exhaust memory or time are refused up front.
-        if self.control_points > 200 {
-            return Err(Error::invalid(
-                "fastest.control_points",
-                format!("must be <= 200, got {}", self.control_points),
-            ));
-        }
-        if self.samples_per_span > 100 {
-            return Err(Error::invalid(
-                "fastest.samples_per_span",
-                format!("must be <= 100, got {}", self.samples_per_span),
-            ));
-        }
-        if self.grid_points > 100_000 {
-            return Err(Error::invalid(
-                "fastest.grid_points",
-                format!("must be <= 100000, got {}", self.grid_points),
-            ));
-        }
-        if !(self.smoothness.is_finite() && self.smoothness >= 0.0) {
-            return Err(Error::invalid(
-                "fastest.smoothness",
-                format!("must be finite and >= 0, got {}", self.smoothness),
-            ));
-        }
-        if !(self.clearance_buffer.is_finite() && self.clearance_buffer >= 0.0) {
-            return Err(Error::invalid(
-                "fastest.clearance_buffer",
-                format!("must be finite and >= 0, got {}", self.clearance_buffer),
-            ));
-        }
-        if !(self.activation_distance.is_finite() && self.activation_distance >= 0.0) {
-            return Err(Error::invalid(
-                "fastest.activation_distance",
-                format!("must be finite and >= 0, got {}", self.activation_distance),
-            ));
-        }
+        within("control_points", self.control_points, 5, 200)?;
+        within("samples_per_span", self.samples_per_span, 2, 100)?;
+        within("grid_points", self.grid_points, 10, 100_000)?;
+        check_nonnegative("fastest.smoothness", self.smoothness)?;
+        check_nonnegative("fastest.clearance_buffer", self.clearance_buffer)?;
+        check_nonnegative("fastest.activation_distance", self.activation_distance)?;
         self.sqp.validate()
     }
 }
