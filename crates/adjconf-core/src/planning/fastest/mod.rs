@@ -579,7 +579,7 @@ fn optimise(
         let x0 = x.take().unwrap_or_else(|| problem.start(initial));
         let result = sqp.solve(&problem, &x0)?;
         iterations += result.iterations;
-        let (path, _) = problem.trajectory(&result.x);
+        let path = problem.path(&result.x);
         let note = if result.status.is_converged() {
             String::new()
         } else {

@@ -189,12 +189,11 @@ impl<'a> MinimumTimeProblem<'a> {
         x
     }
 
-    /// The B-spline of `x` and its duration `T` (s).
-    pub fn trajectory(&self, x: &[f64]) -> (BSplinePath, f64) {
+    /// The B-spline of `x` (its timing is the retimings' business).
+    pub fn path(&self, x: &[f64]) -> BSplinePath {
         let mut path = self.scratch.borrow().path.clone();
         self.write_path(x, &mut path);
-        let u = self.u_scale * x[x.len() - 1];
-        (path, 1.0 / u.sqrt())
+        path
     }
 
     /// The clearance poses (the caller adds to them between rounds).
