@@ -27,7 +27,7 @@
 //! [`time_optimal`] therefore re-samples the torques densely and, when a
 //! limit is exceeded, tightens the limits by the excess and solves again.
 
-use super::scaling::split_torque;
+use super::scaling::{ratio_of, split_torque};
 use crate::algorithm::{rnea, rnea_with_gravity, Data};
 use crate::error::{Error, Result};
 use crate::model::Model;
@@ -535,15 +535,7 @@ pub fn dense_torque_ratio(
             let t = (timing.t[i] + h * k as f64 / per as f64).min(timing.t[i + 1] - 1e-9 * h);
             timing.state(path, t, &mut q, &mut qd, &mut qdd);
             rnea(model, data, &q, &qd, &qdd, &mut tau)?;
-            for (j, joint) in model.joints.iter().enumerate() {
-                let [lo, hi] = joint.torque_limits;
-                let r = if tau[j] >= 0.0 {
-                    tau[j] / hi
-                } else {
-                    tau[j] / lo
-                };
-                worst = worst.max(r);
-            }
+            worst = worst.max(ratio_of(model, &tau));
         }
     }
     Ok(worst)

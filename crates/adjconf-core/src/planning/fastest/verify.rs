@@ -17,6 +17,7 @@ use crate::collision::{
 };
 use crate::error::Result;
 use crate::model::Model;
+use crate::trajectory::scaling::ratio_of;
 use crate::trajectory::BSplinePath;
 
 /// Torque and speed samples per grid interval of the time law in the
@@ -174,14 +175,8 @@ pub(crate) fn verify(
     for &t in &times {
         trajectory.state(t, &mut q, &mut qd, &mut qdd);
         rnea(model, data, &q, &qd, &qdd, &mut tau)?;
+        torque_ratio = torque_ratio.max(ratio_of(model, &tau));
         for (k, joint) in model.joints.iter().enumerate() {
-            let [lo, hi] = joint.torque_limits;
-            let r = if tau[k] >= 0.0 {
-                tau[k] / hi
-            } else {
-                tau[k] / lo
-            };
-            torque_ratio = torque_ratio.max(r);
             if joint.velocity_limit.is_finite() {
                 speed_ratio = speed_ratio.max(qd[k].abs() / joint.velocity_limit);
             }
