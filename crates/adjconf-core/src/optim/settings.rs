@@ -46,6 +46,15 @@ pub struct SqpSettings {
     /// Near convergence this answers most QPs at the cost of one small
     /// factorisation; see `optim::working_set` and BENCHMARKS.md.
     pub working_set_guess: bool,
+    /// Give Clarabel only the inequality rows the step could reach (those
+    /// whose value is within a few last-step lengths of zero, and those
+    /// active last time), then add every left-out row the step violates
+    /// and solve again, until none is violated. The answer is the whole
+    /// QP's (a relaxation whose solution satisfies every row is optimal),
+    /// at the cost of smaller factorisations; worth it when most rows are
+    /// far from their bound, as a minimum-time problem's torque rows are
+    /// (see `optim::qp`). Off by default: small QPs gain nothing.
+    pub screen_qp_rows: bool,
     /// Record one [`IterationRecord`](super::IterationRecord) per iteration.
     pub record_history: bool,
 }
@@ -67,6 +76,7 @@ impl Default for SqpSettings {
             tol_infeasibility: 1e-8,
             reuse_qp_solver: true,
             working_set_guess: true,
+            screen_qp_rows: false,
             record_history: false,
         }
     }

@@ -233,6 +233,7 @@ impl Sqp {
             false,
             st.reuse_qp_solver,
             st.working_set_guess,
+            st.screen_qp_rows,
         );
         let mut elastic: Option<ElasticQp> = None;
         let mut short_steps = 0usize;
@@ -389,6 +390,7 @@ impl Sqp {
                         &hi,
                         true,
                         st.reuse_qp_solver,
+                        false,
                         false,
                     )
                 });

@@ -178,14 +178,21 @@ pub fn plan(
     let configs = configurations_along(&space, path.as_deref());
     let smoothing = smooth(&ctx, &configs, &path_edge_times);
     let smoothed_time = smoothing.time(path_time.unwrap_or(f64::INFINITY));
-    let fastest = fastest(
-        model,
-        scene,
-        task.step.margin,
-        &configs,
-        smoothed_time,
-        &task.fastest,
-    );
+    // On the plan's threads, as the graph was grown.
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(task.threads)
+        .build()
+        .map_err(|e| Error::invalid("solver.threads", e.to_string()))?;
+    let fastest = pool.install(|| {
+        fastest(
+            model,
+            scene,
+            task.step.margin,
+            &configs,
+            smoothed_time,
+            &task.fastest,
+        )
+    });
     let mut report = PlanReport::new(
         &space,
         path_time,

@@ -93,6 +93,7 @@ impl Default for FastestSettings {
                 tol_feasibility: 1e-7,
                 tol_complementarity: 1e-6,
                 time_limit: 10.0,
+                screen_qp_rows: true,
                 ..SqpSettings::default()
             },
         }
@@ -330,51 +331,60 @@ fn search(
     let initial = polyline_spline(model.dof(), &waypoints, settings.control_points)?;
     let timer = Retimer::new(model, settings.grid_points);
 
-    let mut best: Option<(FastestTrajectory, Verified)> = None;
-    let mut notes = Vec::new();
     // A curve that stops on the way (a polyline's corner: the curve's
     // tangent vanishes there) is not retimed time-optimally: at a grid point
     // where the path stands still its path acceleration is unconstrained,
     // and the discretised time law is no longer close to a feasible motion.
-    let mut consider =
-        |path: &BSplinePath, what: &str, retime: bool, data: &mut Data| -> Result<()> {
-            let mut laws = vec![("its own time law", blend_timing(model, data, path))];
-            if retime {
-                laws.push(("time-optimally", timer.time(data, path)));
-            }
-            for (law, timed) in laws {
-                let trajectory = match timed {
-                    Ok(t) => t,
-                    Err(e) => {
-                        notes.push(format!("{what} timed {law}: not timed ({e})"));
-                        continue;
-                    }
-                };
-                match verify(model, data, &check, &trajectory)? {
-                    Ok(v) => {
-                        if best
-                            .as_ref()
-                            .is_none_or(|(b, _)| trajectory.duration() < b.duration())
-                        {
-                            best = Some((trajectory, v));
-                        }
-                    }
-                    Err(why) => notes.push(format!("{what} timed {law}: rejected ({why})")),
-                }
-            }
-            Ok(())
-        };
-    consider(&initial, "shortcut polyline", kept.len() == 2, &mut data)?;
-    let optimised = optimise(model, scene, margin, &initial, settings, &mut data, &check)?;
+    // The polyline's candidates and the optimisation are independent: they
+    // run side by side on the plan's threads.
+    let (first, optimised) = rayon::join(
+        || {
+            timed_candidates(
+                model,
+                &check,
+                &timer,
+                &initial,
+                "shortcut polyline",
+                kept.len() == 2,
+            )
+        },
+        || optimise(model, scene, margin, &initial, settings, &mut data, &check),
+    );
+    let mut candidates = first?;
+    let mut notes = Vec::new();
+    let optimised = optimised?;
     let iterations = optimised.as_ref().map_or(0, |o| o.1);
     match optimised {
         Some((path, _, sqp_status)) => {
-            consider(&path, "optimised curve", true, &mut data)?;
+            candidates.extend(timed_candidates(
+                model,
+                &check,
+                &timer,
+                &path,
+                "optimised curve",
+                true,
+            )?);
             if !sqp_status.is_empty() {
                 notes.push(sqp_status);
             }
         }
         None => notes.push("optimisation not started: the polyline cannot be timed".into()),
+    }
+    // The first of the fastest: candidates in a fixed order, whatever the
+    // threads did.
+    let mut best: Option<(FastestTrajectory, Verified)> = None;
+    for candidate in candidates {
+        match candidate {
+            Ok((trajectory, verified)) => {
+                if best
+                    .as_ref()
+                    .is_none_or(|(b, _)| trajectory.duration() < b.duration())
+                {
+                    best = Some((trajectory, verified));
+                }
+            }
+            Err(note) => notes.push(note),
+        }
     }
     let segments = kept.len() - 1;
     let summary = format!(
@@ -418,6 +428,44 @@ fn search(
         );
     }
     Ok(out)
+}
+
+/// A candidate trajectory that passed the dense check, or the note that
+/// says why it was not timed or was rejected.
+type Candidate = std::result::Result<(FastestTrajectory, Verified), String>;
+
+/// `path` (called `what` in the notes) timed by its own blend law and,
+/// when `retime`, time-optimally, each re-checked densely: the two timings
+/// run side by side.
+fn timed_candidates(
+    model: &Model,
+    check: &MotionCheck<'_>,
+    timer: &Retimer,
+    path: &BSplinePath,
+    what: &str,
+    retime: bool,
+) -> Result<Vec<Candidate>> {
+    let candidate = |optimal: bool| -> Result<Candidate> {
+        let mut data = Data::new(model);
+        let (law, timed) = if optimal {
+            ("time-optimally", timer.time(&mut data, path))
+        } else {
+            ("its own time law", blend_timing(model, &mut data, path))
+        };
+        let trajectory = match timed {
+            Ok(t) => t,
+            Err(e) => return Ok(Err(format!("{what} timed {law}: not timed ({e})"))),
+        };
+        Ok(match verify(model, &mut data, check, &trajectory)? {
+            Ok(verified) => Ok((trajectory, verified)),
+            Err(why) => Err(format!("{what} timed {law}: rejected ({why})")),
+        })
+    };
+    if !retime {
+        return Ok(vec![candidate(false)?]);
+    }
+    let (blend, optimal) = rayon::join(|| candidate(false), || candidate(true));
+    Ok(vec![blend?, optimal?])
 }
 
 /// The time-optimal parameterisation of a candidate curve, on a model
