@@ -1,7 +1,7 @@
 //! The SQP solver on the Hock–Schittkowski collection, on infeasible
 //! problems, on random convex QPs against Clarabel, and on bad input.
 
-use adjconf::optim::{ConstraintRef, Problem, Sqp, SqpSettings, SqpStatus};
+use adjconf::optim::{ConstraintRef, HessianCorrection, Problem, Sqp, SqpSettings, SqpStatus};
 use adjconf::Error;
 use nalgebra::DMatrix;
 
@@ -703,6 +703,133 @@ fn hs071_with_exact_hessian() {
     assert_eq!(r.status, SqpStatus::Converged);
     assert!((r.objective - 17.0140173).abs() < 1e-6 * 17.0140173);
     assert!(r.evaluations.hessian >= r.iterations);
+}
+
+/// HS041 with its exact Hessian: min 2 − x₁x₂x₃ s.t. x₁ + 2x₂ + 2x₃ − x₄ = 0,
+/// 0 ≤ x₁,x₂,x₃ ≤ 1, 0 ≤ x₄ ≤ 2; f* = 52/27 at (2/3, 1/3, 1/3, 2). The
+/// Hessian (off-diagonal −x_k) is indefinite everywhere, but positive
+/// definite on the constraints' null space at the solution.
+struct Hs041Exact {
+    calls: std::cell::Cell<usize>,
+}
+
+impl Problem for Hs041Exact {
+    fn num_variables(&self) -> usize {
+        4
+    }
+    fn num_equalities(&self) -> usize {
+        1
+    }
+    fn bounds(&self, lo: &mut [f64], hi: &mut [f64]) {
+        lo.fill(0.0);
+        hi.copy_from_slice(&[1.0, 1.0, 1.0, 2.0]);
+    }
+    fn objective(&self, x: &[f64]) -> adjconf::Result<f64> {
+        Ok(2.0 - x[0] * x[1] * x[2])
+    }
+    fn gradient(&self, x: &[f64], g: &mut [f64]) -> adjconf::Result<()> {
+        g.copy_from_slice(&[-x[1] * x[2], -x[0] * x[2], -x[0] * x[1], 0.0]);
+        Ok(())
+    }
+    fn equalities(&self, x: &[f64], c: &mut [f64]) -> adjconf::Result<()> {
+        c[0] = x[0] + 2.0 * x[1] + 2.0 * x[2] - x[3];
+        Ok(())
+    }
+    fn equality_jacobian(&self, _x: &[f64], j: &mut DMatrix<f64>) -> adjconf::Result<()> {
+        j.copy_from_slice(&[1.0, 2.0, 2.0, -1.0]);
+        Ok(())
+    }
+    fn lagrangian_hessian(
+        &self,
+        x: &[f64],
+        _le: &[f64],
+        _li: &[f64],
+        h: &mut DMatrix<f64>,
+    ) -> Option<adjconf::Result<()>> {
+        h.fill(0.0);
+        for (i, j, k) in [(0, 1, 2), (0, 2, 1), (1, 2, 0)] {
+            h[(i, j)] = -x[k];
+            h[(j, i)] = -x[k];
+        }
+        Some(Ok(()))
+    }
+    fn iteration_done(&self, iteration: usize, _x: &[f64], _f: f64) -> adjconf::Result<()> {
+        assert_eq!(iteration, self.calls.get() + 1);
+        self.calls.set(iteration);
+        Ok(())
+    }
+}
+
+#[test]
+fn hs041_exact_indefinite_hessian_with_inertia_correction() {
+    let p = Hs041Exact {
+        calls: std::cell::Cell::new(0),
+    };
+    let settings = SqpSettings {
+        hessian_correction: HessianCorrection::InertiaCorrecting,
+        ..SqpSettings::default()
+    };
+    let r = Sqp::new(settings).unwrap().solve(&p, &[2.0; 4]).unwrap();
+    assert_eq!(r.status, SqpStatus::Converged);
+    assert!((r.objective - 52.0 / 27.0).abs() < 1e-8, "{}", r.objective);
+    let x_star = [2.0 / 3.0, 1.0 / 3.0, 1.0 / 3.0, 2.0];
+    for (a, b) in r.x.iter().zip(x_star) {
+        assert!((a - b).abs() < 1e-6, "{:?}", r.x);
+    }
+    // IPOPT with the same Hessian needs 7–15 iterations on such problems
+    assert!(r.iterations <= 15, "{} iterations", r.iterations);
+    assert_eq!(
+        p.calls.get(),
+        r.iterations,
+        "iteration_done once per iteration"
+    );
+}
+
+#[test]
+fn min_iterations_and_relative_termination() {
+    // x0 is optimal: by default the solve ends at once, with min_iterations
+    // = 1 after one (zero) step, as scipy's SLSQP reports it.
+    let p = Closures {
+        n: 2,
+        lo: vec![],
+        hi: vec![],
+        f: |x| (x[0] - 0.5).powi(2) + (x[1] - 0.5).powi(2),
+        g: |x, g| {
+            g[0] = 2.0 * (x[0] - 0.5);
+            g[1] = 2.0 * (x[1] - 0.5);
+        },
+        ci: no_rows,
+        ji: no_jac,
+        ce: no_rows,
+        je: no_jac,
+    };
+    let x_star = [0.5, 0.5];
+    let at_once = Sqp::new(SqpSettings::default())
+        .unwrap()
+        .solve(&p, &x_star)
+        .unwrap();
+    assert_eq!(
+        (at_once.status.clone(), at_once.iterations),
+        (SqpStatus::Converged, 0)
+    );
+    for relative_termination in [false, true] {
+        let settings = SqpSettings {
+            min_iterations: 1,
+            relative_termination,
+            ..SqpSettings::default()
+        };
+        let r = Sqp::new(settings).unwrap().solve(&p, &x_star).unwrap();
+        assert_eq!((r.status, r.iterations), (SqpStatus::Converged, 1));
+        assert_eq!(r.x, x_star.to_vec());
+    }
+    let bad = SqpSettings {
+        min_iterations: 300,
+        ..SqpSettings::default()
+    };
+    match Sqp::new(bad) {
+        Err(Error::InvalidValue { what, .. }) => assert_eq!(what, "settings.min_iterations"),
+        other => panic!("{other:?}"),
+    }
 }
 
 // ── random convex QPs against Clarabel ───────────────────────────────────

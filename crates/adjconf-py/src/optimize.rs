@@ -14,13 +14,15 @@
 
 use std::cell::RefCell;
 
-use adjconf::optim::{ConstraintRef, Problem, Sqp, SqpSettings, SqpStatus};
+use adjconf::optim::{ConstraintRef, HessianCorrection, Problem, Sqp, SqpSettings, SqpStatus};
 use adjconf::Error;
 use nalgebra::DMatrix;
 use numpy::{PyArray1, PyReadonlyArray1, PyReadonlyArray2};
-use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
+
+use crate::errors::to_py_err;
 
 /// The callables of one `minimize` call as a [`Problem`].
 struct PyProblem<'py> {
@@ -38,6 +40,8 @@ struct PyProblem<'py> {
     ineq_jac: Option<Bound<'py, PyAny>>,
     hess: Option<Bound<'py, PyAny>>,
     hess_lagrangian: bool,
+    /// Called as `callback(iteration, x, f)` after every iteration.
+    callback: Option<Bound<'py, PyAny>>,
     /// The first exception raised by a callback.
     raised: RefCell<Option<PyErr>>,
 }
@@ -52,8 +56,9 @@ impl<'py> PyProblem<'py> {
     }
 
     fn shape_error(&self, what: &str, expected: &str, got: &[usize]) -> Error {
-        let err = PyValueError::new_err(format!(
-            "{what}: expected an array of shape {expected}, got shape {got:?}"
+        let err = to_py_err(Error::invalid(
+            what,
+            format!("expected an array of shape {expected}, got shape {got:?}"),
         ));
         self.fail(what, err)
     }
@@ -185,35 +190,47 @@ impl Problem for PyProblem<'_> {
             Err(e) => Err(self.fail("hess", e)),
         })
     }
+    fn iteration_done(&self, iteration: usize, x: &[f64], objective: f64) -> adjconf::Result<()> {
+        match &self.callback {
+            Some(cb) => cb
+                .call1((iteration, PyArray1::from_slice(self.py, x), objective))
+                .map(|_| ())
+                .map_err(|e| self.fail("callback", e)),
+            None => Ok(()),
+        }
+    }
 }
 
-/// Status code, name and message of a solve, scipy style (0 is success).
+/// Status code, name and message of a solve. The codes are SLSQP's exit
+/// modes where one means the same (0 success, 4 incompatible constraints,
+/// 6 failed QP subproblem, 8 line search, 9 iteration limit); 10 (time limit)
+/// has no SLSQP counterpart.
 fn status_fields(status: &SqpStatus) -> (i32, &'static str, String) {
     match status {
         SqpStatus::Converged => (
             0,
             "converged",
-            "Optimization terminated successfully (KKT tolerances met)".into(),
+            "Optimization terminated successfully".into(),
         ),
-        SqpStatus::IterationLimit => (1, "iteration_limit", "Iteration limit reached".into()),
+        SqpStatus::IterationLimit => (9, "iteration_limit", "Iteration limit reached".into()),
         SqpStatus::LocallyInfeasible { worst } => (
-            2,
+            4,
             "locally_infeasible",
             format!(
-                "Problem appears locally infeasible: {} constraint(s) violated",
+                "Inequality constraints incompatible: the problem appears locally infeasible, {} constraint(s) violated",
                 worst.len()
             ),
         ),
-        SqpStatus::TimeLimit => (3, "time_limit", "Time limit reached".into()),
+        SqpStatus::TimeLimit => (10, "time_limit", "Time limit reached".into()),
         SqpStatus::QpFailure { status } => (
-            4,
+            6,
             "qp_failure",
             format!("QP subproblem failed: Clarabel status {status}"),
         ),
         SqpStatus::LineSearchFailure => (
-            5,
+            8,
             "line_search_failure",
-            "Line search could not decrease the merit function".into(),
+            "Positive directional derivative for linesearch: the merit function could not be decreased".into(),
         ),
     }
 }
@@ -229,7 +246,7 @@ fn constraint_name(c: &ConstraintRef) -> (&'static str, usize) {
 
 /// Runs the SQP solver on Python callables; see `adjconf.optimize.minimize`.
 #[pyfunction]
-#[pyo3(signature = (fun, jac, x0, lo, hi, m_eq, eq_fun, eq_jac, m_ineq, ineq_fun, ineq_jac, hess, hess_lagrangian, max_iterations, tol, feasibility_tol, time_limit, record_history))]
+#[pyo3(signature = (fun, jac, x0, lo, hi, m_eq, eq_fun, eq_jac, m_ineq, ineq_fun, ineq_jac, hess, hess_lagrangian, max_iterations, tol, feasibility_tol, time_limit, record_history, callback=None, min_iterations=0, relative_termination=false, inertia_correcting=false))]
 fn _minimize<'py>(
     py: Python<'py>,
     fun: Bound<'py, PyAny>,
@@ -250,11 +267,16 @@ fn _minimize<'py>(
     feasibility_tol: f64,
     time_limit: f64,
     record_history: bool,
+    callback: Option<Bound<'py, PyAny>>,
+    min_iterations: usize,
+    relative_termination: bool,
+    inertia_correcting: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     for (name, f) in [
         ("fun", Some(&fun)),
         ("jac", Some(&jac)),
         ("hess", hess.as_ref()),
+        ("callback", callback.as_ref()),
     ] {
         if let Some(f) = f {
             if !f.is_callable() {
@@ -264,12 +286,11 @@ fn _minimize<'py>(
     }
     let x0 = x0
         .as_slice()
-        .map_err(|_| PyValueError::new_err("x0: must be a contiguous array"))?
+        .map_err(|_| to_py_err(Error::invalid("x0", "must be a contiguous array")))?
         .to_vec();
     let n = x0.len();
-    let to_value_error = |e: Error| PyValueError::new_err(e.to_string());
-    adjconf::error::check_len("bounds", n, lo.len()).map_err(to_value_error)?;
-    adjconf::error::check_len("bounds", n, hi.len()).map_err(to_value_error)?;
+    adjconf::error::check_len("bounds", n, lo.len()).map_err(to_py_err)?;
+    adjconf::error::check_len("bounds", n, hi.len()).map_err(to_py_err)?;
     let settings = SqpSettings {
         max_iterations,
         tol_stationarity: tol,
@@ -277,9 +298,16 @@ fn _minimize<'py>(
         tol_feasibility: feasibility_tol,
         time_limit,
         record_history,
+        min_iterations,
+        relative_termination,
+        hessian_correction: if inertia_correcting {
+            HessianCorrection::InertiaCorrecting
+        } else {
+            HessianCorrection::UniformShift
+        },
         ..SqpSettings::default()
     };
-    let sqp = Sqp::new(settings).map_err(to_value_error)?;
+    let sqp = Sqp::new(settings).map_err(to_py_err)?;
     let problem = PyProblem {
         py,
         n,
@@ -295,13 +323,14 @@ fn _minimize<'py>(
         ineq_jac,
         hess,
         hess_lagrangian,
+        callback,
         raised: RefCell::new(None),
     };
     let outcome = sqp.solve(&problem, &x0);
     if let Some(err) = problem.raised.borrow_mut().take() {
         return Err(err);
     }
-    let r = outcome.map_err(to_value_error)?;
+    let r = outcome.map_err(to_py_err)?;
 
     let out = PyDict::new(py);
     let (code, name, message) = status_fields(&r.status);

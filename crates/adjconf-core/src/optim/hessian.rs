@@ -102,3 +102,175 @@ pub(crate) fn convexify(h: &mut DMatrix<f64>) {
         }
     }
 }
+
+/// Rows `Aᵀ A` that [`correct_inertia`] may add: the constraints whose
+/// linearisation the QP is expected to hold as equalities.
+pub(crate) struct ActiveRows<'a> {
+    /// Jacobian of the equalities (every row is used).
+    pub jac_eq: &'a DMatrix<f64>,
+    /// Jacobian of the inequalities.
+    pub jac_ineq: &'a DMatrix<f64>,
+    /// `c_I(x)`: an inequality counts when it is (nearly) active.
+    pub c_ineq: &'a [f64],
+    /// Its multipliers: a positive one also marks it active.
+    pub lambda_ineq: &'a [f64],
+    /// The point and its bounds (a bound counts when `x` is on it).
+    pub x: &'a [f64],
+    /// Lower bounds.
+    pub lo: &'a [f64],
+    /// Upper bounds.
+    pub hi: &'a [f64],
+}
+
+/// Makes a user Hessian positive definite while changing it as little as
+/// the constraints allow (see
+/// [`HessianCorrection::InertiaCorrecting`](super::HessianCorrection)).
+///
+/// A step that satisfies the linearised active constraints `A d = −c` sees
+/// `½ dᵀ(H + σAᵀA)d = ½ dᵀHd + const`, so adding `σAᵀA` leaves the QP's
+/// answer unchanged whenever the active set is right, and by Debreu's lemma
+/// it makes `H` positive definite for some `σ` exactly when `H` is positive
+/// definite on the null space of `A` (the second-order condition). When no
+/// `σ` up to `1e8 · ‖H‖` works the reduced Hessian is indefinite and the
+/// negative eigenvalues are reflected instead.
+pub(crate) fn correct_inertia(h: &mut DMatrix<f64>, rows: &ActiveRows) {
+    let n = h.nrows();
+    if n == 0 {
+        return;
+    }
+    for i in 0..n {
+        for j in (i + 1)..n {
+            let m = 0.5 * (h[(i, j)] + h[(j, i)]);
+            h[(i, j)] = m;
+            h[(j, i)] = m;
+        }
+    }
+    // Positive definite, however small its eigenvalues, is left alone: a
+    // badly scaled problem (HS054: curvatures from 1 down to 1e-17) needs
+    // its tiny ones, and flooring them at 1e-8 would shorten those steps
+    // by a factor of 1e9.
+    if h.clone().cholesky().is_some() {
+        return;
+    }
+    let scale = h.amax().max(1.0);
+    let eig = SymmetricEigen::new(h.clone());
+    // M = Σ aaᵀ over the active rows, each row normalised to unit length so
+    // that σ is in the units of H.
+    let mut m = DMatrix::<f64>::zeros(n, n);
+    let mut add_row = |a: &[f64]| {
+        let norm = a.iter().map(|v| v * v).sum::<f64>().sqrt();
+        if norm > 0.0 && norm.is_finite() {
+            for i in 0..n {
+                for j in 0..n {
+                    m[(i, j)] += a[i] * a[j] / (norm * norm);
+                }
+            }
+        }
+    };
+    let mut row = vec![0.0; n];
+    for i in 0..rows.jac_eq.nrows() {
+        for (j, r) in row.iter_mut().enumerate() {
+            *r = rows.jac_eq[(i, j)];
+        }
+        add_row(&row);
+    }
+    for i in 0..rows.jac_ineq.nrows() {
+        let active =
+            rows.c_ineq[i] <= 1e-6 * (1.0 + rows.c_ineq[i].abs()) || rows.lambda_ineq[i] > 0.0;
+        if active {
+            for (j, r) in row.iter_mut().enumerate() {
+                *r = rows.jac_ineq[(i, j)];
+            }
+            add_row(&row);
+        }
+    }
+    for j in 0..n {
+        let tol = 1e-8 * (1.0 + rows.x[j].abs());
+        if rows.x[j] - rows.lo[j] <= tol || rows.hi[j] - rows.x[j] <= tol {
+            row.fill(0.0);
+            row[j] = 1.0;
+            add_row(&row);
+        }
+    }
+    if m.amax() > 0.0 {
+        let mut sigma = 1e-2 * scale;
+        while sigma <= 1e8 * scale {
+            let trial = &*h + &m * sigma;
+            if trial.clone().cholesky().is_some() {
+                *h = trial;
+                return;
+            }
+            sigma *= 10.0;
+        }
+    }
+    // Reflect: |λ| keeps the scale of each direction; only (near) zeros get
+    // the floor.
+    let mut values = eig.eigenvalues.clone();
+    let floor = 1e-8 * values.amax().max(f64::MIN_POSITIVE);
+    for v in values.iter_mut() {
+        *v = v.abs().max(floor);
+    }
+    *h = &eig.eigenvectors * DMatrix::from_diagonal(&values) * eig.eigenvectors.transpose();
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rows<'a>(
+        jac_eq: &'a DMatrix<f64>,
+        empty: &'a DMatrix<f64>,
+        x: &'a [f64],
+        lo: &'a [f64],
+        hi: &'a [f64],
+    ) -> ActiveRows<'a> {
+        ActiveRows {
+            jac_eq,
+            jac_ineq: empty,
+            c_ineq: &[],
+            lambda_ineq: &[],
+            x,
+            lo,
+            hi,
+        }
+    }
+
+    #[test]
+    fn negative_curvature_across_an_equality_is_removed_along_its_normal_only() {
+        // H = diag(1, −1); the equality x₁ = const fixes the second direction,
+        // so the reduced Hessian (1) is positive and H may only change along e₂.
+        let mut h = DMatrix::from_row_slice(2, 2, &[1.0, 0.0, 0.0, -1.0]);
+        let a = DMatrix::from_row_slice(1, 2, &[0.0, 3.0]);
+        let empty = DMatrix::zeros(0, 2);
+        let inf = [f64::NEG_INFINITY; 2];
+        let sup = [f64::INFINITY; 2];
+        correct_inertia(&mut h, &rows(&a, &empty, &[0.0, 0.0], &inf, &sup));
+        assert_eq!(h[(0, 0)], 1.0);
+        assert_eq!(h[(0, 1)], 0.0);
+        assert!(h[(1, 1)] > 0.0);
+    }
+
+    #[test]
+    fn an_indefinite_reduced_hessian_has_its_eigenvalues_reflected() {
+        let mut h = DMatrix::from_row_slice(2, 2, &[-2.0, 0.0, 0.0, 1.0]);
+        let a = DMatrix::from_row_slice(1, 2, &[0.0, 1.0]);
+        let empty = DMatrix::zeros(0, 2);
+        let inf = [f64::NEG_INFINITY; 2];
+        let sup = [f64::INFINITY; 2];
+        correct_inertia(&mut h, &rows(&a, &empty, &[0.0, 0.0], &inf, &sup));
+        let expected = DMatrix::from_row_slice(2, 2, &[2.0, 0.0, 0.0, 1.0]);
+        assert!((h - expected).amax() < 1e-12);
+    }
+
+    #[test]
+    fn a_positive_definite_hessian_is_left_alone() {
+        let mut h = DMatrix::from_row_slice(2, 2, &[2.0, 1.0, 1.0, 2.0]);
+        let before = h.clone();
+        let empty_eq = DMatrix::zeros(0, 2);
+        let empty = DMatrix::zeros(0, 2);
+        let inf = [f64::NEG_INFINITY; 2];
+        let sup = [f64::INFINITY; 2];
+        correct_inertia(&mut h, &rows(&empty_eq, &empty, &[0.0, 0.0], &inf, &sup));
+        assert_eq!(h, before);
+    }
+}

@@ -91,6 +91,26 @@ pub(crate) struct KktResiduals {
     pub primal: f64,
     /// `max(|λ_I,j c_I,j|, |μ_j| · distance to its bound) / s_d`.
     pub complementarity: f64,
+    /// The dual scaling `s_d ≥ 1` the residuals were divided by.
+    pub dual_scaling: f64,
+}
+
+/// Dennis and Schnabel's relative gradient of the Lagrangian,
+/// `max_j |∇L_j − μ_j| · max(1, |x_j|) / max(1, |f|) / s_d`: invariant to the
+/// units of `f` and of each `x_j` far from zero. `grad_lagrangian` is the
+/// `∇f − J_Eᵀλ_E − J_Iᵀλ_I` that [`residuals`] wrote.
+pub(crate) fn relative_stationarity(
+    grad_lagrangian: &[f64],
+    mu: &[f64],
+    x: &[f64],
+    f: f64,
+    dual_scaling: f64,
+) -> f64 {
+    let mut worst = 0.0f64;
+    for j in 0..x.len() {
+        worst = worst.max((grad_lagrangian[j] - mu[j]).abs() * x[j].abs().max(1.0));
+    }
+    worst / f.abs().max(1.0) / dual_scaling
 }
 
 /// Computes the KKT residuals. `s_d = max(1, mean |multiplier| / 100)` (the
@@ -150,6 +170,7 @@ pub(crate) fn residuals(
         stationarity: stationarity / s_d,
         primal: max_violation(c_eq, c_ineq, x, lo, hi),
         complementarity: complementarity / s_d,
+        dual_scaling: s_d,
     }
 }
 

@@ -54,5 +54,5 @@ pub use problem::Problem;
 pub use result::{
     ConstraintRef, EvaluationCounts, IterationRecord, Multipliers, SqpResult, SqpStatus,
 };
-pub use settings::SqpSettings;
+pub use settings::{HessianCorrection, SqpSettings};
 pub use sqp::Sqp;

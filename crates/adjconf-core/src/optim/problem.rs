@@ -105,4 +105,13 @@ pub trait Problem {
         let _ = (x, lambda_eq, lambda_ineq, hess);
         None
     }
+
+    /// Called after every accepted iteration with its number (from 1), the
+    /// new point and `f` there. An `Err` stops the solve and is returned
+    /// unchanged (a Python `callback` raising `StopIteration` uses this).
+    /// The default does nothing.
+    fn iteration_done(&self, iteration: usize, x: &[f64], objective: f64) -> Result<()> {
+        let _ = (iteration, x, objective);
+        Ok(())
+    }
 }

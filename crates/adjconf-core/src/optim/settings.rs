@@ -2,6 +2,25 @@
 
 use crate::error::{Error, Result};
 
+/// What the solver does with a user Hessian that is not positive definite
+/// (Clarabel needs a convex QP).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum HessianCorrection {
+    /// Shift the whole spectrum up to `1e-8 · max(1, ‖H‖)`. Cheap, and exact
+    /// for the positive semidefinite Gauss–Newton Hessians of the planners,
+    /// but an exact indefinite Hessian becomes nearly singular along its
+    /// negative directions and the steps there are far too long.
+    UniformShift,
+    /// Keep the Hessian where the constraints make it irrelevant: add
+    /// `σ Aᵀ A` over the equalities and the nearly active inequalities and
+    /// bounds (which changes no step that satisfies their linearisation)
+    /// for growing `σ`, until the matrix is positive definite — i.e. when the
+    /// reduced Hessian is. Only if no `σ` works are the negative eigenvalues
+    /// reflected (`|λ|`, floored at `1e-8 · max(1, ‖H‖)`), the modified
+    /// Newton step of Nocedal & Wright §3.4.
+    InertiaCorrecting,
+}
+
 /// Settings of the SQP solver. Build with `SqpSettings { field: …,
 /// ..Default::default() }`; [`SqpSettings::validate`] names the first bad
 /// field.
@@ -48,6 +67,19 @@ pub struct SqpSettings {
     pub working_set_guess: bool,
     /// Record one [`IterationRecord`](super::IterationRecord) per iteration.
     pub record_history: bool,
+    /// Fewest iterations before the solve may end as converged (`0`: an
+    /// optimal `x0` is returned at once; scipy's SLSQP always takes one).
+    pub min_iterations: usize,
+    /// Scale-free termination: the stationarity residual is measured as
+    /// Dennis and Schnabel's relative gradient
+    /// `max_j |∇L_j| · max(1, |x_j|) / max(1, |f|)` (still divided by
+    /// `s_d`), and convergence also needs the next QP step to be short,
+    /// `max_j |d_j| / max(1, |x_j|) ≤ √tol_stationarity` — a flat start
+    /// (tiny gradient, model wanting to move far) is then not a solution.
+    /// Off: the absolute test of the planners.
+    pub relative_termination: bool,
+    /// Treatment of an indefinite user Hessian.
+    pub hessian_correction: HessianCorrection,
 }
 
 impl Default for SqpSettings {
@@ -68,6 +100,9 @@ impl Default for SqpSettings {
             reuse_qp_solver: true,
             working_set_guess: true,
             record_history: false,
+            min_iterations: 0,
+            relative_termination: false,
+            hessian_correction: HessianCorrection::UniformShift,
         }
     }
 }
@@ -106,6 +141,15 @@ impl SqpSettings {
                     format!("must lie in (0, 1), got {v}"),
                 ))
             }
+        }
+        if self.min_iterations > self.max_iterations {
+            return Err(Error::invalid(
+                "settings.min_iterations",
+                format!(
+                    "must not exceed settings.max_iterations = {}, got {}",
+                    self.max_iterations, self.min_iterations
+                ),
+            ));
         }
         if self.max_iterations == 0 {
             return Err(Error::invalid(

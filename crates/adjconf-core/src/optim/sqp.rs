@@ -32,12 +32,12 @@ use std::time::Instant;
 
 use nalgebra::{DMatrix, DVector};
 
-use super::hessian::{convexify, DampedBfgs};
+use super::hessian::{convexify, correct_inertia, ActiveRows, DampedBfgs};
 use super::kkt::{self, KktResiduals};
 use super::problem::Problem;
 use super::qp::ElasticQp;
 use super::result::{EvaluationCounts, IterationRecord, Multipliers, SqpResult, SqpStatus};
-use super::settings::SqpSettings;
+use super::settings::{HessianCorrection, SqpSettings};
 use crate::error::{check_len, Error, Result};
 
 /// The SQP solver: settings only, so one `Sqp` can solve many problems (and
@@ -327,9 +327,17 @@ impl Sqp {
                     second_order_correction: used_soc,
                 });
             }
-            let converged = res.stationarity <= st.tol_stationarity
+            let stationarity = if st.relative_termination {
+                kkt::relative_stationarity(&grad_lagrangian, &mu, &cur.x, cur.f, res.dual_scaling)
+            } else {
+                res.stationarity
+            };
+            let kkt_met = iteration >= st.min_iterations
+                && stationarity <= st.tol_stationarity
                 && res.primal <= st.tol_feasibility
                 && res.complementarity <= st.tol_complementarity;
+            // The relative test also asks the next QP step to be short (below).
+            let converged = kkt_met && !st.relative_termination;
             let stop = if converged {
                 Some(SqpStatus::Converged)
             } else if iteration >= st.max_iterations {
@@ -357,7 +365,21 @@ impl Sqp {
                                 value: b_model[(k % n, k / n)],
                             });
                         }
-                        convexify(&mut b_model);
+                        match st.hessian_correction {
+                            HessianCorrection::UniformShift => convexify(&mut b_model),
+                            HessianCorrection::InertiaCorrecting => correct_inertia(
+                                &mut b_model,
+                                &ActiveRows {
+                                    jac_eq: &der.jac_eq,
+                                    jac_ineq: &der.jac_ineq,
+                                    c_ineq: &cur.c_ineq,
+                                    lambda_ineq: &lambda_ineq,
+                                    x: &cur.x,
+                                    lo: &lo,
+                                    hi: &hi,
+                                },
+                            ),
+                        }
                     }
                     None => user_hessian = false,
                 }
@@ -476,6 +498,15 @@ impl Sqp {
                 0
             };
             d.copy_from_slice(&qp.d);
+            if kkt_met && st.relative_termination {
+                let longest = d
+                    .iter()
+                    .zip(&cur.x)
+                    .fold(0.0f64, |m, (d, x)| m.max(d.abs() / x.abs().max(1.0)));
+                if longest <= st.tol_stationarity.sqrt() {
+                    return stop_with!(SqpStatus::Converged);
+                }
+            }
             lambda_eq_qp.copy_from_slice(&qp.lambda_eq);
             lambda_ineq_qp.copy_from_slice(&qp.lambda_ineq);
             mu_qp.copy_from_slice(&qp.mu_bounds);
@@ -626,6 +657,7 @@ impl Sqp {
                 bfgs.update(&mut b_model, &s, &y);
             }
             iteration += 1;
+            problem.iteration_done(iteration, &cur.x, cur.f)?;
         }
     }
 }
