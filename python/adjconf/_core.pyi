@@ -195,12 +195,16 @@ def _minimize(
     ineq_fun: Optional[Callable[..., Any]],
     ineq_jac: Optional[Callable[..., Any]],
     hess: Optional[Callable[..., Any]],
-    hess_lagrangian: Optional[Callable[..., Any]],
+    hess_lagrangian: bool,
     max_iterations: int,
     tol: float,
     feasibility_tol: float,
     time_limit: float,
     record_history: bool,
+    callback: Optional[Callable[[int, Any, float], Any]] = None,
+    min_iterations: int = 0,
+    relative_termination: bool = False,
+    inertia_correcting: bool = False,
 ) -> dict[str, Any]: ...
 def _cm_plan(
     lengths: Sequence[float],

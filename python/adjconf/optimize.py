@@ -48,7 +48,8 @@ What is accepted (scipy's conventions throughout):
   that is its only parameter; raising ``StopIteration`` ends the solve
   (``status`` 99, ``success`` False).
 * ``options``: scipy's ``maxiter`` (default 100, as scipy), ``ftol``
-  (1e-6), ``eps``, ``finite_diff_rel_step``, ``disp``, ``iprint``, ``gtol``
+  (1e-6), ``eps``, ``finite_diff_rel_step``, ``disp``, ``iprint``,
+  ``workers`` (``None`` or 1 only), ``gtol``
   (a synonym of ``ftol``), and adjconf's ``feasibility_tol`` (1e-8,
   absolute), ``time_limit`` (seconds), ``history``, ``scale_variables``
   (True: the solver works on ``x / max(1, |x0|)``, so that variables of
@@ -116,6 +117,7 @@ _OPTIONS = {
     "history": False,
     "hess_lagrangian": False,
     "scale_variables": True,
+    "workers": None,
 }
 # accepted spellings of other constrained methods' options
 _SYNONYMS = {"gtol": "ftol", "tol": "ftol"}
@@ -271,6 +273,10 @@ def _options(options: Any, tol: Any) -> dict:
             raise InvalidInputError(f"options.{key}: must be a positive{'' if allow_inf else ' finite'} number, got {v}")
         return v
 
+    if opts["workers"] not in (None, 1):
+        raise InvalidInputError(
+            f"options.workers: only None or 1 (evaluations run in the calling thread), got {opts['workers']!r}"
+        )
     opts["maxiter"] = integer("maxiter", 1)
     opts["iprint"] = integer("iprint", -(10**9))
     opts["ftol"] = positive("ftol")
