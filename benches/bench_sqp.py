@@ -143,7 +143,7 @@ def main():
     print(f"{'problem':<10} {'solver':<24} {'wall ms':>9} {'CPU ms':>9} {'objective':>16} {'nit':>4}  success")
     for name, make, repeat in [("hs071", hs071, 1000), ("arm7x59", arm, 50)]:
         fun, jac, x0, bounds, cons = make()
-        ours = lambda: minimize(fun, x0, jac, bounds=bounds, constraints=cons)
+        ours = lambda: minimize(fun, x0, jac=jac, bounds=bounds, constraints=cons)
         slsqp = lambda start=x0: so.minimize(fun, start, jac=jac, bounds=bounds, constraints=cons, method="SLSQP",
                                              options={"ftol": 1e-10, "maxiter": 500})
         t_ours, c_ours, r_ours = timeit(ours, repeat)

@@ -146,9 +146,9 @@ pub(crate) fn correct_inertia(h: &mut DMatrix<f64>, rows: &ActiveRows) {
         }
     }
     // Positive definite, however small its eigenvalues, is left alone: a
-    // badly scaled problem (HS054: curvatures from 1 down to 1e-17) needs
-    // its tiny ones, and flooring them at 1e-8 would shorten those steps
-    // by a factor of 1e9.
+    // badly scaled problem (HS054: curvatures from 300 down to 3e-18) needs
+    // its tiny ones; flooring them at 1e-8 would shorten those steps by
+    // orders of magnitude.
     if h.clone().cholesky().is_some() {
         return;
     }
