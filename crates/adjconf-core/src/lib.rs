@@ -20,6 +20,13 @@
 
 pub mod algorithm;
 pub mod cmspace;
+
+/// The README's Rust example, compiled and run as a doctest so that it
+/// cannot drift from the API.
+#[cfg(doctest)]
+#[doc = include_str!("../../../README.md")]
+struct ReadmeExample;
+
 pub mod collision;
 pub mod error;
 pub mod model;

@@ -1,0 +1,96 @@
+"""Whole plans: adjconf's planner against the same step NLPs solved by
+scipy's SLSQP, attempt for attempt.
+
+Usage: python benches/bench_plan_slsqp.py [--scenes free sphere ...] [--every K]
+
+For each PUMA 560 benchmark, adjconf plans the scenario (its own threads,
+wall and process CPU time of ``Scenario.plan`` up to the graph's path, as
+``report["planning_seconds"]`` counts it). Then every attempt the planner
+made (``plan.attempts``: from a configured node towards a neighbouring grid
+point) is posed as the same SPEC §3 step NLP for SLSQP
+(``bench_step.StepProblem``: the same variables, objective, rows and exact
+derivatives, the same damped-least-squares start) and solved, one after
+the other on one core. SLSQP's whole plan is the sum of its step times: it
+does no graph bookkeeping, no connections and no verification along the
+motion, so the figure favours SLSQP. ``--every K`` solves every K-th
+attempt only and scales the sum by the attempt count (an estimate, said so
+in the output).
+
+Why attempt for attempt rather than a second planner: a Python planner
+whose steps fail differently would try other attempts, and the comparison
+would mix the solvers with the search.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import resource
+import sys
+import time
+import tomllib
+from pathlib import Path
+
+import numpy as np
+
+import adjconf
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_step import SCENARIOS, StepProblem  # noqa: E402
+
+SCENES = ["free", "sphere", "cylinder", "plate", "two_spheres", "three_spheres", "sphere_cylinder"]
+
+
+def cpu_seconds():
+    usage = resource.getrusage(resource.RUSAGE_SELF)
+    return usage.ru_utime + usage.ru_stime
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--scenes", nargs="*", default=SCENES)
+    parser.add_argument("--every", type=int, default=1, help="solve every K-th attempt only")
+    args = parser.parse_args()
+    if args.every < 1:
+        parser.error("--every must be at least 1")
+    print(f"{os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f}; adjconf {adjconf.__version__}")
+    print("| scenario | attempts | adjconf wall (s) | adjconf CPU (s) | SLSQP (s) | SLSQP / adjconf wall "
+          "| SLSQP / adjconf CPU | SLSQP feasible / adjconf converged |")
+    print("|---|---|---|---|---|---|---|---|")
+    for scene in args.scenes:
+        name = f"puma560_{scene}"
+        path = SCENARIOS / f"{name}.toml"
+        scenario = adjconf.Scenario.load(str(path))
+        task = tomllib.loads(path.read_text())["task"]
+        cpu0 = cpu_seconds()
+        plan = scenario.plan(fastest=False)
+        cpu_plan = cpu_seconds() - cpu0
+        wall_plan = plan.report["planning_seconds"]
+        attempts = plan.attempts
+        row = {int(node): r for r, node in enumerate(plan.node_numbers)}
+        configs = plan.configurations
+        points = plan.grid_points
+        chosen = attempts[:: args.every]
+        slsqp = 0.0
+        feasible = 0
+        for attempt in chosen:
+            problem = StepProblem(scenario, task, configs[row[attempt["from"]]],
+                                  points[attempt["to"]])
+            t0 = time.perf_counter()
+            x0 = problem.start()
+            res = problem.solve_scipy(x0)
+            slsqp += time.perf_counter() - t0
+            ok = (res.success and np.linalg.norm(problem.equality(res.x)) < 1e-6
+                  and problem.inequality(res.x).min() > -1e-6)
+            feasible += bool(ok)
+        scale = len(attempts) / max(len(chosen), 1)
+        slsqp *= scale
+        converged = sum(a["converged"] for a in attempts)
+        estimate = "" if args.every == 1 else f" (every {args.every}th, scaled)"
+        print(f"| {scene} | {len(attempts)} | {wall_plan:.3f} | {cpu_plan:.3f} | {slsqp:.1f}{estimate} "
+              f"| {slsqp / wall_plan:.0f}x | {slsqp / cpu_plan:.0f}x "
+              f"| {feasible}/{len(chosen)} vs {converged}/{len(attempts)} |", flush=True)
+
+
+if __name__ == "__main__":
+    main()
