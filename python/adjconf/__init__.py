@@ -9,10 +9,13 @@ The main entry points:
   ``motion_clearance``.
 * :mod:`adjconf.optimize` — ``minimize``, an SQP solver with scipy's interface.
 * :mod:`adjconf.errors` — the exceptions every entry point raises.
+* :func:`sweep` — plans every variation of a sweep file (docs/SWEEP.md) on
+  a local process pool or on Ray, into one results table.
 """
 
 from adjconf import errors, optimize
 from adjconf._core import Robot, __version__
 from adjconf._core import Scenario
+from adjconf.sweep_run import sweep
 
-__all__ = ["Robot", "Scenario", "errors", "optimize", "__version__"]
+__all__ = ["Robot", "Scenario", "errors", "optimize", "sweep", "__version__"]

@@ -9,6 +9,10 @@
 * ``adjconf cm SCENARIO.toml [--out DIR] [--continuous-crossing]`` —
   centre-of-mass-space planning of a planar scene: the strategies table,
   report and plots.
+* ``adjconf sweep SWEEP.toml [--out DIR] [--workers N] [--ray [--address A]]``
+  — plans every variation of a sweep file (docs/SWEEP.md) into
+  ``DIR/results.csv`` (and ``results.parquet``), reports and summary plots;
+  a rerun on the same ``--out`` skips the finished variations.
 """
 
 from __future__ import annotations
@@ -198,6 +202,21 @@ def cmd_demo(args) -> int:
     return 0
 
 
+def cmd_sweep(args) -> int:
+    """Plans a sweep file's variations; exit 0 when none is an error row."""
+    out = args.out or "adjconf-sweep"
+    result = adjconf.sweep(args.sweep, out, backend="ray" if args.ray else "local", workers=args.workers,
+                           address=args.address, chunk=args.chunk, plots=not args.no_plots, metric=args.metric)
+    errors = sum(r["status"] == "error" for r in result.rows)
+    print(f"{len(result.rows)} variations ({result.skipped} already in the table, {result.planned} planned now): "
+          f"{len(result.rows) - result.failed} ok, {result.failed - errors} without a solution, {errors} errors")
+    for note in result.notes:
+        print(note)
+    files = [result.csv] + ([result.parquet] if result.parquet else []) + result.plots
+    print("wrote " + ", ".join(files) + f" and the reports under {os.path.join(out, 'reports')}")
+    return 0 if errors == 0 else 1
+
+
 def main(argv=None) -> int:
     """Entry point of the ``adjconf`` command."""
     parser = argparse.ArgumentParser(prog="adjconf", description=adjconf.__doc__.splitlines()[0])
@@ -218,6 +237,16 @@ def main(argv=None) -> int:
     p.add_argument("--continuous-crossing", action="store_true",
                    help="joint velocities continuous through the boundary point (costs peak force)")
     p.set_defaults(run=cmd_cm)
+    p = sub.add_parser("sweep", help="plan every variation of a sweep file into one results table")
+    p.add_argument("sweep", help="sweep file (TOML, docs/SWEEP.md)")
+    p.add_argument("--out", default=None, help="output folder, resumed if it holds this sweep (default: adjconf-sweep)")
+    p.add_argument("--workers", type=int, default=None, help="worker processes / Ray CPUs (default: all cores)")
+    p.add_argument("--ray", action="store_true", help="run on Ray (pip install 'adjconf[ray]')")
+    p.add_argument("--address", default=None, help="Ray cluster address (default: a local Ray instance)")
+    p.add_argument("--chunk", type=int, default=None, help="variations per task (default: 1 locally, automatic on Ray)")
+    p.add_argument("--metric", default=None, help="column the summary plots show (default: fastest_time)")
+    p.add_argument("--no-plots", action="store_true", help="write no summary plots")
+    p.set_defaults(run=cmd_sweep)
     args = parser.parse_args(argv)
     try:
         return args.run(args)
