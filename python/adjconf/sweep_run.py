@@ -15,6 +15,7 @@ variations whose ``id`` is not in the table yet. See docs/SWEEP.md.
 from __future__ import annotations
 
 import csv
+import io
 import json
 import math
 import multiprocessing
@@ -51,17 +52,18 @@ PLAN_COLUMNS: List[Tuple[str, type]] = [
     ("smoothing_status", str),
     ("fastest_status", str),
     ("seconds", float),
+    ("cpu_seconds", float),
     ("report", str),
 ]
 _CM_STRATEGIES = ("elbow-up", "elbow-down", "inner", "outer")
 CM_COLUMNS: List[Tuple[str, type]] = (
     [("status", str), ("error", str), ("feasible", bool), ("best", str), ("peak_force", float)]
     + [(f"peak_force_{s.replace('-', '_')}", float) for s in _CM_STRATEGIES]
-    + [("seconds", float), ("report", str)]
+    + [("seconds", float), ("cpu_seconds", float), ("report", str)]
 )
 #: Columns that are measured times: they differ between two runs of the
 #: same sweep; every other column is a function of the variation.
-TIMING_COLUMNS = ("planning_seconds", "seconds")
+TIMING_COLUMNS = ("planning_seconds", "seconds", "cpu_seconds")
 
 _CSV = "results.csv"
 _PARQUET = "results.parquet"
@@ -140,7 +142,7 @@ def _plan_chunk(kind: str, options: Dict[str, Any], tasks: List[Tuple[int, str, 
 
     out = []
     for index, text, base_dir in tasks:
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         try:
             scenario = adjconf.Scenario.from_toml(text, base_dir)
             fields, report = (_plan_cm if kind == "cm" else _plan_adjacent)(scenario, options)
@@ -151,6 +153,7 @@ def _plan_chunk(kind: str, options: Dict[str, Any], tasks: List[Tuple[int, str, 
         except Exception as e:  # noqa: BLE001 - a bad variation is a row, not a crash
             fields, report_text = {"status": "error", "error": f"{type(e).__name__}: {e}"}, None
         fields["seconds"] = time.perf_counter() - t0
+        fields["cpu_seconds"] = time.process_time() - c0
         out.append((index, fields, report_text))
     return out
 
@@ -230,33 +233,47 @@ class _Table:
 
     def _resume(self) -> None:
         with open(self.path, newline="", encoding="utf-8") as f:
-            reader = csv.reader(f)
-            header = next(reader, None)
-            if header is not None and header != self.columns:
-                raise SweepError(
-                    f"{self.path}: holds the table of another sweep (its columns differ); "
-                    "choose another output folder"
-                )
-            kept = []
-            for cells in reader:
-                if len(cells) != len(self.columns):
-                    continue  # the torn last line of an interrupted write
-                record = dict(zip(self.columns, cells))
-                variation = self.by_id.get(record["id"])
-                if variation is None:
-                    continue  # a variation this sweep no longer has
-                try:
-                    row = self._typed(variation, record)
-                except ValueError:
-                    continue
-                self.rows[variation.index] = row
-                kept.append(cells)
-        # Rewrite without torn or foreign lines, atomically.
+            text = f.read()
+        # Every row is written with its line end last: a file that does not
+        # end with one ends with the torn row of an interrupted write.
+        if not text.endswith("\n"):
+            text = text[: text.rfind("\n") + 1]
+        lines: List[List[str]] = []
+        try:
+            for cells in csv.reader(io.StringIO(text, newline="")):
+                lines.append(cells)
+        except csv.Error:
+            pass  # what is left of a torn row: an unterminated quote
+        if lines and lines[0] != self.columns:
+            raise SweepError(
+                f"{self.path}: holds the table of another sweep (its columns differ); choose another output folder"
+            )
+        foreign = 0
+        for cells in lines[1:]:
+            if len(cells) != len(self.columns):
+                continue  # a torn row cut inside a quoted message
+            record = dict(zip(self.columns, cells))
+            variation = self.by_id.get(record["id"])
+            if variation is None:
+                foreign += 1
+                continue
+            try:
+                self.rows[variation.index] = self._typed(variation, record)
+            except ValueError as e:
+                raise SweepError(f"{self.path}: the row of variation {record['id']} does not parse ({e}); "
+                                 "the table was edited: remove that row to plan it again") from None
+        if foreign:
+            raise SweepError(
+                f"{self.path}: {foreign} row(s) are not variations of this sweep (its base scenario, options "
+                "or values changed); choose another output folder, or remove the table to start over"
+            )
+        # Rewrite without a torn line, with the rows' current indices (values
+        # added to an axis move the old variations), atomically.
         tmp = self.path + ".tmp"
         with open(tmp, "w", newline="", encoding="utf-8") as f:
             w = csv.writer(f)
             w.writerow(self.columns)
-            w.writerows(kept)
+            w.writerows([_csv_text(row[c]) for c in self.columns] for _, row in sorted(self.rows.items()))
         os.replace(tmp, self.path)
 
     def _typed(self, variation: Variation, record: Dict[str, str]) -> Dict[str, Any]:
@@ -597,7 +614,7 @@ def sweep(
         for v in todo:
             if v.error is not None:
                 _write_report(out, v, None)
-                bar.row(table.add(v, {"status": "error", "error": v.error, "seconds": 0.0}, ""))
+                bar.row(table.add(v, {"status": "error", "error": v.error, "seconds": 0.0, "cpu_seconds": 0.0}, ""))
                 planned += 1
         tasks = [(v.index, v.text or "", s.base_dir) for v in todo if v.error is None]
         if tasks:

@@ -259,6 +259,9 @@ def test_sweep_refuses_another_sweeps_folder(tmp_path, local_table):
     other = dict(SWEEP, axis=[{"key": "obstacle[0].radius", "values": [0.08]}])
     with pytest.raises(SweepError, match="another sweep"):
         adjconf.sweep(other, local_table[0].out, progress=False)
+    # Same columns, other variations (the options changed every id).
+    with pytest.raises(SweepError, match="12 row.s. are not variations of this sweep"):
+        adjconf.sweep(dict(SWEEP, options={}), local_table[0].out, progress=False)
     (tmp_path / "file").write_text("")
     with pytest.raises(SweepError, match="not a folder"):
         adjconf.sweep(SWEEP, tmp_path / "file", progress=False)

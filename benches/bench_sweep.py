@@ -1,0 +1,224 @@
+"""Scenario sweeps: engine overhead, Ray scaling, and a node dying mid-sweep.
+
+Usage:
+    python benches/bench_sweep.py                 # all three parts
+    python benches/bench_sweep.py --parts overhead,ray --variations 12
+    python benches/bench_sweep.py --parts cluster --cluster-variations 200
+
+Needs pyarrow and ray (pip install 'adjconf[ray]'). The variations move the
+sphere of the PUMA 560 sphere benchmark (built-in ``puma560_sphere``) over
+a grid of centres.
+
+overhead  ``adjconf.sweep`` with 1 local worker against a plain loop
+          (``Scenario.from_toml`` + ``plan(threads=1)``) over the same
+          variations, the full pipeline (fastest stage on, ~1 s a plan).
+          Wall and CPU time (the driver's plus its finished children's,
+          ``resource.getrusage``); the runs alternate loop/sweep ``--repeats``
+          times so that a change of the machine's load hits both.
+ray       throughput (variations / s of wall time) of the Ray backend on a
+          local instance with 1 CPU and with 2 CPUs, same variations, after
+          a warm-up task per CPU (worker processes started and adjconf
+          imported); the summed per-variation CPU time (``cpu_seconds``
+          column) against the wall time shows how much of the second core
+          the machine's other load left.
+cluster   ``ray.cluster_utils.Cluster`` with a head of 0 CPUs and two worker
+          nodes of 1 CPU; one worker node is killed (not gracefully) when
+          half the rows are in; every row must be present and equal
+          (every column but the measured times) to the local sweep's.
+          Fastest stage off here, to keep 200 plans short.
+
+Writes benches/results/sweep.json and prints the numbers.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import resource
+import shutil
+import sys
+import tempfile
+import time
+
+import adjconf
+from adjconf.sweep_run import TIMING_COLUMNS, read_table
+
+SPHERE_LINE = "center = [0.54, -0.32, 0.57]"
+
+
+def spec(xs, ys, fastest):
+    return {
+        "name": "sphere-position",
+        "base": "builtin:puma560_sphere",
+        "options": {} if fastest else {"fastest": False},
+        "axis": [
+            {"key": "obstacle[0].center[0]", "name": "x", "values": xs},
+            {"key": "obstacle[0].center[1]", "name": "y", "values": ys},
+        ],
+    }
+
+
+def grid(n):
+    """About n obstacle centres (columns x 3 rows, or 20 x 10 for 200)."""
+    if n == 200:
+        nx, ny = 20, 10
+    else:
+        ny = 3
+        nx = max(1, -(-n // ny))
+    xs = [round(0.40 + 0.24 * i / max(1, nx - 1), 4) for i in range(nx)]
+    ys = [round(-0.44 + 0.24 * j / max(1, ny - 1), 4) for j in range(ny)]
+    return xs, ys
+
+
+def cpu_now():
+    me = resource.getrusage(resource.RUSAGE_SELF)
+    kids = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime
+
+
+def plain_loop(xs, ys, fastest):
+    text = adjconf.Scenario.builtin()["puma560_sphere"]
+    t0, c0 = time.perf_counter(), cpu_now()
+    for x in xs:
+        for y in ys:
+            try:
+                s = adjconf.Scenario.from_toml(text.replace(SPHERE_LINE, f"center = [{x!r}, {y!r}, 0.57]"))
+                s.plan(threads=1, progress=False, **({} if fastest else {"fastest": False}))
+            except adjconf.errors.InfeasibleError:
+                pass
+    return time.perf_counter() - t0, cpu_now() - c0
+
+
+def timed_sweep(sp, out, **kw):
+    shutil.rmtree(out, ignore_errors=True)
+    t0, c0 = time.perf_counter(), cpu_now()
+    result = adjconf.sweep(sp, out, progress=False, plots=False, **kw)
+    return time.perf_counter() - t0, cpu_now() - c0, result
+
+
+def part_overhead(n, repeats, tmp):
+    xs, ys = grid(n)
+    sp = spec(xs, ys, True)
+    runs = []
+    for k in range(repeats):
+        lw, lc = plain_loop(xs, ys, True)
+        sw, sc, result = timed_sweep(sp, os.path.join(tmp, f"overhead{k}"), workers=1)
+        runs.append({"loop_wall": lw, "loop_cpu": lc, "sweep_wall": sw, "sweep_cpu": sc,
+                     "wall_ratio": sw / lw, "cpu_ratio": sc / lc})
+        print(f"  overhead run {k}: loop {lw:.2f} s wall / {lc:.2f} s CPU, sweep(1 worker) {sw:.2f} s / {sc:.2f} s "
+              f"-> wall x{sw / lw:.3f}, CPU x{sc / lc:.3f}", flush=True)
+    statuses = [r["status"] for r in result.rows]
+    best = min(runs, key=lambda r: r["wall_ratio"])
+    return {"variations": len(xs) * len(ys), "ok": statuses.count("ok"), "infeasible": statuses.count("infeasible"),
+            "runs": runs, "best_wall_ratio": best["wall_ratio"],
+            "median_wall_ratio": sorted(r["wall_ratio"] for r in runs)[len(runs) // 2],
+            "median_cpu_ratio": sorted(r["cpu_ratio"] for r in runs)[len(runs) // 2]}
+
+
+def part_ray(n, tmp):
+    import ray
+
+    xs, ys = grid(n)
+    sp = spec(xs, ys, True)
+    out = {}
+    for cpus in (1, 2):
+        ray.init(num_cpus=cpus, include_dashboard=False, log_to_driver=False)
+        try:
+            @ray.remote(num_cpus=1)
+            def warm():
+                import adjconf  # noqa: F401
+
+                return os.getpid()
+
+            ray.get([warm.remote() for _ in range(cpus)])
+            wall, _, result = timed_sweep(sp, os.path.join(tmp, f"ray{cpus}"), backend="ray", chunk=1)
+        finally:
+            ray.shutdown()
+        cpu = sum(r["cpu_seconds"] for r in result.rows)
+        out[cpus] = {"wall": wall, "throughput": len(result.rows) / wall, "worker_cpu": cpu,
+                     "cpu_per_wall": cpu / wall}
+        print(f"  ray {cpus} CPU(s): {wall:.2f} s wall, {len(result.rows) / wall:.3f} variations/s, "
+              f"worker CPU {cpu:.2f} s ({cpu / wall:.2f} cores busy)", flush=True)
+    return {"variations": len(xs) * len(ys), "one": out[1], "two": out[2],
+            "speedup": out[2]["throughput"] / out[1]["throughput"]}
+
+
+def part_cluster(n, tmp):
+    import ray
+    from ray.cluster_utils import Cluster
+
+    xs, ys = grid(n)
+    sp = spec(xs, ys, False)
+    lw, lc, local = timed_sweep(sp, os.path.join(tmp, "cluster-local"), workers=2)
+    print(f"  local reference: {len(local.rows)} rows in {lw:.1f} s", flush=True)
+    cluster = Cluster(initialize_head=True, head_node_args={"num_cpus": 0})
+    victim = cluster.add_node(num_cpus=1)
+    cluster.add_node(num_cpus=1)
+    killed = {}
+    try:
+        ray.init(address=cluster.address, log_to_driver=False)
+        cluster.wait_for_nodes()
+        total = len(xs) * len(ys)
+
+        def kill_halfway(state):
+            if state["done"] >= total // 2 and not killed:
+                cluster.remove_node(victim, allow_graceful=False)
+                killed.update(done=state["done"], elapsed=state["elapsed"])
+
+        t0 = time.perf_counter()
+        result = adjconf.sweep(sp, os.path.join(tmp, "cluster-ray"), backend="ray", chunk=1,
+                               progress=kill_halfway, plots=False)
+        wall = time.perf_counter() - t0
+    finally:
+        ray.shutdown()
+        cluster.shutdown()
+
+    def strip(rows):
+        return [{k: v for k, v in r.items() if k not in TIMING_COLUMNS} for r in rows]
+
+    a, b = strip(read_table(local.out)), strip(read_table(result.out))
+    equal = a == b
+    statuses = [r["status"] for r in result.rows]
+    print(f"  cluster: {len(result.rows)} rows in {wall:.1f} s, node killed at {killed.get('done')} rows "
+          f"({killed.get('elapsed', 0):.1f} s); every row equal to the local table: {equal}", flush=True)
+    return {"variations": total, "rows": len(result.rows), "ok": statuses.count("ok"),
+            "infeasible": statuses.count("infeasible"), "killed_at_rows": killed.get("done"),
+            "killed_at_seconds": killed.get("elapsed"), "wall": wall, "local_wall": lw, "equal_to_local": equal}
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--parts", default="overhead,ray,cluster")
+    ap.add_argument("--variations", type=int, default=12, help="variations of the overhead and Ray parts")
+    ap.add_argument("--cluster-variations", type=int, default=200)
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--json", default=os.path.join(os.path.dirname(__file__), "results", "sweep.json"))
+    args = ap.parse_args()
+    parts = args.parts.split(",")
+    record = {"date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()), "machine": platform.processor() or
+              platform.machine(), "cores": os.cpu_count(), "load_before": os.getloadavg(),
+              "python": sys.version.split()[0], "adjconf": adjconf.__version__}
+    tmp = tempfile.mkdtemp(prefix="adjconf-bench-sweep-")
+    try:
+        if "overhead" in parts:
+            print("overhead: sweep with 1 worker vs a plain loop", flush=True)
+            record["overhead"] = part_overhead(args.variations, args.repeats, tmp)
+        if "ray" in parts:
+            print("ray: 1 vs 2 CPUs", flush=True)
+            record["ray"] = part_ray(args.variations, tmp)
+        if "cluster" in parts:
+            print(f"cluster: {args.cluster_variations} variations, a node killed halfway", flush=True)
+            record["cluster"] = part_cluster(args.cluster_variations, tmp)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    record["load_after"] = os.getloadavg()
+    os.makedirs(os.path.dirname(args.json), exist_ok=True)
+    with open(args.json, "w") as f:
+        json.dump(record, f, indent=2)
+    print(json.dumps(record, indent=2))
+
+
+if __name__ == "__main__":
+    main()
