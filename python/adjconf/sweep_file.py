@@ -411,10 +411,10 @@ def load_sweep(source: Union[str, os.PathLike, Dict[str, Any]], base_dir: Option
             raise SweepError(f"axis: two axes are named '{n}' (give one a different name)")
     sweep = Sweep(name, base_doc, scenario_dir, kind, axes, options, samples, seed, metric)
     if samples is None:
-        n = 1
+        product = 1
         for a in axes:
-            n *= a.count()
-            if n > MAX_VARIATIONS:
+            product *= a.count()
+            if product > MAX_VARIATIONS:
                 raise SweepError(f"axis: the product of the axes has more than {MAX_VARIATIONS} variations")
     return sweep
 

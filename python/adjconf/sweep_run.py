@@ -24,7 +24,7 @@ import sys
 import time
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass, field
-from typing import Any, Callable, Dict, Iterator, List, Optional, Sequence, Tuple, Union
+from typing import Any, Callable, Dict, Generator, List, Optional, Sequence, Tuple, Union
 
 from adjconf.errors import InfeasibleError, InvalidInputError
 from adjconf.sweep_file import Sweep, SweepError, Variation, load_sweep
@@ -405,7 +405,7 @@ def _chunks(tasks: List[Task], size: int) -> List[List[Task]]:
     return [tasks[i:i + size] for i in range(0, len(tasks), size)]
 
 
-def _run_local(kind: str, options: Dict[str, Any], chunks: List[List[Task]], workers: int) -> Iterator[Any]:
+def _run_local(kind: str, options: Dict[str, Any], chunks: List[List[Task]], workers: int) -> Generator[Any, None, None]:
     pool = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
                                initializer=_init_worker)
     interrupted = True
@@ -421,7 +421,7 @@ def _run_local(kind: str, options: Dict[str, Any], chunks: List[List[Task]], wor
 
 
 def _run_ray(kind: str, options: Dict[str, Any], tasks: List[Task], chunk: Optional[int], workers: Optional[int],
-             address: Optional[str], max_retries: int, lost: List[str]) -> Iterator[Any]:
+             address: Optional[str], max_retries: int, lost: List[str]) -> Generator[Any, None, None]:
     try:
         import ray
     except ImportError:
@@ -443,13 +443,13 @@ def _run_ray(kind: str, options: Dict[str, Any], tasks: List[Task], chunk: Optio
         while pending:
             ready, _ = ray.wait(list(pending), num_returns=1)
             for ref in ready:
-                chunk = pending.pop(ref)
+                done_chunk = pending.pop(ref)
                 try:
                     results = ray.get(ref)
                 except ray.exceptions.RayError as e:
                     # Ray has retried the task max_retries times; leave its
                     # rows out so that a rerun plans them again.
-                    lost.append(f"variations {', '.join(str(t[0]) for t in chunk)}: {type(e).__name__}")
+                    lost.append(f"variations {', '.join(str(t[0]) for t in done_chunk)}: {type(e).__name__}")
                     continue
                 yield from results
     finally:
@@ -494,11 +494,11 @@ def _plots(out: str, sweep: Sweep, rows: List[Dict[str, Any]], metric: str, note
     if len(numeric) == 1:
         x = numeric[0]
         pts = sorted(rows, key=lambda r: r[x])
-        xs = np.array([r[x] for r in pts], dtype=float)
+        xv = np.array([r[x] for r in pts], dtype=float)
         fig, (a1, a2) = plt.subplots(2, 1, sharex=True, figsize=(7, 5))
-        a1.plot(xs, [value(r) for r in pts], "o-")
+        a1.plot(xv, [value(r) for r in pts], "o-")
         a1.set_ylabel(metric)
-        a2.step(xs, [1.0 if r["status"] == "ok" else 0.0 for r in pts], "o-", where="mid")
+        a2.step(xv, [1.0 if r["status"] == "ok" else 0.0 for r in pts], "o-", where="mid")
         a2.set_ylabel("feasible (status ok)")
         a2.set_xlabel(x)
         a1.set_title(f"{sweep.name}: {metric} by {x}")
@@ -512,12 +512,13 @@ def _plots(out: str, sweep: Sweep, rows: List[Dict[str, Any]], metric: str, note
     for name, fn, cmap in [(metric, value, "viridis"),
                            ("feasible", lambda r: 1.0 if r["status"] == "ok" else 0.0, "RdYlGn")]:
         fig, ax = plt.subplots(figsize=(7, 5))
+        im: Any
         if sweep.samples is None:
             grid = np.full((len(ys), len(xs)), np.nan)
             for r in rows:
                 grid[ys.index(r[y]), xs.index(r[x])] = fn(r)
             im = ax.imshow(grid, origin="lower", aspect="auto", cmap=cmap,
-                           extent=_extent(xs) + _extent(ys), vmin=0.0 if name == "feasible" else None,
+                           extent=(*_extent(xs), *_extent(ys)), vmin=0.0 if name == "feasible" else None,
                            vmax=1.0 if name == "feasible" else None)
         else:
             im = ax.scatter([r[x] for r in rows], [r[y] for r in rows], c=[fn(r) for r in rows], cmap=cmap)
@@ -532,11 +533,12 @@ def _plots(out: str, sweep: Sweep, rows: List[Dict[str, Any]], metric: str, note
     return written
 
 
-def _extent(values: List[float]) -> List[float]:
+def _extent(values: List[float]) -> Tuple[float, float]:
+    """The image's edges: half a step beyond the first and last values."""
     if len(values) == 1:
-        return [values[0] - 0.5, values[0] + 0.5]
+        return values[0] - 0.5, values[0] + 0.5
     step = (values[-1] - values[0]) / (len(values) - 1)
-    return [values[0] - step / 2, values[-1] + step / 2]
+    return values[0] - step / 2, values[-1] + step / 2
 
 
 # ---------------------------------------------------------------------------
