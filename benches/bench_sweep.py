@@ -7,7 +7,8 @@ Usage:
 
 Needs pyarrow and ray (pip install 'adjconf[ray]'). The variations move the
 sphere of the PUMA 560 sphere benchmark (built-in ``puma560_sphere``) over
-a grid of centres.
+a grid of centres (x from 0.36 to 0.72 m, y from -0.50 to -0.38 m, where
+every variation plans; -0.50 to -0.26 m for the 200 of ``cluster``).
 
 overhead  ``adjconf.sweep`` with 1 local worker against a plain loop
           (``Scenario.from_toml`` + ``plan(threads=1)``) over the same
@@ -61,14 +62,15 @@ def spec(xs, ys, fastest):
 
 
 def grid(n):
-    """About n obstacle centres (columns x 3 rows, or 20 x 10 for 200)."""
+    """About n obstacle centres: columns x 3 rows where every start and goal
+    is free (each variation plans), or 20 x 10 over a larger area where some
+    goals collide (those rows are "infeasible" at once) for 200."""
     if n == 200:
-        nx, ny = 20, 10
+        nx, ny, y0, y1 = 20, 10, -0.50, -0.26
     else:
-        ny = 3
-        nx = max(1, -(-n // ny))
-    xs = [round(0.40 + 0.24 * i / max(1, nx - 1), 4) for i in range(nx)]
-    ys = [round(-0.44 + 0.24 * j / max(1, ny - 1), 4) for j in range(ny)]
+        nx, ny, y0, y1 = max(1, -(-n // 3)), 3, -0.50, -0.38
+    xs = [round(0.36 + 0.36 * i / max(1, nx - 1), 4) for i in range(nx)]
+    ys = [round(y0 + (y1 - y0) * j / max(1, ny - 1), 4) for j in range(ny)]
     return xs, ys
 
 

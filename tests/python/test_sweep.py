@@ -308,3 +308,39 @@ def test_ray_cluster_with_a_node_killed_halfway(local_table, tmp_path):
         cluster.shutdown()
     assert result.planned == 12
     assert comparable(read_table(tmp_path)) == comparable(local_table[1])
+
+
+def test_values_added_to_an_axis_keep_the_finished_rows(tmp_path):
+    # Goals in collision: every row is "infeasible" at load, nothing to plan.
+    spec = {"base": "builtin:puma560_sphere", "axis": [
+        {"key": "obstacle[0].center[0]", "name": "x", "values": [0.62, 0.66]},
+        {"key": "obstacle[0].center[1]", "name": "y", "values": [-0.26]},
+    ]}
+    first = adjconf.sweep(spec, tmp_path, workers=1, progress=False, plots=False)
+    assert [r["status"] for r in first.rows] == ["infeasible"] * 2
+    spec["axis"][0]["values"] = [0.58, 0.62, 0.66]
+    second = adjconf.sweep(spec, tmp_path, workers=1, progress=False, plots=False)
+    assert second.skipped == 2 and second.planned == 1
+    table = read_table(tmp_path)
+    assert [(r["index"], r["x"]) for r in table] == [("0", "0.58"), ("1", "0.62"), ("2", "0.66")]
+    assert {r["id"]: r["seconds"] for r in table if r["x"] != "0.58"} == {
+        r["id"]: repr(r["seconds"]) for r in first.rows}
+
+
+def test_cm_task_sweep_row_is_the_direct_plan(tmp_path):
+    from adjconf import cmspace
+
+    options = {"starts": 1, "budget": 100}
+    spec = {"base": "builtin:doggett_table", "options": options, "axis": [
+        {"key": "cm_task.duration", "values": [1.0, -1.0]},
+    ]}
+    result = adjconf.sweep(spec, tmp_path, workers=2, progress=False)
+    ok, bad = result.rows
+    assert bad["status"] == "error" and "duration" in bad["error"]
+    direct = cmspace.plan(adjconf.Scenario.from_toml(adjconf.Scenario.builtin()["doggett_table"]), options=options)
+    assert ok["status"] == "ok" and ok["feasible"] is True and ok["best"] == direct.best.name
+    assert ok["peak_force"] == direct.best.peak_force
+    for s in direct.strategies:
+        got = ok[f"peak_force_{s.name.replace('-', '_')}"]
+        assert got == s.peak_force or (math.isnan(got) and math.isnan(s.peak_force)), s.name
+    assert [os.path.basename(p) for p in result.plots] == ["line_peak_force.png"]
