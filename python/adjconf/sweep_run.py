@@ -20,9 +20,11 @@ import json
 import math
 import multiprocessing
 import os
+import signal
 import sys
 import time
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
 from typing import Any, Callable, Dict, Generator, List, Optional, Sequence, Tuple, Union
 
@@ -80,8 +82,12 @@ def _init_worker() -> None:
         os.environ.setdefault(var, "1")
 
 
-def _finite(x: Any) -> Any:
-    return x if not isinstance(x, float) or math.isfinite(x) else None
+def _init_pool_worker() -> None:
+    _init_worker()
+    # Ctrl-C reaches the whole process group: the default action ends a
+    # worker at once, inside a plan too (a Python handler would only run
+    # after the plan returned), and prints no traceback per worker.
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
 def _json_safe(value: Any) -> Any:
@@ -407,14 +413,21 @@ def _chunks(tasks: List[Task], size: int) -> List[List[Task]]:
 
 def _run_local(kind: str, options: Dict[str, Any], chunks: List[List[Task]], workers: int) -> Generator[Any, None, None]:
     pool = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
-                               initializer=_init_worker)
+                               initializer=_init_pool_worker)
     interrupted = True
     try:
         pending = {pool.submit(_plan_chunk, kind, options, c) for c in chunks}
         while pending:
             done, pending = wait(pending, return_when=FIRST_COMPLETED)
             for fut in done:
-                yield from fut.result()
+                try:
+                    chunk_results = fut.result()
+                except BrokenProcessPool as e:
+                    raise SweepError(
+                        f"a worker process died ({e}); the rows finished so far are in the table: rerun the "
+                        "sweep on the same folder to plan the others"
+                    ) from None
+                yield from chunk_results
         interrupted = False
     finally:
         pool.shutdown(wait=not interrupted, cancel_futures=True)

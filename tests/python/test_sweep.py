@@ -344,3 +344,23 @@ def test_cm_task_sweep_row_is_the_direct_plan(tmp_path):
         got = ok[f"peak_force_{s.name.replace('-', '_')}"]
         assert got == s.peak_force or (math.isnan(got) and math.isnan(s.peak_force)), s.name
     assert [os.path.basename(p) for p in result.plots] == ["line_peak_force.png"]
+
+
+def test_a_killed_local_worker_is_an_error_and_the_rerun_completes(tmp_path):
+    import multiprocessing
+    import signal
+
+    spec = dict(SWEEP, axis=[{"key": "obstacle[0].center[0]", "name": "x", "values": [0.40, 0.44, 0.48]},
+                             {"key": "obstacle[0].center[1]", "name": "y", "values": [-0.46]}])
+
+    def kill_the_worker(state):
+        if state["done"] == 1:
+            for child in multiprocessing.active_children():
+                os.kill(child.pid, signal.SIGKILL)
+
+    with pytest.raises(SweepError, match="a worker process died"):
+        adjconf.sweep(spec, tmp_path, workers=1, progress=kill_the_worker, plots=False)
+    assert len(read_table(tmp_path)) == 1
+    result = adjconf.sweep(spec, tmp_path, workers=1, progress=False, plots=False)
+    assert result.skipped == 1 and result.planned == 2
+    assert [r["status"] for r in result.rows] == ["ok"] * 3
