@@ -10,18 +10,22 @@ sphere of the PUMA 560 sphere benchmark (built-in ``puma560_sphere``) over
 a grid of centres (x from 0.36 to 0.72 m, y from -0.50 to -0.38 m, where
 every variation plans; -0.50 to -0.26 m for the 200 of ``cluster``).
 
-overhead  ``adjconf.sweep`` with 1 local worker against a plain loop
-          (``Scenario.from_toml`` + ``plan(threads=1)``) over the same
-          variations, the full pipeline (fastest stage on, ~1 s a plan).
-          Wall and CPU time (the driver's plus its finished children's,
-          ``resource.getrusage``); the runs alternate loop/sweep ``--repeats``
-          times so that a change of the machine's load hits both.
+overhead  a script calling ``adjconf.sweep`` with 1 local worker against a
+          script with a plain loop (``Scenario.from_toml`` +
+          ``plan(threads=1)``) over the same variations, the full pipeline
+          (fastest stage on); each a fresh interpreter, as a user starts
+          them. Wall and CPU time (the script's plus its children's,
+          ``resource.getrusage``), and the sweep rows' own ``cpu_seconds``
+          (the part spent per variation); the runs alternate loop/sweep
+          ``--repeats`` times so that a change of the machine's load hits
+          both.
 ray       throughput (variations / s of wall time) of the Ray backend on a
           local instance with 1 CPU and with 2 CPUs, same variations, after
           a warm-up task per CPU (worker processes started and adjconf
           imported); the summed per-variation CPU time (``cpu_seconds``
           column) against the wall time shows how much of the second core
-          the machine's other load left.
+          the machine's other load left, the summed per-variation wall
+          time (``seconds``) against it how many plans ran at once.
 cluster   ``ray.cluster_utils.Cluster`` with a head of 0 CPUs and two worker
           nodes of 1 CPU; one worker node is killed (not gracefully) when
           half the rows are in; every row must be present and equal
@@ -80,19 +84,6 @@ def cpu_now():
     return me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime
 
 
-def plain_loop(xs, ys, fastest):
-    text = adjconf.Scenario.builtin()["puma560_sphere"]
-    t0, c0 = time.perf_counter(), cpu_now()
-    for x in xs:
-        for y in ys:
-            try:
-                s = adjconf.Scenario.from_toml(text.replace(SPHERE_LINE, f"center = [{x!r}, {y!r}, 0.57]"))
-                s.plan(threads=1, progress=False, **({} if fastest else {"fastest": False}))
-            except adjconf.errors.InfeasibleError:
-                pass
-    return time.perf_counter() - t0, cpu_now() - c0
-
-
 def timed_sweep(sp, out, **kw):
     shutil.rmtree(out, ignore_errors=True)
     t0, c0 = time.perf_counter(), cpu_now()
@@ -100,23 +91,60 @@ def timed_sweep(sp, out, **kw):
     return time.perf_counter() - t0, cpu_now() - c0, result
 
 
+LOOP_SCRIPT = """
+import json, sys, adjconf
+xs, ys = json.loads(sys.argv[1]), json.loads(sys.argv[2])
+text = adjconf.Scenario.builtin()["puma560_sphere"]
+for x in xs:
+    for y in ys:
+        s = adjconf.Scenario.from_toml(text.replace({line!r}, f"center = [{{x!r}}, {{y!r}}, 0.57]"))
+        s.plan(threads=1, progress=False)
+""".format(line=SPHERE_LINE)
+
+SWEEP_SCRIPT = """
+import json, sys, adjconf
+adjconf.sweep(json.loads(sys.argv[1]), sys.argv[2], workers=1, progress=False)
+"""
+
+
+def run_script(script, *args):
+    """Wall and CPU time (its own and its waited-for children's) of a fresh interpreter."""
+    import subprocess
+
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    subprocess.run([sys.executable, "-c", script, *args], check=True)
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+
+
 def part_overhead(n, repeats, tmp):
+    """End to end, each run a fresh interpreter as a user would start it: a
+    script with the plain loop against a script calling adjconf.sweep
+    (1 worker, plots and Parquet on)."""
     xs, ys = grid(n)
     sp = spec(xs, ys, True)
     runs = []
     for k in range(repeats):
-        lw, lc = plain_loop(xs, ys, True)
-        sw, sc, result = timed_sweep(sp, os.path.join(tmp, f"overhead{k}"), workers=1)
+        lw, lc = run_script(LOOP_SCRIPT, json.dumps(xs), json.dumps(ys))
+        out = os.path.join(tmp, f"overhead{k}")
+        shutil.rmtree(out, ignore_errors=True)
+        sw, sc = run_script(SWEEP_SCRIPT, json.dumps(sp), out)
+        rows = read_table(out)
+        rows_cpu = sum(float(r["cpu_seconds"]) for r in rows)
         runs.append({"loop_wall": lw, "loop_cpu": lc, "sweep_wall": sw, "sweep_cpu": sc,
-                     "wall_ratio": sw / lw, "cpu_ratio": sc / lc})
+                     "sweep_rows_cpu": rows_cpu, "wall_ratio": sw / lw, "cpu_ratio": sc / lc})
         print(f"  overhead run {k}: loop {lw:.2f} s wall / {lc:.2f} s CPU, sweep(1 worker) {sw:.2f} s / {sc:.2f} s "
-              f"-> wall x{sw / lw:.3f}, CPU x{sc / lc:.3f}", flush=True)
-    statuses = [r["status"] for r in result.rows]
-    best = min(runs, key=lambda r: r["wall_ratio"])
+              f"(rows {rows_cpu:.2f} s CPU) -> wall x{sw / lw:.3f}, CPU x{sc / lc:.3f}", flush=True)
+    statuses = [r["status"] for r in rows]
+
+    def median(key):
+        return sorted(r[key] for r in runs)[len(runs) // 2]
+
     return {"variations": len(xs) * len(ys), "ok": statuses.count("ok"), "infeasible": statuses.count("infeasible"),
-            "runs": runs, "best_wall_ratio": best["wall_ratio"],
-            "median_wall_ratio": sorted(r["wall_ratio"] for r in runs)[len(runs) // 2],
-            "median_cpu_ratio": sorted(r["cpu_ratio"] for r in runs)[len(runs) // 2]}
+            "runs": runs, "median_wall_ratio": median("wall_ratio"), "median_cpu_ratio": median("cpu_ratio"),
+            "median_loop_cpu_per_variation": median("loop_cpu") / (len(xs) * len(ys))}
 
 
 def part_ray(n, tmp):
@@ -139,10 +167,12 @@ def part_ray(n, tmp):
         finally:
             ray.shutdown()
         cpu = sum(r["cpu_seconds"] for r in result.rows)
+        busy = sum(r["seconds"] for r in result.rows)
         out[cpus] = {"wall": wall, "throughput": len(result.rows) / wall, "worker_cpu": cpu,
-                     "cpu_per_wall": cpu / wall}
+                     "cpu_per_wall": cpu / wall, "plans_in_flight": busy / wall}
         print(f"  ray {cpus} CPU(s): {wall:.2f} s wall, {len(result.rows) / wall:.3f} variations/s, "
-              f"worker CPU {cpu:.2f} s ({cpu / wall:.2f} cores busy)", flush=True)
+              f"worker CPU {cpu:.2f} s ({cpu / wall:.2f} cores busy), {busy / wall:.2f} plans in flight on average",
+              flush=True)
     return {"variations": len(xs) * len(ys), "one": out[1], "two": out[2],
             "speedup": out[2]["throughput"] / out[1]["throughput"]}
 

@@ -11,9 +11,13 @@ planned with ``Scenario.plan(threads=1)``.
 import csv
 import math
 import os
-import tomllib
 
 import pytest
+
+try:
+    import tomllib
+except ModuleNotFoundError:  # Python < 3.11
+    import tomli as tomllib
 
 import adjconf
 from adjconf.cli import main
