@@ -530,9 +530,9 @@ def _plots(out: str, sweep: Sweep, rows: List[Dict[str, Any]], metric: str, note
             grid = np.full((len(ys), len(xs)), np.nan)
             for r in rows:
                 grid[ys.index(r[y]), xs.index(r[x])] = fn(r)
-            im = ax.imshow(grid, origin="lower", aspect="auto", cmap=cmap,
-                           extent=(*_extent(xs), *_extent(ys)), vmin=0.0 if name == "feasible" else None,
-                           vmax=1.0 if name == "feasible" else None)
+            # Cell edges halfway between values: listed values need not be evenly spaced.
+            im = ax.pcolormesh(_edges(xs), _edges(ys), np.ma.masked_invalid(grid), cmap=cmap,
+                               vmin=0.0 if name == "feasible" else None, vmax=1.0 if name == "feasible" else None)
         else:
             im = ax.scatter([r[x] for r in rows], [r[y] for r in rows], c=[fn(r) for r in rows], cmap=cmap)
         fig.colorbar(im, ax=ax, label=name)
@@ -546,12 +546,13 @@ def _plots(out: str, sweep: Sweep, rows: List[Dict[str, Any]], metric: str, note
     return written
 
 
-def _extent(values: List[float]) -> Tuple[float, float]:
-    """The image's edges: half a step beyond the first and last values."""
+def _edges(values: List[float]) -> List[float]:
+    """Cell edges around sorted values: halfway between neighbours, half a
+    gap beyond the ends (a single value gets a cell of width 1)."""
     if len(values) == 1:
-        return values[0] - 0.5, values[0] + 0.5
-    step = (values[-1] - values[0]) / (len(values) - 1)
-    return values[0] - step / 2, values[-1] + step / 2
+        return [values[0] - 0.5, values[0] + 0.5]
+    mids = [(a + b) / 2 for a, b in zip(values, values[1:])]
+    return [values[0] - (mids[0] - values[0])] + mids + [values[-1] + (values[-1] - mids[-1])]
 
 
 # ---------------------------------------------------------------------------
