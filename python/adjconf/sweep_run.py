@@ -425,7 +425,9 @@ def _run_local(kind: str, options: Dict[str, Any], chunks: List[List[Task]], wor
                 except BrokenProcessPool as e:
                     raise SweepError(
                         f"a worker process died ({e}); the rows finished so far are in the table: rerun the "
-                        "sweep on the same folder to plan the others"
+                        "sweep on the same folder to plan the others. (If no row was planned: workers are "
+                        "started with 'spawn' and import the main script, so a script must call "
+                        "adjconf.sweep under `if __name__ == \"__main__\":`.)"
                     ) from None
                 yield from chunk_results
         interrupted = False
@@ -589,7 +591,9 @@ def sweep(
     ``metric``, else ``fastest_time``, or ``peak_force`` for CM tasks).
 
     Each worker plans with one thread (``threads = 1`` unless the sweep's
-    ``[options]`` sets ``threads``). Bad variations become rows with
+    ``[options]`` sets ``threads``). Local workers are started with
+    ``spawn`` and import the main script: a script must call ``sweep``
+    under ``if __name__ == "__main__":``. Bad variations become rows with
     ``status = "error"`` and the message in ``error``. Raises
     :class:`~adjconf.sweep_file.SweepError` for a malformed sweep or folder,
     and, after writing every other row, when Ray lost tasks past their
