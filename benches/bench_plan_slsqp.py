@@ -12,7 +12,8 @@ point) is posed as the same SPEC §3 step NLP for SLSQP
 derivatives, the same damped-least-squares start) and solved, one after
 the other on one core. SLSQP's whole plan is the sum of its step times: it
 does no graph bookkeeping, no connections and no verification along the
-motion, so the figure favours SLSQP. ``--every K`` solves every K-th
+motion, so the figure favours SLSQP. Both wall and process CPU times are given (the machine is shared: the
+CPU ratio is the one to read under load). ``--every K`` solves every K-th
 attempt only and scales the sum by the attempt count (an estimate, said so
 in the output).
 
@@ -54,9 +55,9 @@ def main():
     if args.every < 1:
         parser.error("--every must be at least 1")
     print(f"{os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f}; adjconf {adjconf.__version__}")
-    print("| scenario | attempts | adjconf wall (s) | adjconf CPU (s) | SLSQP (s) | SLSQP / adjconf wall "
-          "| SLSQP / adjconf CPU | SLSQP feasible / adjconf converged |")
-    print("|---|---|---|---|---|---|---|---|")
+    print("| scenario | attempts | adjconf wall (s) | adjconf CPU (s) | SLSQP wall (s) | SLSQP CPU (s) "
+          "| wall ratio | CPU ratio | SLSQP feasible / adjconf converged |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for scene in args.scenes:
         name = f"puma560_{scene}"
         path = SCENARIOS / f"{name}.toml"
@@ -73,6 +74,7 @@ def main():
         chosen = attempts[:: args.every]
         slsqp = 0.0
         feasible = 0
+        cpu0 = cpu_seconds()
         for attempt in chosen:
             problem = StepProblem(scenario, task, configs[row[attempt["from"]]],
                                   points[attempt["to"]])
@@ -85,10 +87,11 @@ def main():
             feasible += bool(ok)
         scale = len(attempts) / max(len(chosen), 1)
         slsqp *= scale
+        slsqp_cpu = (cpu_seconds() - cpu0) * scale
         converged = sum(a["converged"] for a in attempts)
         estimate = "" if args.every == 1 else f" (every {args.every}th, scaled)"
         print(f"| {scene} | {len(attempts)} | {wall_plan:.3f} | {cpu_plan:.3f} | {slsqp:.1f}{estimate} "
-              f"| {slsqp / wall_plan:.0f}x | {slsqp / cpu_plan:.0f}x "
+              f"| {slsqp_cpu:.1f} | {slsqp / wall_plan:.0f}x | {slsqp_cpu / cpu_plan:.0f}x "
               f"| {feasible}/{len(chosen)} vs {converged}/{len(attempts)} |", flush=True)
 
 

@@ -1034,24 +1034,6 @@ mod random_qp {
 }
 
 #[test]
-#[ignore]
-fn debug_history() {
-    let name = std::env::var("HS").unwrap_or("hs026".into());
-    let p = hsc::all().into_iter().find(|p| p.name == name).unwrap();
-    let r = Sqp::new(SqpSettings {
-        record_history: true,
-        ..Default::default()
-    })
-    .unwrap()
-    .solve(&p, &p.x0)
-    .unwrap();
-    for h in &r.history {
-        println!("{:?}", h);
-    }
-    println!("{:?} {:?}", r.x, r.multipliers);
-}
-
-#[test]
 fn elastic_step_from_an_inconsistent_linearisation_reaches_the_solution() {
     // x² ≥ 1 linearised at x = 0 reads −1 ≥ 0: the plain QP is infeasible and
     // only the elastic QP gives a step. min (x + 0.3)² then ends at x = −1.

@@ -149,19 +149,6 @@ fn sphere_benchmark_plans_around_the_sphere() {
     verify_plan(&model, Some(&scene), &p, &task);
 }
 
-#[test]
-#[ignore]
-fn print_free_failures() {
-    let model = Model::puma560();
-    let p = plan(&model, None, &benchmark_task(2), &|_, _| {}).unwrap();
-    for a in p.space.attempts.iter().filter(|a| !a.result.converged()) {
-        eprintln!(
-            "{} -> {} (level {}): {} it {}",
-            a.from, a.to, a.level, a.result.status, a.result.iterations
-        );
-    }
-}
-
 /// The wrist joints of `q` re-sampled on a grid, the arm joints moved by
 /// damped least squares so that the wrist centre lies on `target`.
 fn brute_force_candidates(model: &Model, q_from: &[f64], target: &Vector3<f64>) -> Vec<Vec<f64>> {
