@@ -7,19 +7,21 @@
 //!
 //! 1. `shortcut.rs`: the graph's path, shortcut by straight
 //!    joint-space segments that keep the margin (the best polyline through
-//!    the path's configurations, each segment timed rest to rest).
-//! 2. The polyline as a clamped cubic B-spline that follows it exactly
-//!    (each corner a triple control point, where the curve stops), timed
-//!    by the time-optimal parameterisation: the first candidate, feasible
-//!    by construction.
-//! 3. `problem.rs`: the minimum-time trajectory optimisation of
-//!    that B-spline (free control points and duration; torques, joint
-//!    speeds and clearance at samples, joint limits through the control
-//!    points), solved by the project's SQP from the first candidate, with
-//!    clearance rows added where the dense check finds a dip (as the step
-//!    problem does).
-//! 4. The optimised curve, retimed by the time-optimal parameterisation:
-//!    the second candidate.
+//!    the path's configurations, each segment timed rest to rest), and
+//!    that polyline as a clamped cubic B-spline that follows it exactly
+//!    (each corner a triple control point, where the curve stops).
+//! 2. `timing.rs`: a curve timed by its own blend law and (when it does
+//!    not stop on the way) by the time-optimal parameterisation; for the
+//!    polyline these are the first candidates, feasible by construction.
+//!    `trajectory.rs` is what a candidate is: a curve and a time law.
+//! 3. `optimise.rs` with `problem.rs`: the minimum-time trajectory
+//!    optimisation of that B-spline (free control points and duration;
+//!    torques, joint speeds and clearance at samples, joint limits through
+//!    the control points), solved by the project's SQP from the polyline,
+//!    with clearance rows added where the dense check finds a dip (as the
+//!    step problem does). It runs beside stage 2 on the plan's threads.
+//! 4. The optimised curve, timed both ways as in stage 2: the next
+//!    candidates.
 //! 5. `verify.rs`: every candidate is re-checked densely (joint
 //!    limits exactly, clearance by conservative advancement along the whole
 //!    curve, torques and speeds on a grid 20× finer than the time law's);
@@ -31,20 +33,24 @@
 //! the torques may switch abruptly (as any time-optimal motion's do); the
 //! smoothed spline stays the choice with continuous torques.
 
+mod optimise;
 mod problem;
 mod shortcut;
+mod timing;
+mod trajectory;
 mod verify;
 
-use self::problem::{timed_basis, ClearancePose, MinimumTimeProblem};
-use self::shortcut::shortcut;
-use self::verify::{path_clearance, verify, MotionCheck, Verified, CHECK_PER_INTERVAL};
+pub use self::trajectory::{FastestTiming, FastestTrajectory};
+
+use self::optimise::optimise;
+use self::shortcut::{polyline_spline, shortcut};
+use self::timing::{timed_candidates, Candidate, Retimer};
+use self::verify::{MotionCheck, Verified};
 use crate::algorithm::Data;
-use crate::collision::{clearance, Clearances, Scene};
+use crate::collision::Scene;
 use crate::error::{check_nonnegative, Error, Result};
 use crate::model::Model;
-use crate::optim::{Sqp, SqpSettings};
-use crate::trajectory::scaling::{largest_u, split_torque};
-use crate::trajectory::{time_optimal, BSplinePath, JointPath, PathTiming, ToppSettings};
+use crate::optim::SqpSettings;
 use std::time::Instant;
 
 /// Settings of the fastest trajectory.
@@ -121,115 +127,6 @@ impl FastestSettings {
         check_nonnegative("fastest.clearance_buffer", self.clearance_buffer)?;
         check_nonnegative("fastest.activation_distance", self.activation_distance)?;
         self.sqp.validate()
-    }
-}
-
-/// The time law `σ(τ) = 3τ² − 2τ³` of the optimisation, on the unit time
-/// `τ = t/T`, with its first two derivatives: at rest at both ends, with
-/// the largest acceleration there.
-pub(crate) fn blend_law(tau: f64) -> (f64, f64, f64) {
-    let tau = tau.clamp(0.0, 1.0);
-    (
-        tau * tau * (3.0 - 2.0 * tau),
-        6.0 * tau * (1.0 - tau),
-        6.0 - 12.0 * tau,
-    )
-}
-
-/// The unit times `τ ∈ [0, 1]` of a dense check of the blend law along a
-/// curve of `spans` spans: `count + 1` even steps, and the times at which
-/// the curve passes its knots. Between knots the torque is smooth, so a
-/// grid of even steps misses its maximum by second-order terms only; at a
-/// knot the curve's third derivative jumps and the torque can have a
-/// corner, which a grid must hit exactly.
-fn blend_times(spans: usize, count: usize) -> Vec<f64> {
-    let mut times: Vec<f64> = (0..=count).map(|k| k as f64 / count as f64).collect();
-    // σ(τ) = s has the closed-form root τ = ½ − sin(asin(1 − 2s)/3).
-    times.extend((1..spans).map(|i| {
-        let s = i as f64 / spans as f64;
-        0.5 - ((1.0 - 2.0 * s).asin() / 3.0).sin()
-    }));
-    times.sort_by(f64::total_cmp);
-    times
-}
-
-/// How a fastest trajectory runs along its curve.
-#[derive(Debug, Clone, PartialEq)]
-pub enum FastestTiming {
-    /// The optimisation's own time law: `s = σ(t/T)` (continuous torques).
-    Blend {
-        /// `T` (s).
-        duration: f64,
-    },
-    /// The time-optimal parameterisation of the curve (piecewise-constant
-    /// path acceleration: the torques may switch abruptly).
-    TimeOptimal(PathTiming),
-}
-
-/// A fastest trajectory: a B-spline curve and its time law.
-#[derive(Debug, Clone, PartialEq)]
-pub struct FastestTrajectory {
-    /// The geometric path `q(s)`, `s ∈ [0, 1]`.
-    pub path: BSplinePath,
-    /// Its time law `s(t)`.
-    pub timing: FastestTiming,
-}
-
-/// Evenly spaced times of the dense check of a [`FastestTiming::Blend`]
-/// trajectory.
-const BLEND_CHECK_TIMES: usize = 4000;
-
-impl FastestTrajectory {
-    /// Duration (s).
-    pub fn duration(&self) -> f64 {
-        match &self.timing {
-            FastestTiming::Blend { duration } => *duration,
-            FastestTiming::TimeOptimal(timing) => timing.duration(),
-        }
-    }
-
-    /// Position, velocity and acceleration at time `t` (clamped to the
-    /// duration).
-    pub fn state(&self, t: f64, q: &mut [f64], qd: &mut [f64], qdd: &mut [f64]) {
-        match &self.timing {
-            FastestTiming::Blend { duration } => {
-                let (sigma, d1, d2) = blend_law(t / duration);
-                self.path.evaluate(sigma, q, qd, qdd);
-                let (i1, i2) = (1.0 / duration, 1.0 / (duration * duration));
-                for k in 0..q.len() {
-                    let (c1, c2) = (qd[k], qdd[k]);
-                    qd[k] = c1 * d1 * i1;
-                    qdd[k] = (c2 * d1 * d1 + c1 * d2) * i2;
-                }
-            }
-            FastestTiming::TimeOptimal(timing) => timing.state(&self.path, t, q, qd, qdd),
-        }
-    }
-
-    /// The times of the dense check: for the time-optimal law,
-    /// `per_interval` even steps in every interval of its grid, both ends
-    /// included (the torque may jump at a grid point, so each side is
-    /// sampled; the grid holds the curve's knots, see [`Retimer`]); for the
-    /// blend, [`BLEND_CHECK_TIMES`] even steps and the knots
-    /// ([`blend_times`]).
-    fn check_times(&self, per_interval: usize) -> Vec<f64> {
-        let FastestTiming::TimeOptimal(timing) = &self.timing else {
-            let d = self.duration();
-            return blend_times(self.path.spans(), BLEND_CHECK_TIMES)
-                .into_iter()
-                .map(|tau| d * tau)
-                .collect();
-        };
-        let t = &timing.t;
-        let mut times = Vec::with_capacity(t.len().saturating_sub(1) * (per_interval + 1));
-        for w in t.windows(2) {
-            for k in 0..=per_interval {
-                let tk = w[0] + (w[1] - w[0]) * k as f64 / per_interval as f64;
-                // The far end of an interval belongs to it, not the next one.
-                times.push(tk.min(w[1] - (w[1] - w[0]) * 1e-9));
-            }
-        }
-        times
     }
 }
 
@@ -370,8 +267,24 @@ fn search(
         }
         None => notes.push("optimisation not started: the polyline cannot be timed".into()),
     }
-    // The first of the fastest: candidates in a fixed order, whatever the
-    // threads did.
+    let best = first_of_the_fastest(candidates, &mut notes);
+    Ok(outcome(
+        best,
+        kept,
+        configs.len(),
+        iterations,
+        &notes,
+        smoothed_time,
+    ))
+}
+
+/// The fastest verified candidate, the first of equals (the candidates
+/// come in a fixed order, whatever the threads did); the rejected ones'
+/// notes go to `notes`.
+fn first_of_the_fastest(
+    candidates: Vec<Candidate>,
+    notes: &mut Vec<String>,
+) -> Option<(FastestTrajectory, Verified)> {
     let mut best: Option<(FastestTrajectory, Verified)> = None;
     for candidate in candidates {
         match candidate {
@@ -386,11 +299,25 @@ fn search(
             Err(note) => notes.push(note),
         }
     }
+    best
+}
+
+/// The stage's result from its best candidate (used only when faster than
+/// `smoothed_time`), with a status that says what was done: the shortcut
+/// (`kept` of `path_length` configurations), the SQP iterations and the
+/// notes.
+fn outcome(
+    best: Option<(FastestTrajectory, Verified)>,
+    kept: Vec<usize>,
+    path_length: usize,
+    iterations: usize,
+    notes: &[String],
+    smoothed_time: f64,
+) -> Fastest {
     let segments = kept.len() - 1;
     let summary = format!(
-        "shortcut through {} of {} path configurations ({segments} straight segment{}), {iterations} SQP iterations",
+        "shortcut through {} of {path_length} path configurations ({segments} straight segment{}), {iterations} SQP iterations",
         kept.len(),
-        configs.len(),
         if segments == 1 { "" } else { "s" }
     );
     let notes = if notes.is_empty() {
@@ -404,7 +331,7 @@ fn search(
         ));
         out.shortcut = kept;
         out.iterations = iterations;
-        return Ok(out);
+        return out;
     };
     let time = trajectory.duration();
     let mut out = Fastest {
@@ -427,383 +354,12 @@ fn search(
             "not used: the best candidate takes {time:.4} s, no faster than the smoothed {smoothed_time:.4} s; {summary}{notes}"
         );
     }
-    Ok(out)
-}
-
-/// A candidate trajectory that passed the dense check, or the note that
-/// says why it was not timed or was rejected.
-type Candidate = std::result::Result<(FastestTrajectory, Verified), String>;
-
-/// `path` (called `what` in the notes) timed by its own blend law and,
-/// when `retime`, time-optimally, each re-checked densely: the two timings
-/// run side by side.
-fn timed_candidates(
-    model: &Model,
-    check: &MotionCheck<'_>,
-    timer: &Retimer,
-    path: &BSplinePath,
-    what: &str,
-    retime: bool,
-) -> Result<Vec<Candidate>> {
-    let candidate = |optimal: bool| -> Result<Candidate> {
-        let mut data = Data::new(model);
-        let (law, timed) = if optimal {
-            ("time-optimally", timer.time(&mut data, path))
-        } else {
-            ("its own time law", blend_timing(model, &mut data, path))
-        };
-        let trajectory = match timed {
-            Ok(t) => t,
-            Err(e) => return Ok(Err(format!("{what} timed {law}: not timed ({e})"))),
-        };
-        Ok(match verify(model, &mut data, check, &trajectory)? {
-            Ok(verified) => Ok((trajectory, verified)),
-            Err(why) => Err(format!("{what} timed {law}: rejected ({why})")),
-        })
-    };
-    if !retime {
-        return Ok(vec![candidate(false)?]);
-    }
-    let (blend, optimal) = rayon::join(|| candidate(false), || candidate(true));
-    Ok(vec![blend?, optimal?])
-}
-
-/// The time-optimal parameterisation of a candidate curve, on a model
-/// whose torque limits are tightened by [`TOPP_SAFETY`] so that the final
-/// check passes on the true limits with room to spare. Its even grid holds
-/// every knot of the curve (at least `grid_points` points, a whole number
-/// per span), so the torque's corners at the knots fall on grid points,
-/// where the dense check samples both sides.
-struct Retimer {
-    strict: Model,
-    grid_points: usize,
-}
-
-/// Relative tightening of the torque limits for the time-optimal timing.
-const TOPP_SAFETY: f64 = 1e-5;
-
-impl Retimer {
-    fn new(model: &Model, grid_points: usize) -> Self {
-        let mut strict = model.clone();
-        for joint in &mut strict.joints {
-            joint.torque_limits = joint.torque_limits.map(|l| l * (1.0 - TOPP_SAFETY));
-            joint.velocity_limit *= 1.0 - TOPP_SAFETY;
-        }
-        Retimer {
-            strict,
-            grid_points,
-        }
-    }
-
-    fn time(&self, data: &mut Data, path: &BSplinePath) -> Result<FastestTrajectory> {
-        let spans = path.spans();
-        let per_span = (self.grid_points - 1).div_ceil(spans).max(1);
-        let settings = ToppSettings {
-            grid_points: spans * per_span + 1,
-            check_per_interval: CHECK_PER_INTERVAL,
-            max_tightenings: 5,
-            ..ToppSettings::default()
-        };
-        let timing = time_optimal(&self.strict, data, path, &settings)?;
-        Ok(FastestTrajectory {
-            path: path.clone(),
-            timing: FastestTiming::TimeOptimal(timing),
-        })
-    }
-}
-
-/// `path` run along the blend law as fast as the torque and speed limits
-/// allow at the times of its dense check (the closed form of SPEC §3),
-/// less [`TOPP_SAFETY`] so that the dense check passes between samples.
-fn blend_timing(model: &Model, data: &mut Data, path: &BSplinePath) -> Result<FastestTrajectory> {
-    let times = blend_times(path.spans(), BLEND_CHECK_TIMES);
-    let u = largest_blend_u(model, data, path, &times)?.ok_or_else(|| Error::Infeasible {
-        what: "fastest".into(),
-        reason: "gravity alone exceeds a torque limit on the curve".into(),
-    })?;
-    Ok(FastestTrajectory {
-        path: path.clone(),
-        timing: FastestTiming::Blend {
-            duration: 1.0 / (u * (1.0 - 2.0 * TOPP_SAFETY)).sqrt(),
-        },
-    })
-}
-
-/// The clamped cubic B-spline that runs exactly along the polyline
-/// `waypoints`: one control point at each end, three at each corner (the
-/// curve stops there), and `base - 2` more spread along the segments by
-/// length, so every four consecutive control points lie on one segment.
-fn polyline_spline(dof: usize, waypoints: &[&[f64]], base: usize) -> Result<BSplinePath> {
-    let segments = waypoints.len() - 1;
-    let lengths: Vec<f64> = waypoints
-        .windows(2)
-        .map(|w| {
-            w[0].iter()
-                .zip(w[1])
-                .map(|(a, b)| (b - a).powi(2))
-                .sum::<f64>()
-                .sqrt()
-        })
-        .collect();
-    let total: f64 = lengths.iter().sum();
-    let interior = base - 2;
-    // Largest-remainder apportionment of the interior points by length.
-    let mut counts: Vec<usize> = lengths
-        .iter()
-        .map(|l| {
-            if total > 0.0 {
-                (interior as f64 * l / total).floor() as usize
-            } else {
-                0
-            }
-        })
-        .collect();
-    let mut order: Vec<usize> = (0..segments).collect();
-    order.sort_by(|&a, &b| {
-        let frac = |i: usize| {
-            if total > 0.0 {
-                interior as f64 * lengths[i] / total - counts[i] as f64
-            } else {
-                0.0
-            }
-        };
-        frac(b).total_cmp(&frac(a)).then(a.cmp(&b))
-    });
-    let assigned: usize = counts.iter().sum();
-    for &i in order.iter().cycle().take(interior - assigned) {
-        counts[i] += 1;
-    }
-    let mut points = Vec::with_capacity((base + 3 * segments) * dof);
-    points.extend_from_slice(waypoints[0]);
-    for (i, w) in waypoints.windows(2).enumerate() {
-        let (a, b) = (w[0], w[1]);
-        for k in 1..=counts[i] {
-            let f = k as f64 / (counts[i] + 1) as f64;
-            points.extend(a.iter().zip(b).map(|(x, y)| x + f * (y - x)));
-        }
-        let corners = if i + 1 < segments { 3 } else { 1 };
-        for _ in 0..corners {
-            points.extend_from_slice(b);
-        }
-    }
-    BSplinePath::new(dof, points)
-}
-
-/// Stage 3: the minimum-time optimisation from `initial`. Returns the
-/// optimised curve, the SQP iterations and a note on how the SQP ended
-/// (empty when it converged), or `None` when the curve cannot be timed at
-/// a uniform speed (gravity alone over a limit).
-fn optimise(
-    model: &Model,
-    scene: Option<&Scene>,
-    margin: f64,
-    initial: &BSplinePath,
-    settings: &FastestSettings,
-    data: &mut Data,
-    check: &MotionCheck<'_>,
-) -> Result<Option<(BSplinePath, usize, String)>> {
-    let samples = settings.samples_per_span * initial.spans() + 1;
-    let sample_times: Vec<f64> = (0..samples)
-        .map(|j| j as f64 / (samples - 1) as f64)
-        .collect();
-    let Some(u0) = largest_blend_u(model, data, initial, &sample_times)? else {
-        return Ok(None);
-    };
-    let mut poses = initial_clearance_poses(model, data, scene, initial, samples, settings)?;
-    let sqp = Sqp::new(settings.sqp.clone())?;
-    let mut x: Option<Vec<f64>> = None;
-    let mut iterations = 0;
-    for round in 0..=settings.extra_rounds {
-        let problem = MinimumTimeProblem::new(
-            model,
-            scene,
-            margin + settings.clearance_buffer,
-            initial,
-            u0,
-            settings.smoothness,
-            samples,
-            poses,
-        );
-        let x0 = x.take().unwrap_or_else(|| problem.start(initial));
-        let result = sqp.solve(&problem, &x0)?;
-        iterations += result.iterations;
-        let path = problem.path(&result.x);
-        let note = if result.status.is_converged() {
-            String::new()
-        } else {
-            format!(
-                "the SQP ended with {:?} after {} iterations",
-                result.status, result.iterations
-            )
-        };
-        let along = path_clearance(model, data, check, &path)?;
-        match (along.dip, scene) {
-            (Some((s, _)), Some(scene)) if round < settings.extra_rounds => {
-                poses = problem.into_clearance_poses();
-                poses.push(clearance_pose(model, data, scene, &path, s, settings)?);
-                x = Some(result.x);
-            }
-            _ => return Ok(Some((path, iterations, note))),
-        }
-    }
-    unreachable!("the last round returns")
-}
-
-/// The largest `u = 1/T²` of the blend law along `path` at the unit
-/// `times` (the closed form of SPEC §3, and the speed
-/// limits `u·ċ² ≤ q̇_max²`), or `None` when gravity alone exceeds a limit
-/// or nothing moves.
-fn largest_blend_u(
-    model: &Model,
-    data: &mut Data,
-    path: &BSplinePath,
-    times: &[f64],
-) -> Result<Option<f64>> {
-    let n = model.dof();
-    let samples = times.len();
-    let (mut q, mut c1, mut c2) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-    let (mut a, mut g) = (vec![0.0; samples * n], vec![0.0; samples * n]);
-    let mut u_speed = f64::INFINITY;
-    for (j, &tau) in times.iter().enumerate() {
-        let basis = timed_basis(path, tau);
-        path.evaluate_with(&basis, &mut q, &mut c1, &mut c2);
-        split_torque(
-            model,
-            data,
-            &q,
-            &c1,
-            &c2,
-            &mut a[j * n..(j + 1) * n],
-            &mut g[j * n..(j + 1) * n],
-        )?;
-        for (k, joint) in model.joints.iter().enumerate() {
-            if joint.velocity_limit.is_finite() && c1[k] != 0.0 {
-                u_speed = u_speed.min((joint.velocity_limit / c1[k]).powi(2));
-            }
-        }
-    }
-    let Ok(bound) = largest_u(model, &a, &g) else {
-        return Ok(None);
-    };
-    let u = bound.u.min(u_speed);
-    Ok((u.is_finite() && u > 0.0).then_some(u))
-}
-
-/// Clearance rows at every sample of the starting curve for the pairs
-/// closer than the activation distance there.
-fn initial_clearance_poses(
-    model: &Model,
-    data: &mut Data,
-    scene: Option<&Scene>,
-    path: &BSplinePath,
-    samples: usize,
-    settings: &FastestSettings,
-) -> Result<Vec<ClearancePose>> {
-    let Some(scene) = scene else {
-        return Ok(Vec::new());
-    };
-    let mut poses = Vec::new();
-    for j in 0..samples {
-        let pose = clearance_pose(
-            model,
-            data,
-            scene,
-            path,
-            j as f64 / (samples - 1) as f64,
-            settings,
-        )?;
-        if !pose.pairs.is_empty() {
-            poses.push(pose);
-        }
-    }
-    Ok(poses)
-}
-
-/// The clearance rows at `path(s)`: the pairs closer than the activation
-/// distance there (at least the closest one).
-fn clearance_pose(
-    model: &Model,
-    data: &mut Data,
-    scene: &Scene,
-    path: &BSplinePath,
-    s: f64,
-    settings: &FastestSettings,
-) -> Result<ClearancePose> {
-    let n = model.dof();
-    let (mut q, mut c1, mut c2) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-    let basis = path.basis(s);
-    path.evaluate_with(&basis, &mut q, &mut c1, &mut c2);
-    let mut out = Clearances::new(scene);
-    clearance(model, data, scene, &q, &mut out)?;
-    let mut pairs: Vec<usize> = (0..out.pairs.len())
-        .filter(|&k| out.pairs[k].distance < settings.activation_distance)
-        .collect();
-    if pairs.is_empty() {
-        if let Some(k) = (0..out.pairs.len())
-            .min_by(|&a, &b| out.pairs[a].distance.total_cmp(&out.pairs[b].distance))
-        {
-            pairs.push(k);
-        }
-    }
-    Ok(ClearancePose { basis, pairs })
+    out
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// Distance of `p` from the segment `a → b`.
-    fn segment_distance(p: &[f64], a: &[f64], b: &[f64]) -> f64 {
-        let ab: Vec<f64> = a.iter().zip(b).map(|(x, y)| y - x).collect();
-        let ap: Vec<f64> = a.iter().zip(p).map(|(x, y)| y - x).collect();
-        let len2: f64 = ab.iter().map(|v| v * v).sum();
-        let f = (ap.iter().zip(&ab).map(|(x, y)| x * y).sum::<f64>() / len2).clamp(0.0, 1.0);
-        ap.iter()
-            .zip(&ab)
-            .map(|(x, y)| (x - f * y).powi(2))
-            .sum::<f64>()
-            .sqrt()
-    }
-
-    #[test]
-    fn the_polyline_spline_runs_exactly_along_the_polyline_and_stops_at_its_corners() {
-        let w: [&[f64]; 3] = [&[0.0, 0.0], &[1.0, 0.0], &[1.0, 2.0]];
-        let path = polyline_spline(2, &w, 12).unwrap();
-        assert_eq!(path.control_point_count(), 12 + 3);
-        let (mut q, mut dq, mut ddq) = ([0.0; 2], [0.0; 2], [0.0; 2]);
-        let mut corner_distance = f64::INFINITY;
-        for k in 0..=10_000 {
-            path.evaluate(k as f64 / 10_000.0, &mut q, &mut dq, &mut ddq);
-            let d = segment_distance(&q, w[0], w[1]).min(segment_distance(&q, w[1], w[2]));
-            assert!(
-                d < 1e-12,
-                "off the polyline by {d} at s = {}",
-                k as f64 / 1e4
-            );
-            corner_distance = corner_distance.min(((q[0] - 1.0).powi(2) + q[1].powi(2)).sqrt());
-        }
-        // The curve reaches the corner (its speed vanishes there, so the
-        // samples bunch up around it).
-        assert!(corner_distance < 1e-6, "{corner_distance}");
-        path.evaluate(0.0, &mut q, &mut dq, &mut ddq);
-        assert_eq!(q, [0.0, 0.0]);
-        path.evaluate(1.0, &mut q, &mut dq, &mut ddq);
-        assert!((q[0] - 1.0).abs() < 1e-12 && (q[1] - 2.0).abs() < 1e-12);
-    }
-
-    #[test]
-    fn the_blend_law_starts_and_ends_at_rest() {
-        assert_eq!(blend_law(0.0), (0.0, 0.0, 6.0));
-        let (s, d1, d2) = blend_law(1.0);
-        assert_eq!((s, d1, d2), (1.0, 0.0, -6.0));
-        let h = 1e-6;
-        for k in 1..10 {
-            let t = k as f64 / 10.0;
-            let (a, b) = (blend_law(t + h), blend_law(t - h));
-            assert!(((a.0 - b.0) / (2.0 * h) - blend_law(t).1).abs() < 1e-8);
-            assert!(((a.1 - b.1) / (2.0 * h) - blend_law(t).2).abs() < 1e-6);
-        }
-    }
 
     #[test]
     fn bad_settings_are_named_errors() {
@@ -845,52 +401,5 @@ mod tests {
             assert!(e.contains(field), "{e} does not name {field}");
         }
         assert!(FastestSettings::default().validate().is_ok());
-    }
-
-    #[test]
-    fn polylines_are_timed_and_pass_the_dense_check() {
-        let model = Model::puma560();
-        let mut data = Data::new(&model);
-        let a = [0.0, 0.7854, -3.1416, 0.0, 0.7854, 0.0];
-        let b = [0.3, 0.6, -3.0, 0.0, 0.7, 0.0];
-        let c = [0.6, 0.5, -2.9, 0.0, 0.6, 0.0];
-        let check = MotionCheck {
-            scene: None,
-            margin: 0.0,
-        };
-        // With a corner: along the blend law (the curve stops at the corner).
-        let corner = polyline_spline(6, &[&a, &b, &c], 12).unwrap();
-        let timed = blend_timing(&model, &mut data, &corner).unwrap();
-        let verified = verify(&model, &mut data, &check, &timed).unwrap();
-        assert!(verified.is_ok(), "{verified:?}");
-        // A straight segment, time-optimally: within 1 % of the straight
-        // line's own time-optimal timing on a fine grid (the same curve,
-        // parameterised unevenly, so the grid's discretisation differs).
-        let line = polyline_spline(6, &[&a, &c], 12).unwrap();
-        let timed = Retimer::new(&model, 1000).time(&mut data, &line).unwrap();
-        let verified = verify(&model, &mut data, &check, &timed).unwrap();
-        assert!(verified.is_ok(), "{verified:?}");
-        let straight = crate::trajectory::StraightPath::new(&model, &a, &c).unwrap();
-        let reference = time_optimal(
-            &model,
-            &mut data,
-            &straight,
-            &ToppSettings {
-                grid_points: 1000,
-                ..Default::default()
-            },
-        )
-        .unwrap()
-        .duration();
-        assert!(
-            timed.duration() <= 1.01 * reference,
-            "{} vs {reference}",
-            timed.duration()
-        );
-        assert!(
-            timed.duration() >= 0.99 * reference,
-            "{} vs {reference}",
-            timed.duration()
-        );
     }
 }

@@ -36,7 +36,7 @@
 //! point where the path stands still (where its speed would be
 //! unconstrained and its torques unbounded between grid points).
 
-use super::blend_law;
+use super::trajectory::blend_law;
 use crate::algorithm::{mass_matrix, rnea, rnea_partials, Data, RneaTangent};
 use crate::collision::{clearance, Clearances, Scene};
 use crate::error::Result;

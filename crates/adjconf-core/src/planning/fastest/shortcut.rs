@@ -14,7 +14,7 @@ use super::verify::{segment_clearance_ok, MotionCheck};
 use crate::algorithm::Data;
 use crate::error::Result;
 use crate::model::Model;
-use crate::trajectory::{time_optimal, StraightPath, ToppSettings};
+use crate::trajectory::{time_optimal, BSplinePath, StraightPath, ToppSettings};
 
 /// The shortcut polyline through `configs` (a path of `model`'s
 /// configurations): the indices of the configurations it keeps, first and
@@ -74,4 +74,113 @@ pub(crate) fn shortcut(
     }
     kept.reverse();
     Ok(Some((kept, best[w - 1])))
+}
+
+/// The clamped cubic B-spline that runs exactly along the polyline
+/// `waypoints`: one control point at each end, three at each corner (the
+/// curve stops there), and `base - 2` more spread along the segments by
+/// length, so every four consecutive control points lie on one segment.
+pub(super) fn polyline_spline(
+    dof: usize,
+    waypoints: &[&[f64]],
+    base: usize,
+) -> Result<BSplinePath> {
+    let segments = waypoints.len() - 1;
+    let lengths: Vec<f64> = waypoints
+        .windows(2)
+        .map(|w| {
+            w[0].iter()
+                .zip(w[1])
+                .map(|(a, b)| (b - a).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        })
+        .collect();
+    let total: f64 = lengths.iter().sum();
+    let interior = base - 2;
+    // Largest-remainder apportionment of the interior points by length.
+    let mut counts: Vec<usize> = lengths
+        .iter()
+        .map(|l| {
+            if total > 0.0 {
+                (interior as f64 * l / total).floor() as usize
+            } else {
+                0
+            }
+        })
+        .collect();
+    let mut order: Vec<usize> = (0..segments).collect();
+    order.sort_by(|&a, &b| {
+        let frac = |i: usize| {
+            if total > 0.0 {
+                interior as f64 * lengths[i] / total - counts[i] as f64
+            } else {
+                0.0
+            }
+        };
+        frac(b).total_cmp(&frac(a)).then(a.cmp(&b))
+    });
+    let assigned: usize = counts.iter().sum();
+    for &i in order.iter().cycle().take(interior - assigned) {
+        counts[i] += 1;
+    }
+    let mut points = Vec::with_capacity((base + 3 * segments) * dof);
+    points.extend_from_slice(waypoints[0]);
+    for (i, w) in waypoints.windows(2).enumerate() {
+        let (a, b) = (w[0], w[1]);
+        for k in 1..=counts[i] {
+            let f = k as f64 / (counts[i] + 1) as f64;
+            points.extend(a.iter().zip(b).map(|(x, y)| x + f * (y - x)));
+        }
+        let corners = if i + 1 < segments { 3 } else { 1 };
+        for _ in 0..corners {
+            points.extend_from_slice(b);
+        }
+    }
+    BSplinePath::new(dof, points)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::trajectory::JointPath;
+
+    /// Distance of `p` from the segment `a → b`.
+    fn segment_distance(p: &[f64], a: &[f64], b: &[f64]) -> f64 {
+        let ab: Vec<f64> = a.iter().zip(b).map(|(x, y)| y - x).collect();
+        let ap: Vec<f64> = a.iter().zip(p).map(|(x, y)| y - x).collect();
+        let len2: f64 = ab.iter().map(|v| v * v).sum();
+        let f = (ap.iter().zip(&ab).map(|(x, y)| x * y).sum::<f64>() / len2).clamp(0.0, 1.0);
+        ap.iter()
+            .zip(&ab)
+            .map(|(x, y)| (x - f * y).powi(2))
+            .sum::<f64>()
+            .sqrt()
+    }
+
+    #[test]
+    fn the_polyline_spline_runs_exactly_along_the_polyline_and_stops_at_its_corners() {
+        let w: [&[f64]; 3] = [&[0.0, 0.0], &[1.0, 0.0], &[1.0, 2.0]];
+        let path = polyline_spline(2, &w, 12).unwrap();
+        assert_eq!(path.control_point_count(), 12 + 3);
+        let (mut q, mut dq, mut ddq) = ([0.0; 2], [0.0; 2], [0.0; 2]);
+        let mut corner_distance = f64::INFINITY;
+        for k in 0..=10_000 {
+            path.evaluate(k as f64 / 10_000.0, &mut q, &mut dq, &mut ddq);
+            let d = segment_distance(&q, w[0], w[1]).min(segment_distance(&q, w[1], w[2]));
+            assert!(
+                d < 1e-12,
+                "off the polyline by {d} at s = {}",
+                k as f64 / 1e4
+            );
+            corner_distance = corner_distance.min(((q[0] - 1.0).powi(2) + q[1].powi(2)).sqrt());
+        }
+        // The curve reaches the corner (its speed vanishes there, so the
+        // samples bunch up around it).
+        assert!(corner_distance < 1e-6, "{corner_distance}");
+        path.evaluate(0.0, &mut q, &mut dq, &mut ddq);
+        assert_eq!(q, [0.0, 0.0]);
+        path.evaluate(1.0, &mut q, &mut dq, &mut ddq);
+        assert!((q[0] - 1.0).abs() < 1e-12 && (q[1] - 2.0).abs() < 1e-12);
+    }
 }

@@ -1,0 +1,204 @@
+//! The two time laws of a candidate curve (its own blend law at the
+//! largest uniform speed, and the time-optimal parameterisation), each
+//! checked densely before it may be kept.
+
+use super::problem::timed_basis;
+use super::trajectory::{blend_times, FastestTiming, FastestTrajectory, BLEND_CHECK_TIMES};
+use super::verify::{verify, MotionCheck, Verified, CHECK_PER_INTERVAL};
+use crate::algorithm::Data;
+use crate::error::{Error, Result};
+use crate::model::Model;
+use crate::trajectory::scaling::{largest_u, split_torque};
+use crate::trajectory::{time_optimal, BSplinePath, ToppSettings};
+
+/// A candidate trajectory that passed the dense check, or the note that
+/// says why it was not timed or was rejected.
+pub(super) type Candidate = std::result::Result<(FastestTrajectory, Verified), String>;
+
+/// `path` (called `what` in the notes) timed by its own blend law and,
+/// when `retime`, time-optimally, each re-checked densely: the two timings
+/// run side by side.
+pub(super) fn timed_candidates(
+    model: &Model,
+    check: &MotionCheck<'_>,
+    timer: &Retimer,
+    path: &BSplinePath,
+    what: &str,
+    retime: bool,
+) -> Result<Vec<Candidate>> {
+    let candidate = |optimal: bool| -> Result<Candidate> {
+        let mut data = Data::new(model);
+        let (law, timed) = if optimal {
+            ("time-optimally", timer.time(&mut data, path))
+        } else {
+            ("its own time law", blend_timing(model, &mut data, path))
+        };
+        let trajectory = match timed {
+            Ok(t) => t,
+            Err(e) => return Ok(Err(format!("{what} timed {law}: not timed ({e})"))),
+        };
+        Ok(match verify(model, &mut data, check, &trajectory)? {
+            Ok(verified) => Ok((trajectory, verified)),
+            Err(why) => Err(format!("{what} timed {law}: rejected ({why})")),
+        })
+    };
+    if !retime {
+        return Ok(vec![candidate(false)?]);
+    }
+    let (blend, optimal) = rayon::join(|| candidate(false), || candidate(true));
+    Ok(vec![blend?, optimal?])
+}
+
+/// The time-optimal parameterisation of a candidate curve, on a model
+/// whose torque limits are tightened by [`TOPP_SAFETY`] so that the final
+/// check passes on the true limits with room to spare. Its even grid holds
+/// every knot of the curve (at least `grid_points` points, a whole number
+/// per span), so the torque's corners at the knots fall on grid points,
+/// where the dense check samples both sides.
+pub(super) struct Retimer {
+    strict: Model,
+    grid_points: usize,
+}
+
+/// Relative tightening of the torque limits for the time-optimal timing.
+const TOPP_SAFETY: f64 = 1e-5;
+
+impl Retimer {
+    pub(super) fn new(model: &Model, grid_points: usize) -> Self {
+        let mut strict = model.clone();
+        for joint in &mut strict.joints {
+            joint.torque_limits = joint.torque_limits.map(|l| l * (1.0 - TOPP_SAFETY));
+            joint.velocity_limit *= 1.0 - TOPP_SAFETY;
+        }
+        Retimer {
+            strict,
+            grid_points,
+        }
+    }
+
+    pub(super) fn time(&self, data: &mut Data, path: &BSplinePath) -> Result<FastestTrajectory> {
+        let spans = path.spans();
+        let per_span = (self.grid_points - 1).div_ceil(spans).max(1);
+        let settings = ToppSettings {
+            grid_points: spans * per_span + 1,
+            check_per_interval: CHECK_PER_INTERVAL,
+            max_tightenings: 5,
+            ..ToppSettings::default()
+        };
+        let timing = time_optimal(&self.strict, data, path, &settings)?;
+        Ok(FastestTrajectory {
+            path: path.clone(),
+            timing: FastestTiming::TimeOptimal(timing),
+        })
+    }
+}
+
+/// `path` run along the blend law as fast as the torque and speed limits
+/// allow at the times of its dense check (the closed form of SPEC §3),
+/// less [`TOPP_SAFETY`] so that the dense check passes between samples.
+fn blend_timing(model: &Model, data: &mut Data, path: &BSplinePath) -> Result<FastestTrajectory> {
+    let times = blend_times(path.spans(), BLEND_CHECK_TIMES);
+    let u = largest_blend_u(model, data, path, &times)?.ok_or_else(|| Error::Infeasible {
+        what: "fastest".into(),
+        reason: "gravity alone exceeds a torque limit on the curve".into(),
+    })?;
+    Ok(FastestTrajectory {
+        path: path.clone(),
+        timing: FastestTiming::Blend {
+            duration: 1.0 / (u * (1.0 - 2.0 * TOPP_SAFETY)).sqrt(),
+        },
+    })
+}
+
+/// The largest `u = 1/T²` of the blend law along `path` at the unit
+/// `times` (the closed form of SPEC §3, and the speed
+/// limits `u·ċ² ≤ q̇_max²`), or `None` when gravity alone exceeds a limit
+/// or nothing moves.
+pub(super) fn largest_blend_u(
+    model: &Model,
+    data: &mut Data,
+    path: &BSplinePath,
+    times: &[f64],
+) -> Result<Option<f64>> {
+    let n = model.dof();
+    let samples = times.len();
+    let (mut q, mut c1, mut c2) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let (mut a, mut g) = (vec![0.0; samples * n], vec![0.0; samples * n]);
+    let mut u_speed = f64::INFINITY;
+    for (j, &tau) in times.iter().enumerate() {
+        let basis = timed_basis(path, tau);
+        path.evaluate_with(&basis, &mut q, &mut c1, &mut c2);
+        split_torque(
+            model,
+            data,
+            &q,
+            &c1,
+            &c2,
+            &mut a[j * n..(j + 1) * n],
+            &mut g[j * n..(j + 1) * n],
+        )?;
+        for (k, joint) in model.joints.iter().enumerate() {
+            if joint.velocity_limit.is_finite() && c1[k] != 0.0 {
+                u_speed = u_speed.min((joint.velocity_limit / c1[k]).powi(2));
+            }
+        }
+    }
+    let Ok(bound) = largest_u(model, &a, &g) else {
+        return Ok(None);
+    };
+    let u = bound.u.min(u_speed);
+    Ok((u.is_finite() && u > 0.0).then_some(u))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::shortcut::polyline_spline;
+    use super::*;
+
+    #[test]
+    fn polylines_are_timed_and_pass_the_dense_check() {
+        let model = Model::puma560();
+        let mut data = Data::new(&model);
+        let a = [0.0, 0.7854, -3.1416, 0.0, 0.7854, 0.0];
+        let b = [0.3, 0.6, -3.0, 0.0, 0.7, 0.0];
+        let c = [0.6, 0.5, -2.9, 0.0, 0.6, 0.0];
+        let check = MotionCheck {
+            scene: None,
+            margin: 0.0,
+        };
+        // With a corner: along the blend law (the curve stops at the corner).
+        let corner = polyline_spline(6, &[&a, &b, &c], 12).unwrap();
+        let timed = blend_timing(&model, &mut data, &corner).unwrap();
+        let verified = verify(&model, &mut data, &check, &timed).unwrap();
+        assert!(verified.is_ok(), "{verified:?}");
+        // A straight segment, time-optimally: within 1 % of the straight
+        // line's own time-optimal timing on a fine grid (the same curve,
+        // parameterised unevenly, so the grid's discretisation differs).
+        let line = polyline_spline(6, &[&a, &c], 12).unwrap();
+        let timed = Retimer::new(&model, 1000).time(&mut data, &line).unwrap();
+        let verified = verify(&model, &mut data, &check, &timed).unwrap();
+        assert!(verified.is_ok(), "{verified:?}");
+        let straight = crate::trajectory::StraightPath::new(&model, &a, &c).unwrap();
+        let reference = time_optimal(
+            &model,
+            &mut data,
+            &straight,
+            &ToppSettings {
+                grid_points: 1000,
+                ..Default::default()
+            },
+        )
+        .unwrap()
+        .duration();
+        assert!(
+            timed.duration() <= 1.01 * reference,
+            "{} vs {reference}",
+            timed.duration()
+        );
+        assert!(
+            timed.duration() >= 0.99 * reference,
+            "{} vs {reference}",
+            timed.duration()
+        );
+    }
+}
