@@ -18,6 +18,7 @@ import json
 import math
 import os
 import sys
+import tempfile
 
 import numpy as np
 
@@ -120,9 +121,41 @@ def _plan_one(scenario, out_dir, threads, plots=True, progress=True):
     return plan
 
 
+# Most worker threads (as adjconf.planning's limit): more than the cores is
+# no faster and each thread reserves a stack.
+MAX_THREADS = 1024
+
+
+def _threads(text):
+    """``--threads``: an integer in ``[0, MAX_THREADS]`` (0 = all cores)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
+    if not 0 <= value <= MAX_THREADS:
+        raise argparse.ArgumentTypeError(f"must be between 0 (all cores) and {MAX_THREADS}, got {value}")
+    return value
+
+
+class OutputFolderError(adjconf.errors.InvalidInputError):
+    """The output folder cannot be created or written."""
+
+
+def check_output_folder(path):
+    """Creates ``path`` if needed and checks that a file can be written in
+    it, before any planning: a plan that cannot be saved is time lost."""
+    try:
+        os.makedirs(path, exist_ok=True)
+        with tempfile.NamedTemporaryFile(dir=path, prefix=".adjconf-write-test-"):
+            pass
+    except OSError as e:
+        raise OutputFolderError(f"--out {path}: cannot write there ({e.strerror or e})") from None
+
+
 def cmd_plan(args) -> int:
     scenario = adjconf.Scenario.load(args.scenario)
     out = args.out or "adjconf-out"
+    check_output_folder(out)
     plan = _plan_one(scenario, out, args.threads)
     print(table2([(scenario.name, plan.report)]))
     failures = plan.report["failures"]
@@ -157,11 +190,12 @@ def cmd_cm(args) -> int:
     from adjconf import cmspace
 
     scenario = adjconf.Scenario.load(args.scenario)
+    out = args.out or "adjconf-out"
+    check_output_folder(out)
     options = {"continuous_crossing": True} if args.continuous_crossing else None
     result = cmspace.plan(scenario, options=options)
     print(f"{scenario.name}: centre-of-mass-space strategies")
     print(_cm_table(result))
-    out = args.out or "adjconf-out"
     import matplotlib
 
     matplotlib.use("Agg")
@@ -173,6 +207,7 @@ def cmd_cm(args) -> int:
 def cmd_demo(args) -> int:
     """Plans every built-in PUMA 560 benchmark and prints Table 2, then the CM scene."""
     out = args.out
+    check_output_folder(out)
     builtin = adjconf.Scenario.builtin()
     rows = []
     for name in sorted(builtin):
@@ -205,12 +240,12 @@ def main(argv=None) -> int:
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("demo", help="plan the built-in benchmarks and print the seed's Table 2")
     p.add_argument("--out", default="adjconf-demo", help="output folder (default: adjconf-demo)")
-    p.add_argument("--threads", type=int, default=None, help="worker threads (default: all cores)")
+    p.add_argument("--threads", type=_threads, default=None, help="worker threads (default: all cores)")
     p.set_defaults(run=cmd_demo)
     p = sub.add_parser("plan", help="adjacent-configuration planning of a scenario file")
     p.add_argument("scenario", help="scenario file (TOML)")
     p.add_argument("--out", default=None, help="output folder (default: adjconf-out)")
-    p.add_argument("--threads", type=int, default=None, help="worker threads (default: all cores)")
+    p.add_argument("--threads", type=_threads, default=None, help="worker threads (default: all cores)")
     p.set_defaults(run=cmd_plan)
     p = sub.add_parser("cm", help="centre-of-mass-space planning of a planar scenario file")
     p.add_argument("scenario", help="scenario file (TOML) with a [cm_task]")
@@ -221,7 +256,14 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     try:
         return args.run(args)
+    except KeyboardInterrupt:
+        # Ctrl-C: the planner stopped; the conventional exit status of SIGINT.
+        print("\nadjconf: interrupted", file=sys.stderr)
+        return 130
     except adjconf.errors.AdjconfError as e:
+        print(f"adjconf: error: {e}", file=sys.stderr)
+        return 2
+    except OSError as e:
         print(f"adjconf: error: {e}", file=sys.stderr)
         return 2
 

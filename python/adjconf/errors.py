@@ -45,6 +45,16 @@ class SolverError(AdjconfError):
     """A numerical solver failed."""
 
 
+class CancelledError(AdjconfError):
+    """A long call was cancelled through the Rust API's cancellation token
+    (Ctrl-C raises ``KeyboardInterrupt`` itself)."""
+
+
+class InternalError(AdjconfError):
+    """A defect inside adjconf (a Rust panic caught at the Python boundary);
+    the message says where. Please report it with the call that caused it."""
+
+
 __all__ = [
     "AdjconfError",
     "InvalidInputError",
@@ -55,4 +65,6 @@ __all__ = [
     "ParseError",
     "InfeasibleError",
     "SolverError",
+    "CancelledError",
+    "InternalError",
 ]

@@ -16,6 +16,7 @@ mod model_errors;
 mod optim;
 mod plan_equivalence;
 mod planning;
+mod robustness;
 mod scenario;
 mod self_collision;
 mod smoothing;

@@ -75,6 +75,13 @@ pub enum Error {
         /// What happened.
         reason: String,
     },
+    /// The caller cancelled a long call through its [`crate::cancel::Cancel`]
+    /// token (in Python: Ctrl-C).
+    #[error("{what}: cancelled")]
+    Cancelled {
+        /// The call that stopped, e.g. `"plan"`.
+        what: String,
+    },
 }
 
 /// `Result` with adjconf's [`Error`].
@@ -129,5 +136,26 @@ pub fn check_nonnegative(what: &str, value: f64) -> Result<()> {
             what,
             format!("must be finite and >= 0, got {value}"),
         ))
+    }
+}
+
+/// Checks that a size `value` lies in `[min, max]`, naming `what`; `why`
+/// says what the upper limit protects (memory, run time), so that the user
+/// knows whether to lower the value or split the work.
+///
+/// Sizes are checked with this before anything is allocated from them.
+pub fn check_count(what: &str, value: usize, min: usize, max: usize, why: &str) -> Result<()> {
+    if value < min {
+        Err(Error::invalid(
+            what,
+            format!("must be >= {min}, got {value}"),
+        ))
+    } else if value > max {
+        Err(Error::invalid(
+            what,
+            format!("must be <= {max}, got {value} ({why})"),
+        ))
+    } else {
+        Ok(())
     }
 }

@@ -19,6 +19,7 @@
 //!
 
 pub mod algorithm;
+pub mod cancel;
 pub mod cmspace;
 pub mod collision;
 pub mod error;

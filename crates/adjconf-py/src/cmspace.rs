@@ -5,6 +5,8 @@
 //! [`adjconf::cmspace::plan`] with the GIL released, and returns a dict of
 //! numbers and numpy arrays that `python/adjconf/cmspace.py` wraps.
 
+use crate::arrays::{as_array, read_count, read_vector};
+use crate::cancel::run_detached;
 use crate::errors::{to_py_err, IntoPyResult};
 use adjconf::cmspace::{self, CmOptions, CmPlan, CmProblem, GoalParity, Parity};
 use adjconf::collision::Polygon;
@@ -41,14 +43,14 @@ fn options_from(dict: Option<&Bound<'_, PyDict>>) -> PyResult<CmOptions> {
         let key: String = k
             .extract()
             .map_err(|_| PyTypeError::new_err("options: keys must be strings"))?;
-        let count = "a non-negative integer";
+        let what = format!("options.{key}");
         match key.as_str() {
-            "grid" => o.grid = read(&key, &v, count)?,
-            "samples" => o.samples = read(&key, &v, count)?,
-            "check_samples" => o.check_samples = read(&key, &v, count)?,
-            "opt_samples" => o.opt_samples = read(&key, &v, count)?,
-            "starts" => o.starts = read(&key, &v, count)?,
-            "budget" => o.budget = read(&key, &v, count)?,
+            "grid" => o.grid = read_count(&what, &v)?,
+            "samples" => o.samples = read_count(&what, &v)?,
+            "check_samples" => o.check_samples = read_count(&what, &v)?,
+            "opt_samples" => o.opt_samples = read_count(&what, &v)?,
+            "starts" => o.starts = read_count(&what, &v)?,
+            "budget" => o.budget = read_count(&what, &v)?,
             "single_map" => o.single_map = read(&key, &v, "a bool")?,
             "contact_tolerance" => o.contact_tolerance = read(&key, &v, "a number")?,
             "crossing_radial_acceleration" => {
@@ -59,7 +61,22 @@ fn options_from(dict: Option<&Bound<'_, PyDict>>) -> PyResult<CmOptions> {
             "torque_limits" => {
                 o.torque_limits = read(&key, &v, "None or two numbers (N·m)")?;
             }
-            "scan" => o.scan = read(&key, &v, "three non-negative integers")?,
+            "scan" => {
+                let items: Vec<Bound<'_, PyAny>> = v
+                    .try_iter()
+                    .and_then(|it| it.collect())
+                    .map_err(|_| PyTypeError::new_err("options.scan: must be three integers"))?;
+                if items.len() != 3 {
+                    return Err(to_py_err(Error::SizeMismatch {
+                        what: "options.scan".into(),
+                        expected: 3,
+                        got: items.len(),
+                    }));
+                }
+                for (k, item) in items.iter().enumerate() {
+                    o.scan[k] = read_count(&format!("options.scan[{k}]"), item)?;
+                }
+            }
             other => {
                 return Err(to_py_err(Error::UnknownName {
                     what: "option".into(),
@@ -69,7 +86,85 @@ fn options_from(dict: Option<&Bound<'_, PyDict>>) -> PyResult<CmOptions> {
             }
         }
     }
+    check_sizes(&o).py()?;
     Ok(o)
+}
+
+/// Shortest motion `cmspace.plan` accepts (s).
+const MIN_DURATION: f64 = 1e-6;
+
+/// Most grid nodes per axis of the CM maps: each map holds `grid²`
+/// clearances, one collision query each.
+const MAX_GRID: usize = 2001;
+/// Most output samples of a strategy (each a row of nine arrays).
+const MAX_SAMPLES: usize = 100_001;
+/// Most samples of the dense re-check (each an inverse-kinematics and
+/// collision query per strategy).
+const MAX_CHECK_SAMPLES: usize = 1_000_001;
+/// Most path samples inside the optimisation: each SQP iteration
+/// evaluates all of them with their derivatives.
+const MAX_OPT_SAMPLES: usize = 1_000;
+/// Most SQP starts per strategy and iterations per start.
+const MAX_STARTS: usize = 100;
+/// Most SQP iterations per start.
+const MAX_BUDGET: usize = 10_000;
+/// Most points of a strategy's scan grid (the product of `scan`).
+const MAX_SCAN_POINTS: usize = 10_000_000;
+
+/// The upper bounds of the counts, checked before the planner allocates
+/// anything from them (the planner checks the lower ones).
+fn check_sizes(o: &CmOptions) -> adjconf::Result<()> {
+    use adjconf::error::check_count;
+    let work = "the planner's memory and run time grow with it";
+    check_count(
+        "options.grid",
+        o.grid,
+        0,
+        MAX_GRID,
+        "the maps hold grid² clearances each",
+    )?;
+    check_count("options.samples", o.samples, 0, MAX_SAMPLES, work)?;
+    check_count(
+        "options.check_samples",
+        o.check_samples,
+        0,
+        MAX_CHECK_SAMPLES,
+        work,
+    )?;
+    check_count(
+        "options.opt_samples",
+        o.opt_samples,
+        0,
+        MAX_OPT_SAMPLES,
+        work,
+    )?;
+    check_count("options.starts", o.starts, 0, MAX_STARTS, work)?;
+    check_count("options.budget", o.budget, 0, MAX_BUDGET, work)?;
+    let points = o
+        .scan
+        .iter()
+        .try_fold(1usize, |acc, &v| acc.checked_mul(v))
+        .unwrap_or(usize::MAX);
+    if points > MAX_SCAN_POINTS {
+        return Err(Error::invalid(
+            "options.scan",
+            format!(
+                "{:?} is {points} scan points, more than {MAX_SCAN_POINTS} (each is a path evaluation)",
+                o.scan
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Reads an optional pair of numbers, naming `what` (as `masses[1]`) when
+/// it is not two finite numbers.
+fn read_pair(what: &str, v: Option<&Bound<'_, PyAny>>) -> PyResult<Option<[f64; 2]>> {
+    v.map(|v| {
+        let values = read_vector(what, &as_array(what, v)?, 2)?;
+        Ok([values[0], values[1]])
+    })
+    .transpose()
 }
 
 fn plan_to_dict<'py>(py: Python<'py>, p: &CmPlan) -> PyResult<Bound<'py, PyDict>> {
@@ -184,18 +279,21 @@ fn plan_to_dict<'py>(py: Python<'py>, p: &CmPlan) -> PyResult<Bound<'py, PyDict>
 #[pyo3(signature = (lengths, masses, com, obstacles, start, goal_point, goal_parity, duration, inertias=None, link_radius=0.0, options=None))]
 fn _cm_plan<'py>(
     py: Python<'py>,
-    lengths: [f64; 2],
-    masses: [f64; 2],
-    com: [f64; 2],
+    lengths: &Bound<'py, PyAny>,
+    masses: &Bound<'py, PyAny>,
+    com: &Bound<'py, PyAny>,
     obstacles: Vec<Vec<[f64; 2]>>,
-    start: [f64; 2],
-    goal_point: [f64; 2],
+    start: &Bound<'py, PyAny>,
+    goal_point: &Bound<'py, PyAny>,
     goal_parity: &str,
     duration: f64,
-    inertias: Option<[f64; 2]>,
+    inertias: Option<&Bound<'py, PyAny>>,
     link_radius: f64,
     options: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let need = |what: &str, v: &Bound<'py, PyAny>| -> PyResult<[f64; 2]> {
+        Ok(read_pair(what, Some(v))?.expect("given"))
+    };
     let obstacles = obstacles
         .iter()
         .enumerate()
@@ -204,20 +302,32 @@ fn _cm_plan<'py>(
         .py()?;
     let problem = CmProblem {
         params: Planar2rParams {
-            lengths,
-            masses,
-            com,
-            inertias,
+            lengths: need("lengths", lengths)?,
+            masses: need("masses", masses)?,
+            com: need("com", com)?,
+            inertias: read_pair("inertias", inertias)?,
             link_radius,
         },
         obstacles,
-        start,
-        goal_point,
+        start: need("start", start)?,
+        goal_point: need("goal_point", goal_point)?,
         goal_parity: GoalParity::from_name("goal_parity", goal_parity).py()?,
         duration,
     };
+    // Below this the planner's search (its crossing time kept about 1e-7 s
+    // from either end of the motion) builds segments of negative duration.
+    if duration.is_finite() && duration > 0.0 && duration < MIN_DURATION {
+        return Err(to_py_err(Error::invalid(
+            "duration",
+            format!("must be >= {MIN_DURATION} s (the planner's time resolution), got {duration}"),
+        )));
+    }
     let options = options_from(options)?;
-    let plan = py.detach(|| cmspace::plan(&problem, &options)).py()?;
+    // The planner polls no cancellation token: on Ctrl-C the call returns
+    // at once and the planner thread finishes in the background.
+    let plan = run_detached(py, "cmspace.plan", move || {
+        cmspace::plan(&problem, &options)
+    })?;
     plan_to_dict(py, &plan)
 }
 

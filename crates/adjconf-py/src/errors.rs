@@ -16,6 +16,7 @@ fn class_name(e: &Error) -> &'static str {
         Error::Parse { .. } => "ParseError",
         Error::Infeasible { .. } => "InfeasibleError",
         Error::Solver { .. } => "SolverError",
+        Error::Cancelled { .. } => "CancelledError",
         _ => "AdjconfError",
     }
 }

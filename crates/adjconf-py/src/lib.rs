@@ -4,6 +4,7 @@
 use pyo3::prelude::*;
 
 mod arrays;
+mod cancel;
 mod cmspace;
 mod errors;
 mod optimize;

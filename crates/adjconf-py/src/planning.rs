@@ -1,7 +1,8 @@
 //! Adjacent-configuration planning from Python: `Scenario.adjacent`,
 //! `Scenario.plan` and the `Plan` result.
 
-use crate::arrays::{as_array, read_vector};
+use crate::arrays::{as_array, read_count, read_vector};
+use crate::cancel::run_cancellable;
 use crate::errors::{to_py_err, IntoPyResult};
 use crate::scenario::Scenario;
 use adjconf::model::Model;
@@ -46,9 +47,20 @@ fn task_with_options(
                 "start" => task.start = read_vector("start", &as_array("start", &value)?, n)?,
                 "goal" => task.goal = read_vector("goal", &as_array("goal", &value)?, n)?,
                 "cells" => {
-                    task.cells = value
-                        .extract()
-                        .map_err(|_| type_error("three non-negative integers"))?
+                    let items: Vec<Bound<'_, PyAny>> = value
+                        .try_iter()
+                        .and_then(|it| it.collect())
+                        .map_err(|_| type_error("three non-negative integers"))?;
+                    if items.len() != 3 {
+                        return Err(to_py_err(Error::SizeMismatch {
+                            what: "cells".into(),
+                            expected: 3,
+                            got: items.len(),
+                        }));
+                    }
+                    for (k, item) in items.iter().enumerate() {
+                        task.cells[k] = read_count(&format!("cells[{k}]"), item)?;
+                    }
                 }
                 "neighbourhood" => {
                     let count: u32 = value.extract().map_err(|_| type_error("6 or 26"))?;
@@ -73,28 +85,21 @@ fn task_with_options(
                     }
                 }
                 "torque_samples" => {
-                    task.step.torque_samples =
-                        value.extract().map_err(|_| type_error("an integer >= 2"))?
+                    task.step.torque_samples = read_count("torque_samples", &value)?
                 }
                 "margin" => {
                     task.step.margin = value.extract().map_err(|_| type_error("a number"))?
                 }
                 "r_min" => task.step.r_min = value.extract().map_err(|_| type_error("a number"))?,
                 "max_iterations" => {
-                    task.step.sqp.max_iterations = value
-                        .extract()
-                        .map_err(|_| type_error("a positive integer"))?
+                    task.step.sqp.max_iterations = read_count("max_iterations", &value)?
                 }
                 "tolerance" => {
                     let t: f64 = value.extract().map_err(|_| type_error("a number"))?;
                     task.step.sqp.tol_stationarity = t;
                     task.step.sqp.tol_complementarity = t;
                 }
-                "threads" => {
-                    task.threads = value
-                        .extract()
-                        .map_err(|_| type_error("a non-negative integer"))?
-                }
+                "threads" => task.threads = read_count("threads", &value)?,
                 "fastest" => {
                     task.fastest.enabled = value.extract().map_err(|_| type_error("a bool"))?
                 }
@@ -114,7 +119,7 @@ fn task_with_options(
             }
         }
     }
-    task.step.validate().py()?;
+    task.validate().py()?;
     Ok((task, progress))
 }
 
@@ -178,11 +183,11 @@ impl Scenario {
             Vector3::from_column_slice(&read_vector("target", &as_array("target", target)?, 3)?);
         let model = &self.inner.model;
         let scene = (!self.inner.obstacles.is_empty()).then_some(&self.scene);
-        let result = py.detach(|| {
+        let result = run_cancellable(py, "adjacent", |_| {
             let ctx = StepContext::new(model, scene, task.step.clone())?;
             solve_adjacent(&ctx, &q_from, &target, &task.goal)
-        });
-        step_dict(py, &result.py()?)
+        })?;
+        step_dict(py, &result)
     }
 
     /// The `[cm_task]` section as a dict (`start`, `goal_point`,
@@ -258,12 +263,14 @@ impl Scenario {
         let bar = progress_bar(levels);
         let quiet = |_: usize, _: usize| {};
         let report: &(dyn Fn(usize, usize) + Sync) = if progress { &bar } else { &quiet };
-        let result = py.detach(|| planning::plan(model, scene, &task, report));
+        let result = run_cancellable(py, "plan", |cancel| {
+            planning::plan_cancellable(model, scene, &task, report, cancel)
+        });
         if progress {
             eprintln!();
         }
         Ok(Plan {
-            inner: result.py()?,
+            inner: result?,
             model: Arc::new(model.clone()),
             name: self.inner.name.clone(),
         })
@@ -444,7 +451,9 @@ impl Plan {
         };
         let model = &*self.model;
         let plan = &self.inner;
-        let traj = py.detach(|| plan.sampled(model, kind, dt)).py()?;
+        let traj = run_cancellable(py, "trajectory", |cancel| {
+            plan.sampled_cancellable(model, kind, dt, cancel)
+        })?;
         let n = model.dof();
         let rows = traj.t.len();
         let d = PyDict::new(py);

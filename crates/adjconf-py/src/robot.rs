@@ -1,8 +1,13 @@
 //! `adjconf.Robot`: a robot model and its kinematics and dynamics.
 
-use crate::arrays::{as_array, check_same_batch, output, read_states, read_vector, States};
+use crate::arrays::{
+    as_array, check_output_size, check_same_batch, output, read_count, read_states, read_vector,
+    States,
+};
+use crate::cancel::{guarded, run_cancellable};
 use crate::errors::{to_py_err, IntoPyResult};
 use adjconf::algorithm::{self, Data};
+use adjconf::cancel::Cancel;
 use adjconf::model::{
     DhConvention, DhRow, Inertia, JointKind, MeshCollision, Model, Planar2rParams, UrdfOptions,
 };
@@ -58,10 +63,14 @@ impl Robot {
 
     /// Runs `per_state(data, k, q_k, out_k)` over every state of `q` with
     /// the GIL released; large batches are split over the cores (each state
-    /// is independent, so the numbers do not depend on the split).
+    /// is independent, so the numbers do not depend on the split), and
+    /// poll for Ctrl-C. The output size is checked before it is allocated,
+    /// and a non-finite result is an error naming `what` and the state
+    /// (huge velocities overflow to NaN, which is no answer).
     fn map_states<F>(
         &self,
         py: Python<'_>,
+        what: &str,
         q: &States,
         item: usize,
         per_state: F,
@@ -71,9 +80,10 @@ impl Robot {
     {
         /// States per parallel task: large enough to amortise the task.
         const CHUNK: usize = 2048;
+        check_output_size("q", q.count, item)?;
         let n = self.model.dof();
         let model = &*self.model;
-        py.detach(|| {
+        let work = |cancel: &Cancel| -> adjconf::Result<Vec<f64>> {
             let mut out = vec![0.0; q.count * item];
             if item == 0 {
                 return Ok(out);
@@ -83,16 +93,32 @@ impl Robot {
                 .try_for_each_init(
                     || Data::new(model),
                     |data, (c, chunk)| {
+                        cancel.check(what)?;
                         for (i, o) in chunk.chunks_mut(item).enumerate() {
                             let k = c * CHUNK + i;
                             per_state(model, data, k, q.row(k, n), o)?;
+                            if let Some(j) = o.iter().position(|v| !v.is_finite()) {
+                                let at = if q.batched {
+                                    format!("{what}: state {k}, result [{j}]")
+                                } else {
+                                    format!("{what}: result [{j}]")
+                                };
+                                return Err(Error::NonFinite {
+                                    what: format!("{at} (the inputs are too large for f64)"),
+                                    value: o[j],
+                                });
+                            }
                         }
                         Ok(())
                     },
                 )?;
             Ok(out)
-        })
-        .py()
+        };
+        if q.count > CHUNK {
+            run_cancellable(py, what, work)
+        } else {
+            guarded(py, what, || py.detach(|| work(&Cancel::new())).py())
+        }
     }
 }
 
@@ -179,12 +205,28 @@ fn extract_rows(what: &str, rows: &Bound<'_, PyAny>) -> PyResult<Vec<DhRow>> {
                 "d" => row.d = num(&value)?,
                 "theta" => row.theta = num(&value)?,
                 "offset" => row.offset = num(&value)?,
-                "limits" => row.limits = value.extract::<[f64; 2]>()?,
+                "limits" => {
+                    let v = read_vector(&field, &as_array(&field, &value)?, 2)?;
+                    row.limits = [v[0], v[1]];
+                }
                 "mass" => inertia.mass = num(&value)?,
-                "com" => inertia.com = Vector3::from(value.extract::<[f64; 3]>()?),
+                "com" => {
+                    inertia.com =
+                        Vector3::from_column_slice(&read_vector(&field, &as_array(&field, &value)?, 3)?)
+                }
                 "inertia" => {
-                    let m = value.extract::<[[f64; 3]; 3]>()?;
-                    inertia.rotational = Matrix3::from_fn(|r, c| m[r][c]);
+                    let a = as_array(&field, &value)?;
+                    let view = a.as_array();
+                    if view.shape() != [3, 3] {
+                        return Err(to_py_err(Error::invalid(
+                            field,
+                            format!("must be a 3x3 matrix, got shape {:?}", view.shape()),
+                        )));
+                    }
+                    // ndarray iterates in logical (row-major) order.
+                    let flat: Vec<f64> = view.iter().copied().collect();
+                    adjconf::error::check_finite(&field, &flat).py()?;
+                    inertia.rotational = Matrix3::from_row_slice(&flat);
                 }
                 "tau_max" => tau_max = num(&value)?,
                 "tau_min" => tau_min = Some(num(&value)?),
@@ -214,12 +256,25 @@ impl Robot {
     #[pyo3(signature = (name, *, lengths=None, masses=None, com=None, inertias=None, link_radius=0.0))]
     fn preset(
         name: &str,
-        lengths: Option<[f64; 2]>,
-        masses: Option<[f64; 2]>,
-        com: Option<[f64; 2]>,
-        inertias: Option<[f64; 2]>,
+        lengths: Option<&Bound<'_, PyAny>>,
+        masses: Option<&Bound<'_, PyAny>>,
+        com: Option<&Bound<'_, PyAny>>,
+        inertias: Option<&Bound<'_, PyAny>>,
         link_radius: f64,
     ) -> PyResult<Robot> {
+        let pair = |what: &str, v: Option<&Bound<'_, PyAny>>| -> PyResult<Option<[f64; 2]>> {
+            v.map(|v| {
+                let values = read_vector(what, &as_array(what, v)?, 2)?;
+                Ok([values[0], values[1]])
+            })
+            .transpose()
+        };
+        let (lengths, masses, com, inertias) = (
+            pair("lengths", lengths)?,
+            pair("masses", masses)?,
+            pair("com", com)?,
+            pair("inertias", inertias)?,
+        );
         match name {
             "puma560" | "ur5" | "panda" => {
                 if lengths.is_some() || masses.is_some() || com.is_some() || inertias.is_some() {
@@ -344,6 +399,12 @@ impl Robot {
             }
         };
         let rows = extract_rows("rows", rows)?;
+        if rows.is_empty() {
+            return Err(to_py_err(Error::invalid(
+                "rows",
+                "a DH table needs at least one row (a robot without joints cannot move)",
+            )));
+        }
         Model::from_dh(name, convention, &rows)
             .map(Robot::from_model)
             .py()
@@ -447,7 +508,7 @@ impl Robot {
         let n = self.model.dof();
         let q = read_states("q", &as_array("q", q)?, n)?;
         let item = 16 * (n + 1);
-        let out = self.map_states(py, &q, item, |model, data, _, qk, out| {
+        let out = self.map_states(py, "frames", &q, item, |model, data, _, qk, out| {
             algorithm::forward_kinematics(model, data, qk)?;
             for (b, pose) in data.body_poses.iter().enumerate() {
                 let m = pose.to_matrix();
@@ -472,7 +533,7 @@ impl Robot {
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let (body, at) = self.locate(link, at)?;
         let q = read_states("q", &as_array("q", q)?, self.model.dof())?;
-        let out = self.map_states(py, &q, 3, |model, data, _, qk, out| {
+        let out = self.map_states(py, "point", &q, 3, |model, data, _, qk, out| {
             algorithm::forward_kinematics(model, data, qk)?;
             out.copy_from_slice(algorithm::point_position(data, body, &at).as_slice());
             Ok(())
@@ -491,14 +552,20 @@ impl Robot {
         let (body, at) = self.locate(link, at)?;
         let n = self.model.dof();
         let q = read_states("q", &as_array("q", q)?, n)?;
-        let out = self.map_states(py, &q, 3 * n, |model, data, _, qk, out| {
-            algorithm::forward_kinematics(model, data, qk)?;
-            let p = algorithm::point_position(data, body, &at);
-            let mut jac = Matrix3xX::zeros(n);
-            algorithm::point_jacobian(model, data, body, &p, &mut jac)?;
-            write_row_major(&jac, out);
-            Ok(())
-        })?;
+        let out = self.map_states(
+            py,
+            "point_jacobian",
+            &q,
+            3 * n,
+            |model, data, _, qk, out| {
+                algorithm::forward_kinematics(model, data, qk)?;
+                let p = algorithm::point_position(data, body, &at);
+                let mut jac = Matrix3xX::zeros(n);
+                algorithm::point_jacobian(model, data, body, &p, &mut jac)?;
+                write_row_major(&jac, out);
+                Ok(())
+            },
+        )?;
         Ok(output(py, &q, &[3, n], out))
     }
 
@@ -516,7 +583,7 @@ impl Robot {
         let qdd = read_states("qdd", &as_array("qdd", qdd)?, n)?;
         check_same_batch(&q, &qd, "qd")?;
         check_same_batch(&q, &qdd, "qdd")?;
-        let out = self.map_states(py, &q, n, |model, data, k, qk, out| {
+        let out = self.map_states(py, "rnea", &q, n, |model, data, k, qk, out| {
             algorithm::rnea(model, data, qk, qd.row(k, n), qdd.row(k, n), out)
         })?;
         Ok(output(py, &q, &[n], out))
@@ -540,34 +607,43 @@ impl Robot {
         check_same_batch(&q, &qd, "qd")?;
         check_same_batch(&q, &qdd, "qdd")?;
         let nn = n * n;
-        let both = self.map_states(py, &q, 2 * nn, |model, data, k, qk, out| {
-            let mut tangent = algorithm::RneaTangent::new(model);
-            let (mut by_q, mut by_qd) = (DMatrix::zeros(n, n), DMatrix::zeros(n, n));
-            let mut tau = vec![0.0; n];
-            algorithm::rnea_partials(
-                model,
-                data,
-                &mut tangent,
-                qk,
-                qd.row(k, n),
-                qdd.row(k, n),
-                &mut tau,
-                &mut by_q,
-                &mut by_qd,
-            )?;
-            // nalgebra stores column-major; numpy wants row-major.
-            let (first, second) = out.split_at_mut(nn);
-            first.copy_from_slice(by_q.transpose().as_slice());
-            second.copy_from_slice(by_qd.transpose().as_slice());
-            Ok(())
-        })?;
+        let both = self.map_states(
+            py,
+            "rnea_derivatives",
+            &q,
+            2 * nn,
+            |model, data, k, qk, out| {
+                let mut tangent = algorithm::RneaTangent::new(model);
+                let (mut by_q, mut by_qd) = (DMatrix::zeros(n, n), DMatrix::zeros(n, n));
+                let mut tau = vec![0.0; n];
+                algorithm::rnea_partials(
+                    model,
+                    data,
+                    &mut tangent,
+                    qk,
+                    qd.row(k, n),
+                    qdd.row(k, n),
+                    &mut tau,
+                    &mut by_q,
+                    &mut by_qd,
+                )?;
+                // nalgebra stores column-major; numpy wants row-major.
+                let (first, second) = out.split_at_mut(nn);
+                first.copy_from_slice(by_q.transpose().as_slice());
+                second.copy_from_slice(by_qd.transpose().as_slice());
+                Ok(())
+            },
+        )?;
         let (mut by_q, mut by_qd) = (
             Vec::with_capacity(q.count * nn),
             Vec::with_capacity(q.count * nn),
         );
-        for state in both.chunks(2 * nn) {
-            by_q.extend_from_slice(&state[..nn]);
-            by_qd.extend_from_slice(&state[nn..]);
+        // A 0-DOF robot has empty matrices (and `chunks(0)` would panic).
+        if nn > 0 {
+            for state in both.chunks(2 * nn) {
+                by_q.extend_from_slice(&state[..nn]);
+                by_qd.extend_from_slice(&state[nn..]);
+            }
         }
         Ok((
             output(py, &q, &[n, n], by_q),
@@ -585,18 +661,24 @@ impl Robot {
     /// dict: `duration`, the grid `s`, `sd` (path speed there), `sdd` (per
     /// interval), `t_grid`, `torque_ratio` (dense re-check), `limit_scale`,
     /// and the motion sampled every `dt` seconds: `t`, `q`, `qd`, `qdd`, `tau`.
-    #[pyo3(signature = (q_start, q_end, *, grid_points=100, check_per_interval=10, dt=0.001, discretisation="interpolation"))]
+    #[pyo3(
+        signature = (q_start, q_end, *, grid_points=None, check_per_interval=None, dt=0.001, discretisation="interpolation"),
+        text_signature = "($self, q_start, q_end, *, grid_points=100, check_per_interval=10, dt=0.001, discretisation='interpolation')"
+    )]
     fn time_optimal_line<'py>(
         &self,
         py: Python<'py>,
         q_start: &Bound<'py, PyAny>,
         q_end: &Bound<'py, PyAny>,
-        grid_points: usize,
-        check_per_interval: usize,
+        grid_points: Option<&Bound<'py, PyAny>>,
+        check_per_interval: Option<&Bound<'py, PyAny>>,
         dt: f64,
         discretisation: &str,
     ) -> PyResult<Bound<'py, PyDict>> {
-        use adjconf::trajectory::{time_optimal, Discretisation, StraightPath, ToppSettings};
+        use adjconf::planning::MAX_TRAJECTORY_SAMPLES;
+        use adjconf::trajectory::{
+            time_optimal_cancellable, Discretisation, StraightPath, ToppSettings,
+        };
         let discretisation = match discretisation {
             "interpolation" => Discretisation::Interpolation,
             "collocation" => Discretisation::Collocation,
@@ -611,41 +693,63 @@ impl Robot {
         let n = self.model.dof();
         let q0 = read_vector("q_start", &as_array("q_start", q_start)?, n)?;
         let q1 = read_vector("q_end", &as_array("q_end", q_end)?, n)?;
+        // A motion the joints cannot make is no answer, however fast.
+        self.model.check_within_limits("q_start", &q0, 0.0).py()?;
+        self.model.check_within_limits("q_end", &q1, 0.0).py()?;
         if !(dt.is_finite() && dt > 0.0) {
             return Err(to_py_err(Error::invalid(
                 "dt",
                 format!("must be finite and > 0, got {dt}"),
             )));
         }
-        let model = &*self.model;
+        let defaults = ToppSettings::default();
         let settings = ToppSettings {
-            grid_points,
-            check_per_interval,
+            grid_points: grid_points
+                .map(|v| read_count("grid_points", v))
+                .transpose()?
+                .unwrap_or(defaults.grid_points),
+            check_per_interval: check_per_interval
+                .map(|v| read_count("check_per_interval", v))
+                .transpose()?
+                .unwrap_or(defaults.check_per_interval),
             discretisation,
-            ..ToppSettings::default()
+            ..defaults
         };
-        let (timing, samples) = py
-            .detach(|| -> adjconf::Result<_> {
-                let path = StraightPath::new(model, &q0, &q1)?;
-                let mut data = Data::new(model);
-                let timing = time_optimal(model, &mut data, &path, &settings)?;
-                let count = (timing.duration() / dt).ceil() as usize + 1;
-                let mut rows = [(); 5].map(|_| Vec::with_capacity(count * n));
-                let (mut q, mut qd, mut qdd, mut tau) =
-                    (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-                for k in 0..count {
-                    let t = (k as f64 * dt).min(timing.duration());
-                    timing.state(&path, t, &mut q, &mut qd, &mut qdd);
-                    algorithm::rnea(model, &mut data, &q, &qd, &qdd, &mut tau)?;
-                    rows[0].push(t);
-                    rows[1].extend_from_slice(&q);
-                    rows[2].extend_from_slice(&qd);
-                    rows[3].extend_from_slice(&qdd);
-                    rows[4].extend_from_slice(&tau);
+        let model = &*self.model;
+        let (timing, samples) = run_cancellable(py, "time_optimal_line", |cancel| {
+            let path = StraightPath::new(model, &q0, &q1)?;
+            let mut data = Data::new(model);
+            let timing = time_optimal_cancellable(model, &mut data, &path, &settings, cancel)?;
+            // The sample count is checked before the arrays are allocated.
+            let steps = (timing.duration() / dt).ceil();
+            if !(steps < MAX_TRAJECTORY_SAMPLES as f64) {
+                return Err(Error::invalid(
+                    "dt",
+                    format!(
+                        "{dt} s over {:.4} s would give more than {MAX_TRAJECTORY_SAMPLES} samples",
+                        timing.duration()
+                    ),
+                ));
+            }
+            let count = steps as usize + 1;
+            let mut rows = [(); 5].map(|_| Vec::with_capacity(count * n));
+            let (mut q, mut qd, mut qdd, mut tau) =
+                (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+            for k in 0..count {
+                if k % 4096 == 0 {
+                    cancel.check("time_optimal_line")?;
                 }
-                Ok((timing, (count, rows)))
-            })
-            .py()?;
+                let t = (k as f64 * dt).min(timing.duration());
+                timing.state(&path, t, &mut q, &mut qd, &mut qdd);
+                algorithm::rnea(model, &mut data, &q, &qd, &qdd, &mut tau)?;
+                rows[0].push(t);
+                rows[1].extend_from_slice(&q);
+                rows[2].extend_from_slice(&qd);
+                rows[3].extend_from_slice(&qdd);
+                rows[4].extend_from_slice(&tau);
+            }
+            Ok((timing, (count, rows)))
+        })?;
         let (count, [t, q, qd, qdd, tau]) = samples;
         let d = PyDict::new(py);
         d.set_item("duration", timing.duration())?;
@@ -672,7 +776,7 @@ impl Robot {
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let n = self.model.dof();
         let q = read_states("q", &as_array("q", q)?, n)?;
-        let out = self.map_states(py, &q, n, |model, data, _, qk, out| {
+        let out = self.map_states(py, "gravity", &q, n, |model, data, _, qk, out| {
             algorithm::gravity_torque(model, data, qk, out)
         })?;
         Ok(output(py, &q, &[n], out))
@@ -686,7 +790,7 @@ impl Robot {
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let n = self.model.dof();
         let q = read_states("q", &as_array("q", q)?, n)?;
-        let out = self.map_states(py, &q, n * n, |model, data, _, qk, out| {
+        let out = self.map_states(py, "mass_matrix", &q, n * n, |model, data, _, qk, out| {
             let mut m = DMatrix::zeros(n, n);
             algorithm::mass_matrix(model, data, qk, &mut m)?;
             // Symmetric, so column-major storage is also row-major.
@@ -703,7 +807,7 @@ impl Robot {
         q: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let q = read_states("q", &as_array("q", q)?, self.model.dof())?;
-        let out = self.map_states(py, &q, 3, |model, data, _, qk, out| {
+        let out = self.map_states(py, "com", &q, 3, |model, data, _, qk, out| {
             out.copy_from_slice(algorithm::center_of_mass(model, data, qk)?.as_slice());
             Ok(())
         })?;
@@ -718,7 +822,7 @@ impl Robot {
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let n = self.model.dof();
         let q = read_states("q", &as_array("q", q)?, n)?;
-        let out = self.map_states(py, &q, 3 * n, |model, data, _, qk, out| {
+        let out = self.map_states(py, "com_jacobian", &q, 3 * n, |model, data, _, qk, out| {
             let mut jac = Matrix3xX::zeros(n);
             algorithm::com_jacobian(model, data, qk, &mut jac)?;
             write_row_major(&jac, out);

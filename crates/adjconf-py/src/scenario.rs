@@ -1,15 +1,17 @@
 //! `adjconf.Scenario`: a loaded scenario file and its collision queries.
 
-use crate::arrays::{as_array, read_vector};
+use crate::arrays::{as_array, check_output_size, output, read_states, read_vector, States};
+use crate::cancel::{guarded, run_cancellable};
 use crate::errors::IntoPyResult;
 use crate::robot::Robot;
 use adjconf::algorithm::Data;
+use adjconf::cancel::Cancel;
 use adjconf::collision::{
     clearance, in_collision, motion_clearance, Clearances, MotionOptions, MotionProfile, Obstacle,
     Scene,
 };
 use adjconf::scenario;
-use numpy::ndarray::{Array1, Array2};
+use numpy::ndarray::{Array1, Array2, ArrayD, IxDyn};
 use numpy::IntoPyArray;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -38,15 +40,52 @@ impl Scenario {
         read_vector(what, &as_array(what, q)?, self.inner.model.dof())
     }
 
-    /// All clearances at `q`, GIL released.
-    fn compute(&self, py: Python<'_>, q: &[f64]) -> PyResult<Clearances> {
+    /// Reads `q` as one configuration `(n,)` or a batch `(N, n)`.
+    fn states(&self, what: &str, q: &Bound<'_, PyAny>) -> PyResult<States> {
+        read_states(what, &as_array(what, q)?, self.inner.model.dof())
+    }
+
+    /// Runs `per_state(data, q_k, out)` over every state of `q` with the GIL
+    /// released (polling for Ctrl-C on large batches); the results'
+    /// size, `item` numbers per state, is checked before allocating.
+    fn map_states<T: Send>(
+        &self,
+        py: Python<'_>,
+        what: &str,
+        q: &States,
+        item: usize,
+        per_state: impl Fn(&mut Data, &mut Clearances, &[f64]) -> adjconf::Result<T> + Send + Sync,
+    ) -> PyResult<Vec<T>> {
+        check_output_size("q", q.count, item)?;
         let (model, scene) = (&self.inner.model, &self.scene);
-        py.detach(|| {
+        let n = model.dof();
+        let work = |cancel: &Cancel| -> adjconf::Result<Vec<T>> {
             let mut data = Data::new(model);
-            let mut out = Clearances::new(scene);
-            clearance(model, &mut data, scene, q, &mut out).map(|_| out)
+            let mut buffers = Clearances::new(scene);
+            let mut out = Vec::with_capacity(q.count);
+            for k in 0..q.count {
+                if k % 256 == 0 {
+                    cancel.check(what)?;
+                }
+                out.push(per_state(&mut data, &mut buffers, q.row(k, n))?);
+            }
+            Ok(out)
+        };
+        if q.count > 256 {
+            run_cancellable(py, what, work)
+        } else {
+            guarded(py, what, || py.detach(|| work(&Cancel::new())).py())
+        }
+    }
+
+    /// All clearances at each state of `q`.
+    fn compute(&self, py: Python<'_>, what: &str, q: &States) -> PyResult<Vec<Clearances>> {
+        let (model, scene) = (&self.inner.model, &self.scene);
+        let item = scene.pair_count() * (10 + model.dof());
+        self.map_states(py, what, q, item, |data, out, qk| {
+            clearance(model, data, scene, qk, out)?;
+            Ok(out.clone())
         })
-        .py()
     }
 }
 
@@ -175,57 +214,80 @@ impl Scenario {
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let q = self.configuration("q", q)?;
-        let out = self.compute(py, &q)?;
-        let p = out.pairs.len();
-        let rows = |f: &dyn Fn(&adjconf::collision::PairClearance) -> [f64; 3]| {
-            let v: Vec<f64> = out.pairs.iter().flat_map(f).collect();
-            Array2::from_shape_vec((p, 3), v).expect("P rows of 3")
+        let q = self.states("q", q)?;
+        let all = self.compute(py, "clearances", &q)?;
+        let p = self.scene.pair_count();
+        let column = |f: &dyn Fn(&adjconf::collision::PairClearance) -> f64| -> Vec<f64> {
+            all.iter().flat_map(|c| c.pairs.iter().map(f)).collect()
+        };
+        let rows = |f: &dyn Fn(&adjconf::collision::PairClearance) -> [f64; 3]| -> Vec<f64> {
+            all.iter()
+                .flat_map(|c| c.pairs.iter().flat_map(f))
+                .collect()
+        };
+        let index = |f: &dyn Fn(&adjconf::collision::PairClearance) -> usize| {
+            let v: Vec<i64> = all
+                .iter()
+                .flat_map(|c| c.pairs.iter().map(|x| f(x) as i64))
+                .collect();
+            let mut shape = if q.batched { vec![q.count] } else { vec![] };
+            shape.push(p);
+            ArrayD::from_shape_vec(IxDyn(&shape), v).expect("N x P indices")
         };
         let d = PyDict::new(py);
-        d.set_item(
-            "distance",
-            Array1::from_iter(out.pairs.iter().map(|c| c.distance)).into_pyarray(py),
-        )?;
-        d.set_item(
-            "capsule",
-            Array1::from_iter(out.pairs.iter().map(|c| c.part as i64)).into_pyarray(py),
-        )?;
-        d.set_item(
-            "obstacle",
-            Array1::from_iter(out.pairs.iter().map(|c| c.obstacle as i64)).into_pyarray(py),
-        )?;
+        d.set_item("distance", output(py, &q, &[p], column(&|c| c.distance)))?;
+        d.set_item("capsule", index(&|c| c.part).into_pyarray(py))?;
+        d.set_item("obstacle", index(&|c| c.obstacle).into_pyarray(py))?;
         d.set_item(
             "witness_robot",
-            rows(&|c| c.witness_robot.into()).into_pyarray(py),
+            output(py, &q, &[p, 3], rows(&|c| c.witness_robot.into())),
         )?;
         d.set_item(
             "witness_obstacle",
-            rows(&|c| c.witness_obstacle.into()).into_pyarray(py),
+            output(py, &q, &[p, 3], rows(&|c| c.witness_obstacle.into())),
         )?;
-        d.set_item("normal", rows(&|c| c.normal.into()).into_pyarray(py))?;
+        d.set_item(
+            "normal",
+            output(py, &q, &[p, 3], rows(&|c| c.normal.into())),
+        )?;
         Ok(d)
     }
 
-    /// The gradient of every clearance with respect to `q`, shape `(P, n)`.
+    /// The gradient of every clearance with respect to `q`: shape `(P, n)`,
+    /// or `(N, P, n)` for a batch `(N, n)`.
     fn clearance_gradient<'py>(
         &self,
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
-        let q = self.configuration("q", q)?;
-        let out = self.compute(py, &q)?;
-        let (p, n) = (out.gradient.nrows(), out.gradient.ncols());
-        let a = Array2::from_shape_fn((p, n), |(i, j)| out.gradient[(i, j)]);
-        Ok(a.into_pyarray(py))
+    ) -> PyResult<Bound<'py, numpy::PyArrayDyn<f64>>> {
+        let q = self.states("q", q)?;
+        let all = self.compute(py, "clearance_gradient", &q)?;
+        let (p, n) = (self.scene.pair_count(), self.inner.model.dof());
+        let values: Vec<f64> = all
+            .iter()
+            .flat_map(|c| (0..p).flat_map(move |i| (0..n).map(move |j| c.gradient[(i, j)])))
+            .collect();
+        Ok(output(py, &q, &[p, n], values))
     }
 
-    /// Whether `q` collides (some clearance below −1e-9 m; touching is not colliding).
-    fn in_collision(&self, py: Python<'_>, q: &Bound<'_, PyAny>) -> PyResult<bool> {
-        let q = self.configuration("q", q)?;
-        let (model, scene) = (&self.inner.model, &self.scene);
-        py.detach(|| in_collision(model, &mut Data::new(model), scene, &q))
-            .py()
+    /// Whether `q` collides (some clearance below −1e-9 m; touching is not
+    /// colliding): a bool, or a bool array `(N,)` for a batch `(N, n)`.
+    fn in_collision<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let q = self.states("q", q)?;
+        let model = &self.inner.model;
+        let scene = &self.scene;
+        let hits = self.map_states(py, "in_collision", &q, 1, |data, _, qk| {
+            in_collision(model, data, scene, qk)
+        })?;
+        if q.batched {
+            Ok(Array1::from(hits).into_pyarray(py).into_any())
+        } else {
+            Ok(pyo3::types::PyBool::new(py, hits[0]).to_owned().into_any())
+        }
     }
 
     /// The minimum clearance along the rest-to-rest cubic from `q0` to `q1`
@@ -259,18 +321,16 @@ impl Scenario {
             ..Default::default()
         };
         let (model, scene) = (&self.inner.model, &self.scene);
-        let m = py
-            .detach(|| {
-                motion_clearance(
-                    model,
-                    &mut Data::new(model),
-                    scene,
-                    &q0,
-                    &q1,
-                    profile,
-                    &options,
-                )
-            })
+        let m = run_cancellable(py, "motion_clearance", |_| {
+            let m = motion_clearance(
+                model,
+                &mut Data::new(model),
+                scene,
+                &q0,
+                &q1,
+                profile,
+                &options,
+            )
             .map_err(|e| match e {
                 adjconf::Error::InvalidValue { what, reason } if what == "options.tolerance" => {
                     adjconf::Error::InvalidValue {
@@ -279,8 +339,20 @@ impl Scenario {
                     }
                 }
                 other => other,
-            })
-            .py()?;
+            })?;
+            // Stopping at the pose budget would report a distance whose
+            // stated tolerance no longer holds.
+            if !m.complete {
+                return Err(adjconf::Error::invalid(
+                    "tolerance",
+                    format!(
+                        "{tolerance} m needs more than {} poses along this motion: raise it",
+                        options.max_poses
+                    ),
+                ));
+            }
+            Ok(m)
+        })?;
         let d = PyDict::new(py);
         d.set_item("distance", m.distance)?;
         d.set_item("s", m.s)?;

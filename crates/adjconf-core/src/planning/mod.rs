@@ -17,7 +17,10 @@ pub mod step;
 pub use fastest::{fastest, Fastest, FastestSettings, FastestTiming, FastestTrajectory};
 pub use graph::{expand, expand_until, AttemptRecord, ConfigurationSpace, Edge, EdgeKind};
 pub use grid::{Grid, Neighbourhood};
-pub use plan::{plan, Plan, PlanTask, SampledTrajectory, TrajectoryKind, MAX_TRAJECTORY_SAMPLES};
+pub use plan::{
+    check_cells, plan, plan_cancellable, Plan, PlanTask, SampledTrajectory, TrajectoryKind,
+    MAX_PLAN_NODES, MAX_THREADS, MAX_TRAJECTORY_SAMPLES,
+};
 pub use report::PlanReport;
 pub use smooth::{smooth, Smoothing};
 pub use step::{

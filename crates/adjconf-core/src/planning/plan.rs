@@ -11,8 +11,9 @@ use super::step::{
     solve_adjacent, verify_motion, AdjacentSettings, StepContext, StepStatus, Verdict,
 };
 use crate::algorithm::{gravity_torque, rnea, Data};
+use crate::cancel::Cancel;
 use crate::collision::{in_collision, Scene};
-use crate::error::{Error, Result};
+use crate::error::{check_count, Error, Result};
 use crate::model::Model;
 use crate::trajectory::{RestToRestCubic, TorqueSamples};
 use std::time::Instant;
@@ -38,6 +39,53 @@ pub struct PlanTask {
     /// plan ends with the nodes, edges and path found so far and its report
     /// says [`PlanReport::time_limit_reached`].
     pub time_limit: f64,
+}
+
+/// Most lattice nodes `(N_x+1)(N_y+1)(N_z+1)` of a plan: each node may
+/// cost an optimisation of about a millisecond and holds a configuration,
+/// so a larger lattice would run for hours and hold gigabytes.
+pub const MAX_PLAN_NODES: usize = 1_000_000;
+
+/// Most worker threads of a plan: more threads than cores is no faster,
+/// and each one reserves its own stack.
+pub const MAX_THREADS: usize = 1024;
+
+/// Checks that `cells` gives at most [`MAX_PLAN_NODES`] lattice nodes
+/// (without overflowing on the way), naming `task.cells`.
+pub fn check_cells(cells: &[usize; 3]) -> Result<()> {
+    let nodes = cells
+        .iter()
+        .try_fold(1usize, |acc, &c| {
+            c.checked_add(1).and_then(|m| acc.checked_mul(m))
+        })
+        .filter(|&n| n <= MAX_PLAN_NODES);
+    match nodes {
+        Some(_) => Ok(()),
+        None => Err(Error::invalid(
+            "task.cells",
+            format!(
+                "{cells:?} gives more than {MAX_PLAN_NODES} lattice nodes (N_x+1)(N_y+1)(N_z+1); \
+                 each node may be an optimisation and holds a configuration: use fewer cells"
+            ),
+        )),
+    }
+}
+
+impl PlanTask {
+    /// Checks the sizes (lattice nodes, threads, torque samples) and the
+    /// step settings before anything is allocated from them; errors name
+    /// the field and the limit.
+    pub fn validate(&self) -> Result<()> {
+        check_cells(&self.cells)?;
+        check_count(
+            "solver.threads",
+            self.threads,
+            0,
+            MAX_THREADS,
+            "more threads than cores is no faster and each reserves a stack; 0 = all cores",
+        )?;
+        self.step.validate()
+    }
 }
 
 /// A planning run's result.
@@ -131,6 +179,19 @@ pub fn plan(
     task: &PlanTask,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Plan> {
+    plan_cancellable(model, scene, task, progress, &Cancel::new())
+}
+
+/// [`plan`] that stops with [`Error::Cancelled`] soon after `cancel` is
+/// set: attempts and connections not yet started are skipped (each one
+/// running finishes, a few milliseconds), and no later stage starts.
+pub fn plan_cancellable(
+    model: &Model,
+    scene: Option<&Scene>,
+    task: &PlanTask,
+    progress: &(dyn Fn(usize, usize) + Sync),
+    cancel: &Cancel,
+) -> Result<Plan> {
     let started = Instant::now();
     if task.time_limit.is_nan() || task.time_limit <= 0.0 {
         return Err(Error::invalid(
@@ -138,6 +199,7 @@ pub fn plan(
             format!("must be > 0 seconds, got {}", task.time_limit),
         ));
     }
+    task.validate()?;
     let deadline = task
         .time_limit
         .is_finite()
@@ -152,11 +214,20 @@ pub fn plan(
     grid.check_r_min(task.step.r_min)?;
 
     let step = |q_from: &[f64], _from: usize, to: usize| -> StepResult {
+        if cancel.is_cancelled() {
+            // Unsolved, so the expansion ends; the error below replaces the plan.
+            return StepResult::unsolved(q_from, StepStatus::Error("cancelled".into()), 0.0);
+        }
         let target = grid.point(to);
         solve_adjacent(&ctx, q_from, &target, &task.goal)
             .unwrap_or_else(|e| StepResult::unsolved(q_from, StepStatus::Error(e.to_string()), 0.0))
     };
-    let connect = |a: &[f64], b: &[f64]| connection_time(&ctx, a, b).ok().flatten();
+    let connect = |a: &[f64], b: &[f64]| {
+        if cancel.is_cancelled() {
+            return None;
+        }
+        connection_time(&ctx, a, b).ok().flatten()
+    };
     let space = expand_until(
         &grid,
         &task.start,
@@ -167,6 +238,7 @@ pub fn plan(
         progress,
         deadline,
     )?;
+    cancel.check("plan")?;
     let shortest = space.shortest_path();
     let (path, path_edge_times) = match shortest {
         Some((nodes, times)) => (Some(nodes), times),
@@ -177,6 +249,7 @@ pub fn plan(
     let planning_seconds = started.elapsed().as_secs_f64();
     let configs = configurations_along(&space, path.as_deref());
     let smoothing = smooth(&ctx, &configs, &path_edge_times);
+    cancel.check("plan")?;
     let smoothed_time = smoothing.time(path_time.unwrap_or(f64::INFINITY));
     let fastest = fastest(
         model,
@@ -193,6 +266,7 @@ pub fn plan(
         planning_seconds,
         &smoothing,
     );
+    cancel.check("plan")?;
     report.record_fastest(&fastest);
     Ok(Plan {
         space,
@@ -222,10 +296,14 @@ impl Plan {
     /// at `t = 0, dt, 2·dt, …` and at its end, with inverse-dynamics
     /// torques.
     pub fn trajectory(&self, model: &Model, dt: f64) -> Result<SampledTrajectory> {
+        self.chain_samples(model, dt, &Cancel::new())
+    }
+
+    fn chain_samples(&self, model: &Model, dt: f64, cancel: &Cancel) -> Result<SampledTrajectory> {
         let configs = self.path_configurations();
         let pieces = configs.len().saturating_sub(1);
         let durations = &self.path_edge_times[..pieces.min(self.path_edge_times.len())];
-        sample_pieces(model, durations, dt, |k, s, q, qd, qdd| {
+        sample_pieces(model, durations, dt, cancel, |k, s, q, qd, qdd| {
             let cubic = RestToRestCubic {
                 from: &configs[k],
                 to: &configs[k + 1],
@@ -240,19 +318,27 @@ impl Plan {
     /// chain of rest-to-rest cubics itself (see [`Smoothing::status`] for
     /// why).
     pub fn smoothed_trajectory(&self, model: &Model, dt: f64) -> Result<SampledTrajectory> {
+        self.smoothed_samples(model, dt, &Cancel::new())
+    }
+
+    fn smoothed_samples(
+        &self,
+        model: &Model,
+        dt: f64,
+        cancel: &Cancel,
+    ) -> Result<SampledTrajectory> {
         match &self.smoothing.spline {
-            Some(spline) => {
-                sample_pieces(
-                    model,
-                    spline.intervals(),
-                    dt,
-                    |k, s, q, qd, qdd| match spline.piece(k) {
-                        Some(piece) => piece.sample(s, q, qd, qdd),
-                        None => Ok(()),
-                    },
-                )
-            }
-            None => self.trajectory(model, dt),
+            Some(spline) => sample_pieces(
+                model,
+                spline.intervals(),
+                dt,
+                cancel,
+                |k, s, q, qd, qdd| match spline.piece(k) {
+                    Some(piece) => piece.sample(s, q, qd, qdd),
+                    None => Ok(()),
+                },
+            ),
+            None => self.chain_samples(model, dt, cancel),
         }
     }
 
@@ -260,12 +346,23 @@ impl Plan {
     /// [`Plan::trajectory`]: its own when [`Fastest::used`], else the
     /// smoothed trajectory (see [`Fastest::status`] for why).
     pub fn fastest_trajectory(&self, model: &Model, dt: f64) -> Result<SampledTrajectory> {
+        self.fastest_samples(model, dt, &Cancel::new())
+    }
+
+    fn fastest_samples(
+        &self,
+        model: &Model,
+        dt: f64,
+        cancel: &Cancel,
+    ) -> Result<SampledTrajectory> {
         match &self.fastest.trajectory {
-            Some(fast) => sample_pieces(model, &[fast.duration()], dt, |_, s, q, qd, qdd| {
-                fast.state(s * fast.duration(), q, qd, qdd);
-                Ok(())
-            }),
-            None => self.smoothed_trajectory(model, dt),
+            Some(fast) => {
+                sample_pieces(model, &[fast.duration()], dt, cancel, |_, s, q, qd, qdd| {
+                    fast.state(s * fast.duration(), q, qd, qdd);
+                    Ok(())
+                })
+            }
+            None => self.smoothed_samples(model, dt, cancel),
         }
     }
 
@@ -276,10 +373,22 @@ impl Plan {
         kind: TrajectoryKind,
         dt: f64,
     ) -> Result<SampledTrajectory> {
+        self.sampled_cancellable(model, kind, dt, &Cancel::new())
+    }
+
+    /// [`Plan::sampled`] that stops with [`Error::Cancelled`] once
+    /// `cancel` is set (polled every few thousand samples).
+    pub fn sampled_cancellable(
+        &self,
+        model: &Model,
+        kind: TrajectoryKind,
+        dt: f64,
+        cancel: &Cancel,
+    ) -> Result<SampledTrajectory> {
         match kind {
-            TrajectoryKind::Chain => self.trajectory(model, dt),
-            TrajectoryKind::Smoothed => self.smoothed_trajectory(model, dt),
-            TrajectoryKind::Fastest => self.fastest_trajectory(model, dt),
+            TrajectoryKind::Chain => self.chain_samples(model, dt, cancel),
+            TrajectoryKind::Smoothed => self.smoothed_samples(model, dt, cancel),
+            TrajectoryKind::Fastest => self.fastest_samples(model, dt, cancel),
         }
     }
 
@@ -332,6 +441,9 @@ impl std::str::FromStr for TrajectoryKind {
 /// trajectory's duration (the arrays would take gigabytes).
 pub const MAX_TRAJECTORY_SAMPLES: usize = 2_000_000;
 
+/// Samples between two polls of the cancellation flag (a few milliseconds).
+const CANCEL_POLL_SAMPLES: usize = 4096;
+
 /// Samples consecutive pieces of durations `durations` at `t = 0, dt,
 /// 2·dt, …` and at the end, with inverse-dynamics torques; `sample(k, s,
 /// q, qd, qdd)` evaluates piece `k` at its normalised time `s`.
@@ -339,6 +451,7 @@ fn sample_pieces(
     model: &Model,
     durations: &[f64],
     dt: f64,
+    cancel: &Cancel,
     sample: impl Fn(usize, f64, &mut [f64], &mut [f64], &mut [f64]) -> Result<()>,
 ) -> Result<SampledTrajectory> {
     if !(dt.is_finite() && dt > 0.0) {
@@ -378,7 +491,10 @@ fn sample_pieces(
     let (mut q, mut qd, mut qdd, mut tau) =
         (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
     let (mut k, mut t0) = (0, 0.0);
-    for &t in &times {
+    for (i, &t) in times.iter().enumerate() {
+        if i % CANCEL_POLL_SAMPLES == 0 {
+            cancel.check("trajectory")?;
+        }
         // Advance to the piece holding t (the last one holds the end).
         while k + 1 < durations.len() && t >= t0 + durations[k] {
             t0 += durations[k];

@@ -448,6 +448,8 @@ fn dh_row(what: &str, j: &JointEntry) -> Result<DhRow> {
         rotational,
     };
     inertia.check(what)?;
+    given_finite(&format!("{what}.tau_max"), j.tau_max)?;
+    given_finite(&format!("{what}.tau_min"), j.tau_min)?;
     let hi = j.tau_max.unwrap_or(f64::INFINITY);
     let lo = j.tau_min.unwrap_or(-hi);
     check_torque_pair(&format!("{what}.tau_max"), lo, hi)?;
@@ -462,6 +464,19 @@ fn dh_row(what: &str, j: &JointEntry) -> Result<DhRow> {
         inertia,
         torque_limits: [lo, hi],
     })
+}
+
+/// A torque limit that is given must be finite: leaving it out is how a
+/// joint has no limit, and an infinite limit written out is most likely a
+/// mistake that would make every torque ratio 0.
+fn given_finite(what: &str, v: Option<f64>) -> Result<()> {
+    match v {
+        Some(x) if !x.is_finite() => Err(Error::invalid(
+            what,
+            format!("must be finite, got {x} (leave the key out for no limit)"),
+        )),
+        _ => Ok(()),
+    }
 }
 
 fn check_torque_pair(what: &str, lo: f64, hi: f64) -> Result<()> {
@@ -482,9 +497,15 @@ fn torque_limits(
     let n = model.dof();
     if let Some(hi) = tau_max {
         check_len("robot.tau_max", n, hi.len())?;
+        for (i, v) in hi.iter().enumerate() {
+            given_finite(&format!("robot.tau_max[{i}]"), Some(*v))?;
+        }
     }
     if let Some(lo) = tau_min {
         check_len("robot.tau_min", n, lo.len())?;
+        for (i, v) in lo.iter().enumerate() {
+            given_finite(&format!("robot.tau_min[{i}]"), Some(*v))?;
+        }
     }
     for i in 0..n {
         let [lo0, hi0] = model.joints[i].torque_limits;
@@ -696,6 +717,7 @@ fn task(t: &TaskSection, model: &Model, scene: &Scene) -> Result<TaskSpec> {
             increments[k] = extent / cells[k] as f64;
         }
     }
+    crate::planning::check_cells(&cells)?;
     let neighbourhood = match t.neighbourhood.unwrap_or(6) {
         6 => Neighbourhood::Six,
         26 => Neighbourhood::TwentySix,
@@ -727,6 +749,13 @@ fn task(t: &TaskSection, model: &Model, scene: &Scene) -> Result<TaskSpec> {
         c: weight("c", w.c)?,
     };
     let torque_samples = count("task.torque_samples", t.torque_samples.unwrap_or(21), 2)?;
+    crate::error::check_count(
+        "task.torque_samples",
+        torque_samples,
+        2,
+        crate::trajectory::MAX_TORQUE_SAMPLES,
+        "each sample is an inverse-dynamics evaluation in every iteration of every step",
+    )?;
     let margin = t.margin.unwrap_or(0.0);
     if !(margin.is_finite() && margin >= 0.0) {
         return Err(Error::invalid(
@@ -837,7 +866,17 @@ fn solver(s: Option<&SolverSection>) -> Result<SolverSpec> {
     Ok(SolverSpec {
         max_iterations: count("solver.max_iterations", s.max_iterations.unwrap_or(100), 1)?,
         tolerance,
-        threads: count("solver.threads", s.threads.unwrap_or(0), 0)?,
+        threads: {
+            let threads = count("solver.threads", s.threads.unwrap_or(0), 0)?;
+            crate::error::check_count(
+                "solver.threads",
+                threads,
+                0,
+                crate::planning::MAX_THREADS,
+                "more threads than cores is no faster and each reserves a stack; 0 = all cores",
+            )?;
+            threads
+        },
         time_limit,
     })
 }

@@ -8,7 +8,7 @@
 
 use super::scaling::{largest_u, ratio_of, split_torque};
 use crate::algorithm::Data;
-use crate::error::{check_len, Error, Result};
+use crate::error::{check_count, check_len, Error, Result};
 use crate::model::Model;
 
 /// The blend `h(s) = 3s² − 2s³` and its first two derivatives in `s`.
@@ -62,15 +62,21 @@ pub struct TorqueSamples {
     qdd: Vec<f64>,
 }
 
+/// Most torque samples per motion: far beyond the point where more samples
+/// change the verified time, and every step evaluates them all in each SQP
+/// iteration.
+pub const MAX_TORQUE_SAMPLES: usize = 10_000;
+
 impl TorqueSamples {
     /// Buffers for `samples` samples of a robot with `dof` joints.
     pub fn new(samples: usize, dof: usize) -> Result<Self> {
-        if samples < 2 {
-            return Err(Error::invalid(
-                "torque_samples",
-                format!("must be >= 2, got {samples}"),
-            ));
-        }
+        check_count(
+            "torque_samples",
+            samples,
+            2,
+            MAX_TORQUE_SAMPLES,
+            "each sample is an inverse-dynamics evaluation in every iteration of every step",
+        )?;
         Ok(TorqueSamples {
             samples,
             dof,

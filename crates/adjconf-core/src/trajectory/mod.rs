@@ -14,7 +14,13 @@ pub mod spline_time;
 pub mod topp;
 
 pub use bspline::{BSplinePath, Basis};
-pub use cubic::{blend, minimum_time, torque_ratio, MinimumTime, RestToRestCubic, TorqueSamples};
+pub use cubic::{
+    blend, minimum_time, torque_ratio, MinimumTime, RestToRestCubic, TorqueSamples,
+    MAX_TORQUE_SAMPLES,
+};
 pub use spline::{CubicSpline, SplinePiece};
 pub use spline_time::{time_spline, SplineTiming, TimedSpline};
-pub use topp::{time_optimal, Discretisation, JointPath, PathTiming, StraightPath, ToppSettings};
+pub use topp::{
+    time_optimal, time_optimal_cancellable, Discretisation, JointPath, PathTiming, StraightPath,
+    ToppSettings, MAX_TOPP_DENSE_CHECKS, MAX_TOPP_GRID_POINTS,
+};

@@ -29,7 +29,8 @@
 
 use super::scaling::{ratio_of, split_torque};
 use crate::algorithm::{rnea, rnea_with_gravity, Data};
-use crate::error::{Error, Result};
+use crate::cancel::Cancel;
+use crate::error::{check_count, Error, Result};
 use crate::model::Model;
 use nalgebra::Vector3;
 
@@ -212,17 +213,52 @@ pub fn time_optimal(
     path: &dyn JointPath,
     settings: &ToppSettings,
 ) -> Result<PathTiming> {
+    time_optimal_cancellable(model, data, path, settings, &Cancel::new())
+}
+
+/// Most grid points of [`time_optimal`]: each holds its path dynamics and
+/// an LP row set, and a finer grid changes the time by far less than its
+/// discretisation error long before this.
+pub const MAX_TOPP_GRID_POINTS: usize = 100_000;
+
+/// Most dense torque checks per round of [`time_optimal`]
+/// (`(grid_points − 1)·check_per_interval`): each is an inverse-dynamics
+/// evaluation, and a round must stay well under a second.
+pub const MAX_TOPP_DENSE_CHECKS: usize = 500_000;
+
+/// [`time_optimal`] that stops with [`Error::Cancelled`] between its
+/// phases (path dynamics, each reachability pass, each dense re-check)
+/// once `cancel` is set.
+pub fn time_optimal_cancellable(
+    model: &Model,
+    data: &mut Data,
+    path: &dyn JointPath,
+    settings: &ToppSettings,
+    cancel: &Cancel,
+) -> Result<PathTiming> {
+    check_count(
+        "grid_points",
+        settings.grid_points,
+        2,
+        MAX_TOPP_GRID_POINTS,
+        "a finer grid holds more memory and time than it can improve the timing",
+    )?;
+    let checks = (settings.grid_points - 1).saturating_mul(settings.check_per_interval);
+    if checks > MAX_TOPP_DENSE_CHECKS {
+        return Err(Error::invalid(
+            "check_per_interval",
+            format!(
+                "{} per interval over {} intervals is {checks} torque checks, more than {MAX_TOPP_DENSE_CHECKS} (each is an inverse-dynamics evaluation): use fewer",
+                settings.check_per_interval,
+                settings.grid_points - 1
+            ),
+        ));
+    }
     let n = model.dof();
     if path.dof() != n {
         return Err(Error::invalid(
             "path",
             format!("has {} joints, the robot {n}", path.dof()),
-        ));
-    }
-    if settings.grid_points < 2 {
-        return Err(Error::invalid(
-            "grid_points",
-            format!("must be >= 2, got {}", settings.grid_points),
         ));
     }
     let length = path.length();
@@ -248,6 +284,7 @@ pub fn time_optimal(
         .iter()
         .map(|&s| path_dynamics(model, data, path, s))
         .collect::<Result<Vec<_>>>()?;
+    cancel.check("time_optimal")?;
 
     if dynamics
         .iter()
@@ -270,6 +307,7 @@ pub fn time_optimal(
         return Ok(timing);
     }
     for round in 0..=settings.max_tightenings {
+        cancel.check("time_optimal")?;
         let ratio = dense_torque_ratio(model, data, path, &timing, settings.check_per_interval)?;
         timing.torque_ratio = ratio;
         timing.limit_scale = scale;

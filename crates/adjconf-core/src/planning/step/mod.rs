@@ -83,12 +83,13 @@ impl AdjacentSettings {
         if self.weights.iter().any(|w| *w < 0.0) {
             return Err(Error::invalid("weights", "must be >= 0"));
         }
-        if self.torque_samples < 2 {
-            return Err(Error::invalid(
-                "torque_samples",
-                format!("must be >= 2, got {}", self.torque_samples),
-            ));
-        }
+        crate::error::check_count(
+            "torque_samples",
+            self.torque_samples,
+            2,
+            crate::trajectory::MAX_TORQUE_SAMPLES,
+            "each sample is an inverse-dynamics evaluation in every iteration of every step",
+        )?;
         if !(self.margin.is_finite() && self.margin >= 0.0) {
             return Err(Error::invalid(
                 "margin",

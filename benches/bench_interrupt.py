@@ -1,0 +1,100 @@
+"""How long after Ctrl-C each long call returns (the target: under 1 s).
+
+Usage: python benches/bench_interrupt.py [--repeat 3] [--after 2.0]
+
+Each case runs in a child process that starts a call taking minutes, gets
+SIGINT after ``--after`` seconds, and reports the time from the signal to
+the ``KeyboardInterrupt`` (in the child, so process start-up is not
+counted). The CLI case measures the whole process: signal to exit.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import signal
+import statistics
+import subprocess
+import sys
+import tempfile
+import textwrap
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+FREE = ROOT / "crates" / "adjconf-core" / "data" / "scenarios" / "puma560_free.toml"
+CM_TASK = dict(obstacles=[[[5, -1], [8, -1], [8, -0.2], [5, -0.2]]], start=(-1.04, 1.43), goal_point=(6.0, 0.6),
+               goal_parity="elbow-up")
+
+CASES = {
+    "Scenario.plan (13x10x10 cells)": f"sc = adjconf.Scenario.load({str(FREE)!r})\nsc.plan(cells=[12, 9, 9], fastest=False)",
+    "cmspace.plan (budget 2000, 50 starts)": f"cmspace.plan(**{CM_TASK!r}, duration=1.0, options={{'budget': 2000, 'starts': 50}})",
+    "time_optimal_line (100000 grid points, loop)": (
+        "r = adjconf.Robot.preset('puma560')\nfor _ in range(10**6):\n"
+        "    r.time_optimal_line(np.zeros(6), np.full(6, 0.3), grid_points=100000, check_per_interval=5)"),
+    "Robot.rnea_derivatives (1e6 states)": (
+        "r = adjconf.Robot.preset('puma560')\nq = np.zeros((1_000_000, 6))\n"
+        "for _ in range(100):\n    r.rnea_derivatives(q, q, q)"),
+}
+
+CHILD = """
+import signal, sys, time, numpy as np, adjconf
+from adjconf import cmspace
+caught = []
+def on_int(signum, frame):
+    caught.append(time.perf_counter())
+    signal.default_int_handler(signum, frame)
+signal.signal(signal.SIGINT, on_int)
+print("ready", flush=True)
+try:
+{body}
+    print("finished")
+except KeyboardInterrupt:
+    print("latency", time.perf_counter() - caught[0])
+"""
+
+
+def run_case(body: str, after: float) -> float:
+    code = CHILD.format(body=textwrap.indent(body, "    "))
+    child = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    child.stdout.readline()
+    time.sleep(after)
+    child.send_signal(signal.SIGINT)
+    out, err = child.communicate(timeout=120)
+    for line in out.splitlines():
+        if line.startswith("latency"):
+            return float(line.split()[1])
+    raise RuntimeError(f"no latency reported: {out} {err[-500:]}")
+
+
+def run_cli(after: float) -> float:
+    with tempfile.TemporaryDirectory() as folder:
+        scenario = Path(folder) / "long.toml"
+        scenario.write_text(FREE.read_text().replace("cells = [4, 3, 3]", "cells = [12, 9, 9]"))
+        child = subprocess.Popen([sys.executable, "-m", "adjconf", "plan", str(scenario), "--out", folder],
+                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        time.sleep(after + 1.0)  # the import takes about a second
+        sent = time.perf_counter()
+        child.send_signal(signal.SIGINT)
+        child.communicate(timeout=120)
+        assert child.returncode == 130, child.returncode
+        return time.perf_counter() - sent
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--after", type=float, default=2.0)
+    args = parser.parse_args()
+    results = {}
+    for name, body in CASES.items():
+        results[name] = [run_case(body, args.after) for _ in range(args.repeat)]
+    results["adjconf plan (CLI, signal to exit 130)"] = [run_cli(args.after) for _ in range(args.repeat)]
+    for name, values in results.items():
+        print(f"{name:48} median {statistics.median(values) * 1e3:7.1f} ms  max {max(values) * 1e3:7.1f} ms")
+    print(json.dumps(results))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
