@@ -120,9 +120,9 @@ def test_a_zero_dof_robot_is_accepted_or_rejected_by_every_method():
     # A motion of no joints takes no time: one sample of no columns.
     line = robot.time_optimal_line(q, q)
     assert line["duration"] == 0.0 and line["q"].shape == (1, 0)
-    for method in ("com", "com_jacobian"):  # the base alone has no moving mass
-        with pytest.raises(errors.InvalidInputError, match="no mass"):
-            getattr(robot, method)(q)
+    with pytest.raises(errors.InvalidInputError, match="no mass"):  # the base alone has no moving mass
+        robot.com(q)
+    assert robot.com_jacobian(q).shape == (3, 0)
 
 
 def test_an_empty_dh_table_is_rejected():

@@ -82,7 +82,7 @@ pub fn run_cancellable<T: Send>(
                 }
             }
             // The worker catches its own panics, so joining cannot fail.
-            let outcome = worker.join().unwrap_or_else(|payload| Err(payload));
+            let outcome = worker.join().unwrap_or_else(Err);
             (outcome, interrupt)
         })
     });

@@ -722,7 +722,7 @@ impl Robot {
             let timing = time_optimal_cancellable(model, &mut data, &path, &settings, cancel)?;
             // The sample count is checked before the arrays are allocated.
             let steps = (timing.duration() / dt).ceil();
-            if !(steps < MAX_TRAJECTORY_SAMPLES as f64) {
+            if steps.is_nan() || steps >= MAX_TRAJECTORY_SAMPLES as f64 {
                 return Err(Error::invalid(
                     "dt",
                     format!(
