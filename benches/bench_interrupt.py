@@ -4,8 +4,8 @@ Usage: python benches/bench_interrupt.py [--repeat 3] [--after 2.0]
 
 Each case runs in a child process that starts a call taking minutes, gets
 SIGINT after ``--after`` seconds, and reports the time from the signal to
-the ``KeyboardInterrupt`` (in the child, so process start-up is not
-counted). The CLI case measures the whole process: signal to exit.
+the ``KeyboardInterrupt`` caught in the child (both read the same wall
+clock; process start-up is not counted). The CLI case measures the whole process: signal to exit.
 """
 
 from __future__ import annotations
@@ -31,40 +31,37 @@ CASES = {
     "cmspace.plan (budget 2000, 50 starts)": f"cmspace.plan(**{CM_TASK!r}, duration=1.0, options={{'budget': 2000, 'starts': 50}})",
     "time_optimal_line (100000 grid points, loop)": (
         "r = adjconf.Robot.preset('puma560')\nfor _ in range(10**6):\n"
-        "    r.time_optimal_line(np.zeros(6), np.full(6, 0.3), grid_points=100000, check_per_interval=5)"),
+        "    r.time_optimal_line(np.zeros(6), np.full(6, 0.3), grid_points=100000, check_per_interval=2)"),
     "Robot.rnea_derivatives (1e6 states)": (
         "r = adjconf.Robot.preset('puma560')\nq = np.zeros((1_000_000, 6))\n"
         "for _ in range(100):\n    r.rnea_derivatives(q, q, q)"),
 }
 
 CHILD = """
-import signal, sys, time, numpy as np, adjconf
+import time, numpy as np, adjconf
 from adjconf import cmspace
-caught = []
-def on_int(signum, frame):
-    caught.append(time.perf_counter())
-    signal.default_int_handler(signum, frame)
-signal.signal(signal.SIGINT, on_int)
 print("ready", flush=True)
 try:
 {body}
     print("finished")
 except KeyboardInterrupt:
-    print("latency", time.perf_counter() - caught[0])
+    print("caught", time.time())
 """
 
 
 def run_case(body: str, after: float) -> float:
+    """Seconds from the parent's SIGINT to the child's ``except`` (one wall clock)."""
     code = CHILD.format(body=textwrap.indent(body, "    "))
     child = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     child.stdout.readline()
     time.sleep(after)
+    sent = time.time()
     child.send_signal(signal.SIGINT)
     out, err = child.communicate(timeout=120)
     for line in out.splitlines():
-        if line.startswith("latency"):
-            return float(line.split()[1])
-    raise RuntimeError(f"no latency reported: {out} {err[-500:]}")
+        if line.startswith("caught"):
+            return float(line.split()[1]) - sent
+    raise RuntimeError(f"no interrupt reported: {out} {err[-500:]}")
 
 
 def run_cli(after: float) -> float:

@@ -240,6 +240,9 @@ def _cli_lines(rng: random.Random, count: int, scenario_dir: str) -> list[list[s
             args += ["--out", rng.choice(["/proc/forbidden", os.path.join(scenario_dir, "bad.toml", "sub"), ""])]
         if rng.random() < 0.2:
             args.append(rng.choice(["--continuous-crossing", "--bogus", "--version"]))
+        if sub == "demo" and "--out" not in args:
+            # A valid demo line plans every benchmark (minutes): keep it to the checks.
+            args += ["--out", os.path.join(scenario_dir, "bad.toml", "sub")]
         lines.append(args)
     return lines
 
@@ -253,8 +256,12 @@ def _run_cli(seed: int, count: int) -> dict:
         with open(os.path.join(folder, "not_toml.toml"), "w") as f:
             f.write("\x00\xff not toml [[[\n")
         for args in _cli_lines(rng, count, folder):
-            done = subprocess.run([sys.executable, "-m", "adjconf", *args], capture_output=True, text=True,
-                                  timeout=120, cwd=folder)
+            try:
+                done = subprocess.run([sys.executable, "-m", "adjconf", *args], capture_output=True, text=True,
+                                      timeout=300, cwd=folder)
+            except subprocess.TimeoutExpired:
+                findings.append({"kind": "cli-timeout", "args": args})
+                continue
             bad_status = done.returncode not in (0, 1, 2)
             if bad_status or "Traceback" in done.stderr or "panicked" in done.stderr:
                 findings.append({"kind": "cli", "args": args, "status": done.returncode,

@@ -238,7 +238,7 @@ def test_ctrl_c_interrupts_cmspace_and_topp():
         r = adjconf.Robot.preset('puma560')
         try:
             for _ in range(1000):
-                r.time_optimal_line(np.zeros(6), np.full(6, 0.3), grid_points=100000, check_per_interval=5)
+                r.time_optimal_line(np.zeros(6), np.full(6, 0.3), grid_points=100000, check_per_interval=2)
             print('finished')
         except KeyboardInterrupt:
             print('interrupted')

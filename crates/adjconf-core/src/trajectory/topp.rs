@@ -224,11 +224,15 @@ pub const MAX_TOPP_GRID_POINTS: usize = 100_000;
 /// Most dense torque checks per round of [`time_optimal`]
 /// (`(grid_points − 1)·check_per_interval`): each is an inverse-dynamics
 /// evaluation, and a round must stay well under a second.
-pub const MAX_TOPP_DENSE_CHECKS: usize = 500_000;
+pub const MAX_TOPP_DENSE_CHECKS: usize = 200_000;
 
-/// [`time_optimal`] that stops with [`Error::Cancelled`] between its
-/// phases (path dynamics, each reachability pass, each dense re-check)
-/// once `cancel` is set.
+/// Grid points between two polls of the cancellation flag (milliseconds).
+const CANCEL_POLL_POINTS: usize = 1024;
+
+/// [`time_optimal`] that stops with [`Error::Cancelled`] once `cancel` is
+/// set: polled every 1024 grid points of the path dynamics and of each
+/// reachability pass, and before each dense re-check (at most
+/// [`MAX_TOPP_DENSE_CHECKS`] evaluations).
 pub fn time_optimal_cancellable(
     model: &Model,
     data: &mut Data,
@@ -280,11 +284,13 @@ pub fn time_optimal_cancellable(
     let grid: Vec<f64> = (0..settings.grid_points)
         .map(|i| length * i as f64 / (settings.grid_points - 1) as f64)
         .collect();
-    let dynamics = grid
-        .iter()
-        .map(|&s| path_dynamics(model, data, path, s))
-        .collect::<Result<Vec<_>>>()?;
-    cancel.check("time_optimal")?;
+    let mut dynamics = Vec::with_capacity(grid.len());
+    for (i, &s) in grid.iter().enumerate() {
+        if i % CANCEL_POLL_POINTS == 0 {
+            cancel.check("time_optimal")?;
+        }
+        dynamics.push(path_dynamics(model, data, path, s)?);
+    }
 
     if dynamics
         .iter()
@@ -302,7 +308,7 @@ pub fn time_optimal_cancellable(
     }
     let mut scale = 1.0;
     let interpolate = settings.discretisation == Discretisation::Interpolation;
-    let mut timing = reachability(model, &grid, &dynamics, scale, interpolate)?;
+    let mut timing = reachability(model, &grid, &dynamics, scale, interpolate, cancel)?;
     if settings.check_per_interval == 0 {
         return Ok(timing);
     }
@@ -317,7 +323,7 @@ pub fn time_optimal_cancellable(
         // Tighten by the excess (a little more, so that the next round
         // usually passes), then solve again.
         scale *= (1.0 / ratio) * (1.0 - 1e-4);
-        timing = reachability(model, &grid, &dynamics, scale, interpolate)?;
+        timing = reachability(model, &grid, &dynamics, scale, interpolate, cancel)?;
     }
     Ok(timing)
 }
@@ -470,12 +476,16 @@ fn reachability(
     dynamics: &[Dynamics],
     scale: f64,
     interpolate: bool,
+    cancel: &Cancel,
 ) -> Result<PathTiming> {
     let last = grid.len() - 1;
     let mut controllable = vec![(0.0, 0.0); grid.len()];
     let mut rows = Vec::with_capacity(4 * model.dof() + 2);
     // Backward: K_N = {0}; K_i = {x : ∃u, torques ok, x + 2Δu ∈ K_{i+1}}.
     for i in (0..last).rev() {
+        if i % CANCEL_POLL_POINTS == 0 {
+            cancel.check("time_optimal")?;
+        }
         let delta = grid[i + 1] - grid[i];
         stage_rows(
             model,
@@ -508,6 +518,9 @@ fn reachability(
     let mut t = vec![0.0; grid.len()];
     let mut x = 0.0;
     for i in 0..last {
+        if i % CANCEL_POLL_POINTS == 0 {
+            cancel.check("time_optimal")?;
+        }
         let delta = grid[i + 1] - grid[i];
         let (next_lo, next_hi) = controllable[i + 1];
         stage_rows(
