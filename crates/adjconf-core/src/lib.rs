@@ -19,6 +19,7 @@
 //!
 
 pub mod algorithm;
+pub mod cancel;
 pub mod cmspace;
 
 /// The README's Rust example, compiled and run as a doctest so that it

@@ -29,7 +29,8 @@
 
 use super::scaling::{ratio_of, split_torque};
 use crate::algorithm::{rnea, rnea_with_gravity, Data};
-use crate::error::{Error, Result};
+use crate::cancel::Cancel;
+use crate::error::{check_count, Error, Result};
 use crate::model::Model;
 use nalgebra::Vector3;
 
@@ -212,17 +213,56 @@ pub fn time_optimal(
     path: &dyn JointPath,
     settings: &ToppSettings,
 ) -> Result<PathTiming> {
+    time_optimal_cancellable(model, data, path, settings, &Cancel::new())
+}
+
+/// Most grid points of [`time_optimal`]: each holds its path dynamics and
+/// an LP row set, and a finer grid changes the time by far less than its
+/// discretisation error long before this.
+pub const MAX_TOPP_GRID_POINTS: usize = 100_000;
+
+/// Most dense torque checks per round of [`time_optimal`]
+/// (`(grid_points − 1)·check_per_interval`): each is an inverse-dynamics
+/// evaluation, and a round must stay well under a second.
+pub const MAX_TOPP_DENSE_CHECKS: usize = 200_000;
+
+/// Grid points between two polls of the cancellation flag (milliseconds).
+const CANCEL_POLL_POINTS: usize = 1024;
+
+/// [`time_optimal`] that stops with [`Error::Cancelled`] once `cancel` is
+/// set: polled every 1024 grid points of the path dynamics and of each
+/// reachability pass, and before each dense re-check (at most
+/// [`MAX_TOPP_DENSE_CHECKS`] evaluations).
+pub fn time_optimal_cancellable(
+    model: &Model,
+    data: &mut Data,
+    path: &dyn JointPath,
+    settings: &ToppSettings,
+    cancel: &Cancel,
+) -> Result<PathTiming> {
+    check_count(
+        "grid_points",
+        settings.grid_points,
+        2,
+        MAX_TOPP_GRID_POINTS,
+        "a finer grid holds more memory and time than it can improve the timing",
+    )?;
+    let checks = (settings.grid_points - 1).saturating_mul(settings.check_per_interval);
+    if checks > MAX_TOPP_DENSE_CHECKS {
+        return Err(Error::invalid(
+            "check_per_interval",
+            format!(
+                "{} per interval over {} intervals is {checks} torque checks, more than {MAX_TOPP_DENSE_CHECKS} (each is an inverse-dynamics evaluation): use fewer",
+                settings.check_per_interval,
+                settings.grid_points - 1
+            ),
+        ));
+    }
     let n = model.dof();
     if path.dof() != n {
         return Err(Error::invalid(
             "path",
             format!("has {} joints, the robot {n}", path.dof()),
-        ));
-    }
-    if settings.grid_points < 2 {
-        return Err(Error::invalid(
-            "grid_points",
-            format!("must be >= 2, got {}", settings.grid_points),
         ));
     }
     let length = path.length();
@@ -244,10 +284,13 @@ pub fn time_optimal(
     let grid: Vec<f64> = (0..settings.grid_points)
         .map(|i| length * i as f64 / (settings.grid_points - 1) as f64)
         .collect();
-    let dynamics = grid
-        .iter()
-        .map(|&s| path_dynamics(model, data, path, s))
-        .collect::<Result<Vec<_>>>()?;
+    let mut dynamics = Vec::with_capacity(grid.len());
+    for (i, &s) in grid.iter().enumerate() {
+        if i % CANCEL_POLL_POINTS == 0 {
+            cancel.check("time_optimal")?;
+        }
+        dynamics.push(path_dynamics(model, data, path, s)?);
+    }
 
     if dynamics
         .iter()
@@ -265,11 +308,12 @@ pub fn time_optimal(
     }
     let mut scale = 1.0;
     let interpolate = settings.discretisation == Discretisation::Interpolation;
-    let mut timing = reachability(model, &grid, &dynamics, scale, interpolate)?;
+    let mut timing = reachability(model, &grid, &dynamics, scale, interpolate, cancel)?;
     if settings.check_per_interval == 0 {
         return Ok(timing);
     }
     for round in 0..=settings.max_tightenings {
+        cancel.check("time_optimal")?;
         let ratio = dense_torque_ratio(model, data, path, &timing, settings.check_per_interval)?;
         timing.torque_ratio = ratio;
         timing.limit_scale = scale;
@@ -279,7 +323,7 @@ pub fn time_optimal(
         // Tighten by the excess (a little more, so that the next round
         // usually passes), then solve again.
         scale *= (1.0 / ratio) * (1.0 - 1e-4);
-        timing = reachability(model, &grid, &dynamics, scale, interpolate)?;
+        timing = reachability(model, &grid, &dynamics, scale, interpolate, cancel)?;
     }
     Ok(timing)
 }
@@ -432,12 +476,16 @@ fn reachability(
     dynamics: &[Dynamics],
     scale: f64,
     interpolate: bool,
+    cancel: &Cancel,
 ) -> Result<PathTiming> {
     let last = grid.len() - 1;
     let mut controllable = vec![(0.0, 0.0); grid.len()];
     let mut rows = Vec::with_capacity(4 * model.dof() + 2);
     // Backward: K_N = {0}; K_i = {x : ∃u, torques ok, x + 2Δu ∈ K_{i+1}}.
     for i in (0..last).rev() {
+        if i % CANCEL_POLL_POINTS == 0 {
+            cancel.check("time_optimal")?;
+        }
         let delta = grid[i + 1] - grid[i];
         stage_rows(
             model,
@@ -470,6 +518,9 @@ fn reachability(
     let mut t = vec![0.0; grid.len()];
     let mut x = 0.0;
     for i in 0..last {
+        if i % CANCEL_POLL_POINTS == 0 {
+            cancel.check("time_optimal")?;
+        }
         let delta = grid[i + 1] - grid[i];
         let (next_lo, next_hi) = controllable[i + 1];
         stage_rows(
