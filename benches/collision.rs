@@ -113,6 +113,13 @@ fn bench_by_kind(c: &mut Criterion) {
 /// obstacles, plus its self-collision pairs (SRDF-filtered): the clearance
 /// query with gradients, and the early-stopping check.
 fn bench_panda_meshes(c: &mut Criterion) {
+    bench_panda_meshes_as(c, "panda");
+}
+
+fn bench_panda_meshes_as<M: criterion::measurement::Measurement>(
+    c: &mut Criterion<M>,
+    prefix: &str,
+) {
     use nalgebra::Vector3;
     let model = Model::panda();
     let obstacles = [
@@ -151,7 +158,7 @@ fn bench_panda_meshes(c: &mut Criterion) {
         })
         .collect();
     let name = format!(
-        "panda_{}parts_x5_{}self",
+        "{prefix}_{}parts_x5_{}self",
         scene.parts().len(),
         scene.self_pairs().len()
     );
@@ -173,5 +180,69 @@ fn bench_panda_meshes(c: &mut Criterion) {
     group.finish();
 }
 
+/// Thread CPU time: on a shared, loaded machine
+/// the time the query costs, without the time the thread waits for a core.
+struct ThreadCpuTime;
+
+/// Seconds of CPU time this thread has used (`CLOCK_THREAD_CPUTIME_ID`).
+fn thread_cpu_seconds() -> f64 {
+    let t = rustix::time::clock_gettime(rustix::time::ClockId::ThreadCPUTime);
+    t.tv_sec as f64 + 1e-9 * t.tv_nsec as f64
+}
+
+impl criterion::measurement::Measurement for ThreadCpuTime {
+    type Intermediate = f64;
+    type Value = f64;
+    fn start(&self) -> f64 {
+        thread_cpu_seconds()
+    }
+    fn end(&self, start: f64) -> f64 {
+        (thread_cpu_seconds() - start) * 1e9
+    }
+    fn add(&self, a: &f64, b: &f64) -> f64 {
+        a + b
+    }
+    fn zero(&self) -> f64 {
+        0.0
+    }
+    fn to_f64(&self, v: &f64) -> f64 {
+        *v
+    }
+    fn formatter(&self) -> &dyn criterion::measurement::ValueFormatter {
+        &CpuMicroseconds
+    }
+}
+
+/// Prints CPU nanoseconds as µs.
+struct CpuMicroseconds;
+
+impl criterion::measurement::ValueFormatter for CpuMicroseconds {
+    fn scale_values(&self, _typical: f64, values: &mut [f64]) -> &'static str {
+        values.iter_mut().for_each(|v| *v *= 1e-3);
+        "µs (CPU)"
+    }
+    fn scale_throughputs(
+        &self,
+        _typical: f64,
+        _throughput: &criterion::Throughput,
+        values: &mut [f64],
+    ) -> &'static str {
+        self.scale_values(0.0, values)
+    }
+    fn scale_for_machines(&self, _values: &mut [f64]) -> &'static str {
+        "ns"
+    }
+}
+
+/// The Panda group again, timed in thread CPU time (`panda_cpu`).
+fn bench_panda_meshes_cpu(c: &mut Criterion<ThreadCpuTime>) {
+    bench_panda_meshes_as(c, "panda_cpu");
+}
+
 criterion_group!(benches, bench, bench_by_kind, bench_panda_meshes);
-criterion_main!(benches);
+criterion_group! {
+    name = cpu;
+    config = Criterion::default().with_measurement(ThreadCpuTime);
+    targets = bench_panda_meshes_cpu
+}
+criterion_main!(benches, cpu);

@@ -1,8 +1,11 @@
 """The ``adjconf`` command line.
 
-* ``adjconf demo`` — plans the built-in PUMA 560 benchmarks and prints the
-  seed's Table 2 for all of them, then plans the centre-of-mass scene;
-  writes reports and plots under ``--out`` (default ``adjconf-demo``).
+* ``adjconf demo`` — plans the built-in benchmarks (the PUMA 560 ones,
+  then the UR5 and Panda ones with mesh hulls and self-collision) and
+  prints the seed's Table 2 for each family, every returned trajectory
+  re-checked densely, and the families' planning times against the
+  PUMA's; then plans the centre-of-mass scene; writes reports and plots
+  under ``--out`` (default ``adjconf-demo``).
 * ``adjconf plan SCENARIO.toml [--out DIR]`` — adjacent-configuration
   planning of one scenario: report, trajectory CSVs (the chain of
   rest-to-rest cubics and the smoothed spline) and plots.
@@ -125,6 +128,8 @@ def cmd_plan(args) -> int:
     out = args.out or "adjconf-out"
     plan = _plan_one(scenario, out, args.threads)
     print(table2([(scenario.name, plan.report)]))
+    for warning in plan.report.get("warnings", []):
+        print(f"warning: {warning}")
     failures = plan.report["failures"]
     if failures:
         print("\nattempts that did not converge, by reason:")
@@ -170,20 +175,76 @@ def cmd_cm(args) -> int:
     return 0 if result.best is not None else 1
 
 
+# The adjacent-configuration benchmark families of ``adjconf demo``: the
+# built-in scenarios whose name starts with the prefix, and a title.
+DEMO_FAMILIES = [
+    ("puma560", "Adjacent configurations on the PUMA 560 (the seed's Table 2, and more)"),
+    ("ur5", "UR5: mesh hulls, self-collision (SRDF), URDF limits"),
+    ("panda", "Panda (7 joints): mesh hulls, self-collision (SRDF), URDF limits"),
+]
+
+# Largest joint step (rad, any joint) between two poses of the dense re-check.
+DENSE_STEP = 1e-3
+
+
+def dense_recheck(scenario, plan, step=DENSE_STEP):
+    """The smallest clearance (m) of each returned trajectory (``chain``,
+    ``smoothed``, ``fastest``) over poses no more than ``step`` rad apart in
+    any joint, each pose checked by the full clearance query (every part
+    against every obstacle and every self-collision pair); ``{}`` without a
+    path. A trajectory the plan does not use is left out."""
+    out = {}
+    if not plan.path:
+        return out
+    kinds = ["chain", "smoothed"] + (["fastest"] if plan.report.get("fastest_time") is not None else [])
+    for kind in kinds:
+        if kind == "smoothed" and plan.report.get("smoothing_status") != "used":
+            continue
+        traj = plan.trajectory(0.002, kind=kind)
+        duration = float(traj["t"][-1])
+        speed = float(np.max(np.abs(traj["qd"]))) if len(traj["t"]) else 0.0
+        count = max(2, int(math.ceil(duration * speed / (0.5 * step))) + 1)
+        dense = plan.trajectory(duration / (count - 1), kind=kind)["q"]
+        if len(dense) > 1 and float(np.max(np.abs(np.diff(dense, axis=0)))) > step:
+            raise RuntimeError(f"dense re-check of {kind}: poses more than {step} rad apart")
+        out[kind] = min(float(np.min(scenario.clearances(q)["distance"])) for q in dense)
+    return out
+
+
 def cmd_demo(args) -> int:
-    """Plans every built-in PUMA 560 benchmark and prints Table 2, then the CM scene."""
+    """Plans every built-in benchmark family and prints Table 2 for each,
+    the dense re-checks and the planning times; then the CM scene."""
     out = args.out
     builtin = adjconf.Scenario.builtin()
-    rows = []
-    for name in sorted(builtin):
-        if not name.startswith("puma560"):
+    family_seconds = {}
+    ok = True
+    for prefix, title in DEMO_FAMILIES:
+        rows, checks = [], []
+        for name in sorted(n for n in builtin if n.startswith(prefix)):
+            scenario = adjconf.Scenario.from_toml(builtin[name])
+            print(f"planning {scenario.name} ...", file=sys.stderr)
+            plan = _plan_one(scenario, os.path.join(out, name), args.threads, plots=True, progress=True)
+            rows.append((scenario.name, plan.report))
+            checks.append((scenario.name, dense_recheck(scenario, plan)))
+        if not rows:
             continue
-        scenario = adjconf.Scenario.from_toml(builtin[name])
-        print(f"planning {scenario.name} ...", file=sys.stderr)
-        plan = _plan_one(scenario, os.path.join(out, name), args.threads, plots=True, progress=True)
-        rows.append((scenario.name, plan.report))
-    print("\nAdjacent configurations on the PUMA 560 (the seed's Table 2, and more):\n")
-    print(table2(rows))
+        family_seconds[prefix] = [r["planning_seconds"] for _, r in rows]
+        print(f"\n{title}:\n")
+        print(table2(rows))
+        print(f"\ndense re-check (poses <= {DENSE_STEP:g} rad apart, every pair): smallest clearance (m)")
+        for name, c in checks:
+            text = ", ".join(f"{k} {v:+.4f}" for k, v in c.items()) or "no path"
+            print(f"  {name:<24} {text}")
+            ok &= all(v >= -1e-6 for v in c.values())
+    if "puma560" in family_seconds:
+        puma = family_seconds["puma560"]
+        puma_mean = sum(puma) / len(puma)
+        print(f"\nplanning time per scenario (mean): puma560 {puma_mean:.2f} s", end="")
+        for prefix, seconds in family_seconds.items():
+            if prefix != "puma560":
+                mean = sum(seconds) / len(seconds)
+                print(f", {prefix} {mean:.2f} s ({mean / puma_mean:.1f}x)", end="")
+        print()
     if "doggett_table" in builtin:
         from adjconf import cmspace
         import matplotlib
@@ -195,6 +256,9 @@ def cmd_demo(args) -> int:
         print(_cm_table(result))
         cmspace.write_report(result, os.path.join(out, "doggett_table"))
     print(f"\nreports, trajectories and plots written under {out}/")
+    if not ok:
+        print("adjconf: error: a dense re-check found a collision", file=sys.stderr)
+        return 1
     return 0
 
 

@@ -22,6 +22,7 @@ mod smoothing;
 mod spline;
 mod topp;
 mod trajectory;
+mod urdf_benchmarks;
 mod urdf_loader;
 mod urdf_scenario;
 mod velocity_limits;

@@ -118,3 +118,33 @@ fn a_self_colliding_start_is_rejected_by_name() {
         "{e}"
     );
 }
+
+/// A mesh left out under `ignore_missing_meshes` is listed in the plan's
+/// report, not only in the scenario: the opt-out shows where results are read.
+#[test]
+fn ignored_meshes_are_listed_in_the_plan_report() {
+    let task = "[task]\nstart = [-0.7464, -1.4626, 2.0296, -2.13, -1.5708, 0.0]\n\
+                goal = [-0.6, -1.45, 1.95, -2.05, -1.5708, 0.1]\ncells = [1, 1, 1]\nr_min = 0.3\n\
+                [[robot.point]]\nname = \"wrist\"\nlink = \"wrist_3_link\"\nat = [0.0, 0.0, 0.0]\n";
+    let s = ur5_scenario(&format!(
+        "package_dirs = [\"/nonexistent\"]\nignore_missing_meshes = true\ntracked = \"wrist\"\n\
+         significant = [\"wrist\"]\n{task}"
+    ))
+    .unwrap();
+    assert_eq!(s.model.warnings.len(), 7);
+    let plan = s.plan(&|_, _| {}).unwrap();
+    assert_eq!(plan.report.warnings, s.model.warnings);
+    assert!(
+        plan.report.warnings[0].contains("base.stl"),
+        "{:?}",
+        plan.report.warnings
+    );
+    let json = serde_json::to_value(&plan.report).unwrap();
+    assert_eq!(json["warnings"].as_array().unwrap().len(), 7);
+    // Nothing ignored: nothing listed.
+    let full = ur5_scenario(&format!(
+        "tracked = \"wrist\"\nsignificant = [\"wrist\"]\n{task}"
+    ))
+    .unwrap();
+    assert!(full.plan(&|_, _| {}).unwrap().report.warnings.is_empty());
+}

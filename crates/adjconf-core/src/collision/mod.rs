@@ -25,6 +25,7 @@
 //! `docs/collision.md`.
 
 mod clearance;
+mod hull;
 pub(crate) use clearance::{pair_clearance, pair_gradient_entry};
 mod kernel;
 mod motion;

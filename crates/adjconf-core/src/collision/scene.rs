@@ -2,6 +2,7 @@
 //! obstacle's core (and its frame) built once so that queries allocate
 //! nothing.
 
+use super::hull::Hull;
 use super::kernel::{OrientedBox, Parallelogram};
 use super::shape::{ObstacleCore, Prism, RobotCore};
 use super::Obstacle;
@@ -9,7 +10,7 @@ use crate::algorithm::{forward_kinematics, Data};
 use crate::error::{check_finite, Error, Result};
 use crate::model::{part_link, JointKind, LinkCapsule, Model, Pose};
 use nalgebra::{Point3, Vector3};
-use parry3d_f64::shape::{ConvexPolyhedron, Cuboid, Segment};
+use parry3d_f64::shape::{Cuboid, Segment};
 
 /// The geometry of one robot part, in its body frame.
 #[derive(Debug, Clone, PartialEq)]
@@ -74,7 +75,7 @@ pub struct RobotPart {
 pub struct Scene {
     parts: Vec<RobotPart>,
     /// The convex hull of each part that is a mesh (`None` otherwise).
-    hulls: Vec<Option<ConvexPolyhedron>>,
+    hulls: Vec<Option<Hull>>,
     obstacles: Vec<Obstacle>,
     cores: Vec<(ObstacleCore, f64)>,
     /// `(part, other)`: `part` on the deeper body.
@@ -177,10 +178,10 @@ impl Scene {
                 0.0,
             ));
         }
-        let mut hulls: Vec<Option<ConvexPolyhedron>> = vec![None; parts.len()];
+        let mut hulls: Vec<Option<Hull>> = vec![None; parts.len()];
         for m in &model.meshes {
             let points: Vec<Point3<f64>> = m.vertices.iter().map(|v| Point3::from(*v)).collect();
-            let hull = ConvexPolyhedron::from_convex_hull(&points).ok_or_else(|| {
+            let hull = Hull::new(&points).ok_or_else(|| {
                 Error::invalid(
                     format!("mesh '{}' ({})", m.name, m.source),
                     "has no convex hull (its vertices are degenerate)",

@@ -11,6 +11,7 @@
 //! link boxes, and segments against polygon prisms — goes through parry's
 //! GJK (exact on polytopes) and, when the cores overlap, EPA.
 
+use super::hull::Hull;
 use super::kernel::{
     any_normal, segment_box, segment_parallelogram, segment_point, segment_segment, CoreContact,
     OrientedBox, Parallelogram,
@@ -19,7 +20,9 @@ use nalgebra::{Isometry3, Point3, Vector3};
 use parry3d_f64::query::details::{
     contact_convex_polyhedron_ball, contact_support_map_support_map,
 };
-use parry3d_f64::shape::{Ball, ConvexPolyhedron, Cuboid, Segment, SupportMap};
+use parry3d_f64::query::gjk::VoronoiSimplex;
+use parry3d_f64::query::point::local_point_projection_on_support_map;
+use parry3d_f64::shape::{Ball, Cuboid, Segment, SupportMap};
 
 impl SupportMap for Parallelogram {
     fn local_support_point(&self, dir: &Vector3<f64>) -> Point3<f64> {
@@ -100,23 +103,36 @@ pub(crate) enum RobotCore<'s> {
     Segment(Segment),
     Cuboid(Cuboid, Isometry3<f64>),
     /// A mesh's convex hull (built once by the scene), at its pose.
-    Hull(&'s ConvexPolyhedron, Isometry3<f64>),
+    Hull(&'s Hull, Isometry3<f64>),
 }
 
-/// A robot core as a support map in world coordinates, so that any two
-/// robot cores can meet in GJK / EPA (self-collision pairs).
-struct Placed<'c, 's>(&'c RobotCore<'s>);
+/// A robot core as a support map in its own frame (a segment's frame is
+/// the world), so that any two robot cores can meet in GJK / EPA
+/// (self-collision pairs) with one change of frame per support call.
+enum LocalCore<'c> {
+    Segment(&'c Segment),
+    Cuboid(&'c Cuboid),
+    Hull(&'c Hull),
+}
 
-impl SupportMap for Placed<'_, '_> {
+impl SupportMap for LocalCore<'_> {
+    #[inline]
     fn local_support_point(&self, dir: &Vector3<f64>) -> Point3<f64> {
-        match self.0 {
-            RobotCore::Segment(s) => s.local_support_point(dir),
-            RobotCore::Cuboid(c, iso) => {
-                iso * c.local_support_point(&iso.inverse_transform_vector(dir))
-            }
-            RobotCore::Hull(h, iso) => {
-                iso * h.local_support_point(&iso.inverse_transform_vector(dir))
-            }
+        match self {
+            LocalCore::Segment(s) => s.local_support_point(dir),
+            LocalCore::Cuboid(c) => c.local_support_point(dir),
+            LocalCore::Hull(h) => h.local_support_point(dir),
+        }
+    }
+}
+
+impl<'s> RobotCore<'s> {
+    /// The core in its own frame, and that frame.
+    fn local(&self) -> (LocalCore<'_>, Isometry3<f64>) {
+        match self {
+            RobotCore::Segment(s) => (LocalCore::Segment(s), Isometry3::identity()),
+            RobotCore::Cuboid(c, iso) => (LocalCore::Cuboid(c), *iso),
+            RobotCore::Hull(h, iso) => (LocalCore::Hull(h), *iso),
         }
     }
 }
@@ -164,6 +180,37 @@ where
     })
 }
 
+/// Signed distance between a hull and a point: the projection by GJK (EPA
+/// inside) on the hull's climbing support map, as parry's polyhedron–ball
+/// contact does with its scanning one; a point on the surface (no direction
+/// to the projection) takes parry's feature normal.
+fn hull_point_contact(
+    iso1: &Isometry3<f64>,
+    hull: &Hull,
+    point: &Point3<f64>,
+) -> Option<CoreContact> {
+    let local = iso1.inverse_transform_point(point);
+    let proj =
+        local_point_projection_on_support_map(hull, &mut VoronoiSimplex::new(), &local, false);
+    let diff = proj.point - local;
+    let len = diff.norm();
+    if len <= parry3d_f64::math::DEFAULT_EPSILON {
+        return point_contact(iso1, hull.polyhedron(), point);
+    }
+    let dir = diff / len;
+    let (dist, normal) = if proj.is_inside {
+        (-len, dir)
+    } else {
+        (len, -dir)
+    };
+    Some(CoreContact {
+        dist,
+        robot: iso1 * proj.point,
+        obstacle: *point,
+        normal: iso1 * normal,
+    })
+}
+
 /// When EPA gives up (only on a flat overlap, which the parry pairs, all
 /// with a solid core, should not produce), the cores touch or cross: report
 /// a zero core distance at the robot core's centre.
@@ -204,7 +251,7 @@ pub(crate) fn core_contact(robot: &RobotCore, obstacle: &ObstacleCore) -> CoreCo
             support_contact(iso, c, iso2, c2)
         }
         (RobotCore::Cuboid(c, iso), ObstacleCore::Prism(g)) => support_contact(iso, c, &id, g),
-        (RobotCore::Hull(h, iso), ObstacleCore::Point(p)) => point_contact(iso, *h, p),
+        (RobotCore::Hull(h, iso), ObstacleCore::Point(p)) => hull_point_contact(iso, h, p),
         (RobotCore::Hull(h, iso), ObstacleCore::Segment(s)) => support_contact(iso, *h, &id, s),
         (RobotCore::Hull(h, iso), ObstacleCore::Parallelogram(g)) => {
             support_contact(iso, *h, &id, g)
@@ -224,7 +271,6 @@ pub(crate) fn robot_robot_contact(robot: &RobotCore, other: &RobotCore) -> CoreC
     if let (RobotCore::Segment(a), RobotCore::Segment(b)) = (robot, other) {
         return segment_segment(&a.a, &a.b, &b.a, &b.b);
     }
-    let id = Isometry3::identity();
-    support_contact(&id, &Placed(robot), &id, &Placed(other))
-        .unwrap_or_else(|| degenerate_overlap(robot))
+    let ((a, iso_a), (b, iso_b)) = (robot.local(), other.local());
+    support_contact(&iso_a, &a, &iso_b, &b).unwrap_or_else(|| degenerate_overlap(robot))
 }

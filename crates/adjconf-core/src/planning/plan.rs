@@ -194,6 +194,7 @@ pub fn plan(
         &smoothing,
     );
     report.record_fastest(&fastest);
+    report.warnings = model.warnings.clone();
     Ok(Plan {
         space,
         path,

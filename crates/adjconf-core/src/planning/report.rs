@@ -66,6 +66,11 @@ pub struct PlanReport {
     /// Failed attempts grouped by the kind of their outcome
     /// ([`super::StepStatus::kind`]), most frequent first.
     pub failures: Vec<(String, usize)>,
+    /// What the robot's import left out or repaired at the user's request
+    /// ([`crate::model::Model::warnings`]: a mesh ignored under
+    /// `ignore_missing_meshes`, an unused invalid inertia), so that every
+    /// opt-out shows in the report; empty when nothing was.
+    pub warnings: Vec<String>,
 }
 
 impl PlanReport {
@@ -150,6 +155,7 @@ impl PlanReport {
                 .max()
                 .unwrap_or(0),
             failures,
+            warnings: Vec::new(),
         }
     }
 }

@@ -160,6 +160,10 @@ fn robot(r: &RobotSection, base_dir: Option<&Path>) -> Result<(Model, Vec<LinkCa
     let mut model = if let Some(preset) = &r.preset {
         match preset.as_str() {
             "puma560" => Model::puma560(),
+            // The shipped URDFs, their meshes compiled into the crate, so
+            // the built-in scenarios load without any file.
+            "ur5" => Model::ur5(),
+            "panda" => Model::panda(),
             "planar2r" => {
                 let defaults = Planar2rParams::default();
                 let params = Planar2rParams {
@@ -204,7 +208,7 @@ fn robot(r: &RobotSection, base_dir: Option<&Path>) -> Result<(Model, Vec<LinkCa
                 return Err(Error::UnknownName {
                     what: "robot.preset".into(),
                     name: other.into(),
-                    hint: "; presets are: puma560, planar2r".into(),
+                    hint: "; presets are: puma560, ur5, panda, planar2r".into(),
                 })
             }
         }
@@ -286,8 +290,13 @@ fn robot(r: &RobotSection, base_dir: Option<&Path>) -> Result<(Model, Vec<LinkCa
             .collect::<Result<Vec<_>>>()?;
         Model::from_dh("dh", convention, &rows)?
     };
-    if r.urdf.is_none() && r.self_collision == Some(true) {
-        model.self_collision = Some(SelfCollision::default());
+    match r.self_collision {
+        // The ur5 / panda presets bring their SRDF's pairs: keep them.
+        Some(true) if model.self_collision.is_none() => {
+            model.self_collision = Some(SelfCollision::default());
+        }
+        Some(false) => model.self_collision = None,
+        _ => {}
     }
     let n = model.dof();
     if let Some(g) = &r.gravity {

@@ -203,6 +203,8 @@ pub fn builtin() -> &'static [(&'static str, &'static str)] {
     }
     files!(
         "doggett_table",
+        "panda_free",
+        "panda_obstacles",
         "puma560_cylinder",
         "puma560_free",
         "puma560_plate",
@@ -210,5 +212,7 @@ pub fn builtin() -> &'static [(&'static str, &'static str)] {
         "puma560_sphere_cylinder",
         "puma560_three_spheres",
         "puma560_two_spheres",
+        "ur5_free",
+        "ur5_obstacles",
     )
 }
