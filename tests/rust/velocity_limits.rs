@@ -74,7 +74,7 @@ fn the_topp_honours_velocity_limits_at_every_grid_point() {
 }
 
 #[test]
-fn the_spline_timing_honours_velocity_limits_on_its_samples() {
+fn the_spline_timing_honours_velocity_limits_between_its_samples_too() {
     let model = Model::ur5();
     let mut data = Data::new(&model);
     let mid: Vec<f64> = FROM
@@ -91,7 +91,9 @@ fn the_spline_timing_honours_velocity_limits_on_its_samples() {
         &SplineTiming::default(),
     )
     .unwrap();
-    let per_piece = SplineTiming::default().samples;
+    // Far denser than the timing's own samples: the speed's peak inside a
+    // piece (where q̈ changes sign) lies between them.
+    let per_piece = 20 * SplineTiming::default().check_samples;
     let (mut q, mut qd, mut qdd) = ([0.0; 6], [0.0; 6], [0.0; 6]);
     let mut tightest: f64 = 0.0;
     for piece in timed.spline.pieces() {

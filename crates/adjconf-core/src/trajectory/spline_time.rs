@@ -140,6 +140,12 @@ struct TorqueGrid {
     piece_u: Vec<f64>,
     /// `|q̇|` at every sample at unit scale, row-major.
     speed: Vec<f64>,
+    /// Per piece and joint, `|q̇|` where `q̈` changes sign inside the piece
+    /// (the peak of the quadratic `q̇`, which the samples may straddle;
+    /// 0 when `q̈` keeps its sign): velocity limits hold between samples.
+    peak_speed: Vec<f64>,
+    qdd_start: Vec<f64>,
+    qdd_end: Vec<f64>,
     q: Vec<f64>,
     qd: Vec<f64>,
     qdd: Vec<f64>,
@@ -155,6 +161,9 @@ impl TorqueGrid {
             gravity: vec![0.0; rows * dof],
             piece_u: vec![0.0; pieces],
             speed: vec![0.0; rows * dof],
+            peak_speed: vec![0.0; pieces * dof],
+            qdd_start: vec![0.0; dof],
+            qdd_end: vec![0.0; dof],
             q: vec![0.0; dof],
             qd: vec![0.0; dof],
             qdd: vec![0.0; dof],
@@ -201,6 +210,20 @@ impl TorqueGrid {
                 self.speed[row * n + k] = self.qd[k].abs();
             }
         }
+        // On a cubic piece q̈ is linear in s: q̇ peaks inside where it is 0.
+        for (i, piece) in spline.pieces().enumerate() {
+            piece.sample(0.0, &mut self.q, &mut self.qd, &mut self.qdd_start)?;
+            piece.sample(1.0, &mut self.q, &mut self.qd, &mut self.qdd_end)?;
+            for k in 0..n {
+                let (a, b) = (self.qdd_start[k], self.qdd_end[k]);
+                self.peak_speed[i * n + k] = if a * b < 0.0 {
+                    piece.sample(a / (a - b), &mut self.q, &mut self.qd, &mut self.qdd)?;
+                    self.qd[k].abs()
+                } else {
+                    0.0
+                };
+            }
+        }
         Ok(())
     }
 
@@ -225,9 +248,15 @@ impl TorqueGrid {
             // u = 1/c² ≤ (v / w)².
             let mut piece_u = b.u;
             let mut piece_binding = b.binding.map(|(row, joint)| (row + i * m, joint));
-            for row in i * m..=i * m + m {
+            for row in i * m..=i * m + m + 1 {
                 for (k, joint) in model.joints.iter().enumerate() {
-                    let w = self.speed[row * n + k];
+                    // Row i·m + m + 1 stands for the piece's inner peak.
+                    let w = if row <= i * m + m {
+                        self.speed[row * n + k]
+                    } else {
+                        self.peak_speed[i * n + k]
+                    };
+                    let row = row.min(i * m + m);
                     if joint.velocity_limit.is_finite() && w > 0.0 {
                         let u_v = (joint.velocity_limit / w).powi(2);
                         if u_v < piece_u {
