@@ -207,7 +207,9 @@ def dense_recheck(scenario, plan, step=DENSE_STEP):
         dense = plan.trajectory(duration / (count - 1), kind=kind)["q"]
         if len(dense) > 1 and float(np.max(np.abs(np.diff(dense, axis=0)))) > step:
             raise RuntimeError(f"dense re-check of {kind}: poses more than {step} rad apart")
-        out[kind] = min(float(np.min(scenario.clearances(q)["distance"])) for q in dense)
+        # A scene without pairs (no obstacles, no self pairs) clears by +inf.
+        out[kind] = min((float(np.min(d, initial=math.inf)) for d in
+                         (scenario.clearances(q)["distance"] for q in dense)), default=math.inf)
     return out
 
 

@@ -66,3 +66,51 @@ radius = 0.05
         res,
     )
     assert abs(c["distance"][k] - want) < 1e-6
+
+
+def test_builtin_ur5_and_panda_families():
+    builtin = adjconf.Scenario.builtin()
+    for name, dof, meshes in [("ur5_free", 6, 7), ("ur5_obstacles", 6, 7), ("panda_free", 7, 9), ("panda_obstacles", 7, 9)]:
+        s = adjconf.Scenario.from_toml(builtin[name])
+        assert s.robot.dof == dof and s.warnings == []
+        # One part per collision element: the meshes, and boxes (UR5 ee_link, Panda fingers).
+        assert len(s.parts) > meshes and all("#" in p for p in s.parts)
+        assert len(s.self_pairs) > 0
+        assert s.robot.tracked_point == "wrist"
+
+
+def test_ignored_meshes_are_listed_in_the_plan_report(robots_dir, tmp_path):
+    from adjconf import cli
+
+    scenario = tmp_path / "ur5.toml"
+    scenario.write_text(
+        f"""name = "ur5-no-meshes"
+[robot]
+urdf = "{robots_dir / 'ur5.urdf'}"
+tip = "tool0"
+package_dirs = ["{tmp_path}"]
+ignore_missing_meshes = true
+tracked = "wrist"
+significant = ["wrist"]
+[[robot.point]]
+name = "wrist"
+link = "wrist_3_link"
+at = [0.0, 0.0, 0.0]
+[task]
+start = [-0.7464, -1.4626, 2.0296, -2.13, -1.5708, 0.0]
+goal = [-0.6, -1.45, 1.95, -2.05, -1.5708, 0.1]
+cells = [1, 1, 1]
+r_min = 0.3
+"""
+    )
+    s = adjconf.Scenario.load(scenario)
+    plan = s.plan(progress=False)
+    warnings = plan.report["warnings"]
+    assert len(warnings) == 7 and warnings == s.warnings and "base.stl" in warnings[0]
+    cli.write_plan_outputs(s, plan, tmp_path / "out", plots=False)
+    import json
+
+    assert json.loads((tmp_path / "out" / "report.json").read_text())["warnings"] == warnings
+    # The demo's dense re-check of the returned trajectories.
+    checks = cli.dense_recheck(s, plan)
+    assert set(checks) >= {"chain"} and all(v >= -1e-4 for v in checks.values())
