@@ -23,7 +23,7 @@ def point_segment(c, a, b):
 
 def test_every_shipped_scenario_loads(scenarios_dir):
     files = sorted(scenarios_dir.glob("*.toml"))
-    assert len(files) == len(adjconf.Scenario.builtin()) == 8
+    assert len(files) == len(adjconf.Scenario.builtin()) == 12
     for f in files:
         s = adjconf.Scenario.load(f)
         assert s.name

@@ -614,7 +614,7 @@ proptest! {
 
     #[test]
     fn mutated_benchmark_files_never_panic_and_errors_name_a_key(
-        file in 0..8usize, mutations in prop::collection::vec(mutation(), 1..4),
+        file in 0..12usize, mutations in prop::collection::vec(mutation(), 1..4),
     ) {
         let (name, text) = builtin()[file];
         let mut text = text.to_string();
