@@ -275,6 +275,7 @@ pub fn plan_cancellable(
     );
     cancel.check("plan")?;
     report.record_fastest(&fastest);
+    report.warnings = model.warnings.clone();
     Ok(Plan {
         space,
         path,
