@@ -11,6 +11,8 @@
 //! 3. `check`: the dense re-check on the robot and the sampled result.
 
 mod check;
+mod explore;
+mod scan;
 mod search;
 mod strategy;
 

@@ -52,6 +52,14 @@ fn soft_min(values: &[f64]) -> f64 {
     min - SOFT_MIN_SCALE * sum.ln()
 }
 
+/// Slack (m) of the singular-margin rows of a crossing, `min(b_j, m)` not
+/// increasing towards `C`: far from `C` both sides of such a row are `m`
+/// and the row is 0, which the SQP's epigraph (it asks every row for
+/// `≥` [`crate::cmspace::minimax::Epigraph::MARGIN`]) would read as
+/// violated, declaring every crossing locally infeasible. Far below the
+/// dense re-check's tolerance on the margin.
+const MONOTONE_SLACK: f64 = 1e-7 + 1e-9;
+
 /// Scale of the rows at `C` (curvature, continuity; m/s² → the metres of
 /// the clearance rows).
 const CROSSING_ROW_SCALE: f64 = 1e-2;
@@ -440,6 +448,16 @@ impl OptSample {
     }
 }
 
+/// The larger displacement of the elbow and the end point between two
+/// samples.
+fn displacement(a: &OptSample, b: &OptSample) -> f64 {
+    a.points
+        .iter()
+        .zip(&b.points)
+        .map(|(p, p0)| (p[0] - p0[0]).hypot(p[1] - p0[1]))
+        .fold(0.0, f64::max)
+}
+
 impl StrategyProblem<'_> {
     /// The clearance row of the interval between the optimisation samples
     /// `i − 1` and `i` of `seg`. A link point moves at most the larger
@@ -458,12 +476,7 @@ impl StrategyProblem<'_> {
         first: bool,
         last: bool,
     ) -> f64 {
-        let moved = here
-            .points
-            .iter()
-            .zip(&before.points)
-            .map(|(p, p0)| (p[0] - p0[0]).hypot(p[1] - p0[1]))
-            .fold(0.0, f64::max);
+        let moved = displacement(before, here);
         let ends = match (first, last) {
             (true, true) => f64::INFINITY,
             (true, false) => here.clearance,
@@ -526,11 +539,11 @@ impl StrategyProblem<'_> {
             }
         } else if k == 0 {
             for j in 0..bounds.len() - 1 {
-                sink(capped(j) - capped(j + 1))?;
+                sink(capped(j) - capped(j + 1) + MONOTONE_SLACK)?;
             }
         } else {
             for j in 1..bounds.len() {
-                sink(capped(j) - capped(j - 1))?;
+                sink(capped(j) - capped(j - 1) + MONOTONE_SLACK)?;
             }
         }
         ControlFlow::Continue(())
