@@ -347,14 +347,19 @@ pub(super) fn scan(
 /// A start of the plain family after the finer scans around it: the best
 /// verified point of each finer grid, if it beats the one before.
 pub(super) fn zoom(plain: &StrategyProblem<'_>, grid: &Grid, start: &Start) -> Start {
+    // With `continuous_crossing` the finer grids ask for the continuity
+    // rows too, so the polish starts from points that meet them.
+    let mut sp = plain.fork(plain.splits);
+    sp.continuous_crossing =
+        plain.ctx.options.continuous_crossing && matches!(plain.kind, StrategyKind::Switch(_));
     let (mut z, mut check) = (start.z.clone(), start.check.clone());
     let (mut value, mut steps) = (start.peak, grid.steps());
     for _ in 0..ZOOM_LEVELS {
-        let local = grid.around(&z, steps, &plain.lo, &plain.hi);
+        let local = grid.around(&z, steps, &sp.lo, &sp.hi);
         steps = local.steps();
-        let peaks = grid_peaks(plain, &local);
+        let peaks = grid_peaks(&sp, &local);
         let mut unused = 0;
-        if let Some(best) = scan(plain, &local, &peaks, 1, &mut unused).pop() {
+        if let Some(best) = scan(&sp, &local, &peaks, 1, &mut unused).pop() {
             if best.peak < value {
                 (z, check, value) = (best.z, best.check, best.peak);
             }

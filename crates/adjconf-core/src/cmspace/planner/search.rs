@@ -72,9 +72,9 @@ pub(super) fn search(ctx: &Context<'_>, kind: StrategyKind) -> Result<Found, Str
         StrategyKind::Switch(b) => explore(&plain, b, &grid.axes[1]),
         StrategyKind::Stay(_) => Vec::new(),
     };
-    // The grid starts zoomed (in parallel), then all starts polished in
+    // The grid starts zoomed (in parallel), then the starts polished in
     // order of peak, each only while it is within POLISH_RATIO of the best
-    // result so far; the best kept (the earliest of equals): the result
+    // feasible result so far; the best kept (the earliest of equals): the result
     // does not depend on the thread count.
     let mut candidates: Vec<Start> = starts
         .par_iter()
@@ -92,7 +92,10 @@ pub(super) fn search(ctx: &Context<'_>, kind: StrategyKind) -> Result<Found, Str
     for i in order {
         let start = &candidates[i];
         if let Some(b) = &best {
-            if start.peak > POLISH_RATIO * b.solution.value {
+            // A best that still violates a row (the continuity rows of
+            // `continuous_crossing` are met by the polish only) cuts off
+            // nothing.
+            if b.solution.violation <= 0.0 && start.peak > POLISH_RATIO * b.solution.value {
                 continue;
             }
         }
