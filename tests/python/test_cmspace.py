@@ -432,3 +432,40 @@ duration = 1.0
     result = cmspace.plan(scenario)
     assert result.best is None
     assert all(not s.feasible and s.reason for s in result.strategies)
+
+
+def _plain_path_collisions(scene, tc, phi, v, samples):
+    """Peak force of the plain inner path through (t_C, phi, v) and how many
+    of its ``samples + 1`` instants per sub-path collide."""
+    T, r, A, E = scene.T, scene.rin, scene.A, scene.E
+    cx, cy = r * math.cos(phi), r * math.sin(phi)
+    vx, vy = -v * math.sin(phi), v * math.cos(phi)
+    subs = (
+        (A, (0.0, 0.0), (cx, cy), (vx, vy), tc, scene.start_up),
+        ((cx, cy), (vx, vy), E, (0.0, 0.0), T - tc, not scene.start_up),
+    )
+    peak, hits = 0.0, 0
+    s = np.linspace(0.0, 1.0, samples + 1)
+    for p0, v0, p1, v1, dur, up in subs:
+        ax = _bang_bang(p0[0], v0[0], p1[0], v1[0], dur)
+        ay = _bang_bang(p0[1], v0[1], p1[1], v1[1], dur)
+        peak = max(peak, math.hypot(ax[0], ay[0]))
+        X = _bb_position(p0[0], v0[0], ax[0], ax[1], s * dur)
+        Y = _bb_position(p0[1], v0[1], ay[0], ay[1], s * dur)
+        hits += int(np.sum(scene.collides(X, Y, np.full(X.shape, up))))
+    return scene.mass * peak, hits
+
+
+def test_the_30_19_newton_plain_path_clips_the_table_between_samples():
+    # The plain inner path of 30.18 N at t_C = 0.458 s, C = (1.994, -0.160) m,
+    # tangent speed +10.71 m/s passes a collision check at 2000 samples per
+    # sub-path but not at 20 000: the forearm sweeps past the table's
+    # corner between the coarser samples. A planner whose dense re-check
+    # resolves that (4001 samples) cannot reach it; see docs/cmspace.md.
+    scene = _Scene(**SCENES["doggett"])
+    phi = math.atan2(-0.160, 1.994)
+    force, coarse = _plain_path_collisions(scene, 0.458, phi, 10.71, 2000)
+    assert abs(force - 30.18) < 0.01
+    assert coarse == 0
+    _, fine = _plain_path_collisions(scene, 0.458, phi, 10.71, 200000)
+    assert fine > 0
