@@ -12,12 +12,13 @@
 
 mod check;
 mod explore;
+mod rows;
 mod scan;
 mod search;
 mod strategy;
 
 pub use check::SearchReport;
-pub use strategy::{CONTINUITY_TOLERANCE, CONTINUITY_WINDOW};
+pub use rows::{CONTINUITY_TOLERANCE, CONTINUITY_WINDOW};
 
 use super::maps::CmMaps;
 use super::minimax;
