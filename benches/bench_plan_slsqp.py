@@ -4,8 +4,9 @@ scipy's SLSQP, attempt for attempt.
 Usage: python benches/bench_plan_slsqp.py [--scenes free sphere ...] [--every K]
 
 For each PUMA 560 benchmark, adjconf plans the scenario (its own threads,
-wall and process CPU time of ``Scenario.plan`` up to the graph's path, as
-``report["planning_seconds"]`` counts it). Then every attempt the planner
+wall and process CPU time of the whole ``Scenario.plan(fastest=False)``
+call: the graph, its connections, the path and the smoothed spline; and
+the graph alone, ``report["planning_seconds"]``). Then every attempt the planner
 made (``plan.attempts``: from a configured node towards a neighbouring grid
 point) is posed as the same SPEC §3 step NLP for SLSQP
 (``bench_step.StepProblem``: the same variables, objective, rows and exact
@@ -55,18 +56,19 @@ def main():
     if args.every < 1:
         parser.error("--every must be at least 1")
     print(f"{os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f}; adjconf {adjconf.__version__}")
-    print("| scenario | attempts | adjconf wall (s) | adjconf CPU (s) | SLSQP wall (s) | SLSQP CPU (s) "
-          "| wall ratio | CPU ratio | SLSQP feasible / adjconf converged |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("| scenario | attempts | adjconf graph wall (s) | adjconf plan wall (s) | adjconf plan CPU (s) "
+          "| SLSQP wall (s) | SLSQP CPU (s) | graph wall ratio | CPU ratio | SLSQP feasible / adjconf converged |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for scene in args.scenes:
         name = f"puma560_{scene}"
         path = SCENARIOS / f"{name}.toml"
         scenario = adjconf.Scenario.load(str(path))
         task = tomllib.loads(path.read_text())["task"]
-        cpu0 = cpu_seconds()
+        cpu0, wall0 = cpu_seconds(), time.perf_counter()
         plan = scenario.plan(fastest=False)
         cpu_plan = cpu_seconds() - cpu0
-        wall_plan = plan.report["planning_seconds"]
+        wall_plan = time.perf_counter() - wall0
+        graph = plan.report["planning_seconds"]
         attempts = plan.attempts
         row = {int(node): r for r, node in enumerate(plan.node_numbers)}
         configs = plan.configurations
@@ -90,8 +92,8 @@ def main():
         slsqp_cpu = (cpu_seconds() - cpu0) * scale
         converged = sum(a["converged"] for a in attempts)
         estimate = "" if args.every == 1 else f" (every {args.every}th, scaled)"
-        print(f"| {scene} | {len(attempts)} | {wall_plan:.3f} | {cpu_plan:.3f} | {slsqp:.1f}{estimate} "
-              f"| {slsqp_cpu:.1f} | {slsqp / wall_plan:.0f}x | {slsqp_cpu / cpu_plan:.0f}x "
+        print(f"| {scene} | {len(attempts)} | {graph:.3f} | {wall_plan:.3f} | {cpu_plan:.3f} "
+              f"| {slsqp:.1f}{estimate} | {slsqp_cpu:.1f} | {slsqp / graph:.0f}x | {slsqp_cpu / cpu_plan:.0f}x "
               f"| {feasible}/{len(chosen)} vs {converged}/{len(attempts)} |", flush=True)
 
 
