@@ -706,6 +706,10 @@ fn bad_input_names_the_field() {
     let mut p = doggett();
     p.duration = f64::INFINITY;
     expect_invalid(&p, "duration");
+    // Positive but below the planner's time resolution: an error, not a
+    // panic inside the search.
+    p.duration = 1e-9;
+    expect_invalid(&p, "duration");
     let mut p = doggett();
     p.goal_point = [9.0, 0.0];
     expect_invalid(&p, "goal_point");

@@ -90,9 +90,6 @@ fn options_from(dict: Option<&Bound<'_, PyDict>>) -> PyResult<CmOptions> {
     Ok(o)
 }
 
-/// Shortest motion `cmspace.plan` accepts (s).
-const MIN_DURATION: f64 = 1e-6;
-
 /// Most grid nodes per axis of the CM maps: each map holds `grid²`
 /// clearances, one collision query each.
 const MAX_GRID: usize = 2001;
@@ -314,14 +311,6 @@ fn _cm_plan<'py>(
         goal_parity: GoalParity::from_name("goal_parity", goal_parity).py()?,
         duration,
     };
-    // Below this the planner's search (its crossing time kept about 1e-7 s
-    // from either end of the motion) builds segments of negative duration.
-    if duration.is_finite() && duration > 0.0 && duration < MIN_DURATION {
-        return Err(to_py_err(Error::invalid(
-            "duration",
-            format!("must be >= {MIN_DURATION} s (the planner's time resolution), got {duration}"),
-        )));
-    }
     let options = options_from(options)?;
     // The planner polls no cancellation token: on Ctrl-C the call returns
     // at once and the planner thread finishes in the background.

@@ -38,6 +38,6 @@ pub use maps::CmMaps;
 pub use path::{CmPath, CmSegment, Switch, ViaPoint};
 pub use planner::{
     plan, CmOptions, CmPlan, CmProblem, CmSamples, CmStrategy, GoalConfig, Sampling, SearchReport,
-    StrategyKind,
+    StrategyKind, MIN_DURATION,
 };
 pub use space::{Boundary, CmSpace, GoalParity, Parity};

@@ -30,6 +30,9 @@ use crate::model::{Model, Planar2rParams};
 use rayon::prelude::*;
 use strategy::StrategyProblem;
 
+/// Shortest motion the planner accepts (s).
+pub const MIN_DURATION: f64 = 1e-6;
+
 /// A CM-space task: move the planar 2R robot from a configuration to a
 /// configuration whose end point is `goal_point`, in `duration` seconds,
 /// at rest at both ends.
@@ -371,6 +374,18 @@ impl<'a> Context<'a> {
             return Err(Error::invalid(
                 "duration",
                 format!("must be finite and > 0, got {}", problem.duration),
+            ));
+        }
+        // Below it the search (its crossing time kept about 1e-7 s from
+        // either end of the motion) would build sub-paths of negative
+        // duration.
+        if problem.duration < MIN_DURATION {
+            return Err(Error::invalid(
+                "duration",
+                format!(
+                    "must be >= {MIN_DURATION} s (the planner's time resolution), got {}",
+                    problem.duration
+                ),
             ));
         }
         let start_parity = space.parity(problem.start).ok_or_else(|| {
