@@ -1095,3 +1095,26 @@ fn planar2r_tau_max_in_robot_sets_the_joint_torque_limits() {
         .collect();
     assert_eq!(limits, vec![[-400.0, 400.0], [-150.0, 150.0]]);
 }
+
+#[test]
+fn a_cancelled_cm_plan_ends_with_cancelled_not_a_result() {
+    use adjconf::cancel::Cancel;
+    use adjconf::cmspace::plan_cancellable;
+    let options = CmOptions::default();
+    // Set before the call: stopped at the first poll.
+    let cancelled = Cancel::new();
+    cancelled.cancel();
+    let r = plan_cancellable(&doggett(), &options, &cancelled);
+    assert!(matches!(r, Err(Error::Cancelled { .. })), "{r:?}");
+    // Set from another thread while the search runs (the doggett plan
+    // takes about a second of CPU): the call still ends with Cancelled.
+    let cancel = Cancel::new();
+    let trigger = cancel.clone();
+    let setter = std::thread::spawn(move || {
+        std::thread::sleep(std::time::Duration::from_millis(100));
+        trigger.cancel();
+    });
+    let r = plan_cancellable(&doggett(), &options, &cancel);
+    setter.join().unwrap();
+    assert!(matches!(r, Err(Error::Cancelled { .. })), "{r:?}");
+}

@@ -92,38 +92,3 @@ pub fn run_cancellable<T: Send>(
         (Err(payload), None) => Err(internal_error(py, what, &panic_text(&*payload))),
     }
 }
-
-/// Runs `work` with the GIL released on its own thread for a core call
-/// that does not poll a [`Cancel`] token: on Ctrl-C the
-/// `KeyboardInterrupt` is raised at once and the thread is left to finish
-/// in the background, its result dropped (it owns everything it uses).
-/// Errors and panics map as in [`run_cancellable`].
-pub fn run_detached<T: Send + 'static>(
-    py: Python<'_>,
-    what: &str,
-    work: impl FnOnce() -> adjconf::Result<T> + Send + 'static,
-) -> PyResult<T> {
-    let (send, receive) = std::sync::mpsc::channel();
-    std::thread::spawn(move || {
-        let r = catch_unwind(AssertUnwindSafe(work));
-        // The caller may have gone (Ctrl-C): then nobody wants the result.
-        let _ = send.send(r);
-    });
-    let outcome = py.detach(move || loop {
-        match receive.recv_timeout(POLL) {
-            Ok(r) => return Ok(r),
-            Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => {
-                return Ok(Err(Box::new("the worker thread ended without a result")
-                    as Box<dyn std::any::Any + Send>))
-            }
-            Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {
-                Python::attach(|py| py.check_signals())?;
-            }
-        }
-    });
-    match outcome {
-        Err(interrupt) => Err(interrupt),
-        Ok(Ok(r)) => r.map_err(to_py_err),
-        Ok(Err(payload)) => Err(internal_error(py, what, &panic_text(&*payload))),
-    }
-}

@@ -6,7 +6,7 @@
 //! numbers and numpy arrays that `python/adjconf/cmspace.py` wraps.
 
 use crate::arrays::{as_array, read_count, read_vector};
-use crate::cancel::run_detached;
+use crate::cancel::run_cancellable;
 use crate::errors::{to_py_err, IntoPyResult};
 use adjconf::cmspace::{self, CmOptions, CmPlan, CmProblem, GoalParity, Parity};
 use adjconf::collision::Polygon;
@@ -312,10 +312,8 @@ fn _cm_plan<'py>(
         duration,
     };
     let options = options_from(options)?;
-    // The planner polls no cancellation token: on Ctrl-C the call returns
-    // at once and the planner thread finishes in the background.
-    let plan = run_detached(py, "cmspace.plan", move || {
-        cmspace::plan(&problem, &options)
+    let plan = run_cancellable(py, "cmspace.plan", |cancel| {
+        cmspace::plan_cancellable(&problem, &options, cancel)
     })?;
     plan_to_dict(py, &plan)
 }

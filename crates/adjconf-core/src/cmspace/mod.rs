@@ -37,7 +37,7 @@ pub mod space;
 pub use maps::CmMaps;
 pub use path::{CmPath, CmSegment, Switch, ViaPoint};
 pub use planner::{
-    plan, CmOptions, CmPlan, CmProblem, CmSamples, CmStrategy, GoalConfig, Sampling, SearchReport,
-    StrategyKind, MIN_DURATION,
+    plan, plan_cancellable, CmOptions, CmPlan, CmProblem, CmSamples, CmStrategy, GoalConfig,
+    Sampling, SearchReport, StrategyKind, MIN_DURATION,
 };
 pub use space::{Boundary, CmSpace, GoalParity, Parity};

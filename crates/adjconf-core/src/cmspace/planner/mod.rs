@@ -24,6 +24,7 @@ use super::maps::CmMaps;
 use super::minimax;
 use super::path::{CmPath, Switch, ViaPoint};
 use super::space::{Boundary, CmSpace, GoalParity, Parity};
+use crate::cancel::Cancel;
 use crate::collision::Polygon;
 use crate::error::{check_finite, Error, Result};
 use crate::model::{Model, Planar2rParams};
@@ -356,6 +357,8 @@ pub(super) struct Context<'a> {
     /// The goal per parity (`[elbow-up, elbow-down]`).
     pub(super) goal: [GoalConfig; 2],
     pub(super) goal_parity: GoalParity,
+    /// Polled between units of the search: once set, the search stops.
+    pub(super) cancel: &'a Cancel,
 }
 
 impl<'a> Context<'a> {
@@ -366,6 +369,7 @@ impl<'a> Context<'a> {
         options: &'a CmOptions,
         space: &'a CmSpace,
         model: &'a Model,
+        cancel: &'a Cancel,
     ) -> Result<Context<'a>> {
         options.validate()?;
         check_finite("start", &problem.start)?;
@@ -425,6 +429,7 @@ impl<'a> Context<'a> {
             start_parity,
             goal,
             goal_parity: problem.goal_parity,
+            cancel,
         })
     }
 
@@ -479,10 +484,21 @@ impl<'a> Context<'a> {
 /// positive, a start on a singular boundary or in collision, a goal point out
 /// of reach (its CM outside the annulus) and bad options.
 pub fn plan(problem: &CmProblem, options: &CmOptions) -> Result<CmPlan> {
+    plan_cancellable(problem, options, &Cancel::new())
+}
+
+/// [`plan`] that stops with [`Error::Cancelled`] soon after `cancel` is
+/// set (the search polls it between grid points and between polishes).
+pub fn plan_cancellable(
+    problem: &CmProblem,
+    options: &CmOptions,
+    cancel: &Cancel,
+) -> Result<CmPlan> {
     let space = CmSpace::new(&problem.params)?;
     let model = Model::planar2r(&problem.params)?;
-    let ctx = Context::new(problem, options, &space, &model)?;
+    let ctx = Context::new(problem, options, &space, &model, cancel)?;
     let maps = CmMaps::build(&space, &problem.obstacles, options.grid);
+    cancel.check("cmspace.plan")?;
     // The strategies are independent: solved in parallel, kept in report
     // order; each is deterministic on its own, so the plan does not depend
     // on the thread count.
@@ -490,6 +506,8 @@ pub fn plan(problem: &CmProblem, options: &CmOptions) -> Result<CmPlan> {
         .par_iter()
         .map(|&kind| plan_strategy(&ctx, kind))
         .collect::<Result<_>>()?;
+    // A cancelled search ends its strategies early: none of them stands.
+    cancel.check("cmspace.plan")?;
     let best = strategies
         .iter()
         .enumerate()
@@ -557,7 +575,8 @@ pub fn strategy_merit(
 ) -> Result<Option<(f64, f64)>> {
     let space = CmSpace::new(&problem.params)?;
     let model = Model::planar2r(&problem.params)?;
-    let ctx = Context::new(problem, options, &space, &model)?;
+    let never = Cancel::new();
+    let ctx = Context::new(problem, options, &space, &model, &never)?;
     if ctx.not_applicable(kind).is_some() {
         return Ok(None);
     }

@@ -309,6 +309,9 @@ pub(super) fn scan(
     let mut after_first = 0;
     let mut hint = None;
     for &(peak, i) in &order {
+        if sp.ctx.cancel.is_cancelled() {
+            break;
+        }
         if let Some(first) = chosen.first() {
             after_first += 1;
             if chosen.len() >= wanted

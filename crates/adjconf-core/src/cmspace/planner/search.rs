@@ -47,6 +47,9 @@ pub(super) fn search(ctx: &Context<'_>, kind: StrategyKind) -> Result<Found, Str
         StrategyKind::Stay(_) => stay_grid(&plain),
     };
     let peaks = grid_peaks(&plain, &grid);
+    if ctx.cancel.is_cancelled() {
+        return Err("cancelled".into());
+    }
     let mut report = grid.report(peaks.len());
     let starts = scan(
         &plain,
@@ -90,6 +93,9 @@ pub(super) fn search(ctx: &Context<'_>, kind: StrategyKind) -> Result<Found, Str
     });
     let mut best: Option<Refined<'_>> = None;
     for i in order {
+        if ctx.cancel.is_cancelled() {
+            return Err("cancelled".into());
+        }
         let start = &candidates[i];
         if let Some(b) = &best {
             // A best that still violates a row (the continuity rows of
