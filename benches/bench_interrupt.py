@@ -26,6 +26,12 @@ FREE = ROOT / "crates" / "adjconf-core" / "data" / "scenarios" / "puma560_free.t
 CM_TASK = dict(obstacles=[[[5, -1], [8, -1], [8, -0.2], [5, -0.2]]], start=(-1.04, 1.43), goal_point=(6.0, 0.6),
                goal_parity="elbow-up")
 
+def _default_sigint():
+    """A benchmark started in the background inherits SIGINT ignored, and
+    Python keeps it so: give each child the default back."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 CASES = {
     "Scenario.plan (13x10x10 cells)": f"sc = adjconf.Scenario.load({str(FREE)!r})\nsc.plan(cells=[12, 9, 9], fastest=False)",
     "cmspace.plan (budget 2000, 50 starts)": f"cmspace.plan(**{CM_TASK!r}, duration=1.0, options={{'budget': 2000, 'starts': 50}})",
@@ -52,7 +58,8 @@ except KeyboardInterrupt:
 def run_case(body: str, after: float) -> float:
     """Seconds from the parent's SIGINT to the child's ``except`` (one wall clock)."""
     code = CHILD.format(body=textwrap.indent(body, "    "))
-    child = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    child = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                             preexec_fn=_default_sigint)
     child.stdout.readline()
     time.sleep(after)
     sent = time.time()
@@ -69,7 +76,8 @@ def run_cli(after: float) -> float:
         scenario = Path(folder) / "long.toml"
         scenario.write_text(FREE.read_text().replace("cells = [4, 3, 3]", "cells = [12, 9, 9]"))
         child = subprocess.Popen([sys.executable, "-m", "adjconf", "plan", str(scenario), "--out", folder],
-                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                 preexec_fn=_default_sigint)
         time.sleep(after + 1.0)  # the import takes about a second
         sent = time.perf_counter()
         child.send_signal(signal.SIGINT)
