@@ -154,9 +154,12 @@ impl PositionChain {
             .significant
             .iter()
             .enumerate()
-            .filter(|(_, (_, body, _))| *body <= joints && *body > 0)
-            .map(|(i, (_, body, at))| {
-                let mut reach = levers(data.body_poses[*body].transform_point(at), body - 1);
+            .filter(|(_, point)| point.body <= joints && point.body > 0)
+            .map(|(i, point)| {
+                let mut reach = levers(
+                    data.body_poses[point.body].transform_point(&point.at),
+                    point.body - 1,
+                );
                 reach.resize(joints, 0.0);
                 (i, reach)
             })
@@ -272,9 +275,9 @@ impl PositionChain {
                 }
                 let half_r = 0.5 * ctx.settings.r_min;
                 let moved_too_far = self.points.iter().any(|(i, reach)| {
-                    let (_, body, at) = &ctx.significant[*i];
-                    let p = point_position(data, *body, at);
-                    nearest(*body, p, &from_points[*i], reach) > half_r + POINT_TOLERANCE
+                    let point = &ctx.significant[*i];
+                    let p = point_position(data, point.body, &point.at);
+                    nearest(point.body, p, &from_points[*i], reach) > half_r + POINT_TOLERANCE
                 });
                 if moved_too_far {
                     return Ok(Some(Exclusion::Condition2));

@@ -22,7 +22,7 @@ pub use verify::{verify_motion, Verdict, Verified};
 use crate::algorithm::{forward_kinematics, point_position, Data};
 use crate::collision::Scene;
 use crate::error::{check_finite, Error, Result};
-use crate::model::Model;
+use crate::model::{Model, NamedPoint};
 use crate::optim::{Sqp, SqpResult, SqpSettings, SqpStatus};
 use crate::trajectory::{torque_ratio, TorqueSamples};
 use certificate::PositionChain;
@@ -120,7 +120,7 @@ pub struct StepContext<'a> {
     /// The tracked point: body and position in the body frame.
     pub tracked: (usize, Vector3<f64>),
     /// The significant points of condition 2, with their names.
-    pub significant: Vec<(String, usize, Vector3<f64>)>,
+    pub significant: Vec<NamedPoint>,
     /// Settings.
     pub settings: AdjacentSettings,
     /// The joints that place the tracked point, for certificates (`None`
@@ -144,7 +144,7 @@ impl<'a> StepContext<'a> {
         let significant = model
             .significant_points
             .iter()
-            .map(|name| model.point(name).map(|p| (name.clone(), p.body, p.at)))
+            .map(|name| model.point(name).cloned())
             .collect::<Result<Vec<_>>>()?;
         if let Some(scene) = scene {
             if scene.dof() != model.dof() {
@@ -169,7 +169,7 @@ impl<'a> StepContext<'a> {
         Ok(self
             .significant
             .iter()
-            .map(|(_, body, at)| point_position(data, *body, at))
+            .map(|p| point_position(data, p.body, &p.at))
             .collect())
     }
 

@@ -165,8 +165,8 @@ impl<'c, 'a> AdjacentProblem<'c, 'a> {
         let (q, u) = (&x[..n], x[n] * self.u_scale);
         forward_kinematics(model, &mut e.data, q)?;
         e.tracked = point_position(&e.data, self.ctx.tracked.0, &self.ctx.tracked.1);
-        for (i, (_, body, at)) in self.ctx.significant.iter().enumerate() {
-            e.significant[i] = point_position(&e.data, *body, at);
+        for (i, point) in self.ctx.significant.iter().enumerate() {
+            e.significant[i] = point_position(&e.data, point.body, &point.at);
         }
         let ns = self.ctx.settings.torque_samples;
         let e = &mut *e;
@@ -223,9 +223,15 @@ impl<'c, 'a> AdjacentProblem<'c, 'a> {
             &tracked,
             &mut e.tracked_jacobian,
         )?;
-        for (i, (_, body, _)) in self.ctx.significant.iter().enumerate() {
+        for (i, point) in self.ctx.significant.iter().enumerate() {
             let p = e.significant[i];
-            point_jacobian(model, &e.data, *body, &p, &mut e.significant_jacobians[i])?;
+            point_jacobian(
+                model,
+                &e.data,
+                point.body,
+                &p,
+                &mut e.significant_jacobians[i],
+            )?;
         }
         let ns = self.ctx.settings.torque_samples;
         let root_u = u.sqrt();
@@ -316,7 +322,7 @@ impl<'c, 'a> AdjacentProblem<'c, 'a> {
             }
             ConstraintRef::Inequality(i) if self.condition2_block.contains(&i) => {
                 StepConstraint::Condition2 {
-                    point: self.ctx.significant[i].0.clone(),
+                    point: self.ctx.significant[i].name.clone(),
                 }
             }
             ConstraintRef::Inequality(i) if self.torque_block.contains(&i) => {

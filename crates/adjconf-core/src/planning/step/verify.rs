@@ -63,11 +63,11 @@ pub fn verify_motion(
             return Ok(Verdict::Rejected(Rejection::TargetMiss { by }));
         }
     }
-    for ((name, body, at), p0) in ctx.significant.iter().zip(from_points) {
-        let moved = (point_position(data, *body, at) - p0).norm();
+    for (point, p0) in ctx.significant.iter().zip(from_points) {
+        let moved = (point_position(data, point.body, &point.at) - p0).norm();
         if moved > 0.5 * settings.r_min + POINT_TOLERANCE {
             return Ok(Verdict::Rejected(Rejection::Condition2 {
-                point: name.clone(),
+                point: point.name.clone(),
                 moved,
             }));
         }
