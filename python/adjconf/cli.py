@@ -30,6 +30,7 @@ import tempfile
 import numpy as np
 
 import adjconf
+from adjconf._json import json_safe
 
 _TABLE_COLUMNS = [
     ("scenario", "{:<24}"),
@@ -65,15 +66,6 @@ def table2(rows):
     return "\n".join(lines)
 
 
-def _json_safe(value):
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if isinstance(value, dict):
-        return {k: _json_safe(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_json_safe(v) for v in value]
-    return value
-
 
 def _write_trajectory(path, traj):
     n = traj["q"].shape[1]
@@ -100,7 +92,7 @@ def write_plan_outputs(scenario, plan, out_dir, plots=True):
         {k: a[k] for k in ("from", "to", "level", "status", "iterations")} for a in plan.attempts if not a["converged"]
     ]
     with open(os.path.join(out_dir, "report.json"), "w") as f:
-        json.dump(_json_safe(report), f, indent=2)
+        json.dump(json_safe(report), f, indent=2)
     if plan.path:
         _write_trajectory(os.path.join(out_dir, "trajectory.csv"), plan.trajectory(0.002))
         _write_trajectory(os.path.join(out_dir, "trajectory_smoothed.csv"), plan.trajectory(0.002, kind="smoothed"))

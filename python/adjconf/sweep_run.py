@@ -28,6 +28,7 @@ from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
 from typing import Any, Callable, Dict, Generator, List, Optional, Sequence, Tuple, Union
 
+from adjconf._json import json_safe
 from adjconf.errors import InfeasibleError, InvalidInputError
 from adjconf.sweep_file import Sweep, SweepError, Variation, load_sweep
 
@@ -90,17 +91,6 @@ def _init_pool_worker() -> None:
     signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
-def _json_safe(value: Any) -> Any:
-    if hasattr(value, "tolist"):
-        value = value.tolist()
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if isinstance(value, dict):
-        return {k: _json_safe(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_json_safe(v) for v in value]
-    return value
-
 
 def _plan_adjacent(scenario: Any, options: Dict[str, Any]) -> Tuple[Dict[str, Any], Dict[str, Any]]:
     plan = scenario.plan(**{"threads": 1, **options, "progress": False})
@@ -152,7 +142,7 @@ def _plan_chunk(kind: str, options: Dict[str, Any], tasks: List[Tuple[int, str, 
         try:
             scenario = adjconf.Scenario.from_toml(text, base_dir)
             fields, report = (_plan_cm if kind == "cm" else _plan_adjacent)(scenario, options)
-            report_text: Optional[str] = json.dumps(_json_safe(report), indent=1)
+            report_text: Optional[str] = json.dumps(json_safe(report), indent=1)
         except InfeasibleError as e:
             # A task without a solution (a goal in collision) is a result.
             fields, report_text = {"status": "infeasible", "error": f"{type(e).__name__}: {e}"}, None
