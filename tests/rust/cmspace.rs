@@ -743,6 +743,38 @@ fn bad_input_names_the_field() {
         matches!(err, Error::InvalidValue { ref what, .. } if what == "options.grid"),
         "{err}"
     );
+    // Too large for memory or time: named errors from the planner itself
+    // (Rust callers have no binding in front of it), before any map is
+    // allocated.
+    for (options, field) in [
+        (
+            CmOptions {
+                grid: 1_000_000,
+                ..CmOptions::default()
+            },
+            "options.grid",
+        ),
+        (
+            CmOptions {
+                samples: 1_000_000_000,
+                ..CmOptions::default()
+            },
+            "options.samples",
+        ),
+        (
+            CmOptions {
+                scan: [100_000, 100_000, 100_000],
+                ..CmOptions::default()
+            },
+            "options.scan",
+        ),
+    ] {
+        let err = plan(&doggett(), &options).unwrap_err();
+        assert!(
+            matches!(err, Error::InvalidValue { ref what, .. } if what == field),
+            "{err}"
+        );
+    }
     // Inverse outside the annulus.
     let space = CmSpace::new(&Planar2rParams::default()).unwrap();
     assert!(space

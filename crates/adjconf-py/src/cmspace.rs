@@ -86,72 +86,7 @@ fn options_from(dict: Option<&Bound<'_, PyDict>>) -> PyResult<CmOptions> {
             }
         }
     }
-    check_sizes(&o).py()?;
     Ok(o)
-}
-
-/// Most grid nodes per axis of the CM maps: each map holds `grid²`
-/// clearances, one collision query each.
-const MAX_GRID: usize = 2001;
-/// Most output samples of a strategy (each a row of nine arrays).
-const MAX_SAMPLES: usize = 100_001;
-/// Most samples of the dense re-check (each an inverse-kinematics and
-/// collision query per strategy).
-const MAX_CHECK_SAMPLES: usize = 1_000_001;
-/// Most path samples inside the optimisation: each SQP iteration
-/// evaluates all of them with their derivatives.
-const MAX_OPT_SAMPLES: usize = 1_000;
-/// Most SQP starts per strategy and iterations per start.
-const MAX_STARTS: usize = 100;
-/// Most SQP iterations per start.
-const MAX_BUDGET: usize = 10_000;
-/// Most points of a strategy's scan grid (the product of `scan`).
-const MAX_SCAN_POINTS: usize = 10_000_000;
-
-/// The upper bounds of the counts, checked before the planner allocates
-/// anything from them (the planner checks the lower ones).
-fn check_sizes(o: &CmOptions) -> adjconf::Result<()> {
-    use adjconf::error::check_count;
-    let work = "the planner's memory and run time grow with it";
-    check_count(
-        "options.grid",
-        o.grid,
-        0,
-        MAX_GRID,
-        "the maps hold grid² clearances each",
-    )?;
-    check_count("options.samples", o.samples, 0, MAX_SAMPLES, work)?;
-    check_count(
-        "options.check_samples",
-        o.check_samples,
-        0,
-        MAX_CHECK_SAMPLES,
-        work,
-    )?;
-    check_count(
-        "options.opt_samples",
-        o.opt_samples,
-        0,
-        MAX_OPT_SAMPLES,
-        work,
-    )?;
-    check_count("options.starts", o.starts, 0, MAX_STARTS, work)?;
-    check_count("options.budget", o.budget, 0, MAX_BUDGET, work)?;
-    let points = o
-        .scan
-        .iter()
-        .try_fold(1usize, |acc, &v| acc.checked_mul(v))
-        .unwrap_or(usize::MAX);
-    if points > MAX_SCAN_POINTS {
-        return Err(Error::invalid(
-            "options.scan",
-            format!(
-                "{:?} is {points} scan points, more than {MAX_SCAN_POINTS} (each is a path evaluation)",
-                o.scan
-            ),
-        ));
-    }
-    Ok(())
 }
 
 /// Reads an optional pair of numbers, naming `what` (as `masses[1]`) when

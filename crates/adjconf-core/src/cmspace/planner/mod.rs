@@ -26,13 +26,31 @@ use super::path::{CmPath, Switch, ViaPoint};
 use super::space::{Boundary, CmSpace, GoalParity, Parity};
 use crate::cancel::Cancel;
 use crate::collision::Polygon;
-use crate::error::{check_finite, Error, Result};
+use crate::error::{check_count, check_finite, Error, Result};
 use crate::model::{Model, Planar2rParams};
 use rayon::prelude::*;
 use strategy::StrategyProblem;
 
 /// Shortest motion the planner accepts (s).
 pub const MIN_DURATION: f64 = 1e-6;
+
+/// Most grid nodes per axis of the CM maps: each map holds `grid²`
+/// clearances, one collision query each.
+const MAX_GRID: usize = 2001;
+/// Most output samples of a strategy (each a row of nine arrays).
+const MAX_SAMPLES: usize = 100_001;
+/// Most samples of the dense re-check (each an inverse-kinematics and
+/// collision query per strategy).
+const MAX_CHECK_SAMPLES: usize = 1_000_001;
+/// Most path samples inside the optimisation: each SQP iteration
+/// evaluates all of them with their derivatives.
+const MAX_OPT_SAMPLES: usize = 1_000;
+/// Most SQP starts per strategy and iterations per start.
+const MAX_STARTS: usize = 100;
+/// Most SQP iterations per start.
+const MAX_BUDGET: usize = 10_000;
+/// Most points of a strategy's scan grid (the product of `scan`).
+const MAX_SCAN_POINTS: usize = 10_000_000;
 
 /// A CM-space task: move the planar 2R robot from a configuration to a
 /// configuration whose end point is `goal_point`, in `duration` seconds,
@@ -127,20 +145,52 @@ impl Default for CmOptions {
 impl CmOptions {
     /// Checks the options; errors name the field.
     pub fn validate(&self) -> Result<()> {
-        for (what, v, min) in [
-            ("options.grid", self.grid, 8),
-            ("options.samples", self.samples, 2),
-            ("options.check_samples", self.check_samples, 2),
-            ("options.opt_samples", self.opt_samples, 4),
-            ("options.starts", self.starts, 1),
-            ("options.budget", self.budget, 1),
-            ("options.scan[0]", self.scan[0], 2),
-            ("options.scan[1]", self.scan[1], 8),
-            ("options.scan[2]", self.scan[2], 2),
+        // Both ends of every count, before the planner allocates anything
+        // from them.
+        let work = "the planner's memory and run time grow with it";
+        check_count(
+            "options.grid",
+            self.grid,
+            8,
+            MAX_GRID,
+            "the maps hold grid² clearances each",
+        )?;
+        for (what, v, min, max) in [
+            ("options.samples", self.samples, 2, MAX_SAMPLES),
+            (
+                "options.check_samples",
+                self.check_samples,
+                2,
+                MAX_CHECK_SAMPLES,
+            ),
+            ("options.opt_samples", self.opt_samples, 4, MAX_OPT_SAMPLES),
+            ("options.starts", self.starts, 1, MAX_STARTS),
+            ("options.budget", self.budget, 1, MAX_BUDGET),
         ] {
-            if v < min {
-                return Err(Error::invalid(what, format!("must be >= {min}, got {v}")));
-            }
+            check_count(what, v, min, max, work)?;
+        }
+        for (k, min) in [2, 8, 2].into_iter().enumerate() {
+            check_count(
+                &format!("options.scan[{k}]"),
+                self.scan[k],
+                min,
+                usize::MAX,
+                work,
+            )?;
+        }
+        let points = self
+            .scan
+            .iter()
+            .try_fold(1usize, |acc, &v| acc.checked_mul(v))
+            .unwrap_or(usize::MAX);
+        if points > MAX_SCAN_POINTS {
+            return Err(Error::invalid(
+                "options.scan",
+                format!(
+                    "{:?} is {points} scan points, more than {MAX_SCAN_POINTS} (each is a path evaluation)",
+                    self.scan
+                ),
+            ));
         }
         if !(self.crossing_radial_acceleration.is_finite()
             && self.crossing_radial_acceleration >= 0.0)
