@@ -20,6 +20,22 @@ pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) -> Result<(
     Ok(())
 }
 
+/// Runs [`forward_kinematics`] at `q = 0` into `data` and returns the world
+/// origin of each joint's frame before its motion (a point on its axis):
+/// the reference the lever-arm bounds of the collision scene and of the
+/// step certificates are measured from.
+pub(crate) fn joint_origins_at_zero(model: &Model, data: &mut Data) -> Result<Vec<Vector3<f64>>> {
+    let n = model.dof();
+    forward_kinematics(model, data, &vec![0.0; n])?;
+    Ok((0..n)
+        .map(|k| {
+            data.body_poses[k]
+                .compose(&model.joints[k].before)
+                .translation
+        })
+        .collect())
+}
+
 /// [`forward_kinematics`] without the input checks (for callers that checked).
 pub(crate) fn forward_kinematics_unchecked(model: &Model, data: &mut Data, q: &[f64]) {
     let mut parent = Pose::IDENTITY;

@@ -6,7 +6,7 @@ use super::hull::Hull;
 use super::kernel::{OrientedBox, Parallelogram};
 use super::shape::{ObstacleCore, Prism, RobotCore};
 use super::Obstacle;
-use crate::algorithm::{forward_kinematics, Data};
+use crate::algorithm::{joint_origins_at_zero, Data};
 use crate::error::{check_finite, Error, Result};
 use crate::model::{part_link, JointKind, LinkCapsule, Model, Pose};
 use nalgebra::{Point3, Vector3};
@@ -316,15 +316,8 @@ impl Scene {
     ) -> Result<Vec<RobotPart>> {
         let n = model.dof();
         let mut data = Data::new(model);
-        forward_kinematics(model, &mut data, &vec![0.0; n])?;
         // o_k: world origin of joint k's frame before its motion (on its axis).
-        let origins: Vec<Vector3<f64>> = (0..n)
-            .map(|k| {
-                data.body_poses[k]
-                    .compose(&model.joints[k].before)
-                    .translation
-            })
-            .collect();
+        let origins = joint_origins_at_zero(model, &mut data)?;
         Ok(parts
             .into_iter()
             .map(|(name, body, shape, radius)| {

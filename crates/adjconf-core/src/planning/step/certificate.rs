@@ -26,7 +26,9 @@
 
 use super::verify::POINT_TOLERANCE;
 use super::StepContext;
-use crate::algorithm::{forward_kinematics, point_jacobian, point_position, Data};
+use crate::algorithm::{
+    forward_kinematics, joint_origins_at_zero, point_jacobian, point_position, Data,
+};
 use crate::collision::{pair_clearance, ADVANCEMENT_TOLERANCE, CLEARANCE_TOLERANCE};
 use crate::error::Result;
 use crate::model::JointKind;
@@ -126,14 +128,7 @@ impl PositionChain {
             return Ok(None);
         }
         let mut data = Data::new(model);
-        forward_kinematics(model, &mut data, &vec![0.0; n])?;
-        let origins: Vec<Vector3<f64>> = (0..n)
-            .map(|k| {
-                data.body_poses[k]
-                    .compose(&model.joints[k].before)
-                    .translation
-            })
-            .collect();
+        let origins = joint_origins_at_zero(model, &mut data)?;
         // Lever bound of a point p (at q = 0) carried by joints 0..last+1.
         let levers = |p: Vector3<f64>, last: usize| -> Vec<f64> {
             let mut reach = vec![0.0; joints];
