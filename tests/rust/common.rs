@@ -1,6 +1,7 @@
 //! Shared helpers of the integration tests.
 
 use adjconf::algorithm::{rnea, Data};
+use adjconf::collision::{clearance, Clearances, Scene};
 use adjconf::model::{Model, UrdfOptions};
 use adjconf::trajectory::{minimum_time, CubicSpline, TorqueSamples};
 use std::path::PathBuf;
@@ -109,4 +110,66 @@ pub fn spline_torque_ratio(model: &Model, spline: &CubicSpline, per_piece: usize
         }
     }
     worst
+}
+
+/// Compares the clearance gradient of the scene pairs `pairs` at `q` with
+/// central differences (step 1e-6 rad), to within `1e-4·(1 + |g|)`. Pairs
+/// within 1 mm are skipped (touching or overlapping: EPA's gradient is not
+/// smooth there). `also(pair, joint, gradient)` sees every checked entry;
+/// returns how many were checked.
+pub fn check_clearance_gradient(
+    model: &Model,
+    scene: &Scene,
+    q: &[f64],
+    pairs: std::ops::Range<usize>,
+    mut also: impl FnMut(usize, usize, f64),
+) -> usize {
+    let mut data = Data::new(model);
+    let mut out = Clearances::new(scene);
+    clearance(model, &mut data, scene, q, &mut out).unwrap();
+    let base = out.clone();
+    let h = 1e-6;
+    let mut checked = 0;
+    for j in 0..q.len() {
+        let (mut qp, mut qm) = (q.to_vec(), q.to_vec());
+        qp[j] += h;
+        qm[j] -= h;
+        clearance(model, &mut data, scene, &qp, &mut out).unwrap();
+        let plus: Vec<f64> = out.pairs.iter().map(|p| p.distance).collect();
+        clearance(model, &mut data, scene, &qm, &mut out).unwrap();
+        for k in pairs.clone() {
+            if base.pairs[k].distance <= 1e-3 {
+                continue;
+            }
+            let fd = (plus[k] - out.pairs[k].distance) / (2.0 * h);
+            let g = base.gradient[(k, j)];
+            assert!(
+                (fd - g).abs() < 1e-4 * (1.0 + g.abs()),
+                "pair {k} ({}), joint {j}: gradient {g} vs finite difference {fd}",
+                scene.describe_pair(&base.pairs[k])
+            );
+            also(k, j, g);
+            checked += 1;
+        }
+    }
+    checked
+}
+
+/// The UR5 reference pose (Pinocchio + coal, `self_collision.json`) where
+/// the base and upper-arm meshes collide.
+pub fn ur5_self_colliding_pose() -> Vec<f64> {
+    let reference = fixture("self_collision.json");
+    let case = reference["robots"]["ur5"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| {
+            c["pairs"].as_array().unwrap().iter().any(|p| {
+                p["a"] == "base_link#0"
+                    && p["b"] == "upper_arm_link#0"
+                    && p["meshes_collide"] == true
+            })
+        })
+        .expect("a reference pose with base–upper arm contact");
+    vec_of(&case["q"])
 }

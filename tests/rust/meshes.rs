@@ -3,7 +3,7 @@
 //! clearance against coal's, bounding capsules, and a forearm that
 //! penetrates an obstacle.
 
-use crate::common::{fixture, repo_root, vec_of};
+use crate::common::{check_clearance_gradient, fixture, repo_root, vec_of};
 use adjconf::algorithm::{forward_kinematics, Data};
 use adjconf::collision::{clearance, in_collision, Clearances, Obstacle, Scene};
 use adjconf::model::{MeshCollision, Model, Pose, UrdfOptions};
@@ -257,34 +257,8 @@ fn hull_clearance_gradient_matches_finite_differences() {
         },
     ];
     let scene = Scene::new(&model, &obstacles).unwrap();
-    let mut data = Data::new(&model);
-    let mut out = Clearances::new(&scene);
     let q = [0.3, -1.2, 1.4, -0.5, 0.8, 0.2];
-    clearance(&model, &mut data, &scene, &q, &mut out).unwrap();
-    let base = out.clone();
-    let h = 1e-6;
-    let mut checked = 0;
-    for j in 0..6 {
-        let (mut qp, mut qm) = (q, q);
-        qp[j] += h;
-        qm[j] -= h;
-        clearance(&model, &mut data, &scene, &qp, &mut out).unwrap();
-        let plus: Vec<f64> = out.pairs.iter().map(|p| p.distance).collect();
-        clearance(&model, &mut data, &scene, &qm, &mut out).unwrap();
-        for (k, p) in out.pairs.iter().enumerate() {
-            if base.pairs[k].distance <= 1e-3 {
-                continue; // touching / overlapping: EPA's gradient is not smooth
-            }
-            let fd = (plus[k] - p.distance) / (2.0 * h);
-            let g = base.gradient[(k, j)];
-            assert!(
-                (fd - g).abs() < 1e-4 * (1.0 + g.abs()),
-                "pair {k} ({}), joint {j}: gradient {g} vs finite difference {fd}",
-                scene.describe_pair(&base.pairs[k])
-            );
-            checked += 1;
-        }
-    }
+    let checked = check_clearance_gradient(&model, &scene, &q, 0..scene.pair_count(), |_, _, _| {});
     assert!(checked > 50);
 }
 

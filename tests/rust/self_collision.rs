@@ -2,7 +2,9 @@
 //! coal hull distances (tests/data/self_collision.json), folded arms
 //! detected, adjacent and SRDF-disabled pairs skipped, gradients.
 
-use crate::common::{fixture, robot_path, vec_of};
+use crate::common::{
+    check_clearance_gradient, fixture, robot_path, ur5_self_colliding_pose, vec_of,
+};
 use adjconf::algorithm::Data;
 use adjconf::collision::{clearance, in_collision, Clearances, Scene};
 use adjconf::model::{part_link, Model, UrdfOptions};
@@ -93,20 +95,7 @@ fn srdf_disabled_and_adjacent_pairs_are_skipped() {
     assert!(find(&scene, "base_link#0", "upper_arm_link#0").is_some());
     // The reference pose where base and upper-arm meshes collide: a
     // collision without the SRDF, none of its pairs with it.
-    let reference = fixture("self_collision.json");
-    let case = reference["robots"]["ur5"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|c| {
-            c["pairs"].as_array().unwrap().iter().any(|p| {
-                p["a"] == "base_link#0"
-                    && p["b"] == "upper_arm_link#0"
-                    && p["meshes_collide"] == true
-            })
-        })
-        .expect("a reference pose with base–upper arm contact");
-    let q = vec_of(&case["q"]);
+    let q = ur5_self_colliding_pose();
     let mut data = Data::new(&without);
     let mut out = Clearances::new(&scene);
     clearance(&without, &mut data, &scene, &q, &mut out).unwrap();
@@ -136,39 +125,15 @@ fn srdf_disabled_and_adjacent_pairs_are_skipped() {
 fn self_collision_gradient_matches_finite_differences() {
     let model = Model::panda();
     let scene = Scene::new(&model, &[]).unwrap();
-    let mut data = Data::new(&model);
-    let mut out = Clearances::new(&scene);
     let q = [0.2, 0.4, -0.3, -2.0, 0.5, 1.8, 0.3];
-    clearance(&model, &mut data, &scene, &q, &mut out).unwrap();
-    let base = out.clone();
     let first = scene.obstacle_pair_count();
-    let h = 1e-6;
-    let mut checked = 0;
-    for j in 0..7 {
-        let (mut qp, mut qm) = (q, q);
-        qp[j] += h;
-        qm[j] -= h;
-        clearance(&model, &mut data, &scene, &qp, &mut out).unwrap();
-        let plus: Vec<f64> = out.pairs.iter().map(|p| p.distance).collect();
-        clearance(&model, &mut data, &scene, &qm, &mut out).unwrap();
-        for k in first..scene.pair_count() {
-            if base.pairs[k].distance <= 1e-3 {
-                continue;
-            }
-            let fd = (plus[k] - out.pairs[k].distance) / (2.0 * h);
-            let g = base.gradient[(k, j)];
-            assert!(
-                (fd - g).abs() < 1e-4 * (1.0 + g.abs()),
-                "{}: joint {j}: gradient {g} vs finite difference {fd}",
-                scene.describe_pair(&base.pairs[k])
-            );
+    let checked =
+        check_clearance_gradient(&model, &scene, &q, first..scene.pair_count(), |k, j, g| {
             let (part, other) = scene.self_pairs()[k - first];
             if j < scene.parts()[other].body.min(scene.parts()[part].body) {
                 assert_eq!(g, 0.0);
             }
-            checked += 1;
-        }
-    }
+        });
     assert!(checked > 20, "{checked}");
 }
 

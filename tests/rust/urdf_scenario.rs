@@ -1,7 +1,7 @@
 //! The `[robot]` keys of URDF robots in scenario files: package_dirs, srdf,
 //! self_collision, collision, ignore_missing_meshes.
 
-use crate::common::{fixture, robot_path, vec_of};
+use crate::common::{robot_path, ur5_self_colliding_pose};
 use adjconf::scenario::Scenario;
 
 fn robots_dir() -> std::path::PathBuf {
@@ -83,20 +83,7 @@ fn urdf_keys_are_refused_for_presets() {
 /// coal reference): rejected without the SRDF, naming the self-collision.
 #[test]
 fn a_self_colliding_start_is_rejected_by_name() {
-    let reference = fixture("self_collision.json");
-    let case = reference["robots"]["ur5"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|c| {
-            c["pairs"].as_array().unwrap().iter().any(|p| {
-                p["a"] == "base_link#0"
-                    && p["b"] == "upper_arm_link#0"
-                    && p["meshes_collide"] == true
-            })
-        })
-        .unwrap();
-    let q = vec_of(&case["q"]);
+    let q = ur5_self_colliding_pose();
     let list = |v: &[f64]| {
         v.iter()
             .map(|x| format!("{x:.17}"))
