@@ -33,7 +33,9 @@ def _default_sigint():
 
 
 CASES = {
-    "Scenario.plan (13x10x10 cells)": f"sc = adjconf.Scenario.load({str(FREE)!r})\nsc.plan(cells=[12, 9, 9], fastest=False)",
+    # Repeated: one plan of this grid takes about a second on a quiet machine.
+    "Scenario.plan (13x10x10 cells)": (f"sc = adjconf.Scenario.load({str(FREE)!r})\nfor _ in range(1000):\n"
+                                       "    sc.plan(cells=[12, 9, 9], fastest=False)"),
     "cmspace.plan (budget 2000, 50 starts)": f"cmspace.plan(**{CM_TASK!r}, duration=1.0, options={{'budget': 2000, 'starts': 50}})",
     "time_optimal_line (100000 grid points, loop)": (
         "r = adjconf.Robot.preset('puma560')\nfor _ in range(10**6):\n"

@@ -225,9 +225,11 @@ def _interrupt(code, after=1.0, timeout=60):
     return child.returncode, out, err, time.perf_counter() - sent
 
 
-# A plan of 13 x 10 x 10 cells takes minutes: a Ctrl-C that is not honoured
-# shows as the communicate() timeout.
-LONG_PLAN = FREE + "print('started', flush=True)\nsc.plan(cells=[12, 9, 9], fastest=False)\nprint('finished')"
+# Plans of 13 x 10 x 10 cells repeated until interrupted (one takes about a
+# second on a quiet machine, less than the wait before the signal): a
+# Ctrl-C that is not honoured shows as the communicate() timeout.
+LONG_PLAN = FREE + ("print('started', flush=True)\nfor _ in range(1000):\n"
+                    "    sc.plan(cells=[12, 9, 9], fastest=False)\nprint('finished')")
 
 
 def test_ctrl_c_interrupts_a_plan():
@@ -269,8 +271,10 @@ def test_ctrl_c_interrupts_cmspace_and_topp():
 
 def test_cli_ctrl_c_exits_130_without_traceback(tmp_path):
     scenario = tmp_path / "long.toml"
+    # 25 x 19 x 19 cells: several seconds of planning, so the signal lands
+    # mid-plan on a fast machine too.
     scenario.write_text((SCENARIOS / "puma560_free.toml").read_text().replace("cells = [4, 3, 3]",
-                                                                               "cells = [12, 9, 9]"))
+                                                                               "cells = [24, 18, 18]"))
     child = subprocess.Popen([sys.executable, "-m", "adjconf", "plan", str(scenario), "--out", str(tmp_path / "o")],
                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                              preexec_fn=_default_sigint)
