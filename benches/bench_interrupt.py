@@ -76,7 +76,7 @@ def run_case(body: str, after: float) -> float:
 def run_cli(after: float) -> float:
     with tempfile.TemporaryDirectory() as folder:
         scenario = Path(folder) / "long.toml"
-        scenario.write_text(FREE.read_text().replace("cells = [4, 3, 3]", "cells = [12, 9, 9]"))
+        scenario.write_text(FREE.read_text().replace("cells = [4, 3, 3]", "cells = [24, 18, 18]"))
         child = subprocess.Popen([sys.executable, "-m", "adjconf", "plan", str(scenario), "--out", folder],
                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                                  preexec_fn=_default_sigint)
