@@ -2,8 +2,12 @@
 //! fastest stage costs: `cargo run --release --example fastest [-- fine]`
 //! (`fine`: the finer-grid variant, cells 8 × 6 × 6 and the
 //! 26-neighbourhood).
+//!
+//! The last two columns are process CPU seconds (every thread), so that a
+//! loaded machine does not inflate them: the plan without its fastest
+//! stage, and that stage alone from the plan's path.
 
-use adjconf::planning::{plan, Neighbourhood};
+use adjconf::planning::{fastest, plan, Neighbourhood};
 use adjconf::scenario::{builtin, Scenario};
 
 fn main() -> adjconf::Result<()> {
@@ -16,8 +20,8 @@ fn main() -> adjconf::Result<()> {
         .iter()
         .filter(|a| *a != "fine" && !a.contains('='))
         .collect();
-    println!("| scenario | chain (s) | smoothed (s) | fastest (s) | planning (s) | fastest stage (s) | status |");
-    println!("|---|---|---|---|---|---|---|");
+    println!("| scenario | chain (s) | smoothed (s) | fastest (s) | planning (s) | fastest stage (s) | status | planning CPU (s) | stage CPU (s) |");
+    println!("|---|---|---|---|---|---|---|---|---|");
     for (name, text) in builtin()
         .iter()
         .filter(|(n, _)| n.starts_with("puma560"))
@@ -41,6 +45,12 @@ fn main() -> adjconf::Result<()> {
         if let Some(k) = iterations {
             task.fastest.sqp.max_iterations = k;
         }
+        // `qp=interior`: the SQP's QPs as before the dual active-set
+        // method (the checked guess, then Clarabel on screened rows).
+        if args.iter().any(|a| a == "qp=interior") {
+            task.fastest.sqp.dual_active_set_qp = false;
+            task.fastest.sqp.working_set_guess = true;
+        }
         if fine {
             task.cells = [8, 6, 6];
             task.neighbourhood = Neighbourhood::TwentySix;
@@ -49,6 +59,25 @@ fn main() -> adjconf::Result<()> {
         let scene = (!scenario.obstacles.is_empty()).then_some(&scene);
         let result = plan(&scenario.model, scene, &task, &|_, _| {})?;
         let r = &result.report;
+        // `repeat=N`: the stage alone N more times (for a profiler).
+        if let Some(k) = args.iter().find_map(|a| {
+            a.strip_prefix("repeat=")
+                .and_then(|v| v.parse::<usize>().ok())
+        }) {
+            let configs = result.path_configurations();
+            for _ in 0..k {
+                std::hint::black_box(fastest(
+                    &scenario.model,
+                    scene,
+                    task.step.margin,
+                    &configs,
+                    r.smoothed_path_time,
+                    &task.fastest,
+                ));
+            }
+            continue;
+        }
+        let (graph_cpu, stage_cpu) = cpu_times(&scenario, scene, &task, &result)?;
         let fast = result.fastest_trajectory(&scenario.model, 1e-4)?;
         let n = scenario.model.dof();
         let peak: Vec<String> = (0..n)
@@ -64,7 +93,7 @@ fn main() -> adjconf::Result<()> {
             .collect();
         eprintln!("{name}: peak joint speeds (rad/s) {}", peak.join(" "));
         println!(
-            "| {name} | {:.4} | {:.4} | {:.4} | {:.2} | {:.2} | {} |",
+            "| {name} | {:.4} | {:.4} | {:.4} | {:.2} | {:.2} | {} | {graph_cpu:.3} | {stage_cpu:.3} |",
             r.path_time,
             r.smoothed_path_time,
             r.fastest_time,
@@ -74,4 +103,38 @@ fn main() -> adjconf::Result<()> {
         );
     }
     Ok(())
+}
+
+/// Process CPU seconds of the plan without its fastest stage, and of the
+/// stage alone from `result`'s path, each the least of three runs.
+fn cpu_times(
+    scenario: &Scenario,
+    scene: Option<&adjconf::collision::Scene>,
+    task: &adjconf::planning::PlanTask,
+    result: &adjconf::planning::Plan,
+) -> adjconf::Result<(f64, f64)> {
+    let cpu = || {
+        let t = rustix::time::clock_gettime(rustix::time::ClockId::ProcessCPUTime);
+        t.tv_sec as f64 + 1e-9 * t.tv_nsec as f64
+    };
+    let mut graph_only = task.clone();
+    graph_only.fastest.enabled = false;
+    let configs = result.path_configurations();
+    let (mut graph, mut stage) = (f64::INFINITY, f64::INFINITY);
+    for _ in 0..3 {
+        let start = cpu();
+        plan(&scenario.model, scene, &graph_only, &|_, _| {})?;
+        graph = graph.min(cpu() - start);
+        let start = cpu();
+        std::hint::black_box(fastest(
+            &scenario.model,
+            scene,
+            task.step.margin,
+            &configs,
+            result.report.smoothed_path_time,
+            &task.fastest,
+        ));
+        stage = stage.min(cpu() - start);
+    }
+    Ok((graph, stage))
 }

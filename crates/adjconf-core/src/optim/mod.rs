@@ -41,6 +41,7 @@
 //! # Ok::<(), adjconf::Error>(())
 //! ```
 
+mod dual_active_set;
 mod hessian;
 mod kkt;
 mod problem;

@@ -63,8 +63,21 @@ use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 use nalgebra::DMatrix;
 
+use super::dual_active_set::DualActiveSet;
 use super::result::EvaluationCounts;
 use super::working_set::WorkingSet;
+
+/// What is tried on a plain QP before a whole Clarabel solve, in this
+/// order (each answer is the QP's exact solution, or the next is tried).
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct PlainQpMethods {
+    /// The checked active-set guess (`optim::working_set`).
+    pub working_set_guess: bool,
+    /// The dual active-set method (`optim::dual_active_set`).
+    pub dual_active_set: bool,
+    /// Row screening of the Clarabel solve (module docs).
+    pub screen_rows: bool,
+}
 
 /// Why a QP solve failed.
 #[derive(Debug, Clone, PartialEq)]
@@ -108,6 +121,8 @@ pub(crate) struct ElasticQp {
     /// The checked active-set guess tried before Clarabel (plain QP only;
     /// see `optim::working_set`).
     guess: Option<WorkingSet>,
+    /// The dual active-set method, when enabled (plain QP only).
+    dual: Option<Box<DualActiveSet>>,
     /// Row screening, when enabled (plain QP only; see the module docs).
     screen: Option<Box<Screen>>,
     /// The step `d` of the last solve.
@@ -145,8 +160,7 @@ impl ElasticQp {
         hi: &[f64],
         elastic: bool,
         reuse: bool,
-        working_set_guess: bool,
-        screen_rows: bool,
+        methods: PlainQpMethods,
     ) -> Self {
         let pattern: Vec<Vec<usize>> = match sparsity {
             Some(columns) => columns.to_vec(),
@@ -185,7 +199,9 @@ impl ElasticQp {
             solver: None,
             reuse,
             guess: None,
-            screen: (screen_rows && !elastic && m_i > 0).then(|| Box::new(Screen::new(m_i))),
+            dual: None,
+            screen: (methods.screen_rows && !elastic && m_i > 0)
+                .then(|| Box::new(Screen::new(m_i))),
             d: vec![0.0; n],
             lambda_eq: vec![0.0; m_e],
             lambda_ineq: vec![0.0; m_i],
@@ -241,11 +257,14 @@ impl ElasticQp {
             qp.cones
                 .push(SupportedConeT::NonnegativeConeT(rows.total - m_e));
         }
-        if working_set_guess && !elastic {
+        if methods.working_set_guess && !elastic {
             let guess = WorkingSet::new(n, m_e, rows.total);
             if guess.applicable() {
                 qp.guess = Some(guess);
             }
+        }
+        if methods.dual_active_set && !elastic {
+            qp.dual = Some(Box::new(DualActiveSet::new(n, rows.total)));
         }
         qp
     }
@@ -395,6 +414,22 @@ impl ElasticQp {
                 counts.qp_working_set += 1;
             }
             self.guess = Some(guess);
+            if solved {
+                return Ok(());
+            }
+        }
+        if let Some(mut dual) = self.dual.take() {
+            let solved = dual
+                .solve(&self.p, &self.q, &self.a, &self.b, self.m_e)
+                .is_ok();
+            if solved {
+                self.store(&dual.x, &dual.y);
+                if let Some(guess) = self.guess.as_mut() {
+                    guess.record(&dual.x, &dual.y);
+                }
+                counts.qp_dual_active_set += 1;
+            }
+            self.dual = Some(dual);
             if solved {
                 return Ok(());
             }
@@ -666,8 +701,7 @@ impl ElasticQp {
             &hi,
             false,
             self.reuse,
-            false,
-            false,
+            PlainQpMethods::default(),
         )
     }
 
@@ -737,11 +771,11 @@ impl ElasticQp {
 }
 
 #[cfg(test)]
-mod tests {
+mod tests_support {
     use super::*;
 
     /// A deterministic pseudo-random stream in [-1, 1).
-    fn stream(seed: u64) -> impl FnMut() -> f64 {
+    pub fn stream(seed: u64) -> impl FnMut() -> f64 {
         let mut state = seed;
         move || {
             state = state
@@ -750,6 +784,30 @@ mod tests {
             (state >> 11) as f64 / (1u64 << 52) as f64 - 1.0
         }
     }
+
+    /// `min ½dᵀBd + gᵀd` (B positive definite, not diagonal) subject to
+    /// `m_e` random equalities, `c_i + J_i d ≥ 0` (most rows far from
+    /// binding) and `−1 ≤ d ≤ 1`, loaded into `qp`.
+    pub fn load_random(qp: &mut ElasticQp, n: usize, m_e: usize, m: usize, seed: u64) {
+        let mut r = stream(seed);
+        let g: Vec<f64> = (0..n).map(|_| 3.0 * r()).collect();
+        let f = DMatrix::from_fn(n, n, |_, _| 0.3 * r());
+        let hess = DMatrix::identity(n, n) + &f * f.transpose();
+        let jac_eq = DMatrix::from_fn(m_e, n, |_, _| r());
+        let c_eq: Vec<f64> = (0..m_e).map(|_| 0.1 * r()).collect();
+        let jac = DMatrix::from_fn(m, n, |_, _| r());
+        let c: Vec<f64> = (0..m).map(|_| 0.05 + 1.5 * (r() + 1.0)).collect();
+        qp.set_hessian(&hess);
+        qp.set_cost(&g, 0.0);
+        qp.set_jacobians(&jac_eq, &jac);
+        qp.set_rhs(&c_eq, &c, &vec![0.0; n], &vec![-1.0; n], &vec![1.0; n]);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::tests_support::stream;
+    use super::*;
 
     /// `min ½‖d‖² + gᵀd` subject to `c_i + J_i d ≥ 0` (most rows far from
     /// binding), `−1 ≤ d ≤ 1`, loaded into `qp`.
@@ -769,7 +827,11 @@ mod tests {
         let (n, m) = (8, 300);
         let new = |screen| {
             let (lo, hi) = (vec![-1.0; n], vec![1.0; n]);
-            ElasticQp::new(n, 0, m, None, &lo, &hi, false, true, false, screen)
+            let methods = PlainQpMethods {
+                screen_rows: screen,
+                ..Default::default()
+            };
+            ElasticQp::new(n, 0, m, None, &lo, &hi, false, true, methods)
         };
         let (mut whole, mut screened) = (new(false), new(true));
         let mut counts = EvaluationCounts::default();
@@ -800,7 +862,11 @@ mod tests {
     fn an_infeasible_relaxation_is_reported_as_an_infeasible_qp() {
         let n = 2;
         let (lo, hi) = (vec![-1.0; n], vec![1.0; n]);
-        let mut qp = ElasticQp::new(n, 0, 2, None, &lo, &hi, false, true, false, true);
+        let methods = PlainQpMethods {
+            screen_rows: true,
+            ..Default::default()
+        };
+        let mut qp = ElasticQp::new(n, 0, 2, None, &lo, &hi, false, true, methods);
         let mut counts = EvaluationCounts::default();
         // First QP: d₀ ≥ −0.5 and d₀ ≤ 0.5 (fine).
         let jac = DMatrix::from_row_slice(2, 2, &[1.0, 0.0, -1.0, 0.0]);
@@ -812,5 +878,125 @@ mod tests {
         // Second: d₀ ≥ 2 and d₀ ≤ 0.5, with d₀ ≤ 1 a bound: no step at all.
         qp.set_rhs(&[], &[-2.0, 0.5], &[0.0; 2], &lo, &hi);
         assert_eq!(qp.solve(&mut counts), Err(QpError::Infeasible));
+    }
+}
+
+#[cfg(test)]
+mod dual_active_set_tests {
+    use super::tests_support::load_random;
+    use super::*;
+
+    fn with(methods: PlainQpMethods, n: usize, m_e: usize, m: usize) -> ElasticQp {
+        let (lo, hi) = (vec![-1.0; n], vec![1.0; n]);
+        ElasticQp::new(n, m_e, m, None, &lo, &hi, false, true, methods)
+    }
+
+    /// The dual active-set answer equals Clarabel's on random strictly
+    /// convex QPs with equalities, many rows (some binding) and bounds.
+    #[test]
+    fn dual_active_set_gives_clarabels_solution() {
+        let dual = PlainQpMethods {
+            dual_active_set: true,
+            ..Default::default()
+        };
+        let mut counts = EvaluationCounts::default();
+        let mut binding = 0;
+        for (seed, (n, m_e, m)) in [(8, 0, 300), (12, 2, 60), (30, 3, 200), (5, 1, 40)]
+            .into_iter()
+            .enumerate()
+        {
+            for round in 0..4u64 {
+                let seed = 10 * seed as u64 + round;
+                let mut reference = with(PlainQpMethods::default(), n, m_e, m);
+                let mut fast = with(dual, n, m_e, m);
+                load_random(&mut reference, n, m_e, m, seed);
+                load_random(&mut fast, n, m_e, m, seed);
+                reference.solve(&mut counts).unwrap();
+                let before = counts.qp_dual_active_set;
+                fast.solve(&mut counts).unwrap();
+                assert_eq!(counts.qp_dual_active_set, before + 1, "seed {seed}");
+                for j in 0..n {
+                    assert!((reference.d[j] - fast.d[j]).abs() < 1e-7, "seed {seed}");
+                    assert!((reference.mu_bounds[j] - fast.mu_bounds[j]).abs() < 1e-6);
+                }
+                for i in 0..m_e {
+                    assert!((reference.lambda_eq[i] - fast.lambda_eq[i]).abs() < 1e-6);
+                }
+                for i in 0..m {
+                    assert!(
+                        (reference.lambda_ineq[i] - fast.lambda_ineq[i]).abs() < 1e-6,
+                        "seed {seed} row {i}: {} vs {}",
+                        reference.lambda_ineq[i],
+                        fast.lambda_ineq[i]
+                    );
+                }
+                binding += fast.lambda_ineq.iter().filter(|&&l| l > 1e-6).count();
+                binding += fast.mu_bounds.iter().filter(|&&l| l.abs() > 1e-6).count();
+            }
+        }
+        assert!(
+            binding > 20,
+            "the QPs are not trivial: {binding} binding rows"
+        );
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(64))]
+        /// Whatever the sizes: when the dual method answers, its answer is
+        /// the interior-point solver's (the same step, the same
+        /// multipliers); when it does not, Clarabel's answer stands.
+        #[test]
+        fn dual_active_set_answers_agree_with_clarabel(
+            n in 1usize..16, m_e in 0usize..3, m in 0usize..50, seed in 0u64..1000
+        ) {
+            let m_e = m_e.min(n - 1);
+            let dual = PlainQpMethods { dual_active_set: true, ..Default::default() };
+            let mut counts = EvaluationCounts::default();
+            let mut reference = with(PlainQpMethods::default(), n, m_e, m);
+            let mut fast = with(dual, n, m_e, m);
+            load_random(&mut reference, n, m_e, m, seed);
+            load_random(&mut fast, n, m_e, m, seed);
+            let expected = reference.solve(&mut counts);
+            let before = counts.qp_dual_active_set;
+            let got = fast.solve(&mut counts);
+            if counts.qp_dual_active_set > before {
+                proptest::prop_assert!(expected.is_ok(), "dual answered where Clarabel found {expected:?}");
+                for j in 0..n {
+                    proptest::prop_assert!((reference.d[j] - fast.d[j]).abs() < 1e-6);
+                }
+                for i in 0..m {
+                    proptest::prop_assert!((reference.lambda_ineq[i] - fast.lambda_ineq[i]).abs() < 1e-5);
+                }
+            } else {
+                proptest::prop_assert_eq!(got, expected);
+            }
+        }
+    }
+
+    /// An infeasible plain QP gets no answer from the dual method, and
+    /// Clarabel, taking over, certifies it.
+    #[test]
+    fn an_infeasible_qp_falls_back_to_clarabels_certificate() {
+        let n = 2;
+        let mut qp = with(
+            PlainQpMethods {
+                dual_active_set: true,
+                ..Default::default()
+            },
+            n,
+            0,
+            2,
+        );
+        let (lo, hi) = (vec![-1.0; n], vec![1.0; n]);
+        let mut counts = EvaluationCounts::default();
+        // d₀ ≥ 2 and d₀ ≤ 0.5, with d₀ ≤ 1 a bound.
+        let jac = DMatrix::from_row_slice(2, 2, &[1.0, 0.0, -1.0, 0.0]);
+        qp.set_hessian(&DMatrix::identity(n, n));
+        qp.set_cost(&[1.0, 0.0], 0.0);
+        qp.set_jacobians(&DMatrix::zeros(0, n), &jac);
+        qp.set_rhs(&[], &[-2.0, 0.5], &[0.0; 2], &lo, &hi);
+        assert_eq!(qp.solve(&mut counts), Err(QpError::Infeasible));
+        assert_eq!(counts.qp_dual_active_set, 0);
+        assert_eq!(counts.qp_solves, 1);
     }
 }

@@ -81,6 +81,9 @@ pub struct EvaluationCounts {
     /// QP subproblems answered by the checked active-set guess instead
     /// (see [`SqpSettings::working_set_guess`](super::SqpSettings::working_set_guess)).
     pub qp_working_set: usize,
+    /// QP subproblems answered by the dual active-set method (see
+    /// [`SqpSettings::dual_active_set_qp`](super::SqpSettings::dual_active_set_qp)).
+    pub qp_dual_active_set: usize,
 }
 
 /// One row of the optional iteration history.

@@ -65,6 +65,15 @@ pub struct SqpSettings {
     /// Near convergence this answers most QPs at the cost of one small
     /// factorisation; see `optim::working_set` and BENCHMARKS.md.
     pub working_set_guess: bool,
+    /// Next (after the guess), solve the plain QP by the dense dual
+    /// active-set method of Goldfarb and Idnani (`optim::dual_active_set`):
+    /// exact, and much cheaper than an interior-point solve when few of
+    /// many rows bind, for up to a few hundred variables; it needs a
+    /// positive definite model Hessian (damped BFGS always is). Clarabel
+    /// takes over whenever it gives no answer. Off by default, so that the
+    /// planners' recorded iterates stay as they are; on for the fastest
+    /// trajectory.
+    pub dual_active_set_qp: bool,
     /// Give Clarabel only the inequality rows the step could reach (those
     /// whose value is within a few last-step lengths of zero, and those
     /// active last time), then add every left-out row the step violates
@@ -108,6 +117,7 @@ impl Default for SqpSettings {
             tol_infeasibility: 1e-8,
             reuse_qp_solver: true,
             working_set_guess: true,
+            dual_active_set_qp: false,
             screen_qp_rows: false,
             record_history: false,
             min_iterations: 0,

@@ -35,7 +35,7 @@ use nalgebra::{DMatrix, DVector};
 use super::hessian::{convexify, correct_inertia, ActiveRows, DampedBfgs};
 use super::kkt::{self, KktResiduals};
 use super::problem::Problem;
-use super::qp::ElasticQp;
+use super::qp::{ElasticQp, PlainQpMethods};
 use super::result::{EvaluationCounts, IterationRecord, Multipliers, SqpResult, SqpStatus};
 use super::settings::{HessianCorrection, SqpSettings};
 use crate::error::{check_len, Error, Result};
@@ -232,8 +232,11 @@ impl Sqp {
             &hi,
             false,
             st.reuse_qp_solver,
-            st.working_set_guess,
-            st.screen_qp_rows,
+            PlainQpMethods {
+                working_set_guess: st.working_set_guess,
+                dual_active_set: st.dual_active_set_qp,
+                screen_rows: st.screen_qp_rows,
+            },
         );
         let mut elastic: Option<ElasticQp> = None;
         let mut short_steps = 0usize;
@@ -412,8 +415,7 @@ impl Sqp {
                         &hi,
                         true,
                         st.reuse_qp_solver,
-                        false,
-                        false,
+                        PlainQpMethods::default(),
                     )
                 });
                 // rho is not raised to the plain QP's multipliers: near an

@@ -17,17 +17,19 @@
 //! 3. `optimise.rs` with `problem.rs`: the minimum-time trajectory
 //!    optimisation of that B-spline (free control points and duration;
 //!    torques, joint speeds and clearance at samples, joint limits through
-//!    the control points), solved by the project's SQP from the polyline,
+//!    the control points), solved by the project's SQP from the polyline
+//!    (its QPs by the dual active-set method, `optim::dual_active_set`),
 //!    with clearance rows added where the dense check finds a dip (as the
 //!    step problem does). It runs beside stage 2 on the plan's threads.
 //! 4. The optimised curve, timed both ways as in stage 2: the next
 //!    candidates.
-//! 5. `verify.rs`: every candidate is re-checked densely (joint
-//!    limits exactly, clearance by conservative advancement along the whole
-//!    curve, torques and speeds on a grid 20× finer than the time law's);
-//!    the fastest that passes is kept, and it is used only when it beats
-//!    the smoothed trajectory, so the plan's fastest time is never above
-//!    the smoothed one (nor, therefore, the chain's).
+//! 5. `verify.rs`: the candidates are re-checked densely, fastest first
+//!    (joint limits exactly, clearance by conservative advancement along
+//!    the whole curve, torques and speeds on a grid 20× finer than the
+//!    time law's); the first that passes is kept (so a slower one is
+//!    checked only when every faster one failed), and it is used only
+//!    when it beats the smoothed trajectory, so the plan's fastest time is
+//!    never above the smoothed one (nor, therefore, the chain's).
 //!
 //! The time-optimal time law has a piecewise-constant path acceleration, so
 //! the torques may switch abruptly (as any time-optimal motion's do); the
@@ -44,7 +46,7 @@ pub use self::trajectory::{FastestTiming, FastestTrajectory};
 
 use self::optimise::optimise;
 use self::shortcut::{polyline_spline, shortcut};
-use self::timing::{timed_candidates, Candidate, Retimer};
+use self::timing::{fastest_verified, timed_candidates, Retimer};
 use self::verify::{MotionCheck, Verified};
 use crate::algorithm::Data;
 use crate::collision::Scene;
@@ -99,6 +101,8 @@ impl Default for FastestSettings {
                 tol_feasibility: 1e-7,
                 tol_complementarity: 1e-6,
                 time_limit: 10.0,
+                dual_active_set_qp: true,
+                working_set_guess: false,
                 screen_qp_rows: true,
                 ..SqpSettings::default()
             },
@@ -234,11 +238,10 @@ fn search(
     // and the discretised time law is no longer close to a feasible motion.
     // The polyline's candidates and the optimisation are independent: they
     // run side by side on the plan's threads.
-    let (first, optimised) = rayon::join(
+    let (mut candidates, optimised) = rayon::join(
         || {
             timed_candidates(
                 model,
-                &check,
                 &timer,
                 &initial,
                 "shortcut polyline",
@@ -247,7 +250,6 @@ fn search(
         },
         || optimise(model, scene, margin, &initial, settings, &mut data, &check),
     );
-    let mut candidates = first?;
     let mut notes = Vec::new();
     let optimised = optimised?;
     let iterations = optimised.as_ref().map_or(0, |o| o.1);
@@ -255,19 +257,18 @@ fn search(
         Some((path, _, sqp_status)) => {
             candidates.extend(timed_candidates(
                 model,
-                &check,
                 &timer,
                 &path,
                 "optimised curve",
                 true,
-            )?);
+            ));
             if !sqp_status.is_empty() {
                 notes.push(sqp_status);
             }
         }
         None => notes.push("optimisation not started: the polyline cannot be timed".into()),
     }
-    let best = first_of_the_fastest(candidates, &mut notes);
+    let best = fastest_verified(model, &check, candidates, &mut notes)?;
     Ok(outcome(
         best,
         kept,
@@ -276,30 +277,6 @@ fn search(
         &notes,
         smoothed_time,
     ))
-}
-
-/// The fastest verified candidate, the first of equals (the candidates
-/// come in a fixed order, whatever the threads did); the rejected ones'
-/// notes go to `notes`.
-fn first_of_the_fastest(
-    candidates: Vec<Candidate>,
-    notes: &mut Vec<String>,
-) -> Option<(FastestTrajectory, Verified)> {
-    let mut best: Option<(FastestTrajectory, Verified)> = None;
-    for candidate in candidates {
-        match candidate {
-            Ok((trajectory, verified)) => {
-                if best
-                    .as_ref()
-                    .is_none_or(|(b, _)| trajectory.duration() < b.duration())
-                {
-                    best = Some((trajectory, verified));
-                }
-            }
-            Err(note) => notes.push(note),
-        }
-    }
-    best
 }
 
 /// The stage's result from its best candidate (used only when faster than

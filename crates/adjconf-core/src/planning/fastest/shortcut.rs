@@ -46,17 +46,17 @@ pub(crate) fn shortcut(
             continue;
         }
         // Every later configuration is tried, so the result is the optimum
-        // of the family, not a greedy farthest-visible choice.
+        // of the family, not a greedy farthest-visible choice. A segment is
+        // checked for collision only when its time would improve on the
+        // best way found so far (the check costs more than the timing);
+        // the result is the same as checking every one.
         for j in i + 1..w {
-            if !segment_clearance_ok(model, data, check, &configs[i], &configs[j])? {
-                continue;
-            }
             let segment = StraightPath::new(model, &configs[i], &configs[j])?;
             let Ok(timing) = time_optimal(model, data, &segment, &topp) else {
                 continue;
             };
             let t = best[i] + timing.duration();
-            if t < best[j] {
+            if t < best[j] && segment_clearance_ok(model, data, check, &configs[i], &configs[j])? {
                 best[j] = t;
                 parent[j] = i;
             }

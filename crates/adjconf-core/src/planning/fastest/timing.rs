@@ -4,54 +4,85 @@
 
 use super::problem::timed_basis;
 use super::trajectory::{blend_times, FastestTiming, FastestTrajectory, BLEND_CHECK_TIMES};
-use super::verify::{verify, MotionCheck, Verified, CHECK_PER_INTERVAL};
+#[cfg(doc)]
+use super::verify::CHECK_PER_INTERVAL;
+use super::verify::{verify, MotionCheck, Verified};
 use crate::algorithm::Data;
 use crate::error::{Error, Result};
 use crate::model::Model;
 use crate::trajectory::scaling::{largest_u, split_torque};
 use crate::trajectory::{time_optimal, BSplinePath, ToppSettings};
 
-/// A candidate trajectory that passed the dense check, or the note that
-/// says why it was not timed or was rejected.
-pub(super) type Candidate = std::result::Result<(FastestTrajectory, Verified), String>;
+/// A candidate trajectory, timed but not yet checked, or the note that
+/// says why it could not be timed.
+pub(super) type Timed = std::result::Result<FastestTrajectory, String>;
+
+/// A candidate that passed the dense check, with what the check measured.
+pub(super) type Checked = (FastestTrajectory, Verified);
 
 /// `path` (called `what` in the notes) timed by its own blend law and,
-/// when `retime`, time-optimally, each re-checked densely: the two timings
-/// run side by side.
+/// when `retime`, time-optimally: the two timings run side by side.
 pub(super) fn timed_candidates(
     model: &Model,
-    check: &MotionCheck<'_>,
     timer: &Retimer,
     path: &BSplinePath,
     what: &str,
     retime: bool,
-) -> Result<Vec<Candidate>> {
-    let candidate = |optimal: bool| -> Result<Candidate> {
+) -> Vec<(String, Timed)> {
+    let candidate = |optimal: bool| -> (String, Timed) {
         let mut data = Data::new(model);
         let (law, timed) = if optimal {
             ("time-optimally", timer.time(&mut data, path))
         } else {
             ("its own time law", blend_timing(model, &mut data, path))
         };
-        let trajectory = match timed {
-            Ok(t) => t,
-            Err(e) => return Ok(Err(format!("{what} timed {law}: not timed ({e})"))),
-        };
-        Ok(match verify(model, &mut data, check, &trajectory)? {
-            Ok(verified) => Ok((trajectory, verified)),
-            Err(why) => Err(format!("{what} timed {law}: rejected ({why})")),
-        })
+        let name = format!("{what} timed {law}");
+        let timed = timed.map_err(|e| format!("{name}: not timed ({e})"));
+        (name, timed)
     };
     if !retime {
-        return Ok(vec![candidate(false)?]);
+        return vec![candidate(false)];
     }
     let (blend, optimal) = rayon::join(|| candidate(false), || candidate(true));
-    Ok(vec![blend?, optimal?])
+    vec![blend, optimal]
+}
+
+/// The fastest of `candidates` (named, in a fixed order) that passes the
+/// dense check, the first of equals: they are checked fastest first, so
+/// the slower ones are checked only when a faster one fails. The notes of
+/// the untimed and the rejected go to `notes`.
+pub(super) fn fastest_verified(
+    model: &Model,
+    check: &MotionCheck<'_>,
+    candidates: Vec<(String, Timed)>,
+    notes: &mut Vec<String>,
+) -> Result<Option<Checked>> {
+    let mut timed = Vec::new();
+    for (name, candidate) in candidates {
+        match candidate {
+            Ok(trajectory) => timed.push((name, trajectory)),
+            Err(note) => notes.push(note),
+        }
+    }
+    // Stable: equal durations keep their order.
+    timed.sort_by(|a, b| a.1.duration().total_cmp(&b.1.duration()));
+    let mut data = Data::new(model);
+    for (name, trajectory) in timed {
+        match verify(model, &mut data, check, &trajectory)? {
+            Ok(verified) => return Ok(Some((trajectory, verified))),
+            Err(why) => notes.push(format!("{name}: rejected ({why})")),
+        }
+    }
+    Ok(None)
 }
 
 /// The time-optimal parameterisation of a candidate curve, on a model
 /// whose torque limits are tightened by [`TOPP_SAFETY`] so that the final
-/// check passes on the true limits with room to spare. Its even grid holds
+/// check passes on the true limits with room to spare. Its own check of
+/// the torques between grid points (which tightens the limits where they
+/// are exceeded) samples [`TOPP_CHECK_PER_INTERVAL`] times per interval:
+/// enough to find the excess, which is smooth within an interval, while
+/// the final check samples [`CHECK_PER_INTERVAL`] times. Its even grid holds
 /// every knot of the curve (at least `grid_points` points, a whole number
 /// per span), so the torque's corners at the knots fall on grid points,
 /// where the dense check samples both sides.
@@ -62,6 +93,10 @@ pub(super) struct Retimer {
 
 /// Relative tightening of the torque limits for the time-optimal timing.
 const TOPP_SAFETY: f64 = 1e-5;
+
+/// Samples per grid interval of the time-optimal parameterisation's own
+/// torque check.
+const TOPP_CHECK_PER_INTERVAL: usize = 4;
 
 impl Retimer {
     pub(super) fn new(model: &Model, grid_points: usize) -> Self {
@@ -81,7 +116,7 @@ impl Retimer {
         let per_span = (self.grid_points - 1).div_ceil(spans).max(1);
         let settings = ToppSettings {
             grid_points: spans * per_span + 1,
-            check_per_interval: CHECK_PER_INTERVAL,
+            check_per_interval: TOPP_CHECK_PER_INTERVAL,
             max_tightenings: 5,
             ..ToppSettings::default()
         };

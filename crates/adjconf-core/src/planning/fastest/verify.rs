@@ -155,7 +155,12 @@ pub(crate) fn verify(
             )));
         }
     }
-    let clearance = path_clearance(model, data, check, &trajectory.path)?;
+    // The clearance and the torques are independent checks: side by side.
+    let (clearance, ratios) = rayon::join(
+        || path_clearance(model, data, check, &trajectory.path),
+        || limit_ratios(model, trajectory),
+    );
+    let clearance = clearance?;
     if let Some((s, pair)) = clearance.dip {
         return Ok(Err(format!(
             "its clearance {:.4} m is below the margin {} m at s = {s:.4} (part {} against obstacle {})",
@@ -167,21 +172,7 @@ pub(crate) fn verify(
             "the dense collision check did not cover the whole path".into(),
         ));
     }
-    let n = model.dof();
-    let (mut q, mut qd, mut qdd, mut tau) =
-        (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-    let (mut torque_ratio, mut speed_ratio) = (0.0f64, 0.0f64);
-    let times = trajectory.check_times(CHECK_PER_INTERVAL);
-    for &t in &times {
-        trajectory.state(t, &mut q, &mut qd, &mut qdd);
-        rnea(model, data, &q, &qd, &qdd, &mut tau)?;
-        torque_ratio = torque_ratio.max(ratio_of(model, &tau));
-        for (k, joint) in model.joints.iter().enumerate() {
-            if joint.velocity_limit.is_finite() {
-                speed_ratio = speed_ratio.max(qd[k].abs() / joint.velocity_limit);
-            }
-        }
-    }
+    let (torque_ratio, speed_ratio) = ratios?;
     if torque_ratio > 1.0 + LIMIT_TOLERANCE {
         return Ok(Err(format!(
             "a torque reaches {torque_ratio:.6} of its limit between the optimiser's samples"
@@ -197,4 +188,37 @@ pub(crate) fn verify(
         speed_ratio,
         clearance: clearance.distance,
     }))
+}
+
+/// The largest torque ratio `|τ|/τ_max` and joint speed ratio
+/// `|q̇|/q̇_max` of `trajectory` on the check grid (plain RNEA), the grid
+/// split in chunks over the threads.
+fn limit_ratios(model: &Model, trajectory: &FastestTrajectory) -> Result<(f64, f64)> {
+    use rayon::prelude::*;
+    let times = trajectory.check_times(CHECK_PER_INTERVAL);
+    let chunk = times
+        .len()
+        .div_ceil(4 * rayon::current_num_threads())
+        .max(64);
+    times
+        .par_chunks(chunk)
+        .map(|times| {
+            let mut data = Data::new(model);
+            let n = model.dof();
+            let (mut q, mut qd, mut qdd, mut tau) =
+                (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+            let (mut torque_ratio, mut speed_ratio) = (0.0f64, 0.0f64);
+            for &t in times {
+                trajectory.state(t, &mut q, &mut qd, &mut qdd);
+                rnea(model, &mut data, &q, &qd, &qdd, &mut tau)?;
+                torque_ratio = torque_ratio.max(ratio_of(model, &tau));
+                for (k, joint) in model.joints.iter().enumerate() {
+                    if joint.velocity_limit.is_finite() {
+                        speed_ratio = speed_ratio.max(qd[k].abs() / joint.velocity_limit);
+                    }
+                }
+            }
+            Ok((torque_ratio, speed_ratio))
+        })
+        .try_reduce(|| (0.0, 0.0), |a, b| Ok((a.0.max(b.0), a.1.max(b.1))))
 }

@@ -1,0 +1,526 @@
+//! A dense dual active-set solver for strictly convex QPs: the method of
+//! Goldfarb and Idnani ("A numerically stable dual method for solving
+//! strictly convex quadratic programs", Math. Programming 27, 1983), in the
+//! factorised form of Powell's implementation and of QuadProg++.
+//!
+//! In the layout of [`ElasticQp`](super::qp) (Clarabel's), over `d ∈ ℝⁿ`,
+//!
+//! ```text
+//! minimise    ½ dᵀGd + qᵀd
+//! subject to  b_r − A_r d = 0   (r < m_E),      b_r − A_r d ≥ 0   (r ≥ m_E)
+//! ```
+//!
+//! with `G` positive definite. The method starts at the unconstrained
+//! minimiser `−G⁻¹q`, which is dual feasible, and adds the most violated
+//! row at a time, dropping rows whose multiplier would turn negative, so
+//! every iterate is the optimum of the rows active so far: the first iterate
+//! that violates no row is the QP's optimum, exact up to rounding, with its
+//! multipliers. Each change of the active set costs `O(n²)` (Givens
+//! rotations of `J = L⁻ᵀQ` and of the triangle `R` of `L⁻¹N = Q[R; 0]`, `N`
+//! the active normals), after one Cholesky factorisation `G = LLᵀ` per QP.
+//!
+//! Why here: the minimum-time trajectory's QPs have ~80 variables, a dense
+//! BFGS block and ~700 rows of which 20–90 bind. An interior-point method
+//! factorises the whole KKT system at each of its ~19 iterations; this
+//! method touches only the rows it adds, and a row far from its bound is
+//! never read beyond its value.
+
+use clarabel::algebra::CscMatrix;
+
+/// Why the method gave no answer (the caller then solves the QP otherwise).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum DualFailure {
+    /// `G` is not numerically positive definite.
+    NotConvex,
+    /// A violated row cannot be added: no primal step and no row to drop
+    /// (the QP is infeasible, or nearly so).
+    Infeasible,
+    /// A row to add depends linearly on the active ones, or the iteration
+    /// cap was reached (degeneracy).
+    Degenerate,
+}
+
+/// Workspace and last solution of the method, sized once for `n`
+/// variables and `rows` rows.
+pub(crate) struct DualActiveSet {
+    n: usize,
+    rows: usize,
+    /// Equality rows of the QP being solved.
+    m_e: usize,
+    /// `A` by rows (CSR), copied from the caller's CSC for each QP.
+    row_start: Vec<usize>,
+    col: Vec<usize>,
+    val: Vec<f64>,
+    /// Per row, `‖A_r‖₁`, and its value `b_r − A_r x` at `reference`: a
+    /// row's value at `x` is at least `value − ‖A_r‖₁·‖x − reference‖∞`,
+    /// so the search for a violated row reads only the rows near binding.
+    row_l1: Vec<f64>,
+    reference_value: Vec<f64>,
+    reference: Vec<f64>,
+    /// The Cholesky factor `L` (row-major, lower triangle).
+    chol: Vec<f64>,
+    /// `J` (column-major, `J(k, j)` at `j·n + k`).
+    j: Vec<f64>,
+    /// `R` (column-major, upper triangle of the first `active.len()`
+    /// columns).
+    r: Vec<f64>,
+    r_norm: f64,
+    /// Active rows, equalities first, and their multipliers.
+    active: Vec<usize>,
+    u: Vec<f64>,
+    is_active: Vec<bool>,
+    /// For the row being added, with normal `−A_pᵀ`: `Jᵀ·normal`, the
+    /// primal step direction `z` and the dual one `R⁻¹·(Jᵀ·normal)₁`.
+    dn: Vec<f64>,
+    z: Vec<f64>,
+    dual_step: Vec<f64>,
+    /// The solution: the step and one multiplier per row (Clarabel's
+    /// convention: `Gd + q + Aᵀy = 0`, `y ≥ 0` on inequality rows).
+    pub x: Vec<f64>,
+    pub y: Vec<f64>,
+}
+
+/// Relative size below which the part of a new normal outside the span of
+/// the active ones counts as zero (`‖(Jᵀn)₂‖² ≤ LINEAR_DEPENDENCE·‖Jᵀn‖²`).
+const LINEAR_DEPENDENCE: f64 = 1e-20;
+
+/// A row is violated when `b_r − A_r d < −VIOLATION·max(1, |b_r|)`: about
+/// the accuracy the interior-point QPs are solved to.
+const VIOLATION: f64 = 1e-10;
+
+impl DualActiveSet {
+    /// Workspace for QPs with `n` variables and `rows` rows.
+    pub fn new(n: usize, rows: usize) -> Self {
+        DualActiveSet {
+            n,
+            rows,
+            m_e: 0,
+            row_start: vec![0; rows + 1],
+            col: Vec::new(),
+            val: Vec::new(),
+            row_l1: vec![0.0; rows],
+            reference_value: vec![0.0; rows],
+            reference: vec![0.0; n],
+            chol: vec![0.0; n * n],
+            j: vec![0.0; n * n],
+            r: vec![0.0; n * n],
+            r_norm: 1.0,
+            active: Vec::with_capacity(n),
+            u: Vec::with_capacity(n),
+            is_active: vec![false; rows],
+            dn: vec![0.0; n],
+            z: vec![0.0; n],
+            dual_step: vec![0.0; n],
+            x: vec![0.0; n],
+            y: vec![0.0; rows],
+        }
+    }
+
+    /// Solves the QP with `G` given by the upper triangle `p` (CSC, `n × n`
+    /// or wider: columns past `n` are ignored), linear cost `q`, rows `a`
+    /// (CSC, `rows × n`), right-hand side `b`, the first `m_e` rows
+    /// equalities. On success the answer is in `x` and `y`.
+    pub fn solve(
+        &mut self,
+        p: &CscMatrix<f64>,
+        q: &[f64],
+        a: &CscMatrix<f64>,
+        b: &[f64],
+        m_e: usize,
+    ) -> Result<(), DualFailure> {
+        let n = self.n;
+        self.m_e = m_e;
+        self.factorise(p)?;
+        self.load_rows(a);
+        self.unconstrained_minimum(q);
+        self.set_reference(b);
+        self.active.clear();
+        self.u.clear();
+        self.is_active.fill(false);
+        self.r_norm = 1.0;
+        for row in 0..m_e {
+            self.add_equality(row, b)?;
+        }
+        // Every addition or drop changes the active set; a cycle would
+        // repeat sets, so a generous cap only stops degenerate loops.
+        let mut changes_left = 10 * (n + self.rows) + 100;
+        while let Some((row, mut value)) = self.most_violated(b, m_e) {
+            let mut pending = 0.0;
+            loop {
+                if changes_left == 0 {
+                    return Err(DualFailure::Degenerate);
+                }
+                changes_left -= 1;
+                self.directions(row);
+                let (partial, drop) = self.dual_step_limit();
+                let curvature = self.outside_norm_squared();
+                let full = if curvature > LINEAR_DEPENDENCE * dot(&self.dn, &self.dn) {
+                    // Rounding may leave the row a hair feasible after
+                    // partial steps: then it joins with a zero step.
+                    (-value / curvature).max(0.0)
+                } else {
+                    f64::INFINITY
+                };
+                let t = full.min(partial);
+                if !t.is_finite() {
+                    return Err(DualFailure::Infeasible);
+                }
+                for k in 0..self.active.len() {
+                    self.u[k] -= t * self.dual_step[k];
+                }
+                pending += t;
+                if full.is_finite() {
+                    for i in 0..n {
+                        self.x[i] += t * self.z[i];
+                    }
+                }
+                if full <= partial {
+                    if !self.add(row, pending) {
+                        return Err(DualFailure::Degenerate);
+                    }
+                    break;
+                }
+                self.drop(drop);
+                value = self.row_value(row, b);
+            }
+        }
+        self.y.fill(0.0);
+        for (k, &row) in self.active.iter().enumerate() {
+            self.y[row] = if row < m_e {
+                self.u[k]
+            } else {
+                self.u[k].max(0.0)
+            };
+        }
+        Ok(())
+    }
+
+    /// `G = LLᵀ` from the upper triangle `p`, then `J = L⁻ᵀ`.
+    fn factorise(&mut self, p: &CscMatrix<f64>) -> Result<(), DualFailure> {
+        let n = self.n;
+        let l = &mut self.chol;
+        l.fill(0.0);
+        // Lower triangle of G, row-major: G(i, j) for i ≥ j is p's (j, i).
+        for jc in 0..n {
+            for k in p.colptr[jc]..p.colptr[jc + 1] {
+                let i = p.rowval[k];
+                if i <= jc {
+                    l[jc * n + i] = p.nzval[k];
+                }
+            }
+        }
+        let mut largest = 0.0f64;
+        for i in 0..n {
+            largest = largest.max(l[i * n + i].abs());
+        }
+        if largest.is_nan() || largest == 0.0 {
+            return Err(DualFailure::NotConvex);
+        }
+        for i in 0..n {
+            for jc in 0..=i {
+                let mut s = l[i * n + jc];
+                for k in 0..jc {
+                    s -= l[i * n + k] * l[jc * n + k];
+                }
+                if i == jc {
+                    // NaN fails this test too.
+                    if s.is_nan() || s <= 1e-14 * largest {
+                        return Err(DualFailure::NotConvex);
+                    }
+                    l[i * n + i] = s.sqrt();
+                } else {
+                    l[i * n + jc] = s / l[jc * n + jc];
+                }
+            }
+        }
+        // M = L⁻¹ row-major is J = L⁻ᵀ column-major: J(k, j) = M(j, k).
+        let m = &mut self.j;
+        m.fill(0.0);
+        for c in 0..n {
+            m[c * n + c] = 1.0 / l[c * n + c];
+            for i in c + 1..n {
+                let mut s = 0.0;
+                for k in c..i {
+                    s -= l[i * n + k] * m[k * n + c];
+                }
+                m[i * n + c] = s / l[i * n + i];
+            }
+        }
+        Ok(())
+    }
+
+    /// `A` by rows from its CSC.
+    fn load_rows(&mut self, a: &CscMatrix<f64>) {
+        let nnz = a.colptr[self.n];
+        self.row_start.fill(0);
+        for k in 0..nnz {
+            self.row_start[a.rowval[k] + 1] += 1;
+        }
+        for r in 0..self.rows {
+            self.row_start[r + 1] += self.row_start[r];
+        }
+        self.col.resize(nnz, 0);
+        self.val.resize(nnz, 0.0);
+        // Fill forwards, using `row_start[r]` as a cursor, then restore it.
+        for jc in 0..self.n {
+            for k in a.colptr[jc]..a.colptr[jc + 1] {
+                let r = a.rowval[k];
+                let at = self.row_start[r];
+                self.col[at] = jc;
+                self.val[at] = a.nzval[k];
+                self.row_start[r] += 1;
+            }
+        }
+        for r in (1..=self.rows).rev() {
+            self.row_start[r] = self.row_start[r - 1];
+        }
+        self.row_start[0] = 0;
+        for r in 0..self.rows {
+            let entries = &self.val[self.row_start[r]..self.row_start[r + 1]];
+            self.row_l1[r] = entries.iter().map(|v| v.abs()).sum();
+        }
+    }
+
+    /// `x = −G⁻¹q = −J Jᵀ q`.
+    fn unconstrained_minimum(&mut self, q: &[f64]) {
+        let n = self.n;
+        self.x.fill(0.0);
+        for i in 0..n {
+            let column = &self.j[i * n..(i + 1) * n];
+            let t = dot(column, &q[..n]);
+            for k in 0..n {
+                self.x[k] -= t * column[k];
+            }
+        }
+    }
+
+    /// `b_r − A_r x`.
+    fn row_value(&self, row: usize, b: &[f64]) -> f64 {
+        let mut v = b[row];
+        for k in self.row_start[row]..self.row_start[row + 1] {
+            v -= self.val[k] * self.x[self.col[k]];
+        }
+        v
+    }
+
+    /// Makes the current `x` the reference of the row bounds.
+    fn set_reference(&mut self, b: &[f64]) {
+        for row in 0..self.rows {
+            self.reference_value[row] = self.row_value(row, b);
+        }
+        self.reference.copy_from_slice(&self.x);
+    }
+
+    /// The inactive inequality row with the smallest value below the
+    /// violation tolerance, with its value. Rows whose bound from the
+    /// reference point proves them satisfied are not evaluated; when more
+    /// than a quarter of them must be, the reference moves to `x`.
+    fn most_violated(&mut self, b: &[f64], m_e: usize) -> Option<(usize, f64)> {
+        let moved = self
+            .x
+            .iter()
+            .zip(&self.reference)
+            .fold(0.0f64, |m, (x, r)| m.max((x - r).abs()));
+        let uncertain = (m_e..self.rows)
+            .filter(|&r| {
+                !self.is_active[r] && self.reference_value[r] - self.row_l1[r] * moved < 0.0
+            })
+            .count();
+        if 4 * uncertain > self.rows - m_e {
+            self.set_reference(b);
+        }
+        let moved = if 4 * uncertain > self.rows - m_e {
+            0.0
+        } else {
+            moved
+        };
+        let mut worst: Option<(usize, f64)> = None;
+        for row in m_e..self.rows {
+            if self.is_active[row] || self.reference_value[row] - self.row_l1[row] * moved >= 0.0 {
+                continue;
+            }
+            let v = if moved == 0.0 {
+                self.reference_value[row]
+            } else {
+                self.row_value(row, b)
+            };
+            if v < -VIOLATION * b[row].abs().max(1.0) && worst.is_none_or(|(_, w)| v < w) {
+                worst = Some((row, v));
+            }
+        }
+        worst
+    }
+
+    /// For the row `row`, with normal `−A_rowᵀ`: `Jᵀ·normal`, the primal
+    /// direction `z = J₂(Jᵀ·normal)₂` and the dual one `R⁻¹(Jᵀ·normal)₁`.
+    fn directions(&mut self, row: usize) {
+        let n = self.n;
+        let iq = self.active.len();
+        let (start, end) = (self.row_start[row], self.row_start[row + 1]);
+        for i in 0..n {
+            let column = &self.j[i * n..(i + 1) * n];
+            let mut s = 0.0;
+            for k in start..end {
+                s -= column[self.col[k]] * self.val[k];
+            }
+            self.dn[i] = s;
+        }
+        self.z.fill(0.0);
+        for i in iq..n {
+            let column = &self.j[i * n..(i + 1) * n];
+            let t = self.dn[i];
+            for k in 0..n {
+                self.z[k] += t * column[k];
+            }
+        }
+        for i in (0..iq).rev() {
+            let mut s = self.dn[i];
+            for k in i + 1..iq {
+                s -= self.r[k * n + i] * self.dual_step[k];
+            }
+            self.dual_step[i] = s / self.r[i * n + i];
+        }
+    }
+
+    /// `‖(Jᵀ·normal)₂‖² = zᵀ·normal`, the curvature along the primal step.
+    fn outside_norm_squared(&self) -> f64 {
+        let iq = self.active.len();
+        dot(&self.dn[iq..], &self.dn[iq..])
+    }
+
+    /// The longest dual step before an active inequality's multiplier
+    /// reaches zero, and the position of that row in the active set.
+    fn dual_step_limit(&self) -> (f64, usize) {
+        let mut limit = (f64::INFINITY, usize::MAX);
+        for (k, &row) in self.active.iter().enumerate() {
+            // Equalities (the first `m_e` rows, active first) are never dropped.
+            if row < self.m_e {
+                continue;
+            }
+            if self.dual_step[k] > 0.0 {
+                let t = self.u[k] / self.dual_step[k];
+                if t < limit.0 {
+                    limit = (t, k);
+                }
+            }
+        }
+        limit
+    }
+
+    /// Adds an equality row (always active), stepping onto it.
+    fn add_equality(&mut self, row: usize, b: &[f64]) -> Result<(), DualFailure> {
+        self.directions(row);
+        let curvature = self.outside_norm_squared();
+        if curvature.is_nan() || curvature <= LINEAR_DEPENDENCE * dot(&self.dn, &self.dn) {
+            return Err(DualFailure::Degenerate);
+        }
+        let t = -self.row_value(row, b) / curvature;
+        for i in 0..self.n {
+            self.x[i] += t * self.z[i];
+        }
+        for k in 0..self.active.len() {
+            self.u[k] -= t * self.dual_step[k];
+        }
+        if self.add(row, t) {
+            Ok(())
+        } else {
+            Err(DualFailure::Degenerate)
+        }
+    }
+
+    /// Appends `row` with multiplier `u` to the active set, rotating `J`
+    /// so that its first columns stay matched to `R`; `false` when the row
+    /// depends linearly on the active ones.
+    fn add(&mut self, row: usize, u: f64) -> bool {
+        let n = self.n;
+        let iq = self.active.len();
+        for jj in (iq + 1..n).rev() {
+            let (cc, ss) = (self.dn[jj - 1], self.dn[jj]);
+            let h = cc.hypot(ss);
+            if h == 0.0 {
+                continue;
+            }
+            self.dn[jj] = 0.0;
+            let (mut cc, mut ss) = (cc / h, ss / h);
+            if cc < 0.0 {
+                cc = -cc;
+                ss = -ss;
+                self.dn[jj - 1] = -h;
+            } else {
+                self.dn[jj - 1] = h;
+            }
+            let xny = ss / (1.0 + cc);
+            let (left, right) = self.j.split_at_mut(jj * n);
+            let a = &mut left[(jj - 1) * n..];
+            let b = &mut right[..n];
+            for k in 0..n {
+                let (t1, t2) = (a[k], b[k]);
+                a[k] = t1 * cc + t2 * ss;
+                b[k] = xny * (t1 + a[k]) - t2;
+            }
+        }
+        self.r[iq * n..iq * n + iq + 1].copy_from_slice(&self.dn[..=iq]);
+        let diagonal = self.dn[iq].abs();
+        if diagonal <= f64::EPSILON * self.r_norm {
+            return false;
+        }
+        self.r_norm = self.r_norm.max(diagonal);
+        self.active.push(row);
+        self.u.push(u);
+        self.is_active[row] = true;
+        true
+    }
+
+    /// Removes the active row at position `k`, restoring `R`'s triangle
+    /// by rotations that also turn `J`'s columns.
+    fn drop(&mut self, k: usize) {
+        let n = self.n;
+        let row = self.active.remove(k);
+        self.u.remove(k);
+        self.is_active[row] = false;
+        let iq = self.active.len();
+        // Shift R's columns k+1.. left by one.
+        for c in k..iq {
+            let (left, right) = self.r.split_at_mut((c + 1) * n);
+            left[c * n..c * n + c + 2].copy_from_slice(&right[..c + 2]);
+        }
+        for i in 0..n {
+            self.r[iq * n + i] = 0.0;
+        }
+        for jj in k..iq {
+            let (cc, ss) = (self.r[jj * n + jj], self.r[jj * n + jj + 1]);
+            let h = cc.hypot(ss);
+            if h == 0.0 {
+                continue;
+            }
+            let (mut cc, mut ss) = (cc / h, ss / h);
+            self.r[jj * n + jj + 1] = 0.0;
+            if cc < 0.0 {
+                self.r[jj * n + jj] = -h;
+                cc = -cc;
+                ss = -ss;
+            } else {
+                self.r[jj * n + jj] = h;
+            }
+            let xny = ss / (1.0 + cc);
+            for c in jj + 1..iq {
+                let (t1, t2) = (self.r[c * n + jj], self.r[c * n + jj + 1]);
+                let new = t1 * cc + t2 * ss;
+                self.r[c * n + jj] = new;
+                self.r[c * n + jj + 1] = xny * (t1 + new) - t2;
+            }
+            let (left, right) = self.j.split_at_mut((jj + 1) * n);
+            let a = &mut left[jj * n..];
+            let b = &mut right[..n];
+            for i in 0..n {
+                let (t1, t2) = (a[i], b[i]);
+                a[i] = t1 * cc + t2 * ss;
+                b[i] = xny * (a[i] + t1) - t2;
+            }
+        }
+    }
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
