@@ -242,11 +242,7 @@ impl<'a> MinimumTimeProblem<'a> {
 
     /// Writes the inequality values, and their Jacobian when `jac` is given.
     fn evaluate(&self, x: &[f64], c: &mut [f64], mut jac: Option<&mut DMatrix<f64>>) -> Result<()> {
-        let model = self.model;
-        let n = model.dof();
-        let w_col = x.len() - 1;
-        let u = self.u_scale * x[w_col];
-        let su = u.sqrt();
+        let u = self.u_scale * x[x.len() - 1];
         let mut guard = self.scratch.borrow_mut();
         let s = &mut *guard;
         self.write_path(x, &mut s.path);
@@ -255,80 +251,108 @@ impl<'a> MinimumTimeProblem<'a> {
         }
         let per_sample = self.rows_per_sample();
         for (j, basis) in self.torque_samples.iter().enumerate() {
-            s.path.evaluate_with(basis, &mut s.q, &mut s.c1, &mut s.c2);
-            for k in 0..n {
-                s.qd[k] = s.c1[k] * su;
-                s.qdd[k] = s.c2[k] * u;
-            }
-            if jac.is_some() {
-                rnea_partials(
-                    model,
-                    &mut s.data,
-                    &mut s.tangent,
-                    &s.q,
-                    &s.qd,
-                    &s.qdd,
-                    &mut s.tau,
-                    &mut s.dtau_dq,
-                    &mut s.dtau_dqd,
-                )?;
-                mass_matrix(model, &mut s.data, &s.q, &mut s.mass)?;
-            } else {
-                rnea(model, &mut s.data, &s.q, &s.qd, &s.qdd, &mut s.tau)?;
-            }
-            let base = j * per_sample;
-            for (r, row) in self.torque_rows.iter().enumerate() {
-                let k = row.joint;
-                let sign = if row.upper { -1.0 } else { 1.0 };
-                c[base + r] = sign * (s.tau[k] - row.limit) / row.scale;
-                let Some(jac) = jac.as_deref_mut() else {
-                    continue;
-                };
-                let factor = sign / row.scale;
-                for (i, p) in (basis.first..basis.first + 4).enumerate() {
-                    let Some(col) = self.column(p) else { continue };
-                    let [w0, w1, w2] = [
-                        basis.weights[0][i],
-                        basis.weights[1][i] * su,
-                        basis.weights[2][i] * u,
-                    ];
-                    for m in 0..n {
-                        jac[(base + r, col + m)] = factor
-                            * (s.dtau_dq[(k, m)] * w0
-                                + s.dtau_dqd[(k, m)] * w1
-                                + s.mass[(k, m)] * w2);
-                    }
-                }
-                let mut dtau_du = 0.0;
-                for m in 0..n {
-                    dtau_du += s.dtau_dqd[(k, m)] * s.c1[m] / (2.0 * su) + s.mass[(k, m)] * s.c2[m];
-                }
-                jac[(base + r, w_col)] = factor * dtau_du * self.u_scale;
-            }
-            let base = base + self.torque_rows.len();
-            for (r, row) in self.speed_rows.iter().enumerate() {
-                let k = row.joint;
-                let d = s.c1[k];
-                c[base + r] = (row.scale - u * d * d) / row.scale;
-                let Some(jac) = jac.as_deref_mut() else {
-                    continue;
-                };
-                for (i, p) in (basis.first..basis.first + 4).enumerate() {
-                    if let Some(col) = self.column(p) {
-                        jac[(base + r, col + k)] = -2.0 * u * d * basis.weights[1][i] / row.scale;
-                    }
-                }
-                jac[(base + r, w_col)] = -self.u_scale * d * d / row.scale;
-            }
+            self.sample_rows(s, basis, u, j * per_sample, c, jac.as_deref_mut())?;
         }
+        self.clearance_rows(s, self.torque_samples.len() * per_sample, c, jac)
+    }
+
+    /// The torque and speed rows of one sample (`basis`), from row `base`,
+    /// at `u = 1/T²`, with their Jacobian rows when `jac` is given.
+    fn sample_rows(
+        &self,
+        s: &mut Scratch,
+        basis: &Basis,
+        u: f64,
+        base: usize,
+        c: &mut [f64],
+        mut jac: Option<&mut DMatrix<f64>>,
+    ) -> Result<()> {
+        let model = self.model;
+        let n = model.dof();
+        let w_col = self.num_variables() - 1;
+        let su = u.sqrt();
+        s.path.evaluate_with(basis, &mut s.q, &mut s.c1, &mut s.c2);
+        for k in 0..n {
+            s.qd[k] = s.c1[k] * su;
+            s.qdd[k] = s.c2[k] * u;
+        }
+        if jac.is_some() {
+            rnea_partials(
+                model,
+                &mut s.data,
+                &mut s.tangent,
+                &s.q,
+                &s.qd,
+                &s.qdd,
+                &mut s.tau,
+                &mut s.dtau_dq,
+                &mut s.dtau_dqd,
+            )?;
+            mass_matrix(model, &mut s.data, &s.q, &mut s.mass)?;
+        } else {
+            rnea(model, &mut s.data, &s.q, &s.qd, &s.qdd, &mut s.tau)?;
+        }
+        for (r, row) in self.torque_rows.iter().enumerate() {
+            let k = row.joint;
+            let sign = if row.upper { -1.0 } else { 1.0 };
+            c[base + r] = sign * (s.tau[k] - row.limit) / row.scale;
+            let Some(jac) = jac.as_deref_mut() else {
+                continue;
+            };
+            let factor = sign / row.scale;
+            for (i, p) in (basis.first..basis.first + 4).enumerate() {
+                let Some(col) = self.column(p) else { continue };
+                let [w0, w1, w2] = [
+                    basis.weights[0][i],
+                    basis.weights[1][i] * su,
+                    basis.weights[2][i] * u,
+                ];
+                for m in 0..n {
+                    jac[(base + r, col + m)] = factor
+                        * (s.dtau_dq[(k, m)] * w0 + s.dtau_dqd[(k, m)] * w1 + s.mass[(k, m)] * w2);
+                }
+            }
+            let mut dtau_du = 0.0;
+            for m in 0..n {
+                dtau_du += s.dtau_dqd[(k, m)] * s.c1[m] / (2.0 * su) + s.mass[(k, m)] * s.c2[m];
+            }
+            jac[(base + r, w_col)] = factor * dtau_du * self.u_scale;
+        }
+        let base = base + self.torque_rows.len();
+        for (r, row) in self.speed_rows.iter().enumerate() {
+            let k = row.joint;
+            let d = s.c1[k];
+            c[base + r] = (row.scale - u * d * d) / row.scale;
+            let Some(jac) = jac.as_deref_mut() else {
+                continue;
+            };
+            for (i, p) in (basis.first..basis.first + 4).enumerate() {
+                if let Some(col) = self.column(p) {
+                    jac[(base + r, col + k)] = -2.0 * u * d * basis.weights[1][i] / row.scale;
+                }
+            }
+            jac[(base + r, w_col)] = -self.u_scale * d * d / row.scale;
+        }
+        Ok(())
+    }
+
+    /// The clearance rows, from row `row` on, with their Jacobian rows
+    /// when `jac` is given.
+    fn clearance_rows(
+        &self,
+        s: &mut Scratch,
+        mut row: usize,
+        c: &mut [f64],
+        mut jac: Option<&mut DMatrix<f64>>,
+    ) -> Result<()> {
         let (Some(scene), Some(out)) = (self.scene, s.clearances.as_mut()) else {
             return Ok(());
         };
-        let mut row = self.torque_samples.len() * per_sample;
+        let n = self.model.dof();
         for pose in &self.clearance_poses {
             s.path
                 .evaluate_with(&pose.basis, &mut s.q, &mut s.c1, &mut s.c2);
-            clearance(model, &mut s.data, scene, &s.q, out)?;
+            clearance(self.model, &mut s.data, scene, &s.q, out)?;
             for &pair in &pose.pairs {
                 c[row] = out.pairs[pair].distance - self.margin;
                 if let Some(jac) = jac.as_deref_mut() {
