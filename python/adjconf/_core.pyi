@@ -205,6 +205,7 @@ def _minimize(
     min_iterations: int = 0,
     relative_termination: bool = False,
     inertia_correcting: bool = False,
+    escape_saddles: bool = False,
 ) -> dict[str, Any]: ...
 def _cm_plan(
     lengths: Sequence[float],

@@ -784,6 +784,7 @@ def minimize(
             1,
             True,
             True,
+            True,
         )
         # back to x: the point and the bound multipliers (μ_x = μ_z / D)
         raw["x"] = np.clip(D * np.asarray(raw["x"]), lo, hi)

@@ -1062,3 +1062,189 @@ fn elastic_step_from_an_inconsistent_linearisation_reaches_the_solution() {
     assert!(r.evaluations.qp_solves + r.evaluations.qp_working_set > r.iterations);
     assert!(r.multipliers.inequalities[0] > 0.0);
 }
+
+// ── second-order check: leaving a saddle ─────────────────────────────────
+
+/// HS033 with its exact Hessian: min (x₁−1)(x₁−2)(x₁−3) + x₃ s.t.
+/// x₃² − x₁² − x₂² ≥ 0, x₁² + x₂² + x₃² ≥ 4, 0 ≤ x, x₃ ≤ 5, from
+/// (0, 0, 3); f* = √2 − 6 at (0, √2, √2). The start keeps x₂ on its bound,
+/// where ∇f and both constraint gradients vanish along x₂: the iterates
+/// reach the KKT point (0, 0, 2), f = −4, whose bound multiplier on x₂ is
+/// zero and along which ∇²L = −2λ₂ < 0 — a saddle.
+struct Hs033Exact;
+
+impl Problem for Hs033Exact {
+    fn num_variables(&self) -> usize {
+        3
+    }
+    fn num_inequalities(&self) -> usize {
+        2
+    }
+    fn bounds(&self, lo: &mut [f64], hi: &mut [f64]) {
+        lo.fill(0.0);
+        hi[2] = 5.0;
+    }
+    fn objective(&self, x: &[f64]) -> adjconf::Result<f64> {
+        Ok((x[0] - 1.0) * (x[0] - 2.0) * (x[0] - 3.0) + x[2])
+    }
+    fn gradient(&self, x: &[f64], g: &mut [f64]) -> adjconf::Result<()> {
+        g.copy_from_slice(&[3.0 * x[0] * x[0] - 12.0 * x[0] + 11.0, 0.0, 1.0]);
+        Ok(())
+    }
+    fn inequalities(&self, x: &[f64], c: &mut [f64]) -> adjconf::Result<()> {
+        c[0] = x[2] * x[2] - x[0] * x[0] - x[1] * x[1];
+        c[1] = x[0] * x[0] + x[1] * x[1] + x[2] * x[2] - 4.0;
+        Ok(())
+    }
+    fn inequality_jacobian(&self, x: &[f64], j: &mut DMatrix<f64>) -> adjconf::Result<()> {
+        for k in 0..3 {
+            let s = if k == 2 { 1.0 } else { -1.0 };
+            j[(0, k)] = 2.0 * s * x[k];
+            j[(1, k)] = 2.0 * x[k];
+        }
+        Ok(())
+    }
+    fn lagrangian_hessian(
+        &self,
+        x: &[f64],
+        _le: &[f64],
+        li: &[f64],
+        h: &mut DMatrix<f64>,
+    ) -> Option<adjconf::Result<()>> {
+        h.fill(0.0);
+        for k in 0..3 {
+            let c0 = if k == 2 { 2.0 } else { -2.0 };
+            h[(k, k)] = -li[0] * c0 - li[1] * 2.0;
+        }
+        h[(0, 0)] += 6.0 * x[0] - 12.0;
+        Some(Ok(()))
+    }
+}
+
+fn exact_hessian_settings(escape_saddles: bool) -> SqpSettings {
+    SqpSettings {
+        hessian_correction: HessianCorrection::InertiaCorrecting,
+        escape_saddles,
+        ..SqpSettings::default()
+    }
+}
+
+#[test]
+fn hs033_saddle_on_a_bound_is_left_along_negative_curvature() {
+    let x0 = [0.0, 0.0, 3.0];
+    // The first-order test alone accepts the saddle.
+    let first_order = Sqp::new(exact_hessian_settings(false))
+        .unwrap()
+        .solve(&Hs033Exact, &x0)
+        .unwrap();
+    assert_eq!(first_order.status, SqpStatus::Converged);
+    assert!((first_order.objective + 4.0).abs() < 1e-8, "{}", first_order.objective);
+    assert!(first_order.x[1].abs() < 1e-8, "{:?}", first_order.x);
+    // With the second-order check the solve steps off it and reaches f*.
+    let r = Sqp::new(exact_hessian_settings(true))
+        .unwrap()
+        .solve(&Hs033Exact, &x0)
+        .unwrap();
+    assert_eq!(r.status, SqpStatus::Converged);
+    let r2 = 2f64.sqrt();
+    assert!((r.objective - (r2 - 6.0)).abs() < 1e-8, "{}", r.objective);
+    for (a, b) in r.x.iter().zip([0.0, r2, r2]) {
+        assert!((a - b).abs() < 1e-6, "{:?}", r.x);
+    }
+    assert!(r.max_violation <= 1e-8);
+}
+
+#[test]
+fn the_second_order_check_leaves_a_minimum_alone() {
+    // HS041's solution satisfies the second-order condition: the check
+    // changes nothing, iteration for iteration.
+    let solve = |escape| {
+        let p = Hs041Exact {
+            calls: std::cell::Cell::new(0),
+        };
+        Sqp::new(exact_hessian_settings(escape))
+            .unwrap()
+            .solve(&p, &[2.0; 4])
+            .unwrap()
+    };
+    let (plain, checked) = (solve(false), solve(true));
+    assert_eq!(checked.status, SqpStatus::Converged);
+    assert_eq!(checked.iterations, plain.iterations);
+    assert_eq!(checked.x, plain.x);
+    assert!(checked.evaluations.hessian > plain.evaluations.hessian);
+}
+
+// ── cancellation ─────────────────────────────────────────────────────────
+
+/// An HS problem that cancels `cancel` after iteration `after`.
+struct CancelAfter {
+    inner: Hs,
+    after: usize,
+    cancel: adjconf::cancel::Cancel,
+}
+
+impl Problem for CancelAfter {
+    fn num_variables(&self) -> usize {
+        self.inner.num_variables()
+    }
+    fn num_equalities(&self) -> usize {
+        self.inner.num_equalities()
+    }
+    fn num_inequalities(&self) -> usize {
+        self.inner.num_inequalities()
+    }
+    fn bounds(&self, lo: &mut [f64], hi: &mut [f64]) {
+        self.inner.bounds(lo, hi)
+    }
+    fn objective(&self, x: &[f64]) -> adjconf::Result<f64> {
+        self.inner.objective(x)
+    }
+    fn gradient(&self, x: &[f64], g: &mut [f64]) -> adjconf::Result<()> {
+        self.inner.gradient(x, g)
+    }
+    fn equalities(&self, x: &[f64], c: &mut [f64]) -> adjconf::Result<()> {
+        self.inner.equalities(x, c)
+    }
+    fn equality_jacobian(&self, x: &[f64], j: &mut DMatrix<f64>) -> adjconf::Result<()> {
+        self.inner.equality_jacobian(x, j)
+    }
+    fn inequalities(&self, x: &[f64], c: &mut [f64]) -> adjconf::Result<()> {
+        self.inner.inequalities(x, c)
+    }
+    fn inequality_jacobian(&self, x: &[f64], j: &mut DMatrix<f64>) -> adjconf::Result<()> {
+        self.inner.inequality_jacobian(x, j)
+    }
+    fn iteration_done(&self, iteration: usize, _x: &[f64], _f: f64) -> adjconf::Result<()> {
+        if iteration == self.after {
+            self.cancel.cancel();
+        }
+        Ok(())
+    }
+}
+
+#[test]
+fn a_cancelled_token_stops_the_sqp_at_the_next_iteration() {
+    let cancel = adjconf::cancel::Cancel::new();
+    let settings = SqpSettings {
+        cancel: Some(cancel.clone()),
+        ..SqpSettings::default()
+    };
+    let sqp = Sqp::new(settings).unwrap();
+    // Uncancelled, HS071 takes more than two iterations.
+    let p = CancelAfter {
+        inner: hsc::hs071(),
+        after: usize::MAX,
+        cancel: adjconf::cancel::Cancel::new(),
+    };
+    assert!(sqp.solve(&p, &p.inner.x0.clone()).unwrap().iterations > 2);
+    let p = CancelAfter {
+        inner: hsc::hs071(),
+        after: 2,
+        cancel: cancel.clone(),
+    };
+    let r = sqp.solve(&p, &p.inner.x0.clone());
+    assert_eq!(r, Err(Error::Cancelled { what: "sqp".into() }));
+    // An already cancelled token stops before the first iteration.
+    let r = sqp.solve(&hsc::hs071(), &hsc::hs071().x0);
+    assert_eq!(r, Err(Error::Cancelled { what: "sqp".into() }));
+}

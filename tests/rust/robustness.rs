@@ -152,6 +152,27 @@ fn cancelling_from_another_thread_ends_a_running_plan() {
     assert!(matches!(r, Err(Error::Cancelled { .. })), "{r:?}");
 }
 
+#[test]
+fn the_fastest_stage_stops_its_optimisation_when_cancelled() {
+    // The plan hands its token to the fastest stage's SQP: a cancelled one
+    // ends the optimisation at once, and the stage says so instead of
+    // using a half-optimised curve.
+    let model = Model::puma560();
+    let task = task();
+    let done = plan(&model, None, &task, &|_, _| {}).unwrap();
+    let configs = done.path_configurations();
+    let smoothed = done.report.smoothed_path_time;
+    let free = adjconf::planning::fastest(&model, None, 0.0, &configs, smoothed, &task.fastest);
+    assert!(free.iterations > 0, "{}", free.status);
+    let cancelled = Cancel::new();
+    cancelled.cancel();
+    let mut settings = task.fastest.clone();
+    settings.sqp.cancel = Some(cancelled);
+    let stopped = adjconf::planning::fastest(&model, None, 0.0, &configs, smoothed, &settings);
+    assert!(!stopped.used());
+    assert!(stopped.status.contains("sqp: cancelled"), "{}", stopped.status);
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(256))]
 

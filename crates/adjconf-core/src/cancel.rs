@@ -17,6 +17,14 @@ pub struct Cancel {
     flag: Arc<AtomicBool>,
 }
 
+/// Two tokens are equal when they share one flag (clones of each other),
+/// so that settings holding a token can still be compared.
+impl PartialEq for Cancel {
+    fn eq(&self, other: &Self) -> bool {
+        Arc::ptr_eq(&self.flag, &other.flag)
+    }
+}
+
 impl Cancel {
     /// A token that is not cancelled.
     pub fn new() -> Self {

@@ -246,7 +246,7 @@ fn constraint_name(c: &ConstraintRef) -> (&'static str, usize) {
 
 /// Runs the SQP solver on Python callables; see `adjconf.optimize.minimize`.
 #[pyfunction]
-#[pyo3(signature = (fun, jac, x0, lo, hi, m_eq, eq_fun, eq_jac, m_ineq, ineq_fun, ineq_jac, hess, hess_lagrangian, max_iterations, tol, feasibility_tol, time_limit, record_history, callback=None, min_iterations=0, relative_termination=false, inertia_correcting=false))]
+#[pyo3(signature = (fun, jac, x0, lo, hi, m_eq, eq_fun, eq_jac, m_ineq, ineq_fun, ineq_jac, hess, hess_lagrangian, max_iterations, tol, feasibility_tol, time_limit, record_history, callback=None, min_iterations=0, relative_termination=false, inertia_correcting=false, escape_saddles=false))]
 fn _minimize<'py>(
     py: Python<'py>,
     fun: Bound<'py, PyAny>,
@@ -271,6 +271,7 @@ fn _minimize<'py>(
     min_iterations: usize,
     relative_termination: bool,
     inertia_correcting: bool,
+    escape_saddles: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     for (name, f) in [
         ("fun", Some(&fun)),
@@ -305,6 +306,7 @@ fn _minimize<'py>(
         } else {
             HessianCorrection::UniformShift
         },
+        escape_saddles,
         ..SqpSettings::default()
     };
     let sqp = Sqp::new(settings).map_err(to_py_err)?;

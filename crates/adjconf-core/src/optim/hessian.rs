@@ -213,6 +213,90 @@ pub(crate) fn correct_inertia(h: &mut DMatrix<f64>, rows: &ActiveRows) {
     *h = &eig.eigenvectors * DMatrix::from_diagonal(&values) * eig.eigenvectors.transpose();
 }
 
+/// A direction `d` (unit length) along which the Hessian `h` of the
+/// Lagrangian curves downwards, `dᵀ h d = κ < 0`, among the directions that
+/// keep the `strong` rows' linearisation fixed (`a d = 0`: equalities and
+/// active constraints with positive multipliers) and the `weak` rows'
+/// satisfied (`w d ≥ 0`: active constraints whose multiplier is zero, each
+/// row written so that `≥ 0` is feasible). `None` when the reduced Hessian
+/// has no eigenvalue below `−tol` — the second-order necessary condition
+/// holds — or when no such direction respects the weak rows.
+///
+/// The most negative eigenvector of `Zᵀ h Z` (`Z` an orthonormal basis of
+/// the strong rows' null space) is taken with the sign the weak rows
+/// allow; when its components disagree with them in both signs, the weak
+/// rows it would violate are fixed as strong ones and the search repeats
+/// on the smaller space.
+pub(crate) fn negative_curvature(
+    h: &DMatrix<f64>,
+    strong: &[DVector<f64>],
+    weak: &[DVector<f64>],
+    tol: f64,
+) -> Option<(DVector<f64>, f64)> {
+    let n = h.nrows();
+    let mut fixed: Vec<DVector<f64>> = strong
+        .iter()
+        .filter_map(|a| {
+            let norm = a.norm();
+            (norm > 0.0 && norm.is_finite()).then(|| a / norm)
+        })
+        .collect();
+    let mut open: Vec<DVector<f64>> = weak.to_vec();
+    loop {
+        // Null space of the fixed rows: eigenvectors of Σ aaᵀ with eigenvalue ≈ 0.
+        let mut m = DMatrix::<f64>::zeros(n, n);
+        for a in &fixed {
+            m.ger(1.0, a, a, 1.0);
+        }
+        let basis = SymmetricEigen::new(m);
+        let null: Vec<usize> = (0..n)
+            .filter(|&i| basis.eigenvalues[i] <= 1e-10 * (fixed.len() as f64).max(1.0))
+            .collect();
+        if null.is_empty() {
+            return None;
+        }
+        let z = basis.eigenvectors.select_columns(&null);
+        let reduced = z.transpose() * h * &z;
+        let eig = SymmetricEigen::new(reduced);
+        let (k, kappa) = eig
+            .eigenvalues
+            .iter()
+            .copied()
+            .enumerate()
+            .min_by(|a, b| a.1.total_cmp(&b.1))?;
+        if kappa >= -tol || !kappa.is_finite() {
+            return None;
+        }
+        let mut d = &z * eig.eigenvectors.column(k);
+        let slack = 1e-12;
+        let fits = |d: &DVector<f64>| open.iter().all(|w| w.dot(d) >= -slack * w.norm());
+        if fits(&d) {
+            return Some((d, kappa));
+        }
+        d.neg_mut();
+        if fits(&d) {
+            return Some((d, kappa));
+        }
+        // Neither sign fits: take the sign that the most violated weak row
+        // prefers and fix the rows that sign still violates.
+        let worst = open
+            .iter()
+            .map(|w| w.dot(&d) / w.norm().max(f64::MIN_POSITIVE))
+            .fold(0.0f64, |m, v| if v.abs() > m.abs() { v } else { m });
+        if worst < 0.0 {
+            d.neg_mut();
+        }
+        let (violated, kept): (Vec<_>, Vec<_>) = open
+            .into_iter()
+            .partition(|w| w.dot(&d) < -slack * w.norm());
+        open = kept;
+        fixed.extend(violated.into_iter().filter_map(|w| {
+            let norm = w.norm();
+            (norm > 0.0).then(|| w / norm)
+        }));
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -260,6 +344,37 @@ mod tests {
         correct_inertia(&mut h, &rows(&a, &empty, &[0.0, 0.0], &inf, &sup));
         let expected = DMatrix::from_row_slice(2, 2, &[2.0, 0.0, 0.0, 1.0]);
         assert!((h - expected).amax() < 1e-12);
+    }
+
+    #[test]
+    fn a_saddle_on_a_weakly_active_bound_is_found_in_the_feasible_sign() {
+        // H = diag(1, −1, 2); the first variable is fixed by a strong row, the
+        // second sits on a lower bound with zero multiplier (weak row e₂).
+        let h = DMatrix::from_diagonal(&DVector::from_vec(vec![1.0, -1.0, 2.0]));
+        let strong = [DVector::from_vec(vec![3.0, 0.0, 0.0])];
+        let weak = [DVector::from_vec(vec![0.0, 1.0, 0.0])];
+        let (d, kappa) = negative_curvature(&h, &strong, &weak, 1e-8).unwrap();
+        assert!((kappa + 1.0).abs() < 1e-12);
+        assert!((d[1] - 1.0).abs() < 1e-12 && d[0].abs() < 1e-12 && d[2].abs() < 1e-12);
+        // The same bound as an upper one: the direction flips.
+        let weak = [DVector::from_vec(vec![0.0, -1.0, 0.0])];
+        let (d, _) = negative_curvature(&h, &strong, &weak, 1e-8).unwrap();
+        assert!((d[1] + 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn no_direction_when_the_reduced_hessian_is_positive_or_the_weak_rows_forbid_it() {
+        // Negative curvature only across the strong row: none left.
+        let h = DMatrix::from_diagonal(&DVector::from_vec(vec![-1.0, 1.0]));
+        let strong = [DVector::from_vec(vec![1.0, 0.0])];
+        assert!(negative_curvature(&h, &strong, &[], 1e-8).is_none());
+        // A variable fixed between two weak rows (both bounds) cannot move.
+        let h = DMatrix::from_diagonal(&DVector::from_vec(vec![-1.0, 1.0]));
+        let weak = [
+            DVector::from_vec(vec![1.0, 0.0]),
+            DVector::from_vec(vec![-1.0, 0.0]),
+        ];
+        assert!(negative_curvature(&h, &[], &weak, 1e-8).is_none());
     }
 
     #[test]

@@ -1,5 +1,6 @@
 //! Plain-data settings of the [`Sqp`](super::Sqp) solver.
 
+use crate::cancel::Cancel;
 use crate::error::{Error, Result};
 
 /// What the solver does with a user Hessian that is not positive definite
@@ -89,6 +90,21 @@ pub struct SqpSettings {
     pub relative_termination: bool,
     /// Treatment of an indefinite user Hessian.
     pub hessian_correction: HessianCorrection,
+    /// With a user Hessian, check the second-order condition before
+    /// declaring convergence: when the Hessian reduced to the null space of
+    /// the strongly active constraints has a negative eigenvalue, the point
+    /// is a saddle (or a maximum) of the Lagrangian there, and the solver
+    /// steps along that direction of negative curvature (feasible for the
+    /// weakly active constraints, then pulled back onto the strongly active
+    /// ones) and goes on iterating if the merit function decreases. Needs
+    /// one eigen-decomposition of an `n × n` matrix per candidate solution,
+    /// so it is meant for small problems; off by default.
+    pub escape_saddles: bool,
+    /// A cancellation token polled once per iteration: once it is
+    /// cancelled, [`Sqp::solve`](super::Sqp::solve) returns
+    /// [`Error::Cancelled`] naming `"sqp"`. A plan's Ctrl-C reaches the
+    /// fastest stage's optimisation this way. `None`: never cancelled.
+    pub cancel: Option<Cancel>,
 }
 
 impl Default for SqpSettings {
@@ -113,6 +129,8 @@ impl Default for SqpSettings {
             min_iterations: 0,
             relative_termination: false,
             hessian_correction: HessianCorrection::UniformShift,
+            escape_saddles: false,
+            cancel: None,
         }
     }
 }

@@ -27,12 +27,17 @@
 //! 5. **update Hessian**: damped BFGS with
 //!    `y = ∇L(x_{k+1}, λ_{k+1}) − ∇L(x_k, λ_{k+1})` (restarted from a
 //!    scaled identity after repeated short steps), or the user's Hessian.
+//!
+//! With a user Hessian and [`SqpSettings::escape_saddles`], a point that
+//! passes the KKT test is first checked for second-order stationarity
+//! (see [`escape_saddle`]); a saddle is left along a direction of negative
+//! curvature instead of being returned as a solution.
 
 use std::time::Instant;
 
 use nalgebra::{DMatrix, DVector};
 
-use super::hessian::{convexify, correct_inertia, ActiveRows, DampedBfgs};
+use super::hessian::{convexify, correct_inertia, negative_curvature, ActiveRows, DampedBfgs};
 use super::kkt::{self, KktResiduals};
 use super::problem::Problem;
 use super::qp::ElasticQp;
@@ -299,7 +304,11 @@ impl Sqp {
             };
         }
 
+        let mut saddle_escapes = 0usize;
         loop {
+            if let Some(cancel) = &st.cancel {
+                cancel.check("sqp")?;
+            }
             // ── check KKT ──────────────────────────────────────────────────
             let h = kkt::l1_violation(&cur.c_eq, &cur.c_ineq);
             let res: KktResiduals = kkt::residuals(
@@ -339,6 +348,47 @@ impl Sqp {
                 && res.complementarity <= st.tol_complementarity;
             // The relative test also asks the next QP step to be short (below).
             let converged = kkt_met && !st.relative_termination;
+            // A candidate solution that is a saddle: step off it and go on.
+            macro_rules! leave_saddle {
+                () => {
+                    if st.escape_saddles && user_hessian && saddle_escapes < MAX_SADDLE_ESCAPES {
+                        let moved = escape_saddle(
+                            problem,
+                            &Candidate {
+                                point: &cur,
+                                der: &der,
+                                lambda_eq: &lambda_eq,
+                                lambda_ineq: &lambda_ineq,
+                                mu: &mu,
+                                nu_eq: &nu_eq,
+                                nu_ineq: &nu_ineq,
+                                lo: &lo,
+                                hi: &hi,
+                            },
+                            &mut trial,
+                            &mut counts,
+                        )?;
+                        if moved {
+                            saddle_escapes += 1;
+                            std::mem::swap(&mut cur, &mut trial);
+                            evaluate_derivatives(problem, &cur.x, &mut der, &mut counts)?;
+                            alpha = 1.0;
+                            used_soc = false;
+                            step_norm = cur
+                                .x
+                                .iter()
+                                .zip(&trial.x)
+                                .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+                            iteration += 1;
+                            problem.iteration_done(iteration, &cur.x, cur.f)?;
+                            continue;
+                        }
+                    }
+                };
+            }
+            if converged {
+                leave_saddle!();
+            }
             let stop = if converged {
                 Some(SqpStatus::Converged)
             } else if iteration >= st.max_iterations {
@@ -506,6 +556,7 @@ impl Sqp {
                     .zip(&cur.x)
                     .fold(0.0f64, |m, (d, x)| m.max(d.abs() / x.abs().max(1.0)));
                 if longest <= st.tol_stationarity.sqrt() {
+                    leave_saddle!();
                     return stop_with!(SqpStatus::Converged);
                 }
             }
@@ -662,6 +713,185 @@ impl Sqp {
             problem.iteration_done(iteration, &cur.x, cur.f)?;
         }
     }
+}
+
+/// How many times one solve may step off a saddle (each escape strictly
+/// decreases the merit function, so this only bounds the work).
+const MAX_SADDLE_ESCAPES: usize = 20;
+
+/// A point that passed the KKT test, with what [`escape_saddle`] needs.
+struct Candidate<'a> {
+    point: &'a Point,
+    der: &'a Derivatives,
+    lambda_eq: &'a [f64],
+    lambda_ineq: &'a [f64],
+    mu: &'a [f64],
+    nu_eq: &'a [f64],
+    nu_ineq: &'a [f64],
+    lo: &'a [f64],
+    hi: &'a [f64],
+}
+
+/// The second-order check of [`SqpSettings::escape_saddles`] at a KKT
+/// point; returns whether `trial` holds a better point to continue from.
+///
+/// The constraints that hold at the candidate are split by their
+/// multipliers: *strong* (equalities, and active inequalities and bounds
+/// with a multiplier above `1e-6 · max(1, ‖λ‖∞)`) must stay active,
+/// *weak* (active with a zero multiplier) need only stay feasible. If the
+/// Lagrangian's Hessian has negative curvature `κ` along a direction `d`
+/// allowed by both ([`negative_curvature`]), the point is not a local
+/// minimum, whatever the first-order test said (HS033's `(0, 0, 2)`: `x₂`
+/// sits on its bound with a zero multiplier and `∇²L` is negative along
+/// it). The step goes to `x + t d` and then back onto the strong
+/// constraints by minimum-norm Gauss–Newton corrections with their
+/// Jacobian at `x` (an arc `x + t d + O(t²)`, along which
+/// `L` falls by `½ t² |κ|`); it is accepted when the ℓ1 merit
+/// function (weights at least the multipliers) falls by a fraction of
+/// that, halving `t` from `max(1, ‖x‖∞)` otherwise. No decrease for any
+/// `t`: the point is returned as the solution.
+fn escape_saddle<P: Problem + ?Sized>(
+    problem: &P,
+    at: &Candidate<'_>,
+    trial: &mut Point,
+    counts: &mut EvaluationCounts,
+) -> Result<bool> {
+    let cur = at.point;
+    let n = cur.x.len();
+    let mut hess = DMatrix::zeros(n, n);
+    match problem.lagrangian_hessian(&cur.x, at.lambda_eq, at.lambda_ineq, &mut hess) {
+        Some(r) => {
+            counts.hessian += 1;
+            r?;
+        }
+        None => return Ok(false),
+    }
+    if hess.iter().any(|v| !v.is_finite()) {
+        return Ok(false);
+    }
+    hess = (&hess + hess.transpose()) * 0.5;
+    let big = at
+        .lambda_eq
+        .iter()
+        .chain(at.lambda_ineq)
+        .chain(at.mu)
+        .fold(1.0f64, |m, v| m.max(v.abs()));
+    let strong_multiplier = 1e-6 * big;
+    let row = |jac: &DMatrix<f64>, i: usize| DVector::from_iterator(n, jac.row(i).iter().copied());
+    let unit = |j: usize, sign: f64| {
+        let mut e = DVector::zeros(n);
+        e[j] = sign;
+        e
+    };
+    // Strong rows with the function whose value the correction drives to zero.
+    enum Kept {
+        Equality(usize),
+        Inequality(usize),
+        Bound,
+    }
+    let mut strong = Vec::new();
+    let mut kept = Vec::new();
+    let mut weak = Vec::new();
+    for i in 0..cur.c_eq.len() {
+        strong.push(row(&at.der.jac_eq, i));
+        kept.push(Kept::Equality(i));
+    }
+    for i in 0..cur.c_ineq.len() {
+        let c = cur.c_ineq[i];
+        if c > 1e-6 * (1.0 + c.abs()) {
+            continue;
+        }
+        if at.lambda_ineq[i] > strong_multiplier {
+            strong.push(row(&at.der.jac_ineq, i));
+            kept.push(Kept::Inequality(i));
+        } else {
+            weak.push(row(&at.der.jac_ineq, i));
+        }
+    }
+    for j in 0..n {
+        let tol = 1e-8 * (1.0 + cur.x[j].abs());
+        for (on_bound, sign) in [
+            (cur.x[j] - at.lo[j] <= tol, 1.0),
+            (at.hi[j] - cur.x[j] <= tol, -1.0),
+        ] {
+            if !on_bound {
+                continue;
+            }
+            if at.mu[j].abs() > strong_multiplier {
+                strong.push(unit(j, sign));
+                kept.push(Kept::Bound);
+            } else {
+                weak.push(unit(j, sign));
+            }
+        }
+    }
+    let tol = 1e-6 * hess.amax().max(1.0);
+    let Some((d, kappa)) = negative_curvature(&hess, &strong, &weak, tol) else {
+        return Ok(false);
+    };
+    // The strong rows' Jacobian, for the corrections back onto them.
+    let mut a = DMatrix::zeros(strong.len(), n);
+    for (i, r) in strong.iter().enumerate() {
+        a.set_row(i, &r.transpose());
+    }
+    let a_pinv = if strong.is_empty() {
+        DMatrix::zeros(n, 0)
+    } else {
+        match a.clone().pseudo_inverse(1e-12 * a.amax().max(1.0)) {
+            Ok(p) => p,
+            Err(_) => return Ok(false),
+        }
+    };
+    let weight = |nu: &[f64], l: &[f64], i: usize| nu[i].max(l[i].abs());
+    let merit = |p: &Point| {
+        let mut phi = p.f;
+        for i in 0..p.c_eq.len() {
+            phi += weight(at.nu_eq, at.lambda_eq, i) * p.c_eq[i].abs();
+        }
+        for i in 0..p.c_ineq.len() {
+            phi += weight(at.nu_ineq, at.lambda_ineq, i) * (-p.c_ineq[i]).max(0.0);
+        }
+        phi
+    };
+    let phi = merit(cur);
+    let noise = 10.0 * f64::EPSILON * phi.abs().max(1.0);
+    let mut t = cur.x.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+    let mut residual = DVector::zeros(strong.len());
+    for _ in 0..40 {
+        for j in 0..n {
+            trial.x[j] = (cur.x[j] + t * d[j]).clamp(at.lo[j], at.hi[j]);
+        }
+        let mut ok = evaluate_values(problem, trial, counts)?.is_none();
+        // Back onto the strong constraints (bounds stay put: d keeps them).
+        for _ in 0..3 {
+            if !ok || strong.is_empty() {
+                break;
+            }
+            for (r, k) in residual.iter_mut().zip(&kept) {
+                *r = match *k {
+                    Kept::Equality(i) => trial.c_eq[i],
+                    Kept::Inequality(i) => trial.c_ineq[i],
+                    Kept::Bound => 0.0,
+                };
+            }
+            if residual.amax() <= 1e-14 {
+                break;
+            }
+            let step = &a_pinv * &residual;
+            for j in 0..n {
+                trial.x[j] = (trial.x[j] - step[j]).clamp(at.lo[j], at.hi[j]);
+            }
+            ok = evaluate_values(problem, trial, counts)?.is_none();
+        }
+        if ok && merit(trial) < phi - 1e-4 * 0.5 * t * t * kappa.abs() - noise {
+            return Ok(true);
+        }
+        t *= 0.5;
+        if t < 1e-8 {
+            break;
+        }
+    }
+    Ok(false)
 }
 
 /// Checks a problem's Jacobian structure: one sorted list of distinct rows

@@ -256,6 +256,9 @@ pub fn plan_cancellable(
         .num_threads(task.threads)
         .build()
         .map_err(|e| Error::invalid("solver.threads", e.to_string()))?;
+    // The fastest stage's SQP polls the plan's token each iteration.
+    let mut fastest_settings = task.fastest.clone();
+    fastest_settings.sqp.cancel = Some(cancel.clone());
     let fastest = pool.install(|| {
         fastest(
             model,
@@ -263,7 +266,7 @@ pub fn plan_cancellable(
             task.step.margin,
             &configs,
             smoothed_time,
-            &task.fastest,
+            &fastest_settings,
         )
     });
     let mut report = PlanReport::new(
