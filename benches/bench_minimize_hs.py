@@ -1,8 +1,10 @@
 """adjconf.optimize.minimize against IPOPT (casadi) and scipy's SLSQP on Hock–Schittkowski problems.
 
-Usage: python benches/bench_minimize_hs.py [--repeat N]
+Usage: python benches/bench_minimize_hs.py [--repeat N] [--markdown]
 
-The problems are tests/python/hs_problems.py (published statements). Every
+The problems are every Hock–Schittkowski problem of the project,
+tests/python/hs_problems.py's ``ALL``: its own 23 and the Rust suite's 46
+(tests/rust/hock_schittkowski.rs, the same statements), one table. Every
 solver gets the same exact derivatives (casadi's algorithmic
 differentiation) and the published starting point:
 
@@ -33,7 +35,7 @@ import casadi as ca  # noqa: E402
 import scipy.optimize as so  # noqa: E402
 
 from adjconf.optimize import minimize  # noqa: E402
-from hs_problems import PROBLEMS  # noqa: E402
+from hs_problems import ALL as PROBLEMS, RUST_SUITE  # noqa: E402
 
 
 def rel_err(f, f_star):
@@ -131,6 +133,7 @@ SOLVERS = {
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeat", type=int, default=1)
+    ap.add_argument("--markdown", action="store_true", help="also print the table as markdown")
     args = ap.parse_args()
     names = sorted(PROBLEMS)
     print(f"load average: {os.getloadavg()}")
@@ -155,6 +158,15 @@ def main():
         print(f"{name:<8}" + "".join(f"{c:>15}" for c in cells))
     print(f"{'solved':<8}" + "".join(f"{f'{totals[s]}/{len(names)}':>15}" for s in SOLVERS))
     print(f"{'cpu s':<8}" + "".join(f"{np.median(cpu[s]):>15.3f}" for s in SOLVERS))
+    if args.markdown:
+        print("\n| problem | suite | " + " | ".join(SOLVERS) + " |")
+        print("|---|---|" + "---|" * len(SOLVERS))
+        for name in names:
+            cells = [f"{rows[name][s][1]}{'' if rows[name][s][0] else ' --'}" for s in SOLVERS]
+            suite = "Rust" if name in RUST_SUITE else "Python"
+            print(f"| {name.upper()} | {suite} | " + " | ".join(cells) + " |")
+        print(f"| **solved** | | " + " | ".join(f"**{totals[s]}/{len(names)}**" for s in SOLVERS) + " |")
+        print("| CPU s, all | | " + " | ".join(f"{np.median(cpu[s]):.3f}" for s in SOLVERS) + " |")
 
 
 if __name__ == "__main__":

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from adjconf.optimize import minimize
-from hs_problems import PROBLEMS
+from hs_problems import PROBLEMS, RUST_SUITE
 
 NAMES = sorted(PROBLEMS)
 
@@ -66,9 +66,11 @@ def casadi_call(p, with_hessian):
     return call
 
 
-@pytest.mark.parametrize("name", NAMES)
+@pytest.mark.parametrize("name", NAMES + sorted(RUST_SUITE))
 def test_statement_reproduces_published_optimum(name):
-    p = PROBLEMS[name]
+    p = PROBLEMS.get(name) or RUST_SUITE[name]
+    if p.x_star is None:
+        pytest.skip("no unique published x* (HS008, HS009)")
     x = np.array(p.x_star)
     # x* is printed to 7 digits: f(x*) and feasibility hold to that accuracy
     assert rel_err(p.f(x, np), p.f_star) <= 1e-5
@@ -86,14 +88,20 @@ def test_statement_reproduces_published_optimum(name):
 # (−0.5, 1/√2), f = 23.1446609 (scipy's SLSQP too; IPOPT reaches f* = 0.25).
 # HS033 from (0, 0, 3) keeps x₂ = 0 on its bound, where ∇f and both
 # constraint gradients vanish along x₂: the KKT point (0, 0, 2), f = −4, a
-# saddle that a second-order step along x₂ would leave (scipy's SLSQP too;
-# IPOPT's interior start moves x₂ off the bound and reaches √2 − 6).
+# saddle. Without Hessians nothing shows it (scipy's SLSQP stops there too);
+# with exact Hessians the second-order check steps off it along x₂ and the
+# solve reaches √2 − 6 (as IPOPT does from its interior start).
 OTHER_KKT_POINT = {"hs016": ([-0.5, 1 / math.sqrt(2)], 23.1446609), "hs033": ([0.0, 0.0, 2.0], -4.0)}
+# With exact Hessians: HS016 as above; the Rust suite's HS002 (Rosenbrock
+# with x₂ ≥ 1.5) from (−2, 1) reaches the other local minimum on the bound,
+# x₁ = −1.2210262 (the root of ∂f/∂x₁ = 0 at x₂ = 1.5), f = 4.9412293
+# (IPOPT too).
+OTHER_KKT_POINT_HESSIAN = {"hs016": OTHER_KKT_POINT["hs016"], "hs002": ([-1.2210262421, 1.5], 4.9412293180)}
 
 
-def check(p, res, f_tol):
-    if p.name in OTHER_KKT_POINT:
-        x_other, f_other = OTHER_KKT_POINT[p.name]
+def check(p, res, f_tol, other=OTHER_KKT_POINT):
+    if p.name in other:
+        x_other, f_other = other[p.name]
         assert res.success, res.message
         np.testing.assert_allclose(res.x, x_other, atol=1e-6)
         assert rel_err(res.fun, f_other) <= 1e-6
@@ -102,6 +110,8 @@ def check(p, res, f_tol):
     assert res.success, f"{p.name}: {res.message} (nit {res.nit}, f {res.fun})"
     assert rel_err(res.fun, p.f_star) <= f_tol, (res.fun, p.f_star)
     assert res.maxcv <= 1e-7
+    if p.x_star is None:
+        return
     x_star = np.array(p.x_star)
     assert np.max(np.abs(res.x - x_star) / np.maximum(1.0, np.abs(x_star))) <= p.x_tol
 
@@ -131,8 +141,12 @@ def test_exact_gradients_bfgs(name):
     check(p, res, 1e-6)
 
 
-@pytest.mark.parametrize("name", NAMES)
+@pytest.mark.parametrize("name", NAMES + sorted(RUST_SUITE))
 def test_exact_hessians(name):
-    p = PROBLEMS[name]
+    # Every HS problem of the project (the Rust suite's too: there the Rust
+    # tests use BFGS, so this is their only exact-Hessian run).
+    p = PROBLEMS.get(name) or RUST_SUITE[name]
+    if name == "hs013":
+        pytest.xfail("HS013: no KKT point at the cusp (tests/rust/optim.rs hs013_no_kkt_point_at_the_cusp)")
     res = minimize(method="SLSQP", **casadi_call(p, with_hessian=True), options={"maxiter": 300})
-    check(p, res, 1e-6)
+    check(p, res, 1e-6, OTHER_KKT_POINT_HESSIAN)

@@ -240,6 +240,32 @@ def test_ctrl_c_interrupts_a_plan():
     assert "PanicException" not in err
 
 
+def test_ctrl_c_during_the_fastest_stage_interrupts_the_plan():
+    # The child times one plan's stages, then plans again; the signal is
+    # aimed at the middle of the fastest stage (its SQP polls the plan's
+    # token each iteration). benches/bench_interrupt.py measures how soon.
+    code = textwrap.dedent(
+        """
+        import time, adjconf
+        sc = adjconf.Scenario.load(%r)
+        r = sc.plan().report
+        print(r["planning_seconds"] + r["smoothing_seconds"] + 0.5 * r["fastest_seconds"], flush=True)
+        try:
+            for _ in range(100):
+                sc.plan()
+            print('finished')
+        except KeyboardInterrupt:
+            print('interrupted')
+        """ % (str(SCENARIOS / "puma560_sphere.toml"),))
+    child = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                             text=True, preexec_fn=_default_sigint)
+    time.sleep(float(child.stdout.readline()))
+    child.send_signal(signal.SIGINT)
+    out, err = child.communicate(timeout=120)
+    assert out.split() == ["interrupted"], (out, err)
+    assert "PanicException" not in err and "Traceback" not in err
+
+
 def test_ctrl_c_interrupts_cmspace_and_topp():
     code = textwrap.dedent(
         """
