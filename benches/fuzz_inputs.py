@@ -1,6 +1,6 @@
 """Fuzz adjconf with bad and unusual inputs: 0 panics, 0 aborts, 0 tracebacks.
 
-Usage: python benches/fuzz_inputs.py [--seed 1] [--budget 2000] [--cli 20] [--json out.json]
+Usage: python benches/fuzz_inputs.py [--seed 1] [--budget 2000] [--minimize 300] [--cli 20] [--json out.json]
 
 Three generators, all driven by one seeded ``random.Random`` so that a run
 is reproducible from its seed:
@@ -14,6 +14,14 @@ is reproducible from its seed:
   with arguments drawn from a pool of bad values (NaN, ±inf, 1e300,
   negative and huge integers, complex, strings, bools, ragged lists, wrong
   shapes, empty arrays, None);
+* ``adjconf.optimize.minimize`` calls (their own generator, seeded with
+  ``seed + 2`` so that adding it changed none of the other draws): random
+  small problems, some with indefinite exact Hessians, and every argument
+  drawn from good and bad forms (objectives returning NaN, inf, arrays,
+  strings or complex numbers, wrong-shaped or NaN derivatives, scipy's
+  strategies and constraint objects, reversed or NaN bounds, bad options
+  and methods, callbacks raising ``StopIteration``); a returned result that
+  claims success with a non-finite ``x`` or ``fun`` is a finding too;
 * CLI lines: ``adjconf`` subcommands with mutated options, run as
   subprocesses.
 
@@ -105,7 +113,79 @@ def _classify(exc: BaseException) -> str | None:
     return type(exc).__name__
 
 
-def _in_process(seed: int, budget: int) -> dict:
+def _minimize_cases(rng: random.Random, budget: int, call) -> None:
+    """``budget`` calls of ``adjconf.optimize.minimize`` with arguments drawn by ``rng``."""
+    import warnings
+
+    import numpy as np
+    import scipy.optimize as so
+
+    from adjconf.optimize import minimize
+
+    warnings.simplefilter("ignore")
+    for _ in range(budget):
+        n = rng.choice([1, 2, 3, 5])
+        a = np.array([[rng.uniform(-3, 3) for _ in range(n)] for _ in range(n)])
+        a = a + a.T  # symmetric, usually indefinite
+        b = np.array([rng.uniform(-1, 1) for _ in range(n)])
+
+        def quadratic(x, a=a, b=b):
+            x = np.asarray(x, dtype=float)
+            return 0.5 * x @ a @ x + b @ x
+
+        funs = {
+            "quadratic": quadratic,
+            "rosenbrock": lambda x: float(so.rosen(np.asarray(x, dtype=float))) if len(x) > 1 else float(x[0] ** 4),
+            "nan": lambda x: float("nan"),
+            "inf-beyond": lambda x: float("inf") if x[0] > 0.5 else float(np.sum(np.asarray(x) ** 2)),
+            "array": lambda x: np.asarray(x),
+            "string": lambda x: "1.0",
+            "complex": lambda x: 1.0 + 1j,
+            "raises": lambda x: (_ for _ in ()).throw(ValueError("user function failed")),
+        }
+        fname = rng.choice(list(funs))
+        jacs = [None, False, True, "2-point", "3-point", "cs", "nope", lambda x, a=a, b=b: a @ np.asarray(x) + b,
+                lambda x: np.zeros(n + 1), lambda x: np.full(n, np.nan), lambda x: np.full(n, np.inf)]
+        hesses = [None, lambda x, a=a: a, lambda x: np.zeros((n + 1, n + 1)), lambda x: np.full((n, n), np.nan),
+                  so.BFGS(), so.SR1(), "2-point", 5, lambda x: 2.0, lambda x, a=a: -a]
+        bounds_pool = [None, [(-1, 1)] * n, [(1, -1)] * n, [(float("nan"), 1)] * n, so.Bounds(-2, 2),
+                       [(-1, 1)] * (n + 1), [(None, None)] * n, "x", [(0, 0)] * n, so.Bounds(np.ones(n), np.zeros(n))]
+        eye = np.eye(n)
+        cons_pool = [
+            (), None, {"type": "eq", "fun": lambda x: np.sum(x) - 1}, {"type": "INEQ", "fun": lambda x: 1 - x @ x},
+            {"type": "bad", "fun": lambda x: x}, {"fun": lambda x: x}, {"type": "eq", "fun": lambda x: [1.0]},
+            {"type": "eq", "fun": lambda x: np.full(3, np.nan)}, {"type": "ineq", "fun": lambda x: x, "jac": "x"},
+            so.NonlinearConstraint(lambda x: x @ x, -np.inf, 1.0, jac=lambda x: 2 * np.asarray(x)[None, :],
+                                   hess=lambda x, v, eye=eye: 2 * v[0] * eye),
+            so.LinearConstraint(np.ones(n), -1, 1), so.LinearConstraint(np.ones(n + 1), 0, 0),
+            [{"type": "eq", "fun": lambda x: x[0]}, {"type": "ineq", "fun": lambda x: x[-1] + 5}], "eq",
+        ]
+        options_pool = [None, {"maxiter": 20}, {"maxiter": -1}, {"maxiter": 0}, {"maxiter": "5"}, {"maxiter": 2.5},
+                        {"ftol": -1.0}, {"ftol": float("nan")}, {"ftol": 1e-300}, {"unknown": 1}, [1], {"disp": True},
+                        {"eps": 0.0}, {"eps": float("inf")}, {"maxiter": 10**4}]
+        options = rng.choice(options_pool)
+        if isinstance(options, dict):
+            options = dict(options, time_limit=2.0)
+        kwargs = dict(
+            method=rng.choice(["SLSQP", "slsqp", "trust-constr", None, "BFGS", 5]),
+            jac=rng.choice(jacs), hess=rng.choice(hesses), bounds=rng.choice(bounds_pool),
+            constraints=rng.choice(cons_pool), options=options,
+        )
+        if rng.random() < 0.2:
+            kwargs["callback"] = rng.choice([lambda xk: None, lambda xk: (_ for _ in ()).throw(StopIteration())])
+        if rng.random() < 0.2:
+            kwargs["tol"] = rng.choice([1e-8, -1.0, float("nan"), "x"])
+        x0 = _bad_argument(rng, n) if rng.random() < 0.3 else np.array([rng.uniform(-2, 2) for _ in range(n)])
+
+        def run(x0=x0, kwargs=kwargs, fun=funs[fname]):
+            res = minimize(fun, x0, **kwargs)
+            if res.success and not (np.all(np.isfinite(res.x)) and np.isfinite(res.fun)):
+                raise RuntimeError(f"success with a non-finite result: x={res.x}, fun={res.fun}")
+
+        call(f"minimize({fname})", run)
+
+
+def _in_process(seed: int, budget: int, minimize_budget: int = 0) -> dict:
     """The scenario-file and argument generators (run in a child process)."""
     import numpy as np
 
@@ -214,6 +294,9 @@ def _in_process(seed: int, budget: int) -> dict:
                 call("Plan.trajectory", _plan_trajectory(sc), rng.choice([1e-9, 1e-300, 0.0, -1.0, float("nan"),
                                                                            1e-3]), kind=rng.choice(
                     [None, "chain", "smoothed", "fastest", "nope"]))
+    before = counts["calls"]
+    _minimize_cases(random.Random(seed + 2), minimize_budget, call)
+    counts["minimize_calls"] = counts["calls"] - before
     return {"counts": counts, "findings": findings}
 
 
@@ -273,16 +356,18 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--budget", type=int, default=2000, help="in-process cases (scenario files and calls)")
+    parser.add_argument("--minimize", type=int, default=300, help="adjconf.optimize.minimize calls")
     parser.add_argument("--cli", type=int, default=20, help="CLI lines (each a subprocess)")
     parser.add_argument("--json", default=None, help="write the summary here")
     parser.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.child:
-        print(json.dumps(_in_process(args.seed, args.budget)))
+        print(json.dumps(_in_process(args.seed, args.budget, args.minimize)))
         return 0
     started = time.perf_counter()
     child = subprocess.run([sys.executable, __file__, "--child", "--seed", str(args.seed), "--budget",
-                            str(args.budget)], capture_output=True, text=True, timeout=3600)
+                            str(args.budget), "--minimize", str(args.minimize)], capture_output=True, text=True,
+                           timeout=3600)
     if child.returncode != 0:
         summary = {"aborted": child.returncode, "stderr": child.stderr[-2000:], "findings": []}
     else:

@@ -1138,7 +1138,11 @@ fn hs033_saddle_on_a_bound_is_left_along_negative_curvature() {
         .solve(&Hs033Exact, &x0)
         .unwrap();
     assert_eq!(first_order.status, SqpStatus::Converged);
-    assert!((first_order.objective + 4.0).abs() < 1e-8, "{}", first_order.objective);
+    assert!(
+        (first_order.objective + 4.0).abs() < 1e-8,
+        "{}",
+        first_order.objective
+    );
     assert!(first_order.x[1].abs() < 1e-8, "{:?}", first_order.x);
     // With the second-order check the solve steps off it and reaches f*.
     let r = Sqp::new(exact_hessian_settings(true))

@@ -170,7 +170,11 @@ fn the_fastest_stage_stops_its_optimisation_when_cancelled() {
     settings.sqp.cancel = Some(cancelled);
     let stopped = adjconf::planning::fastest(&model, None, 0.0, &configs, smoothed, &settings);
     assert!(!stopped.used());
-    assert!(stopped.status.contains("sqp: cancelled"), "{}", stopped.status);
+    assert!(
+        stopped.status.contains("sqp: cancelled"),
+        "{}",
+        stopped.status
+    );
 }
 
 proptest! {
