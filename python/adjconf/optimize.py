@@ -38,7 +38,10 @@ What is accepted (scipy's conventions throughout):
   solver needs the Hessian of the Lagrangian: the constraints' part is
   ``NonlinearConstraint.hess(x, v)`` where given, zero for linear
   constraints, and otherwise a finite difference of ``J(x)ᵀλ``. An indefinite
-  result is corrected on the constraints' null space (docs/optim.md). A
+  result is corrected on the constraints' null space, and a point that
+  passes the first-order test is checked for negative curvature there
+  before it is returned: a saddle is left along that direction (HS033's
+  start reaches one; docs/optim.md, ``escape_saddles``). A
   ``HessianUpdateStrategy`` (``BFGS()``, ``SR1()``) or ``None`` selects the
   solver's own damped BFGS of the Lagrangian.
 * ``hessp``: Hessian-vector products, used to build the Hessian (``n``
