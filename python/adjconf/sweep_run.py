@@ -18,13 +18,10 @@ import csv
 import io
 import json
 import math
-import multiprocessing
 import os
 import signal
 import sys
 import time
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
 from typing import Any, Callable, Dict, Generator, List, Optional, Sequence, Tuple, Union
 
@@ -129,11 +126,17 @@ def _plan_cm(scenario: Any, options: Dict[str, Any]) -> Tuple[Dict[str, Any], Di
 
 
 def _plan_chunk(kind: str, options: Dict[str, Any], tasks: List[Tuple[int, str, str]]) -> List[Tuple[int, Dict[str, Any], Optional[str]]]:
-    """Plans ``tasks`` (``(index, scenario TOML, base folder)``) and returns
-    ``(index, row fields, report JSON text or None)`` for each. An exception
-    of a variation (it does not load, or its plan fails) becomes its row's
-    ``error``; only the process dying ends the chunk."""
+    """Plans ``tasks`` (``(index, scenario TOML, base folder)``) in a worker
+    process (a pool's or Ray's) and returns ``(index, row fields, report
+    JSON text or None)`` for each. An exception of a variation (it does not
+    load, or its plan fails) becomes its row's ``error``; only the process
+    dying ends the chunk."""
     _init_worker()
+    return _plan_tasks(kind, options, tasks)
+
+
+def _plan_tasks(kind: str, options: Dict[str, Any], tasks: List[Tuple[int, str, str]]) -> List[Tuple[int, Dict[str, Any], Optional[str]]]:
+    """:func:`_plan_chunk`'s work, in whichever process calls it."""
     import adjconf
 
     out = []
@@ -401,7 +404,22 @@ def _chunks(tasks: List[Task], size: int) -> List[List[Task]]:
     return [tasks[i:i + size] for i in range(0, len(tasks), size)]
 
 
+def _run_in_process(kind: str, options: Dict[str, Any], tasks: List[Task]) -> Generator[Any, None, None]:
+    """One worker: the variations are planned here, one at a time, each row
+    yielded (and so written) as it finishes. No process to start and no
+    adjconf to import again: a pool of one process would plan the same
+    variations one after the other, with the same ``threads = 1``."""
+    for task in tasks:
+        yield from _plan_tasks(kind, options, [task])
+
+
 def _run_local(kind: str, options: Dict[str, Any], chunks: List[List[Task]], workers: int) -> Generator[Any, None, None]:
+    # Imported here: a sweep in this process, and a plain `import adjconf`,
+    # need none of it.
+    import multiprocessing
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+    from concurrent.futures.process import BrokenProcessPool
+
     pool = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
                                initializer=_init_pool_worker)
     interrupted = True
@@ -483,11 +501,26 @@ def _plots(out: str, sweep: Sweep, rows: List[Dict[str, Any]], metric: str, note
         notes.append(f"plots: skipped (they need one or two axes, all numeric; this sweep has {len(sweep.axes)} "
                      f"axes, {len(numeric)} numeric)")
         return []
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
+    # The object API with the Agg canvas: no pyplot (its import and backend
+    # selection cost more than drawing the plots), no global figure state.
     import numpy as np
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    def figure(right: float) -> Any:
+        # Fixed margins (inches of a 7 x 5 figure: tick labels and an axis
+        # name left and below, the title above, a colorbar's labels to the
+        # right): a layout engine measures every text first, which costs
+        # as much as drawing the figure.
+        fig = Figure(figsize=(7, 5), dpi=110)
+        fig.subplots_adjust(left=0.95 / 7, right=1 - right / 7, bottom=0.6 / 5, top=1 - 0.4 / 5)
+        return fig
+
+    def save(fig: Any, path: str) -> None:
+        FigureCanvasAgg(fig)  # attaches itself to the figure
+        # zlib level 1: a third of the default's encoding time for a plot of
+        # a few flat colours, the same pixels.
+        fig.savefig(path, pil_kwargs={"compress_level": 1})
 
     def value(r: Dict[str, Any]) -> float:
         v = r.get(metric)
@@ -500,7 +533,8 @@ def _plots(out: str, sweep: Sweep, rows: List[Dict[str, Any]], metric: str, note
         x = numeric[0]
         pts = sorted(rows, key=lambda r: r[x])
         xv = np.array([r[x] for r in pts], dtype=float)
-        fig, (a1, a2) = plt.subplots(2, 1, sharex=True, figsize=(7, 5))
+        fig = figure(right=0.25)
+        a1, a2 = fig.subplots(2, 1, sharex=True)
         a1.plot(xv, [value(r) for r in pts], "o-")
         a1.set_ylabel(metric)
         a2.step(xv, [1.0 if r["status"] == "ok" else 0.0 for r in pts], "o-", where="mid")
@@ -508,15 +542,15 @@ def _plots(out: str, sweep: Sweep, rows: List[Dict[str, Any]], metric: str, note
         a2.set_xlabel(x)
         a1.set_title(f"{sweep.name}: {metric} by {x}")
         path = os.path.join(folder, f"line_{metric}.png")
-        fig.savefig(path, dpi=110, bbox_inches="tight")
-        plt.close(fig)
+        save(fig, path)
         return [path]
     x, y = numeric
     xs = sorted({r[x] for r in rows})
     ys = sorted({r[y] for r in rows})
     for name, fn, cmap in [(metric, value, "viridis"),
                            ("feasible", lambda r: 1.0 if r["status"] == "ok" else 0.0, "RdYlGn")]:
-        fig, ax = plt.subplots(figsize=(7, 5))
+        fig = figure(right=0.15)
+        ax = fig.subplots()
         im: Any
         if sweep.samples is None:
             grid = np.full((len(ys), len(xs)), np.nan)
@@ -532,8 +566,7 @@ def _plots(out: str, sweep: Sweep, rows: List[Dict[str, Any]], metric: str, note
         ax.set_ylabel(y)
         ax.set_title(f"{sweep.name}: {name}")
         path = os.path.join(folder, f"heatmap_{name}.png")
-        fig.savefig(path, dpi=110, bbox_inches="tight")
-        plt.close(fig)
+        save(fig, path)
         written.append(path)
     return written
 
@@ -630,7 +663,11 @@ def sweep(
         if tasks:
             if backend == "local":
                 cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
-                results = _run_local(s.kind, s.options, _chunks(tasks, chunk or 1), min(workers or cores, len(tasks)))
+                n_workers = min(workers or cores, len(tasks))
+                if n_workers == 1:
+                    results = _run_in_process(s.kind, s.options, tasks)
+                else:
+                    results = _run_local(s.kind, s.options, _chunks(tasks, chunk or 1), n_workers)
             else:
                 results = _run_ray(s.kind, s.options, tasks, chunk, workers, address, max_retries, lost)
             bar.show()

@@ -205,7 +205,8 @@ def test_local_sweep_rows_are_the_plain_loops_reports(local_table, plain_loop, t
     assert sorted(os.path.basename(p) for p in result.plots) == ["heatmap_fastest_time.png", "heatmap_feasible.png"]
 
 
-def test_resume_after_interruption(local_table, tmp_path):
+@pytest.mark.parametrize("workers", [2, 1])  # a pool, and the rows planned in this process
+def test_resume_after_interruption(local_table, tmp_path, workers):
     class Interrupted(Exception):
         pass
 
@@ -214,14 +215,14 @@ def test_resume_after_interruption(local_table, tmp_path):
             raise Interrupted()
 
     with pytest.raises(Interrupted):
-        adjconf.sweep(SWEEP, tmp_path, workers=2, progress=stop_after_three)
+        adjconf.sweep(SWEEP, tmp_path, workers=workers, progress=stop_after_three)
     with open(tmp_path / "results.csv", newline="") as f:
         first = list(csv.DictReader(f))
     assert len(first) == 3
     # A torn last line, as a kill during a write leaves it.
     with open(tmp_path / "results.csv", "a") as f:
         f.write("7,abc,0.5")
-    result = adjconf.sweep(SWEEP, tmp_path, workers=2, progress=False)
+    result = adjconf.sweep(SWEEP, tmp_path, workers=workers, progress=False)
     assert result.skipped == 3 and result.planned == 9
     table = read_table(tmp_path)
     assert comparable(table) == comparable(local_table[1])
@@ -229,7 +230,7 @@ def test_resume_after_interruption(local_table, tmp_path):
     seconds = {r["id"]: r["seconds"] for r in table}
     assert all(seconds[r["id"]] == r["seconds"] for r in first)
     # A third run has nothing left to do.
-    again = adjconf.sweep(SWEEP, tmp_path, workers=2, progress=False, plots=False)
+    again = adjconf.sweep(SWEEP, tmp_path, workers=workers, progress=False, plots=False)
     assert again.planned == 0 and again.skipped == 12
 
 
@@ -350,21 +351,69 @@ def test_cm_task_sweep_row_is_the_direct_plan(tmp_path):
     assert [os.path.basename(p) for p in result.plots] == ["line_peak_force.png"]
 
 
+def test_one_worker_plans_in_this_process_and_gives_the_pools_table(local_table, tmp_path):
+    import multiprocessing
+
+    children = []
+    result = adjconf.sweep(SWEEP, tmp_path, workers=1,
+                           progress=lambda state: children.append(len(multiprocessing.active_children())))
+    assert children == [0] * 13  # the first line, then one per row: no worker process
+    assert result.planned == 12
+    assert comparable(read_table(tmp_path)) == comparable(local_table[1])
+    import pyarrow.parquet as pq
+
+    assert [p["id"] for p in pq.read_table(result.parquet).to_pylist()] == [r["id"] for r in result.rows]
+    assert sorted(os.path.basename(p) for p in result.plots) == ["heatmap_fastest_time.png", "heatmap_feasible.png"]
+
+
 def test_a_killed_local_worker_is_an_error_and_the_rerun_completes(tmp_path):
     import multiprocessing
     import signal
 
-    spec = dict(SWEEP, axis=[{"key": "obstacle[0].center[0]", "name": "x", "values": [0.40, 0.44, 0.48]},
+    spec = dict(SWEEP, axis=[{"key": "obstacle[0].center[0]", "name": "x", "values": [0.40, 0.44, 0.48, 0.52]},
                              {"key": "obstacle[0].center[1]", "name": "y", "values": [-0.46]}])
 
-    def kill_the_worker(state):
+    def kill_the_workers(state):
         if state["done"] == 1:
             for child in multiprocessing.active_children():
                 os.kill(child.pid, signal.SIGKILL)
 
     with pytest.raises(SweepError, match="a worker process died"):
-        adjconf.sweep(spec, tmp_path, workers=1, progress=kill_the_worker, plots=False)
-    assert len(read_table(tmp_path)) == 1
-    result = adjconf.sweep(spec, tmp_path, workers=1, progress=False, plots=False)
-    assert result.skipped == 1 and result.planned == 2
-    assert [r["status"] for r in result.rows] == ["ok"] * 3
+        adjconf.sweep(spec, tmp_path, workers=2, progress=kill_the_workers, plots=False)
+    # The first row, and the other worker's if it finished at the same time.
+    kept = len(read_table(tmp_path))
+    assert 1 <= kept <= 2
+    result = adjconf.sweep(spec, tmp_path, workers=2, progress=False, plots=False)
+    assert result.skipped == kept and result.planned == 4 - kept
+    assert [r["status"] for r in result.rows] == ["ok"] * 4
+
+
+def test_ctrl_c_of_a_one_worker_cli_sweep_keeps_the_rows_and_the_rerun_completes(local_table, tmp_path):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    sweep_file = tmp_path / "sweep.toml"
+    sweep_file.write_text(toml_dumps(SWEEP))
+    out = tmp_path / "out"
+    command = [sys.executable, "-m", "adjconf", "sweep", str(sweep_file), "--out", str(out), "--workers", "1"]
+    # SIGINT as the default action in the child: a suite started in the
+    # background inherits it ignored (see test_robustness).
+    child = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    deadline = time.monotonic() + 300
+    while time.monotonic() < deadline and child.poll() is None:
+        if (out / "results.csv").exists() and len(read_table(out)) >= 2:
+            break
+        time.sleep(0.05)
+    child.send_signal(signal.SIGINT)
+    _, err = child.communicate(timeout=120)
+    assert child.returncode == 130, err
+    assert "Traceback" not in err and "interrupted" in err
+    kept = len(read_table(out))
+    assert 2 <= kept < 12
+    assert os.path.exists(out / "results.parquet")  # written from the rows finished
+    result = adjconf.sweep(sweep_file, out, workers=1, progress=False, plots=False)
+    assert result.skipped == kept and result.planned == 12 - kept
+    assert comparable(read_table(out)) == comparable(local_table[1])
