@@ -1,7 +1,8 @@
 """Scenario sweeps: engine overhead, Ray scaling, and a node dying mid-sweep.
 
 Usage:
-    python benches/bench_sweep.py                 # all three parts
+    python benches/bench_sweep.py                 # overhead, ray, cluster
+    python benches/bench_sweep.py --parts fixed --repeats 5 [--before DIR]
     python benches/bench_sweep.py --parts overhead,ray --variations 12
     python benches/bench_sweep.py --parts cluster --cluster-variations 200
 
@@ -16,9 +17,15 @@ overhead  a script calling ``adjconf.sweep`` with 1 local worker against a
           (fastest stage on); each a fresh interpreter, as a user starts
           them. Wall and CPU time (the script's plus its children's,
           ``resource.getrusage``), and the sweep rows' own ``cpu_seconds``
-          (the part spent per variation); the runs alternate loop/sweep
+          (the part spent per variation; the loop script times its plans
+          the same way), and from them the sweep's CPU outside its plans
+          less the loop's (``overhead_cpu``: the fixed cost the sweep adds
+          at equal plan cost); the runs alternate loop/sweep
           ``--repeats`` times so that a change of the machine's load hits
-          both.
+          both (``--no-plots-too``: and the sweep with ``plots=False``).
+fixed     the CPU a sweep spends beyond its plans and adjconf's import
+          (worker start, table, Parquet, plots), from sweeps of 4 variations
+          that are rows at once (goal in collision): no plan noise.
 ray       throughput (variations / s of wall time) of the Ray backend on a
           local instance with 1 CPU and with 2 CPUs, same variations, after
           a warm-up task per CPU (worker processes started and adjconf
@@ -92,59 +99,143 @@ def timed_sweep(sp, out, **kw):
 
 
 LOOP_SCRIPT = """
-import json, sys, adjconf
+import json, sys, time, adjconf
 xs, ys = json.loads(sys.argv[1]), json.loads(sys.argv[2])
 text = adjconf.Scenario.builtin()["puma560_sphere"]
+plans_cpu = 0.0
 for x in xs:
     for y in ys:
+        c0 = time.process_time()
         s = adjconf.Scenario.from_toml(text.replace({line!r}, f"center = [{{x!r}}, {{y!r}}, 0.57]"))
         s.plan(threads=1, progress=False)
+        plans_cpu += time.process_time() - c0
+print(json.dumps({{"plans_cpu": plans_cpu}}))
 """.format(line=SPHERE_LINE)
 
 SWEEP_SCRIPT = """
 import json, sys, adjconf
-adjconf.sweep(json.loads(sys.argv[1]), sys.argv[2], workers=1, progress=False)
+adjconf.sweep(json.loads(sys.argv[1]), sys.argv[2], workers=1, progress=False, plots=sys.argv[3] == "plots")
 """
 
 
-def run_script(script, *args):
-    """Wall and CPU time (its own and its waited-for children's) of a fresh interpreter."""
+def run_script(script, *args, path=None):
+    """Wall and CPU time (its own and its waited-for children's) of a fresh
+    interpreter (``path``: a folder put first on its PYTHONPATH)."""
     import subprocess
 
+    env = dict(os.environ, PYTHONPATH=path) if path else None
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
-    subprocess.run([sys.executable, "-c", script, *args], check=True)
+    done = subprocess.run([sys.executable, "-c", script, *args], check=True, stdout=subprocess.PIPE, text=True,
+                          env=env)
     wall = time.perf_counter() - t0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    run_script.stdout = done.stdout
     return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
 
 
-def part_overhead(n, repeats, tmp):
+def part_overhead(n, repeats, tmp, no_plots=False, before=None):
     """End to end, each run a fresh interpreter as a user would start it: a
     script with the plain loop against a script calling adjconf.sweep
-    (1 worker, plots and Parquet on)."""
+    (1 worker, plots and Parquet on; with ``no_plots`` also the same sweep
+    with ``plots=False``)."""
     xs, ys = grid(n)
     sp = spec(xs, ys, True)
     runs = []
+    def sweep_run(k, plots, path=None):
+        out = os.path.join(tmp, f"overhead{k}-{plots}{'-before' if path else ''}")
+        shutil.rmtree(out, ignore_errors=True)
+        wall, cpu = run_script(SWEEP_SCRIPT, json.dumps(sp), out, plots, path=path)
+        rows = read_table(out)
+        return wall, cpu, sum(float(r["cpu_seconds"]) for r in rows), rows
+
     for k in range(repeats):
         lw, lc = run_script(LOOP_SCRIPT, json.dumps(xs), json.dumps(ys))
-        out = os.path.join(tmp, f"overhead{k}")
-        shutil.rmtree(out, ignore_errors=True)
-        sw, sc = run_script(SWEEP_SCRIPT, json.dumps(sp), out)
-        rows = read_table(out)
-        rows_cpu = sum(float(r["cpu_seconds"]) for r in rows)
-        runs.append({"loop_wall": lw, "loop_cpu": lc, "sweep_wall": sw, "sweep_cpu": sc,
-                     "sweep_rows_cpu": rows_cpu, "wall_ratio": sw / lw, "cpu_ratio": sc / lc})
-        print(f"  overhead run {k}: loop {lw:.2f} s wall / {lc:.2f} s CPU, sweep(1 worker) {sw:.2f} s / {sc:.2f} s "
-              f"(rows {rows_cpu:.2f} s CPU) -> wall x{sw / lw:.3f}, CPU x{sc / lc:.3f}", flush=True)
+        plans_cpu = json.loads(run_script.stdout)["plans_cpu"]
+        sw, sc, rows_cpu, rows = sweep_run(k, "plots")
+        # What each process spends outside its plans: the loop's interpreter
+        # start and adjconf import; the sweep's the same plus its own fixed
+        # cost. Their difference is the sweep's overhead at equal plan cost
+        # (the plans' own CPU varies by several % between runs on a loaded
+        # machine, more than the overhead being measured).
+        loop_fixed, sweep_fixed = lc - plans_cpu, sc - rows_cpu
+        run = {"loop_wall": lw, "loop_cpu": lc, "loop_plans_cpu": plans_cpu, "sweep_wall": sw, "sweep_cpu": sc,
+               "sweep_rows_cpu": rows_cpu, "wall_ratio": sw / lw, "cpu_ratio": sc / lc,
+               "loop_fixed_cpu": loop_fixed, "sweep_fixed_cpu": sweep_fixed,
+               "overhead_cpu": sweep_fixed - loop_fixed, "overhead_ratio": 1 + (sweep_fixed - loop_fixed) / lc}
+        print(f"  overhead run {k}: loop {lw:.2f} s wall / {lc:.2f} s CPU (plans {plans_cpu:.2f} s), "
+              f"sweep(1 worker) {sw:.2f} s / {sc:.2f} s (rows {rows_cpu:.2f} s CPU) -> wall x{sw / lw:.3f}, "
+              f"CPU x{sc / lc:.3f}; outside the plans: loop {loop_fixed:.2f} s, sweep {sweep_fixed:.2f} s -> "
+              f"overhead {sweep_fixed - loop_fixed:.2f} s = x{run['overhead_ratio']:.3f}", flush=True)
+        if no_plots:
+            nw, nc, n_rows_cpu, _ = sweep_run(k, "no-plots")
+            run.update(no_plots_wall=nw, no_plots_cpu=nc, no_plots_rows_cpu=n_rows_cpu, no_plots_cpu_ratio=nc / lc,
+                       no_plots_overhead_cpu=(nc - n_rows_cpu) - loop_fixed,
+                       no_plots_overhead_ratio=1 + ((nc - n_rows_cpu) - loop_fixed) / lc)
+            print(f"    the same sweep with plots=False: {nw:.2f} s wall / {nc:.2f} s CPU (rows {n_rows_cpu:.2f} s) "
+                  f"-> CPU x{nc / lc:.3f}; overhead {run['no_plots_overhead_cpu']:.2f} s = "
+                  f"x{run['no_plots_overhead_ratio']:.3f}", flush=True)
+        if before:
+            bw, bc, b_rows_cpu, _ = sweep_run(k, "plots", before)
+            run.update(before_wall=bw, before_cpu=bc, before_rows_cpu=b_rows_cpu, before_cpu_ratio=bc / lc,
+                       before_overhead_cpu=(bc - b_rows_cpu) - loop_fixed,
+                       before_overhead_ratio=1 + ((bc - b_rows_cpu) - loop_fixed) / lc)
+            print(f"    the sweep of --before {before}: {bw:.2f} s wall / {bc:.2f} s CPU (rows {b_rows_cpu:.2f} s) "
+                  f"-> CPU x{bc / lc:.3f}; overhead {run['before_overhead_cpu']:.2f} s = "
+                  f"x{run['before_overhead_ratio']:.3f}", flush=True)
+        runs.append(run)
     statuses = [r["status"] for r in rows]
 
     def median(key):
         return sorted(r[key] for r in runs)[len(runs) // 2]
 
-    return {"variations": len(xs) * len(ys), "ok": statuses.count("ok"), "infeasible": statuses.count("infeasible"),
-            "runs": runs, "median_wall_ratio": median("wall_ratio"), "median_cpu_ratio": median("cpu_ratio"),
-            "median_loop_cpu_per_variation": median("loop_cpu") / (len(xs) * len(ys))}
+    record = {"variations": len(xs) * len(ys), "ok": statuses.count("ok"), "infeasible": statuses.count("infeasible"),
+              "runs": runs, "median_wall_ratio": median("wall_ratio"), "median_cpu_ratio": median("cpu_ratio"),
+              "median_loop_cpu_per_variation": median("loop_cpu") / (len(xs) * len(ys))}
+    record["median_overhead_cpu"] = median("overhead_cpu")
+    record["median_overhead_ratio"] = median("overhead_ratio")
+    if before:
+        record["before"] = before
+        record["median_before_overhead_ratio"] = median("before_overhead_ratio")
+        record["median_before_overhead_cpu"] = median("before_overhead_cpu")
+    if no_plots:
+        record["median_no_plots_cpu_ratio"] = median("no_plots_cpu_ratio")
+        record["median_no_plots_overhead_ratio"] = median("no_plots_overhead_ratio")
+    return record
+
+
+BASE_SCRIPT = "import adjconf"
+
+
+def part_fixed(repeats, tmp, before=None):
+    """The fixed cost of a sweep apart from its plans: fresh interpreters
+    running a sweep of 4 variations whose goal is in collision (each row is
+    "infeasible" at load, a few ms), plots and Parquet on, against one that
+    only imports adjconf. CPU of the sweep script less its rows' CPU less
+    the import's = what a sweep adds per run (worker start, table, Parquet,
+    plots), without the plans' run-to-run noise."""
+    sp = {"name": "sphere-position", "base": "builtin:puma560_sphere", "options": {}, "axis": [
+        {"key": "obstacle[0].center[0]", "name": "x", "values": [0.62, 0.66]},
+        {"key": "obstacle[0].center[1]", "name": "y", "values": [-0.27, -0.26]}]}
+    variants = [("sweep", None, "plots"), ("sweep, plots=False", None, "no-plots")]
+    if before:
+        variants += [("before: sweep", before, "plots"), ("before: sweep, plots=False", before, "no-plots")]
+    runs = []
+    for k in range(repeats):
+        _, base = run_script(BASE_SCRIPT)
+        run = {"import_adjconf_cpu": base}
+        for name, path, plots in variants:
+            out = os.path.join(tmp, f"fixed{k}-{len(run)}")
+            shutil.rmtree(out, ignore_errors=True)
+            _, cpu = run_script(SWEEP_SCRIPT, json.dumps(sp), out, plots, path=path)
+            rows = read_table(out)
+            assert [r["status"] for r in rows] == ["infeasible"] * 4, [r["status"] for r in rows]
+            run[name] = cpu - sum(float(r["cpu_seconds"]) for r in rows) - base
+        print(f"  fixed run {k}: import adjconf {base:.2f} s CPU; beyond it: "
+              + ", ".join(f"{name} {run[name]:.2f} s" for name, _, _ in variants), flush=True)
+        runs.append(run)
+    medians = {name: sorted(r[name] for r in runs)[len(runs) // 2] for name, _, _ in variants}
+    return {"runs": runs, "median_fixed_cpu": medians, "before": before}
 
 
 def part_ray(n, tmp):
@@ -226,6 +317,11 @@ def main():
     ap.add_argument("--variations", type=int, default=12, help="variations of the overhead and Ray parts")
     ap.add_argument("--cluster-variations", type=int, default=200)
     ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--no-plots-too", action="store_true",
+                    help="overhead: also time the sweep with plots=False in each run")
+    ap.add_argument("--before", default=None,
+                    help="overhead: also time the sweep of the adjconf package in this folder (put first on "
+                         "PYTHONPATH), e.g. a copy of an earlier version, in each run")
     ap.add_argument("--json", default=os.path.join(os.path.dirname(__file__), "results", "sweep.json"))
     args = ap.parse_args()
     parts = args.parts.split(",")
@@ -236,7 +332,10 @@ def main():
     try:
         if "overhead" in parts:
             print("overhead: sweep with 1 worker vs a plain loop", flush=True)
-            record["overhead"] = part_overhead(args.variations, args.repeats, tmp)
+            record["overhead"] = part_overhead(args.variations, args.repeats, tmp, args.no_plots_too, args.before)
+        if "fixed" in parts:
+            print("fixed: a sweep's CPU beyond its plans and adjconf's import", flush=True)
+            record["fixed"] = part_fixed(args.repeats, tmp, args.before)
         if "ray" in parts:
             print("ray: 1 vs 2 CPUs", flush=True)
             record["ray"] = part_ray(args.variations, tmp)

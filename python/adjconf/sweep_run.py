@@ -518,8 +518,9 @@ def _plots(out: str, sweep: Sweep, rows: List[Dict[str, Any]], metric: str, note
 
     def save(fig: Any, path: str) -> None:
         FigureCanvasAgg(fig)  # attaches itself to the figure
-        # zlib level 1: a third of the default's encoding time for a plot of
-        # a few flat colours, the same pixels.
+        # zlib level 1: two thirds of the default level's (6) encoding time
+        # (18 against 28 ms for a 770 x 550 heat map), the same pixels, a
+        # file a quarter larger.
         fig.savefig(path, pil_kwargs={"compress_level": 1})
 
     def value(r: Dict[str, Any]) -> float:
@@ -603,7 +604,8 @@ def sweep(
     :class:`~adjconf.sweep_file.Sweep`. ``out``: the output folder; a folder
     that already holds this sweep's ``results.csv`` is resumed (finished
     variations are skipped). ``backend``: ``"local"`` (a process pool of
-    ``workers`` processes, default one per core) or ``"ray"`` (Ray at
+    ``workers`` processes, default one per core; with one worker the
+    variations are planned in this process, no pool) or ``"ray"`` (Ray at
     ``address``, default a new local instance with ``workers`` CPUs, or the
     instance this process is already connected to); ``chunk`` variations
     per task (default 1 locally; on Ray about four tasks per CPU, at most
