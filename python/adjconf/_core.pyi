@@ -5,10 +5,11 @@ and returns arrays with the batch axis first when given a batch.
 """
 
 from os import PathLike
-from typing import Any, Callable, Literal, Optional, Sequence, Union, final
+from typing import Any, Callable, Literal, Optional, Sequence, Union, final, type_check_only
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from typing_extensions import NotRequired, TypedDict
 
 __all__ = ["__version__", "Robot", "_minimize", "Plan", "Scenario", "_cm_plan"]
 
@@ -16,6 +17,252 @@ __version__: str
 
 _Array = NDArray[np.float64]
 _Link = Union[int, str]
+
+# ---------------------------------------------------------------------------
+# The dicts the methods return, key by key (tests/python/test_stub_results.py
+# checks the keys and value types of real results against these). They exist
+# for type checkers only (`@type_check_only`): import them under
+# `if TYPE_CHECKING:`. Keys that are Python keywords (`from`) or hold a '-'
+# need the functional form, kept to private bases and private names.
+
+@type_check_only
+class PlanReport(TypedDict):
+    """``Plan.report``: the seed's Table 2 and what it lacked. Times that are
+    infinite or undefined (no path; no converged attempt) are ``None``."""
+
+    attempts: int
+    converged: int
+    convergence_percent: float
+    mean_motion_time: Optional[float]
+    mean_solve_seconds: Optional[float]
+    nodes_configured: int
+    nodes: int
+    goal_reached: bool
+    connections: int
+    connections_tried: int
+    planning_seconds: float
+    time_limit_reached: bool
+    solves_per_second: float
+    path_time: Optional[float]
+    smoothed_path_time: Optional[float]
+    smoothing_used: bool
+    smoothing_status: str
+    smoothing_seconds: float
+    fastest_time: Optional[float]
+    fastest_used: bool
+    fastest_status: str
+    fastest_seconds: float
+    path_edges: int
+    levels: int
+    failures: list[list[Union[str, int]]]  # [kind, count], most frequent first
+    warnings: list[str]
+
+@type_check_only
+class StepResult(TypedDict):
+    """``Scenario.adjacent``: one adjacent-configuration solve."""
+
+    q: _Array
+    t: float
+    objective: float
+    status: str
+    converged: bool
+    failure: Optional[str]
+    iterations: int
+    seconds: float
+    torque_ratio: float
+    clearance: float
+
+_FromNode = TypedDict("_FromNode", {"from": int})
+
+@type_check_only
+class Attempt(StepResult, _FromNode):
+    """``Plan.attempts``: a step result and the lattice edge (``from``, ``to``) it was tried on."""
+
+    to: int
+    level: int
+
+@type_check_only
+class Smoothing(TypedDict):
+    """``Plan.smoothing``: the C² spline stage (NaN where not computed)."""
+
+    used: bool
+    status: str
+    candidate_time: float
+    torque_ratio: float
+    clearance: float
+    seconds: float
+
+@type_check_only
+class Fastest(TypedDict):
+    """``Plan.fastest``: the fastest-trajectory stage (NaN where not computed)."""
+
+    used: bool
+    status: str
+    candidate_time: float
+    shortcut: list[int]
+    iterations: int
+    torque_ratio: float
+    clearance: float
+    seconds: float
+
+@type_check_only
+class Trajectory(TypedDict):
+    """``Plan.trajectory``: samples ``t`` (N,) and ``q``, ``qd``, ``qdd``, ``tau`` (N, n)."""
+
+    t: _Array
+    q: _Array
+    qd: _Array
+    qdd: _Array
+    tau: _Array
+
+@type_check_only
+class LineTiming(TypedDict):
+    """``Robot.time_optimal_line``: the time-optimal timing of a straight joint line."""
+
+    duration: float
+    torque_ratio: float
+    limit_scale: float
+    s: _Array
+    sd: _Array
+    sdd: _Array
+    t_grid: _Array
+    t: _Array
+    q: _Array
+    qd: _Array
+    qdd: _Array
+    tau: _Array
+
+_FromPoint = TypedDict("_FromPoint", {"from": list[float]})
+
+@type_check_only
+class Capsule(_FromPoint):
+    """``Robot.capsules``: a collision capsule from ``from`` to ``to`` in link ``link``'s frame."""
+
+    name: str
+    link: int
+    to: list[float]
+    radius: float
+
+@type_check_only
+class Clearances(TypedDict):
+    """``Scenario.clearances``: per pair (P,), or (N, P) for a batch; witnesses and normals (…, 3)."""
+
+    distance: _Array
+    capsule: NDArray[np.int64]
+    obstacle: NDArray[np.int64]
+    witness_robot: _Array
+    witness_obstacle: _Array
+    normal: _Array
+
+@type_check_only
+class MotionClearance(TypedDict):
+    """``Scenario.motion_clearance``: the smallest clearance along a motion, where and of which pair."""
+
+    distance: float
+    s: float
+    capsule: Optional[int]
+    obstacle: Optional[int]
+    poses: int
+
+# ``Scenario.obstacles``: one dict per obstacle, by its ``kind``.
+@type_check_only
+class SphereObstacle(TypedDict):
+    kind: Literal["sphere"]
+    center: _Array
+    radius: float
+
+_FromArray = TypedDict("_FromArray", {"from": _Array})
+
+@type_check_only
+class SegmentObstacle(_FromArray):
+    kind: Literal["cylinder", "capsule"]
+    to: _Array
+    radius: float
+
+@type_check_only
+class PlateObstacle(TypedDict):
+    kind: Literal["plate"]
+    vertices: _Array  # (3, 3)
+    half_thickness: float
+
+@type_check_only
+class BoxObstacle(TypedDict):
+    kind: Literal["box"]
+    center: _Array
+    half_extents: _Array
+    rotation: _Array  # roll, pitch, yaw (rad)
+
+@type_check_only
+class PolygonObstacle(TypedDict):
+    kind: Literal["polygon"]
+    vertices: _Array  # (V, 2), counter-clockwise
+
+# (Private: a stub-only alias would be a name missing at runtime to stubtest.)
+_Obstacle = Union[SphereObstacle, SegmentObstacle, PlateObstacle, BoxObstacle, PolygonObstacle]
+
+@type_check_only
+class CmTask(TypedDict):
+    """``Scenario.cm_task``: the ``[cm_task]`` section."""
+
+    start: list[float]
+    goal_point: list[float]
+    goal_parity: Literal["elbow-up", "elbow-down", "any"]
+    duration: float
+
+@type_check_only
+class Planar2r(TypedDict):
+    """``Scenario.planar2r``: the planar 2R robot's parameters (``tau_max`` when the file gives it)."""
+
+    lengths: list[float]
+    masses: list[float]
+    com: list[float]
+    inertias: list[float]
+    link_radius: float
+    tau_max: NotRequired[list[float]]
+
+@type_check_only
+class _CmStrategy(TypedDict):
+    name: str
+    feasible: bool
+    reason: Optional[str]
+    peak_force: float
+    peak_acceleration: float
+    segment_times: list[float]
+    switch: Optional[dict[str, Any]]  # boundary, time, point, tangent_speed (qd_before, qd_after)
+    via_points: list[dict[str, Any]]  # time, position, velocity
+    min_clearance: float
+    free_variables: list[float]
+    search: Optional[dict[str, Any]]  # the boundary strategies' grid search
+    t: _Array
+    cm: _Array
+    cm_velocity: _Array
+    cm_acceleration: _Array
+    q: _Array
+    qd: _Array
+    qdd: _Array
+    tau: _Array
+    elbow_up: NDArray[np.bool_]
+    clearance: _Array
+
+# ``_cm_plan``: what ``adjconf.cmspace.plan`` builds its ``CmResult`` from;
+# the nested tables stay dicts, as ``CmResult``'s and ``CmStrategy``'s
+# fields declare them (a TypedDict is not a ``dict[str, Any]`` to mypy).
+# ``_minimize``'s result stays a dict: ``adjconf.optimize`` replaces it with
+# a dict of its own when a callback stops the solve.
+@type_check_only
+class _CmPlan(TypedDict):
+
+    space: dict[str, Any]  # L1, L2, total_mass, inner_radius, outer_radius, lengths
+    maps: dict[str, _Array]  # x, y and a clearance map per parity
+    start: list[float]
+    start_cm: list[float]
+    start_parity: str
+    goal: dict[str, dict[str, Any]]  # per parity: q, cm, clearance
+    goal_parity: str
+    single_map: bool
+    duration: float
+    strategies: list[_CmStrategy]
+    best: Optional[int]  # index into strategies
 
 @final
 class Robot:
@@ -80,7 +327,7 @@ class Robot:
     @property
     def significant_points(self) -> list[str]: ...
     @property
-    def capsules(self) -> list[dict[str, Any]]: ...
+    def capsules(self) -> list[Capsule]: ...
     def frames(self, q: ArrayLike) -> _Array: ...
     def point(self, link: _Link, at: ArrayLike, q: ArrayLike) -> _Array: ...
     def point_jacobian(self, link: _Link, at: ArrayLike, q: ArrayLike) -> _Array: ...
@@ -99,7 +346,7 @@ class Robot:
         check_per_interval: int = 10,
         dt: float = 0.001,
         discretisation: str = "interpolation",
-    ) -> dict[str, Any]: ...
+    ) -> LineTiming: ...
 
 @final
 class Scenario:
@@ -116,7 +363,7 @@ class Scenario:
     @property
     def robot(self) -> Robot: ...
     @property
-    def obstacles(self) -> list[dict[str, Any]]: ...
+    def obstacles(self) -> list[_Obstacle]: ...
     @property
     def parts(self) -> list[str]: ...
     @property
@@ -124,10 +371,10 @@ class Scenario:
     @property
     def warnings(self) -> list[str]: ...
     @property
-    def cm_task(self) -> Optional[dict[str, Any]]: ...
+    def cm_task(self) -> Optional[CmTask]: ...
     @property
-    def planar2r(self) -> Optional[dict[str, Any]]: ...
-    def clearances(self, q: ArrayLike) -> dict[str, NDArray[Any]]: ...
+    def planar2r(self) -> Optional[Planar2r]: ...
+    def clearances(self, q: ArrayLike) -> Clearances: ...
     def clearance_gradient(self, q: ArrayLike) -> _Array: ...
     def in_collision(self, q: ArrayLike) -> Union[bool, NDArray[np.bool_]]: ...
     def motion_clearance(
@@ -136,8 +383,8 @@ class Scenario:
         q1: ArrayLike,
         profile: Literal["cubic", "straight"] = "cubic",
         tolerance: float = 1e-4,
-    ) -> dict[str, Any]: ...
-    def adjacent(self, q_from: ArrayLike, target: ArrayLike, **options: Any) -> dict[str, Any]: ...
+    ) -> MotionClearance: ...
+    def adjacent(self, q_from: ArrayLike, target: ArrayLike, **options: Any) -> StepResult: ...
     def plan(self, **options: Any) -> Plan: ...
 
 @final
@@ -147,9 +394,9 @@ class Plan:
     @property
     def name(self) -> str: ...
     @property
-    def report(self) -> dict[str, Any]: ...
+    def report(self) -> PlanReport: ...
     @property
-    def attempts(self) -> list[dict[str, Any]]: ...
+    def attempts(self) -> list[Attempt]: ...
     @property
     def nodes(self) -> NDArray[np.int64]: ...
     @property
@@ -169,14 +416,14 @@ class Plan:
     @property
     def path_edge_times(self) -> _Array: ...
     @property
-    def smoothing(self) -> dict[str, Any]: ...
+    def smoothing(self) -> Smoothing: ...
     @property
     def smoothed_knot_times(self) -> _Array: ...
     @property
-    def fastest(self) -> dict[str, Any]: ...
+    def fastest(self) -> Fastest: ...
     def trajectory(
         self, dt: float = 0.005, kind: str | None = None, smoothed: bool | None = None
-    ) -> dict[str, _Array]: ...
+    ) -> Trajectory: ...
     def plot(self, **kwargs: Any) -> Any: ...
 
 
@@ -210,7 +457,7 @@ def _cm_plan(
     lengths: Sequence[float],
     masses: Sequence[float],
     com: Sequence[float],
-    obstacles: list[dict[str, Any]],
+    obstacles: Sequence[Sequence[Sequence[float]]],
     start: Sequence[float],
     goal_point: Sequence[float],
     goal_parity: str,
@@ -218,4 +465,4 @@ def _cm_plan(
     inertias: Optional[Sequence[float]] = None,
     link_radius: float = 0.0,
     options: Optional[dict[str, Any]] = None,
-) -> dict[str, Any]: ...
+) -> _CmPlan: ...

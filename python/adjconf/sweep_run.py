@@ -513,7 +513,7 @@ def _plots(out: str, sweep: Sweep, rows: List[Dict[str, Any]], metric: str, note
         # right): a layout engine measures every text first, which costs
         # as much as drawing the figure.
         fig = Figure(figsize=(7, 5), dpi=110)
-        fig.subplots_adjust(left=0.95 / 7, right=1 - right / 7, bottom=0.6 / 5, top=1 - 0.4 / 5)
+        fig.subplots_adjust(left=1.05 / 7, right=1 - right / 7, bottom=0.6 / 5, top=1 - 0.4 / 5)
         return fig
 
     def save(fig: Any, path: str) -> None:
