@@ -114,7 +114,13 @@ print(json.dumps({{"plans_cpu": plans_cpu}}))
 
 SWEEP_SCRIPT = """
 import json, sys, adjconf
-adjconf.sweep(json.loads(sys.argv[1]), sys.argv[2], workers=1, progress=False, plots=sys.argv[3] == "plots")
+from multiprocessing import forkserver
+if __name__ == "__main__":
+    workers = int(sys.argv[4]) if len(sys.argv) > 4 else 1
+    adjconf.sweep(json.loads(sys.argv[1]), sys.argv[2], workers=workers, progress=False, plots=sys.argv[3] == "plots")
+    # A fork server is not waited for at exit, and then neither its CPU nor
+    # its workers' would count as this process's children's: stop it.
+    forkserver._forkserver._stop()
 """
 
 
@@ -210,31 +216,33 @@ BASE_SCRIPT = "import adjconf"
 def part_fixed(repeats, tmp, before=None):
     """The fixed cost of a sweep apart from its plans: fresh interpreters
     running a sweep of 4 variations whose goal is in collision (each row is
-    "infeasible" at load, a few ms), plots and Parquet on, against one that
-    only imports adjconf. CPU of the sweep script less its rows' CPU less
+    "infeasible" at load, a few ms), with 1 worker (plots on and off) and
+    with 2 (plots off), against one that only imports adjconf. CPU of the sweep script less its rows' CPU less
     the import's = what a sweep adds per run (worker start, table, Parquet,
     plots), without the plans' run-to-run noise."""
     sp = {"name": "sphere-position", "base": "builtin:puma560_sphere", "options": {}, "axis": [
         {"key": "obstacle[0].center[0]", "name": "x", "values": [0.62, 0.66]},
         {"key": "obstacle[0].center[1]", "name": "y", "values": [-0.27, -0.26]}]}
-    variants = [("sweep", None, "plots"), ("sweep, plots=False", None, "no-plots")]
+    variants = [("sweep", None, "plots", 1), ("sweep, plots=False", None, "no-plots", 1),
+                ("sweep, plots=False, 2 workers", None, "no-plots", 2)]
     if before:
-        variants += [("before: sweep", before, "plots"), ("before: sweep, plots=False", before, "no-plots")]
+        variants += [("before: sweep", before, "plots", 1), ("before: sweep, plots=False", before, "no-plots", 1),
+                     ("before: sweep, plots=False, 2 workers", before, "no-plots", 2)]
     runs = []
     for k in range(repeats):
         _, base = run_script(BASE_SCRIPT)
         run = {"import_adjconf_cpu": base}
-        for name, path, plots in variants:
+        for name, path, plots, workers in variants:
             out = os.path.join(tmp, f"fixed{k}-{len(run)}")
             shutil.rmtree(out, ignore_errors=True)
-            _, cpu = run_script(SWEEP_SCRIPT, json.dumps(sp), out, plots, path=path)
+            _, cpu = run_script(SWEEP_SCRIPT, json.dumps(sp), out, plots, str(workers), path=path)
             rows = read_table(out)
             assert [r["status"] for r in rows] == ["infeasible"] * 4, [r["status"] for r in rows]
             run[name] = cpu - sum(float(r["cpu_seconds"]) for r in rows) - base
         print(f"  fixed run {k}: import adjconf {base:.2f} s CPU; beyond it: "
-              + ", ".join(f"{name} {run[name]:.2f} s" for name, _, _ in variants), flush=True)
+              + ", ".join(f"{name} {run[name]:.2f} s" for name, _, _, _ in variants), flush=True)
         runs.append(run)
-    medians = {name: sorted(r[name] for r in runs)[len(runs) // 2] for name, _, _ in variants}
+    medians = {name: sorted(r[name] for r in runs)[len(runs) // 2] for name, _, _, _ in variants}
     return {"runs": runs, "median_fixed_cpu": medians, "before": before}
 
 

@@ -1,7 +1,8 @@
 """Planning every variation of a sweep and writing the results table.
 
-:func:`sweep` runs on a local process pool by default (``spawn`` workers,
-each planning with one thread) or on Ray (``backend="ray"``: one Ray task
+:func:`sweep` runs on a local process pool by default (``forkserver``
+workers with adjconf preloaded, ``spawn`` where there is no fork server;
+each planning with one thread; with one worker, in this process) or on Ray (``backend="ray"``: one Ray task
 per chunk of variations, retried by Ray when its worker or node dies,
 results streamed back to the driver with ``ray.wait``). Either way the
 driver alone writes ``DIR/results.csv``, one row as each variation
@@ -413,15 +414,32 @@ def _run_in_process(kind: str, options: Dict[str, Any], tasks: List[Task]) -> Ge
         yield from _plan_tasks(kind, options, [task])
 
 
+def _pool_context() -> Any:
+    """``forkserver`` where the OS has it (Linux, macOS), with this module
+    preloaded: the server (a fresh interpreter, like a ``spawn`` worker)
+    imports adjconf once and every worker is a fork of it, so N workers
+    cost one import instead of N. ``spawn`` elsewhere. Neither forks this
+    process, whose threads (the extension's, the caller's) a fork would
+    not carry. The main script is not preloaded: the workers import it, as
+    ``spawn`` workers do."""
+    import multiprocessing
+
+    if "forkserver" not in multiprocessing.get_all_start_methods():
+        return multiprocessing.get_context("spawn")
+    context = multiprocessing.get_context("forkserver")
+    # Read when the server starts (the first pool of this process); a
+    # server already running keeps its list.
+    context.set_forkserver_preload([__name__])
+    return context
+
+
 def _run_local(kind: str, options: Dict[str, Any], chunks: List[List[Task]], workers: int) -> Generator[Any, None, None]:
     # Imported here: a sweep in this process, and a plain `import adjconf`,
     # need none of it.
-    import multiprocessing
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
     from concurrent.futures.process import BrokenProcessPool
 
-    pool = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
-                               initializer=_init_pool_worker)
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=_pool_context(), initializer=_init_pool_worker)
     interrupted = True
     try:
         pending = {pool.submit(_plan_chunk, kind, options, c) for c in chunks}
@@ -434,8 +452,8 @@ def _run_local(kind: str, options: Dict[str, Any], chunks: List[List[Task]], wor
                     raise SweepError(
                         f"a worker process died ({e}); the rows finished so far are in the table: rerun the "
                         "sweep on the same folder to plan the others. (If no row was planned: workers are "
-                        "started with 'spawn' and import the main script, so a script must call "
-                        "adjconf.sweep under `if __name__ == \"__main__\":`.)"
+                        "started with 'forkserver' or 'spawn' and import the main script, so a script must "
+                        "call adjconf.sweep under `if __name__ == \"__main__\":`.)"
                     ) from None
                 yield from chunk_results
         interrupted = False
@@ -617,7 +635,7 @@ def sweep(
 
     Each worker plans with one thread (``threads = 1`` unless the sweep's
     ``[options]`` sets ``threads``). Local workers are started with
-    ``spawn`` and import the main script: a script must call ``sweep``
+    ``forkserver`` (or ``spawn``) and import the main script: a script must call ``sweep``
     under ``if __name__ == "__main__":``. Bad variations become rows with
     ``status = "error"`` and the message in ``error``. Raises
     :class:`~adjconf.sweep_file.SweepError` for a malformed sweep or folder,

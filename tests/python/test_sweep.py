@@ -388,7 +388,8 @@ def test_a_killed_local_worker_is_an_error_and_the_rerun_completes(tmp_path):
     assert [r["status"] for r in result.rows] == ["ok"] * 4
 
 
-def test_ctrl_c_of_a_one_worker_cli_sweep_keeps_the_rows_and_the_rerun_completes(local_table, tmp_path):
+@pytest.mark.parametrize("workers", [1, 2])  # planned in the CLI's process, and by a pool
+def test_ctrl_c_of_a_cli_sweep_keeps_the_rows_and_the_rerun_completes(local_table, tmp_path, workers):
     import signal
     import subprocess
     import sys
@@ -397,7 +398,7 @@ def test_ctrl_c_of_a_one_worker_cli_sweep_keeps_the_rows_and_the_rerun_completes
     sweep_file = tmp_path / "sweep.toml"
     sweep_file.write_text(toml_dumps(SWEEP))
     out = tmp_path / "out"
-    command = [sys.executable, "-m", "adjconf", "sweep", str(sweep_file), "--out", str(out), "--workers", "1"]
+    command = [sys.executable, "-m", "adjconf", "sweep", str(sweep_file), "--out", str(out), "--workers", str(workers)]
     # SIGINT as the default action in the child: a suite started in the
     # background inherits it ignored (see test_robustness).
     child = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
@@ -414,6 +415,6 @@ def test_ctrl_c_of_a_one_worker_cli_sweep_keeps_the_rows_and_the_rerun_completes
     kept = len(read_table(out))
     assert 2 <= kept < 12
     assert os.path.exists(out / "results.parquet")  # written from the rows finished
-    result = adjconf.sweep(sweep_file, out, workers=1, progress=False, plots=False)
+    result = adjconf.sweep(sweep_file, out, workers=workers, progress=False, plots=False)
     assert result.skipped == kept and result.planned == 12 - kept
     assert comparable(read_table(out)) == comparable(local_table[1])
