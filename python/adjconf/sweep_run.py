@@ -1,7 +1,8 @@
 """Planning every variation of a sweep and writing the results table.
 
-:func:`sweep` runs on a local process pool by default (``spawn`` workers,
-each planning with one thread) or on Ray (``backend="ray"``: one Ray task
+:func:`sweep` runs on a local process pool by default (``forkserver``
+workers with adjconf preloaded, ``spawn`` where there is no fork server;
+each planning with one thread; with one worker, in this process) or on Ray (``backend="ray"``: one Ray task
 per chunk of variations, retried by Ray when its worker or node dies,
 results streamed back to the driver with ``ray.wait``). Either way the
 driver alone writes ``DIR/results.csv``, one row as each variation
@@ -18,13 +19,10 @@ import csv
 import io
 import json
 import math
-import multiprocessing
 import os
 import signal
 import sys
 import time
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
 from typing import Any, Callable, Dict, Generator, List, Optional, Sequence, Tuple, Union
 
@@ -129,11 +127,17 @@ def _plan_cm(scenario: Any, options: Dict[str, Any]) -> Tuple[Dict[str, Any], Di
 
 
 def _plan_chunk(kind: str, options: Dict[str, Any], tasks: List[Tuple[int, str, str]]) -> List[Tuple[int, Dict[str, Any], Optional[str]]]:
-    """Plans ``tasks`` (``(index, scenario TOML, base folder)``) and returns
-    ``(index, row fields, report JSON text or None)`` for each. An exception
-    of a variation (it does not load, or its plan fails) becomes its row's
-    ``error``; only the process dying ends the chunk."""
+    """Plans ``tasks`` (``(index, scenario TOML, base folder)``) in a worker
+    process (a pool's or Ray's) and returns ``(index, row fields, report
+    JSON text or None)`` for each. An exception of a variation (it does not
+    load, or its plan fails) becomes its row's ``error``; only the process
+    dying ends the chunk."""
     _init_worker()
+    return _plan_tasks(kind, options, tasks)
+
+
+def _plan_tasks(kind: str, options: Dict[str, Any], tasks: List[Tuple[int, str, str]]) -> List[Tuple[int, Dict[str, Any], Optional[str]]]:
+    """:func:`_plan_chunk`'s work, in whichever process calls it."""
     import adjconf
 
     out = []
@@ -401,9 +405,41 @@ def _chunks(tasks: List[Task], size: int) -> List[List[Task]]:
     return [tasks[i:i + size] for i in range(0, len(tasks), size)]
 
 
+def _run_in_process(kind: str, options: Dict[str, Any], tasks: List[Task]) -> Generator[Any, None, None]:
+    """One worker: the variations are planned here, one at a time, each row
+    yielded (and so written) as it finishes. No process to start and no
+    adjconf to import again: a pool of one process would plan the same
+    variations one after the other, with the same ``threads = 1``."""
+    for task in tasks:
+        yield from _plan_tasks(kind, options, [task])
+
+
+def _pool_context() -> Any:
+    """``forkserver`` where the OS has it (Linux, macOS), with this module
+    preloaded: the server (a fresh interpreter, like a ``spawn`` worker)
+    imports adjconf once and every worker is a fork of it, so N workers
+    cost one import instead of N. ``spawn`` elsewhere. Neither forks this
+    process, whose threads (the extension's, the caller's) a fork would
+    not carry. The main script is not preloaded: the workers import it, as
+    ``spawn`` workers do."""
+    import multiprocessing
+
+    if "forkserver" not in multiprocessing.get_all_start_methods():
+        return multiprocessing.get_context("spawn")
+    context = multiprocessing.get_context("forkserver")
+    # Read when the server starts (the first pool of this process); a
+    # server already running keeps its list.
+    context.set_forkserver_preload([__name__])
+    return context
+
+
 def _run_local(kind: str, options: Dict[str, Any], chunks: List[List[Task]], workers: int) -> Generator[Any, None, None]:
-    pool = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
-                               initializer=_init_pool_worker)
+    # Imported here: a sweep in this process, and a plain `import adjconf`,
+    # need none of it.
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+    from concurrent.futures.process import BrokenProcessPool
+
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=_pool_context(), initializer=_init_pool_worker)
     interrupted = True
     try:
         pending = {pool.submit(_plan_chunk, kind, options, c) for c in chunks}
@@ -416,8 +452,8 @@ def _run_local(kind: str, options: Dict[str, Any], chunks: List[List[Task]], wor
                     raise SweepError(
                         f"a worker process died ({e}); the rows finished so far are in the table: rerun the "
                         "sweep on the same folder to plan the others. (If no row was planned: workers are "
-                        "started with 'spawn' and import the main script, so a script must call "
-                        "adjconf.sweep under `if __name__ == \"__main__\":`.)"
+                        "started with 'forkserver' or 'spawn' and import the main script, so a script must "
+                        "call adjconf.sweep under `if __name__ == \"__main__\":`.)"
                     ) from None
                 yield from chunk_results
         interrupted = False
@@ -483,11 +519,27 @@ def _plots(out: str, sweep: Sweep, rows: List[Dict[str, Any]], metric: str, note
         notes.append(f"plots: skipped (they need one or two axes, all numeric; this sweep has {len(sweep.axes)} "
                      f"axes, {len(numeric)} numeric)")
         return []
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
+    # The object API with the Agg canvas: no pyplot (its import and backend
+    # selection cost more than drawing the plots), no global figure state.
     import numpy as np
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    def figure(right: float) -> Any:
+        # Fixed margins (inches of a 7 x 5 figure: tick labels and an axis
+        # name left and below, the title above, a colorbar's labels to the
+        # right): a layout engine measures every text first, which costs
+        # as much as drawing the figure.
+        fig = Figure(figsize=(7, 5), dpi=110)
+        fig.subplots_adjust(left=1.05 / 7, right=1 - right / 7, bottom=0.6 / 5, top=1 - 0.4 / 5)
+        return fig
+
+    def save(fig: Any, path: str) -> None:
+        FigureCanvasAgg(fig)  # attaches itself to the figure
+        # zlib level 1: two thirds of the default level's (6) encoding time
+        # (18 against 28 ms for a 770 x 550 heat map), the same pixels, a
+        # file a quarter larger.
+        fig.savefig(path, pil_kwargs={"compress_level": 1})
 
     def value(r: Dict[str, Any]) -> float:
         v = r.get(metric)
@@ -500,7 +552,8 @@ def _plots(out: str, sweep: Sweep, rows: List[Dict[str, Any]], metric: str, note
         x = numeric[0]
         pts = sorted(rows, key=lambda r: r[x])
         xv = np.array([r[x] for r in pts], dtype=float)
-        fig, (a1, a2) = plt.subplots(2, 1, sharex=True, figsize=(7, 5))
+        fig = figure(right=0.25)
+        a1, a2 = fig.subplots(2, 1, sharex=True)
         a1.plot(xv, [value(r) for r in pts], "o-")
         a1.set_ylabel(metric)
         a2.step(xv, [1.0 if r["status"] == "ok" else 0.0 for r in pts], "o-", where="mid")
@@ -508,15 +561,15 @@ def _plots(out: str, sweep: Sweep, rows: List[Dict[str, Any]], metric: str, note
         a2.set_xlabel(x)
         a1.set_title(f"{sweep.name}: {metric} by {x}")
         path = os.path.join(folder, f"line_{metric}.png")
-        fig.savefig(path, dpi=110, bbox_inches="tight")
-        plt.close(fig)
+        save(fig, path)
         return [path]
     x, y = numeric
     xs = sorted({r[x] for r in rows})
     ys = sorted({r[y] for r in rows})
     for name, fn, cmap in [(metric, value, "viridis"),
                            ("feasible", lambda r: 1.0 if r["status"] == "ok" else 0.0, "RdYlGn")]:
-        fig, ax = plt.subplots(figsize=(7, 5))
+        fig = figure(right=0.15)
+        ax = fig.subplots()
         im: Any
         if sweep.samples is None:
             grid = np.full((len(ys), len(xs)), np.nan)
@@ -532,8 +585,7 @@ def _plots(out: str, sweep: Sweep, rows: List[Dict[str, Any]], metric: str, note
         ax.set_ylabel(y)
         ax.set_title(f"{sweep.name}: {name}")
         path = os.path.join(folder, f"heatmap_{name}.png")
-        fig.savefig(path, dpi=110, bbox_inches="tight")
-        plt.close(fig)
+        save(fig, path)
         written.append(path)
     return written
 
@@ -570,7 +622,8 @@ def sweep(
     :class:`~adjconf.sweep_file.Sweep`. ``out``: the output folder; a folder
     that already holds this sweep's ``results.csv`` is resumed (finished
     variations are skipped). ``backend``: ``"local"`` (a process pool of
-    ``workers`` processes, default one per core) or ``"ray"`` (Ray at
+    ``workers`` processes, default one per core; with one worker the
+    variations are planned in this process, no pool) or ``"ray"`` (Ray at
     ``address``, default a new local instance with ``workers`` CPUs, or the
     instance this process is already connected to); ``chunk`` variations
     per task (default 1 locally; on Ray about four tasks per CPU, at most
@@ -582,7 +635,7 @@ def sweep(
 
     Each worker plans with one thread (``threads = 1`` unless the sweep's
     ``[options]`` sets ``threads``). Local workers are started with
-    ``spawn`` and import the main script: a script must call ``sweep``
+    ``forkserver`` (or ``spawn``) and import the main script: a script must call ``sweep``
     under ``if __name__ == "__main__":``. Bad variations become rows with
     ``status = "error"`` and the message in ``error``. Raises
     :class:`~adjconf.sweep_file.SweepError` for a malformed sweep or folder,
@@ -630,7 +683,11 @@ def sweep(
         if tasks:
             if backend == "local":
                 cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
-                results = _run_local(s.kind, s.options, _chunks(tasks, chunk or 1), min(workers or cores, len(tasks)))
+                n_workers = min(workers or cores, len(tasks))
+                if n_workers == 1:
+                    results = _run_in_process(s.kind, s.options, tasks)
+                else:
+                    results = _run_local(s.kind, s.options, _chunks(tasks, chunk or 1), n_workers)
             else:
                 results = _run_ray(s.kind, s.options, tasks, chunk, workers, address, max_retries, lost)
             bar.show()
