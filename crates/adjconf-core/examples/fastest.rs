@@ -3,9 +3,10 @@
 //! (`fine`: the finer-grid variant, cells 8 × 6 × 6 and the
 //! 26-neighbourhood).
 //!
-//! The last two columns are process CPU seconds (every thread), so that a
-//! loaded machine does not inflate them: the plan without its fastest
-//! stage, and that stage alone from the plan's path.
+//! With `cpu`, two more columns in process CPU seconds (every thread), so
+//! that a loaded machine does not inflate them: the plan without its
+//! fastest stage, and that stage alone from the plan's path (each the
+//! least of three runs).
 
 use adjconf::planning::{fastest, plan, Neighbourhood};
 use adjconf::scenario::{builtin, Scenario};
@@ -18,7 +19,7 @@ fn main() -> adjconf::Result<()> {
         .find_map(|a| a.strip_prefix("iterations=").and_then(|v| v.parse().ok()));
     let only: Vec<&String> = args
         .iter()
-        .filter(|a| *a != "fine" && !a.contains('='))
+        .filter(|a| *a != "fine" && *a != "cpu" && !a.contains('='))
         .collect();
     println!("| scenario | chain (s) | smoothed (s) | fastest (s) | planning (s) | fastest stage (s) | status | planning CPU (s) | stage CPU (s) |");
     println!("|---|---|---|---|---|---|---|---|---|");
@@ -77,7 +78,11 @@ fn main() -> adjconf::Result<()> {
             }
             continue;
         }
-        let (graph_cpu, stage_cpu) = cpu_times(&scenario, scene, &task, &result)?;
+        let (graph_cpu, stage_cpu) = if args.iter().any(|a| a == "cpu") {
+            cpu_times(&scenario, scene, &task, &result)?
+        } else {
+            (f64::NAN, f64::NAN)
+        };
         let fast = result.fastest_trajectory(&scenario.model, 1e-4)?;
         let n = scenario.model.dof();
         let peak: Vec<String> = (0..n)
