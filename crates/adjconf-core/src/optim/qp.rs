@@ -44,20 +44,10 @@
 //! before a failure is reported.
 
 //!
-//! **Row screening** (`SqpSettings::screen_qp_rows`, plain QP only). On a
-//! minimum-time problem most inequality rows are far from their bound (a
-//! torque row's other side, the wrist's torques): of the fastest
-//! trajectory's 518 rows a QP has 20–90 near their bound. Clarabel is
-//! given only the rows whose value `c_i` is below [`REACH`] times their
-//! change under the last step (`|J_i d_prev|`, a guess of what the next
-//! step can reach) and those active in the last solution; every left-out
-//! row the answer violates (with those the step took more than [`NEAR`]
-//! of the way) is added and the smaller QP solved again. The answer
-//! returned satisfies every row, and a relaxation's optimum that is
-//! feasible for the whole convex QP is the whole QP's optimum, so the
-//! guess only decides the cost, never the result. An infeasible relaxation
-//! proves the whole QP infeasible. The first QP of a solve, with no last
-//! step, gets every row.
+//! **The dual active-set method** (`SqpSettings::dual_active_set_qp`, plain
+//! QP only): before Clarabel, `optim::dual_active_set` may answer the QP
+//! exactly at a fraction of the cost when few of many rows bind; Clarabel
+//! solves it whenever that method gives no answer.
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
@@ -75,8 +65,6 @@ pub(crate) struct PlainQpMethods {
     pub working_set_guess: bool,
     /// The dual active-set method (`optim::dual_active_set`).
     pub dual_active_set: bool,
-    /// Row screening of the Clarabel solve (module docs).
-    pub screen_rows: bool,
 }
 
 /// Why a QP solve failed.
@@ -123,8 +111,6 @@ pub(crate) struct ElasticQp {
     guess: Option<WorkingSet>,
     /// The dual active-set method, when enabled (plain QP only).
     dual: Option<Box<DualActiveSet>>,
-    /// Row screening, when enabled (plain QP only; see the module docs).
-    screen: Option<Box<Screen>>,
     /// The step `d` of the last solve.
     pub d: Vec<f64>,
     /// `λ_E` of the last solve (Problem sign convention).
@@ -200,8 +186,6 @@ impl ElasticQp {
             reuse,
             guess: None,
             dual: None,
-            screen: (methods.screen_rows && !elastic && m_i > 0)
-                .then(|| Box::new(Screen::new(m_i))),
             d: vec![0.0; n],
             lambda_eq: vec![0.0; m_e],
             lambda_ineq: vec![0.0; m_i],
@@ -435,11 +419,7 @@ impl ElasticQp {
             }
         }
         counts.qp_solves += 1;
-        if self.screen.is_some() {
-            self.solve_screened()
-        } else {
-            self.solve_with_clarabel()
-        }
+        self.solve_with_clarabel()
     }
 
     /// Copies `P` (both triangles), `q`, `A` and `b` into the guess's dense
@@ -522,260 +502,12 @@ impl ElasticQp {
     }
 }
 
-/// A row is handed to Clarabel when its value is below this multiple of
-/// its change under the last step, `|J_i d_prev|`: steps change length and
-/// direction from one iteration to the next, and on the fastest
-/// trajectory's problem 2 took 32 solves for 15 QPs, 4 took 27 and 8 took
-/// 24, still with a tenth of the rows.
-const REACH: f64 = 8.0;
-
-/// Left-out rows that a step takes further than this fraction of the way
-/// to their bound join the violated ones in the next solve: they are
-/// likely to bind once those are in.
-const NEAR: f64 = 0.5;
-
-/// Screened solves before the whole QP is handed to Clarabel instead.
-const MAX_SCREENED_SOLVES: usize = 6;
-
-/// The state of row screening between the QPs of one SQP solve.
-struct Screen {
-    /// Inequality rows of `qp`, ascending.
-    rows: Vec<usize>,
-    /// Per inequality row: to be given to Clarabel in the next solve.
-    wanted: Vec<bool>,
-    /// Per inequality row: active in the last solution.
-    active: Vec<bool>,
-    /// Whether a solution has been remembered (before the first, every row
-    /// is reachable).
-    started: bool,
-    /// Per inequality row: `|J_i d|` of the last solution, its change
-    /// under the last step.
-    reach: Vec<f64>,
-    /// The QP over `rows` (plain, no guess), rebuilt when they change.
-    qp: Option<Box<ElasticQp>>,
-    /// Per inequality row: `J_i d` or `c_i + J_i d` (workspace).
-    products: Vec<f64>,
-    /// Duals of the whole QP in Clarabel's convention (workspace).
-    z: Vec<f64>,
-}
-
-impl Screen {
-    fn new(m_i: usize) -> Self {
-        Screen {
-            rows: Vec::new(),
-            wanted: vec![false; m_i],
-            active: vec![false; m_i],
-            started: false,
-            reach: vec![0.0; m_i],
-            qp: None,
-            products: vec![0.0; m_i],
-            z: Vec::new(),
-        }
-    }
-}
-
-impl ElasticQp {
-    /// Calls `visit(i, value, column)` with every stored Jacobian entry of
-    /// inequality row `i`.
-    fn for_each_inequality_entry(&self, mut visit: impl FnMut(usize, f64, usize)) {
-        for j in 0..self.n {
-            let start = self.a.colptr[j];
-            for (k, &r) in self.pattern[j].iter().enumerate() {
-                if r >= self.m_e {
-                    visit(r - self.m_e, self.a.nzval[start + k], j);
-                }
-            }
-        }
-    }
-
-    /// The plain QP solved over its reachable rows (module docs).
-    fn solve_screened(&mut self) -> Result<(), QpError> {
-        let Some(mut screen) = self.screen.take() else {
-            return self.solve_with_clarabel();
-        };
-        let outcome = self.screened_rounds(&mut screen);
-        let outcome = match outcome {
-            Some(outcome) => outcome,
-            None => self.solve_with_clarabel(),
-        };
-        if outcome.is_ok() {
-            self.remember(&mut screen);
-        }
-        self.screen = Some(screen);
-        outcome
-    }
-
-    /// The screened solves; `None` when the whole QP must be solved instead
-    /// (the first QP, every row wanted, a failed smaller solve, too many
-    /// rounds).
-    fn screened_rounds(&mut self, screen: &mut Screen) -> Option<Result<(), QpError>> {
-        if !screen.started {
-            return None;
-        }
-        let ineq = self.rows().ineq;
-        let c = &self.b[ineq..ineq + self.m_i];
-        for i in 0..self.m_i {
-            screen.wanted[i] = screen.active[i] || c[i] <= REACH * screen.reach[i];
-        }
-        for _ in 0..MAX_SCREENED_SOLVES {
-            if screen.wanted.iter().all(|&w| w) {
-                return None;
-            }
-            let rows = screen
-                .wanted
-                .iter()
-                .enumerate()
-                .filter_map(|(i, &w)| w.then_some(i));
-            if screen.qp.is_none() || !screen.rows.iter().copied().eq(rows.clone()) {
-                screen.rows.clear();
-                screen.rows.extend(rows);
-                screen.qp = Some(Box::new(self.sub_qp(&screen.rows)));
-            }
-            let sub = screen.qp.as_mut()?;
-            self.load_sub(sub, &screen.rows, &screen.wanted);
-            match sub.solve_with_clarabel() {
-                Ok(()) => {}
-                // A relaxation without a feasible point proves the QP has none.
-                Err(QpError::Infeasible) => return Some(Err(QpError::Infeasible)),
-                Err(QpError::Failed(_)) => return None,
-            }
-            // c_i + J_i d of every row; only the left-out ones are read.
-            let mut slack = std::mem::take(&mut screen.products);
-            slack.copy_from_slice(c);
-            let d = &sub.d;
-            self.for_each_inequality_entry(|i, v, j| slack[i] -= v * d[j]);
-            let violated = |i: usize| slack[i] < -1e-9 * c[i].abs().max(1.0);
-            let any_violated = (0..self.m_i).any(|i| !screen.wanted[i] && violated(i));
-            if !any_violated {
-                screen.products = slack;
-                self.adopt(screen);
-                return Some(Ok(()));
-            }
-            for i in 0..self.m_i {
-                screen.wanted[i] |= violated(i) || slack[i] < NEAR * c[i];
-            }
-            screen.products = slack;
-        }
-        None
-    }
-
-    /// A plain QP with this one's variables, bounds and equalities and the
-    /// inequality rows `rows` only.
-    fn sub_qp(&self, rows: &[usize]) -> ElasticQp {
-        let mut position = vec![usize::MAX; self.m_i];
-        for (k, &i) in rows.iter().enumerate() {
-            position[i] = k;
-        }
-        let pattern: Vec<Vec<usize>> = self
-            .pattern
-            .iter()
-            .map(|column| {
-                column
-                    .iter()
-                    .filter_map(|&r| {
-                        if r < self.m_e {
-                            Some(r)
-                        } else {
-                            let k = position[r - self.m_e];
-                            (k != usize::MAX).then_some(self.m_e + k)
-                        }
-                    })
-                    .collect()
-            })
-            .collect();
-        // Only which bounds are finite matters to the pattern.
-        let mut lo = vec![f64::NEG_INFINITY; self.n];
-        let mut hi = vec![f64::INFINITY; self.n];
-        for &j in &self.lower {
-            lo[j] = 0.0;
-        }
-        for &j in &self.upper {
-            hi[j] = 0.0;
-        }
-        ElasticQp::new(
-            self.n,
-            self.m_e,
-            rows.len(),
-            Some(&pattern),
-            &lo,
-            &hi,
-            false,
-            self.reuse,
-            PlainQpMethods::default(),
-        )
-    }
-
-    /// Copies `P`, `q`, the kept rows of `A` and `b` into `sub` (built by
-    /// [`Self::sub_qp`] for `rows`, the rows marked in `included`).
-    fn load_sub(&self, sub: &mut ElasticQp, rows: &[usize], included: &[bool]) {
-        sub.p.nzval.copy_from_slice(&self.p.nzval);
-        sub.q.copy_from_slice(&self.q[..self.n]);
-        for j in 0..self.n {
-            let (from, mut to) = (self.a.colptr[j], sub.a.colptr[j]);
-            for (k, &r) in self.pattern[j].iter().enumerate() {
-                if r < self.m_e || included[r - self.m_e] {
-                    sub.a.nzval[to] = self.a.nzval[from + k];
-                    to += 1;
-                }
-            }
-        }
-        let (whole, part) = (self.rows(), sub.rows());
-        sub.b[..self.m_e].copy_from_slice(&self.b[..self.m_e]);
-        for (k, &i) in rows.iter().enumerate() {
-            sub.b[part.ineq + k] = self.b[whole.ineq + i];
-        }
-        sub.b[part.lower..].copy_from_slice(&self.b[whole.lower..]);
-    }
-
-    /// Takes the screened QP's solution as this QP's (left-out rows have
-    /// zero multipliers) and tells the active-set guess.
-    fn adopt(&mut self, screen: &mut Screen) {
-        let Some(sub) = screen.qp.as_ref() else {
-            return;
-        };
-        let Some(solver) = sub.solver.as_ref() else {
-            return;
-        };
-        let (whole, part) = (self.rows(), sub.rows());
-        let zs = &solver.solution.z;
-        screen.z.clear();
-        screen.z.resize(whole.total, 0.0);
-        screen.z[..self.m_e].copy_from_slice(&zs[..self.m_e]);
-        for (k, &i) in screen.rows.iter().enumerate() {
-            screen.z[whole.ineq + i] = zs[part.ineq + k];
-        }
-        screen.z[whole.lower..].copy_from_slice(&zs[part.lower..]);
-        let x = solver.solution.x.clone();
-        self.store(&x, &screen.z);
-        if let Some(guess) = self.guess.as_mut() {
-            guess.record(&x, &screen.z);
-        }
-    }
-
-    /// Records the step length and the active rows of the last solution.
-    fn remember(&self, screen: &mut Screen) {
-        let rows = self.rows();
-        screen.started = true;
-        screen.products.fill(0.0);
-        let mut products = std::mem::take(&mut screen.products);
-        self.for_each_inequality_entry(|i, v, j| products[i] -= v * self.d[j]);
-        for i in 0..self.m_i {
-            let slack = self.b[rows.ineq + i] + products[i];
-            // Interior-point duals of inactive rows are tiny but positive:
-            // the slack says what is active.
-            screen.active[i] = slack <= 1e-7 * self.b[rows.ineq + i].abs().max(1.0);
-            screen.reach[i] = products[i].abs();
-        }
-        screen.products = products;
-    }
-}
-
 #[cfg(test)]
 mod tests_support {
     use super::*;
 
     /// A deterministic pseudo-random stream in [-1, 1).
-    pub fn stream(seed: u64) -> impl FnMut() -> f64 {
+    fn stream(seed: u64) -> impl FnMut() -> f64 {
         let mut state = seed;
         move || {
             state = state
@@ -801,83 +533,6 @@ mod tests_support {
         qp.set_cost(&g, 0.0);
         qp.set_jacobians(&jac_eq, &jac);
         qp.set_rhs(&c_eq, &c, &vec![0.0; n], &vec![-1.0; n], &vec![1.0; n]);
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::tests_support::stream;
-    use super::*;
-
-    /// `min ½‖d‖² + gᵀd` subject to `c_i + J_i d ≥ 0` (most rows far from
-    /// binding), `−1 ≤ d ≤ 1`, loaded into `qp`.
-    fn load(qp: &mut ElasticQp, n: usize, m: usize, seed: u64) {
-        let mut r = stream(seed);
-        let g: Vec<f64> = (0..n).map(|_| 2.0 * r()).collect();
-        let jac = DMatrix::from_fn(m, n, |_, _| r());
-        let c: Vec<f64> = (0..m).map(|_| 0.05 + 1.5 * (r() + 1.0)).collect();
-        qp.set_hessian(&DMatrix::identity(n, n));
-        qp.set_cost(&g, 0.0);
-        qp.set_jacobians(&DMatrix::zeros(0, n), &jac);
-        qp.set_rhs(&[], &c, &vec![0.0; n], &vec![-1.0; n], &vec![1.0; n]);
-    }
-
-    #[test]
-    fn screened_rows_give_the_whole_qps_solution() {
-        let (n, m) = (8, 300);
-        let new = |screen| {
-            let (lo, hi) = (vec![-1.0; n], vec![1.0; n]);
-            let methods = PlainQpMethods {
-                screen_rows: screen,
-                ..Default::default()
-            };
-            ElasticQp::new(n, 0, m, None, &lo, &hi, false, true, methods)
-        };
-        let (mut whole, mut screened) = (new(false), new(true));
-        let mut counts = EvaluationCounts::default();
-        let mut active_rows = 0;
-        // The first QP has no last step (every row goes in); the later ones
-        // are screened against it.
-        for seed in 1..=6 {
-            load(&mut whole, n, m, seed);
-            load(&mut screened, n, m, seed);
-            whole.solve(&mut counts).unwrap();
-            screened.solve(&mut counts).unwrap();
-            for j in 0..n {
-                assert!((whole.d[j] - screened.d[j]).abs() < 1e-7, "seed {seed}");
-                assert!((whole.mu_bounds[j] - screened.mu_bounds[j]).abs() < 1e-6);
-            }
-            for i in 0..m {
-                assert!((whole.lambda_ineq[i] - screened.lambda_ineq[i]).abs() < 1e-6);
-            }
-            active_rows += whole.lambda_ineq.iter().filter(|&&l| l > 1e-6).count();
-        }
-        // The problem is not trivial: rows do bind.
-        assert!(active_rows > 0);
-        let screen = screened.screen.as_ref().unwrap();
-        assert!(screen.started && !screen.rows.is_empty() && screen.rows.len() < m);
-    }
-
-    #[test]
-    fn an_infeasible_relaxation_is_reported_as_an_infeasible_qp() {
-        let n = 2;
-        let (lo, hi) = (vec![-1.0; n], vec![1.0; n]);
-        let methods = PlainQpMethods {
-            screen_rows: true,
-            ..Default::default()
-        };
-        let mut qp = ElasticQp::new(n, 0, 2, None, &lo, &hi, false, true, methods);
-        let mut counts = EvaluationCounts::default();
-        // First QP: d₀ ≥ −0.5 and d₀ ≤ 0.5 (fine).
-        let jac = DMatrix::from_row_slice(2, 2, &[1.0, 0.0, -1.0, 0.0]);
-        qp.set_hessian(&DMatrix::identity(n, n));
-        qp.set_cost(&[1.0, 0.0], 0.0);
-        qp.set_jacobians(&DMatrix::zeros(0, n), &jac);
-        qp.set_rhs(&[], &[0.5, 0.5], &[0.0; 2], &lo, &hi);
-        qp.solve(&mut counts).unwrap();
-        // Second: d₀ ≥ 2 and d₀ ≤ 0.5, with d₀ ≤ 1 a bound: no step at all.
-        qp.set_rhs(&[], &[-2.0, 0.5], &[0.0; 2], &lo, &hi);
-        assert_eq!(qp.solve(&mut counts), Err(QpError::Infeasible));
     }
 }
 

@@ -75,15 +75,6 @@ pub struct SqpSettings {
     /// planners' recorded iterates stay as they are; on for the fastest
     /// trajectory.
     pub dual_active_set_qp: bool,
-    /// Give Clarabel only the inequality rows the step could reach (those
-    /// whose value is within a few last-step lengths of zero, and those
-    /// active last time), then add every left-out row the step violates
-    /// and solve again, until none is violated. The answer is the whole
-    /// QP's (a relaxation whose solution satisfies every row is optimal),
-    /// at the cost of smaller factorisations; worth it when most rows are
-    /// far from their bound, as a minimum-time problem's torque rows are
-    /// (see `optim::qp`). Off by default: small QPs gain nothing.
-    pub screen_qp_rows: bool,
     /// Record one [`IterationRecord`](super::IterationRecord) per iteration.
     pub record_history: bool,
     /// Fewest iterations before the solve may end as converged (`0`: an
@@ -134,7 +125,6 @@ impl Default for SqpSettings {
             reuse_qp_solver: true,
             working_set_guess: true,
             dual_active_set_qp: false,
-            screen_qp_rows: false,
             record_history: false,
             min_iterations: 0,
             relative_termination: false,

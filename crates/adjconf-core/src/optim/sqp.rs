@@ -240,7 +240,6 @@ impl Sqp {
             PlainQpMethods {
                 working_set_guess: st.working_set_guess,
                 dual_active_set: st.dual_active_set_qp,
-                screen_rows: st.screen_qp_rows,
             },
         );
         let mut elastic: Option<ElasticQp> = None;

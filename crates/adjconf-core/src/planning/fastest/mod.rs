@@ -103,7 +103,6 @@ impl Default for FastestSettings {
                 time_limit: 10.0,
                 dual_active_set_qp: true,
                 working_set_guess: false,
-                screen_qp_rows: true,
                 ..SqpSettings::default()
             },
         }
