@@ -24,6 +24,7 @@
 use crate::error::Result;
 use crate::optim::{Problem, Sqp, SqpSettings};
 use nalgebra::DMatrix;
+use rayon::prelude::*;
 use std::ops::ControlFlow;
 
 /// A bounded minimax problem `min max_k f_k(z)` s.t. `g(z) ≥ 0`.
@@ -124,7 +125,7 @@ impl<'a, P: MinimaxProblem> Epigraph<'a, P> {
     }
 }
 
-impl<P: MinimaxProblem> Problem for Epigraph<'_, P> {
+impl<P: MinimaxProblem + Sync> Problem for Epigraph<'_, P> {
     fn num_variables(&self) -> usize {
         1 + self.problem.dim()
     }
@@ -160,24 +161,34 @@ impl<P: MinimaxProblem> Problem for Epigraph<'_, P> {
 
     fn inequality_jacobian(&self, x: &[f64], jac: &mut DMatrix<f64>) -> Result<()> {
         let m = self.num_inequalities();
-        let (mut base, mut bumped) = (vec![0.0; m], vec![0.0; m]);
-        let mut z = x[1..].to_vec();
-        self.fill(&z, &mut base);
+        let z = &x[1..];
+        let mut base = vec![0.0; m];
+        self.fill(z, &mut base);
         jac.fill(0.0);
         for k in 0..self.phases {
             jac[(k, 0)] = 1.0;
         }
         let (lo, hi) = self.problem.bounds();
-        for j in 0..z.len() {
-            // Step inwards at an upper bound so the point stays defined.
-            let mut h = 1e-7 * z[j].abs().max(1.0);
-            if z[j] + h > hi[j] && z[j] - h >= lo[j] {
-                h = -h;
-            }
-            let keep = z[j];
-            z[j] = keep + h;
-            self.fill(&z, &mut bumped);
-            z[j] = keep;
+        // One forward difference per variable, in parallel (each column is
+        // computed alone, so the Jacobian does not depend on the thread
+        // count): the polish is the longest stage of a strategy, and the
+        // other strategies end before it.
+        let columns: Vec<(f64, Vec<f64>)> = (0..z.len())
+            .into_par_iter()
+            .map(|j| {
+                // Step inwards at an upper bound so the point stays defined.
+                let mut h = 1e-7 * z[j].abs().max(1.0);
+                if z[j] + h > hi[j] && z[j] - h >= lo[j] {
+                    h = -h;
+                }
+                let mut bumped_z = z.to_vec();
+                bumped_z[j] += h;
+                let mut bumped = vec![0.0; m];
+                self.fill(&bumped_z, &mut bumped);
+                (h, bumped)
+            })
+            .collect();
+        for (j, (h, bumped)) in columns.iter().enumerate() {
             for i in 0..m {
                 jac[(i, j + 1)] = (bumped[i] - base[i]) / h;
             }
@@ -190,7 +201,7 @@ impl<P: MinimaxProblem> Problem for Epigraph<'_, P> {
 /// `max_iterations`); returns the new point when the SQP ends at a point
 /// with no violation and, if `z` had none, a smaller merit value (the merit
 /// is what the planner ranks by).
-pub fn polish_with_sqp<P: MinimaxProblem>(
+pub fn polish_with_sqp<P: MinimaxProblem + Sync>(
     problem: &P,
     z: &[f64],
     max_iterations: usize,
@@ -204,7 +215,7 @@ pub fn polish_with_sqp<P: MinimaxProblem>(
 /// Where the project's SQP on the [`Epigraph`] NLP from `z` ends (at most
 /// `max_iterations`), whatever its status; `None` when `z` defines no
 /// path or the SQP cannot start.
-pub fn sqp_endpoint<P: MinimaxProblem>(
+pub fn sqp_endpoint<P: MinimaxProblem + Sync>(
     problem: &P,
     z: &[f64],
     max_iterations: usize,

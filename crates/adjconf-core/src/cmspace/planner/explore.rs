@@ -2,7 +2,7 @@
 //! (with the obstacle-peak variables), which the plain scan cannot see:
 //! paths that need the via points to go around an obstacle's image.
 
-use super::scan::{verified, Start};
+use super::scan::{verified, Hints, Start};
 use super::search::rank_cmp;
 use super::strategy::{no_split_guess, StrategyProblem};
 use crate::cmspace::minimax::{self, MinimaxSolution};
@@ -116,11 +116,11 @@ pub(super) fn explore(plain: &StrategyProblem<'_>, b: Boundary, free: &[f64]) ->
             let mut full = scouts[*i].fork(true);
             full.coarse = false;
 
-            let z = match verified(&full, &sol.z, &mut None) {
+            let z = match verified(&full, &sol.z, &mut Hints::default()) {
                 Some(_) => sol.z,
                 None => minimax::sqp_endpoint(&full, &sol.z, ctx.options.budget)?,
             };
-            let check = verified(&full, &z, &mut None)?;
+            let check = verified(&full, &z, &mut Hints::default())?;
             Some(Start {
                 cell: [0; 3],
                 peak: MinimaxSolution::at(&full, &z).value,

@@ -228,16 +228,39 @@ fn stays_in_annulus(sp: &StrategyProblem<'_>, path: &CmPath) -> bool {
     })
 }
 
+/// The optimisation samples `(sub-path, index)` where the last rejected
+/// grid points collided, most recent first: grid points close in peak are
+/// often close in space, so one of these rejects the next point with one
+/// or two clearance queries instead of a sweep over the samples.
+#[derive(Default)]
+pub(super) struct Hints(Vec<(usize, usize)>);
+
+/// Most samples [`Hints`] remembers.
+const HINTS: usize = 8;
+
+impl Hints {
+    /// Moves `at` to the front (dropping the oldest beyond [`HINTS`]).
+    fn record(&mut self, at: (usize, usize)) {
+        if let Some(p) = self.0.iter().position(|&h| h == at) {
+            self.0.remove(p);
+        } else if self.0.len() == HINTS {
+            self.0.pop();
+        }
+        self.0.insert(0, at);
+    }
+}
+
 /// Whether the arm collides at an optimisation sample of `path` other
 /// than the start and the goal (where contact is allowed). Such a sample
 /// fails its interval's clearance row as well, so this is the cheap first
-/// clearance test of [`verified`]: the sample `hint`, where the last
-/// rejected point collided, first (grid points close in peak are often
-/// close in space), then the others; `hint` becomes the sample found.
+/// clearance test of [`verified`]: with `only_hints` the samples of
+/// `hints` alone, else the others; the sample found goes to the front of
+/// `hints`.
 fn collides_at_a_sample(
     sp: &StrategyProblem<'_>,
     path: &CmPath,
-    hint: &mut Option<(usize, usize)>,
+    hints: &mut Hints,
+    only_hints: bool,
 ) -> bool {
     let n = sp.sampling.samples;
     let last = path.segments.len() - 1;
@@ -246,22 +269,19 @@ fn collides_at_a_sample(
         let c = seg.state(seg.duration * i as f64 / n as f64).0;
         sp.ctx.clearance(c, seg.parity) < -SAMPLE_COLLISION
     };
-    if let Some((k, i)) = *hint {
-        if k <= last && i <= n && collides(k, i) {
-            return true;
-        }
-    }
-    for k in 0..=last {
-        let first = usize::from(k == 0);
-        let end = if k == last { n - 1 } else { n };
-        for i in first..=end {
-            if Some((k, i)) != *hint && collides(k, i) {
-                *hint = Some((k, i));
-                return true;
-            }
-        }
-    }
-    false
+    let range = |k: usize| usize::from(k == 0)..=if k == last { n - 1 } else { n };
+    let found = if only_hints {
+        hints
+            .0
+            .iter()
+            .copied()
+            .find(|&(k, i)| k <= last && range(k).contains(&i) && collides(k, i))
+    } else {
+        (0..=last)
+            .flat_map(|k| range(k).map(move |i| (k, i)))
+            .find(|&at| !hints.0.contains(&at) && collides(at.0, at.1))
+    };
+    found.inspect(|&at| hints.record(at)).is_some()
 }
 
 /// Penetration (m) at an optimisation sample that [`collides_at_a_sample`]
@@ -270,15 +290,18 @@ const SAMPLE_COLLISION: f64 = 1e-8;
 
 /// The dense re-check of `z`'s path when it passes (after the cheaper
 /// annulus test, the clearance at the samples and the sampled rows).
-/// `hint`: see [`collides_at_a_sample`].
+/// `hints`: see [`collides_at_a_sample`].
 pub(super) fn verified(
     sp: &StrategyProblem<'_>,
     z: &[f64],
-    hint: &mut Option<(usize, usize)>,
+    hints: &mut Hints,
 ) -> Option<DenseCheck> {
     let path = sp.path(z)?;
-    if !stays_in_annulus(sp, &path)
-        || collides_at_a_sample(sp, &path, hint)
+    // Cheapest first: a collision where the last points collided, the
+    // annulus, a collision anywhere, the rows.
+    if collides_at_a_sample(sp, &path, hints, true)
+        || !stays_in_annulus(sp, &path)
+        || collides_at_a_sample(sp, &path, hints, false)
         || !meets_rows(sp, &path)
     {
         return None;
@@ -307,7 +330,7 @@ pub(super) fn scan(
     let n_angles = grid.axes[1].len();
     let mut chosen: Vec<Start> = Vec::new();
     let mut after_first = 0;
-    let mut hint = None;
+    let mut hints = Hints::default();
     for &(peak, i) in &order {
         if sp.ctx.cancel.is_cancelled() {
             break;
@@ -335,7 +358,7 @@ pub(super) fn scan(
         }
         *checked += 1;
         let z = grid.point(i as usize).to_vec();
-        if let Some(check) = verified(sp, &z, &mut hint) {
+        if let Some(check) = verified(sp, &z, &mut hints) {
             chosen.push(Start {
                 cell,
                 z,

@@ -11,7 +11,7 @@
 
 use super::check::{dense_check, DenseCheck, SearchReport};
 use super::explore::explore;
-use super::scan::{grid_peaks, scan, stay_grid, switch_grid, verified, zoom, Start};
+use super::scan::{grid_peaks, scan, stay_grid, switch_grid, verified, zoom, Hints, Start};
 use super::strategy::{no_split_guess, StrategyProblem};
 use super::{Context, Sampling, StrategyKind};
 use crate::cmspace::minimax::{self, MinimaxProblem, MinimaxSolution};
@@ -245,7 +245,7 @@ fn improve(sp: &mut StrategyProblem<'_>, sol: &mut MinimaxSolution, check: &mut 
     for _ in 0..FALLBACK_STEPS {
         let mid = 0.5 * (lo + hi);
         let z: Vec<f64> = z0.iter().zip(&z1).map(|(a, b)| a + mid * (b - a)).collect();
-        match verified(sp, &z, &mut None) {
+        match verified(sp, &z, &mut Hints::default()) {
             Some(c) => {
                 lo = mid;
                 best = Some((z, c));
