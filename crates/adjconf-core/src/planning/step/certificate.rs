@@ -12,8 +12,11 @@
 //! For a box with centre `c` and half-widths `w`, a point of the chain moves
 //! by at most `Σ_j w_j·R_j` between `c` and any `q` of the box, `R_j` the
 //! chain-length bound of its distance from joint `j`'s axis (the bound the
-//! conservative advancement uses, [`crate::collision::Scene`]), and a
-//! signed clearance changes by at most the largest motion of its part. A
+//! conservative advancement uses, [`crate::collision::Scene`]; the tighter
+//! bounds on the tracked and significant points, one of them exact in the
+//! first joint and one solving the linearisation for the box, are in
+//! `bounds.rs`), and a signed clearance changes by at most the largest
+//! motion of its part. A
 //! box is discarded when, for every `q` in it, the tracked point misses the
 //! target by more than 1e-6 m, or a point moves more than `r_min/2 + 1e-6`
 //! m from where it was at the source, or some part's clearance is below
@@ -24,6 +27,7 @@
 //! excludes shows at once that no proof exists (the feasible steps' case). When every box is discarded within a budget
 //! the attempt is certified; otherwise nothing is claimed and the SQP runs.
 
+use super::bounds::{self, FirstAxis, SLACK as CERTIFICATE_SLACK};
 use super::verify::POINT_TOLERANCE;
 use super::StepContext;
 use crate::algorithm::{
@@ -40,8 +44,18 @@ use std::fmt;
 /// four forward kinematics and the arm's pair clearances, ~1 µs on the
 /// PUMA; the benchmarks' proofs take 1.1–1.9 thousand).
 const CERTIFICATE_BOXES: usize = 20_000;
-/// Extra room (m) on every bound, for the round-off of the kernels.
-const CERTIFICATE_SLACK: f64 = 1e-6;
+/// Largest motion bound (m) of a part over a box at which its clearances
+/// are evaluated: on the benchmarks no box whose parts may move farther was
+/// ever discarded by a collision (the obstacles are not that deep), and
+/// those evaluations were most of a certificate's time. Only the effort
+/// depends on it: a box is discarded only by a proof.
+const PART_MOTION_CHECKED: f64 = 0.25;
+/// The first joint's weight in the choice of the joint to split, relative
+/// to its lever: the bound about its axis (`bounds.rs`) is exact in it, so
+/// it needs splitting less than its lever says. On the seven benchmarks
+/// 0.25 needs the fewest boxes (70.8 thousand in all with 1, 55.8 with 0.5,
+/// 48.7 with 0.25 and 0.15, 49.6 with 0.1, 57.2 with 0.02).
+const FIRST_JOINT_SPLIT: f64 = 0.25;
 /// The poses `s` of the cubic at which the parts are checked, the end pose
 /// first: the position joints' motion is fixed by their end values, so a
 /// collision on the way dooms the step too.
@@ -95,6 +109,8 @@ pub(crate) struct PositionChain {
     parts: Vec<(usize, Vec<f64>)>,
     /// The joints' ranges (limits, a turn for unlimited revolute joints).
     ranges: Vec<[f64; 2]>,
+    /// The first joint's axis (fixed in the world).
+    first_axis: FirstAxis,
 }
 
 impl PositionChain {
@@ -129,6 +145,13 @@ impl PositionChain {
         }
         let mut data = Data::new(model);
         let origins = joint_origins_at_zero(model, &mut data)?;
+        // A revolute subspace is (a, o × a) for a unit axis a through o,
+        // and a × (o × a) is o's part across the axis: a point on it.
+        let first = &data.motion_subspaces[0];
+        let first_axis = FirstAxis {
+            direction: first.angular,
+            origin: first.angular.cross(&first.linear),
+        };
         // Lever bound of a point p (at q = 0) carried by joints 0..last+1.
         let levers = |p: Vector3<f64>, last: usize| -> Vec<f64> {
             let mut reach = vec![0.0; joints];
@@ -192,6 +215,7 @@ impl PositionChain {
             points,
             parts,
             ranges,
+            first_axis,
         }))
     }
 
@@ -222,57 +246,45 @@ impl PositionChain {
         let obstacles = scene.obstacles().len();
         for (p, &s) in MOTION_POSES.iter().enumerate() {
             let h = blend(s).0;
+            // A part that may move farther than any obstacle is deep can
+            // be discarded only in smaller boxes: skip its clearances here.
+            let checked = |reach: &[f64]| motion(reach, h) <= PART_MOTION_CHECKED;
+            if p > 0 && !self.parts.iter().any(|(_, reach)| checked(reach)) {
+                continue;
+            }
             for j in 0..k {
                 q[j] = q_from[j] + (centre[j] - q_from[j]) * h;
             }
             forward_kinematics(model, data, q)?;
             if p == 0 {
-                // The end pose: the target and condition 2.
-                // Zero order: a point moves at most Σ R_j·w_j over the box.
-                // First order: p(c + δ) = p(c) + J(c)·δ + r, with
-                // |∂²p/∂q_i∂q_j| ≤ 2·R_max(i,j) (two rotations of a point at
-                // most R from the later axis), so |r| ≤ Σ_ij R_max(i,j)·w_i·w_j.
-                // `nearest(body, p, p0, reach)` bounds |p(q) − p0| below on the box.
-                let mut nearest =
-                    |body: usize, p: Vector3<f64>, p0: &Vector3<f64>, reach: &[f64]| {
-                        let d = p - p0;
-                        let chain = d.norm() - motion(reach, 1.0);
-                        if point_jacobian(model, data, body, &p, jac).is_err() {
-                            return chain;
-                        }
-                        // Centred zero order: turning joints k−1, …, 0 in turn,
-                        // joint j turns p about an axis at most |J_j(c)| away
-                        // plus what the later joints moved it (a turn keeps the
-                        // distance to its own axis): the motion is at most
-                        // Σ_j w_j·lever_j.
-                        let mut moved = CERTIFICATE_SLACK;
-                        for j in (0..k).rev() {
-                            moved += w[j] * (jac.column(j).norm() + moved);
-                        }
-                        let zero_order = chain.max(d.norm() - moved);
-                        let mut remainder = CERTIFICATE_SLACK;
-                        for i in 0..k {
-                            for j in 0..k {
-                                remainder += reach[i.max(j)] * w[i] * w[j];
-                            }
-                        }
-                        let first_order = (0..3)
-                            .map(|axis| {
-                                let spread: f64 = (0..k).map(|j| jac[(axis, j)].abs() * w[j]).sum();
-                                d[axis].abs() - spread - remainder
-                            })
-                            .fold(f64::NEG_INFINITY, f64::max);
-                        zero_order.max(first_order)
-                    };
+                // The end pose: the target and condition 2 (`bounds.rs`).
+                let mut farther = |body: usize,
+                                   p: Vector3<f64>,
+                                   p0: &Vector3<f64>,
+                                   reach: &[f64],
+                                   eps: f64| {
+                    bounds::farther_than(
+                        model,
+                        data,
+                        &self.first_axis,
+                        body,
+                        &p,
+                        p0,
+                        reach,
+                        w,
+                        jac,
+                        eps,
+                    )
+                };
                 let tracked = point_position(data, ctx.tracked.0, &ctx.tracked.1);
-                if nearest(ctx.tracked.0, tracked, target, &self.tracked_reach) > POINT_TOLERANCE {
+                if farther(ctx.tracked.0, tracked, target, &self.tracked_reach, POINT_TOLERANCE) {
                     return Ok(Some(Exclusion::Target));
                 }
                 let half_r = 0.5 * ctx.settings.r_min;
                 let moved_too_far = self.points.iter().any(|(i, reach)| {
                     let point = &ctx.significant[*i];
                     let p = point_position(data, point.body, &point.at);
-                    nearest(point.body, p, &from_points[*i], reach) > half_r + POINT_TOLERANCE
+                    farther(point.body, p, &from_points[*i], reach, half_r + POINT_TOLERANCE)
                 });
                 if moved_too_far {
                     return Ok(Some(Exclusion::Condition2));
@@ -285,6 +297,9 @@ impl PositionChain {
                 - CLEARANCE_TOLERANCE
                 - if p == 0 { 0.0 } else { ADVANCEMENT_TOLERANCE };
             let colliding = self.parts.iter().any(|(part, reach)| {
+                if !checked(reach) {
+                    return false;
+                }
                 let d = (0..obstacles)
                     .map(|o| pair_clearance(scene, data, *part, o).distance)
                     .fold(f64::INFINITY, f64::min);
@@ -305,11 +320,7 @@ impl PositionChain {
                     {
                         return false;
                     }
-                    let mut moved = CERTIFICATE_SLACK;
-                    for j in (0..k).rev() {
-                        moved += h * w[j] * (jac.column(j).norm() + moved);
-                    }
-                    slack = slack.max(moved);
+                    slack = slack.max(bounds::turned(jac, w, h, 0));
                 }
                 d + slack < floor
             });
@@ -397,7 +408,9 @@ impl PositionChain {
             // points the most (the far field is discarded by their tests,
             // so a joint that moves none of them is split last).
             let weight = |j: usize| {
-                w[j] * (self.tracked_reach[j] + self.points.iter().map(|(_, r)| r[j]).sum::<f64>())
+                let lever =
+                    self.tracked_reach[j] + self.points.iter().map(|(_, r)| r[j]).sum::<f64>();
+                w[j] * lever * if j == 0 { FIRST_JOINT_SPLIT } else { 1.0 }
             };
             let widest = (0..k)
                 .max_by(|&a, &b| weight(a).total_cmp(&weight(b)))

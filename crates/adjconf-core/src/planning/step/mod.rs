@@ -8,6 +8,7 @@
 //! a dip is found) → [`verify`] (SPEC §3's checks, shared with the
 //! connections). [`outcome`] holds the typed result.
 
+mod bounds;
 pub mod certificate;
 pub mod outcome;
 mod problem;
