@@ -186,5 +186,109 @@ fn linear_exclusion(jac: &Matrix3xX<f64>, d: &Vector3<f64>, w: &[f64], m: usize,
     if room < 0.0 {
         return true;
     }
-    (0..m).any(|j| step[j].abs() - (room * inverse[(j, j)].max(0.0)).sqrt() > w[j] * (1.0 + 1e-9) + 1e-12)
+    (0..m).any(|j| {
+        step[j].abs() - (room * inverse[(j, j)].max(0.0)).sqrt() > w[j] * (1.0 + 1e-9) + 1e-12
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{Rotation3, Unit};
+
+    /// The bound about the first axis against a sampled minimum: rotations
+    /// of `p` within `w0` after moves of at most `inner` in every direction.
+    #[test]
+    fn first_axis_bound_is_below_the_sampled_distance() {
+        let axis = FirstAxis {
+            direction: Vector3::new(0.3, -0.2, 1.0).normalize(),
+            origin: Vector3::new(0.1, 0.2, -0.3),
+        };
+        let unit = Unit::new_normalize(axis.direction);
+        // A small deterministic generator (no test may depend on luck).
+        let mut seed = 12345u64;
+        let mut next = move || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut tight = 0;
+        for _ in 0..300 {
+            let mut v = || Vector3::new(next() - 0.5, next() - 0.5, next() - 0.5);
+            let p = v() * 2.0;
+            let t = v() * 2.0;
+            let inner = 0.2 * next();
+            let w0 = 3.2 * next();
+            let bound = axis.distance_below(&p, &t, inner, w0);
+            let mut least = f64::INFINITY;
+            for i in 0..=40 {
+                let turn = Rotation3::from_axis_angle(&unit, w0 * (2.0 * i as f64 / 40.0 - 1.0));
+                for j in 0..60 {
+                    let dir = Vector3::new(next() - 0.5, next() - 0.5, next() - 0.5);
+                    let moved = p + dir.normalize() * inner * (j as f64 / 59.0);
+                    let turned = axis.origin + turn * (moved - axis.origin);
+                    least = least.min((turned - t).norm());
+                }
+            }
+            assert!(
+                bound <= least + 1e-12,
+                "bound {bound} above sampled {least}"
+            );
+            tight += usize::from(bound > 0.5 * least);
+        }
+        // It says something: most bounds are within half the sampled minimum.
+        assert!(tight > 150, "only {tight} of 300 bounds useful");
+    }
+
+    /// The linearised test against a grid of the box: a box it discards
+    /// has no `δ` with `|d + J·δ| ≤ e`.
+    #[test]
+    fn linear_exclusion_discards_only_boxes_without_a_solution() {
+        let mut jac = Matrix3xX::zeros(4);
+        let columns = [
+            Vector3::new(0.5, 0.1, 0.0),
+            Vector3::new(-0.1, 0.4, 0.2),
+            Vector3::new(0.0, 0.3, -0.6),
+        ];
+        for (j, c) in columns.iter().enumerate() {
+            jac.set_column(j, c);
+        }
+        let (mut discarded, mut kept) = (0, 0);
+        for case in 0..200 {
+            let f = case as f64;
+            let d = Vector3::new((0.37 * f).sin(), (0.91 * f).cos(), (1.3 * f).sin()) * 0.12;
+            let w = [0.05 + 0.3 * (0.5 + 0.5 * (0.7 * f).sin()); 3];
+            let e = 0.01 + 0.05 * (0.5 + 0.5 * (1.7 * f).cos());
+            let m = 2 + case % 2;
+            let excluded = linear_exclusion(&jac, &d, &w, m, e);
+            let steps = 24;
+            let mut reachable = false;
+            for a in 0..=steps {
+                for b in 0..=steps {
+                    for c in 0..=steps {
+                        let mut delta = [a, b, c].map(|i| 2.0 * i as f64 / steps as f64 - 1.0);
+                        if m == 2 {
+                            delta[2] = 0.0;
+                        }
+                        let mut r = d;
+                        for j in 0..m {
+                            r += columns[j] * delta[j] * w[j];
+                        }
+                        reachable |= r.norm() <= e;
+                    }
+                }
+            }
+            assert!(
+                !(excluded && reachable),
+                "case {case}: a solution in a discarded box"
+            );
+            discarded += usize::from(excluded);
+            kept += usize::from(!excluded);
+        }
+        assert!(
+            discarded > 20 && kept > 20,
+            "{discarded} discarded, {kept} kept"
+        );
+    }
 }

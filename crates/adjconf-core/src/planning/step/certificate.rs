@@ -258,33 +258,42 @@ impl PositionChain {
             forward_kinematics(model, data, q)?;
             if p == 0 {
                 // The end pose: the target and condition 2 (`bounds.rs`).
-                let mut farther = |body: usize,
-                                   p: Vector3<f64>,
-                                   p0: &Vector3<f64>,
-                                   reach: &[f64],
-                                   eps: f64| {
-                    bounds::farther_than(
-                        model,
-                        data,
-                        &self.first_axis,
-                        body,
-                        &p,
-                        p0,
-                        reach,
-                        w,
-                        jac,
-                        eps,
-                    )
-                };
+                let mut farther =
+                    |body: usize, p: Vector3<f64>, p0: &Vector3<f64>, reach: &[f64], eps: f64| {
+                        bounds::farther_than(
+                            model,
+                            data,
+                            &self.first_axis,
+                            body,
+                            &p,
+                            p0,
+                            reach,
+                            w,
+                            jac,
+                            eps,
+                        )
+                    };
                 let tracked = point_position(data, ctx.tracked.0, &ctx.tracked.1);
-                if farther(ctx.tracked.0, tracked, target, &self.tracked_reach, POINT_TOLERANCE) {
+                if farther(
+                    ctx.tracked.0,
+                    tracked,
+                    target,
+                    &self.tracked_reach,
+                    POINT_TOLERANCE,
+                ) {
                     return Ok(Some(Exclusion::Target));
                 }
                 let half_r = 0.5 * ctx.settings.r_min;
                 let moved_too_far = self.points.iter().any(|(i, reach)| {
                     let point = &ctx.significant[*i];
                     let p = point_position(data, point.body, &point.at);
-                    farther(point.body, p, &from_points[*i], reach, half_r + POINT_TOLERANCE)
+                    farther(
+                        point.body,
+                        p,
+                        &from_points[*i],
+                        reach,
+                        half_r + POINT_TOLERANCE,
+                    )
                 });
                 if moved_too_far {
                     return Ok(Some(Exclusion::Condition2));
