@@ -42,7 +42,7 @@ use std::fmt;
 
 /// Boxes a certificate may evaluate before it gives up (each costs one to
 /// four forward kinematics and the arm's pair clearances, ~1 µs on the
-/// PUMA; the benchmarks' proofs take 1.1–1.9 thousand).
+/// PUMA; the benchmarks' proofs take 0.4–0.5 thousand at the median).
 const CERTIFICATE_BOXES: usize = 20_000;
 /// Largest motion bound (m) of a part over a box at which its clearances
 /// are evaluated: on the benchmarks no box whose parts may move farther was
@@ -243,7 +243,6 @@ impl PositionChain {
         let motion = |reach: &[f64], h: f64| -> f64 {
             h * reach.iter().zip(w).map(|(r, w)| r * w).sum::<f64>() + CERTIFICATE_SLACK
         };
-        let obstacles = scene.obstacles().len();
         for (p, &s) in MOTION_POSES.iter().enumerate() {
             let h = blend(s).0;
             // A part that may move farther than any obstacle is deep can
@@ -306,32 +305,7 @@ impl PositionChain {
                 - CLEARANCE_TOLERANCE
                 - if p == 0 { 0.0 } else { ADVANCEMENT_TOLERANCE };
             let colliding = self.parts.iter().any(|(part, reach)| {
-                if !checked(reach) {
-                    return false;
-                }
-                let d = (0..obstacles)
-                    .map(|o| pair_clearance(scene, data, *part, o).distance)
-                    .fold(f64::INFINITY, f64::min);
-                if d >= floor {
-                    return false;
-                }
-                if d + motion(reach, h) < floor {
-                    return true;
-                }
-                // The centred bound of the part's vertices (as for the
-                // points above; a core point moves at most as far as the
-                // farthest vertex).
-                let placed = &data.body_poses[scene.parts()[*part].body];
-                let mut slack: f64 = 0.0;
-                for v in &scene.parts()[*part].vertices {
-                    let world = placed.transform_point(v);
-                    if point_jacobian(model, data, scene.parts()[*part].body, &world, jac).is_err()
-                    {
-                        return false;
-                    }
-                    slack = slack.max(bounds::turned(jac, w, h, 0));
-                }
-                d + slack < floor
+                checked(reach) && part_collides(ctx, scene, data, *part, reach, w, h, floor, jac)
             });
             if colliding {
                 return Ok(Some(Exclusion::Collision));
@@ -437,6 +411,46 @@ impl PositionChain {
         }
         Ok(Some(NodeCertificate { collides, boxes }))
     }
+}
+
+/// Whether `part` (lever bounds `reach`) is below `floor` from some
+/// obstacle for every configuration of the box (half-widths `w` scaled by
+/// the pose's `h`), the robot placed at the box's centre in `data`.
+#[allow(clippy::too_many_arguments)]
+fn part_collides(
+    ctx: &StepContext<'_>,
+    scene: &crate::collision::Scene,
+    data: &Data,
+    part: usize,
+    reach: &[f64],
+    w: &[f64],
+    h: f64,
+    floor: f64,
+    jac: &mut Matrix3xX<f64>,
+) -> bool {
+    let d = (0..scene.obstacles().len())
+        .map(|o| pair_clearance(scene, data, part, o).distance)
+        .fold(f64::INFINITY, f64::min);
+    if d >= floor {
+        return false;
+    }
+    let chain = h * reach.iter().zip(w).map(|(r, w)| r * w).sum::<f64>() + CERTIFICATE_SLACK;
+    if d + chain < floor {
+        return true;
+    }
+    // The centred bound of the part's vertices (as for the points; a core
+    // point moves at most as far as the farthest vertex).
+    let body = scene.parts()[part].body;
+    let placed = &data.body_poses[body];
+    let mut slack: f64 = 0.0;
+    for v in &scene.parts()[part].vertices {
+        let world = placed.transform_point(v);
+        if point_jacobian(ctx.model, data, body, &world, jac).is_err() {
+            return false;
+        }
+        slack = slack.max(bounds::turned(jac, w, h, 0));
+    }
+    d + slack < floor
 }
 
 /// The check that excludes a box.
