@@ -11,6 +11,7 @@ mod optimize;
 mod planning;
 mod robot;
 mod scenario;
+mod values;
 
 /// The compiled core of the `adjconf` Python package.
 #[pymodule]

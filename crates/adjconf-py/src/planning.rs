@@ -1,7 +1,7 @@
 //! Adjacent-configuration planning from Python: `Scenario.adjacent`,
 //! `Scenario.plan` and the `Plan` result.
 
-use crate::arrays::{as_array, read_count, read_vector};
+use crate::arrays::{as_array, read_vector};
 use crate::cancel::run_cancellable;
 use crate::errors::{to_py_err, IntoPyResult};
 use crate::scenario::Scenario;
@@ -19,108 +19,49 @@ use pyo3::types::{PyDict, PyList};
 use std::io::Write;
 use std::sync::Arc;
 
-/// The options of `plan` and `adjacent`, named as in the TOML file.
-const OPTION_KEYS: &str =
-    "start, goal, cells, neighbourhood, weights, torque_samples, margin, r_min, \
-                           max_iterations, tolerance, threads, time_limit, fastest, progress";
-
-/// The scenario's task with `options` applied (keys as in the TOML file).
+/// The scenario's task with `options` applied: every option but
+/// `progress` is a key of the TOML `[task]` or `[solver]` section (or
+/// `fastest`), parsed and checked by the scenario file's own code, so an
+/// option is accepted or rejected exactly as the same key in a file and
+/// errors name it as the file does (`task.margin`, `solver.tolerance`).
+/// Returns the task and whether to draw a progress bar.
 fn task_with_options(
     scenario: &Scenario,
     options: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<(PlanTask, bool)> {
-    let inner = &scenario.inner;
-    let spec = inner
-        .task
-        .as_ref()
-        .ok_or_else(|| to_py_err(Error::invalid("task", "the scenario has no [task] section")))?;
-    let mut task = spec.plan_task(&inner.solver);
     let mut progress = false;
-    let n = inner.model.dof();
+    let mut table = adjconf::scenario::values::Table::new();
     if let Some(options) = options {
-        for (key, value) in options.iter() {
-            let key: String = key.extract()?;
-            let type_error = |what: &str| {
-                pyo3::exceptions::PyTypeError::new_err(format!("{key}: must be {what}"))
-            };
-            match key.as_str() {
-                "start" => task.start = read_vector("start", &as_array("start", &value)?, n)?,
-                "goal" => task.goal = read_vector("goal", &as_array("goal", &value)?, n)?,
-                "cells" => {
-                    let items: Vec<Bound<'_, PyAny>> = value
-                        .try_iter()
-                        .and_then(|it| it.collect())
-                        .map_err(|_| type_error("three non-negative integers"))?;
-                    if items.len() != 3 {
-                        return Err(to_py_err(Error::SizeMismatch {
-                            what: "cells".into(),
-                            expected: 3,
-                            got: items.len(),
-                        }));
-                    }
-                    for (k, item) in items.iter().enumerate() {
-                        task.cells[k] = read_count(&format!("cells[{k}]"), item)?;
-                    }
-                }
-                "neighbourhood" => {
-                    let count: u32 = value.extract().map_err(|_| type_error("6 or 26"))?;
-                    task.neighbourhood = Neighbourhood::from_count(count).py()?;
-                }
-                "weights" => {
-                    let w: std::collections::HashMap<String, f64> = value
-                        .extract()
-                        .map_err(|_| type_error("a dict with keys a, b, c"))?;
-                    for (k, v) in w {
-                        let i = ["a", "b", "c"]
-                            .iter()
-                            .position(|x| *x == k)
-                            .ok_or_else(|| {
-                                to_py_err(Error::UnknownName {
-                                    what: "key".into(),
-                                    name: format!("weights.{k}"),
-                                    hint: "; keys are a, b, c".into(),
-                                })
-                            })?;
-                        task.step.weights[i] = v;
-                    }
-                }
-                "torque_samples" => {
-                    task.step.torque_samples = read_count("torque_samples", &value)?
-                }
-                "margin" => {
-                    task.step.margin = value.extract().map_err(|_| type_error("a number"))?
-                }
-                "r_min" => task.step.r_min = value.extract().map_err(|_| type_error("a number"))?,
-                "max_iterations" => {
-                    task.step.sqp.max_iterations = read_count("max_iterations", &value)?
-                }
-                "tolerance" => {
-                    let t: f64 = value.extract().map_err(|_| type_error("a number"))?;
-                    task.step.sqp.tol_stationarity = t;
-                    task.step.sqp.tol_complementarity = t;
-                }
-                "threads" => task.threads = read_count("threads", &value)?,
-                "fastest" => {
-                    task.fastest.enabled = value.extract().map_err(|_| type_error("a bool"))?
-                }
-                "time_limit" => {
-                    task.time_limit = value
-                        .extract()
-                        .map_err(|_| type_error("a number of seconds > 0"))?
-                }
-                "progress" => progress = value.extract().map_err(|_| type_error("a bool"))?,
-                other => {
-                    return Err(to_py_err(Error::UnknownName {
-                        what: "option".into(),
-                        name: other.into(),
-                        hint: format!("; options are {OPTION_KEYS}"),
-                    }))
-                }
-            }
+        let options = options.copy()?;
+        // The one option that is not the scenario's: how the call reports.
+        if let Some(value) = options.get_item("progress")? {
+            progress = value.extract().map_err(|_| {
+                pyo3::exceptions::PyTypeError::new_err("progress: must be a bool")
+            })?;
+            options.del_item("progress")?;
         }
+        table = table_of(&options)?;
     }
-    task.validate().py()?;
+    let task = scenario.inner.plan_task_with(table).py()?;
     Ok((task, progress))
+}
+
+/// The options as a scenario table, an option named by its TOML key path.
+fn table_of(options: &Bound<'_, PyDict>) -> PyResult<adjconf::scenario::values::Table> {
+    let mut table = adjconf::scenario::values::Table::new();
+    for (key, value) in options.iter() {
+        let key: String = key.extract()?;
+        let section = if key == adjconf::scenario::values::FASTEST_KEY {
+            ""
+        } else if adjconf::scenario::values::SOLVER_KEYS.contains(&key.as_str()) {
+            "solver."
+        } else {
+            "task."
+        };
+        let value = crate::values::to_value(&format!("{section}{key}"), &value)?;
+        table.insert(key, value);
+    }
+    Ok(table)
 }
 
 /// Draws `[#####.....] level k of about K, N attempts` on stderr. `K` is

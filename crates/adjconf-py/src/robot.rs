@@ -8,14 +8,13 @@ use crate::cancel::{guarded, run_cancellable};
 use crate::errors::{to_py_err, IntoPyResult};
 use adjconf::algorithm::{self, Data};
 use adjconf::cancel::Cancel;
-use adjconf::model::{
-    DhConvention, DhRow, Inertia, JointKind, MeshCollision, Model, Planar2rParams, UrdfOptions,
-};
+use crate::values::to_value;
+use adjconf::model::{DhConvention, MeshCollision, Model, Planar2rParams, UrdfOptions};
 use adjconf::Error;
-use nalgebra::{DMatrix, Matrix3, Matrix3xX, Vector3};
+use nalgebra::{DMatrix, Matrix3xX, Vector3};
 use numpy::PyArrayDyn;
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList};
+use pyo3::types::PyDict;
 use rayon::prelude::*;
 use std::collections::HashMap;
 use std::sync::Arc;
@@ -168,84 +167,6 @@ fn urdf_options(
     })
 }
 
-fn extract_rows(what: &str, rows: &Bound<'_, PyAny>) -> PyResult<Vec<DhRow>> {
-    let list = rows.downcast::<PyList>().map_err(|_| {
-        pyo3::exceptions::PyTypeError::new_err(format!("{what}: must be a list of dicts"))
-    })?;
-    let mut out = Vec::with_capacity(list.len());
-    for (i, item) in list.iter().enumerate() {
-        let row_what = format!("{what}[{i}]");
-        let dict = item.downcast::<PyDict>().map_err(|_| {
-            pyo3::exceptions::PyTypeError::new_err(format!("{row_what}: must be a dict"))
-        })?;
-        let mut row = DhRow::default();
-        let mut inertia = Inertia::ZERO;
-        let mut tau_max = f64::INFINITY;
-        let mut tau_min = None;
-        for (key, value) in dict.iter() {
-            let key: String = key.extract()?;
-            let field = format!("{row_what}.{key}");
-            let num = |v: &Bound<'_, PyAny>| -> PyResult<f64> {
-                v.extract::<f64>().map_err(|_| {
-                    pyo3::exceptions::PyTypeError::new_err(format!("{field}: must be a number"))
-                })
-            };
-            match key.as_str() {
-                "kind" => {
-                    row.kind = match value.extract::<String>()?.as_str() {
-                        "revolute" => JointKind::Revolute,
-                        "prismatic" => JointKind::Prismatic,
-                        other => {
-                            return Err(to_py_err(Error::invalid(field, format!("must be 'revolute' or 'prismatic', got '{other}'"))))
-                        }
-                    }
-                }
-                "a" => row.a = num(&value)?,
-                "alpha" => row.alpha = num(&value)?,
-                "d" => row.d = num(&value)?,
-                "theta" => row.theta = num(&value)?,
-                "offset" => row.offset = num(&value)?,
-                "limits" => {
-                    let v = read_vector(&field, &as_array(&field, &value)?, 2)?;
-                    row.limits = [v[0], v[1]];
-                }
-                "mass" => inertia.mass = num(&value)?,
-                "com" => {
-                    inertia.com =
-                        Vector3::from_column_slice(&read_vector(&field, &as_array(&field, &value)?, 3)?)
-                }
-                "inertia" => {
-                    let a = as_array(&field, &value)?;
-                    let view = a.as_array();
-                    if view.shape() != [3, 3] {
-                        return Err(to_py_err(Error::invalid(
-                            field,
-                            format!("must be a 3x3 matrix, got shape {:?}", view.shape()),
-                        )));
-                    }
-                    // ndarray iterates in logical (row-major) order.
-                    let flat: Vec<f64> = view.iter().copied().collect();
-                    adjconf::error::check_finite(&field, &flat).py()?;
-                    inertia.rotational = Matrix3::from_row_slice(&flat);
-                }
-                "tau_max" => tau_max = num(&value)?,
-                "tau_min" => tau_min = Some(num(&value)?),
-                _ => {
-                    return Err(to_py_err(Error::UnknownName {
-                        what: "key".into(),
-                        name: field,
-                        hint: "; keys are kind, a, alpha, d, theta, offset, limits, mass, com, inertia, tau_max, tau_min".into(),
-                    }))
-                }
-            }
-        }
-        row.inertia = inertia;
-        row.torque_limits = [tau_min.unwrap_or(-tau_max), tau_max];
-        out.push(row);
-    }
-    Ok(out)
-}
-
 #[pymethods]
 impl Robot {
     /// A built-in robot: `"puma560"`, `"ur5"`, `"panda"` (URDFs shipped
@@ -381,10 +302,13 @@ impl Robot {
         self.model.warnings.clone()
     }
 
-    /// A robot from a DH table: a list of dicts with keys `kind`
-    /// (`"revolute"`/`"prismatic"`), `a`, `alpha`, `d`, `theta`, `offset`,
-    /// `limits`, `mass`, `com`, `inertia` (3×3 about the COM), `tau_max`,
-    /// `tau_min`.
+    /// A robot from a DH table: a list of dicts with the keys of a scenario
+    /// file's `[[robot.joint]]` rows, parsed and checked as the file's are:
+    /// `kind` (`"revolute"`/`"prismatic"`), `a`, `alpha`, `d`, `theta`,
+    /// `offset`, `limits`, `mass`, `com`, `inertia` (3×3 about the COM),
+    /// `tau_max`, `tau_min`. Errors name `rows[i].key` where the file says
+    /// `robot.joint[i].key`; an unknown key or a wrong type is a
+    /// `ParseError`, as in the file.
     #[staticmethod]
     #[pyo3(signature = (rows, convention="standard", name="dh"))]
     fn from_dh(rows: &Bound<'_, PyAny>, convention: &str, name: &str) -> PyResult<Robot> {
@@ -398,7 +322,8 @@ impl Robot {
                 )))
             }
         };
-        let rows = extract_rows("rows", rows)?;
+        // The scenario file's parser and checks of `[[robot.joint]]`.
+        let rows = adjconf::scenario::values::dh_rows("rows", to_value("rows", rows)?).py()?;
         if rows.is_empty() {
             return Err(to_py_err(Error::invalid(
                 "rows",

@@ -56,18 +56,41 @@ pub(super) fn load(text: &str, base_dir: Option<&Path>) -> Result<Scenario> {
 /// `scenario: TOML parse error at line …, column …`.
 fn parse(text: &str) -> Result<ScenarioFile> {
     let deserializer = toml::Deserializer::new(text);
-    serde_path_to_error::deserialize(deserializer).map_err(|e| {
-        let path = e.path().to_string();
-        let reason = e.inner().to_string();
-        Error::Parse {
-            what: if path == "." || path.is_empty() {
-                "scenario".into()
-            } else {
-                path
-            },
-            reason: reason.trim_end().to_string(),
-        }
-    })
+    serde_path_to_error::deserialize(deserializer).map_err(|e| path_error("", "scenario", e))
+}
+
+/// Deserialises one part of the schema from a value built by a caller
+/// other than a file (the Python API): the same serde types and the same
+/// error as [`parse`], with `prefix` in front of the key path, so that
+/// `prefix = "rows"` names `rows[0].mass` where the file says
+/// `robot.joint[0].mass`. `whole` names the value itself.
+pub(super) fn parse_value<T: serde::de::DeserializeOwned>(
+    prefix: &str,
+    whole: &str,
+    value: toml::Value,
+) -> Result<T> {
+    serde_path_to_error::deserialize(value).map_err(|e| path_error(prefix, whole, e))
+}
+
+/// The [`Error::Parse`] of a deserialisation error at a key path.
+fn path_error<E: std::fmt::Display>(
+    prefix: &str,
+    whole: &str,
+    e: serde_path_to_error::Error<E>,
+) -> Error {
+    let path = e.path().to_string();
+    let reason = e.inner().to_string();
+    let what = if path == "." || path.is_empty() {
+        whole.to_string()
+    } else if prefix.is_empty() || path.starts_with('[') {
+        format!("{prefix}{path}")
+    } else {
+        format!("{prefix}.{path}")
+    };
+    Error::Parse {
+        what,
+        reason: reason.trim_end().to_string(),
+    }
 }
 
 fn vec3(what: &str, v: &[f64]) -> Result<Vector3<f64>> {
@@ -399,7 +422,7 @@ fn capsule(model: &Model, what: &str, i: usize, c: &CapsuleEntry) -> Result<Link
     })
 }
 
-fn dh_row(what: &str, j: &JointEntry) -> Result<DhRow> {
+pub(super) fn dh_row(what: &str, j: &JointEntry) -> Result<DhRow> {
     let kind = match j.kind.as_deref().unwrap_or("revolute") {
         "revolute" => JointKind::Revolute,
         "prismatic" => JointKind::Prismatic,
@@ -681,7 +704,7 @@ fn check_pose(model: &Model, scene: &Scene, data: &mut Data, what: &str, q: &[f6
     Ok(())
 }
 
-fn task(t: &TaskSection, model: &Model, scene: &Scene) -> Result<TaskSpec> {
+pub(super) fn task(t: &TaskSection, model: &Model, scene: &Scene) -> Result<TaskSpec> {
     let mut data = Data::new(model);
     check_pose(model, scene, &mut data, "task.start", &t.start)?;
     check_pose(model, scene, &mut data, "task.goal", &t.goal)?;
@@ -855,7 +878,7 @@ fn cm_task(t: &CmTaskSection, model: &Model) -> Result<CmTaskSpec> {
     })
 }
 
-fn solver(s: Option<&SolverSection>) -> Result<SolverSpec> {
+pub(super) fn solver(s: Option<&SolverSection>) -> Result<SolverSpec> {
     let d = SolverSpec::default();
     let Some(s) = s else { return Ok(d) };
     let tolerance = s.tolerance.unwrap_or(d.tolerance);

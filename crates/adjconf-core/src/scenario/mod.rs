@@ -14,6 +14,7 @@
 
 mod load;
 pub mod schema;
+pub mod values;
 
 use crate::collision::{Obstacle, Scene};
 use crate::error::{Error, Result};
