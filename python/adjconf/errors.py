@@ -2,7 +2,10 @@
 
 Every error carries a message that names the argument, field or key at
 fault. Errors caused by a bad value are also ``ValueError`` so that generic
-code keeps working; wrong types raise ``TypeError``.
+code keeps working; wrong types raise ``TypeError``, except in the inputs
+parsed by the scenario schema (``Robot.from_dh`` rows, ``Scenario.plan`` and
+``adjacent`` options): there an unknown key or a wrong type is a
+``ParseError``, exactly as the same key in a scenario file.
 """
 
 

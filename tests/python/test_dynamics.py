@@ -120,7 +120,8 @@ def test_bad_inputs_raise_named_errors():
         adjconf.Robot.from_urdf(str(ROBOTS / "ur5.urdf"), tip="no_such")
     with pytest.raises(errors.InvalidInputError, match="mass"):
         adjconf.Robot.from_dh([dict(a=0.5, mass=-1.0)])
-    with pytest.raises(errors.UnknownNameError, match="rows\\[0\\].lenght"):
+    # Parsed by the scenario schema: an unknown key is a ParseError, as in a file.
+    with pytest.raises(errors.ParseError, match="rows\\[0\\].lenght"):
         adjconf.Robot.from_dh([dict(lenght=0.5)])
     with pytest.raises(errors.InvalidInputError, match="lengths"):
         adjconf.Robot.preset("planar2r", lengths=[1.0, -2.0])

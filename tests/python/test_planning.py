@@ -135,7 +135,8 @@ def test_the_fastest_stage_can_be_switched_off(free_scenario):
     r = plan.report
     assert not r["fastest_used"] and "switched off" in r["fastest_status"]
     assert r["fastest_time"] == r["smoothed_path_time"]
-    with pytest.raises(TypeError, match="fastest"):
+    # Options are parsed by the scenario schema: a wrong type is a ParseError, as in a file.
+    with pytest.raises(errors.ParseError, match="fastest"):
         free_scenario.plan(fastest="yes")
 
 
@@ -148,7 +149,7 @@ def test_adjacent_step_and_options(free_scenario):
     assert r["converged"], r["status"]
     np.testing.assert_allclose(robot.point(link, at, r["q"]), target, atol=1e-6)
     assert 0 < r["t"] < 1
-    with pytest.raises(errors.UnknownNameError, match="cels"):
+    with pytest.raises(errors.ParseError, match="task.cels"):
         free_scenario.plan(cels=[1, 1, 1])
     with pytest.raises(errors.InvalidInputError, match="task.r_min"):
         free_scenario.plan(r_min=0.05)

@@ -633,3 +633,61 @@ proptest! {
         }
     }
 }
+
+// ---------------------------------------------------------------------------
+// The same keys as values (the Python API's front door).
+// ---------------------------------------------------------------------------
+
+fn table(text: &str) -> adjconf::scenario::values::Table {
+    text.parse().unwrap()
+}
+
+#[test]
+fn plan_options_are_the_files_keys() {
+    use adjconf::scenario::values::Value;
+    let s = Scenario::from_toml_str(text_of("puma560_sphere"), None).unwrap();
+    // No options: the loaded task.
+    let base = s.plan_task_with(table("")).unwrap();
+    assert_eq!(base, s.task.as_ref().unwrap().plan_task(&s.solver));
+    // A weights table replaces only the weights it gives; solver keys go to [solver].
+    let t = s
+        .plan_task_with(table(
+            "weights = { b = 3.0 }\nmargin = 0.01\ntolerance = 1e-7\nfastest = false",
+        ))
+        .unwrap();
+    assert_eq!(t.step.weights, [1.0, 3.0, 1.0]);
+    assert_eq!(t.step.margin, 0.01);
+    assert_eq!(t.step.sqp.tol_stationarity, 1e-7);
+    assert!(!t.fastest.enabled && base.fastest.enabled);
+    // The file's own edit gives the same task.
+    let edited = edited(
+        "weights = { a = 1.0, b = 1.0, c = 1.0 }",
+        "weights = { a = 1.0, b = 3.0, c = 1.0 }",
+    )
+    .replacen("margin = 0.0", "margin = 0.01", 1)
+    .replacen("[task]", "[solver]\ntolerance = 1e-7\n[task]", 1);
+    let file = Scenario::from_toml_str(&edited, None).unwrap();
+    let mut from_file = file.task.as_ref().unwrap().plan_task(&file.solver);
+    from_file.fastest.enabled = false;
+    assert_eq!(t, from_file);
+    // Errors name the file's keys.
+    for (options, key, why) in [
+        ("cels = [1, 1, 1]", "task.cels", "unknown field `cels`"),
+        ("margin = \"big\"", "task.margin", "invalid type"),
+        ("margin = -1.0", "task.margin", ">= 0"),
+        ("weights = { d = 1.0 }", "task.weights.d", "unknown field `d`"),
+        ("threads = -1", "solver.threads", ">= 0"),
+        ("fastest = 1", "fastest", "invalid type"),
+        ("r_min = 0.05", "task.r_min", "r_min/2"),
+    ] {
+        let e = s.plan_task_with(table(options)).unwrap_err().to_string();
+        assert!(e.starts_with(&format!("{key}:")), "{options}: {e}");
+        assert!(e.contains(why), "{options}: {e}");
+    }
+    // DH rows as values: `rows[i].key` for the file's `robot.joint[i].key`.
+    let rows: Value = table("rows = [{ a = 0.5, mass = 1.0 }, { a = 0.4, mass = -1.0 }]")
+        .remove("rows")
+        .unwrap();
+    let e = adjconf::scenario::values::dh_rows("rows", rows).unwrap_err();
+    assert!(e.to_string().starts_with("rows[1].mass:"), "{e}");
+}

@@ -441,8 +441,17 @@ pub(super) fn dh_row(what: &str, j: &JointEntry) -> Result<DhRow> {
         ("theta", j.theta),
         ("offset", j.offset),
     ] {
-        check_finite(&format!("{what}.{key}"), &[v])?;
-        bounded(&format!("{what}.{key}"), &[v])?;
+        // A scalar key is named without an index (`[0]`) that the file lacks.
+        let field = format!("{what}.{key}");
+        if !v.is_finite() {
+            return Err(Error::NonFinite { what: field, value: v });
+        }
+        if v.abs() > MAX_COORDINATE {
+            return Err(Error::invalid(
+                field,
+                format!("{v} is beyond the supported ±{MAX_COORDINATE:e} m"),
+            ));
+        }
     }
     let limits = match &j.limits {
         None => [f64::NEG_INFINITY, f64::INFINITY],
