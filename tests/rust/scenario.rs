@@ -675,7 +675,11 @@ fn plan_options_are_the_files_keys() {
         ("cels = [1, 1, 1]", "task.cels", "unknown field `cels`"),
         ("margin = \"big\"", "task.margin", "invalid type"),
         ("margin = -1.0", "task.margin", ">= 0"),
-        ("weights = { d = 1.0 }", "task.weights.d", "unknown field `d`"),
+        (
+            "weights = { d = 1.0 }",
+            "task.weights.d",
+            "unknown field `d`",
+        ),
         ("threads = -1", "solver.threads", ">= 0"),
         ("fastest = 1", "fastest", "invalid type"),
         ("r_min = 0.05", "task.r_min", "r_min/2"),

@@ -35,9 +35,9 @@ fn task_with_options(
         let options = options.copy()?;
         // The one option that is not the scenario's: how the call reports.
         if let Some(value) = options.get_item("progress")? {
-            progress = value.extract().map_err(|_| {
-                pyo3::exceptions::PyTypeError::new_err("progress: must be a bool")
-            })?;
+            progress = value
+                .extract()
+                .map_err(|_| pyo3::exceptions::PyTypeError::new_err("progress: must be a bool"))?;
             options.del_item("progress")?;
         }
         table = table_of(&options)?;

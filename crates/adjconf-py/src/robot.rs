@@ -6,9 +6,9 @@ use crate::arrays::{
 };
 use crate::cancel::{guarded, run_cancellable};
 use crate::errors::{to_py_err, IntoPyResult};
+use crate::values::to_value;
 use adjconf::algorithm::{self, Data};
 use adjconf::cancel::Cancel;
-use crate::values::to_value;
 use adjconf::model::{DhConvention, MeshCollision, Model, Planar2rParams, UrdfOptions};
 use adjconf::Error;
 use nalgebra::{DMatrix, Matrix3xX, Vector3};

@@ -444,7 +444,10 @@ pub(super) fn dh_row(what: &str, j: &JointEntry) -> Result<DhRow> {
         // A scalar key is named without an index (`[0]`) that the file lacks.
         let field = format!("{what}.{key}");
         if !v.is_finite() {
-            return Err(Error::NonFinite { what: field, value: v });
+            return Err(Error::NonFinite {
+                what: field,
+                value: v,
+            });
         }
         if v.abs() > MAX_COORDINATE {
             return Err(Error::invalid(
