@@ -3,10 +3,10 @@
 //! (`fine`: the finer-grid variant, cells 8 × 6 × 6 and the
 //! 26-neighbourhood).
 //!
-//! With `cpu`, two more columns in process CPU seconds (every thread), so
-//! that a loaded machine does not inflate them: the plan without its
-//! fastest stage, and that stage alone from the plan's path (each the
-//! least of three runs).
+//! With `cpu`, four more columns: the plan without its fastest stage and
+//! that stage alone from the plan's path, each the least of five runs, in
+//! wall seconds and in process CPU seconds (every thread; a loaded machine
+//! inflates those less).
 
 use adjconf::planning::{fastest, plan, Neighbourhood};
 use adjconf::scenario::{builtin, Scenario};
@@ -21,8 +21,8 @@ fn main() -> adjconf::Result<()> {
         .iter()
         .filter(|a| *a != "fine" && *a != "cpu" && !a.contains('='))
         .collect();
-    println!("| scenario | chain (s) | smoothed (s) | fastest (s) | planning (s) | fastest stage (s) | status | planning CPU (s) | stage CPU (s) |");
-    println!("|---|---|---|---|---|---|---|---|---|");
+    println!("| scenario | chain (s) | smoothed (s) | fastest (s) | planning (s) | fastest stage (s) | status | planning CPU (s) | stage CPU (s) | planning wall, least (s) | stage wall, least (s) |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|");
     for (name, text) in builtin()
         .iter()
         .filter(|(n, _)| n.starts_with("puma560"))
@@ -78,10 +78,10 @@ fn main() -> adjconf::Result<()> {
             }
             continue;
         }
-        let (graph_cpu, stage_cpu) = if args.iter().any(|a| a == "cpu") {
-            cpu_times(&scenario, scene, &task, &result)?
+        let [graph_cpu, stage_cpu, graph_wall, stage_wall] = if args.iter().any(|a| a == "cpu") {
+            stage_costs(&scenario, scene, &task, &result)?
         } else {
-            (f64::NAN, f64::NAN)
+            [f64::NAN; 4]
         };
         let fast = result.fastest_trajectory(&scenario.model, 1e-4)?;
         let n = scenario.model.dof();
@@ -98,7 +98,7 @@ fn main() -> adjconf::Result<()> {
             .collect();
         eprintln!("{name}: peak joint speeds (rad/s) {}", peak.join(" "));
         println!(
-            "| {name} | {:.4} | {:.4} | {:.4} | {:.2} | {:.2} | {} | {graph_cpu:.3} | {stage_cpu:.3} |",
+            "| {name} | {:.4} | {:.4} | {:.4} | {:.2} | {:.2} | {} | {graph_cpu:.3} | {stage_cpu:.3} | {graph_wall:.3} | {stage_wall:.3} |",
             r.path_time,
             r.smoothed_path_time,
             r.fastest_time,
@@ -110,14 +110,15 @@ fn main() -> adjconf::Result<()> {
     Ok(())
 }
 
-/// Process CPU seconds of the plan without its fastest stage, and of the
-/// stage alone from `result`'s path, each the least of three runs.
-fn cpu_times(
+/// The least of five runs of the plan without its fastest stage and of
+/// the stage alone from `result`'s path: `[plan CPU, stage CPU, plan wall,
+/// stage wall]` (s).
+fn stage_costs(
     scenario: &Scenario,
     scene: Option<&adjconf::collision::Scene>,
     task: &adjconf::planning::PlanTask,
     result: &adjconf::planning::Plan,
-) -> adjconf::Result<(f64, f64)> {
+) -> adjconf::Result<[f64; 4]> {
     let cpu = || {
         let t = rustix::time::clock_gettime(rustix::time::ClockId::ProcessCPUTime);
         t.tv_sec as f64 + 1e-9 * t.tv_nsec as f64
@@ -125,12 +126,13 @@ fn cpu_times(
     let mut graph_only = task.clone();
     graph_only.fastest.enabled = false;
     let configs = result.path_configurations();
-    let (mut graph, mut stage) = (f64::INFINITY, f64::INFINITY);
-    for _ in 0..3 {
-        let start = cpu();
+    let mut least = [f64::INFINITY; 4];
+    for _ in 0..5 {
+        let (start, wall) = (cpu(), std::time::Instant::now());
         plan(&scenario.model, scene, &graph_only, &|_, _| {})?;
-        graph = graph.min(cpu() - start);
-        let start = cpu();
+        least[0] = least[0].min(cpu() - start);
+        least[2] = least[2].min(wall.elapsed().as_secs_f64());
+        let (start, wall) = (cpu(), std::time::Instant::now());
         std::hint::black_box(fastest(
             &scenario.model,
             scene,
@@ -139,7 +141,8 @@ fn cpu_times(
             result.report.smoothed_path_time,
             &task.fastest,
         ));
-        stage = stage.min(cpu() - start);
+        least[1] = least[1].min(cpu() - start);
+        least[3] = least[3].min(wall.elapsed().as_secs_f64());
     }
-    Ok((graph, stage))
+    Ok(least)
 }

@@ -31,12 +31,9 @@ pub(crate) fn shortcut(
     if w < 2 {
         return Ok(None);
     }
-    let topp = ToppSettings {
-        grid_points: 60,
-        check_per_interval: 0,
-        max_tightenings: 0,
-        ..ToppSettings::default()
-    };
+    // Every segment's rest-to-rest time first, side by side on the plan's
+    // threads (the timings are independent; `None`: not timed).
+    let times = segment_times(model, configs)?;
     // Dijkstra over a DAG in order: best[j] = min_i best[i] + time(i, j).
     let mut best = vec![f64::INFINITY; w];
     let mut parent = vec![usize::MAX; w];
@@ -51,11 +48,10 @@ pub(crate) fn shortcut(
         // best way found so far (the check costs more than the timing);
         // the result is the same as checking every one.
         for j in i + 1..w {
-            let segment = StraightPath::new(model, &configs[i], &configs[j])?;
-            let Ok(timing) = time_optimal(model, data, &segment, &topp) else {
+            let Some(time) = times[i][j - i - 1] else {
                 continue;
             };
-            let t = best[i] + timing.duration();
+            let t = best[i] + time;
             if t < best[j] && segment_clearance_ok(model, data, check, &configs[i], &configs[j])? {
                 best[j] = t;
                 parent[j] = i;
@@ -74,6 +70,34 @@ pub(crate) fn shortcut(
     }
     kept.reverse();
     Ok(Some((kept, best[w - 1])))
+}
+
+/// The rest-to-rest time of every straight segment `configs[i] → configs[j]`
+/// (`j > i`; row `i` holds `j = i + 1, i + 2, …`), by a coarse time-optimal
+/// parameterisation; `None` where it cannot be timed.
+fn segment_times(model: &Model, configs: &[Vec<f64>]) -> Result<Vec<Vec<Option<f64>>>> {
+    use rayon::prelude::*;
+    let topp = ToppSettings {
+        grid_points: 60,
+        check_per_interval: 0,
+        max_tightenings: 0,
+        ..ToppSettings::default()
+    };
+    let w = configs.len();
+    (0..w)
+        .into_par_iter()
+        .map(|i| {
+            let mut data = Data::new(model);
+            (i + 1..w)
+                .map(|j| {
+                    let segment = StraightPath::new(model, &configs[i], &configs[j])?;
+                    Ok(time_optimal(model, &mut data, &segment, &topp)
+                        .ok()
+                        .map(|timing| timing.duration()))
+                })
+                .collect()
+        })
+        .collect()
 }
 
 /// The clamped cubic B-spline that runs exactly along the polyline
