@@ -179,3 +179,75 @@ fn min_clearance_is_the_minimum_of_every_pair() {
         );
     }
 }
+
+/// The conservative advancement skips far hull pairs by their capsule
+/// bounds; along Panda motions among obstacles (self pairs on) its minimum
+/// is still a true clearance at the pose it names (the exact minimum of
+/// every pair there) and no dense sample (2001 poses, every pair exact)
+/// lies more than its tolerance below it.
+#[test]
+fn motion_clearance_with_hull_screening_is_within_tolerance_of_dense_sampling() {
+    use adjconf::collision::{motion_clearance, MotionOptions, MotionProfile, Obstacle};
+    use nalgebra::Vector3;
+    let model = Model::panda();
+    let obstacles = [
+        Obstacle::Sphere {
+            center: Vector3::new(0.45, 0.2, 0.5),
+            radius: 0.08,
+        },
+        Obstacle::Box {
+            center: Vector3::new(0.5, -0.3, 0.15),
+            half_extents: Vector3::new(0.1, 0.15, 0.15),
+            rpy: [0.0, 0.0, 0.3],
+        },
+    ];
+    let scene = Scene::new(&model, &obstacles).unwrap();
+    let mut data = Data::new(&model);
+    let mut out = Clearances::new(&scene);
+    let options = MotionOptions {
+        tolerance: 1e-4,
+        relative_tolerance: 0.05,
+        ..MotionOptions::default()
+    };
+    for k in 0..6 {
+        let q0: Vec<f64> = (0..7)
+            .map(|i| 1.2 * (0.37 * i as f64 + 1.3 * k as f64).sin())
+            .collect();
+        let q1: Vec<f64> = (0..7)
+            .map(|i| 1.2 * (0.53 * i as f64 + 0.7 * k as f64 + 2.0).cos())
+            .collect();
+        let m = motion_clearance(
+            &model,
+            &mut data,
+            &scene,
+            &q0,
+            &q1,
+            MotionProfile::Cubic,
+            &options,
+        )
+        .unwrap();
+        let at = |s: f64| -> Vec<f64> {
+            let h = MotionProfile::Cubic.shape(s);
+            q0.iter().zip(&q1).map(|(a, b)| a + (b - a) * h).collect()
+        };
+        clearance(&model, &mut data, &scene, &at(m.s), &mut out).unwrap();
+        assert!(
+            (out.min_distance() - m.distance).abs() < 1e-12,
+            "motion {k}: reported {} at s = {}, exact minimum there {}",
+            m.distance,
+            m.s,
+            out.min_distance()
+        );
+        let slack = 1e-4_f64.max(0.05 * m.distance);
+        let mut dense = f64::INFINITY;
+        for j in 0..=2000 {
+            clearance(&model, &mut data, &scene, &at(j as f64 / 2000.0), &mut out).unwrap();
+            dense = dense.min(out.min_distance());
+        }
+        assert!(
+            dense >= m.distance - slack - 1e-9,
+            "motion {k}: dense {dense} below reported {} by more than {slack}",
+            m.distance
+        );
+    }
+}

@@ -250,8 +250,9 @@ pub fn min_clearance(
     Ok(min_clearance_after_fk(scene, data, stop_below))
 }
 
-/// The minimum by branch and bound: a pair whose bounding spheres are
-/// already farther apart than the best distance so far cannot be the
+/// The minimum by branch and bound: a pair whose lower bound (bounding
+/// spheres; capsules too for a mesh hull, [`Scene::pair_lower_bound`]) is
+/// already above the best distance so far cannot be the
 /// minimum, nor below `stop_below` (the best is not, or the search would
 /// have stopped), so it is skipped; the answer is the exact minimum.
 fn min_clearance_after_fk(scene: &Scene, data: &Data, stop_below: f64) -> Option<PairClearance> {
@@ -261,7 +262,7 @@ fn min_clearance_after_fk(scene: &Scene, data: &Data, stop_below: f64) -> Option
     for part in 0..scene.parts().len() {
         let robot = scene.robot_core(data, part);
         for obstacle in 0..scene.obstacles().len() {
-            if beaten(&best, scene.distance_lower_bound(data, part, obstacle)) {
+            if beaten(&best, scene.pair_lower_bound(data, part, obstacle)) {
                 continue;
             }
             let c = part_clearance(scene, &robot, part, obstacle);
@@ -276,7 +277,7 @@ fn min_clearance_after_fk(scene: &Scene, data: &Data, stop_below: f64) -> Option
     let m = scene.obstacles().len();
     for s in 0..scene.self_pairs().len() {
         let part = scene.self_pairs()[s].0;
-        if beaten(&best, scene.distance_lower_bound(data, part, m + s)) {
+        if beaten(&best, scene.pair_lower_bound(data, part, m + s)) {
             continue;
         }
         let c = self_clearance(scene, data, s);

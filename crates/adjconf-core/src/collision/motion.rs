@@ -22,6 +22,9 @@
 //! near the margin (where the answer matters) the absolute bound still holds.
 //! A self-collision pair's distance is 1-Lipschitz in the sum of its two
 //! parts' displacements, so each of its parts gets half of the pair's room.
+//! A lower bound of a part's clearance serves as well as the clearance
+//! itself: pairs with a mesh hull far from the pose's minimum take their
+//! closed-form bound instead of GJK (see `SCREEN_DISTANCE`).
 //! [`piece_clearance`] does the same along a cubic spline piece, whose
 //! joints need not move monotonically, with a bound on their excursions
 //! instead.
@@ -305,6 +308,16 @@ fn levers(model: &Model, scene: &Scene, q_abs_max: &[f64]) -> Vec<f64> {
     levers
 }
 
+/// A pair with a mesh hull whose closed-form lower bound
+/// ([`Scene::pair_lower_bound`]) lies this far (m) above the smallest exact
+/// distance at the pose is not evaluated exactly: it cannot be the minimum,
+/// and its bound stands in for its distance in the step's allowance, which
+/// stays at least this large for it (every skipped bound is at least the
+/// pose's minimum plus this), so the step is still set by the near pairs.
+/// Capsule and box pairs, whose exact kernels are as cheap as a bound, are
+/// always exact.
+const SCREEN_DISTANCE: f64 = 0.05;
+
 /// Conservative advancement over a motion parameter `x ∈ [0, 1]`:
 /// `pose(x, q)` writes the pose and returns the `s` to report for it;
 /// `next(x, allowance)` is the largest `x' ∈ (x, 1]` over which no part `i`
@@ -337,12 +350,24 @@ fn advance(
         forward_kinematics(model, data, &q)?;
         scene.check_poses(data)?;
         result.poses += 1;
+        // The smallest exact distance at this pose so far: a hull pair whose
+        // closed-form bound is SCREEN_DISTANCE above it keeps the bound.
+        let mut best = f64::INFINITY;
+        let m = scene.obstacles().len();
         for (part, slot) in part_min.iter_mut().enumerate() {
             *slot = f64::INFINITY;
             let robot = scene.robot_core(data, part);
-            for obstacle in 0..scene.obstacles().len() {
+            for obstacle in 0..m {
+                if scene.pair_has_hull(part, obstacle) {
+                    let bound = scene.pair_lower_bound(data, part, obstacle);
+                    if bound >= best + SCREEN_DISTANCE {
+                        *slot = slot.min(bound);
+                        continue;
+                    }
+                }
                 let c = part_clearance(scene, &robot, part, obstacle);
                 *slot = slot.min(c.distance);
+                best = best.min(c.distance);
                 if c.distance < result.distance {
                     result.distance = c.distance;
                     result.s = s;
@@ -351,8 +376,17 @@ fn advance(
             }
         }
         for (pair, slot) in self_min.iter_mut().enumerate() {
+            let part = scene.self_pairs()[pair].0;
+            if scene.pair_has_hull(part, m + pair) {
+                let bound = scene.pair_lower_bound(data, part, m + pair);
+                if bound >= best + SCREEN_DISTANCE {
+                    *slot = bound;
+                    continue;
+                }
+            }
             let c = self_clearance(scene, data, pair);
             *slot = c.distance;
+            best = best.min(c.distance);
             if c.distance < result.distance {
                 result.distance = c.distance;
                 result.s = s;

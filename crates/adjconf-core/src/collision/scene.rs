@@ -3,12 +3,14 @@
 //! nothing.
 
 use super::hull::Hull;
-use super::kernel::{OrientedBox, Parallelogram};
+use super::kernel::{
+    segment_box, segment_parallelogram, segment_point, segment_segment, OrientedBox, Parallelogram,
+};
 use super::shape::{ObstacleCore, Prism, RobotCore};
 use super::Obstacle;
 use crate::algorithm::{joint_origins_at_zero, Data};
 use crate::error::{check_finite, Error, Result};
-use crate::model::{part_link, JointKind, LinkCapsule, Model, Pose};
+use crate::model::{bounding_capsule, part_link, JointKind, LinkCapsule, Model, Pose};
 use nalgebra::{Point3, Vector3};
 use parry3d_f64::shape::{Cuboid, Segment};
 
@@ -85,6 +87,10 @@ pub struct Scene {
     part_spheres: Vec<(Vector3<f64>, f64)>,
     /// A sphere holding each obstacle (world frame); radius ∞ for a prism.
     obstacle_spheres: Vec<(Vector3<f64>, f64)>,
+    /// A capsule holding each mesh hull part (segment ends in the body
+    /// frame, radius), `None` for the other parts: the closed-form lower
+    /// bound of a hull pair's distance ([`Scene::pair_lower_bound`]).
+    hull_capsules: Vec<Option<(Vector3<f64>, Vector3<f64>, f64)>>,
     dof: usize,
 }
 
@@ -271,6 +277,16 @@ impl Scene {
                 Obstacle::Polygon(_) => (Vector3::zeros(), f64::INFINITY),
             })
             .collect();
+        let hull_capsules = parts
+            .iter()
+            .map(|p| match p.shape {
+                PartShape::Hull { .. } => {
+                    let c = bounding_capsule(&p.name, p.body, &p.vertices);
+                    Some((c.from, c.to, c.radius))
+                }
+                _ => None,
+            })
+            .collect();
         Ok(Scene {
             parts,
             hulls,
@@ -279,6 +295,7 @@ impl Scene {
             self_pairs,
             part_spheres,
             obstacle_spheres,
+            hull_capsules,
             dof: model.dof(),
         })
     }
@@ -463,6 +480,60 @@ impl Scene {
         (centre - c2).norm() - r - r2
     }
 
+    /// Whether pair (`part`, `obstacle`) involves a mesh hull, whose exact
+    /// distance (GJK on the hull) costs far more than its capsule bound.
+    #[inline]
+    pub(crate) fn pair_has_hull(&self, part: usize, obstacle: usize) -> bool {
+        let m = self.obstacles.len();
+        self.hull_capsules[part].is_some()
+            || (obstacle >= m && self.hull_capsules[self.self_pairs[obstacle - m].1].is_some())
+    }
+
+    /// A lower bound of pair (`part`, `obstacle`)'s signed distance after
+    /// forward kinematics, closed form: for a pair with a mesh hull, the
+    /// larger of the bounding spheres' and the bounding capsules' signed
+    /// distance (a solid's signed distance only falls when it grows, so
+    /// either is a bound); the spheres' alone for the other pairs.
+    pub(crate) fn pair_lower_bound(&self, data: &Data, part: usize, obstacle: usize) -> f64 {
+        let spheres = self.distance_lower_bound(data, part, obstacle);
+        if !self.pair_has_hull(part, obstacle) {
+            return spheres;
+        }
+        let capsule = |part: usize| -> (Point3<f64>, Point3<f64>, f64) {
+            let pose = &data.body_poses[self.parts[part].body];
+            match self.hull_capsules[part] {
+                Some((a, b, r)) => (
+                    pose.transform_point(&a).into(),
+                    pose.transform_point(&b).into(),
+                    r,
+                ),
+                None => {
+                    // A capsule or box part: its bounding sphere as a capsule.
+                    let (c, r) = &self.part_spheres[part];
+                    let c: Point3<f64> = pose.transform_point(c).into();
+                    (c, c, *r)
+                }
+            }
+        };
+        let (a, b, r) = capsule(part);
+        let m = self.obstacles.len();
+        let capsules = if obstacle < m {
+            let (core, r_obstacle) = &self.cores[obstacle];
+            let dist = match core {
+                ObstacleCore::Point(p) => segment_point(&a, &b, p).dist,
+                ObstacleCore::Segment(o) => segment_segment(&a, &b, &o.a, &o.b).dist,
+                ObstacleCore::Parallelogram(g) => segment_parallelogram(&a, &b, g).dist,
+                ObstacleCore::Cuboid(g, ..) => segment_box(&a, &b, g).dist,
+                ObstacleCore::Prism(_) => return spheres,
+            };
+            dist - r - r_obstacle
+        } else {
+            let (c, d, r_other) = capsule(self.self_pairs[obstacle - m].1);
+            segment_segment(&a, &b, &c, &d).dist - r - r_other
+        };
+        spheres.max(capsules)
+    }
+
     pub(crate) fn core(&self, obstacle: usize) -> &(ObstacleCore, f64) {
         &self.cores[obstacle]
     }
@@ -542,5 +613,70 @@ impl Scene {
             }
         }
         r
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::algorithm::forward_kinematics;
+    use crate::collision::pair_clearance;
+
+    /// The closed-form bound of every pair (hull pairs by capsules, the rest
+    /// by spheres) never exceeds the exact signed distance, apart or
+    /// overlapping, on the UR5 and the Panda among every obstacle kind.
+    #[test]
+    fn pair_lower_bounds_never_exceed_the_exact_distance() {
+        let obstacles = [
+            Obstacle::Sphere {
+                center: Vector3::new(0.45, 0.2, 0.5),
+                radius: 0.08,
+            },
+            Obstacle::Box {
+                center: Vector3::new(0.5, -0.3, 0.15),
+                half_extents: Vector3::new(0.1, 0.15, 0.15),
+                rpy: [0.0, 0.0, 0.3],
+            },
+            Obstacle::Capsule {
+                from: Vector3::new(-0.5, 0.5, 0.2),
+                to: Vector3::new(0.5, 0.5, 0.9),
+                radius: 0.04,
+            },
+            Obstacle::Plate {
+                vertices: [
+                    Vector3::new(-0.6, -0.6, 0.3),
+                    Vector3::new(0.6, -0.6, 0.3),
+                    Vector3::new(-0.6, 0.6, 0.35),
+                ],
+                half_thickness: 0.01,
+            },
+        ];
+        for model in [Model::ur5(), Model::panda()] {
+            let scene = Scene::new(&model, &obstacles).unwrap();
+            let mut data = Data::new(&model);
+            let (mut tight, mut negative) = (0, 0);
+            for k in 0..60 {
+                let q: Vec<f64> = (0..model.dof())
+                    .map(|i| 1.6 * (0.41 * i as f64 + 1.7 * k as f64).sin())
+                    .collect();
+                forward_kinematics(&model, &mut data, &q).unwrap();
+                for p in 0..scene.pair_count() {
+                    let (part, obstacle) = scene.pair(p);
+                    let exact = pair_clearance(&scene, &data, part, obstacle).distance;
+                    let bound = scene.pair_lower_bound(&data, part, obstacle);
+                    assert!(
+                        bound <= exact + 1e-9,
+                        "{}: bound {bound} > exact {exact} at {q:?}",
+                        scene.describe_pair(&pair_clearance(&scene, &data, part, obstacle))
+                    );
+                    if scene.pair_has_hull(part, obstacle) {
+                        tight += usize::from(exact - bound < 0.05);
+                        negative += usize::from(exact < 0.0);
+                    }
+                }
+            }
+            // The bound is useful (often within 5 cm) and overlaps were met.
+            assert!(tight > 100 && negative > 10, "{tight} {negative}");
+        }
     }
 }

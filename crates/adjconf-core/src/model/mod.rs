@@ -26,6 +26,7 @@ mod urdf;
 
 pub use dh::{DhConvention, DhRow};
 pub use inertia::Inertia;
+pub(crate) use mesh::bounding_capsule;
 pub use mesh::{LinkMesh, MeshCollision};
 pub use pose::Pose;
 pub use presets::{Planar2rParams, PANDA_SRDF, PANDA_URDF, PUMA560_TAU_MAX, UR5_SRDF, UR5_URDF};

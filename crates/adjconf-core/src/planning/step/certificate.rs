@@ -40,6 +40,13 @@ use std::fmt;
 /// four forward kinematics and the arm's pair clearances, ~1 µs on the
 /// PUMA; the benchmarks' proofs take 1.1–1.9 thousand).
 const CERTIFICATE_BOXES: usize = 20_000;
+/// The most position joints a certificate is tried for. The boxes a proof
+/// needs grow geometrically with their number: the PUMA's three take 1–2
+/// thousand, while on the UR5 (five: its wrist is not spherical) and the
+/// Panda (six) no proof of their benchmarks finished within
+/// [`CERTIFICATE_BOXES`], so each attempt paid the whole budget (about half
+/// the planning time among obstacles) for nothing.
+const MAX_POSITION_JOINTS: usize = 3;
 /// Extra room (m) on every bound, for the round-off of the kernels.
 const CERTIFICATE_SLACK: f64 = 1e-6;
 /// The poses `s` of the cubic at which the parts are checked, the end pose
@@ -99,7 +106,8 @@ pub(crate) struct PositionChain {
 
 impl PositionChain {
     /// The chain of `ctx`'s robot, or `None` when no certificate applies
-    /// (a prismatic joint among the position joints, no obstacle).
+    /// (a prismatic joint among the position joints, more than
+    /// [`MAX_POSITION_JOINTS`] of them, no obstacle).
     pub(crate) fn new(ctx: &StepContext<'_>) -> Result<Option<Self>> {
         let model = ctx.model;
         let Some(scene) = ctx.scene else {
@@ -121,6 +129,7 @@ impl PositionChain {
             }
         }
         if joints == 0
+            || joints > MAX_POSITION_JOINTS
             || model.joints[..joints]
                 .iter()
                 .any(|j| j.kind != JointKind::Revolute)

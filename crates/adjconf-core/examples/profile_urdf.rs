@@ -1,0 +1,107 @@
+//! Where the planning time of the URDF benchmarks goes: plans each named
+//! builtin scenario (default: the UR5 and Panda families and the seven
+//! PUMA 560 benchmarks, for the ratio), and prints per scenario the process
+//! CPU time of the plan, and the attempts by outcome (count, median and
+//! total wall time, SQP iterations), then the slowest attempts.
+//!
+//! `RAYON_NUM_THREADS=1 cargo run --release -p adjconf --example profile_urdf [-- NAME...]`
+//! (one thread: the CPU time is then the plan's own), e.g. under `perf record`.
+
+use adjconf::planning::{plan, StepStatus};
+use adjconf::scenario::{builtin, Scenario};
+
+/// CPU time of this process (s), from `/proc/self/stat` (utime + stime,
+/// clock ticks of 1/100 s).
+fn process_cpu() -> f64 {
+    let text = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
+    let after = text.rsplit(')').next().unwrap_or("");
+    let fields: Vec<&str> = after.split_whitespace().collect();
+    let ticks = |i: usize| -> f64 { fields.get(i).and_then(|v| v.parse().ok()).unwrap_or(0.0) };
+    // Fields after the command name: state is 0, utime 11, stime 12.
+    (ticks(11) + ticks(12)) / 100.0
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let verbose = args.iter().any(|a| a == "-v");
+    let names: Vec<String> = args.iter().filter(|a| *a != "-v").cloned().collect();
+    let chosen = |n: &str| {
+        if names.is_empty() {
+            n.starts_with("ur5") || n.starts_with("panda") || n.starts_with("puma560")
+        } else {
+            names.iter().any(|m| m == n)
+        }
+    };
+    let mut puma_total = 0.0;
+    let mut puma_count = 0;
+    for (name, text) in builtin().iter().filter(|(n, _)| chosen(n)) {
+        let scenario = Scenario::from_toml_str(text, None).expect("a builtin scenario");
+        let task = scenario
+            .task
+            .as_ref()
+            .expect("a [task]")
+            .plan_task(&scenario.solver);
+        let scene = scenario.scene().expect("the benchmark's scene");
+        let has_pairs = scene.pair_count() > 0;
+        let scene = has_pairs.then_some(&scene);
+        let cpu0 = process_cpu();
+        let p = plan(&scenario.model, scene, &task, &|_, _| {}).expect("the benchmark plans");
+        let cpu = process_cpu() - cpu0;
+        if name.starts_with("puma560") {
+            puma_total += cpu;
+            puma_count += 1;
+        }
+        let r = &p.report;
+        println!(
+            "{name}: {} attempts, {} converged, plan CPU {:.2} s, wall {:.2} s",
+            r.attempts, r.converged, cpu, r.planning_seconds
+        );
+        let mut by_kind: Vec<(String, Vec<(f64, usize)>)> = Vec::new();
+        for a in &p.space.attempts {
+            let kind = match &a.result.status {
+                StepStatus::Converged => "converged".to_string(),
+                other => other.kind(),
+            };
+            let entry = (1e3 * a.result.seconds, a.result.iterations);
+            match by_kind.iter_mut().find(|(k, _)| *k == kind) {
+                Some((_, v)) => v.push(entry),
+                None => by_kind.push((kind, vec![entry])),
+            }
+        }
+        for (kind, v) in &mut by_kind {
+            v.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let total: f64 = v.iter().map(|e| e.0).sum();
+            let iterations: usize = v.iter().map(|e| e.1).sum();
+            println!(
+                "  {kind}: {} attempts, median {:.2} ms, total {:.0} ms, iterations mean {:.1} max {}",
+                v.len(),
+                v[v.len() / 2].0,
+                total,
+                iterations as f64 / v.len() as f64,
+                v.iter().map(|e| e.1).max().unwrap_or(0)
+            );
+        }
+        if verbose {
+            let mut slow: Vec<_> = p.space.attempts.iter().collect();
+            slow.sort_by(|a, b| b.result.seconds.total_cmp(&a.result.seconds));
+            for a in slow.iter().take(12) {
+                println!(
+                    "    {} -> {}: {:.1} ms, {} iterations, {}, clearance {:.4}",
+                    a.from,
+                    a.to,
+                    1e3 * a.result.seconds,
+                    a.result.iterations,
+                    a.result.status.kind(),
+                    a.result.clearance
+                );
+            }
+        }
+    }
+    if puma_count > 0 {
+        println!(
+            "PUMA: {puma_count} scenarios, {:.2} s CPU, mean {:.3} s",
+            puma_total,
+            puma_total / puma_count as f64
+        );
+    }
+}
