@@ -174,6 +174,28 @@ fn mimic_joints_are_never_silent() {
     assert!(m.contains("g2") && m.contains("mimics"), "{m}");
 }
 
+/// A mimic of a joint the file does not define (example-robot-data's
+/// `alex_psyonic_hands.urdf`, which Pinocchio loads): the joint loads as an
+/// ordinary one, locked at 0, and a warning names both joints.
+#[test]
+fn a_mimic_of_an_undefined_joint_is_a_warning() {
+    let fingers = robot(&format!(
+        "{}{}",
+        link("f1"),
+        joint(
+            "g1",
+            "prismatic",
+            "b",
+            "f1",
+            r#"<limit lower="-0.1" upper="0.1" effort="5" velocity="1"/><mimic joint="nowhere" multiplier="2" offset="0.01"/>"#
+        ),
+    ));
+    let model = load(&fingers, Some("b")).unwrap();
+    assert!((model.frame("f1").unwrap().placement.translation.z - 0.1).abs() < 1e-12);
+    let w = model.warnings.join("\n");
+    assert!(w.contains("g1") && w.contains("nowhere"), "{w}");
+}
+
 #[test]
 fn planar_floating_spherical_joints_off_the_chain_are_locked() {
     for kind in ["planar", "floating", "spherical"] {

@@ -481,26 +481,33 @@ impl<'a> UrdfTree<'a> {
 
     /// The value at which an off-chain joint is locked: the caller's value
     /// (default 0), or for a `<mimic>` joint `multiplier · value + offset`
-    /// of the joint it follows.
+    /// of the joint it follows. A mimic of a joint the file does not define
+    /// is ignored with a warning (the joint is then an ordinary one, as
+    /// Pinocchio loads every mimic joint: example-robot-data's
+    /// `alex_psyonic_hands.urdf` has such mimics).
     fn locked_value(
         &self,
         j: &urdf_rs::Joint,
         options: &UrdfOptions,
         on_chain: &HashSet<&str>,
+        warnings: &mut Vec<String>,
     ) -> Result<f64> {
         let mut joint = j;
         let (mut scale, mut shift) = (1.0, 0.0);
         // A chain of mimics longer than the joint count is a cycle.
         for _ in 0..=self.robot.joints.len() {
+            let ordinary =
+                |joint: &urdf_rs::Joint| options.locked.get(&joint.name).copied().unwrap_or(0.0);
             let Some(m) = &joint.mimic else {
-                let value = options.locked.get(&joint.name).copied().unwrap_or(0.0);
-                return Ok(scale * value + shift);
+                return Ok(scale * ordinary(joint) + shift);
             };
             let Some(&followed) = self.joints.get(m.joint.as_str()) else {
-                return Err(model_error(format!(
-                    "joint '{}' mimics joint '{}', which is not defined",
-                    joint.name, m.joint
-                )));
+                let value = scale * ordinary(joint) + shift;
+                warnings.push(format!(
+                    "joint '{}' mimics joint '{}', which is not defined: its <mimic> is ignored and joint '{}' locked at {value}",
+                    joint.name, m.joint, j.name
+                ));
+                return Ok(value);
             };
             if on_chain.contains(followed.name.as_str()) {
                 return Err(model_error(format!(
@@ -710,7 +717,8 @@ impl<'a> Builder<'_, 'a> {
                     continue;
                 }
                 let locked = if is_moving(j) {
-                    let value = tree.locked_value(j, self.options, self.on_chain)?;
+                    let value =
+                        tree.locked_value(j, self.options, self.on_chain, &mut self.warnings)?;
                     motion(joint_kind(j), &unit_axis(j)?, value)
                 } else {
                     // Fixed joints, and planar / floating / spherical joints
