@@ -12,8 +12,8 @@ use mixed_obstacles::mixed_obstacles;
 
 use adjconf::algorithm::Data;
 use adjconf::collision::{
-    clearance, in_collision, motion_clearance, Clearances, MotionOptions, MotionProfile, Obstacle,
-    Scene,
+    clearance, clearance_within, in_collision, motion_clearance, Clearances, MotionOptions,
+    MotionProfile, Obstacle, Scene,
 };
 use adjconf::model::Model;
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
@@ -177,6 +177,26 @@ fn bench_panda_meshes_as<M: criterion::measurement::Measurement>(
             black_box(in_collision(&model, &mut data, &scene, black_box(&qs[k])).unwrap())
         })
     });
+    // Exact for every pair within `within` m, a proven lower bound (the
+    // bounding capsules', with its gradient) for the hull pairs beyond:
+    // 0.25 m is the step's activation distance, 0.1 m its row activation.
+    for within in [0.1, 0.25] {
+        group.bench_function(format!("clearance_within_{within}m_with_gradients"), |b| {
+            b.iter(|| {
+                k = (k + 1) % qs.len();
+                clearance_within(
+                    &model,
+                    &mut data,
+                    &scene,
+                    black_box(&qs[k]),
+                    within,
+                    &mut out,
+                )
+                .unwrap();
+                black_box(out.pairs[0].distance)
+            })
+        });
+    }
     group.finish();
 }
 

@@ -251,3 +251,84 @@ fn motion_clearance_with_hull_screening_is_within_tolerance_of_dense_sampling() 
         );
     }
 }
+
+/// `clearance_within`: every pair whose exact clearance is at most `within`
+/// is reported exactly (the same numbers as `clearance`); the others are
+/// flagged and hold a lower bound above `within`, whose gradient matches
+/// central differences of the bound.
+#[test]
+fn clearance_within_is_exact_near_and_a_lower_bound_far() {
+    use adjconf::collision::{clearance_within, Obstacle};
+    use nalgebra::Vector3;
+    let model = Model::panda();
+    let obstacles = [
+        Obstacle::Sphere {
+            center: Vector3::new(0.45, 0.2, 0.5),
+            radius: 0.08,
+        },
+        Obstacle::Box {
+            center: Vector3::new(0.5, -0.3, 0.15),
+            half_extents: Vector3::new(0.1, 0.15, 0.15),
+            rpy: [0.0, 0.0, 0.3],
+        },
+        Obstacle::Capsule {
+            from: Vector3::new(-0.5, 0.5, 0.2),
+            to: Vector3::new(0.5, 0.5, 0.9),
+            radius: 0.04,
+        },
+    ];
+    let scene = Scene::new(&model, &obstacles).unwrap();
+    let mut data = Data::new(&model);
+    let (mut all, mut near, mut shifted) = (
+        Clearances::new(&scene),
+        Clearances::new(&scene),
+        Clearances::new(&scene),
+    );
+    let within = 0.1;
+    let (mut bounds, mut exact_near, mut gradients) = (0, 0, 0);
+    for k in 0..40 {
+        let q: Vec<f64> = (0..7)
+            .map(|i| 1.5 * (0.37 * i as f64 + 1.3 * k as f64).sin())
+            .collect();
+        clearance(&model, &mut data, &scene, &q, &mut all).unwrap();
+        clearance_within(&model, &mut data, &scene, &q, within, &mut near).unwrap();
+        for p in 0..scene.pair_count() {
+            let (e, w) = (&all.pairs[p], &near.pairs[p]);
+            if near.exact[p] {
+                assert_eq!(e, w);
+                assert_eq!(all.gradient.row(p), near.gradient.row(p));
+                exact_near += usize::from(e.distance <= within);
+                continue;
+            }
+            bounds += 1;
+            assert!(
+                e.distance > within,
+                "pair {p}: exact {} skipped",
+                e.distance
+            );
+            assert!(w.distance > within && w.distance <= e.distance + 1e-12);
+            // The bound's gradient, where the pair stays screened nearby.
+            let h = 1e-6;
+            for j in 0..7 {
+                let mut fd = 0.0;
+                let mut screened = true;
+                for sign in [1.0, -1.0] {
+                    let mut qh = q.clone();
+                    qh[j] += sign * h;
+                    clearance_within(&model, &mut data, &scene, &qh, within, &mut shifted).unwrap();
+                    screened &= !shifted.exact[p];
+                    fd += sign * shifted.pairs[p].distance / (2.0 * h);
+                }
+                if screened {
+                    let g = near.gradient[(p, j)];
+                    assert!((g - fd).abs() < 1e-5, "pair {p} joint {j}: {g} vs {fd}");
+                    gradients += 1;
+                }
+            }
+        }
+    }
+    assert!(
+        bounds > 500 && exact_near > 50 && gradients > 1000,
+        "{bounds} {exact_near} {gradients}"
+    );
+}

@@ -61,6 +61,10 @@ pub struct Clearances {
     /// self-collision pair, only the columns of the joints between the two
     /// bodies: the others move both parts together).
     pub gradient: DMatrix<f64>,
+    /// Whether pair `k`'s entry is its exact clearance (always, after
+    /// [`clearance`]); `false` after [`clearance_within`] for a far pair,
+    /// whose entry is then a proven lower bound (see there).
+    pub exact: Vec<bool>,
 }
 
 impl Clearances {
@@ -70,6 +74,7 @@ impl Clearances {
         Clearances {
             pairs: vec![PairClearance::EMPTY; p],
             gradient: DMatrix::zeros(p, scene.dof()),
+            exact: vec![true; p],
         }
     }
 
@@ -177,7 +182,52 @@ pub fn clearance(
     q: &[f64],
     out: &mut Clearances,
 ) -> Result<()> {
+    clearance_screened(model, data, scene, q, f64::INFINITY, out)
+}
+
+/// The clearance query exact within a distance: as [`clearance`] for
+/// every pair whose clearance may be at most `within` (m), while a pair with
+/// a mesh hull whose bounding capsules are already farther apart than
+/// `within` gets the capsules' signed distance instead — a proven lower
+/// bound of its clearance, above `within` — with the capsules' witness
+/// points, normal and the bound's exact gradient, and `out.exact[k] =
+/// false`. So every pair with clearance `≤ within` is exact, and no far
+/// pair is reported nearer than `within`. A bounding capsule holds every
+/// vertex of its hull (a part's signed distance only falls when it
+/// grows); capsule, box and sphere-obstacle pairs without a hull are
+/// always exact (their kernels cost no more than a bound). The planner's
+/// rows need pairs within the step's activation distance (SPEC margin +
+/// reach), so that is the `within` to give. Allocates nothing.
+pub fn clearance_within(
+    model: &Model,
+    data: &mut Data,
+    scene: &Scene,
+    q: &[f64],
+    within: f64,
+    out: &mut Clearances,
+) -> Result<()> {
+    if within.is_nan() {
+        return Err(Error::invalid("within", "must not be NaN"));
+    }
+    clearance_screened(model, data, scene, q, within, out)
+}
+
+/// [`clearance`] with hull pairs whose capsule bound exceeds `within`
+/// reported by the bound (`within = ∞`: every pair exact).
+fn clearance_screened(
+    model: &Model,
+    data: &mut Data,
+    scene: &Scene,
+    q: &[f64],
+    within: f64,
+    out: &mut Clearances,
+) -> Result<()> {
     check(model, data, scene, q)?;
+    crate::error::check_len(
+        "clearances.exact (built for another scene)",
+        scene.pair_count(),
+        out.exact.len(),
+    )?;
     crate::error::check_len(
         "clearances (built for another scene)",
         scene.pair_count(),
@@ -204,7 +254,11 @@ pub fn clearance(
         let moving = scene.parts()[part].body.min(dof);
         for obstacle in 0..m {
             let k = part * m + obstacle;
-            let c = part_clearance(scene, &robot, part, obstacle);
+            let (c, exact) = match screened(scene, data, part, obstacle, within) {
+                Some(bound) => (bound, false),
+                None => (part_clearance(scene, &robot, part, obstacle), true),
+            };
+            out.exact[k] = exact;
             for j in 0..moving {
                 let column = point_jacobian_column(data, j, &c.witness_robot);
                 gradient[j * pairs + k] = -c.normal.dot(&column);
@@ -218,7 +272,12 @@ pub fn clearance(
     let first = scene.obstacle_pair_count();
     for s in 0..scene.self_pairs().len() {
         let k = first + s;
-        let c = self_clearance(scene, data, s);
+        let part = scene.self_pairs()[s].0;
+        let (c, exact) = match screened(scene, data, part, m + s, within) {
+            Some(bound) => (bound, false),
+            None => (self_clearance(scene, data, s), true),
+        };
+        out.exact[k] = exact;
         let moving = scene.moving_joints(c.part, c.obstacle);
         for j in 0..dof {
             gradient[j * pairs + k] = if moving.contains(&j) {
@@ -231,6 +290,24 @@ pub fn clearance(
         out.pairs[k] = c;
     }
     Ok(())
+}
+
+/// The capsule bound of a hull pair when it exceeds `within` (the pair
+/// then needs no exact distance), `None` otherwise.
+#[inline]
+fn screened(
+    scene: &Scene,
+    data: &Data,
+    part: usize,
+    obstacle: usize,
+    within: f64,
+) -> Option<PairClearance> {
+    if within == f64::INFINITY {
+        return None;
+    }
+    scene
+        .capsule_bound(data, part, obstacle)
+        .filter(|b| b.distance > within)
 }
 
 /// The smallest clearance at `q`, without gradients, stopping at the first

@@ -36,7 +36,8 @@ mod scene;
 mod shape;
 
 pub use clearance::{
-    clearance, in_collision, min_clearance, Clearances, PairClearance, COLLISION_TOLERANCE,
+    clearance, clearance_within, in_collision, min_clearance, Clearances, PairClearance,
+    COLLISION_TOLERANCE,
 };
 pub use motion::{
     motion_clearance, piece_clearance, MotionClearance, MotionOptions, MotionProfile,

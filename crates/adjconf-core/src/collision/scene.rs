@@ -7,7 +7,7 @@ use super::kernel::{
     segment_box, segment_parallelogram, segment_point, segment_segment, OrientedBox, Parallelogram,
 };
 use super::shape::{ObstacleCore, Prism, RobotCore};
-use super::Obstacle;
+use super::{Obstacle, PairClearance};
 use crate::algorithm::{joint_origins_at_zero, Data};
 use crate::error::{check_finite, Error, Result};
 use crate::model::{bounding_capsule, part_link, JointKind, LinkCapsule, Model, Pose};
@@ -496,8 +496,25 @@ impl Scene {
     /// either is a bound); the spheres' alone for the other pairs.
     pub(crate) fn pair_lower_bound(&self, data: &Data, part: usize, obstacle: usize) -> f64 {
         let spheres = self.distance_lower_bound(data, part, obstacle);
+        match self.capsule_bound(data, part, obstacle) {
+            Some(c) => spheres.max(c.distance),
+            None => spheres,
+        }
+    }
+
+    /// The signed distance between the bounding capsules of a pair with a
+    /// mesh hull (a capsule or box part: its bounding sphere), with witness
+    /// points and normal as a [`PairClearance`]: a lower bound of the pair's
+    /// distance whose gradient `−nᵀ·J_p` at the robot witness is exact for
+    /// the bound. `None` for the other pairs and against a prism.
+    pub(crate) fn capsule_bound(
+        &self,
+        data: &Data,
+        part: usize,
+        obstacle: usize,
+    ) -> Option<PairClearance> {
         if !self.pair_has_hull(part, obstacle) {
-            return spheres;
+            return None;
         }
         let capsule = |part: usize| -> (Point3<f64>, Point3<f64>, f64) {
             let pose = &data.body_poses[self.parts[part].body];
@@ -508,7 +525,6 @@ impl Scene {
                     r,
                 ),
                 None => {
-                    // A capsule or box part: its bounding sphere as a capsule.
                     let (c, r) = &self.part_spheres[part];
                     let c: Point3<f64> = pose.transform_point(c).into();
                     (c, c, *r)
@@ -517,21 +533,28 @@ impl Scene {
         };
         let (a, b, r) = capsule(part);
         let m = self.obstacles.len();
-        let capsules = if obstacle < m {
+        let (c, r_other) = if obstacle < m {
             let (core, r_obstacle) = &self.cores[obstacle];
-            let dist = match core {
-                ObstacleCore::Point(p) => segment_point(&a, &b, p).dist,
-                ObstacleCore::Segment(o) => segment_segment(&a, &b, &o.a, &o.b).dist,
-                ObstacleCore::Parallelogram(g) => segment_parallelogram(&a, &b, g).dist,
-                ObstacleCore::Cuboid(g, ..) => segment_box(&a, &b, g).dist,
-                ObstacleCore::Prism(_) => return spheres,
+            let c = match core {
+                ObstacleCore::Point(p) => segment_point(&a, &b, p),
+                ObstacleCore::Segment(o) => segment_segment(&a, &b, &o.a, &o.b),
+                ObstacleCore::Parallelogram(g) => segment_parallelogram(&a, &b, g),
+                ObstacleCore::Cuboid(g, ..) => segment_box(&a, &b, g),
+                ObstacleCore::Prism(_) => return None,
             };
-            dist - r - r_obstacle
+            (c, *r_obstacle)
         } else {
             let (c, d, r_other) = capsule(self.self_pairs[obstacle - m].1);
-            segment_segment(&a, &b, &c, &d).dist - r - r_other
+            (segment_segment(&a, &b, &c, &d), r_other)
         };
-        spheres.max(capsules)
+        Some(PairClearance {
+            part,
+            obstacle,
+            distance: c.dist - r - r_other,
+            witness_robot: c.robot.coords + c.normal * r,
+            witness_obstacle: c.obstacle.coords - c.normal * r_other,
+            normal: c.normal,
+        })
     }
 
     pub(crate) fn core(&self, obstacle: usize) -> &(ObstacleCore, f64) {
