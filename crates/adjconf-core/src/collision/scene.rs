@@ -90,9 +90,12 @@ pub struct Scene {
     /// A capsule holding each mesh hull part (segment ends in the body
     /// frame, radius), `None` for the other parts: the closed-form lower
     /// bound of a hull pair's distance ([`Scene::pair_lower_bound`]).
-    hull_capsules: Vec<Option<(Vector3<f64>, Vector3<f64>, f64)>>,
+    hull_capsules: Vec<Option<BodyCapsule>>,
     dof: usize,
 }
+
+/// A capsule fixed to a body: segment ends (body frame) and radius.
+type BodyCapsule = (Vector3<f64>, Vector3<f64>, f64);
 
 /// The centroid of `points` and the largest distance from it.
 fn bounding_sphere(points: &[Vector3<f64>]) -> (Vector3<f64>, f64) {
