@@ -109,8 +109,9 @@ def _full_state(model, chain, mimics, theta, v, a):
     rest, which is the chain with them locked (rigid) at 0 (a mimic joint at
     its offset, as adjconf locks it: it follows a joint at 0)."""
     q = pin.neutral(model)
-    for name, (_, offset) in mimics.items():
-        if model.existJointName(name):
+    for name, (followed, offset) in mimics.items():
+        # A mimic of a joint the file does not define is ignored (warned).
+        if model.existJointName(name) and model.existJointName(followed):
             joint = model.joints[model.getJointId(name)]
             if joint.nq == 1:
                 q[joint.idx_q] = offset

@@ -110,3 +110,65 @@ fn the_spline_timing_honours_velocity_limits_between_its_samples_too() {
     }
     assert!(tightest > 0.99, "{tightest}");
 }
+
+/// The step NLP holds a velocity row per joint (the cubic's peak velocity
+/// `1.5·|Δq|/t` in closed form): with the UR5's velocity limits cut to
+/// 0.25 rad/s, so that they bind, the step optimises the true motion time.
+/// Solved without the limits (torques alone) and then timed under them, the
+/// same step ends with a larger objective (seed eq. 11, same weights); the
+/// step's own time honours every limit.
+#[test]
+fn the_step_nlp_honours_velocity_limits() {
+    use adjconf::planning::{solve_adjacent, StepContext};
+    use adjconf::scenario::{builtin, Scenario};
+    let (_, text) = builtin().iter().find(|(n, _)| *n == "ur5_free").unwrap();
+    let scenario = Scenario::from_toml_str(text, None).unwrap();
+    let task = scenario.task.as_ref().unwrap().plan_task(&scenario.solver);
+    let mut slow = scenario.model.clone();
+    for j in &mut slow.joints {
+        j.velocity_limit = 0.25;
+    }
+    let mut free = scenario.model.clone();
+    for j in &mut free.joints {
+        j.velocity_limit = f64::INFINITY;
+    }
+    let ctx = StepContext::new(&slow, None, task.step.clone()).unwrap();
+    let ctx_free = StepContext::new(&free, None, task.step.clone()).unwrap();
+    let mut data = Data::new(&slow);
+    let (q_from, q_goal) = (task.start.clone(), task.goal.clone());
+    let from = ctx.tracked_position(&mut data, &q_from).unwrap();
+    let mut samples = TorqueSamples::new(21, 6).unwrap();
+    let w = task.step.weights[0];
+    let mut compared = 0;
+    for axis in 0..3 {
+        let mut target = from;
+        target[axis] += 0.06;
+        let r = solve_adjacent(&ctx, &q_from, &target, &q_goal).unwrap();
+        let r_free = solve_adjacent(&ctx_free, &q_from, &target, &q_goal).unwrap();
+        assert!(
+            r.converged() && r_free.converged(),
+            "{:?} {:?}",
+            r.status,
+            r_free.status
+        );
+        let needed = q_from
+            .iter()
+            .zip(&r.q)
+            .map(|(a, b)| 1.5 * (b - a).abs() / 0.25)
+            .fold(0.0, f64::max);
+        assert!(r.time >= needed * (1.0 - 1e-9), "{} < {needed}", r.time);
+        // The torque-only step timed under the velocity limits.
+        samples
+            .compute(&slow, &mut data, &q_from, &r_free.q)
+            .unwrap();
+        let t = minimum_time(&slow, &samples).unwrap().time;
+        let retimed = r_free.objective - w * r_free.time * r_free.time + w * t * t;
+        assert!(
+            r.objective < retimed - 1e-6,
+            "axis {axis}: objective {} with the rows, {retimed} without",
+            r.objective
+        );
+        compared += 1;
+    }
+    assert_eq!(compared, 3);
+}

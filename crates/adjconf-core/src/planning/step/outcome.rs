@@ -44,6 +44,11 @@ pub enum StepConstraint {
     },
     /// The bounds of `u = 1/t²` (motion times from 1 ms to 100 s).
     TimeBounds,
+    /// A joint's velocity limit at the cubic's peak (`1.5·|Δq|/t`).
+    Velocity {
+        /// The joint's name.
+        joint: String,
+    },
 }
 
 impl StepConstraint {
@@ -56,6 +61,7 @@ impl StepConstraint {
             StepConstraint::Clearance { .. } => "clearance",
             StepConstraint::JointLimit { .. } => "joint limit",
             StepConstraint::TimeBounds => "motion time bounds",
+            StepConstraint::Velocity { .. } => "velocity limit",
         }
     }
 }
@@ -82,6 +88,9 @@ impl fmt::Display for StepConstraint {
             }
             StepConstraint::JointLimit { joint } => write!(f, "limit of joint '{joint}'"),
             StepConstraint::TimeBounds => write!(f, "motion time bounds"),
+            StepConstraint::Velocity { joint } => {
+                write!(f, "velocity limit of joint '{joint}' at the cubic's peak")
+            }
         }
     }
 }

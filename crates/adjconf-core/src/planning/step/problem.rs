@@ -1,9 +1,12 @@
 //! The step NLP of SPEC §3 (seed 001 eq. 11) in variables `x = (q, u/u₀)`
 //! with `u = 1/t²`: along the rest-to-rest cubic every torque is
 //! `τ_j = a_j(q)·u + g_j(q)`, linear in `u`. Equalities: the tracked point
-//! on the target. Inequalities, in three blocks whose row ranges are fixed
+//! on the target. Inequalities, in four blocks whose row ranges are fixed
 //! at construction: condition 2 on each significant point; the torque rows
-//! in the NLP; the clearance rows in the NLP. Torque derivatives are exact
+//! in the NLP; the clearance rows in the NLP; a velocity row per joint with
+//! a finite velocity limit (the cubic's peak velocity is `1.5·|Δq|/t`, so
+//! `1 − 2.25·Δq²·u/v² ≥ 0` in closed form; none on the PUMA, whose NLP is
+//! unchanged). Torque derivatives are exact
 //! (tangent RNEA), clearance gradients are `−nᵀJ_p·h(s)` at the witness.
 
 use super::outcome::StepConstraint;
@@ -65,6 +68,9 @@ pub(super) struct AdjacentProblem<'c, 'a> {
     condition2_block: Range<usize>,
     torque_block: Range<usize>,
     clearance_block: Range<usize>,
+    /// Joints with a finite velocity limit `v`, with `2.25 / v²`.
+    velocity_rows: Vec<(usize, f64)>,
+    velocity_block: Range<usize>,
     /// The last variable is `u / u_scale` (≈ 1), so that the QPs see
     /// all variables at one scale.
     u_scale: f64,
@@ -116,8 +122,18 @@ impl<'c, 'a> AdjacentProblem<'c, 'a> {
         let condition2_block = 0..m;
         let torque_block = m..m + torque_rows.len();
         let clearance_block = torque_block.end..torque_block.end + rows;
+        let velocity_rows: Vec<(usize, f64)> = model
+            .joints
+            .iter()
+            .enumerate()
+            .filter(|(_, j)| j.velocity_limit.is_finite())
+            .map(|(k, j)| (k, 2.25 / (j.velocity_limit * j.velocity_limit)))
+            .collect();
+        let velocity_block = clearance_block.end..clearance_block.end + velocity_rows.len();
         AdjacentProblem {
             ctx,
+            velocity_rows,
+            velocity_block,
             condition2_block,
             torque_block,
             clearance_block,
@@ -333,6 +349,12 @@ impl<'c, 'a> AdjacentProblem<'c, 'a> {
                     s: r.sample as f64 / (self.ctx.settings.torque_samples - 1) as f64,
                 }
             }
+            ConstraintRef::Inequality(i) if self.velocity_block.contains(&i) => {
+                let (k, _) = self.velocity_rows[i - self.velocity_block.start];
+                StepConstraint::Velocity {
+                    joint: self.ctx.model.joints[k].name.clone(),
+                }
+            }
             ConstraintRef::Inequality(i) => {
                 let row = self.clearance_rows[i - self.clearance_block.start];
                 StepConstraint::Clearance {
@@ -362,7 +384,7 @@ impl Problem for AdjacentProblem<'_, '_> {
     }
 
     fn num_inequalities(&self) -> usize {
-        self.clearance_block.end
+        self.velocity_block.end
     }
 
     fn bounds(&self, lo: &mut [f64], hi: &mut [f64]) {
@@ -455,6 +477,11 @@ impl Problem for AdjacentProblem<'_, '_> {
         for (c, d) in clearance.iter_mut().zip(&e.clearance) {
             *c = d - margin;
         }
+        let u = x[n] * self.u_scale;
+        for (i, &(k, w)) in self.velocity_block.clone().zip(&self.velocity_rows) {
+            let d = x[k] - self.q_from[k];
+            c[i] = 1.0 - w * d * d * u;
+        }
         Ok(())
     }
 
@@ -484,6 +511,15 @@ impl Problem for AdjacentProblem<'_, '_> {
                 jac[(i, l)] = e.clearance_gradient[(r, l)];
             }
             jac[(i, n)] = 0.0;
+        }
+        let u = x[n] * self.u_scale;
+        for (i, &(k, w)) in self.velocity_block.clone().zip(&self.velocity_rows) {
+            let d = x[k] - self.q_from[k];
+            for l in 0..=n {
+                jac[(i, l)] = 0.0;
+            }
+            jac[(i, k)] = -2.0 * w * d * u;
+            jac[(i, n)] = -w * d * d * self.u_scale;
         }
         Ok(())
     }
