@@ -56,6 +56,13 @@ const PART_MOTION_CHECKED: f64 = 0.25;
 /// 0.25 needs the fewest boxes (70.8 thousand in all with 1, 55.8 with 0.5,
 /// 48.7 with 0.25 and 0.15, 49.6 with 0.1, 57.2 with 0.02).
 const FIRST_JOINT_SPLIT: f64 = 0.25;
+/// The most position joints a certificate is tried for. The boxes a proof
+/// needs grow geometrically with their number: the PUMA's three take 1–2
+/// thousand, while on the UR5 (five: its wrist is not spherical) and the
+/// Panda (six) no proof of their benchmarks finished within
+/// [`CERTIFICATE_BOXES`], so each attempt paid the whole budget (about half
+/// the planning time among obstacles) for nothing.
+const MAX_POSITION_JOINTS: usize = 3;
 /// The poses `s` of the cubic at which the parts are checked, the end pose
 /// first: the position joints' motion is fixed by their end values, so a
 /// collision on the way dooms the step too.
@@ -115,7 +122,8 @@ pub(crate) struct PositionChain {
 
 impl PositionChain {
     /// The chain of `ctx`'s robot, or `None` when no certificate applies
-    /// (a prismatic joint among the position joints, no obstacle).
+    /// (a prismatic joint among the position joints, more than
+    /// [`MAX_POSITION_JOINTS`] of them, no obstacle).
     pub(crate) fn new(ctx: &StepContext<'_>) -> Result<Option<Self>> {
         let model = ctx.model;
         let Some(scene) = ctx.scene else {
@@ -137,6 +145,7 @@ impl PositionChain {
             }
         }
         if joints == 0
+            || joints > MAX_POSITION_JOINTS
             || model.joints[..joints]
                 .iter()
                 .any(|j| j.kind != JointKind::Revolute)
