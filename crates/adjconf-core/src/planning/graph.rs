@@ -126,56 +126,27 @@ where
     S: Fn(&[f64], usize, usize) -> StepResult + Sync,
     C: Fn(&[f64], &[f64]) -> Option<f64> + Sync,
 {
-    let past = || deadline.is_some_and(|d| Instant::now() >= d);
-    let count = grid.node_count();
-    let goal = grid.goal();
-    let mut space = ConfigurationSpace {
-        grid: grid.clone(),
-        configurations: vec![None; count],
-        arrival: vec![f64::INFINITY; count],
-        parent: vec![None; count],
-        attempts: Vec::new(),
-        edges: Vec::new(),
-        connections_tried: 0,
-        time_limited: false,
-    };
-    space.configurations[0] = Some(q_start.to_vec());
-    space.arrival[0] = 0.0;
-    if goal != 0 {
-        space.configurations[goal] = Some(q_goal.to_vec());
-    }
+    let mut space = ConfigurationSpace::seeded(grid, q_start, q_goal);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
         .map_err(|e| Error::invalid("solver.threads", e.to_string()))?;
-    let offsets = grid.neighbourhood.offsets();
-
     let mut frontier = vec![0usize];
     let mut level = 0;
     while !frontier.is_empty() {
-        if past() {
+        if past(deadline) {
             space.time_limited = true;
             break;
         }
-        // The attempts of this level, in a fixed order: frontier node, then direction.
-        let tasks: Vec<(usize, usize, usize)> = frontier
-            .iter()
-            .flat_map(|&from| {
-                offsets
-                    .iter()
-                    .enumerate()
-                    .filter_map(move |(d, off)| grid.neighbour(from, *off).map(|to| (from, d, to)))
-            })
-            .filter(|&(_, _, to)| to != goal && space.configurations[to].is_none())
-            .collect();
-        let configurations = &space.configurations;
+        let tasks = space.level_tasks(&frontier);
         let before = space.attempts.len();
+        let configurations = &space.configurations;
         let done = AtomicUsize::new(0);
         let results: Vec<Option<StepResult>> = pool.install(|| {
             tasks
                 .par_iter()
                 .map(|&(from, _, to)| {
-                    if past() {
+                    if past(deadline) {
                         return None;
                     }
                     let q_from = configurations[from].as_deref().unwrap_or(q_start);
@@ -196,17 +167,87 @@ where
             .filter_map(|(t, r)| r.map(|r| (t, r)))
             .unzip();
         let cut_short = tasks.len() < planned;
-        // Each newly reached node keeps its fastest arrival; ties go to the
-        // earlier task, i.e. the smaller parent, then the earlier direction.
-        let mut best: Vec<Option<usize>> = vec![None; count];
+        frontier = space.adopt_level(tasks, results, level);
+        progress(level, space.attempts.len());
+        level += 1;
+        if cut_short {
+            space.time_limited = true;
+            break;
+        }
+    }
+    space.add_connections(&pool, connect, deadline);
+    Ok(space)
+}
+
+/// Whether the plan's deadline has passed.
+fn past(deadline: Option<Instant>) -> bool {
+    deadline.is_some_and(|d| Instant::now() >= d)
+}
+
+/// One adjacent attempt of a level: `(from, direction, to)`.
+type Task = (usize, usize, usize);
+
+impl ConfigurationSpace {
+    /// The space before any attempt: the start configured (and the goal,
+    /// when it is another node).
+    fn seeded(grid: &Grid, q_start: &[f64], q_goal: &[f64]) -> Self {
+        let count = grid.node_count();
+        let goal = grid.goal();
+        let mut space = ConfigurationSpace {
+            grid: grid.clone(),
+            configurations: vec![None; count],
+            arrival: vec![f64::INFINITY; count],
+            parent: vec![None; count],
+            attempts: Vec::new(),
+            edges: Vec::new(),
+            connections_tried: 0,
+            time_limited: false,
+        };
+        space.configurations[0] = Some(q_start.to_vec());
+        space.arrival[0] = 0.0;
+        if goal != 0 {
+            space.configurations[goal] = Some(q_goal.to_vec());
+        }
+        space
+    }
+
+    /// The attempts of the level after `frontier`, in a fixed order:
+    /// frontier node, then direction; towards unconfigured nodes only.
+    fn level_tasks(&self, frontier: &[usize]) -> Vec<Task> {
+        let grid = &self.grid;
+        let goal = grid.goal();
+        let offsets = grid.neighbourhood.offsets();
+        frontier
+            .iter()
+            .flat_map(|&from| {
+                offsets
+                    .iter()
+                    .enumerate()
+                    .filter_map(move |(d, off)| grid.neighbour(from, *off).map(|to| (from, d, to)))
+            })
+            .filter(|&(_, _, to)| to != goal && self.configurations[to].is_none())
+            .collect()
+    }
+
+    /// Records a level's attempts and configures each newly reached node
+    /// with its fastest arrival (ties go to the earlier task, i.e. the
+    /// smaller parent, then the earlier direction); returns those nodes,
+    /// the next frontier.
+    fn adopt_level(
+        &mut self,
+        tasks: Vec<Task>,
+        results: Vec<StepResult>,
+        level: usize,
+    ) -> Vec<usize> {
+        let mut best: Vec<Option<usize>> = vec![None; self.configurations.len()];
         for (t, ((from, _, to), r)) in tasks.iter().zip(&results).enumerate() {
             if !r.converged() {
                 continue;
             }
-            let arrival = space.arrival[*from] + r.time;
+            let arrival = self.arrival[*from] + r.time;
             let better = match best[*to] {
                 None => true,
-                Some(b) => arrival < space.arrival[tasks[b].0] + results[b].time,
+                Some(b) => arrival < self.arrival[tasks[b].0] + results[b].time,
             };
             if better {
                 best[*to] = Some(t);
@@ -217,10 +258,10 @@ where
             if let Some(t) = *chosen {
                 let (from, _, _) = tasks[t];
                 let r = &results[t];
-                space.configurations[to] = Some(r.q.clone());
-                space.arrival[to] = space.arrival[from] + r.time;
-                space.parent[to] = Some(from);
-                space.edges.push(Edge {
+                self.configurations[to] = Some(r.q.clone());
+                self.arrival[to] = self.arrival[from] + r.time;
+                self.parent[to] = Some(from);
+                self.edges.push(Edge {
                     from,
                     to,
                     time: r.time,
@@ -230,7 +271,7 @@ where
             }
         }
         for ((from, direction, to), result) in tasks.into_iter().zip(results) {
-            space.attempts.push(AttemptRecord {
+            self.attempts.push(AttemptRecord {
                 from,
                 to,
                 direction,
@@ -238,61 +279,66 @@ where
                 result,
             });
         }
-        progress(level, space.attempts.len());
-        frontier = next;
-        level += 1;
-        if cut_short {
-            space.time_limited = true;
-            break;
-        }
+        next
     }
 
-    // ── Connections: every other lattice edge between configured nodes ──
-    let mut pairs = Vec::new();
-    for a in 0..count {
-        if space.configurations[a].is_none() {
-            continue;
-        }
-        for off in &offsets {
-            if let Some(b) = grid.neighbour(a, *off) {
-                let tree_edge = space.parent[b] == Some(a) || space.parent[a] == Some(b);
-                if b > a && space.configurations[b].is_some() && !tree_edge {
-                    pairs.push((a, b));
+    /// Connections: every other lattice edge between configured nodes,
+    /// tried by `connect` on `pool` until the deadline.
+    fn add_connections<C>(
+        &mut self,
+        pool: &rayon::ThreadPool,
+        connect: C,
+        deadline: Option<Instant>,
+    ) where
+        C: Fn(&[f64], &[f64]) -> Option<f64> + Sync,
+    {
+        let grid = &self.grid;
+        let offsets = grid.neighbourhood.offsets();
+        let mut pairs = Vec::new();
+        for a in 0..self.configurations.len() {
+            if self.configurations[a].is_none() {
+                continue;
+            }
+            for off in &offsets {
+                if let Some(b) = grid.neighbour(a, *off) {
+                    let tree_edge = self.parent[b] == Some(a) || self.parent[a] == Some(b);
+                    if b > a && self.configurations[b].is_some() && !tree_edge {
+                        pairs.push((a, b));
+                    }
                 }
             }
         }
-    }
-    let configurations = &space.configurations;
-    let times: Vec<Option<Option<f64>>> = pool.install(|| {
-        pairs
-            .par_iter()
-            .map(|&(a, b)| {
-                if past() {
-                    return None;
-                }
-                Some(match (&configurations[a], &configurations[b]) {
-                    (Some(qa), Some(qb)) => connect(qa, qb),
-                    _ => None,
+        let configurations = &self.configurations;
+        let times: Vec<Option<Option<f64>>> = pool.install(|| {
+            pairs
+                .par_iter()
+                .map(|&(a, b)| {
+                    if past(deadline) {
+                        return None;
+                    }
+                    Some(match (&configurations[a], &configurations[b]) {
+                        (Some(qa), Some(qb)) => connect(qa, qb),
+                        _ => None,
+                    })
                 })
-            })
-            .collect()
-    });
-    let tried = times.iter().filter(|t| t.is_some()).count();
-    space.connections_tried = tried;
-    if tried < pairs.len() {
-        space.time_limited = true;
-    }
-    for ((a, b), t) in pairs.into_iter().zip(times) {
-        if let Some(Some(time)) = t {
-            space.edges.push(Edge {
-                from: a,
-                to: b,
-                time,
-                kind: EdgeKind::Connection,
-            });
+                .collect()
+        });
+        let tried = times.iter().filter(|t| t.is_some()).count();
+        self.connections_tried = tried;
+        if tried < pairs.len() {
+            self.time_limited = true;
+        }
+        for ((a, b), t) in pairs.into_iter().zip(times) {
+            if let Some(Some(time)) = t {
+                self.edges.push(Edge {
+                    from: a,
+                    to: b,
+                    time,
+                    kind: EdgeKind::Connection,
+                });
+            }
         }
     }
-    Ok(space)
 }
 
 #[derive(PartialEq)]
