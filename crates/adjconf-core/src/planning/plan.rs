@@ -193,51 +193,9 @@ pub fn plan_cancellable(
     cancel: &Cancel,
 ) -> Result<Plan> {
     let started = Instant::now();
-    if task.time_limit.is_nan() || task.time_limit <= 0.0 {
-        return Err(Error::invalid(
-            "solver.time_limit",
-            format!("must be > 0 seconds, got {}", task.time_limit),
-        ));
-    }
-    task.validate()?;
-    let deadline = task
-        .time_limit
-        .is_finite()
-        .then(|| started + std::time::Duration::from_secs_f64(task.time_limit.min(1e9)));
+    let deadline = checked_deadline(task, started)?;
     let ctx = StepContext::new(model, scene, task.step.clone())?;
-    let mut data = Data::new(model);
-    check_endpoint(model, &mut data, scene, "task.start", &task.start)?;
-    check_endpoint(model, &mut data, scene, "task.goal", &task.goal)?;
-    let start_point = ctx.tracked_position(&mut data, &task.start)?;
-    let goal_point = ctx.tracked_position(&mut data, &task.goal)?;
-    let grid = Grid::new(start_point, goal_point, task.cells, task.neighbourhood)?;
-    grid.check_r_min(task.step.r_min)?;
-
-    let step = |q_from: &[f64], _from: usize, to: usize| -> StepResult {
-        if cancel.is_cancelled() {
-            // Unsolved, so the expansion ends; the error below replaces the plan.
-            return StepResult::unsolved(q_from, StepStatus::Error("cancelled".into()), 0.0);
-        }
-        let target = grid.point(to);
-        solve_adjacent(&ctx, q_from, &target, &task.goal)
-            .unwrap_or_else(|e| StepResult::unsolved(q_from, StepStatus::Error(e.to_string()), 0.0))
-    };
-    let connect = |a: &[f64], b: &[f64]| {
-        if cancel.is_cancelled() {
-            return None;
-        }
-        connection_time(&ctx, a, b).ok().flatten()
-    };
-    let space = expand_until(
-        &grid,
-        &task.start,
-        &task.goal,
-        task.threads,
-        step,
-        connect,
-        progress,
-        deadline,
-    )?;
+    let space = grow_space(&ctx, model, scene, task, progress, cancel, deadline)?;
     cancel.check("plan")?;
     let shortest = space.shortest_path();
     let (path, path_edge_times) = match shortest {
@@ -251,24 +209,8 @@ pub fn plan_cancellable(
     let smoothing = smooth(&ctx, &configs, &path_edge_times);
     cancel.check("plan")?;
     let smoothed_time = smoothing.time(path_time.unwrap_or(f64::INFINITY));
-    // On the plan's threads, as the graph was grown.
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(task.threads)
-        .build()
-        .map_err(|e| Error::invalid("solver.threads", e.to_string()))?;
-    // The fastest stage's SQP polls the plan's token each iteration.
-    let mut fastest_settings = task.fastest.clone();
-    fastest_settings.sqp.cancel = Some(cancel.clone());
-    let fastest = pool.install(|| {
-        fastest(
-            model,
-            scene,
-            task.step.margin,
-            &configs,
-            smoothed_time,
-            &fastest_settings,
-        )
-    });
+    let fastest =
+        fastest_on_the_plans_threads(model, scene, task, &configs, smoothed_time, cancel)?;
     let mut report = PlanReport::new(
         &space,
         path_time,
@@ -287,6 +229,96 @@ pub fn plan_cancellable(
         fastest,
         report,
     })
+}
+
+/// Checks the task (its sizes and time limit) before anything is
+/// allocated from it; returns the graph's deadline, if any.
+fn checked_deadline(task: &PlanTask, started: Instant) -> Result<Option<Instant>> {
+    if task.time_limit.is_nan() || task.time_limit <= 0.0 {
+        return Err(Error::invalid(
+            "solver.time_limit",
+            format!("must be > 0 seconds, got {}", task.time_limit),
+        ));
+    }
+    task.validate()?;
+    Ok(task
+        .time_limit
+        .is_finite()
+        .then(|| started + std::time::Duration::from_secs_f64(task.time_limit.min(1e9))))
+}
+
+/// The configuration space of `task`: its endpoints checked, its grid
+/// laid between their tracked points, grown by adjacent steps and
+/// connections until the deadline or a cancellation.
+fn grow_space(
+    ctx: &StepContext<'_>,
+    model: &Model,
+    scene: Option<&Scene>,
+    task: &PlanTask,
+    progress: &(dyn Fn(usize, usize) + Sync),
+    cancel: &Cancel,
+    deadline: Option<Instant>,
+) -> Result<ConfigurationSpace> {
+    let mut data = Data::new(model);
+    check_endpoint(model, &mut data, scene, "task.start", &task.start)?;
+    check_endpoint(model, &mut data, scene, "task.goal", &task.goal)?;
+    let start_point = ctx.tracked_position(&mut data, &task.start)?;
+    let goal_point = ctx.tracked_position(&mut data, &task.goal)?;
+    let grid = Grid::new(start_point, goal_point, task.cells, task.neighbourhood)?;
+    grid.check_r_min(task.step.r_min)?;
+    let step = |q_from: &[f64], _from: usize, to: usize| -> StepResult {
+        if cancel.is_cancelled() {
+            // Unsolved, so the expansion ends; the caller's check replaces the plan.
+            return StepResult::unsolved(q_from, StepStatus::Error("cancelled".into()), 0.0);
+        }
+        let target = grid.point(to);
+        solve_adjacent(ctx, q_from, &target, &task.goal)
+            .unwrap_or_else(|e| StepResult::unsolved(q_from, StepStatus::Error(e.to_string()), 0.0))
+    };
+    let connect = |a: &[f64], b: &[f64]| {
+        if cancel.is_cancelled() {
+            return None;
+        }
+        connection_time(ctx, a, b).ok().flatten()
+    };
+    expand_until(
+        &grid,
+        &task.start,
+        &task.goal,
+        task.threads,
+        step,
+        connect,
+        progress,
+        deadline,
+    )
+}
+
+/// The fastest stage on a pool of the plan's threads (as the graph was
+/// grown), its SQP polling the plan's token each iteration.
+fn fastest_on_the_plans_threads(
+    model: &Model,
+    scene: Option<&Scene>,
+    task: &PlanTask,
+    configs: &[Vec<f64>],
+    smoothed_time: f64,
+    cancel: &Cancel,
+) -> Result<Fastest> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(task.threads)
+        .build()
+        .map_err(|e| Error::invalid("solver.threads", e.to_string()))?;
+    let mut settings = task.fastest.clone();
+    settings.sqp.cancel = Some(cancel.clone());
+    Ok(pool.install(|| {
+        fastest(
+            model,
+            scene,
+            task.step.margin,
+            configs,
+            smoothed_time,
+            &settings,
+        )
+    }))
 }
 
 /// The configurations stored at the nodes of `path`, in order.

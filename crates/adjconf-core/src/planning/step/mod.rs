@@ -239,16 +239,7 @@ pub fn solve_adjacent(
         let result = solve_round(&sqp, &problem, &x, q_from, first_round, &mut iterations)?;
         x.clone_from(&result.x);
         let q = &x[..n];
-        let mut outcome = StepResult {
-            status: StepStatus::Converged,
-            q: q.to_vec(),
-            time: f64::NAN,
-            objective: result.objective,
-            iterations,
-            seconds: 0.0,
-            torque_ratio: f64::NAN,
-            clearance: f64::INFINITY,
-        };
+        let mut outcome = StepResult::converged_to(q, result.objective, iterations);
         if !result.status.is_converged() {
             outcome.status = sqp_failure(&problem, result.status);
             return finish(outcome);
@@ -275,18 +266,7 @@ pub fn solve_adjacent(
         )?;
         match verdict {
             Verdict::Verified(v) => {
-                outcome.time = v.timing.time;
-                outcome.clearance = v.clearance;
-                outcome.torque_ratio = torque_ratio(
-                    model,
-                    &mut data,
-                    q_from,
-                    q,
-                    v.timing.time,
-                    10 * (settings.torque_samples - 1) + 1,
-                )?;
-                let w = settings.weights[0];
-                outcome.objective = result.objective - w / u + w * v.timing.time * v.timing.time;
+                let outcome = verified(ctx, &mut data, q_from, &v, u, outcome)?;
                 return finish(outcome);
             }
             // A dip between the sample poses: constrain that pose too and solve again.
@@ -304,6 +284,36 @@ pub fn solve_adjacent(
             }
         }
     }
+}
+
+/// A converged step whose motion passed the SPEC §3 verification `v`, at
+/// `u = 1/T²` of the NLP: its time and clearance are the verification's,
+/// its torque ratio is measured on a grid 10× finer than the NLP's, and its
+/// objective holds the verified time instead of the NLP's.
+fn verified(
+    ctx: &StepContext<'_>,
+    data: &mut Data,
+    q_from: &[f64],
+    v: &Verified,
+    u: f64,
+    mut outcome: StepResult,
+) -> Result<StepResult> {
+    let settings = &ctx.settings;
+    let time = v.timing.time;
+    outcome.time = time;
+    outcome.clearance = v.clearance;
+    outcome.torque_ratio = torque_ratio(
+        ctx.model,
+        data,
+        q_from,
+        &outcome.q,
+        time,
+        10 * (settings.torque_samples - 1) + 1,
+    )?;
+    let w = settings.weights[0];
+    // The same expression as the NLP's objective with T² for 1/u.
+    outcome.objective = outcome.objective - w / u + w * time * time;
+    Ok(outcome)
 }
 
 /// One round's SQP solve from `x`; in the first round a failure is retried

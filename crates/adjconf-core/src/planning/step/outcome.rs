@@ -272,6 +272,21 @@ impl StepResult {
         self.status.is_converged()
     }
 
+    /// A converged NLP's step to `q` (time, torque ratio and wall time not
+    /// yet known; clearance ∞ until verified).
+    pub fn converged_to(q: &[f64], objective: f64, iterations: usize) -> StepResult {
+        StepResult {
+            status: StepStatus::Converged,
+            q: q.to_vec(),
+            time: f64::NAN,
+            objective,
+            iterations,
+            seconds: 0.0,
+            torque_ratio: f64::NAN,
+            clearance: f64::INFINITY,
+        }
+    }
+
     /// A failed attempt that returned `q_from` unchanged (no solve, or an
     /// error), with `status`.
     pub fn unsolved(q_from: &[f64], status: StepStatus, seconds: f64) -> StepResult {
