@@ -1,7 +1,7 @@
 //! Shared helpers of the integration tests.
 
 use adjconf::algorithm::{rnea, Data};
-use adjconf::collision::{clearance, Clearances, Scene};
+use adjconf::collision::{clearance, Clearances, Obstacle, Scene};
 use adjconf::model::{Model, UrdfOptions};
 use adjconf::trajectory::{minimum_time, CubicSpline, TorqueSamples};
 use std::path::PathBuf;
@@ -172,4 +172,26 @@ pub fn ur5_self_colliding_pose() -> Vec<f64> {
         })
         .expect("a reference pose with base–upper arm contact");
     vec_of(&case["q"])
+}
+
+/// A sphere, a turned box and a slanted capsule around the Panda's
+/// workspace: the self-collision tests' scene.
+pub fn panda_obstacles() -> Vec<Obstacle> {
+    use nalgebra::Vector3;
+    vec![
+        Obstacle::Sphere {
+            center: Vector3::new(0.45, 0.2, 0.5),
+            radius: 0.08,
+        },
+        Obstacle::Box {
+            center: Vector3::new(0.5, -0.3, 0.15),
+            half_extents: Vector3::new(0.1, 0.15, 0.15),
+            rpy: [0.0, 0.0, 0.3],
+        },
+        Obstacle::Capsule {
+            from: Vector3::new(-0.5, 0.5, 0.2),
+            to: Vector3::new(0.5, 0.5, 0.9),
+            radius: 0.04,
+        },
+    ]
 }

@@ -3,7 +3,7 @@
 //! detected, adjacent and SRDF-disabled pairs skipped, gradients.
 
 use crate::common::{
-    check_clearance_gradient, fixture, robot_path, ur5_self_colliding_pose, vec_of,
+    check_clearance_gradient, fixture, panda_obstacles, robot_path, ur5_self_colliding_pose, vec_of,
 };
 use adjconf::algorithm::Data;
 use adjconf::collision::{clearance, in_collision, Clearances, Scene};
@@ -141,25 +141,9 @@ fn self_collision_gradient_matches_finite_differences() {
 /// the exact minimum of every pair (obstacles and self-collision).
 #[test]
 fn min_clearance_is_the_minimum_of_every_pair() {
-    use adjconf::collision::{min_clearance, Obstacle};
-    use nalgebra::Vector3;
+    use adjconf::collision::min_clearance;
     let model = Model::panda();
-    let obstacles = [
-        Obstacle::Sphere {
-            center: Vector3::new(0.45, 0.2, 0.5),
-            radius: 0.08,
-        },
-        Obstacle::Box {
-            center: Vector3::new(0.5, -0.3, 0.15),
-            half_extents: Vector3::new(0.1, 0.15, 0.15),
-            rpy: [0.0, 0.0, 0.3],
-        },
-        Obstacle::Capsule {
-            from: Vector3::new(-0.5, 0.5, 0.2),
-            to: Vector3::new(0.5, 0.5, 0.9),
-            radius: 0.04,
-        },
-    ];
+    let obstacles = panda_obstacles();
     let scene = Scene::new(&model, &obstacles).unwrap();
     let mut data = Data::new(&model);
     let mut out = Clearances::new(&scene);
@@ -187,20 +171,9 @@ fn min_clearance_is_the_minimum_of_every_pair() {
 /// lies more than its tolerance below it.
 #[test]
 fn motion_clearance_with_hull_screening_is_within_tolerance_of_dense_sampling() {
-    use adjconf::collision::{motion_clearance, MotionOptions, MotionProfile, Obstacle};
-    use nalgebra::Vector3;
+    use adjconf::collision::{motion_clearance, MotionOptions, MotionProfile};
     let model = Model::panda();
-    let obstacles = [
-        Obstacle::Sphere {
-            center: Vector3::new(0.45, 0.2, 0.5),
-            radius: 0.08,
-        },
-        Obstacle::Box {
-            center: Vector3::new(0.5, -0.3, 0.15),
-            half_extents: Vector3::new(0.1, 0.15, 0.15),
-            rpy: [0.0, 0.0, 0.3],
-        },
-    ];
+    let obstacles = panda_obstacles()[..2].to_vec();
     let scene = Scene::new(&model, &obstacles).unwrap();
     let mut data = Data::new(&model);
     let mut out = Clearances::new(&scene);
@@ -258,25 +231,9 @@ fn motion_clearance_with_hull_screening_is_within_tolerance_of_dense_sampling() 
 /// central differences of the bound.
 #[test]
 fn clearance_within_is_exact_near_and_a_lower_bound_far() {
-    use adjconf::collision::{clearance_within, Obstacle};
-    use nalgebra::Vector3;
+    use adjconf::collision::clearance_within;
     let model = Model::panda();
-    let obstacles = [
-        Obstacle::Sphere {
-            center: Vector3::new(0.45, 0.2, 0.5),
-            radius: 0.08,
-        },
-        Obstacle::Box {
-            center: Vector3::new(0.5, -0.3, 0.15),
-            half_extents: Vector3::new(0.1, 0.15, 0.15),
-            rpy: [0.0, 0.0, 0.3],
-        },
-        Obstacle::Capsule {
-            from: Vector3::new(-0.5, 0.5, 0.2),
-            to: Vector3::new(0.5, 0.5, 0.9),
-            radius: 0.04,
-        },
-    ];
+    let obstacles = panda_obstacles();
     let scene = Scene::new(&model, &obstacles).unwrap();
     let mut data = Data::new(&model);
     let (mut all, mut near, mut shifted) = (
