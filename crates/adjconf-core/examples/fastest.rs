@@ -8,15 +8,37 @@
 //! wall seconds and in process CPU seconds (every thread; a loaded machine
 //! inflates those less).
 
-use adjconf::planning::{fastest, plan, Neighbourhood};
+use adjconf::collision::Scene;
+use adjconf::planning::{fastest, plan, Fastest, Neighbourhood, Plan, PlanTask};
 use adjconf::scenario::{builtin, Scenario};
+
+/// The value of the argument `key=value`, if given and parsable.
+fn value<T: std::str::FromStr>(args: &[String], key: &str) -> Option<T> {
+    args.iter()
+        .find_map(|a| a.strip_prefix(key)?.strip_prefix('=')?.parse().ok())
+}
+
+/// The fastest stage alone, along `configs` (the path of `result`).
+fn stage(
+    scenario: &Scenario,
+    scene: Option<&Scene>,
+    task: &PlanTask,
+    result: &Plan,
+    configs: &[Vec<f64>],
+) -> Fastest {
+    fastest(
+        &scenario.model,
+        scene,
+        task.step.margin,
+        configs,
+        result.report.smoothed_path_time,
+        &task.fastest,
+    )
+}
 
 fn main() -> adjconf::Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let fine = args.iter().any(|a| a == "fine");
-    let iterations: Option<usize> = args
-        .iter()
-        .find_map(|a| a.strip_prefix("iterations=").and_then(|v| v.parse().ok()));
     let only: Vec<&String> = args
         .iter()
         .filter(|a| *a != "fine" && *a != "cpu" && !a.contains('='))
@@ -31,23 +53,17 @@ fn main() -> adjconf::Result<()> {
         let scenario = Scenario::from_toml_str(text, None)?;
         let spec = scenario.task.as_ref().expect("a [task]");
         let mut task = spec.plan_task(&scenario.solver);
-        if let Some(e) = args
-            .iter()
-            .find_map(|a| a.strip_prefix("smoothness=").and_then(|v| v.parse().ok()))
-        {
+        if let Some(e) = value(&args, "smoothness") {
             task.fastest.smoothness = e;
         }
-        if let Some(k) = args
-            .iter()
-            .find_map(|a| a.strip_prefix("samples=").and_then(|v| v.parse().ok()))
-        {
+        if let Some(k) = value(&args, "samples") {
             task.fastest.samples_per_span = k;
         }
-        if let Some(k) = iterations {
+        if let Some(k) = value(&args, "iterations") {
             task.fastest.sqp.max_iterations = k;
         }
         // `qp=interior`: the SQP's QPs as before the dual active-set
-        // method (the checked guess, then Clarabel on screened rows).
+        // method (the checked guess, then Clarabel).
         if args.iter().any(|a| a == "qp=interior") {
             task.fastest.sqp.dual_active_set_qp = false;
             task.fastest.sqp.working_set_guess = true;
@@ -61,20 +77,10 @@ fn main() -> adjconf::Result<()> {
         let result = plan(&scenario.model, scene, &task, &|_, _| {})?;
         let r = &result.report;
         // `repeat=N`: the stage alone N more times (for a profiler).
-        if let Some(k) = args.iter().find_map(|a| {
-            a.strip_prefix("repeat=")
-                .and_then(|v| v.parse::<usize>().ok())
-        }) {
+        if let Some(k) = value::<usize>(&args, "repeat") {
             let configs = result.path_configurations();
             for _ in 0..k {
-                std::hint::black_box(fastest(
-                    &scenario.model,
-                    scene,
-                    task.step.margin,
-                    &configs,
-                    r.smoothed_path_time,
-                    &task.fastest,
-                ));
+                std::hint::black_box(stage(&scenario, scene, &task, &result, &configs));
             }
             continue;
         }
@@ -115,9 +121,9 @@ fn main() -> adjconf::Result<()> {
 /// stage wall]` (s).
 fn stage_costs(
     scenario: &Scenario,
-    scene: Option<&adjconf::collision::Scene>,
-    task: &adjconf::planning::PlanTask,
-    result: &adjconf::planning::Plan,
+    scene: Option<&Scene>,
+    task: &PlanTask,
+    result: &Plan,
 ) -> adjconf::Result<[f64; 4]> {
     let cpu = || {
         let t = rustix::time::clock_gettime(rustix::time::ClockId::ProcessCPUTime);
@@ -133,14 +139,7 @@ fn stage_costs(
         least[0] = least[0].min(cpu() - start);
         least[2] = least[2].min(wall.elapsed().as_secs_f64());
         let (start, wall) = (cpu(), std::time::Instant::now());
-        std::hint::black_box(fastest(
-            &scenario.model,
-            scene,
-            task.step.margin,
-            &configs,
-            result.report.smoothed_path_time,
-            &task.fastest,
-        ));
+        std::hint::black_box(stage(scenario, scene, task, result, &configs));
         least[1] = least[1].min(cpu() - start);
         least[3] = least[3].min(wall.elapsed().as_secs_f64());
     }

@@ -326,10 +326,8 @@ impl DualActiveSet {
                 !self.is_active[r] && self.reference_value[r] - self.row_l1[r] * moved < 0.0
             })
             .count();
-        if 4 * uncertain > self.rows - m_e {
-            self.set_reference(b);
-        }
         let moved = if 4 * uncertain > self.rows - m_e {
+            self.set_reference(b);
             0.0
         } else {
             moved
@@ -435,29 +433,12 @@ impl DualActiveSet {
         let n = self.n;
         let iq = self.active.len();
         for jj in (iq + 1..n).rev() {
-            let (cc, ss) = (self.dn[jj - 1], self.dn[jj]);
-            let h = cc.hypot(ss);
-            if h == 0.0 {
+            let Some(rotation) = Givens::zeroing(self.dn[jj - 1], self.dn[jj]) else {
                 continue;
-            }
+            };
+            self.dn[jj - 1] = rotation.length;
             self.dn[jj] = 0.0;
-            let (mut cc, mut ss) = (cc / h, ss / h);
-            if cc < 0.0 {
-                cc = -cc;
-                ss = -ss;
-                self.dn[jj - 1] = -h;
-            } else {
-                self.dn[jj - 1] = h;
-            }
-            let xny = ss / (1.0 + cc);
-            let (left, right) = self.j.split_at_mut(jj * n);
-            let a = &mut left[(jj - 1) * n..];
-            let b = &mut right[..n];
-            for k in 0..n {
-                let (t1, t2) = (a[k], b[k]);
-                a[k] = t1 * cc + t2 * ss;
-                b[k] = xny * (t1 + a[k]) - t2;
-            }
+            rotation.rotate_columns(&mut self.j, n, jj - 1);
         }
         self.r[iq * n..iq * n + iq + 1].copy_from_slice(&self.dn[..=iq]);
         let diagonal = self.dn[iq].abs();
@@ -488,35 +469,66 @@ impl DualActiveSet {
             self.r[iq * n + i] = 0.0;
         }
         for jj in k..iq {
-            let (cc, ss) = (self.r[jj * n + jj], self.r[jj * n + jj + 1]);
-            let h = cc.hypot(ss);
-            if h == 0.0 {
+            let Some(rotation) = Givens::zeroing(self.r[jj * n + jj], self.r[jj * n + jj + 1])
+            else {
                 continue;
-            }
-            let (mut cc, mut ss) = (cc / h, ss / h);
+            };
+            self.r[jj * n + jj] = rotation.length;
             self.r[jj * n + jj + 1] = 0.0;
-            if cc < 0.0 {
-                self.r[jj * n + jj] = -h;
-                cc = -cc;
-                ss = -ss;
-            } else {
-                self.r[jj * n + jj] = h;
-            }
-            let xny = ss / (1.0 + cc);
             for c in jj + 1..iq {
-                let (t1, t2) = (self.r[c * n + jj], self.r[c * n + jj + 1]);
-                let new = t1 * cc + t2 * ss;
-                self.r[c * n + jj] = new;
-                self.r[c * n + jj + 1] = xny * (t1 + new) - t2;
+                let (upper, lower) = rotation.apply(self.r[c * n + jj], self.r[c * n + jj + 1]);
+                self.r[c * n + jj] = upper;
+                self.r[c * n + jj + 1] = lower;
             }
-            let (left, right) = self.j.split_at_mut((jj + 1) * n);
-            let a = &mut left[jj * n..];
-            let b = &mut right[..n];
-            for i in 0..n {
-                let (t1, t2) = (a[i], b[i]);
-                a[i] = t1 * cc + t2 * ss;
-                b[i] = xny * (a[i] + t1) - t2;
-            }
+            rotation.rotate_columns(&mut self.j, n, jj);
+        }
+    }
+}
+
+/// The plane rotation (a reflection, as in QuadProg++) that maps `(c, s)`
+/// to `(±length, 0)`, with `cos ≥ 0`.
+struct Givens {
+    cos: f64,
+    sin: f64,
+    /// `sin / (1 + cos)`: the second output from the first (one multiply
+    /// fewer, and stable since `cos ≥ 0`).
+    xny: f64,
+    /// The first output, `±hypot(c, s)`.
+    length: f64,
+}
+
+impl Givens {
+    /// The rotation zeroing `s` against `c`; `None` when both are zero.
+    fn zeroing(c: f64, s: f64) -> Option<Givens> {
+        let h = c.hypot(s);
+        if h == 0.0 {
+            return None;
+        }
+        let (cos, sin, length) = if c < 0.0 {
+            (-c / h, -s / h, -h)
+        } else {
+            (c / h, s / h, h)
+        };
+        Some(Givens {
+            cos,
+            sin,
+            xny: sin / (1.0 + cos),
+            length,
+        })
+    }
+
+    /// The rotated pair `(cos·a + sin·b, sin·a − cos·b)`.
+    fn apply(&self, a: f64, b: f64) -> (f64, f64) {
+        let first = a * self.cos + b * self.sin;
+        (first, self.xny * (a + first) - b)
+    }
+
+    /// Rotates columns `c` and `c + 1` of the column-major `n × n` matrix `m`.
+    fn rotate_columns(&self, m: &mut [f64], n: usize, c: usize) {
+        let (left, right) = m.split_at_mut((c + 1) * n);
+        let (first, second) = (&mut left[c * n..], &mut right[..n]);
+        for (a, b) in first.iter_mut().zip(second.iter_mut()) {
+            (*a, *b) = self.apply(*a, *b);
         }
     }
 }

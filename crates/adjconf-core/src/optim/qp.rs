@@ -42,7 +42,6 @@
 //! it never lost beyond the noise and wins on small QPs. Should an update be
 //! refused or a reused solve fail, the QP is rebuilt from scratch once
 //! before a failure is reported.
-
 //!
 //! **The dual active-set method** (`SqpSettings::dual_active_set_qp`, plain
 //! QP only): before Clarabel, `optim::dual_active_set` may answer the QP

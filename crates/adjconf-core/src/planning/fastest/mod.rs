@@ -46,8 +46,8 @@ pub use self::trajectory::{FastestTiming, FastestTrajectory};
 
 use self::optimise::optimise;
 use self::shortcut::{polyline_spline, shortcut};
-use self::timing::{fastest_verified, timed_candidates, Retimer};
-use self::verify::{MotionCheck, Verified};
+use self::timing::{fastest_verified, timed_candidates, Checked, Retimer};
+use self::verify::MotionCheck;
 use crate::algorithm::Data;
 use crate::collision::Scene;
 use crate::error::{check_nonnegative, Error, Result};
@@ -283,7 +283,7 @@ fn search(
 /// (`kept` of `path_length` configurations), the SQP iterations and the
 /// notes.
 fn outcome(
-    best: Option<(FastestTrajectory, Verified)>,
+    best: Option<Checked>,
     kept: Vec<usize>,
     path_length: usize,
     iterations: usize,
