@@ -7,7 +7,6 @@ TOML key (``task.margin``, ``solver.tolerance``) in both.
 """
 
 import copy
-import json
 import math
 import re
 
@@ -16,31 +15,7 @@ import pytest
 
 import adjconf
 from adjconf import errors
-
-
-def toml_value(v):
-    """The TOML text of a plain value (the few types the tests use)."""
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, int):
-        return str(v)
-    if isinstance(v, float):
-        if math.isnan(v):
-            return "nan"
-        if math.isinf(v):
-            return "inf" if v > 0 else "-inf"
-        return repr(v)
-    if isinstance(v, str):
-        return json.dumps(v)
-    if isinstance(v, (list, tuple)):
-        return "[" + ", ".join(toml_value(x) for x in v) + "]"
-    if isinstance(v, dict):
-        return "{ " + ", ".join(f"{k} = {toml_value(x)}" for k, x in v.items()) + " }"
-    raise TypeError(f"no TOML text for {v!r}")
-
-
-def toml_table(header, d):
-    return f"{header}\n" + "".join(f"{k} = {toml_value(v)}\n" for k, v in d.items())
+from adjconf.sweep_file import toml_dumps
 
 
 def names(message, field):
@@ -68,8 +43,7 @@ ROWS = [
 
 
 def dh_toml(rows):
-    text = 'name = "dh"\n[robot]\ndh = "standard"\n'
-    return text + "".join(toml_table("[[robot.joint]]", r) for r in rows)
+    return toml_dumps({"name": "dh", "robot": {"dh": "standard", "joint": rows}})
 
 
 # (change to row 1, error class, the field below the row).
@@ -152,13 +126,13 @@ START = [-0.50, 1.07, -3.21, 0.0, 0.3, 0.0]
 TASK = dict(start=START, goal=[-0.1047, 0.5886, -2.8502, -0.8, 1.3, 0.6], cells=[4, 3, 3],
             neighbourhood=6, weights=dict(a=1.0, b=1.0, c=1.0), torque_samples=21, margin=0.0, r_min=0.16)
 SOLVER = dict(max_iterations=100, tolerance=1e-6, threads=0)
-HEAD = ('name = "options"\n[robot]\npreset = "puma560"\n'
-        '[[obstacle]]\nkind = "sphere"\ncenter = [0.54, -0.32, 0.57]\nradius = 0.08\n')
+HEAD = {"name": "options", "robot": {"preset": "puma560"},
+        "obstacle": [{"kind": "sphere", "center": [0.54, -0.32, 0.57], "radius": 0.08}]}
 SOLVER_KEYS = {"max_iterations", "tolerance", "threads", "time_limit"}
 
 
 def options_toml(task, solver):
-    return HEAD + toml_table("[task]", task) + toml_table("[solver]", solver)
+    return toml_dumps({**HEAD, "task": task, "solver": solver})
 
 
 # (option, bad value, error class, field). A `weights` dict changes only the
