@@ -66,15 +66,8 @@ def collides(scene, tc, phi, v, samples):
     """Whether the inner plain path through (t_C, phi, v) collides or leaves
     the annulus at one of its `samples + 1` instants per sub-path (the start
     and the goal, in contact, are allowed to touch)."""
-    T, r, A, E = scene.T, scene.rin, scene.A, scene.E
-    cx, cy = r * math.cos(phi), r * math.sin(phi)
-    vx, vy = -v * math.sin(phi), v * math.cos(phi)
-    subs = (
-        (A, (0.0, 0.0), (cx, cy), (vx, vy), tc, scene.start_up),
-        ((cx, cy), (vx, vy), E, (0.0, 0.0), T - tc, not scene.start_up),
-    )
     s = np.linspace(0.0, 1.0, samples + 1)
-    for p0, v0, p1, v1, dur, up in subs:
+    for p0, v0, p1, v1, dur, up in bf._plain_subpaths(scene, tc, phi, v):
         ax = bf._bang_bang(p0[0], v0[0], p1[0], v1[0], dur)
         ay = bf._bang_bang(p0[1], v0[1], p1[1], v1[1], dur)
         # In chunks: 200 000 instants at once would need gigabytes.

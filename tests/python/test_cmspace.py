@@ -434,19 +434,25 @@ duration = 1.0
     assert all(not s.feasible and s.reason for s in result.strategies)
 
 
-def _plain_path_collisions(scene, tc, phi, v, samples):
-    """Peak force of the plain inner path through (t_C, phi, v) and how many
-    of its ``samples + 1`` instants per sub-path collide."""
+def _plain_subpaths(scene, tc, phi, v):
+    """The sub-paths A -> C and C -> E of the plain inner path through
+    (t_C, phi, v): (start, its velocity, end, its velocity, duration,
+    elbow up)."""
     T, r, A, E = scene.T, scene.rin, scene.A, scene.E
     cx, cy = r * math.cos(phi), r * math.sin(phi)
     vx, vy = -v * math.sin(phi), v * math.cos(phi)
-    subs = (
+    return (
         (A, (0.0, 0.0), (cx, cy), (vx, vy), tc, scene.start_up),
         ((cx, cy), (vx, vy), E, (0.0, 0.0), T - tc, not scene.start_up),
     )
+
+
+def _plain_path_collisions(scene, tc, phi, v, samples):
+    """Peak force of the plain inner path through (t_C, phi, v) and how many
+    of its ``samples + 1`` instants per sub-path collide."""
     peak, hits = 0.0, 0
     s = np.linspace(0.0, 1.0, samples + 1)
-    for p0, v0, p1, v1, dur, up in subs:
+    for p0, v0, p1, v1, dur, up in _plain_subpaths(scene, tc, phi, v):
         ax = _bang_bang(p0[0], v0[0], p1[0], v1[0], dur)
         ay = _bang_bang(p0[1], v0[1], p1[1], v1[1], dur)
         peak = max(peak, math.hypot(ax[0], ay[0]))
