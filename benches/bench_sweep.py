@@ -173,22 +173,19 @@ def part_overhead(n, repeats, tmp, no_plots=False, before=None):
               f"sweep(1 worker) {sw:.2f} s / {sc:.2f} s (rows {rows_cpu:.2f} s CPU) -> wall x{sw / lw:.3f}, "
               f"CPU x{sc / lc:.3f}; outside the plans: loop {loop_fixed:.2f} s, sweep {sweep_fixed:.2f} s -> "
               f"overhead {sweep_fixed - loop_fixed:.2f} s = x{run['overhead_ratio']:.3f}", flush=True)
-        if no_plots:
-            nw, nc, n_rows_cpu, _ = sweep_run(k, "no-plots")
-            run.update(no_plots_wall=nw, no_plots_cpu=nc, no_plots_rows_cpu=n_rows_cpu, no_plots_cpu_ratio=nc / lc,
-                       no_plots_overhead_cpu=(nc - n_rows_cpu) - loop_fixed,
-                       no_plots_overhead_ratio=1 + ((nc - n_rows_cpu) - loop_fixed) / lc)
-            print(f"    the same sweep with plots=False: {nw:.2f} s wall / {nc:.2f} s CPU (rows {n_rows_cpu:.2f} s) "
-                  f"-> CPU x{nc / lc:.3f}; overhead {run['no_plots_overhead_cpu']:.2f} s = "
-                  f"x{run['no_plots_overhead_ratio']:.3f}", flush=True)
+        # The same sweep without plots, and main's sweep (--before), each
+        # as `<prefix>_*` keys of the run.
+        variants = [("no_plots", "no-plots", None, "the same sweep with plots=False")] if no_plots else []
         if before:
-            bw, bc, b_rows_cpu, _ = sweep_run(k, "plots", before)
-            run.update(before_wall=bw, before_cpu=bc, before_rows_cpu=b_rows_cpu, before_cpu_ratio=bc / lc,
-                       before_overhead_cpu=(bc - b_rows_cpu) - loop_fixed,
-                       before_overhead_ratio=1 + ((bc - b_rows_cpu) - loop_fixed) / lc)
-            print(f"    the sweep of --before {before}: {bw:.2f} s wall / {bc:.2f} s CPU (rows {b_rows_cpu:.2f} s) "
-                  f"-> CPU x{bc / lc:.3f}; overhead {run['before_overhead_cpu']:.2f} s = "
-                  f"x{run['before_overhead_ratio']:.3f}", flush=True)
+            variants.append(("before", "plots", before, f"the sweep of --before {before}"))
+        for prefix, plots, path, label in variants:
+            w, c, r_cpu, _ = sweep_run(k, plots, path)
+            overhead = (c - r_cpu) - loop_fixed
+            run.update({f"{prefix}_wall": w, f"{prefix}_cpu": c, f"{prefix}_rows_cpu": r_cpu,
+                        f"{prefix}_cpu_ratio": c / lc, f"{prefix}_overhead_cpu": overhead,
+                        f"{prefix}_overhead_ratio": 1 + overhead / lc})
+            print(f"    {label}: {w:.2f} s wall / {c:.2f} s CPU (rows {r_cpu:.2f} s) "
+                  f"-> CPU x{c / lc:.3f}; overhead {overhead:.2f} s = x{1 + overhead / lc:.3f}", flush=True)
         runs.append(run)
     statuses = [r["status"] for r in rows]
 
