@@ -267,31 +267,42 @@ def test_ctrl_c_during_the_fastest_stage_interrupts_the_plan():
 
 
 def test_ctrl_c_interrupts_cmspace_and_topp():
+    # Each phase repeats its call until interrupted and announces itself on
+    # stdout first, so the signal lands inside the phase however fast the
+    # machine is.
     code = textwrap.dedent(
         """
-        import numpy as np, adjconf
+        import sys, numpy as np, adjconf
         from adjconf import cmspace
         r = adjconf.Robot.preset('puma560')
+        print('topp', flush=True)
         try:
-            for _ in range(1000):
+            for _ in range(100000):
                 r.time_optimal_line(np.zeros(6), np.full(6, 0.3), grid_points=100000, check_per_interval=2)
             print('finished')
         except KeyboardInterrupt:
             print('interrupted')
+        print('cm', flush=True)
         try:
-            cmspace.plan(**%r, duration=1.0, options={'budget': 2000, 'starts': 50})
+            for _ in range(100000):
+                cmspace.plan(**%r, duration=1.0, options={'budget': 2000, 'starts': 50})
             print('finished')
         except KeyboardInterrupt:
             print('interrupted')
         """ % (CM_TASK,))
     child = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                              text=True, preexec_fn=_default_sigint)
-    time.sleep(2.0)
-    child.send_signal(signal.SIGINT)
-    time.sleep(2.0)
-    child.send_signal(signal.SIGINT)
+    lines = []
+    for phase in ("topp", "cm"):
+        line = child.stdout.readline().strip()
+        while line != phase and line:
+            lines.append(line)
+            line = child.stdout.readline().strip()
+        assert line == phase, (lines, child.stderr.read())
+        time.sleep(1.0)
+        child.send_signal(signal.SIGINT)
     out, err = child.communicate(timeout=60)
-    assert out.split() == ["interrupted", "interrupted"], (out, err)
+    assert lines + out.split() == ["interrupted", "interrupted"], (lines, out, err)
     assert "PanicException" not in err
 
 
