@@ -90,37 +90,19 @@ impl PlanReport {
             .iter()
             .filter(|a| a.result.converged())
             .collect();
-        let mean = |v: &mut dyn Iterator<Item = f64>, count: usize| {
-            if count == 0 {
-                f64::NAN
-            } else {
-                v.sum::<f64>() / count as f64
-            }
-        };
-        let mut failures: Vec<(String, usize)> = Vec::new();
-        for a in space.attempts.iter().filter(|a| !a.result.converged()) {
-            let reason = a.result.status.kind();
-            match failures.iter_mut().find(|(r, _)| *r == reason) {
-                Some((_, c)) => *c += 1,
-                None => failures.push((reason, 1)),
-            }
-        }
-        failures.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
         PlanReport {
             attempts,
             converged: converged.len(),
-            convergence_percent: if attempts == 0 {
-                0.0
-            } else {
-                100.0 * converged.len() as f64 / attempts as f64
-            },
-            mean_motion_time: mean(
-                &mut converged.iter().map(|a| a.result.time),
-                converged.len(),
+            convergence_percent: ratio_or(100.0 * converged.len() as f64, attempts as f64, 0.0),
+            mean_motion_time: ratio_or(
+                converged.iter().map(|a| a.result.time).sum(),
+                converged.len() as f64,
+                f64::NAN,
             ),
-            mean_solve_seconds: mean(
-                &mut space.attempts.iter().map(|a| a.result.seconds),
-                attempts,
+            mean_solve_seconds: ratio_or(
+                space.attempts.iter().map(|a| a.result.seconds).sum(),
+                attempts as f64,
+                f64::NAN,
             ),
             nodes_configured: space.nodes_configured(),
             nodes: space.configurations.len(),
@@ -133,11 +115,7 @@ impl PlanReport {
             connections_tried: space.connections_tried,
             planning_seconds,
             time_limit_reached: space.time_limited,
-            solves_per_second: if planning_seconds > 0.0 {
-                attempts as f64 / planning_seconds
-            } else {
-                0.0
-            },
+            solves_per_second: ratio_or(attempts as f64, planning_seconds, 0.0),
             path_time,
             smoothed_path_time: smoothing.time(path_time),
             smoothing_used: smoothing.used(),
@@ -154,10 +132,35 @@ impl PlanReport {
                 .map(|a| a.level + 1)
                 .max()
                 .unwrap_or(0),
-            failures,
+            failures: failures_by_kind(space),
             warnings: Vec::new(),
         }
     }
+}
+
+/// `numerator / denominator`, or `otherwise` when nothing was counted
+/// (a mean over no attempts is undefined: NaN; a rate over no time is 0).
+fn ratio_or(numerator: f64, denominator: f64, otherwise: f64) -> f64 {
+    if denominator > 0.0 {
+        numerator / denominator
+    } else {
+        otherwise
+    }
+}
+
+/// Failed attempts grouped by the kind of their outcome (never by the
+/// wording of its message), most frequent first, ties by name.
+fn failures_by_kind(space: &ConfigurationSpace) -> Vec<(String, usize)> {
+    let mut failures: Vec<(String, usize)> = Vec::new();
+    for a in space.attempts.iter().filter(|a| !a.result.converged()) {
+        let kind = a.result.status.kind();
+        match failures.iter_mut().find(|(k, _)| *k == kind) {
+            Some((_, count)) => *count += 1,
+            None => failures.push((kind, 1)),
+        }
+    }
+    failures.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
+    failures
 }
 
 impl PlanReport {
