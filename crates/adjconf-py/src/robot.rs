@@ -60,6 +60,12 @@ impl Robot {
         }
     }
 
+    /// The states named `what` (`q`, `qd`, `qdd`): one (n,) or a batch (N, n)
+    /// of this robot's joint vectors, read and checked once for every method.
+    fn states(&self, what: &str, obj: &Bound<'_, PyAny>) -> PyResult<States> {
+        read_states(what, &as_array(what, obj)?, self.model.dof())
+    }
+
     /// Runs `per_state(data, k, q_k, out_k)` over every state of `q` with
     /// the GIL released; large batches are split over the cores (each state
     /// is independent, so the numbers do not depend on the split), and
@@ -431,7 +437,7 @@ impl Robot {
         q: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let n = self.model.dof();
-        let q = read_states("q", &as_array("q", q)?, n)?;
+        let q = self.states("q", q)?;
         let item = 16 * (n + 1);
         let out = self.map_states(py, "frames", &q, item, |model, data, _, qk, out| {
             algorithm::forward_kinematics(model, data, qk)?;
@@ -457,7 +463,7 @@ impl Robot {
         q: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let (body, at) = self.locate(link, at)?;
-        let q = read_states("q", &as_array("q", q)?, self.model.dof())?;
+        let q = self.states("q", q)?;
         let out = self.map_states(py, "point", &q, 3, |model, data, _, qk, out| {
             algorithm::forward_kinematics(model, data, qk)?;
             out.copy_from_slice(algorithm::point_position(data, body, &at).as_slice());
@@ -476,7 +482,7 @@ impl Robot {
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let (body, at) = self.locate(link, at)?;
         let n = self.model.dof();
-        let q = read_states("q", &as_array("q", q)?, n)?;
+        let q = self.states("q", q)?;
         let out = self.map_states(
             py,
             "point_jacobian",
@@ -503,9 +509,9 @@ impl Robot {
         qdd: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let n = self.model.dof();
-        let q = read_states("q", &as_array("q", q)?, n)?;
-        let qd = read_states("qd", &as_array("qd", qd)?, n)?;
-        let qdd = read_states("qdd", &as_array("qdd", qdd)?, n)?;
+        let q = self.states("q", q)?;
+        let qd = self.states("qd", qd)?;
+        let qdd = self.states("qdd", qdd)?;
         check_same_batch(&q, &qd, "qd")?;
         check_same_batch(&q, &qdd, "qdd")?;
         let out = self.map_states(py, "rnea", &q, n, |model, data, k, qk, out| {
@@ -526,9 +532,9 @@ impl Robot {
         qdd: &Bound<'py, PyAny>,
     ) -> PyResult<(Array<'py>, Array<'py>)> {
         let n = self.model.dof();
-        let q = read_states("q", &as_array("q", q)?, n)?;
-        let qd = read_states("qd", &as_array("qd", qd)?, n)?;
-        let qdd = read_states("qdd", &as_array("qdd", qdd)?, n)?;
+        let q = self.states("q", q)?;
+        let qd = self.states("qd", qd)?;
+        let qdd = self.states("qdd", qdd)?;
         check_same_batch(&q, &qd, "qd")?;
         check_same_batch(&q, &qdd, "qdd")?;
         let nn = n * n;
@@ -700,7 +706,7 @@ impl Robot {
         q: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let n = self.model.dof();
-        let q = read_states("q", &as_array("q", q)?, n)?;
+        let q = self.states("q", q)?;
         let out = self.map_states(py, "gravity", &q, n, |model, data, _, qk, out| {
             algorithm::gravity_torque(model, data, qk, out)
         })?;
@@ -714,7 +720,7 @@ impl Robot {
         q: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let n = self.model.dof();
-        let q = read_states("q", &as_array("q", q)?, n)?;
+        let q = self.states("q", q)?;
         let out = self.map_states(py, "mass_matrix", &q, n * n, |model, data, _, qk, out| {
             let mut m = DMatrix::zeros(n, n);
             algorithm::mass_matrix(model, data, qk, &mut m)?;
@@ -731,7 +737,7 @@ impl Robot {
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        let q = read_states("q", &as_array("q", q)?, self.model.dof())?;
+        let q = self.states("q", q)?;
         let out = self.map_states(py, "com", &q, 3, |model, data, _, qk, out| {
             out.copy_from_slice(algorithm::center_of_mass(model, data, qk)?.as_slice());
             Ok(())
@@ -746,7 +752,7 @@ impl Robot {
         q: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let n = self.model.dof();
-        let q = read_states("q", &as_array("q", q)?, n)?;
+        let q = self.states("q", q)?;
         let out = self.map_states(py, "com_jacobian", &q, 3 * n, |model, data, _, qk, out| {
             let mut jac = Matrix3xX::zeros(n);
             algorithm::com_jacobian(model, data, qk, &mut jac)?;
