@@ -155,6 +155,15 @@ fn no_jac(_: &[f64]) -> Vec<Vec<f64>> {
     Vec::new()
 }
 
+/// Writes a Jacobian given as rows into the solver's matrix.
+fn copy_rows(rows: &[Vec<f64>], jac: &mut DMatrix<f64>) {
+    for (i, row) in rows.iter().enumerate() {
+        for (j, v) in row.iter().enumerate() {
+            jac[(i, j)] = *v;
+        }
+    }
+}
+
 impl Problem for Closures {
     fn num_variables(&self) -> usize {
         self.n
@@ -183,11 +192,7 @@ impl Problem for Closures {
         Ok(())
     }
     fn equality_jacobian(&self, x: &[f64], jac: &mut DMatrix<f64>) -> adjconf::Result<()> {
-        for (i, row) in (self.je)(x).iter().enumerate() {
-            for (j, v) in row.iter().enumerate() {
-                jac[(i, j)] = *v;
-            }
-        }
+        copy_rows(&(self.je)(x), jac);
         Ok(())
     }
     fn inequalities(&self, x: &[f64], c: &mut [f64]) -> adjconf::Result<()> {
@@ -195,11 +200,7 @@ impl Problem for Closures {
         Ok(())
     }
     fn inequality_jacobian(&self, x: &[f64], jac: &mut DMatrix<f64>) -> adjconf::Result<()> {
-        for (i, row) in (self.ji)(x).iter().enumerate() {
-            for (j, v) in row.iter().enumerate() {
-                jac[(i, j)] = *v;
-            }
-        }
+        copy_rows(&(self.ji)(x), jac);
         Ok(())
     }
 }
