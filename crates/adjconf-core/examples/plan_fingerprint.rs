@@ -6,19 +6,36 @@
 //! `plan_equivalence` compares today's plans with it.
 //!
 //! Run: `cargo run --release -p adjconf --example plan_fingerprint > tests/data/planning_baseline.json`
-//! (`--no-shortcuts`: every attempt solved; `--small`: the seven benchmarks only).
+//! (`--no-shortcuts`: every attempt solved; `--small`: the seven benchmarks only;
+//! `--graph-only`: no fastest trajectory, for profiling the graph;
+//! `--clarabel-steps`: the step QPs solved by Clarabel alone, as before the
+//! dual active-set method served them, to compare both in one build).
 
 use adjconf::planning::{plan, Neighbourhood, StepStatus};
 use adjconf::scenario::{builtin, Scenario};
 use serde_json::{json, Value};
 
-fn fingerprint(name: &str, scenario: &Scenario, shortcuts: bool) -> Value {
+/// What the command line changes in each plan.
+struct Options {
+    shortcuts: bool,
+    graph_only: bool,
+    clarabel_steps: bool,
+}
+
+fn fingerprint(name: &str, scenario: &Scenario, options: &Options) -> Value {
     let mut task = scenario
         .task
         .as_ref()
         .expect("a [task]")
         .plan_task(&scenario.solver);
-    task.step.shortcuts = shortcuts;
+    task.step.shortcuts = options.shortcuts;
+    if options.graph_only {
+        task.fastest.enabled = false;
+    }
+    if options.clarabel_steps {
+        task.step.sqp.dual_active_set_qp = false;
+        task.step.sqp.dual_active_set_elastic_qp = false;
+    }
     let scene = scenario.scene().expect("the benchmark's scene");
     let scene = (!scenario.obstacles.is_empty()).then_some(&scene);
     let plan = plan(&scenario.model, scene, &task, &|_, _| {}).expect("the benchmark plans");
@@ -93,13 +110,22 @@ fn fingerprint(name: &str, scenario: &Scenario, shortcuts: bool) -> Value {
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
-    let shortcuts = !args.iter().any(|a| a == "--no-shortcuts");
+    let options = Options {
+        shortcuts: !args.iter().any(|a| a == "--no-shortcuts"),
+        graph_only: args.iter().any(|a| a == "--graph-only"),
+        clarabel_steps: args.iter().any(|a| a == "--clarabel-steps"),
+    };
     let small = args.iter().any(|a| a == "--small");
     let mut out = Vec::new();
     for (name, text) in builtin().iter().filter(|(n, _)| n.starts_with("puma560")) {
         let scenario = Scenario::from_toml_str(text, None).expect("a builtin scenario");
-        out.push(fingerprint(name, &scenario, shortcuts));
+        out.push(fingerprint(name, &scenario, &options));
     }
+    let seconds: f64 = out
+        .iter()
+        .map(|v| v["planning_seconds"].as_f64().unwrap_or(0.0))
+        .sum();
+    eprintln!("the seven benchmarks' graphs: {seconds:.3} s");
     if small {
         println!("{}", serde_json::to_string_pretty(&out).expect("JSON"));
         return;
@@ -127,7 +153,7 @@ fn main() {
                 26
             }
         );
-        out.push(fingerprint(&name, &scenario, shortcuts));
+        out.push(fingerprint(&name, &scenario, &options));
     }
     println!("{}", serde_json::to_string_pretty(&out).expect("JSON"));
 }

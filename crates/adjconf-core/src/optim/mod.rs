@@ -42,6 +42,7 @@
 //! ```
 
 mod dual_active_set;
+mod elastic_dual;
 mod hessian;
 mod kkt;
 mod problem;

@@ -44,26 +44,36 @@
 //! before a failure is reported.
 //!
 //! **The dual active-set method** (`SqpSettings::dual_active_set_qp`, plain
-//! QP only): before Clarabel, `optim::dual_active_set` may answer the QP
+//! QP): before Clarabel, `optim::dual_active_set` may answer the QP
 //! exactly at a fraction of the cost when few of many rows bind; Clarabel
-//! solves it whenever that method gives no answer.
+//! solves it whenever that method gives no answer. With
+//! `SqpSettings::dual_active_set_elastic_qp` the elastic and feasibility
+//! QPs are tried the same way, as plain QPs over the step once each
+//! softened row's side is fixed (`optim::elastic_dual`).
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 use nalgebra::DMatrix;
 
-use super::dual_active_set::DualActiveSet;
+use super::dual_active_set::{DualActiveSet, DualFailure};
+use super::elastic_dual::{ElasticDual, ElasticRows};
 use super::result::EvaluationCounts;
 use super::working_set::WorkingSet;
 
-/// What is tried on a plain QP before a whole Clarabel solve, in this
-/// order (each answer is the QP's exact solution, or the next is tried).
+/// What is tried on a QP before a whole Clarabel solve, in this order
+/// (each answer is the QP's exact solution, or the next is tried).
 #[derive(Debug, Clone, Copy, Default)]
-pub(crate) struct PlainQpMethods {
-    /// The checked active-set guess (`optim::working_set`).
+pub(crate) struct QpMethods {
+    /// The checked active-set guess (`optim::working_set`; plain QP only).
     pub working_set_guess: bool,
-    /// The dual active-set method (`optim::dual_active_set`).
+    /// The dual active-set method (`optim::dual_active_set`; on the
+    /// elastic QP through `optim::elastic_dual`).
     pub dual_active_set: bool,
+    /// Take the dual method's proof of infeasibility (a violated row whose
+    /// normal lies in the span of the active ones, with no multiplier
+    /// bounding the dual step: the dual is unbounded) as the plain QP's
+    /// answer, instead of asking Clarabel for its own certificate.
+    pub trust_dual_infeasibility: bool,
 }
 
 /// Why a QP solve failed.
@@ -108,8 +118,12 @@ pub(crate) struct ElasticQp {
     /// The checked active-set guess tried before Clarabel (plain QP only;
     /// see `optim::working_set`).
     guess: Option<WorkingSet>,
-    /// The dual active-set method, when enabled (plain QP only).
+    /// The dual active-set method, when enabled (plain QP).
     dual: Option<Box<DualActiveSet>>,
+    /// See [`QpMethods::trust_dual_infeasibility`].
+    trust_dual_infeasibility: bool,
+    /// The dual active-set method on the elastic QP's sides, when enabled.
+    elastic_dual: Option<Box<ElasticDual>>,
     /// The step `d` of the last solve.
     pub d: Vec<f64>,
     /// `λ_E` of the last solve (Problem sign convention).
@@ -145,7 +159,7 @@ impl ElasticQp {
         hi: &[f64],
         elastic: bool,
         reuse: bool,
-        methods: PlainQpMethods,
+        methods: QpMethods,
     ) -> Self {
         let pattern: Vec<Vec<usize>> = match sparsity {
             Some(columns) => columns.to_vec(),
@@ -185,6 +199,8 @@ impl ElasticQp {
             reuse,
             guess: None,
             dual: None,
+            trust_dual_infeasibility: methods.trust_dual_infeasibility,
+            elastic_dual: None,
             d: vec![0.0; n],
             lambda_eq: vec![0.0; m_e],
             lambda_ineq: vec![0.0; m_i],
@@ -249,7 +265,25 @@ impl ElasticQp {
         if methods.dual_active_set && !elastic {
             qp.dual = Some(Box::new(DualActiveSet::new(n, rows.total)));
         }
+        if methods.dual_active_set && elastic {
+            let layout = qp.elastic_rows();
+            qp.elastic_dual = Some(Box::new(ElasticDual::new(n, &qp.a, &layout)));
+        }
         qp
+    }
+
+    /// The row layout, as `optim::elastic_dual` reads it.
+    fn elastic_rows(&self) -> ElasticRows {
+        let rows = self.rows();
+        ElasticRows {
+            m_e: self.m_e,
+            m_i: self.m_i,
+            v: rows.v,
+            w: rows.w,
+            t: rows.t,
+            lower: rows.lower,
+            total: rows.total,
+        }
     }
 
     fn rows(&self) -> Rows {
@@ -402,9 +436,13 @@ impl ElasticQp {
             }
         }
         if let Some(mut dual) = self.dual.take() {
-            let solved = dual
-                .solve(&self.p, &self.q, &self.a, &self.b, self.m_e)
-                .is_ok();
+            let answer = dual.solve(&self.p, &self.q, &self.a, &self.b, self.m_e);
+            if answer == Err(DualFailure::Infeasible) && self.trust_dual_infeasibility {
+                self.dual = Some(dual);
+                counts.qp_dual_active_set += 1;
+                return Err(QpError::Infeasible);
+            }
+            let solved = answer.is_ok();
             if solved {
                 self.store(&dual.x, &dual.y);
                 if let Some(guess) = self.guess.as_mut() {
@@ -413,6 +451,18 @@ impl ElasticQp {
                 counts.qp_dual_active_set += 1;
             }
             self.dual = Some(dual);
+            if solved {
+                return Ok(());
+            }
+        }
+        if let Some(mut dual) = self.elastic_dual.take() {
+            let layout = self.elastic_rows();
+            let solved = dual.solve(&self.p, &self.q, &self.a, &self.b, &layout);
+            if solved {
+                self.store(&dual.x, &dual.z);
+                counts.qp_dual_active_set += 1;
+            }
+            self.elastic_dual = Some(dual);
             if solved {
                 return Ok(());
             }
@@ -540,7 +590,7 @@ mod dual_active_set_tests {
     use super::tests_support::load_random;
     use super::*;
 
-    fn with(methods: PlainQpMethods, n: usize, m_e: usize, m: usize) -> ElasticQp {
+    fn with(methods: QpMethods, n: usize, m_e: usize, m: usize) -> ElasticQp {
         let (lo, hi) = (vec![-1.0; n], vec![1.0; n]);
         ElasticQp::new(n, m_e, m, None, &lo, &hi, false, true, methods)
     }
@@ -549,7 +599,7 @@ mod dual_active_set_tests {
     /// convex QPs with equalities, many rows (some binding) and bounds.
     #[test]
     fn dual_active_set_gives_clarabels_solution() {
-        let dual = PlainQpMethods {
+        let dual = QpMethods {
             dual_active_set: true,
             ..Default::default()
         };
@@ -561,7 +611,7 @@ mod dual_active_set_tests {
         {
             for round in 0..4u64 {
                 let seed = 10 * seed as u64 + round;
-                let mut reference = with(PlainQpMethods::default(), n, m_e, m);
+                let mut reference = with(QpMethods::default(), n, m_e, m);
                 let mut fast = with(dual, n, m_e, m);
                 load_random(&mut reference, n, m_e, m, seed);
                 load_random(&mut fast, n, m_e, m, seed);
@@ -604,9 +654,9 @@ mod dual_active_set_tests {
             n in 1usize..16, m_e in 0usize..3, m in 0usize..50, seed in 0u64..1000
         ) {
             let m_e = m_e.min(n - 1);
-            let dual = PlainQpMethods { dual_active_set: true, ..Default::default() };
+            let dual = QpMethods { dual_active_set: true, ..Default::default() };
             let mut counts = EvaluationCounts::default();
-            let mut reference = with(PlainQpMethods::default(), n, m_e, m);
+            let mut reference = with(QpMethods::default(), n, m_e, m);
             let mut fast = with(dual, n, m_e, m);
             load_random(&mut reference, n, m_e, m, seed);
             load_random(&mut fast, n, m_e, m, seed);
@@ -627,13 +677,101 @@ mod dual_active_set_tests {
         }
     }
 
+    /// `m_e` equalities and `m` inequalities, most of them violated at
+    /// `d = 0` and inconsistent with each other and the bounds `±0.3`, with
+    /// penalty `rho` (a zero gradient and `rho = 1e8`: the feasibility QP).
+    fn load_inconsistent(qp: &mut ElasticQp, n: usize, m_e: usize, m: usize, seed: u64, rho: f64) {
+        load_random(qp, n, m_e, m, seed);
+        let mut state = seed
+            .wrapping_mul(2862933555777941757)
+            .wrapping_add(3037000493);
+        let mut r = move || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+        };
+        let c_eq: Vec<f64> = (0..m_e).map(|_| 2.0 * r()).collect();
+        let c: Vec<f64> = (0..m).map(|_| 1.5 * r() - 0.5).collect();
+        let (lo, hi) = (vec![-0.3; n], vec![0.3; n]);
+        qp.set_rhs(&c_eq, &c, &vec![0.0; n], &lo, &hi);
+        if rho >= 1e8 {
+            qp.set_cost(&vec![0.0; n], rho);
+        } else {
+            let g: Vec<f64> = (0..n).map(|_| 3.0 * r()).collect();
+            qp.set_cost(&g, rho);
+        }
+    }
+
+    fn elastic_with(dual: bool, n: usize, m_e: usize, m: usize) -> ElasticQp {
+        let (lo, hi) = (vec![-0.3; n], vec![0.3; n]);
+        let methods = QpMethods {
+            dual_active_set: dual,
+            ..Default::default()
+        };
+        ElasticQp::new(n, m_e, m, None, &lo, &hi, true, true, methods)
+    }
+
+    /// The elastic and feasibility QPs answered by the dual method on
+    /// their sides have Clarabel's solution: the same step and the same
+    /// multipliers (the optimum is unique: `B` is positive definite).
+    #[test]
+    fn elastic_qps_by_sides_give_clarabels_solution() {
+        let mut counts = EvaluationCounts::default();
+        let mut answered = 0;
+        let mut capped = 0;
+        for (case, (n, m_e, m)) in [(7, 3, 40), (7, 0, 60), (4, 1, 10), (7, 3, 120)]
+            .into_iter()
+            .enumerate()
+        {
+            for (round, rho) in [1.0, 10.0, 1e3, 1e8].into_iter().enumerate() {
+                let seed = 100 * case as u64 + round as u64;
+                let mut reference = elastic_with(false, n, m_e, m);
+                let mut fast = elastic_with(true, n, m_e, m);
+                load_inconsistent(&mut reference, n, m_e, m, seed, rho);
+                load_inconsistent(&mut fast, n, m_e, m, seed, rho);
+                reference.solve(&mut counts).unwrap();
+                let before = counts.qp_dual_active_set;
+                fast.solve(&mut counts).unwrap();
+                if counts.qp_dual_active_set == before {
+                    continue;
+                }
+                answered += 1;
+                // Clarabel's tolerances are relative to the cost's size.
+                let scale = rho.max(1.0);
+                for j in 0..n {
+                    assert!(
+                        (reference.d[j] - fast.d[j]).abs() < 1e-6,
+                        "case {case} rho {rho}: d[{j}] {} vs {}",
+                        reference.d[j],
+                        fast.d[j]
+                    );
+                    assert!((reference.mu_bounds[j] - fast.mu_bounds[j]).abs() < 1e-6 * scale);
+                }
+                for i in 0..m_e {
+                    assert!((reference.lambda_eq[i] - fast.lambda_eq[i]).abs() < 1e-6 * scale);
+                }
+                for i in 0..m {
+                    let (a, b) = (reference.lambda_ineq[i], fast.lambda_ineq[i]);
+                    assert!(
+                        (a - b).abs() < 1e-6 * scale,
+                        "case {case} rho {rho} row {i}: {a} vs {b}"
+                    );
+                    capped += usize::from(b > (1.0 - 1e-9) * rho);
+                }
+            }
+        }
+        assert!(answered >= 12, "only {answered} of 16 answered");
+        assert!(capped > 10, "no row is on its violated side: {capped}");
+    }
+
     /// An infeasible plain QP gets no answer from the dual method, and
     /// Clarabel, taking over, certifies it.
     #[test]
     fn an_infeasible_qp_falls_back_to_clarabels_certificate() {
         let n = 2;
         let mut qp = with(
-            PlainQpMethods {
+            QpMethods {
                 dual_active_set: true,
                 ..Default::default()
             },

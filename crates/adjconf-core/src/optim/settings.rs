@@ -75,6 +75,16 @@ pub struct SqpSettings {
     /// planners' recorded iterates stay as they are; on for the fastest
     /// trajectory.
     pub dual_active_set_qp: bool,
+    /// Solve the elastic and feasibility QPs by the dual method too:
+    /// with each softened row's side (satisfied or violated) fixed, the
+    /// elastic QP is a plain QP over the step, and a side whose multiplier
+    /// exceeds its penalty bound is switched until the elastic QP's KKT
+    /// conditions hold (`optim::elastic_dual`); Clarabel takes over when
+    /// that gives no answer. With it, the dual method's proof that a plain
+    /// QP is infeasible (an unbounded dual) sends the iteration to the
+    /// elastic QP without a Clarabel certificate. Off by default (the
+    /// fastest stage's recorded iterates); on for the planner's steps.
+    pub dual_active_set_elastic_qp: bool,
     /// Record one [`IterationRecord`](super::IterationRecord) per iteration.
     pub record_history: bool,
     /// Fewest iterations before the solve may end as converged (`0`: an
@@ -125,6 +135,7 @@ impl Default for SqpSettings {
             reuse_qp_solver: true,
             working_set_guess: true,
             dual_active_set_qp: false,
+            dual_active_set_elastic_qp: false,
             record_history: false,
             min_iterations: 0,
             relative_termination: false,

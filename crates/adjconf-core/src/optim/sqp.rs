@@ -40,7 +40,7 @@ use nalgebra::{DMatrix, DVector};
 use super::hessian::{convexify, correct_inertia, negative_curvature, ActiveRows, DampedBfgs};
 use super::kkt::{self, KktResiduals};
 use super::problem::Problem;
-use super::qp::{ElasticQp, PlainQpMethods};
+use super::qp::{ElasticQp, QpMethods};
 use super::result::{EvaluationCounts, IterationRecord, Multipliers, SqpResult, SqpStatus};
 use super::settings::{HessianCorrection, SqpSettings};
 use crate::error::{check_len, Error, Result};
@@ -237,9 +237,10 @@ impl Sqp {
             &hi,
             false,
             st.reuse_qp_solver,
-            PlainQpMethods {
+            QpMethods {
                 working_set_guess: st.working_set_guess,
                 dual_active_set: st.dual_active_set_qp,
+                trust_dual_infeasibility: st.dual_active_set_elastic_qp,
             },
         );
         let mut elastic: Option<ElasticQp> = None;
@@ -464,7 +465,10 @@ impl Sqp {
                         &hi,
                         true,
                         st.reuse_qp_solver,
-                        PlainQpMethods::default(),
+                        QpMethods {
+                            dual_active_set: st.dual_active_set_elastic_qp,
+                            ..QpMethods::default()
+                        },
                     )
                 });
                 // rho is not raised to the plain QP's multipliers: near an

@@ -70,6 +70,12 @@ impl Default for AdjacentSettings {
                 tol_stationarity: 1e-6,
                 tol_feasibility: 1e-8,
                 tol_complementarity: 1e-6,
+                // The step QPs (7 variables, tens of rows), plain and
+                // elastic, are answered exactly by the dual active-set
+                // method at a fraction of an interior-point solve
+                // (BENCHMARKS.md, "Planning speed").
+                dual_active_set_qp: true,
+                dual_active_set_elastic_qp: true,
                 ..SqpSettings::default()
             },
             shortcuts: true,
