@@ -207,46 +207,7 @@ impl ElasticQp {
             mu_bounds: vec![0.0; n],
         };
         let rows = qp.rows();
-
-        // A, column by column; values of the d-columns are set per iteration.
-        let mut colptr = Vec::with_capacity(nvar + 1);
-        let mut rowval = Vec::new();
-        let mut nzval = Vec::new();
-        colptr.push(0);
-        for j in 0..n {
-            for &r in &qp.pattern[j] {
-                rowval.push(r);
-                nzval.push(0.0);
-            }
-            if let Some(k) = qp.lower.iter().position(|&l| l == j) {
-                rowval.push(rows.lower + k);
-                nzval.push(-1.0);
-            }
-            if let Some(k) = qp.upper.iter().position(|&u| u == j) {
-                rowval.push(rows.upper + k);
-                nzval.push(1.0);
-            }
-            colptr.push(rowval.len());
-        }
-        let slacks = if elastic { (m_e, m_i) } else { (0, 0) };
-        for i in 0..slacks.0 {
-            // v_i: c_E + J_E d − v + w = 0 and −v ≤ 0
-            rowval.extend([i, rows.v + i]);
-            nzval.extend([-1.0, -1.0]);
-            colptr.push(rowval.len());
-        }
-        for i in 0..slacks.0 {
-            rowval.extend([i, rows.w + i]);
-            nzval.extend([1.0, -1.0]);
-            colptr.push(rowval.len());
-        }
-        for i in 0..slacks.1 {
-            // t_i: −J_I d − t ≤ c_I and −t ≤ 0
-            rowval.extend([rows.ineq + i, rows.t + i]);
-            nzval.extend([-1.0, -1.0]);
-            colptr.push(rowval.len());
-        }
-        qp.a = CscMatrix::new(rows.total, nvar, colptr, rowval, nzval);
+        qp.a = qp.constraint_pattern(&rows);
         qp.b = vec![0.0; rows.total];
         qp.cones = Vec::new();
         if m_e > 0 {
@@ -284,6 +245,54 @@ impl ElasticQp {
             lower: rows.lower,
             total: rows.total,
         }
+    }
+
+    /// `A`'s pattern, column by column: the step columns' Jacobian entries
+    /// (values set per iteration) and bound rows, then the slack columns.
+    fn constraint_pattern(&self, rows: &Rows) -> CscMatrix<f64> {
+        let nvar = self.q.len();
+        let mut colptr = Vec::with_capacity(nvar + 1);
+        let mut rowval = Vec::new();
+        let mut nzval = Vec::new();
+        colptr.push(0);
+        for j in 0..self.n {
+            for &r in &self.pattern[j] {
+                rowval.push(r);
+                nzval.push(0.0);
+            }
+            if let Some(k) = self.lower.iter().position(|&l| l == j) {
+                rowval.push(rows.lower + k);
+                nzval.push(-1.0);
+            }
+            if let Some(k) = self.upper.iter().position(|&u| u == j) {
+                rowval.push(rows.upper + k);
+                nzval.push(1.0);
+            }
+            colptr.push(rowval.len());
+        }
+        let slacks = if self.elastic {
+            (self.m_e, self.m_i)
+        } else {
+            (0, 0)
+        };
+        for i in 0..slacks.0 {
+            // v_i: c_E + J_E d − v + w = 0 and −v ≤ 0
+            rowval.extend([i, rows.v + i]);
+            nzval.extend([-1.0, -1.0]);
+            colptr.push(rowval.len());
+        }
+        for i in 0..slacks.0 {
+            rowval.extend([i, rows.w + i]);
+            nzval.extend([1.0, -1.0]);
+            colptr.push(rowval.len());
+        }
+        for i in 0..slacks.1 {
+            // t_i: −J_I d − t ≤ c_I and −t ≤ 0
+            rowval.extend([rows.ineq + i, rows.t + i]);
+            nzval.extend([-1.0, -1.0]);
+            colptr.push(rowval.len());
+        }
+        CscMatrix::new(rows.total, nvar, colptr, rowval, nzval)
     }
 
     fn rows(&self) -> Rows {

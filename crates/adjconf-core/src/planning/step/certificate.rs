@@ -131,27 +131,9 @@ impl PositionChain {
         };
         let n = model.dof();
         let (tracked_body, at) = ctx.tracked;
-        // Body b is moved by joints 0..b. The last of them does not move
-        // the tracked point when its axis passes through it (the point lies
-        // on the axis in the joint's own frame: joint = before·Rot(axis)·after).
-        let mut joints = tracked_body.min(n);
-        if joints > 0 {
-            let joint = &model.joints[joints - 1];
-            let local = joint.after.transform_point(&at);
-            if joint.kind == JointKind::Revolute
-                && local.cross(&joint.axis).norm() <= 1e-12 * (1.0 + local.norm())
-            {
-                joints -= 1;
-            }
-        }
-        if joints == 0
-            || joints > MAX_POSITION_JOINTS
-            || model.joints[..joints]
-                .iter()
-                .any(|j| j.kind != JointKind::Revolute)
-        {
+        let Some(joints) = position_joints(ctx) else {
             return Ok(None);
-        }
+        };
         let mut data = Data::new(model);
         let origins = joint_origins_at_zero(model, &mut data)?;
         // A revolute subspace is (a, o × a) for a unit axis a through o,
@@ -207,23 +189,12 @@ impl PositionChain {
         if parts.is_empty() {
             return Ok(None);
         }
-        let ranges = model.joints[..joints]
-            .iter()
-            .map(|j| {
-                let [lo, hi] = j.limits;
-                if hi - lo >= 2.0 * std::f64::consts::PI || !lo.is_finite() || !hi.is_finite() {
-                    [-std::f64::consts::PI, std::f64::consts::PI]
-                } else {
-                    [lo - 1e-9, hi + 1e-9]
-                }
-            })
-            .collect();
         Ok(Some(PositionChain {
             joints,
             tracked_reach,
             points,
             parts,
-            ranges,
+            ranges: joint_ranges(model, joints),
             first_axis,
         }))
     }
@@ -265,46 +236,10 @@ impl PositionChain {
             }
             forward_kinematics(model, data, q)?;
             if p == 0 {
-                // The end pose: the target and condition 2 (`bounds.rs`).
-                let mut farther =
-                    |body: usize, p: Vector3<f64>, p0: &Vector3<f64>, reach: &[f64], eps: f64| {
-                        bounds::farther_than(
-                            model,
-                            data,
-                            &self.first_axis,
-                            body,
-                            &p,
-                            p0,
-                            reach,
-                            w,
-                            jac,
-                            eps,
-                        )
-                    };
-                let tracked = point_position(data, ctx.tracked.0, &ctx.tracked.1);
-                if farther(
-                    ctx.tracked.0,
-                    tracked,
-                    target,
-                    &self.tracked_reach,
-                    POINT_TOLERANCE,
-                ) {
-                    return Ok(Some(Exclusion::Target));
-                }
-                let half_r = 0.5 * ctx.settings.r_min;
-                let moved_too_far = self.points.iter().any(|(i, reach)| {
-                    let point = &ctx.significant[*i];
-                    let p = point_position(data, point.body, &point.at);
-                    farther(
-                        point.body,
-                        p,
-                        &from_points[*i],
-                        reach,
-                        half_r + POINT_TOLERANCE,
-                    )
-                });
-                if moved_too_far {
-                    return Ok(Some(Exclusion::Condition2));
+                if let Some(exclusion) =
+                    self.end_pose_excluded(ctx, data, from_points, target, w, jac)
+                {
+                    return Ok(Some(exclusion));
                 }
             }
             // The end pose is one of the dense check's poses; elsewhere the
@@ -321,6 +256,58 @@ impl PositionChain {
             }
         }
         Ok(None)
+    }
+
+    /// The end pose's tests for the box of half-widths `w` about the
+    /// robot placed in `data`: the target and condition 2 (`bounds.rs`).
+    fn end_pose_excluded(
+        &self,
+        ctx: &StepContext<'_>,
+        data: &Data,
+        from_points: &[Vector3<f64>],
+        target: &Vector3<f64>,
+        w: &[f64],
+        jac: &mut Matrix3xX<f64>,
+    ) -> Option<Exclusion> {
+        let model = ctx.model;
+        let mut farther =
+            |body: usize, p: Vector3<f64>, p0: &Vector3<f64>, reach: &[f64], eps: f64| {
+                bounds::farther_than(
+                    model,
+                    data,
+                    &self.first_axis,
+                    body,
+                    &p,
+                    p0,
+                    reach,
+                    w,
+                    jac,
+                    eps,
+                )
+            };
+        let tracked = point_position(data, ctx.tracked.0, &ctx.tracked.1);
+        if farther(
+            ctx.tracked.0,
+            tracked,
+            target,
+            &self.tracked_reach,
+            POINT_TOLERANCE,
+        ) {
+            return Some(Exclusion::Target);
+        }
+        let half_r = 0.5 * ctx.settings.r_min;
+        let moved_too_far = self.points.iter().any(|(i, reach)| {
+            let point = &ctx.significant[*i];
+            let p = point_position(data, point.body, &point.at);
+            farther(
+                point.body,
+                p,
+                &from_points[*i],
+                reach,
+                half_r + POINT_TOLERANCE,
+            )
+        });
+        moved_too_far.then_some(Exclusion::Condition2)
     }
 
     /// Tries to prove that no step from `q_from` (significant points
@@ -396,30 +383,78 @@ impl PositionChain {
                 Some(_) => continue,
                 None => {}
             }
-            // Split the dimension that moves the tracked and significant
-            // points the most (the far field is discarded by their tests,
-            // so a joint that moves none of them is split last).
-            let weight = |j: usize| {
-                let lever =
-                    self.tracked_reach[j] + self.points.iter().map(|(_, r)| r[j]).sum::<f64>();
-                w[j] * lever * if j == 0 { FIRST_JOINT_SPLIT } else { 1.0 }
-            };
-            let widest = (0..k)
-                .max_by(|&a, &b| weight(a).total_cmp(&weight(b)))
-                .unwrap_or(0);
-            for half in 0..2 {
-                let start = stack.len();
-                stack.extend_from_slice(&lo);
-                stack.extend_from_slice(&hi);
-                if half == 0 {
-                    stack[start + k + widest] = centre[widest];
-                } else {
-                    stack[start + widest] = centre[widest];
-                }
-            }
+            self.split(&mut stack, &lo, &hi, &centre, &w);
         }
         Ok(Some(NodeCertificate { collides, boxes }))
     }
+
+    /// Pushes the two halves of the box `lo..hi` (centre, half-widths `w`)
+    /// onto `stack`, split across the joint that moves the tracked and
+    /// significant points the most (the far field is discarded by their
+    /// tests, so a joint that moves none of them is split last).
+    fn split(&self, stack: &mut Vec<f64>, lo: &[f64], hi: &[f64], centre: &[f64], w: &[f64]) {
+        let k = self.joints;
+        let weight = |j: usize| {
+            let lever = self.tracked_reach[j] + self.points.iter().map(|(_, r)| r[j]).sum::<f64>();
+            w[j] * lever * if j == 0 { FIRST_JOINT_SPLIT } else { 1.0 }
+        };
+        let widest = (0..k)
+            .max_by(|&a, &b| weight(a).total_cmp(&weight(b)))
+            .unwrap_or(0);
+        for half in 0..2 {
+            let start = stack.len();
+            stack.extend_from_slice(lo);
+            stack.extend_from_slice(hi);
+            if half == 0 {
+                stack[start + k + widest] = centre[widest];
+            } else {
+                stack[start + widest] = centre[widest];
+            }
+        }
+    }
+}
+
+/// How many of the first joints place `ctx`'s tracked point, when a
+/// certificate applies to them (all revolute, at most
+/// [`MAX_POSITION_JOINTS`]).
+fn position_joints(ctx: &StepContext<'_>) -> Option<usize> {
+    let model = ctx.model;
+    let (tracked_body, at) = ctx.tracked;
+    // Body b is moved by joints 0..b. The last of them does not move
+    // the tracked point when its axis passes through it (the point lies
+    // on the axis in the joint's own frame: joint = before·Rot(axis)·after).
+    let mut joints = tracked_body.min(model.dof());
+    if joints > 0 {
+        let joint = &model.joints[joints - 1];
+        let local = joint.after.transform_point(&at);
+        if joint.kind == JointKind::Revolute
+            && local.cross(&joint.axis).norm() <= 1e-12 * (1.0 + local.norm())
+        {
+            joints -= 1;
+        }
+    }
+    let applies = joints > 0
+        && joints <= MAX_POSITION_JOINTS
+        && model.joints[..joints]
+            .iter()
+            .all(|j| j.kind == JointKind::Revolute);
+    applies.then_some(joints)
+}
+
+/// The ranges of the first `joints` joints: their limits (widened by
+/// rounding), a whole turn where they allow one or more.
+fn joint_ranges(model: &crate::model::Model, joints: usize) -> Vec<[f64; 2]> {
+    model.joints[..joints]
+        .iter()
+        .map(|j| {
+            let [lo, hi] = j.limits;
+            if hi - lo >= 2.0 * std::f64::consts::PI || !lo.is_finite() || !hi.is_finite() {
+                [-std::f64::consts::PI, std::f64::consts::PI]
+            } else {
+                [lo - 1e-9, hi + 1e-9]
+            }
+        })
+        .collect()
 }
 
 /// Whether `part` (lever bounds `reach`) is below `floor` from some

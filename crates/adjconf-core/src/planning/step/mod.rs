@@ -201,9 +201,7 @@ pub fn solve_adjacent(
     let started = Instant::now();
     let model = ctx.model;
     let n = model.dof();
-    model.check_configuration("q_from", q_from)?;
-    model.check_configuration("q_goal", q_goal)?;
-    check_finite("target", target.as_slice())?;
+    check_attempt(model, q_from, q_goal, target)?;
     let settings = &ctx.settings;
     let mut data = Data::new(model);
     let mut samples = TorqueSamples::new(settings.torque_samples, n)?;
@@ -218,10 +216,8 @@ pub fn solve_adjacent(
     let q0 = start::damped_least_squares_start(ctx, &mut data, q_from, target)?;
 
     // ── Certificate: is the attempt hopeless whatever the solver does? ──
-    if let (true, Some(chain)) = (settings.shortcuts, &ctx.chain) {
-        if let Some(c) = chain.certify(ctx, &mut data, q_from, &significant_from, target, &q0)? {
-            return finish(StepResult::unsolved(q_from, StepStatus::Certified(c), 0.0));
-        }
+    if let Some(c) = certificate(ctx, &mut data, q_from, &significant_from, target, &q0)? {
+        return finish(StepResult::unsolved(q_from, StepStatus::Certified(c), 0.0));
     }
     let u0 = start::closed_form_u(model, &mut data, &mut samples, q_from, &q0)?;
     let mut rows = ActiveRows::new(ctx, &mut data, &samples, q_from, &q0, u0, pairs)?;
@@ -270,24 +266,65 @@ pub fn solve_adjacent(
             q,
             Some(target),
         )?;
-        match verdict {
-            Verdict::Verified(v) => {
-                let outcome = verified(ctx, &mut data, q_from, &v, u, outcome)?;
-                return finish(outcome);
+        if let Some(outcome) = judge(ctx, &mut data, &mut rows, q_from, verdict, u, outcome)? {
+            return finish(outcome);
+        }
+    }
+}
+
+/// The configurations and the target of an attempt, checked.
+fn check_attempt(
+    model: &Model,
+    q_from: &[f64],
+    q_goal: &[f64],
+    target: &Vector3<f64>,
+) -> Result<()> {
+    model.check_configuration("q_from", q_from)?;
+    model.check_configuration("q_goal", q_goal)?;
+    check_finite("target", target.as_slice())
+}
+
+/// The proof that the attempt is hopeless, when the shortcuts are on, a
+/// chain applies and the proof succeeds (`q0` is the step's start guess,
+/// the witness that may show at once that none exists).
+fn certificate(
+    ctx: &StepContext<'_>,
+    data: &mut Data,
+    q_from: &[f64],
+    significant_from: &[Vector3<f64>],
+    target: &Vector3<f64>,
+    q0: &[f64],
+) -> Result<Option<NodeCertificate>> {
+    match (&ctx.chain, ctx.settings.shortcuts) {
+        (Some(chain), true) => chain.certify(ctx, data, q_from, significant_from, target, q0),
+        _ => Ok(None),
+    }
+}
+
+/// The attempt's result after the verification's `verdict` on a
+/// converged NLP (at `u = 1/T²`), or `None` when a dip between the sample
+/// poses was found: that pose is constrained too (in `rows`) and the NLP
+/// solved again.
+fn judge(
+    ctx: &StepContext<'_>,
+    data: &mut Data,
+    rows: &mut ActiveRows,
+    q_from: &[f64],
+    verdict: Verdict,
+    u: f64,
+    mut outcome: StepResult,
+) -> Result<Option<StepResult>> {
+    match verdict {
+        Verdict::Verified(v) => verified(ctx, data, q_from, &v, u, outcome).map(Some),
+        Verdict::Rejected(Rejection::Clearance { s, pair, .. }) if rows.add_dip(ctx, s, pair) => {
+            Ok(None)
+        }
+        Verdict::Rejected(r) => {
+            if let Rejection::Clearance { distance, .. } = r {
+                outcome.clearance = distance;
             }
-            // A dip between the sample poses: constrain that pose too and solve again.
-            Verdict::Rejected(Rejection::Clearance { s, pair, .. })
-                if rows.add_dip(ctx, s, pair) =>
-            {
-                continue
-            }
-            Verdict::Rejected(r) => {
-                if let Rejection::Clearance { distance, .. } = r {
-                    outcome.clearance = distance;
-                }
-                outcome.status = StepStatus::Rejected(r);
-                return finish(outcome);
-            }
+            outcome.status = StepStatus::Rejected(r);
+            Ok(Some(outcome))
         }
     }
 }

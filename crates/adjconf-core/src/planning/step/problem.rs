@@ -226,10 +226,19 @@ impl<'c, 'a> AdjacentProblem<'c, 'a> {
         if e.x_derivatives == x {
             return Ok(());
         }
-        let model = self.ctx.model;
         let n = self.n();
         let (q, u) = (&x[..n], x[n] * self.u_scale);
         let e = &mut *e;
+        self.point_jacobians(e, q)?;
+        self.torque_derivatives(e, q, u)?;
+        self.clearance_gradients(e, q)?;
+        e.x_derivatives.copy_from_slice(x);
+        Ok(())
+    }
+
+    /// The tracked and significant points' Jacobians at `q`.
+    fn point_jacobians(&self, e: &mut Evaluation, q: &[f64]) -> Result<()> {
+        let model = self.ctx.model;
         forward_kinematics(model, &mut e.data, q)?;
         let tracked = e.tracked;
         point_jacobian(
@@ -249,6 +258,14 @@ impl<'c, 'a> AdjacentProblem<'c, 'a> {
                 &mut e.significant_jacobians[i],
             )?;
         }
+        Ok(())
+    }
+
+    /// `∂τ/∂u` and `∂τ/∂q` at every torque sample of the NLP, by tangents
+    /// of the inverse dynamics.
+    fn torque_derivatives(&self, e: &mut Evaluation, q: &[f64], u: f64) -> Result<()> {
+        let model = self.ctx.model;
+        let n = self.n();
         let ns = self.ctx.settings.torque_samples;
         let root_u = u.sqrt();
         let mut tau = vec_scratch(&mut e.column);
@@ -294,28 +311,33 @@ impl<'c, 'a> AdjacentProblem<'c, 'a> {
             }
         }
         e.column = tau;
-        if let Some(scene) = self.ctx.scene {
-            let gradient = &mut e.clearance_gradient;
-            for_each_clearance_row(
-                model,
-                scene,
-                &mut e.data,
-                &mut e.q_s,
-                self.q_from,
-                q,
-                &self.clearance_rows,
-                |r, h, data, c| {
-                    // Through the scene: a self-collision pair's distance
-                    // does not change with the joints before both parts.
-                    for l in 0..n {
-                        gradient[(r, l)] = pair_gradient_entry(scene, data, &c, l) * h;
-                    }
-                    Ok(())
-                },
-            )?;
-        }
-        e.x_derivatives.copy_from_slice(x);
         Ok(())
+    }
+
+    /// The clearance rows' gradients in `q` (none without a scene).
+    fn clearance_gradients(&self, e: &mut Evaluation, q: &[f64]) -> Result<()> {
+        let Some(scene) = self.ctx.scene else {
+            return Ok(());
+        };
+        let n = self.n();
+        let gradient = &mut e.clearance_gradient;
+        for_each_clearance_row(
+            self.ctx.model,
+            scene,
+            &mut e.data,
+            &mut e.q_s,
+            self.q_from,
+            q,
+            &self.clearance_rows,
+            |r, h, data, c| {
+                // Through the scene: a self-collision pair's distance
+                // does not change with the joints before both parts.
+                for l in 0..n {
+                    gradient[(r, l)] = pair_gradient_entry(scene, data, &c, l) * h;
+                }
+                Ok(())
+            },
+        )
     }
 
     /// The `u = 1/t²` scale of the last variable.
