@@ -800,4 +800,34 @@ mod dual_active_set_tests {
         assert_eq!(counts.qp_dual_active_set, 0);
         assert_eq!(counts.qp_solves, 1);
     }
+
+    /// Trusted, the dual method's own proof answers the infeasible QP
+    /// (no Clarabel solve); a feasible QP is still solved, and exactly.
+    #[test]
+    fn a_trusted_dual_proof_of_infeasibility_needs_no_clarabel_solve() {
+        let n = 2;
+        let methods = QpMethods {
+            dual_active_set: true,
+            trust_dual_infeasibility: true,
+            ..Default::default()
+        };
+        let (lo, hi) = (vec![-1.0; n], vec![1.0; n]);
+        let mut qp = ElasticQp::new(n, 0, 2, None, &lo, &hi, false, true, methods);
+        let mut counts = EvaluationCounts::default();
+        let jac = DMatrix::from_row_slice(2, 2, &[1.0, 0.0, -1.0, 0.0]);
+        qp.set_hessian(&DMatrix::identity(n, n));
+        qp.set_cost(&[1.0, 0.0], 0.0);
+        qp.set_jacobians(&DMatrix::zeros(0, n), &jac);
+        // d₀ ≥ 2 and d₀ ≤ 0.5: infeasible.
+        qp.set_rhs(&[], &[-2.0, 0.5], &[0.0; 2], &lo, &hi);
+        assert_eq!(qp.solve(&mut counts), Err(QpError::Infeasible));
+        assert_eq!((counts.qp_solves, counts.qp_dual_active_set), (0, 1));
+        // d₀ ≥ 0.25 and d₀ ≤ 0.5, cost ½‖d‖² + d₀: d = (0.25, 0), the
+        // first row's multiplier 1.25.
+        qp.set_rhs(&[], &[-0.25, 0.5], &[0.0; 2], &lo, &hi);
+        assert_eq!(qp.solve(&mut counts), Ok(()));
+        assert!((qp.d[0] - 0.25).abs() < 1e-14 && qp.d[1].abs() < 1e-14);
+        assert!((qp.lambda_ineq[0] - 1.25).abs() < 1e-12 && qp.lambda_ineq[1] == 0.0);
+        assert_eq!(counts.qp_solves, 0);
+    }
 }
