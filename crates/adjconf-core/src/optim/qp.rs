@@ -774,6 +774,37 @@ mod dual_active_set_tests {
         assert!(capped > 10, "no row is on its violated side: {capped}");
     }
 
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(64))]
+        /// Whatever the sizes and the penalty: when the sides give an
+        /// answer, it is the interior-point solver's step and multipliers.
+        #[test]
+        fn elastic_answers_by_sides_agree_with_clarabel(
+            n in 1usize..9, m_e in 0usize..3, m in 1usize..60, seed in 0u64..1000,
+            rho_exponent in 0i32..4
+        ) {
+            let rho = 10f64.powi(rho_exponent);
+            let mut counts = EvaluationCounts::default();
+            let mut reference = elastic_with(false, n, m_e, m);
+            let mut fast = elastic_with(true, n, m_e, m);
+            load_inconsistent(&mut reference, n, m_e, m, seed, rho);
+            load_inconsistent(&mut fast, n, m_e, m, seed, rho);
+            let expected = reference.solve(&mut counts);
+            let before = counts.qp_dual_active_set;
+            let got = fast.solve(&mut counts);
+            proptest::prop_assert!(expected.is_ok() && got.is_ok());
+            if counts.qp_dual_active_set > before {
+                for j in 0..n {
+                    proptest::prop_assert!((reference.d[j] - fast.d[j]).abs() < 1e-6);
+                }
+                for i in 0..m {
+                    let (a, b) = (reference.lambda_ineq[i], fast.lambda_ineq[i]);
+                    proptest::prop_assert!((a - b).abs() < 1e-6 * rho, "row {}: {} vs {}", i, a, b);
+                }
+            }
+        }
+    }
+
     /// An infeasible plain QP gets no answer from the dual method, and
     /// Clarabel, taking over, certifies it.
     #[test]
