@@ -8,6 +8,7 @@
 //! Run: `cargo run --release -p adjconf --example plan_fingerprint > tests/data/planning_baseline.json`
 //! (`--no-shortcuts`: every attempt solved; `--small`: the seven benchmarks only;
 //! `--graph-only`: no fastest trajectory, for profiling the graph;
+//! `--robot ur5`: another robot's benchmarks;
 //! `--clarabel-steps`: the step QPs solved by Clarabel alone, as before the
 //! dual active-set method served them, to compare both in one build).
 
@@ -117,7 +118,13 @@ fn main() {
     };
     let small = args.iter().any(|a| a == "--small");
     let mut out = Vec::new();
-    for (name, text) in builtin().iter().filter(|(n, _)| n.starts_with("puma560")) {
+    // `--robot NAME`: that robot's benchmarks instead of the PUMA 560's.
+    let robot = args
+        .iter()
+        .position(|a| a == "--robot")
+        .and_then(|i| args.get(i + 1))
+        .map_or("puma560", String::as_str);
+    for (name, text) in builtin().iter().filter(|(n, _)| n.starts_with(robot)) {
         let scenario = Scenario::from_toml_str(text, None).expect("a builtin scenario");
         out.push(fingerprint(name, &scenario, &options));
     }
@@ -125,7 +132,7 @@ fn main() {
         .iter()
         .map(|v| v["planning_seconds"].as_f64().unwrap_or(0.0))
         .sum();
-    eprintln!("the seven benchmarks' graphs: {seconds:.3} s");
+    eprintln!("the benchmarks' graphs in all: {seconds:.3} s");
     if small {
         println!("{}", serde_json::to_string_pretty(&out).expect("JSON"));
         return;
