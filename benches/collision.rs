@@ -13,7 +13,7 @@ use mixed_obstacles::mixed_obstacles;
 use adjconf::algorithm::Data;
 use adjconf::collision::{
     clearance, clearance_within, in_collision, motion_clearance, Clearances, MotionOptions,
-    MotionProfile, Obstacle, Scene,
+    MotionProfile, Obstacle, PartShape, Scene,
 };
 use adjconf::model::Model;
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
@@ -150,10 +150,24 @@ fn bench_panda_meshes_as<M: criterion::measurement::Measurement>(
     let scene = Scene::new(&model, &obstacles).unwrap();
     let mut data = Data::new(&model);
     let mut out = Clearances::new(&scene);
-    let qs: Vec<Vec<f64>> = (0..64)
+    // The configurations of the first measurements: ±1.2 rad about zero
+    // (half of them outside the limits of joints 4 and 6, folding the
+    // fingers into link 5), and as many spread over the joint limits (the
+    // planner only meets those), each 64, cycled.
+    let wave = |k: usize, i: usize| (0.37 * i as f64 + 1.3 * k as f64).sin();
+    let about_zero: Vec<Vec<f64>> = (0..64)
+        .map(|k| (0..7).map(|i| 1.2 * wave(k, i)).collect())
+        .collect();
+    let within_limits: Vec<Vec<f64>> = (0..64)
         .map(|k| {
-            (0..7)
-                .map(|i| 1.2 * (0.37 * i as f64 + 1.3 * k as f64).sin())
+            model
+                .joints
+                .iter()
+                .enumerate()
+                .map(|(i, j)| {
+                    let [lo, hi] = j.limits;
+                    0.5 * (lo + hi) + 0.45 * (hi - lo) * wave(k, i)
+                })
                 .collect()
         })
         .collect();
@@ -163,25 +177,55 @@ fn bench_panda_meshes_as<M: criterion::measurement::Measurement>(
         scene.self_pairs().len()
     );
     let mut group = c.benchmark_group(name);
-    let mut k = 0;
-    group.bench_function("clearance_with_gradients", |b| {
-        b.iter(|| {
-            k = (k + 1) % qs.len();
-            clearance(&model, &mut data, &scene, black_box(&qs[k]), &mut out).unwrap();
-            black_box(out.pairs[0].distance)
+    let m = obstacles.len();
+    // Pairs that meet a hull or a box part (GJK / EPA when exact), and of
+    // those the ones on a moving part (the base's are computed once).
+    let polytope = |p: usize| !matches!(scene.parts()[p].shape, PartShape::Capsule { .. });
+    let moving_polytope_pairs: Vec<usize> = (0..scene.pair_count())
+        .filter(|&k| {
+            let (part, obstacle) = scene.pair(k);
+            let other = (obstacle >= m).then(|| scene.self_pairs()[obstacle - m].1);
+            (polytope(part) || other.is_some_and(polytope))
+                && (scene.parts()[part].body > 0 || other.is_some())
         })
-    });
-    group.bench_function("in_collision", |b| {
-        b.iter(|| {
-            k = (k + 1) % qs.len();
-            black_box(in_collision(&model, &mut data, &scene, black_box(&qs[k])).unwrap())
-        })
-    });
-    // Exact for every pair within `within` m, a proven lower bound (the
-    // bounding capsules', with its gradient) for the hull pairs beyond:
-    // 0.25 m is the step's activation distance, 0.1 m its row activation.
-    for within in [0.1, 0.25] {
-        group.bench_function(format!("clearance_within_{within}m_with_gradients"), |b| {
+        .collect();
+    for (label, qs) in [("", &about_zero), ("_within_limits", &within_limits)] {
+        // What the query is made of: how many pairs reach GJK at each
+        // distance (printed once).
+        for within in [0.1, 0.25, f64::INFINITY] {
+            let (mut exact, mut overlapping) = (0, 0);
+            for q in qs {
+                clearance_within(&model, &mut data, &scene, q, within, &mut out).unwrap();
+                for &k in &moving_polytope_pairs {
+                    exact += usize::from(out.exact[k]);
+                    overlapping += usize::from(out.exact[k] && out.pairs[k].distance < 0.0);
+                }
+            }
+            eprintln!(
+                "configurations{label}, within {within} m: {:.1} of {} pairs of a moving hull or box per pose exact (GJK; {:.1} of them overlapping: EPA), {} pairs in all",
+                exact as f64 / qs.len() as f64,
+                moving_polytope_pairs.len(),
+                overlapping as f64 / qs.len() as f64,
+                scene.pair_count()
+            );
+        }
+        let mut k = 0;
+        group.bench_function(format!("clearance_with_gradients{label}"), |b| {
+            b.iter(|| {
+                k = (k + 1) % qs.len();
+                clearance(&model, &mut data, &scene, black_box(&qs[k]), &mut out).unwrap();
+                black_box(out.pairs[0].distance)
+            })
+        });
+        group.bench_function(format!("in_collision{label}"), |b| {
+            b.iter(|| {
+                k = (k + 1) % qs.len();
+                black_box(in_collision(&model, &mut data, &scene, black_box(&qs[k])).unwrap())
+            })
+        });
+        // Every pair of a hull or box bounded (no GJK): forward kinematics,
+        // the closed-form bounds, the exact capsule pairs, every gradient.
+        group.bench_function(format!("clearance_within_-inf_no_gjk{label}"), |b| {
             b.iter(|| {
                 k = (k + 1) % qs.len();
                 clearance_within(
@@ -189,13 +233,37 @@ fn bench_panda_meshes_as<M: criterion::measurement::Measurement>(
                     &mut data,
                     &scene,
                     black_box(&qs[k]),
-                    within,
+                    f64::NEG_INFINITY,
                     &mut out,
                 )
                 .unwrap();
                 black_box(out.pairs[0].distance)
             })
         });
+        // Exact for every pair within `within` m, a proven lower bound (the
+        // bounding shapes', with its gradient) for the hull and box pairs
+        // beyond: 0.25 m is the step's activation distance, 0.1 m its row
+        // activation.
+        for within in [0.1, 0.25] {
+            group.bench_function(
+                format!("clearance_within_{within}m_with_gradients{label}"),
+                |b| {
+                    b.iter(|| {
+                        k = (k + 1) % qs.len();
+                        clearance_within(
+                            &model,
+                            &mut data,
+                            &scene,
+                            black_box(&qs[k]),
+                            within,
+                            &mut out,
+                        )
+                        .unwrap();
+                        black_box(out.pairs[0].distance)
+                    })
+                },
+            );
+        }
     }
     group.finish();
 }

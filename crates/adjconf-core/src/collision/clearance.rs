@@ -139,9 +139,23 @@ pub(crate) fn self_clearance(scene: &Scene, data: &Data, s: usize) -> PairCleara
 }
 
 /// The clearance of pair (`part`, `obstacle`) from the part's world core
-/// (placed once per part, not once per pair).
+/// (placed once per part, not once per pair); a part fixed to the base
+/// answers from the scene's once-computed clearances.
 #[inline]
 pub(crate) fn part_clearance(
+    scene: &Scene,
+    robot: &RobotCore,
+    part: usize,
+    obstacle: usize,
+) -> PairClearance {
+    scene
+        .fixed_clearance(part, obstacle)
+        .unwrap_or_else(|| core_clearance(scene, robot, part, obstacle))
+}
+
+/// [`part_clearance`] by the kernel, always.
+#[inline]
+pub(crate) fn core_clearance(
     scene: &Scene,
     robot: &RobotCore,
     part: usize,
@@ -187,15 +201,19 @@ pub fn clearance(
 
 /// The clearance query exact within a distance: as [`clearance`] for
 /// every pair whose clearance may be at most `within` (m), while a pair with
-/// a mesh hull whose bounding capsules are already farther apart than
-/// `within` gets the capsules' signed distance instead — a proven lower
-/// bound of its clearance, above `within` — with the capsules' witness
-/// points, normal and the bound's exact gradient, and `out.exact[k] =
+/// a mesh hull or a box part whose bounding shapes ([`Scene`]'s closed-form
+/// bound) are already farther apart than `within` gets their signed
+/// distance instead — a proven lower bound of its clearance, above
+/// `within` — with their witness points, normal and the bound's exact
+/// gradient, and `out.exact[k] =
 /// false`. So every pair with clearance `≤ within` is exact, and no far
 /// pair is reported nearer than `within`. A bounding capsule holds every
 /// vertex of its hull (a part's signed distance only falls when it
-/// grows); capsule, box and sphere-obstacle pairs without a hull are
-/// always exact (their kernels cost no more than a bound). The planner's
+/// grows); a box part is bounded the same way, by itself against a point
+/// or a segment core (closed form) and by its bounding sphere otherwise;
+/// pairs of capsule parts against obstacles are always exact (their kernels
+/// cost no more than a bound). Parts fixed to the base answer their obstacle
+/// pairs from the scene (computed once, exact). The planner's
 /// rows need pairs within the step's activation distance (SPEC margin +
 /// reach), so that is the `within` to give. Allocates nothing.
 pub fn clearance_within(
@@ -254,9 +272,12 @@ fn clearance_screened(
         let moving = scene.parts()[part].body.min(dof);
         for obstacle in 0..m {
             let k = part * m + obstacle;
-            let (c, exact) = match screened(scene, data, part, obstacle, within) {
-                Some(bound) => (bound, false),
-                None => (part_clearance(scene, &robot, part, obstacle), true),
+            let (c, exact) = match scene.fixed_clearance(part, obstacle) {
+                Some(c) => (c, true),
+                None => match screened(scene, data, part, obstacle, within) {
+                    Some(bound) => (bound, false),
+                    None => (core_clearance(scene, &robot, part, obstacle), true),
+                },
             };
             out.exact[k] = exact;
             for j in 0..moving {

@@ -308,14 +308,14 @@ fn levers(model: &Model, scene: &Scene, q_abs_max: &[f64]) -> Vec<f64> {
     levers
 }
 
-/// A pair with a mesh hull whose closed-form lower bound
+/// A pair with a mesh hull or a box part whose closed-form lower bound
 /// ([`Scene::pair_lower_bound`]) lies this far (m) above the smallest exact
 /// distance at the pose is not evaluated exactly: it cannot be the minimum,
 /// and its bound stands in for its distance in the step's allowance, which
 /// stays at least this large for it (every skipped bound is at least the
 /// pose's minimum plus this), so the step is still set by the near pairs.
-/// Capsule and box pairs, whose exact kernels are as cheap as a bound, are
-/// always exact.
+/// Capsule pairs, whose exact kernels are as cheap as a bound, are always
+/// exact.
 const SCREEN_DISTANCE: f64 = 0.05;
 
 /// Conservative advancement over a motion parameter `x ∈ [0, 1]`:
@@ -358,7 +358,7 @@ fn advance(
             *slot = f64::INFINITY;
             let robot = scene.robot_core(data, part);
             for obstacle in 0..m {
-                if scene.pair_has_hull(part, obstacle) {
+                if scene.pair_has_polytope(part, obstacle) {
                     let bound = scene.pair_lower_bound(data, part, obstacle);
                     if bound >= best + SCREEN_DISTANCE {
                         *slot = slot.min(bound);
@@ -377,7 +377,7 @@ fn advance(
         }
         for (pair, slot) in self_min.iter_mut().enumerate() {
             let part = scene.self_pairs()[pair].0;
-            if scene.pair_has_hull(part, m + pair) {
+            if scene.pair_has_polytope(part, m + pair) {
                 let bound = scene.pair_lower_bound(data, part, m + pair);
                 if bound >= best + SCREEN_DISTANCE {
                     *slot = bound;

@@ -91,7 +91,18 @@ pub struct Scene {
     /// frame, radius), `None` for the other parts: the closed-form lower
     /// bound of a hull pair's distance ([`Scene::pair_lower_bound`]).
     hull_capsules: Vec<Option<BodyCapsule>>,
+    /// The clearance of each part × obstacle pair whose part is fixed to
+    /// the base (body 0, placed by no joint), computed once: it is the same
+    /// at every configuration. `None` for the pairs of moving parts.
+    fixed_clearances: Vec<Option<PairClearance>>,
     dof: usize,
+}
+
+/// A part's shape for the closed-form bounds: a capsule (a hull's bounding
+/// capsule, a capsule part itself), or a box part's box.
+enum BoundShape {
+    Capsule(Point3<f64>, Point3<f64>, f64),
+    Box(OrientedBox),
 }
 
 /// A capsule fixed to a body: segment ends (body frame) and radius.
@@ -290,7 +301,7 @@ impl Scene {
                 _ => None,
             })
             .collect();
-        Ok(Scene {
+        let mut scene = Scene {
             parts,
             hulls,
             obstacles: obstacles.to_vec(),
@@ -299,8 +310,43 @@ impl Scene {
             part_spheres,
             obstacle_spheres,
             hull_capsules,
+            fixed_clearances: Vec::new(),
             dof: model.dof(),
-        })
+        };
+        scene.fixed_clearances = scene.clearances_of_fixed_parts(model)?;
+        Ok(scene)
+    }
+
+    /// The clearance of every pair of a part on the base (body 0) against
+    /// an obstacle, at `q = 0` (the base's pose depends on no joint, so
+    /// these hold at every configuration); `None` for the other pairs.
+    fn clearances_of_fixed_parts(&self, model: &Model) -> Result<Vec<Option<PairClearance>>> {
+        let mut data = Data::new(model);
+        crate::algorithm::forward_kinematics(model, &mut data, &vec![0.0; model.dof()])?;
+        let m = self.obstacles.len();
+        Ok((0..self.obstacle_pair_count())
+            .map(|k| {
+                let (part, obstacle) = (k / m, k % m);
+                (self.parts[part].body == 0).then(|| {
+                    super::clearance::core_clearance(
+                        self,
+                        &self.robot_core(&data, part),
+                        part,
+                        obstacle,
+                    )
+                })
+            })
+            .collect())
+    }
+
+    /// The clearance of pair (`part`, `obstacle < M`) when the part is fixed
+    /// to the base (computed once), `None` otherwise.
+    #[inline]
+    pub(crate) fn fixed_clearance(&self, part: usize, obstacle: usize) -> Option<PairClearance> {
+        self.fixed_clearances
+            .get(part * self.obstacles.len() + obstacle)
+            .copied()
+            .flatten()
     }
 
     /// The self-collision pairs `(part, other)` of the model's parts, the
@@ -483,13 +529,60 @@ impl Scene {
         (centre - c2).norm() - r - r2
     }
 
-    /// Whether pair (`part`, `obstacle`) involves a mesh hull, whose exact
-    /// distance (GJK on the hull) costs far more than its capsule bound.
+    /// Whether pair (`part`, `obstacle`) involves a mesh hull or a box part,
+    /// whose exact distance (GJK / EPA, or parry's projection) costs far
+    /// more than its closed-form bound ([`Scene::capsule_bound`]).
     #[inline]
-    pub(crate) fn pair_has_hull(&self, part: usize, obstacle: usize) -> bool {
+    pub(crate) fn pair_has_polytope(&self, part: usize, obstacle: usize) -> bool {
         let m = self.obstacles.len();
-        self.hull_capsules[part].is_some()
-            || (obstacle >= m && self.hull_capsules[self.self_pairs[obstacle - m].1].is_some())
+        let polytope = |p: usize| !matches!(self.parts[p].shape, PartShape::Capsule { .. });
+        polytope(part) || (obstacle >= m && polytope(self.self_pairs[obstacle - m].1))
+    }
+
+    /// The shape that bounds `part` at the pose in `data`: a hull's
+    /// bounding capsule, a box part's own box, a capsule part itself.
+    #[inline]
+    fn bound_shape(&self, data: &Data, part: usize) -> BoundShape {
+        let p = &self.parts[part];
+        let pose = &data.body_poses[p.body];
+        match (&p.shape, self.hull_capsules[part]) {
+            (_, Some((a, b, r))) => BoundShape::Capsule(
+                pose.transform_point(&a).into(),
+                pose.transform_point(&b).into(),
+                r,
+            ),
+            (
+                PartShape::Box {
+                    placement,
+                    half_extents,
+                },
+                _,
+            ) => {
+                let placed = pose.compose(placement);
+                BoundShape::Box(OrientedBox::new(
+                    placed.translation,
+                    placed.rotation,
+                    *half_extents,
+                ))
+            }
+            (PartShape::Capsule { from, to }, _) => BoundShape::Capsule(
+                pose.transform_point(from).into(),
+                pose.transform_point(to).into(),
+                p.radius,
+            ),
+            // Unreachable (every hull has its capsule); its sphere is a bound.
+            (PartShape::Hull { .. }, None) => self.sphere_of(data, part),
+        }
+    }
+
+    /// `part`'s bounding sphere at the pose in `data`, as a capsule.
+    #[inline]
+    fn sphere_of(&self, data: &Data, part: usize) -> BoundShape {
+        let (c, r) = &self.part_spheres[part];
+        let c: Point3<f64> = data.body_poses[self.parts[part].body]
+            .transform_point(c)
+            .into();
+        BoundShape::Capsule(c, c, *r)
     }
 
     /// A lower bound of pair (`part`, `obstacle`)'s signed distance after
@@ -505,58 +598,98 @@ impl Scene {
         }
     }
 
-    /// The signed distance between the bounding capsules of a pair with a
-    /// mesh hull (a capsule or box part: its bounding sphere), with witness
+    /// The signed distance between the bounding shapes of a pair with a
+    /// mesh hull or a box part ([`Scene::pair_has_polytope`]), with witness
     /// points and normal as a [`PairClearance`]: a lower bound of the pair's
     /// distance whose gradient `−nᵀ·J_p` at the robot witness is exact for
-    /// the bound. `None` for the other pairs and against a prism.
+    /// the bound. A hull is bounded by its capsule, a capsule part is
+    /// itself, a box part is itself against a point, a segment or a capsule
+    /// (the closed-form segment–box kernel) and its bounding sphere against
+    /// a plate, a box or another box. `None` for the other pairs and
+    /// against a prism.
     pub(crate) fn capsule_bound(
         &self,
         data: &Data,
         part: usize,
         obstacle: usize,
     ) -> Option<PairClearance> {
-        if !self.pair_has_hull(part, obstacle) {
+        if !self.pair_has_polytope(part, obstacle) {
             return None;
         }
-        let capsule = |part: usize| -> (Point3<f64>, Point3<f64>, f64) {
-            let pose = &data.body_poses[self.parts[part].body];
-            match self.hull_capsules[part] {
-                Some((a, b, r)) => (
-                    pose.transform_point(&a).into(),
-                    pose.transform_point(&b).into(),
-                    r,
-                ),
-                None => {
-                    let (c, r) = &self.part_spheres[part];
-                    let c: Point3<f64> = pose.transform_point(c).into();
-                    (c, c, *r)
+        let m = self.obstacles.len();
+        // The contact of the two bounding shapes, the second's radius, and
+        // whether the kernel saw them in the other order (a box part meets
+        // a segment as `segment_box(segment, box)`).
+        let (c, r_other, flipped, r_part) = if obstacle < m {
+            let (core, r_obstacle) = &self.cores[obstacle];
+            match (self.bound_shape(data, part), core) {
+                (BoundShape::Box(g), ObstacleCore::Point(p)) => {
+                    (segment_box(p, p, &g), *r_obstacle, true, 0.0)
+                }
+                (BoundShape::Box(g), ObstacleCore::Segment(o)) => {
+                    (segment_box(&o.a, &o.b, &g), *r_obstacle, true, 0.0)
+                }
+                (BoundShape::Box(_), ObstacleCore::Prism(_)) => return None,
+                (shape, core) => {
+                    // A box part against a plate or a box: its sphere.
+                    let BoundShape::Capsule(a, b, r) = (match shape {
+                        BoundShape::Box(_) => self.sphere_of(data, part),
+                        capsule => capsule,
+                    }) else {
+                        unreachable!("sphere_of is a capsule")
+                    };
+                    let c = match core {
+                        ObstacleCore::Point(p) => segment_point(&a, &b, p),
+                        ObstacleCore::Segment(o) => segment_segment(&a, &b, &o.a, &o.b),
+                        ObstacleCore::Parallelogram(g) => segment_parallelogram(&a, &b, g),
+                        ObstacleCore::Cuboid(g, ..) => segment_box(&a, &b, g),
+                        ObstacleCore::Prism(_) => return None,
+                    };
+                    (c, *r_obstacle, false, r)
+                }
+            }
+        } else {
+            let other = self.self_pairs[obstacle - m].1;
+            match (self.bound_shape(data, part), self.bound_shape(data, other)) {
+                (BoundShape::Capsule(a, b, r), BoundShape::Capsule(c, d, r2)) => {
+                    (segment_segment(&a, &b, &c, &d), r2, false, r)
+                }
+                (BoundShape::Capsule(a, b, r), BoundShape::Box(g)) => {
+                    (segment_box(&a, &b, &g), 0.0, false, r)
+                }
+                (BoundShape::Box(g), BoundShape::Capsule(c, d, r2)) => {
+                    (segment_box(&c, &d, &g), r2, true, 0.0)
+                }
+                (BoundShape::Box(_), BoundShape::Box(_)) => {
+                    let (BoundShape::Capsule(a, _, r), BoundShape::Capsule(c, _, r2)) =
+                        (self.sphere_of(data, part), self.sphere_of(data, other))
+                    else {
+                        unreachable!("sphere_of is a capsule")
+                    };
+                    (segment_point(&a, &a, &c), r2, false, r)
                 }
             }
         };
-        let (a, b, r) = capsule(part);
-        let m = self.obstacles.len();
-        let (c, r_other) = if obstacle < m {
-            let (core, r_obstacle) = &self.cores[obstacle];
-            let c = match core {
-                ObstacleCore::Point(p) => segment_point(&a, &b, p),
-                ObstacleCore::Segment(o) => segment_segment(&a, &b, &o.a, &o.b),
-                ObstacleCore::Parallelogram(g) => segment_parallelogram(&a, &b, g),
-                ObstacleCore::Cuboid(g, ..) => segment_box(&a, &b, g),
-                ObstacleCore::Prism(_) => return None,
-            };
-            (c, *r_obstacle)
+        Some(if flipped {
+            // The kernel's robot side is the other solid, its obstacle side
+            // the part: swap the witnesses and turn the normal around.
+            PairClearance {
+                part,
+                obstacle,
+                distance: c.dist - r_other,
+                witness_robot: c.obstacle.coords,
+                witness_obstacle: c.robot.coords + c.normal * r_other,
+                normal: -c.normal,
+            }
         } else {
-            let (c, d, r_other) = capsule(self.self_pairs[obstacle - m].1);
-            (segment_segment(&a, &b, &c, &d), r_other)
-        };
-        Some(PairClearance {
-            part,
-            obstacle,
-            distance: c.dist - r - r_other,
-            witness_robot: c.robot.coords + c.normal * r,
-            witness_obstacle: c.obstacle.coords - c.normal * r_other,
-            normal: c.normal,
+            PairClearance {
+                part,
+                obstacle,
+                distance: c.dist - r_part - r_other,
+                witness_robot: c.robot.coords + c.normal * r_part,
+                witness_obstacle: c.obstacle.coords - c.normal * r_other,
+                normal: c.normal,
+            }
         })
     }
 
@@ -648,9 +781,10 @@ mod tests {
     use crate::algorithm::forward_kinematics;
     use crate::collision::pair_clearance;
 
-    /// The closed-form bound of every pair (hull pairs by capsules, the rest
-    /// by spheres) never exceeds the exact signed distance, apart or
-    /// overlapping, on the UR5 and the Panda among every obstacle kind.
+    /// The closed-form bound of every pair (hull pairs by capsules, box
+    /// parts by themselves or their spheres, the rest by spheres) never
+    /// exceeds the exact signed distance, apart or overlapping, on the UR5
+    /// and the Panda among every obstacle kind.
     #[test]
     fn pair_lower_bounds_never_exceed_the_exact_distance() {
         let obstacles = [
@@ -695,7 +829,7 @@ mod tests {
                         "{}: bound {bound} > exact {exact} at {q:?}",
                         scene.describe_pair(&pair_clearance(&scene, &data, part, obstacle))
                     );
-                    if scene.pair_has_hull(part, obstacle) {
+                    if scene.pair_has_polytope(part, obstacle) {
                         tight += usize::from(exact - bound < 0.05);
                         negative += usize::from(exact < 0.0);
                     }
