@@ -1252,3 +1252,126 @@ fn a_cancelled_token_stops_the_sqp_at_the_next_iteration() {
     let r = sqp.solve(&hsc::hs071(), &hsc::hs071().x0);
     assert_eq!(r, Err(Error::Cancelled { what: "sqp".into() }));
 }
+
+// ── the stall stop ───────────────────────────────────────────────────────
+
+/// With the stall stop, an infeasible solve ends as `StalledInfeasibility`
+/// exactly when the recorded ℓ1 violation (the history's) is above the
+/// threshold and has not fallen by the share over the window; without it
+/// the same problem ends by the first-order test; and a feasible problem
+/// takes the same iterates either way (the stop never fires there).
+#[test]
+fn stall_stop_ends_a_stalled_infeasible_solve_and_leaves_feasible_ones_alone() {
+    use adjconf::optim::StallStop;
+    // x + y ≥ 2 and x + y ≤ 1 from far away (the least ℓ1 violation is 1).
+    let p = Closures {
+        n: 2,
+        lo: vec![],
+        hi: vec![],
+        f: |x| x[0] * x[0] + x[1] * x[1],
+        g: |x, g| {
+            g[0] = 2.0 * x[0];
+            g[1] = 2.0 * x[1];
+        },
+        ci: |x| vec![x[0] + x[1] - 2.0, 1.0 - x[0] - x[1]],
+        ji: |_| vec![vec![1.0, 1.0], vec![-1.0, -1.0]],
+        ce: no_rows,
+        je: no_jac,
+    };
+    let stall = StallStop {
+        iterations: 1,
+        decrease: 0.01,
+        above: 0.5,
+    };
+    let with = |stall_stop| SqpSettings {
+        stall_stop,
+        record_history: true,
+        ..Default::default()
+    };
+    let r = Sqp::new(with(Some(stall)))
+        .unwrap()
+        .solve(&p, &[5.0, -3.0])
+        .unwrap();
+    let SqpStatus::StalledInfeasibility { worst } = &r.status else {
+        panic!("expected StalledInfeasibility, got {:?}", r.status);
+    };
+    let h: Vec<f64> = r.history.iter().map(|i| i.infeasibility).collect();
+    let k = h.len() - 1;
+    assert!(k >= 1 && h[k] > 0.5 && h[k] > 0.99 * h[k - 1], "{h:?}");
+    // It did not stall before.
+    for i in 1..k {
+        assert!(!(h[i] > 0.5 && h[i] > 0.99 * h[i - 1]), "{h:?}");
+    }
+    let total: f64 = worst.iter().map(|(_, v)| v).sum();
+    assert!((total - h[k]).abs() < 1e-9, "{total} vs {h:?}");
+    let r = Sqp::new(with(None))
+        .unwrap()
+        .solve(&p, &[5.0, -3.0])
+        .unwrap();
+    assert!(
+        matches!(r.status, SqpStatus::LocallyInfeasible { .. }),
+        "{:?}",
+        r.status
+    );
+    // A feasible problem: the same solve, iterate for iterate.
+    let hs = hsc::hs071();
+    let a = Sqp::new(with(Some(StallStop {
+        iterations: 1,
+        decrease: 0.9,
+        above: 1e3,
+    })))
+    .unwrap()
+    .solve(&hs, &hs.x0)
+    .unwrap();
+    let b = Sqp::new(with(None)).unwrap().solve(&hs, &hs.x0).unwrap();
+    assert_eq!(a.status, SqpStatus::Converged);
+    assert_eq!((a.x, a.iterations), (b.x, b.iterations));
+}
+
+#[test]
+fn bad_stall_stop_settings_name_the_field() {
+    use adjconf::optim::StallStop;
+    let good = StallStop {
+        iterations: 5,
+        decrease: 0.1,
+        above: 1e-3,
+    };
+    for (stall, field) in [
+        (
+            StallStop {
+                iterations: 0,
+                ..good
+            },
+            "settings.stall_stop.iterations",
+        ),
+        (
+            StallStop {
+                decrease: 1.0,
+                ..good
+            },
+            "settings.stall_stop.decrease",
+        ),
+        (
+            StallStop {
+                above: f64::INFINITY,
+                ..good
+            },
+            "settings.stall_stop.above",
+        ),
+        (
+            StallStop {
+                above: f64::NAN,
+                ..good
+            },
+            "settings.stall_stop.above",
+        ),
+    ] {
+        match Sqp::new(SqpSettings {
+            stall_stop: Some(stall),
+            ..Default::default()
+        }) {
+            Err(Error::InvalidValue { what, .. }) => assert_eq!(what, field),
+            other => panic!("{field}: expected InvalidValue, got {other:?}"),
+        }
+    }
+}

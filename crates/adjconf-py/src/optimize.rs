@@ -221,6 +221,14 @@ fn status_fields(status: &SqpStatus) -> (i32, &'static str, String) {
                 worst.len()
             ),
         ),
+        SqpStatus::StalledInfeasibility { worst } => (
+            4,
+            "stalled_infeasibility",
+            format!(
+                "Inequality constraints incompatible: the constraint violation stalled, {} constraint(s) violated",
+                worst.len()
+            ),
+        ),
         SqpStatus::TimeLimit => (10, "time_limit", "Time limit reached".into()),
         SqpStatus::QpFailure { status } => (
             6,

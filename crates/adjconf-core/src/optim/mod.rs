@@ -55,5 +55,5 @@ pub use problem::Problem;
 pub use result::{
     ConstraintRef, EvaluationCounts, IterationRecord, Multipliers, SqpResult, SqpStatus,
 };
-pub use settings::{HessianCorrection, SqpSettings};
+pub use settings::{HessianCorrection, SqpSettings, StallStop};
 pub use sqp::Sqp;

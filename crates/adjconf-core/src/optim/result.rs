@@ -29,6 +29,14 @@ pub enum SqpStatus {
         /// Violated constraints and their violations (positive numbers).
         worst: Vec<(ConstraintRef, f64)>,
     },
+    /// The constraint violation stalled above a threshold
+    /// ([`SqpSettings::stall_stop`](super::SqpSettings::stall_stop), off by
+    /// default): no proof of infeasibility, a give-up; `worst` lists the
+    /// violated constraints as for `LocallyInfeasible`.
+    StalledInfeasibility {
+        /// Violated constraints and their violations (positive numbers).
+        worst: Vec<(ConstraintRef, f64)>,
+    },
     /// `max_iterations` was reached.
     IterationLimit,
     /// `time_limit` was reached.

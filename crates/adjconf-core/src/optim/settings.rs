@@ -22,6 +22,23 @@ pub enum HessianCorrection {
     InertiaCorrecting,
 }
 
+/// A stop for solves that stall while infeasible
+/// ([`SqpSettings::stall_stop`]): the solve ends as
+/// [`SqpStatus::StalledInfeasibility`](super::SqpStatus::StalledInfeasibility)
+/// when the ℓ1 constraint violation is above `above` and has not fallen by
+/// the share `decrease` over the last `iterations` iterations — the
+/// elastic-mode give-up of SNOPT or a filter method's failed restoration,
+/// without the proof of [`SqpStatus::LocallyInfeasible`](super::SqpStatus::LocallyInfeasible).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StallStop {
+    /// Iterations over which the violation must fall (at least 1).
+    pub iterations: usize,
+    /// Share in `(0, 1)` by which it must fall over them.
+    pub decrease: f64,
+    /// ℓ1 violation (finite, > 0) at or below which the solve never stalls.
+    pub above: f64,
+}
+
 /// Settings of the SQP solver. Build with `SqpSettings { field: …,
 /// ..Default::default() }`; [`SqpSettings::validate`] names the first bad
 /// field.
@@ -105,6 +122,10 @@ pub struct SqpSettings {
     /// [`Error::Cancelled`] naming `"sqp"`. A plan's Ctrl-C reaches the
     /// fastest stage's optimisation this way. `None`: never cancelled.
     pub cancel: Option<Cancel>,
+    /// Stop a solve whose constraint violation stalls (see [`StallStop`]).
+    /// `None` (the default): only the first-order infeasibility test ends an
+    /// infeasible solve.
+    pub stall_stop: Option<StallStop>,
 }
 
 impl Default for SqpSettings {
@@ -131,6 +152,7 @@ impl Default for SqpSettings {
             hessian_correction: HessianCorrection::UniformShift,
             escape_saddles: false,
             cancel: None,
+            stall_stop: None,
         }
     }
 }
@@ -204,6 +226,16 @@ impl SqpSettings {
         open_unit("armijo", self.armijo)?;
         open_unit("backtrack", self.backtrack)?;
         open_unit("alpha_min", self.alpha_min)?;
+        if let Some(stall) = &self.stall_stop {
+            if stall.iterations == 0 {
+                return Err(Error::invalid(
+                    "settings.stall_stop.iterations",
+                    "must be at least 1",
+                ));
+            }
+            open_unit("stall_stop.decrease", stall.decrease)?;
+            finite_positive("stall_stop.above", stall.above)?;
+        }
         Ok(())
     }
 }

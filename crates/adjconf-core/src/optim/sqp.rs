@@ -307,6 +307,12 @@ impl Sqp {
         }
 
         let mut saddle_escapes = 0usize;
+        // ℓ1 violation at each iteration, for the stall stop only.
+        let mut violations = Vec::with_capacity(if st.stall_stop.is_some() {
+            st.max_iterations + 1
+        } else {
+            0
+        });
         loop {
             if let Some(cancel) = &st.cancel {
                 cancel.check("sqp")?;
@@ -399,6 +405,17 @@ impl Sqp {
                 Some(SqpStatus::TimeLimit)
             } else if tiny_steps >= 3 {
                 Some(SqpStatus::LineSearchFailure)
+            } else if stalled(st, &mut violations, h) {
+                let worst = kkt::worst_violations(
+                    &cur.c_eq,
+                    &cur.c_ineq,
+                    &cur.x,
+                    &lo,
+                    &hi,
+                    st.tol_feasibility,
+                    10,
+                );
+                Some(SqpStatus::StalledInfeasibility { worst })
             } else {
                 None
             };
@@ -721,6 +738,20 @@ impl Sqp {
 const MAX_SADDLE_ESCAPES: usize = 20;
 
 /// A point that passed the KKT test, with what [`escape_saddle`] needs.
+/// Records this iteration's ℓ1 violation `h` and tells whether the solve
+/// stalls ([`SqpSettings::stall_stop`]): `h` above the threshold and not
+/// below `(1 − decrease)` times its value `iterations` iterations ago.
+fn stalled(st: &SqpSettings, violations: &mut Vec<f64>, h: f64) -> bool {
+    let Some(stall) = &st.stall_stop else {
+        return false;
+    };
+    violations.push(h);
+    let k = violations.len();
+    h > stall.above
+        && k > stall.iterations
+        && h > (1.0 - stall.decrease) * violations[k - 1 - stall.iterations]
+}
+
 struct Candidate<'a> {
     point: &'a Point,
     der: &'a Derivatives,

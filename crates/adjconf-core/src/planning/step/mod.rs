@@ -24,7 +24,7 @@ use crate::algorithm::{forward_kinematics, point_position, Data};
 use crate::collision::Scene;
 use crate::error::{check_finite, Error, Result};
 use crate::model::{Model, NamedPoint};
-use crate::optim::{Sqp, SqpResult, SqpSettings, SqpStatus};
+use crate::optim::{Sqp, SqpResult, SqpSettings, SqpStatus, StallStop};
 use crate::trajectory::{torque_ratio, TorqueSamples};
 use certificate::PositionChain;
 use nalgebra::Vector3;
@@ -48,7 +48,9 @@ pub struct AdjacentSettings {
     pub activation_distance: f64,
     /// Extra solves allowed when the dense check finds a dip between samples.
     pub extra_rounds: usize,
-    /// Settings of the SQP solver.
+    /// Settings of the SQP solver. Without a `stall_stop` of its own, an
+    /// arm that has obstacles but no certificates gets
+    /// [`UNCERTIFIED_STALL_STOP`] (see [`StepContext::new`]).
     pub sqp: SqpSettings,
     /// Prove hopeless attempts infeasible before solving them
     /// ([`certificate`]; default on). Off, every attempt is solved: the
@@ -110,6 +112,15 @@ impl AdjacentSettings {
     }
 }
 
+/// The stall stop of the step solves of an arm without certificates
+/// ([`StepContext::new`]): the ℓ1 violation above 1e-4 and not 10 % lower
+/// than 10 iterations before.
+pub const UNCERTIFIED_STALL_STOP: StallStop = StallStop {
+    iterations: 10,
+    decrease: 0.1,
+    above: 1e-4,
+};
+
 /// What one step needs that does not change from step to step: the robot,
 /// the obstacles, the tracked and significant points.
 #[derive(Debug, Clone)]
@@ -161,6 +172,13 @@ impl<'a> StepContext<'a> {
             chain: None,
         };
         ctx.chain = PositionChain::new(&ctx)?;
+        // Among obstacles, an arm without certificates (its tracked point
+        // placed by more than three joints: the UR5, the Panda) pays every
+        // hopeless attempt in full, 37–64 SQP iterations of elastic QPs;
+        // its solves give up once the violation stalls instead.
+        if ctx.scene.is_some() && ctx.chain.is_none() && ctx.settings.sqp.stall_stop.is_none() {
+            ctx.settings.sqp.stall_stop = Some(UNCERTIFIED_STALL_STOP);
+        }
         Ok(ctx)
     }
 

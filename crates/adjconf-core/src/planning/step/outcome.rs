@@ -218,6 +218,7 @@ fn stopped_kind(status: &SqpStatus) -> &'static str {
     match status {
         SqpStatus::Converged => "converged",
         SqpStatus::LocallyInfeasible { .. } => "locally infeasible",
+        SqpStatus::StalledInfeasibility { .. } => "stalled infeasibility",
         SqpStatus::IterationLimit => "iteration limit",
         SqpStatus::TimeLimit => "time limit",
         SqpStatus::LineSearchFailure => "line search failure",

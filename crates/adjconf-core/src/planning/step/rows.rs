@@ -147,7 +147,8 @@ impl ActiveRows {
         };
         if let Some(scene) = ctx.scene {
             let every = rows.every_clearance_row();
-            let d = row_clearances(ctx.model, scene, data, q_from, q0, &every)?;
+            let left_out_above = settings.margin + CLEARANCE_ROW_ACTIVATION;
+            let d = row_clearances(ctx.model, scene, data, q_from, q0, &every, left_out_above)?;
             rows.left_out = every
                 .into_iter()
                 .zip(d)
@@ -203,7 +204,9 @@ impl ActiveRows {
     ) -> Result<Option<Readmit>> {
         let margin = ctx.settings.margin;
         if let (Some(scene), false) = (ctx.scene, self.left_out.is_empty()) {
-            let d = row_clearances(ctx.model, scene, data, q_from, q, &self.left_out)?;
+            // Both thresholds below are at most margin + CLEARANCE_ROW_ACTIVATION.
+            let above = margin + CLEARANCE_ROW_ACTIVATION.max(CLEARANCE_ROW_RECHECK);
+            let d = row_clearances(ctx.model, scene, data, q_from, q, &self.left_out, above)?;
             if d.iter().any(|d| *d < margin + CLEARANCE_ROW_RECHECK) {
                 if self.clearance_rounds < CLEARANCE_ROW_ROUNDS {
                     self.left_out = self
@@ -267,9 +270,15 @@ pub(super) fn nearby_pairs(ctx: &StepContext<'_>, data: &Data) -> Vec<(usize, us
         // Every pair, obstacle and self-collision alike.
         for k in 0..scene.pair_count() {
             let (part, obstacle) = scene.pair(k);
-            if pair_clearance(scene, data, part, obstacle).distance
-                < ctx.settings.activation_distance
+            let near = |d: f64| d < ctx.settings.activation_distance;
+            // A hull or box pair whose closed-form bound is not near is not
+            // near either: no exact distance needed (the same pairs result).
+            if scene.pair_has_polytope(part, obstacle)
+                && !near(scene.pair_lower_bound(data, part, obstacle))
             {
+                continue;
+            }
+            if near(pair_clearance(scene, data, part, obstacle).distance) {
                 pairs.push((part, obstacle));
             }
         }
@@ -312,7 +321,10 @@ pub(super) fn for_each_clearance_row(
     Ok(())
 }
 
-/// The clearance of each row along the cubic `q_from → q`.
+/// The clearance of each row along the cubic `q_from → q`, or, for a hull
+/// or box pair whose closed-form lower bound already exceeds `above`, that
+/// bound: the callers only compare the values with thresholds at most
+/// `above`, which such a bound passes exactly as the clearance would.
 fn row_clearances(
     model: &Model,
     scene: &Scene,
@@ -320,21 +332,28 @@ fn row_clearances(
     q_from: &[f64],
     q: &[f64],
     rows: &[ClearanceRow],
+    above: f64,
 ) -> Result<Vec<f64>> {
     let mut pose = vec![0.0; q.len()];
     let mut out = Vec::with_capacity(rows.len());
-    for_each_clearance_row(
-        model,
-        scene,
-        data,
-        &mut pose,
-        q_from,
-        q,
-        rows,
-        |_, _, _, c| {
-            out.push(c.distance);
-            Ok(())
-        },
-    )?;
+    let mut last_s = f64::NAN;
+    for row in rows {
+        if row.s != last_s {
+            let h = blend(row.s).0;
+            for k in 0..q.len() {
+                pose[k] = q_from[k] + (q[k] - q_from[k]) * h;
+            }
+            forward_kinematics(model, data, &pose)?;
+            last_s = row.s;
+        }
+        if scene.pair_has_polytope(row.part, row.obstacle) {
+            let bound = scene.pair_lower_bound(data, row.part, row.obstacle);
+            if bound > above {
+                out.push(bound);
+                continue;
+            }
+        }
+        out.push(pair_clearance(scene, data, row.part, row.obstacle).distance);
+    }
     Ok(out)
 }
