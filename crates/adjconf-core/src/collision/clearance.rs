@@ -203,7 +203,8 @@ pub fn clearance(
 /// every pair whose clearance may be at most `within` (m), while a pair with
 /// a mesh hull or a box part whose bounding shapes ([`Scene`]'s closed-form
 /// bound) are already farther apart than `within` gets their signed
-/// distance instead — a proven lower bound of its clearance, above
+/// distance instead (or the bounding spheres' when those are already
+/// that far apart) — a proven lower bound of its clearance, above
 /// `within` — with their witness points, normal and the bound's exact
 /// gradient, and `out.exact[k] =
 /// false`. So every pair with clearance `≤ within` is exact, and no far
@@ -313,8 +314,10 @@ fn clearance_screened(
     Ok(())
 }
 
-/// The capsule bound of a hull pair when it exceeds `within` (the pair
-/// then needs no exact distance), `None` otherwise.
+/// A closed-form bound of a hull or box pair when it exceeds `within` (the
+/// pair then needs no exact distance), `None` otherwise: the bounding
+/// spheres' when they already suffice (a few flops), else the tighter
+/// bounding shapes' ([`Scene::capsule_bound`]).
 #[inline]
 fn screened(
     scene: &Scene,
@@ -323,12 +326,17 @@ fn screened(
     obstacle: usize,
     within: f64,
 ) -> Option<PairClearance> {
-    if within == f64::INFINITY {
+    if within == f64::INFINITY || !scene.pair_has_polytope(part, obstacle) {
         return None;
     }
     scene
-        .capsule_bound(data, part, obstacle)
+        .sphere_bound(data, part, obstacle)
         .filter(|b| b.distance > within)
+        .or_else(|| {
+            scene
+                .capsule_bound(data, part, obstacle)
+                .filter(|b| b.distance > within)
+        })
 }
 
 /// The smallest clearance at `q`, without gradients, stopping at the first

@@ -529,6 +529,47 @@ impl Scene {
         (centre - c2).norm() - r - r2
     }
 
+    /// The signed distance between the bounding spheres of pair (`part`,
+    /// `obstacle`) after forward kinematics, as a [`PairClearance`] (a lower
+    /// bound of the pair's distance, the cheapest, with its exact gradient
+    /// `−nᵀ·J_p`: the witness lies on the line of the centres). `None`
+    /// against a prism or when the centres coincide.
+    #[inline]
+    pub(crate) fn sphere_bound(
+        &self,
+        data: &Data,
+        part: usize,
+        obstacle: usize,
+    ) -> Option<PairClearance> {
+        let (c, r) = &self.part_spheres[part];
+        let centre = data.body_poses[self.parts[part].body].transform_point(c);
+        let m = self.obstacles.len();
+        let (c2, r2) = if obstacle < m {
+            self.obstacle_spheres[obstacle]
+        } else {
+            let other = self.self_pairs[obstacle - m].1;
+            let (c2, r2) = &self.part_spheres[other];
+            (
+                data.body_poses[self.parts[other].body].transform_point(c2),
+                *r2,
+            )
+        };
+        let gap = c2 - centre;
+        let length = gap.norm();
+        if !(r2.is_finite() && length > 0.0) {
+            return None;
+        }
+        let normal = gap / length;
+        Some(PairClearance {
+            part,
+            obstacle,
+            distance: length - r - r2,
+            witness_robot: centre + normal * *r,
+            witness_obstacle: c2 - normal * r2,
+            normal,
+        })
+    }
+
     /// Whether pair (`part`, `obstacle`) involves a mesh hull or a box part,
     /// whose exact distance (GJK / EPA, or parry's projection) costs far
     /// more than its closed-form bound ([`Scene::capsule_bound`]).
