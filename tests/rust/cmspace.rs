@@ -1093,8 +1093,10 @@ fn torque_limits_hold_at_every_sample() {
 
 #[test]
 fn doggett_inner_reaches_the_plain_family_optimum_without_margin() {
-    // The plain family's optimum is 30.19 N (a dense brute force of t_C, C's
-    // angle and the tangent speed; tests/python/test_cmspace.py).
+    // The plain family holds collision-free paths from 30.182 N (a dense
+    // brute force of t_C, C's angle and the tangent speed checked at 200 000
+    // instants per sub-path: benches/cmspace_plain_optimum.py, docs/cmspace.md);
+    // the planner's family contains it.
     let p = plan(
         &doggett(),
         &CmOptions {
@@ -1106,7 +1108,7 @@ fn doggett_inner_reaches_the_plain_family_optimum_without_margin() {
     let inner = p.strategy("inner").unwrap();
     println!("inner without margin: {}", describe(inner));
     assert!(inner.feasible);
-    assert!(inner.peak_force <= 30.2 * 1.005, "{}", inner.peak_force);
+    assert!(inner.peak_force <= 30.2, "{}", inner.peak_force);
     let report = inner.search.as_ref().unwrap();
     assert_eq!(report.values[0], CmOptions::default().scan[0]);
     assert!(report.checked >= 1 && report.grid_peak_force >= inner.peak_force - 1e-9);

@@ -9,35 +9,54 @@ use crate::cmspace::space::Parity;
 use crate::trajectory::bang_bang::{BangBang, BangBangCase};
 use std::ops::ControlFlow;
 
-/// Clearance (m) the optimisation asks for between its samples: the dense
-/// re-check, whose instants lie between the rows' instants, then finds no
-/// penetration where the SQP sits on an obstacle; 1 mm costs about 0.1 %
-/// of peak force.
+/// Clearance (m) the witness rows (instants where a dense re-check found
+/// a violation) ask for: such a row holds one instant, and the dense
+/// re-check's instants lie next to it.
 pub(super) const CLEARANCE_MARGIN: f64 = 1e-3;
 
 /// Below this interval clearance bound (m) an interval's clearance row is
-/// read at [`WINDOW_SAMPLES`] instants instead of bounded.
+/// the interval's minimum clearance instead of the bound.
 const NEAR_OBSTACLE: f64 = 0.05;
 
-/// Instants per optimisation interval near an obstacle.
-const WINDOW_SAMPLES: usize = 32;
+/// Instants per optimisation interval near an obstacle where the
+/// clearance is read before its minimum is refined.
+const WINDOW_SAMPLES: usize = 16;
 
-/// Length scale (m) of the smooth minimum over an interval's instants.
-const SOFT_MIN_SCALE: f64 = 1e-3;
+/// Sampled local minima within this distance (m) of the smallest are
+/// refined too (two obstacles, or two links, passing in one interval).
+const REFINE_BAND: f64 = 5e-3;
 
-/// `−s·ln Σ exp(−v_j/s)` with `s` = [`SOFT_MIN_SCALE`]: at most the
-/// minimum and at least `min − s·ln n` (2 mm for 8 values), and smooth,
-/// so the SQP's differences do not jump when the nearest instant changes.
-fn soft_min(values: &[f64]) -> f64 {
-    let min = values.iter().copied().fold(f64::INFINITY, f64::min);
-    if !min.is_finite() {
-        return min;
+/// Golden-section steps of a refinement: the bracket of two instants'
+/// spacing shrinks by 0.618 per step, to 2e-7 of it, so the refined
+/// minimum is the interval's minimum to the round-off of the clearance
+/// at a smooth minimum, and to (link speed × 2e-7 × spacing) at a kink.
+const REFINE_STEPS: usize = 32;
+
+/// The smallest value of `f` on `[lo, hi]` near its local minimum there,
+/// by golden-section search; `f_lo`, `f_hi` are `f` at the ends (the
+/// smaller of them bounds the result).
+fn golden_minimum(f: &dyn Fn(f64) -> f64, lo: f64, hi: f64, f_lo: f64, f_hi: f64) -> f64 {
+    const R: f64 = 0.618_033_988_749_894_9;
+    let (mut a, mut b) = (lo, hi);
+    let mut best = f_lo.min(f_hi);
+    let mut x1 = b - R * (b - a);
+    let mut x2 = a + R * (b - a);
+    let (mut f1, mut f2) = (f(x1), f(x2));
+    for _ in 0..REFINE_STEPS {
+        best = best.min(f1).min(f2);
+        if f1 <= f2 {
+            b = x2;
+            (x2, f2) = (x1, f1);
+            x1 = b - R * (b - a);
+            f1 = f(x1);
+        } else {
+            a = x1;
+            (x1, f1) = (x2, f2);
+            x2 = a + R * (b - a);
+            f2 = f(x2);
+        }
     }
-    let sum: f64 = values
-        .iter()
-        .map(|v| (-(v - min) / SOFT_MIN_SCALE).exp())
-        .sum();
-    min - SOFT_MIN_SCALE * sum.ln()
+    best.min(f1).min(f2)
 }
 
 /// Slack (m) of the singular-margin rows of a crossing, `min(b_j, m)` not
@@ -90,15 +109,45 @@ pub(super) fn displacement(a: &OptSample, b: &OptSample) -> f64 {
         .fold(0.0, f64::max)
 }
 
+/// The minimum over an interval of the clearance read at
+/// `values[j]` = `clearance(j)` for `j = 0 … WINDOW_SAMPLES`: every
+/// sampled local minimum within [`REFINE_BAND`] of the smallest is
+/// refined by golden-section search between its neighbours. A smooth
+/// function of the free variables wherever one local minimum is the
+/// smallest (unlike the sampled minimum, which jumps between
+/// instants).
+fn interval_minimum(values: &[f64], clearance: &dyn Fn(f64) -> f64) -> f64 {
+    let last = values.len() - 1;
+    let smallest = values.iter().copied().fold(f64::INFINITY, f64::min);
+    let mut min = smallest;
+    for j in 0..=last {
+        let left = if j > 0 { values[j - 1] } else { f64::INFINITY };
+        let right = if j < last {
+            values[j + 1]
+        } else {
+            f64::INFINITY
+        };
+        if values[j] > left || values[j] > right || values[j] > smallest + REFINE_BAND {
+            continue;
+        }
+        let (lo, hi) = (j.saturating_sub(1), (j + 1).min(last));
+        let refined = golden_minimum(clearance, lo as f64, hi as f64, values[lo], values[hi]);
+        min = min.min(refined);
+    }
+    min
+}
+
 impl StrategyProblem<'_> {
     /// The clearance row of the interval between the optimisation samples
     /// `i − 1` and `i` of `seg`. A link point moves at most the larger
     /// displacement of the links' ends on the interval, so its clearance
     /// is at least `(d0 + d1 − moved)/2`; while that bound is above
     /// [`NEAR_OBSTACLE`] it is the row (the interval is clear), otherwise
-    /// the row is the smallest clearance at [`WINDOW_SAMPLES`] instants
-    /// across the interval (what a dense check sees). The start's and the
-    /// goal's own clearance (contact allowed) are not read.
+    /// the row is the interval's minimum clearance
+    /// ([`StrategyProblem::interval_minimum`]), so a point the SQP finds
+    /// feasible passes any denser check. The start's and the goal's own
+    /// clearance (contact allowed) are not read: their intervals take the
+    /// smallest clearance at [`WINDOW_SAMPLES`] interior instants.
     pub(super) fn window_clearance(
         &self,
         seg: &CmSegment,
@@ -109,43 +158,39 @@ impl StrategyProblem<'_> {
         last: bool,
     ) -> f64 {
         let moved = displacement(before, here);
+        let bound = 0.5 * (before.clearance + here.clearance - moved);
+        let contact = self.ctx.options.contact_tolerance;
         let ends = match (first, last) {
             (true, true) => f64::INFINITY,
             (true, false) => here.clearance,
             (false, true) => before.clearance,
             (false, false) => before.clearance.min(here.clearance),
         };
-        let (margin, contact) = if first || last {
-            (0.0, self.ctx.options.contact_tolerance)
-        } else {
-            (CLEARANCE_MARGIN, 0.0)
-        };
-        let bound = 0.5 * (before.clearance + here.clearance - moved);
         if self.coarse {
-            return if first || last {
-                ends + contact
-            } else {
-                bound - margin
-            };
+            return if first || last { ends + contact } else { bound };
         }
         if bound > NEAR_OBSTACLE {
-            return bound - margin;
+            return bound;
         }
         let n = self.sampling.samples as f64;
-        let mut values = [ends; WINDOW_SAMPLES];
-        for (j, v) in values.iter_mut().enumerate().skip(1) {
-            let s = (i as f64 - 1.0 + j as f64 / WINDOW_SAMPLES as f64) / n;
-            *v = self
-                .ctx
-                .clearance(seg.state(s * seg.duration).0, seg.parity);
+        let at = |j: f64| (i as f64 - 1.0 + j / WINDOW_SAMPLES as f64) / n;
+        let clearance = |s: f64| {
+            self.ctx
+                .clearance(seg.state(s * seg.duration).0, seg.parity)
+        };
+        let mut values = [0.0; WINDOW_SAMPLES + 1];
+        values[0] = before.clearance;
+        values[WINDOW_SAMPLES] = here.clearance;
+        for (j, v) in values.iter_mut().enumerate().take(WINDOW_SAMPLES).skip(1) {
+            *v = clearance(at(j as f64));
         }
-        // The start's and goal's windows end in contact: the hard minimum
-        // (a smooth one would fall below zero there).
+        // The start's and goal's windows end in contact: the interior
+        // instants only (a refined minimum would find the contact).
         if first || last {
-            values.iter().copied().fold(f64::INFINITY, f64::min) + contact
-        } else {
-            soft_min(&values) - margin
+            let inner = &values[1..WINDOW_SAMPLES];
+            return inner.iter().copied().fold(ends, f64::min) + contact;
         }
+        interval_minimum(&values, &|j| clearance(at(j)))
     }
 
     /// The singular-margin rows of sub-path `k` from its interval lower
@@ -263,3 +308,29 @@ pub const CONTINUITY_TOLERANCE: f64 = 1e-3;
 /// The window on each side of `C`, as a fraction of the sub-path's
 /// duration, over which the radial CM acceleration may not switch.
 pub const CONTINUITY_WINDOW: f64 = 0.02;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn interval_minimum_finds_the_bottom_of_a_sharp_pass_between_instants() {
+        // A link end passing a corner at 10 m/s, 0.1 mm away at its
+        // closest, between two of the instants: the distance is
+        // √(d² + v²(t − t*)²), a V with a 10 µs rounded bottom.
+        let (d, v, dt) = (1e-4, 10.0, 1e-3);
+        let f = |j: f64| (d * d + (v * dt * (j - 5.5)).powi(2)).sqrt();
+        let values: Vec<f64> = (0..=WINDOW_SAMPLES).map(|j| f(j as f64)).collect();
+        let sampled = values.iter().copied().fold(f64::INFINITY, f64::min);
+        assert!(
+            sampled > 10.0 * d,
+            "the instants miss the bottom: {sampled}"
+        );
+        let min = interval_minimum(&values, &f);
+        assert!((min - d).abs() < 1e-9, "{min}");
+        // Two passes: the deeper one wins, also when sampled shallower.
+        let g = |j: f64| f(j).min(2e-3 + (j - 12.6).abs() * 1e-3);
+        let values: Vec<f64> = (0..=WINDOW_SAMPLES).map(|j| g(j as f64)).collect();
+        assert!((interval_minimum(&values, &g) - d).abs() < 1e-9);
+    }
+}
