@@ -386,9 +386,10 @@ def test_planner_reaches_the_brute_force_optimum_of_the_plain_family(name):
             assert s.peak_force <= 1.005 * force, f"{name} {boundary}: {s.peak_force:.3f} N vs brute force {force:.3f} N at {at}"
     print(name, found)
     if name == "doggett":
-        # 30.19 N is the plain optimum of a brute force with a coarser
-        # collision check; at the dense check above it is 30.28 N.
-        assert result.strategy("inner").peak_force <= 1.005 * 30.19
+        # The dense brute force of benches/cmspace_plain_optimum.py finds
+        # collision-free plain paths from 30.182 N (200 000 instants per
+        # sub-path); the planner's family contains them.
+        assert result.strategy("inner").peak_force <= 30.2
     if name == "outer_wins":
         assert result.best.name == "outer"
 
@@ -466,8 +467,8 @@ def test_the_30_19_newton_plain_path_clips_the_table_between_samples():
     # The plain inner path of 30.18 N at t_C = 0.458 s, C = (1.994, -0.160) m,
     # tangent speed +10.71 m/s passes a collision check at 2000 samples per
     # sub-path but not at 20 000: the forearm sweeps past the table's
-    # corner between the coarser samples. A planner whose dense re-check
-    # resolves that (4001 samples) cannot reach it; see docs/cmspace.md.
+    # corner between the coarser samples. Its neighbours 0.1 mrad away do
+    # not collide (benches/cmspace_plain_optimum.py); see docs/cmspace.md.
     scene = _Scene(**SCENES["doggett"])
     phi = math.atan2(-0.160, 1.994)
     force, coarse = _plain_path_collisions(scene, 0.458, phi, 10.71, 2000)
@@ -475,3 +476,19 @@ def test_the_30_19_newton_plain_path_clips_the_table_between_samples():
     assert coarse == 0
     _, fine = _plain_path_collisions(scene, 0.458, phi, 10.71, 200000)
     assert fine > 0
+
+
+def test_the_inner_path_below_30_2_newtons_is_collision_free_at_100001_samples():
+    # The planner's inner path (no margin) passes the table's corner closer
+    # than its 4001-sample re-check resolves; its clearance rows are the
+    # minimum over each interval, so the path is collision-free at any
+    # resolution: here 1e-5 s (the links' ends move about 0.1 mm between
+    # instants), by this file's own inverse and separating-axis test.
+    result = _plan_scene("doggett", singular_margin=0.0, samples=100001)
+    s = result.strategy("inner")
+    assert s.feasible and s.peak_force <= 30.2, (s.peak_force, s.reason)
+    scene = _Scene(**SCENES["doggett"])
+    cm = np.asarray(s.cm)
+    assert cm.shape[0] >= 100001
+    hits = scene.collides(cm[:, 0], cm[:, 1], np.asarray(s.elbow_up))
+    assert not hits.any(), np.asarray(s.t)[hits][:5]

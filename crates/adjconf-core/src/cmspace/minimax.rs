@@ -429,6 +429,106 @@ fn gaussian(state: &mut u64) -> f64 {
     (-2.0 * a.ln()).sqrt() * (2.0 * std::f64::consts::PI * b).cos()
 }
 
+/// A Nelder–Mead simplex: vertices and their penalties.
+type Simplex = Vec<(Vec<f64>, f64)>;
+
+/// Clamps a point into the unit box.
+fn clamp_unit(v: Vec<f64>) -> Vec<f64> {
+    v.into_iter().map(|x| x.clamp(0.0, 1.0)).collect()
+}
+
+/// The simplex of size `step` at `u0`: `u0` and one vertex per axis
+/// (stepping inwards at an upper bound).
+fn initial_simplex<P: MinimaxProblem>(s: &mut Scaled<'_, P>, u0: &[f64], step: f64) -> Simplex {
+    let n = u0.len();
+    let mut simplex: Simplex = Vec::with_capacity(n + 1);
+    let f0 = s.penalty(u0, f64::INFINITY);
+    simplex.push((u0.to_vec(), f0));
+    for i in 0..n {
+        let mut v = u0.to_vec();
+        v[i] += if v[i] + step <= 1.0 { step } else { -step };
+        let v = clamp_unit(v);
+        let f = s.penalty(&v, f64::INFINITY);
+        simplex.push((v, f));
+    }
+    simplex
+}
+
+/// Whether a sorted simplex has collapsed: its size or the spread of its
+/// values is at round-off.
+fn collapsed(simplex: &Simplex) -> bool {
+    let n = simplex.len() - 1;
+    let spread = simplex[n].1 - simplex[0].1;
+    let size = simplex[1..]
+        .iter()
+        .map(|(v, _)| {
+            v.iter()
+                .zip(&simplex[0].0)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max)
+        })
+        .fold(0.0, f64::max);
+    size < 1e-9 || (spread.is_finite() && spread < 1e-13 * simplex[0].1.abs().max(1.0))
+}
+
+/// One Nelder–Mead step on a sorted simplex: reflection, expansion or
+/// contraction of the worst vertex, else a shrink towards the best;
+/// `true` when it shrank.
+fn nelder_mead_step<P: MinimaxProblem>(s: &mut Scaled<'_, P>, simplex: &mut Simplex) -> bool {
+    let n = simplex.len() - 1;
+    let centroid: Vec<f64> = (0..n)
+        .map(|j| simplex[..n].iter().map(|(v, _)| v[j]).sum::<f64>() / n as f64)
+        .collect();
+    let along = |t: f64, worst: &[f64]| -> Vec<f64> {
+        clamp_unit(
+            centroid
+                .iter()
+                .zip(worst)
+                .map(|(c, w)| c + t * (c - w))
+                .collect(),
+        )
+    };
+    // Each trial is evaluated exactly only as far as a comparison below
+    // needs: a reflection no better than the worst vertex is only ever
+    // compared with it, an expansion only with the reflection, a
+    // contraction only with the smaller of the two.
+    let worst = simplex[n].0.clone();
+    let xr = along(1.0, &worst);
+    let fr = s.penalty(&xr, simplex[n].1);
+    if fr < simplex[0].1 {
+        let xe = along(2.0, &worst);
+        let fe = s.penalty(&xe, fr);
+        simplex[n] = if fe < fr { (xe, fe) } else { (xr, fr) };
+        return false;
+    }
+    if fr < simplex[n - 1].1 {
+        simplex[n] = (xr, fr);
+        return false;
+    }
+    let xc = if fr < simplex[n].1 {
+        along(0.5, &worst)
+    } else {
+        along(-0.5, &worst)
+    };
+    let fc = s.penalty(&xc, simplex[n].1.min(fr));
+    if fc < simplex[n].1.min(fr) {
+        simplex[n] = (xc, fc);
+        return false;
+    }
+    let best = simplex[0].0.clone();
+    for item in simplex.iter_mut().skip(1) {
+        let v: Vec<f64> = item
+            .0
+            .iter()
+            .zip(&best)
+            .map(|(a, b)| b + 0.5 * (a - b))
+            .collect();
+        let f = s.penalty(&v, f64::INFINITY);
+        *item = (v, f);
+    }
+    true
+}
+
 /// One Nelder–Mead run in the unit box from `u0` with simplex size `step`.
 fn nelder_mead<P: MinimaxProblem>(
     s: &mut Scaled<'_, P>,
@@ -436,84 +536,17 @@ fn nelder_mead<P: MinimaxProblem>(
     step: f64,
     budget: usize,
 ) -> (Vec<f64>, f64) {
-    let n = u0.len();
-    let clamp = |v: Vec<f64>| v.into_iter().map(|x| x.clamp(0.0, 1.0)).collect::<Vec<_>>();
-    let mut simplex: Vec<(Vec<f64>, f64)> = Vec::with_capacity(n + 1);
-    let f0 = s.penalty(u0, f64::INFINITY);
-    simplex.push((u0.to_vec(), f0));
-    for i in 0..n {
-        let mut v = u0.to_vec();
-        v[i] += if v[i] + step <= 1.0 { step } else { -step };
-        let v = clamp(v);
-        let f = s.penalty(&v, f64::INFINITY);
-        simplex.push((v, f));
-    }
+    let mut simplex = initial_simplex(s, u0, step);
     let mut stall = 0;
     while s.evaluations < budget {
         simplex.sort_by(|a, b| a.1.total_cmp(&b.1));
-        let spread = simplex[n].1 - simplex[0].1;
-        let size = simplex[1..]
-            .iter()
-            .map(|(v, _)| {
-                v.iter()
-                    .zip(&simplex[0].0)
-                    .map(|(a, b)| (a - b).abs())
-                    .fold(0.0, f64::max)
-            })
-            .fold(0.0, f64::max);
-        if size < 1e-9 || (spread.is_finite() && spread < 1e-13 * simplex[0].1.abs().max(1.0)) {
+        if collapsed(&simplex) {
             break;
         }
-        let centroid: Vec<f64> = (0..n)
-            .map(|j| simplex[..n].iter().map(|(v, _)| v[j]).sum::<f64>() / n as f64)
-            .collect();
-        let along = |t: f64, worst: &[f64]| -> Vec<f64> {
-            clamp(
-                centroid
-                    .iter()
-                    .zip(worst)
-                    .map(|(c, w)| c + t * (c - w))
-                    .collect(),
-            )
-        };
-        // Each trial is evaluated exactly only as far as a comparison below
-        // needs: a reflection no better than the worst vertex is only ever
-        // compared with it, an expansion only with the reflection, a
-        // contraction only with the smaller of the two.
-        let worst = simplex[n].0.clone();
-        let xr = along(1.0, &worst);
-        let fr = s.penalty(&xr, simplex[n].1);
-        if fr < simplex[0].1 {
-            let xe = along(2.0, &worst);
-            let fe = s.penalty(&xe, fr);
-            simplex[n] = if fe < fr { (xe, fe) } else { (xr, fr) };
-        } else if fr < simplex[n - 1].1 {
-            simplex[n] = (xr, fr);
-        } else {
-            let xc = if fr < simplex[n].1 {
-                along(0.5, &worst)
-            } else {
-                along(-0.5, &worst)
-            };
-            let fc = s.penalty(&xc, simplex[n].1.min(fr));
-            if fc < simplex[n].1.min(fr) {
-                simplex[n] = (xc, fc);
-            } else {
-                let best = simplex[0].0.clone();
-                for item in simplex.iter_mut().skip(1) {
-                    let v: Vec<f64> = item
-                        .0
-                        .iter()
-                        .zip(&best)
-                        .map(|(a, b)| b + 0.5 * (a - b))
-                        .collect();
-                    let f = s.penalty(&v, f64::INFINITY);
-                    *item = (v, f);
-                }
-                stall += 1;
-                if stall > 50 {
-                    break;
-                }
+        if nelder_mead_step(s, &mut simplex) {
+            stall += 1;
+            if stall > 50 {
+                break;
             }
         }
     }

@@ -11,7 +11,7 @@
 
 use super::check::{dense_check, DenseCheck, SearchReport};
 use super::explore::explore;
-use super::scan::{grid_peaks, scan, stay_grid, switch_grid, verified, zoom, Hints, Start};
+use super::scan::{grid_peaks, scan, stay_grid, switch_grid, verified, zoom, Grid, Hints, Start};
 use super::strategy::{no_split_guess, StrategyProblem};
 use super::{Context, Sampling, StrategyKind};
 use crate::cmspace::minimax::{self, MinimaxProblem, MinimaxSolution};
@@ -42,17 +42,47 @@ pub(super) struct Found {
 /// Searches strategy `kind` (which applies to the task).
 pub(super) fn search(ctx: &Context<'_>, kind: StrategyKind) -> Result<Found, String> {
     let plain = StrategyProblem::new(ctx, kind, false);
-    let grid = match kind {
-        StrategyKind::Switch(b) => switch_grid(&plain, b)?,
-        StrategyKind::Stay(_) => stay_grid(&plain),
+    let (grid, starts, report) = scan_starts(&plain)?;
+    let explored = match kind {
+        StrategyKind::Switch(b) => explore(&plain, b, &grid.axes[1]),
+        StrategyKind::Stay(_) => Vec::new(),
     };
-    let peaks = grid_peaks(&plain, &grid);
+    // The grid starts zoomed (in parallel, each alone), then every start
+    // polished in order of peak.
+    let mut candidates: Vec<Start> = starts
+        .par_iter()
+        .map(|start| zoom(&plain, &grid, start))
+        .collect();
+    candidates.extend(explored);
+    let best = polish_in_order(&plain, &candidates)?;
+    let path = best
+        .problem
+        .path(&best.solution.z)
+        .ok_or("the optimiser found no path")?;
+    Ok(Found {
+        path,
+        solution: best.solution,
+        sampling: best.problem.sampling.clone(),
+        check: best.check,
+        report,
+    })
+}
+
+/// The scan of the plain family of `plain`'s strategy: its grid, the best
+/// distinct verified grid points (at least one) and the scan's report.
+fn scan_starts(plain: &StrategyProblem<'_>) -> Result<(Grid, Vec<Start>, SearchReport), String> {
+    let ctx = plain.ctx;
+    let grid = match plain.kind {
+        StrategyKind::Switch(b) => switch_grid(plain, b)?,
+        StrategyKind::Stay(_) => stay_grid(plain),
+    };
+    let peaks = grid_peaks(plain, &grid);
     if ctx.cancel.is_cancelled() {
         return Err("cancelled".into());
     }
     let mut report = grid.report(peaks.len());
     let starts = scan(
-        &plain,
+        plain,
         &grid,
         &peaks,
         ctx.options.starts,
@@ -69,21 +99,17 @@ pub(super) fn search(ctx: &Context<'_>, kind: StrategyKind) -> Result<Found, Str
     };
     report.grid_peak_force = ctx.space.total_mass * first.peak;
     report.refined = starts.len();
-    // Each start refined alone (in parallel), the best kept (the earliest
-    // of equals): the result does not depend on the thread count.
-    let explored = match kind {
-        StrategyKind::Switch(b) => explore(&plain, b, &grid.axes[1]),
-        StrategyKind::Stay(_) => Vec::new(),
-    };
-    // The grid starts zoomed (in parallel), then the starts polished in
-    // order of peak, each only while it is within POLISH_RATIO of the best
-    // feasible result so far; the best kept (the earliest of equals): the result
-    // does not depend on the thread count.
-    let mut candidates: Vec<Start> = starts
-        .par_iter()
-        .map(|start| zoom(&plain, &grid, start))
-        .collect();
-    candidates.extend(explored);
+    Ok((grid, starts, report))
+}
+
+/// Polishes the verified `candidates` in order of peak, each only while
+/// it is within [`POLISH_RATIO`] of the best feasible result so far, and
+/// keeps the best (the earliest of equals): the result does not depend on
+/// the thread count.
+fn polish_in_order<'a>(
+    plain: &StrategyProblem<'a>,
+    candidates: &[Start],
+) -> Result<Refined<'a>, String> {
     let mut order: Vec<usize> = (0..candidates.len()).collect();
     order.sort_by(|&i, &j| {
         candidates[i]
@@ -91,9 +117,9 @@ pub(super) fn search(ctx: &Context<'_>, kind: StrategyKind) -> Result<Found, Str
             .total_cmp(&candidates[j].peak)
             .then(i.cmp(&j))
     });
-    let mut best: Option<Refined<'_>> = None;
+    let mut best: Option<Refined<'a>> = None;
     for i in order {
-        if ctx.cancel.is_cancelled() {
+        if plain.ctx.cancel.is_cancelled() {
             return Err("cancelled".into());
         }
         let start = &candidates[i];
@@ -105,7 +131,7 @@ pub(super) fn search(ctx: &Context<'_>, kind: StrategyKind) -> Result<Found, Str
                 continue;
             }
         }
-        let r = polish(&plain, start);
+        let r = polish(plain, start);
         if best
             .as_ref()
             .is_none_or(|b| rank_cmp(&r.solution, &b.solution).is_lt())
@@ -113,18 +139,7 @@ pub(super) fn search(ctx: &Context<'_>, kind: StrategyKind) -> Result<Found, Str
             best = Some(r);
         }
     }
-    let best = best.expect("one start at least");
-    let path = best
-        .problem
-        .path(&best.solution.z)
-        .ok_or("the optimiser found no path")?;
-    Ok(Found {
-        path,
-        solution: best.solution,
-        sampling: best.problem.sampling.clone(),
-        check: best.check,
-        report,
-    })
+    best.ok_or_else(|| "no start to polish".into())
 }
 
 /// Orders minimax solutions: no violation first, then by value (others by

@@ -298,86 +298,115 @@ impl MinimaxProblem for StrategyProblem<'_> {
         path: &CmPath,
         sink: &mut dyn FnMut(f64) -> ControlFlow<()>,
     ) -> ControlFlow<()> {
+        let mut interval_bounds = Vec::with_capacity(self.sampling.samples);
+        for k in 0..path.segments.len() {
+            self.segment_rows(path, k, &mut interval_bounds, sink)?;
+        }
+        self.crossing_rows(path, sink)
+    }
+}
+
+impl StrategyProblem<'_> {
+    /// The rows of sub-path `k` of `path`: per interval between the
+    /// optimisation samples its clearance and annulus rows, per sample its
+    /// torque rows, then the witness instants and the singular-margin rows
+    /// (`interval_bounds`: a buffer for the annulus bounds).
+    fn segment_rows(
+        &self,
+        path: &CmPath,
+        k: usize,
+        interval_bounds: &mut Vec<f64>,
+        sink: &mut dyn FnMut(f64) -> ControlFlow<()>,
+    ) -> ControlFlow<()> {
         let n = self.sampling.samples;
         let last_segment = path.segments.len() - 1;
         let crossing = path.switch.is_some();
         let space = self.ctx.space;
         let limits = self.ctx.options.torque_limits;
-        let mut interval_bounds = Vec::with_capacity(n);
-        for (k, seg) in path.segments.iter().enumerate() {
-            let dt = seg.duration / n as f64;
-            let stray = seg.peak_acceleration() * dt * dt / 8.0;
-            interval_bounds.clear();
-            let mut prev: Option<OptSample> = None;
-            for i in 0..=n {
-                let tl = seg.duration * i as f64 / n as f64;
-                let state = seg.state(tl);
-                let here = OptSample::new(self, state.0, seg.parity);
-                if let Some(before) = prev {
-                    let (first, last) = (k == 0 && i == 1, k == last_segment && i == n);
-                    sink(self.window_clearance(seg, i, &before, &here, first, last))?;
-                    // Inside the annulus on the whole interval: the path
-                    // strays from the chord between two samples by at most
-                    // a·Δt²/8, and the chord's distances to the circles are
-                    // exact. The intervals at C are covered by the
-                    // curvature rows.
-                    let outer = space.outer_radius() - before.radius.max(here.radius);
-                    let inner = origin_segment_distance(before.c, here.c) - space.inner_radius();
-                    let bound = outer.min(inner) - stray;
-                    interval_bounds.push(bound);
-                    let at_c = crossing && ((k == 0 && i == n) || (k == 1 && i == 1));
-                    if !at_c {
-                        sink(bound + 1e-9)?;
-                    }
-                }
-                if let Some(limits) = limits {
-                    self.torque_rows(limits, seg.parity, state, sink)?;
-                }
-                prev = Some(here);
-            }
-            for &s in self
-                .sampling
-                .witnesses
-                .get(k)
-                .map_or(&[][..], Vec::as_slice)
-            {
-                let state = seg.state(s * seg.duration);
-                sink(self.ctx.clearance(state.0, seg.parity) - CLEARANCE_MARGIN)?;
-                if let Some(limits) = limits {
-                    self.torque_rows(limits, seg.parity, state, sink)?;
+        let seg = &path.segments[k];
+        let dt = seg.duration / n as f64;
+        let stray = seg.peak_acceleration() * dt * dt / 8.0;
+        interval_bounds.clear();
+        let mut prev: Option<OptSample> = None;
+        for i in 0..=n {
+            let tl = seg.duration * i as f64 / n as f64;
+            let state = seg.state(tl);
+            let here = OptSample::new(self, state.0, seg.parity);
+            if let Some(before) = prev {
+                let (first, last) = (k == 0 && i == 1, k == last_segment && i == n);
+                sink(self.window_clearance(seg, i, &before, &here, first, last))?;
+                // Inside the annulus on the whole interval: the path
+                // strays from the chord between two samples by at most
+                // a·Δt²/8, and the chord's distances to the circles are
+                // exact. The intervals at C are covered by the curvature
+                // rows.
+                let outer = space.outer_radius() - before.radius.max(here.radius);
+                let inner = origin_segment_distance(before.c, here.c) - space.inner_radius();
+                let bound = outer.min(inner) - stray;
+                interval_bounds.push(bound);
+                let at_c = crossing && ((k == 0 && i == n) || (k == 1 && i == 1));
+                if !at_c {
+                    sink(bound + 1e-9)?;
                 }
             }
-            self.margin_rows(k, crossing, &interval_bounds, sink)?;
+            if let Some(limits) = limits {
+                self.torque_rows(limits, seg.parity, state, sink)?;
+            }
+            prev = Some(here);
         }
-        if let (Some(sw), Some(sides)) = (path.switch, path.crossing_states()) {
-            // Tangent at C, the path must curve away from the boundary on both
-            // sides: r̈ = (c·c̈ + v²)/r ≥ 0 on the inner circle, ≤ 0 on the outer.
-            let sign = match sw.boundary {
-                Boundary::Inner => 1.0,
-                Boundary::Outer => -1.0,
-            };
-            let r = space.radius(sw.boundary);
-            let rdd = sides.map(|(c, cd, cdd)| {
-                (c[0] * cdd[0] + c[1] * cdd[1] + cd[0] * cd[0] + cd[1] * cd[1]) / r
-            });
-            for side in rdd {
-                // Strictly away: with r̈ → 0 the crossing joint velocity
-                // √(r·r̈/(L1·L2)) vanishes and q̈ grows like |t − t_C|^(−1/2).
-                sink(
-                    (sign * side - self.ctx.options.crossing_radial_acceleration)
-                        * CROSSING_ROW_SCALE,
-                )?;
+        for &s in self
+            .sampling
+            .witnesses
+            .get(k)
+            .map_or(&[][..], Vec::as_slice)
+        {
+            let state = seg.state(s * seg.duration);
+            sink(self.ctx.clearance(state.0, seg.parity) - CLEARANCE_MARGIN)?;
+            if let Some(limits) = limits {
+                self.torque_rows(limits, seg.parity, state, sink)?;
             }
-            for gap in switch_gaps(path) {
-                // A profile that changes its acceleration right next to C
-                // jumps the joint velocities twice within that time (the
-                // joint velocities at C follow r̈ on each side): a spike
-                // of q̈ the samples would not even resolve.
-                sink((gap - self.switch_gap).min(self.switch_gap) / self.switch_gap)?;
-            }
-            if self.continuous_crossing {
-                crossing_continuity(path, sw, rdd, sink)?;
-            }
+        }
+        self.margin_rows(k, crossing, interval_bounds, sink)
+    }
+
+    /// The rows at the crossing point `C` of `path` (none for a stay): the
+    /// curvature away from the boundary on both sides, no change of a
+    /// profile's acceleration next to `C`, and with `continuous_crossing`
+    /// the continuity rows.
+    fn crossing_rows(
+        &self,
+        path: &CmPath,
+        sink: &mut dyn FnMut(f64) -> ControlFlow<()>,
+    ) -> ControlFlow<()> {
+        let (Some(sw), Some(sides)) = (path.switch, path.crossing_states()) else {
+            return ControlFlow::Continue(());
+        };
+        // Tangent at C, the path must curve away from the boundary on both
+        // sides: r̈ = (c·c̈ + v²)/r ≥ 0 on the inner circle, ≤ 0 on the outer.
+        let sign = match sw.boundary {
+            Boundary::Inner => 1.0,
+            Boundary::Outer => -1.0,
+        };
+        let r = self.ctx.space.radius(sw.boundary);
+        let rdd = sides.map(|(c, cd, cdd)| {
+            (c[0] * cdd[0] + c[1] * cdd[1] + cd[0] * cd[0] + cd[1] * cd[1]) / r
+        });
+        for side in rdd {
+            // Strictly away: with r̈ → 0 the crossing joint velocity
+            // √(r·r̈/(L1·L2)) vanishes and q̈ grows like |t − t_C|^(−1/2).
+            sink(
+                (sign * side - self.ctx.options.crossing_radial_acceleration) * CROSSING_ROW_SCALE,
+            )?;
+        }
+        for gap in switch_gaps(path) {
+            // A profile that changes its acceleration right next to C
+            // jumps the joint velocities twice within that time (the joint
+            // velocities at C follow r̈ on each side): a spike of q̈ the
+            // samples would not even resolve.
+            sink((gap - self.switch_gap).min(self.switch_gap) / self.switch_gap)?;
+        }
+        if self.continuous_crossing {
+            crossing_continuity(path, sw, rdd, sink)?;
         }
         ControlFlow::Continue(())
     }
