@@ -23,8 +23,11 @@ use rayon::prelude::*;
 const SQP_ROUNDS: usize = 3;
 
 /// A start is polished only while its peak is within this factor of the
-/// best polished result so far (the starts in order of peak).
-const POLISH_RATIO: f64 = 1.03;
+/// best polished result so far (the starts in order of peak): on the
+/// doggett scene the SQP gains at most 1.0 % from a plain start (inner
+/// 30.47 → 30.17 N, outer 116.14 → 115.00 N), so a start 1.5 % above the
+/// best result would not beat it.
+const POLISH_RATIO: f64 = 1.015;
 
 /// Bisection steps back along the segment from a verified point to an SQP
 /// point that failed the dense re-check.
@@ -239,10 +242,13 @@ fn improve(sp: &mut StrategyProblem<'_>, sol: &mut MinimaxSolution, check: &mut 
             break;
         }
         let Some(failure) = &result.failure else {
+            // Verified: kept if better; either way no fallback (the
+            // SQP converged to a verified point; the bisection is for
+            // points that fail the re-check).
             if end.value < sol.value {
                 (*sol, *check) = (end, result);
-                last = None;
             }
+            last = None;
             break;
         };
         let Some((k, s)) = failure.witness(&path) else {
