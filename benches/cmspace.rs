@@ -37,6 +37,13 @@ fn bench(c: &mut Criterion) {
     group.bench_function("plan_doggett_default", |b| {
         b.iter(|| plan(black_box(&problem), black_box(&options)).unwrap())
     });
+    let no_margin = CmOptions {
+        singular_margin: 0.0,
+        ..CmOptions::default()
+    };
+    group.bench_function("plan_doggett_margin0", |b| {
+        b.iter(|| plan(black_box(&problem), black_box(&no_margin)).unwrap())
+    });
     let space = CmSpace::new(&problem.params).unwrap();
     group.bench_function("maps_121x121", |b| {
         b.iter(|| CmMaps::build(black_box(&space), black_box(&problem.obstacles), 121))
