@@ -509,23 +509,34 @@ impl Scene {
         self.dof
     }
 
+    /// The bounding spheres (world centre, radius) of pair (`part`,
+    /// `obstacle`)'s two sides after forward kinematics; the other side is
+    /// an obstacle's or, for a self pair, the other part's.
+    #[inline]
+    fn pair_spheres(
+        &self,
+        data: &Data,
+        part: usize,
+        obstacle: usize,
+    ) -> ((Vector3<f64>, f64), (Vector3<f64>, f64)) {
+        let placed = |p: usize| {
+            let (c, r) = &self.part_spheres[p];
+            (data.body_poses[self.parts[p].body].transform_point(c), *r)
+        };
+        let m = self.obstacles.len();
+        let other = if obstacle < m {
+            self.obstacle_spheres[obstacle]
+        } else {
+            placed(self.self_pairs[obstacle - m].1)
+        };
+        (placed(part), other)
+    }
+
     /// A lower bound of pair (`part`, `obstacle`)'s signed distance from
     /// bounding spheres (−∞ when none is known), after forward kinematics.
     #[inline]
     pub(crate) fn distance_lower_bound(&self, data: &Data, part: usize, obstacle: usize) -> f64 {
-        let (c, r) = &self.part_spheres[part];
-        let centre = data.body_poses[self.parts[part].body].transform_point(c);
-        let m = self.obstacles.len();
-        let (c2, r2) = if obstacle < m {
-            self.obstacle_spheres[obstacle]
-        } else {
-            let other = self.self_pairs[obstacle - m].1;
-            let (c2, r2) = &self.part_spheres[other];
-            (
-                data.body_poses[self.parts[other].body].transform_point(c2),
-                *r2,
-            )
-        };
+        let ((centre, r), (c2, r2)) = self.pair_spheres(data, part, obstacle);
         (centre - c2).norm() - r - r2
     }
 
@@ -541,19 +552,7 @@ impl Scene {
         part: usize,
         obstacle: usize,
     ) -> Option<PairClearance> {
-        let (c, r) = &self.part_spheres[part];
-        let centre = data.body_poses[self.parts[part].body].transform_point(c);
-        let m = self.obstacles.len();
-        let (c2, r2) = if obstacle < m {
-            self.obstacle_spheres[obstacle]
-        } else {
-            let other = self.self_pairs[obstacle - m].1;
-            let (c2, r2) = &self.part_spheres[other];
-            (
-                data.body_poses[self.parts[other].body].transform_point(c2),
-                *r2,
-            )
-        };
+        let ((centre, r), (c2, r2)) = self.pair_spheres(data, part, obstacle);
         let gap = c2 - centre;
         let length = gap.norm();
         if !(r2.is_finite() && length > 0.0) {
@@ -564,7 +563,7 @@ impl Scene {
             part,
             obstacle,
             distance: length - r - r2,
-            witness_robot: centre + normal * *r,
+            witness_robot: centre + normal * r,
             witness_obstacle: c2 - normal * r2,
             normal,
         })

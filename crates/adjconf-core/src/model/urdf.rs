@@ -803,36 +803,24 @@ impl<'a> Builder<'_, 'a> {
                     ))
                 }
             };
-            // Cylinders and capsules lie along their local z axis.
-            let segment = |half: f64| {
-                (
-                    at.transform_point(&Vector3::new(0.0, 0.0, -half)),
-                    at.transform_point(&Vector3::new(0.0, 0.0, half)),
-                )
+            // Cylinders and capsules lie along their local z axis; a sphere
+            // is a capsule of length 0.
+            let mut push_capsule = |radius: f64, half: f64| {
+                self.capsules.push(LinkCapsule {
+                    name: name.clone(),
+                    body,
+                    from: at.transform_point(&Vector3::new(0.0, 0.0, -half)),
+                    to: at.transform_point(&Vector3::new(0.0, 0.0, half)),
+                    radius,
+                });
             };
             match &c.geometry {
                 urdf_rs::Geometry::Cylinder { radius, length }
                 | urdf_rs::Geometry::Capsule { radius, length } => {
-                    let r = positive(*radius, "radius")?;
-                    let (from, to) = segment(0.5 * length.max(0.0));
-                    self.capsules.push(LinkCapsule {
-                        name,
-                        body,
-                        from,
-                        to,
-                        radius: r,
-                    });
+                    push_capsule(positive(*radius, "radius")?, 0.5 * length.max(0.0));
                 }
                 urdf_rs::Geometry::Sphere { radius } => {
-                    let r = positive(*radius, "radius")?;
-                    let (from, to) = segment(0.0);
-                    self.capsules.push(LinkCapsule {
-                        name,
-                        body,
-                        from,
-                        to,
-                        radius: r,
-                    });
+                    push_capsule(positive(*radius, "radius")?, 0.0);
                 }
                 urdf_rs::Geometry::Box { size } => {
                     let half = Vector3::new(

@@ -563,6 +563,7 @@ impl ElasticQp {
 #[cfg(test)]
 mod tests_support {
     use super::*;
+    use nalgebra::DVector;
 
     /// A deterministic pseudo-random stream in [-1, 1).
     fn stream(seed: u64) -> impl FnMut() -> f64 {
@@ -575,10 +576,73 @@ mod tests_support {
         }
     }
 
+    /// The data of a random QP of [`load_random`], kept to check an answer
+    /// against the QP itself.
+    pub struct RandomQp {
+        pub hess: DMatrix<f64>,
+        pub g: Vec<f64>,
+        pub jac_eq: DMatrix<f64>,
+        pub c_eq: Vec<f64>,
+        pub jac: DMatrix<f64>,
+        pub c: Vec<f64>,
+    }
+
+    impl RandomQp {
+        /// `½dᵀBd + gᵀd`.
+        pub fn objective(&self, d: &[f64]) -> f64 {
+            let d = DVector::from_column_slice(d);
+            0.5 * d.dot(&(&self.hess * &d)) + DVector::from_column_slice(&self.g).dot(&d)
+        }
+
+        /// The elastic objective `½dᵀBd + gᵀd + ρ(Σ|c_e + J_e d| + Σ max(0,
+        /// −(c + J d)))`: what the elastic QP minimises over `d` alone.
+        pub fn elastic_objective(&self, d: &[f64], rho: f64) -> f64 {
+            let dv = DVector::from_column_slice(&d[..self.g.len()]);
+            let eq: f64 = (0..self.c_eq.len())
+                .map(|i| ((self.jac_eq.row(i) * &dv)[0] + self.c_eq[i]).abs())
+                .sum();
+            let ineq: f64 = (0..self.c.len())
+                .map(|i| (-((self.jac.row(i) * &dv)[0] + self.c[i])).max(0.0))
+                .sum();
+            self.objective(&d[..self.g.len()]) + rho * (eq + ineq)
+        }
+
+        /// The largest violation of the KKT conditions of `qp`'s answer
+        /// (stationarity `Bd + g − J_eᵀλ_e − Jᵀλ − μ = 0`, feasibility, the
+        /// signs of the multipliers and complementarity, bounds ±1): near 0
+        /// exactly when the answer is the QP's unique minimum (B ≻ 0).
+        pub fn kkt_violation(&self, qp: &ElasticQp) -> f64 {
+            let n = self.g.len();
+            let d = DVector::from_column_slice(&qp.d[..n]);
+            let mut stationarity = &self.hess * &d + DVector::from_column_slice(&self.g);
+            stationarity -= self.jac_eq.transpose() * DVector::from_column_slice(&qp.lambda_eq);
+            stationarity -= self.jac.transpose() * DVector::from_column_slice(&qp.lambda_ineq);
+            stationarity -= DVector::from_column_slice(&qp.mu_bounds[..n]);
+            let mut worst = stationarity.amax();
+            for (i, c) in self.c_eq.iter().enumerate() {
+                worst = worst.max(((self.jac_eq.row(i) * &d)[0] + c).abs());
+            }
+            for (i, c) in self.c.iter().enumerate() {
+                let slack = (self.jac.row(i) * &d)[0] + c;
+                let lambda = qp.lambda_ineq[i];
+                worst = worst.max(-slack).max(-lambda).max((lambda * slack).abs());
+            }
+            for j in 0..n {
+                let mu = qp.mu_bounds[j];
+                let (below, above) = (d[j] + 1.0, 1.0 - d[j]);
+                worst = worst.max(-below).max(-above);
+                worst = worst
+                    .max((mu.max(0.0) * below).abs())
+                    .max((mu.min(0.0) * above).abs());
+            }
+            worst
+        }
+    }
+
     /// `min ½dᵀBd + gᵀd` (B positive definite, not diagonal) subject to
     /// `m_e` random equalities, `c_i + J_i d ≥ 0` (most rows far from
-    /// binding) and `−1 ≤ d ≤ 1`, loaded into `qp`.
-    pub fn load_random(qp: &mut ElasticQp, n: usize, m_e: usize, m: usize, seed: u64) {
+    /// binding) and `−1 ≤ d ≤ 1`, loaded into `qp`; returns the QP's data.
+    pub fn load_random(qp: &mut ElasticQp, n: usize, m_e: usize, m: usize, seed: u64) -> RandomQp {
         let mut r = stream(seed);
         let g: Vec<f64> = (0..n).map(|_| 3.0 * r()).collect();
         let f = DMatrix::from_fn(n, n, |_, _| 0.3 * r());
@@ -591,12 +655,20 @@ mod tests_support {
         qp.set_cost(&g, 0.0);
         qp.set_jacobians(&jac_eq, &jac);
         qp.set_rhs(&c_eq, &c, &vec![0.0; n], &vec![-1.0; n], &vec![1.0; n]);
+        RandomQp {
+            hess,
+            g,
+            jac_eq,
+            c_eq,
+            jac,
+            c,
+        }
     }
 }
 
 #[cfg(test)]
 mod dual_active_set_tests {
-    use super::tests_support::load_random;
+    use super::tests_support::{load_random, RandomQp};
     use super::*;
 
     fn with(methods: QpMethods, n: usize, m_e: usize, m: usize) -> ElasticQp {
@@ -668,18 +740,21 @@ mod dual_active_set_tests {
             let mut reference = with(QpMethods::default(), n, m_e, m);
             let mut fast = with(dual, n, m_e, m);
             load_random(&mut reference, n, m_e, m, seed);
-            load_random(&mut fast, n, m_e, m, seed);
+            let qp_data = load_random(&mut fast, n, m_e, m, seed);
             let expected = reference.solve(&mut counts);
             let before = counts.qp_dual_active_set;
             let got = fast.solve(&mut counts);
             if counts.qp_dual_active_set > before {
                 proptest::prop_assert!(expected.is_ok(), "dual answered where Clarabel found {expected:?}");
-                for j in 0..n {
-                    proptest::prop_assert!((reference.d[j] - fast.d[j]).abs() < 1e-6);
-                }
-                for i in 0..m {
-                    proptest::prop_assert!((reference.lambda_ineq[i] - fast.lambda_ineq[i]).abs() < 1e-5);
-                }
+                // The dual answer is checked against the QP itself (its KKT
+                // conditions, sufficient for a convex QP), not against
+                // Clarabel's d: on ill-conditioned draws Clarabel's interior
+                // point stops up to ~1e-5 away in d (seed 1, n = 14: objective
+                // 3e-9 above the dual method's, which is feasible to 1e-16).
+                let violation = qp_data.kkt_violation(&fast);
+                proptest::prop_assert!(violation < 1e-8, "KKT violation {violation:e}");
+                let (ours, theirs) = (qp_data.objective(&fast.d), qp_data.objective(&reference.d));
+                proptest::prop_assert!(ours <= theirs + 1e-9 * (1.0 + theirs.abs()), "{ours} > {theirs}");
             } else {
                 proptest::prop_assert_eq!(got, expected);
             }
@@ -689,8 +764,15 @@ mod dual_active_set_tests {
     /// `m_e` equalities and `m` inequalities, most of them violated at
     /// `d = 0` and inconsistent with each other and the bounds `±0.3`, with
     /// penalty `rho` (a zero gradient and `rho = 1e8`: the feasibility QP).
-    fn load_inconsistent(qp: &mut ElasticQp, n: usize, m_e: usize, m: usize, seed: u64, rho: f64) {
-        load_random(qp, n, m_e, m, seed);
+    fn load_inconsistent(
+        qp: &mut ElasticQp,
+        n: usize,
+        m_e: usize,
+        m: usize,
+        seed: u64,
+        rho: f64,
+    ) -> RandomQp {
+        let mut data = load_random(qp, n, m_e, m, seed);
         let mut state = seed
             .wrapping_mul(2862933555777941757)
             .wrapping_add(3037000493);
@@ -704,12 +786,16 @@ mod dual_active_set_tests {
         let c: Vec<f64> = (0..m).map(|_| 1.5 * r() - 0.5).collect();
         let (lo, hi) = (vec![-0.3; n], vec![0.3; n]);
         qp.set_rhs(&c_eq, &c, &vec![0.0; n], &lo, &hi);
-        if rho >= 1e8 {
-            qp.set_cost(&vec![0.0; n], rho);
+        let g: Vec<f64> = if rho >= 1e8 {
+            vec![0.0; n]
         } else {
-            let g: Vec<f64> = (0..n).map(|_| 3.0 * r()).collect();
-            qp.set_cost(&g, rho);
-        }
+            (0..n).map(|_| 3.0 * r()).collect()
+        };
+        qp.set_cost(&g, rho);
+        data.c_eq = c_eq;
+        data.c = c;
+        data.g = g;
+        data
     }
 
     fn elastic_with(dual: bool, n: usize, m_e: usize, m: usize) -> ElasticQp {
@@ -788,19 +874,21 @@ mod dual_active_set_tests {
             let mut reference = elastic_with(false, n, m_e, m);
             let mut fast = elastic_with(true, n, m_e, m);
             load_inconsistent(&mut reference, n, m_e, m, seed, rho);
-            load_inconsistent(&mut fast, n, m_e, m, seed, rho);
+            let qp_data: RandomQp = load_inconsistent(&mut fast, n, m_e, m, seed, rho);
             let expected = reference.solve(&mut counts);
             let before = counts.qp_dual_active_set;
             let got = fast.solve(&mut counts);
             proptest::prop_assert!(expected.is_ok() && got.is_ok());
             if counts.qp_dual_active_set > before {
-                for j in 0..n {
-                    proptest::prop_assert!((reference.d[j] - fast.d[j]).abs() < 1e-6);
-                }
-                for i in 0..m {
-                    let (a, b) = (reference.lambda_ineq[i], fast.lambda_ineq[i]);
-                    proptest::prop_assert!((a - b).abs() < 1e-6 * rho, "row {}: {} vs {}", i, a, b);
-                }
+                // Judged by the elastic objective, not by Clarabel's d: the
+                // objective is strongly convex in d (B ⪰ I), so matching the
+                // interior point's value bounds the step's distance, while
+                // Clarabel's own d can stop ~1e-5 away on ill-conditioned
+                // draws (seed 462, n = 6, m = 55).
+                proptest::prop_assert!(fast.d[..n].iter().all(|x| x.abs() <= 0.3 + 1e-12));
+                let ours = qp_data.elastic_objective(&fast.d, rho);
+                let theirs = qp_data.elastic_objective(&reference.d, rho);
+                proptest::prop_assert!(ours <= theirs + 1e-9 * (1.0 + theirs.abs()), "{ours} > {theirs}");
             }
         }
     }

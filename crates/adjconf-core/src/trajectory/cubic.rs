@@ -6,7 +6,7 @@
 //! motion: every torque limit is linear in `u = 1/t²` and the minimum time
 //! for given end points is closed-form.
 
-use super::scaling::{largest_u, ratio_of, split_torque};
+use super::scaling::{largest_u, ratio_of, split_torque_row};
 use crate::algorithm::Data;
 use crate::error::{check_count, check_len, Error, Result};
 use crate::model::Model;
@@ -112,15 +112,8 @@ impl TorqueSamples {
         let cubic = RestToRestCubic { from, to };
         for j in 0..self.samples {
             cubic.sample(self.s(j), 1.0, &mut self.q, &mut self.qd, &mut self.qdd);
-            split_torque(
-                model,
-                data,
-                &self.q,
-                &self.qd,
-                &self.qdd,
-                &mut self.inertial[j * n..(j + 1) * n],
-                &mut self.gravity[j * n..(j + 1) * n],
-            )?;
+            let state = [&self.q[..], &self.qd, &self.qdd];
+            split_torque_row(model, data, state, &mut self.inertial, &mut self.gravity, j)?;
         }
         Ok(())
     }

@@ -30,6 +30,29 @@ pub(crate) fn split_torque(
     gravity_torque(model, data, q, gravity)
 }
 
+/// [`split_torque`] of one state into row `row` of row-major `rows × n`
+/// buffers `inertial` and `gravity` (n = the state's length), as the cubic's
+/// samples and the spline's timing both store them.
+pub(crate) fn split_torque_row(
+    model: &Model,
+    data: &mut Data,
+    [q, qd, qdd]: [&[f64]; 3],
+    inertial: &mut [f64],
+    gravity: &mut [f64],
+    row: usize,
+) -> Result<()> {
+    let rows = row * q.len()..(row + 1) * q.len();
+    split_torque(
+        model,
+        data,
+        q,
+        qd,
+        qdd,
+        &mut inertial[rows.clone()],
+        &mut gravity[rows],
+    )
+}
+
 /// The largest `u = 1/c²` that keeps `a·u + g` within the torque limits.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct ScaleBound {

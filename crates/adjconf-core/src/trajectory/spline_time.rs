@@ -45,7 +45,7 @@
 //! faster on the benchmarks); and a failed SQP solve would still need this
 //! feasible fallback.
 
-use super::scaling::{largest_u, ratio_of, split_torque, GravityOverload};
+use super::scaling::{largest_u, ratio_of, split_torque_row, GravityOverload};
 use super::spline::CubicSpline;
 use crate::algorithm::{rnea, Data};
 use crate::error::{check_len, Error, Result};
@@ -197,14 +197,14 @@ impl TorqueGrid {
             if let Some(piece) = spline.piece(i) {
                 piece.sample(s, &mut self.q, &mut self.qd, &mut self.qdd)?;
             }
-            split_torque(
+            let state = [&self.q[..], &self.qd, &self.qdd];
+            split_torque_row(
                 model,
                 data,
-                &self.q,
-                &self.qd,
-                &self.qdd,
-                &mut self.inertial[row * n..(row + 1) * n],
-                &mut self.gravity[row * n..(row + 1) * n],
+                state,
+                &mut self.inertial,
+                &mut self.gravity,
+                row,
             )?;
             for k in 0..n {
                 self.speed[row * n + k] = self.qd[k].abs();
