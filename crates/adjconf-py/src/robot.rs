@@ -83,6 +83,35 @@ impl Robot {
     where
         F: Fn(&Model, &mut Data, usize, &[f64], &mut [f64]) -> adjconf::Result<()> + Send + Sync,
     {
+        self.map_states_with(
+            py,
+            what,
+            q,
+            item,
+            |_| (),
+            |model, (data, ()), k, qk, out| per_state(model, data, k, qk, out),
+        )
+    }
+
+    /// [`Robot::map_states`] with a per-worker workspace `W` made once by
+    /// `init` beside the worker's `Data`, so that a method needing buffers
+    /// (the RNEA derivatives' tangent and matrices) allocates nothing per
+    /// state.
+    fn map_states_with<W, I, F>(
+        &self,
+        py: Python<'_>,
+        what: &str,
+        q: &States,
+        item: usize,
+        init: I,
+        per_state: F,
+    ) -> PyResult<Vec<f64>>
+    where
+        I: Fn(&Model) -> W + Send + Sync,
+        F: Fn(&Model, &mut (Data, W), usize, &[f64], &mut [f64]) -> adjconf::Result<()>
+            + Send
+            + Sync,
+    {
         /// States per parallel task: large enough to amortise the task.
         const CHUNK: usize = 2048;
         check_output_size("q", q.count, item)?;
@@ -96,12 +125,12 @@ impl Robot {
             out.par_chunks_mut(item * CHUNK)
                 .enumerate()
                 .try_for_each_init(
-                    || Data::new(model),
-                    |data, (c, chunk)| {
+                    || (Data::new(model), init(model)),
+                    |workspace, (c, chunk)| {
                         cancel.check(what)?;
                         for (i, o) in chunk.chunks_mut(item).enumerate() {
                             let k = c * CHUNK + i;
-                            per_state(model, data, k, q.row(k, n), o)?;
+                            per_state(model, workspace, k, q.row(k, n), o)?;
                             if let Some(j) = o.iter().position(|v| !v.is_finite()) {
                                 let at = if q.batched {
                                     format!("{what}: state {k}, result [{j}]")
@@ -538,25 +567,31 @@ impl Robot {
         check_same_batch(&q, &qd, "qd")?;
         check_same_batch(&q, &qdd, "qdd")?;
         let nn = n * n;
-        let both = self.map_states(
+        let both = self.map_states_with(
             py,
             "rnea_derivatives",
             &q,
             2 * nn,
-            |model, data, k, qk, out| {
-                let mut tangent = algorithm::RneaTangent::new(model);
-                let (mut by_q, mut by_qd) = (DMatrix::zeros(n, n), DMatrix::zeros(n, n));
-                let mut tau = vec![0.0; n];
+            |model| {
+                let tangent = algorithm::RneaTangent::new(model);
+                (
+                    tangent,
+                    vec![0.0; n],
+                    DMatrix::zeros(n, n),
+                    DMatrix::zeros(n, n),
+                )
+            },
+            |model, (data, (tangent, tau, by_q, by_qd)), k, qk, out| {
                 algorithm::rnea_partials(
                     model,
                     data,
-                    &mut tangent,
+                    tangent,
                     qk,
                     qd.row(k, n),
                     qdd.row(k, n),
-                    &mut tau,
-                    &mut by_q,
-                    &mut by_qd,
+                    tau,
+                    by_q,
+                    by_qd,
                 )?;
                 // nalgebra stores column-major; numpy wants row-major.
                 let (first, second) = out.split_at_mut(nn);
