@@ -26,6 +26,7 @@ use crate::optim::{Problem, Sqp, SqpSettings};
 use nalgebra::DMatrix;
 use rayon::prelude::*;
 use std::ops::ControlFlow;
+use std::sync::Mutex;
 
 /// A bounded minimax problem `min max_k f_k(z)` s.t. `g(z) ≥ 0`.
 ///
@@ -85,6 +86,11 @@ pub struct Epigraph<'a, P: MinimaxProblem> {
     problem: &'a P,
     phases: usize,
     constraints: usize,
+    /// The last free variables [`Epigraph::fill`] was called with and its
+    /// output: the SQP reads the constraints at the point it accepts, then
+    /// their Jacobian there, whose base point is the same evaluation (a
+    /// deterministic one, so reusing it changes no bit of the result).
+    last: Mutex<(Vec<f64>, Vec<f64>)>,
 }
 
 impl<'a, P: MinimaxProblem> Epigraph<'a, P> {
@@ -103,6 +109,7 @@ impl<'a, P: MinimaxProblem> Epigraph<'a, P> {
             problem,
             phases: f.len(),
             constraints: g.len(),
+            last: Mutex::new((Vec::new(), Vec::new())),
         })
     }
 
@@ -153,6 +160,12 @@ impl<P: MinimaxProblem + Sync> Problem for Epigraph<'_, P> {
 
     fn inequalities(&self, x: &[f64], c: &mut [f64]) -> Result<()> {
         self.fill(&x[1..], c);
+        let mut last = self.last.lock().unwrap_or_else(|e| e.into_inner());
+        last.0.clear();
+        last.0.extend_from_slice(&x[1..]);
+        last.1.clear();
+        last.1.extend_from_slice(c);
+        drop(last);
         for v in &mut c[..self.phases] {
             *v += x[0];
         }
@@ -163,7 +176,21 @@ impl<P: MinimaxProblem + Sync> Problem for Epigraph<'_, P> {
         let m = self.num_inequalities();
         let z = &x[1..];
         let mut base = vec![0.0; m];
-        self.fill(z, &mut base);
+        {
+            let last = self.last.lock().unwrap_or_else(|e| e.into_inner());
+            let same = last.0.len() == z.len()
+                && last
+                    .0
+                    .iter()
+                    .zip(z)
+                    .all(|(a, b)| a.to_bits() == b.to_bits());
+            if same && last.1.len() == m {
+                base.copy_from_slice(&last.1);
+            } else {
+                drop(last);
+                self.fill(z, &mut base);
+            }
+        }
         jac.fill(0.0);
         for k in 0..self.phases {
             jac[(k, 0)] = 1.0;
