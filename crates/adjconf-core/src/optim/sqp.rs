@@ -69,6 +69,17 @@ impl Point {
             c_ineq: vec![0.0; m_i],
         }
     }
+
+    /// The ten worst violated constraints here (of the rows and the bounds
+    /// `lo ≤ x ≤ hi`), for a status that reports infeasibility.
+    fn worst_violations(
+        &self,
+        lo: &[f64],
+        hi: &[f64],
+        tol: f64,
+    ) -> Vec<(super::ConstraintRef, f64)> {
+        kkt::worst_violations(&self.c_eq, &self.c_ineq, &self.x, lo, hi, tol, 10)
+    }
 }
 
 /// First derivatives at the current point.
@@ -407,15 +418,7 @@ impl Sqp {
             } else if tiny_steps >= 3 {
                 Some(SqpStatus::LineSearchFailure)
             } else if stalled(st, &mut violations, h) {
-                let worst = kkt::worst_violations(
-                    &cur.c_eq,
-                    &cur.c_ineq,
-                    &cur.x,
-                    &lo,
-                    &hi,
-                    st.tol_feasibility,
-                    10,
-                );
+                let worst = cur.worst_violations(&lo, &hi, st.tol_feasibility);
                 Some(SqpStatus::StalledInfeasibility { worst })
             } else {
                 None
@@ -531,15 +534,7 @@ impl Sqp {
                 stationary_violation =
                     h > st.tol_feasibility && h - h_inf <= st.tol_infeasibility * h.max(1.0);
                 if stationary_violation && infeasible_streak >= 1 {
-                    let worst = kkt::worst_violations(
-                        &cur.c_eq,
-                        &cur.c_ineq,
-                        &cur.x,
-                        &lo,
-                        &hi,
-                        st.tol_feasibility,
-                        10,
-                    );
+                    let worst = cur.worst_violations(&lo, &hi, st.tol_feasibility);
                     return stop_with!(SqpStatus::LocallyInfeasible { worst });
                 }
                 // Raise rho until the step achieves a tenth of the possible reduction.
