@@ -223,46 +223,32 @@ fn bench_panda_meshes_as<M: criterion::measurement::Measurement>(
                 black_box(in_collision(&model, &mut data, &scene, black_box(&qs[k])).unwrap())
             })
         });
-        // Every pair of a hull or box bounded (no GJK): forward kinematics,
-        // the closed-form bounds, the exact capsule pairs, every gradient.
-        group.bench_function(format!("clearance_within_-inf_no_gjk{label}"), |b| {
-            b.iter(|| {
-                k = (k + 1) % qs.len();
-                clearance_within(
-                    &model,
-                    &mut data,
-                    &scene,
-                    black_box(&qs[k]),
-                    f64::NEG_INFINITY,
-                    &mut out,
-                )
-                .unwrap();
-                black_box(out.pairs[0].distance)
-            })
-        });
         // Exact for every pair within `within` m, a proven lower bound (the
         // bounding shapes', with its gradient) for the hull and box pairs
         // beyond: 0.25 m is the step's activation distance, 0.1 m its row
-        // activation.
-        for within in [0.1, 0.25] {
-            group.bench_function(
-                format!("clearance_within_{within}m_with_gradients{label}"),
-                |b| {
-                    b.iter(|| {
-                        k = (k + 1) % qs.len();
-                        clearance_within(
-                            &model,
-                            &mut data,
-                            &scene,
-                            black_box(&qs[k]),
-                            within,
-                            &mut out,
-                        )
-                        .unwrap();
-                        black_box(out.pairs[0].distance)
-                    })
-                },
-            );
+        // activation; −∞ bounds every hull or box pair (no GJK): forward
+        // kinematics, the closed-form bounds, the exact capsule pairs, every
+        // gradient.
+        for (within, name) in [
+            (f64::NEG_INFINITY, "-inf_no_gjk"),
+            (0.1, "0.1m_with_gradients"),
+            (0.25, "0.25m_with_gradients"),
+        ] {
+            group.bench_function(format!("clearance_within_{name}{label}"), |b| {
+                b.iter(|| {
+                    k = (k + 1) % qs.len();
+                    clearance_within(
+                        &model,
+                        &mut data,
+                        &scene,
+                        black_box(&qs[k]),
+                        within,
+                        &mut out,
+                    )
+                    .unwrap();
+                    black_box(out.pairs[0].distance)
+                })
+            });
         }
     }
     group.finish();

@@ -253,10 +253,10 @@ fn infeasible_x_squared_plus_one_nonpositive() {
     );
 }
 
-#[test]
-fn infeasible_contradicting_linear_constraints() {
-    // x + y ≥ 2 and x + y ≤ 1
-    let p = Closures {
+/// `min x² + y²` subject to x + y ≥ 2 and x + y ≤ 1: infeasible, the
+/// least ℓ1 violation 1 anywhere on the band 1 ≤ x + y ≤ 2.
+fn contradicting_linear_constraints() -> Closures {
+    Closures {
         n: 2,
         lo: vec![],
         hi: vec![],
@@ -269,7 +269,12 @@ fn infeasible_contradicting_linear_constraints() {
         ji: |_| vec![vec![1.0, 1.0], vec![-1.0, -1.0]],
         ce: no_rows,
         je: no_jac,
-    };
+    }
+}
+
+#[test]
+fn infeasible_contradicting_linear_constraints() {
+    let p = contradicting_linear_constraints();
     let r = Sqp::new(SqpSettings::default())
         .unwrap()
         .solve(&p, &[5.0, -3.0])
@@ -1264,21 +1269,8 @@ fn a_cancelled_token_stops_the_sqp_at_the_next_iteration() {
 #[test]
 fn stall_stop_ends_a_stalled_infeasible_solve_and_leaves_feasible_ones_alone() {
     use adjconf::optim::StallStop;
-    // x + y ≥ 2 and x + y ≤ 1 from far away (the least ℓ1 violation is 1).
-    let p = Closures {
-        n: 2,
-        lo: vec![],
-        hi: vec![],
-        f: |x| x[0] * x[0] + x[1] * x[1],
-        g: |x, g| {
-            g[0] = 2.0 * x[0];
-            g[1] = 2.0 * x[1];
-        },
-        ci: |x| vec![x[0] + x[1] - 2.0, 1.0 - x[0] - x[1]],
-        ji: |_| vec![vec![1.0, 1.0], vec![-1.0, -1.0]],
-        ce: no_rows,
-        je: no_jac,
-    };
+    // From far away (the least ℓ1 violation is 1).
+    let p = contradicting_linear_constraints();
     let stall = StallStop {
         iterations: 1,
         decrease: 0.01,
