@@ -1152,3 +1152,55 @@ fn a_cancelled_cm_plan_ends_with_cancelled_not_a_result() {
     setter.join().unwrap();
     assert!(matches!(r, Err(Error::Cancelled { .. })), "{r:?}");
 }
+
+/// The doggett benchmark's peaks against those recorded before the
+/// planner's files were split and sped up (`tests/data/cmspace_baseline.json`):
+/// the same strategies feasible, the same best, and no peak higher than
+/// recorded by more than 1e-6 relative (round-off of a reordered sum). A
+/// lower peak is a better optimum of the same family and is allowed; it is
+/// printed so that the change is seen and documented.
+#[test]
+fn doggett_peaks_are_no_worse_than_recorded() {
+    let recorded: serde_json::Value =
+        serde_json::from_str(include_str!("../data/cmspace_baseline.json")).unwrap();
+    let margin0 = plan(
+        &doggett(),
+        &CmOptions {
+            singular_margin: 0.0,
+            ..CmOptions::default()
+        },
+    )
+    .unwrap();
+    for (label, result) in [("default", doggett_plan()), ("singular_margin_0", &margin0)] {
+        let expected = &recorded[label];
+        let best = result.best.map(|i| result.strategies[i].name());
+        assert_eq!(best, expected["best"].as_str(), "{label}: best strategy");
+        for s in &result.strategies {
+            let name = s.name();
+            match expected[name].as_f64() {
+                None => assert!(
+                    !s.feasible,
+                    "{label} {name}: recorded infeasible, now feasible"
+                ),
+                Some(peak) => {
+                    assert!(
+                        s.feasible,
+                        "{label} {name}: recorded {peak} N, now {:?}",
+                        s.reason
+                    );
+                    assert!(
+                        s.peak_force <= peak * (1.0 + 1e-6),
+                        "{label} {name}: {} N, recorded {peak} N",
+                        s.peak_force
+                    );
+                    if s.peak_force < peak * (1.0 - 1e-6) {
+                        println!(
+                            "{label} {name}: {} N, better than the recorded {peak} N",
+                            s.peak_force
+                        );
+                    }
+                }
+            }
+        }
+    }
+}
