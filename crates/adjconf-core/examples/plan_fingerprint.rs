@@ -9,6 +9,7 @@
 //! (`--no-shortcuts`: every attempt solved; `--small`: the seven benchmarks only;
 //! `--graph-only`: no fastest trajectory, for profiling the graph;
 //! `--robot ur5`: another robot's benchmarks;
+//! `--only NAME`: only the plans whose name contains NAME, e.g. `12x9x9`;
 //! `--clarabel-steps`: the step QPs solved by Clarabel alone, as before the
 //! dual active-set method served them, to compare both in one build).
 
@@ -117,6 +118,12 @@ fn main() {
         clarabel_steps: args.iter().any(|a| a == "--clarabel-steps"),
     };
     let small = args.iter().any(|a| a == "--small");
+    // `--only NAME`: only the plans whose name contains NAME (for profiling one).
+    let only = args
+        .iter()
+        .position(|a| a == "--only")
+        .and_then(|i| args.get(i + 1))
+        .map_or("", String::as_str);
     let mut out = Vec::new();
     // `--robot NAME`: that robot's benchmarks instead of the PUMA 560's.
     let robot = args
@@ -124,7 +131,10 @@ fn main() {
         .position(|a| a == "--robot")
         .and_then(|i| args.get(i + 1))
         .map_or("puma560", String::as_str);
-    for (name, text) in builtin().iter().filter(|(n, _)| n.starts_with(robot)) {
+    for (name, text) in builtin()
+        .iter()
+        .filter(|(n, _)| n.starts_with(robot) && n.contains(only))
+    {
         let scenario = Scenario::from_toml_str(text, None).expect("a builtin scenario");
         out.push(fingerprint(name, &scenario, &options));
     }
@@ -160,6 +170,9 @@ fn main() {
                 26
             }
         );
+        if !name.contains(only) {
+            continue;
+        }
         out.push(fingerprint(&name, &scenario, &options));
     }
     println!("{}", serde_json::to_string_pretty(&out).expect("JSON"));

@@ -20,6 +20,8 @@ pub struct RneaTangent {
     qd: Vec<f64>,
     qdd: Vec<f64>,
     momenta: Vec<Force>,
+    /// `I_i·a_i` of each body at the primal (the same in every direction).
+    accel_momenta: Vec<Force>,
     carried: Vec<Force>,
     ds: Vec<Motion>,
     dv: Vec<Motion>,
@@ -39,6 +41,7 @@ impl RneaTangent {
             qd: vec![0.0; n],
             qdd: vec![0.0; n],
             momenta: vec![Force::ZERO; n + 1],
+            accel_momenta: vec![Force::ZERO; n + 1],
             carried: vec![Force::ZERO; n + 1],
             ds: vec![Motion::ZERO; n],
             dv: vec![Motion::ZERO; n + 1],
@@ -76,6 +79,7 @@ impl RneaTangent {
                 &pose.translation,
             );
             self.momenta[i] = self.inertias[i].apply(&data.velocities[i]);
+            self.accel_momenta[i] = self.inertias[i].apply(&data.accelerations[i]);
             carried.add_assign(&data.forces[i]);
             self.carried[i] = carried;
         }
@@ -124,8 +128,7 @@ impl RneaTangent {
                 f.force -= back.force;
                 f
             };
-            let ia = inertia.apply(&a);
-            let mut df = d_inertia(&a, &ia);
+            let mut df = d_inertia(&a, &self.accel_momenta[i]);
             df.add_assign(&inertia.apply(&da));
             df.add_assign(&dv.cross_force(&self.momenta[i]));
             let mut d_momentum = d_inertia(&v, &self.momenta[i]);
@@ -143,6 +146,127 @@ impl RneaTangent {
                 self.ds[i - 1].dot(&self.carried[i]) + data.motion_subspaces[i - 1].dot(&d_carried);
         }
         Ok(())
+    }
+    /// [`directional`](Self::directional) along one joint `l` alone:
+    /// `(δq, δq̇, δq̈) = e_l·(dq, dqd, dqdd)`. Bodies before joint `l` do
+    /// not move, so their tangents vanish and the forward pass starts at
+    /// `l`; every other term is the one `directional` adds, in the same
+    /// order, so the result is the same to the bit (`directional` adds
+    /// exact zeros where this skips a term).
+    pub fn joint_direction(
+        &mut self,
+        data: &Data,
+        l: usize,
+        [dq, dqd, dqdd]: [f64; 3],
+        dtau: &mut [f64],
+    ) -> Result<()> {
+        let n = self.qd.len();
+        check_len("dtau", n, dtau.len())?;
+        if l >= n {
+            return Err(Error::invalid(
+                "l",
+                format!("must be a joint index below {n}, got {l}"),
+            ));
+        }
+        if !(dq.is_finite() && dqd.is_finite() && dqdd.is_finite()) {
+            return Err(Error::invalid("direction", "must be finite"));
+        }
+        let s = data.motion_subspaces[l];
+        let w = s.scaled(dq);
+        self.ds[l] = Motion::ZERO;
+        let mut dv = s.scaled(dqd);
+        let mut da = s
+            .scaled(dqdd)
+            .add(&dv.cross_motion(&s.scaled(self.qd[l])))
+            .add(&data.velocities[l + 1].cross_motion(&dv));
+        self.df[l + 1] = self.force_tangent(data, l + 1, &w, &dv, &da);
+        for i in l + 2..=n {
+            let s = data.motion_subspaces[i - 1];
+            let ds = w.cross_motion(&s);
+            self.ds[i - 1] = ds;
+            let (qd_i, qdd_i) = (self.qd[i - 1], self.qdd[i - 1]);
+            let s_qd = s.scaled(qd_i);
+            let ds_qd = ds.scaled(qd_i);
+            dv = dv.add(&ds_qd);
+            da = da
+                .add(&ds.scaled(qdd_i))
+                .add(&dv.cross_motion(&s_qd))
+                .add(&data.velocities[i].cross_motion(&ds_qd));
+            self.df[i] = self.force_tangent(data, i, &w, &dv, &da);
+        }
+        let mut d_carried = Force::ZERO;
+        for i in (l + 2..=n).rev() {
+            d_carried.add_assign(&self.df[i]);
+            dtau[i - 1] =
+                self.ds[i - 1].dot(&self.carried[i]) + data.motion_subspaces[i - 1].dot(&d_carried);
+        }
+        d_carried.add_assign(&self.df[l + 1]);
+        for i in (1..=l + 1).rev() {
+            dtau[i - 1] = data.motion_subspaces[i - 1].dot(&d_carried);
+        }
+        Ok(())
+    }
+
+    /// [`directional`](Self::directional) with `δq = 0`: no body moves, so
+    /// the inertias and axes keep their values and only the rates' terms
+    /// remain (the same to the bit as `directional` with a zero `δq`).
+    pub fn rate_direction(
+        &mut self,
+        data: &Data,
+        dqd: &[f64],
+        dqdd: &[f64],
+        dtau: &mut [f64],
+    ) -> Result<()> {
+        let n = self.qd.len();
+        check_vector("dqd", n, dqd)?;
+        check_vector("dqdd", n, dqdd)?;
+        check_len("dtau", n, dtau.len())?;
+        let mut dv = Motion::ZERO;
+        let mut da = Motion::ZERO;
+        for i in 1..=n {
+            let s = data.motion_subspaces[i - 1];
+            let s_qd = s.scaled(self.qd[i - 1]);
+            let ds_qd = s.scaled(dqd[i - 1]);
+            dv = dv.add(&ds_qd);
+            da = da
+                .add(&s.scaled(dqdd[i - 1]))
+                .add(&dv.cross_motion(&s_qd))
+                .add(&data.velocities[i].cross_motion(&ds_qd));
+            let inertia = &self.inertias[i];
+            let mut df = inertia.apply(&da);
+            df.add_assign(&dv.cross_force(&self.momenta[i]));
+            df.add_assign(&data.velocities[i].cross_force(&inertia.apply(&dv)));
+            self.df[i] = df;
+        }
+        let mut d_carried = Force::ZERO;
+        for i in (1..=n).rev() {
+            d_carried.add_assign(&self.df[i]);
+            dtau[i - 1] = data.motion_subspaces[i - 1].dot(&d_carried);
+        }
+        Ok(())
+    }
+
+    /// The force tangent of body `i` for its displacement `w` and its
+    /// velocity and acceleration tangents (the terms of
+    /// [`directional`](Self::directional), in its order).
+    #[inline]
+    fn force_tangent(&self, data: &Data, i: usize, w: &Motion, dv: &Motion, da: &Motion) -> Force {
+        let inertia = &self.inertias[i];
+        let v = &data.velocities[i];
+        let d_inertia = |x: &Motion, ix: &Force| -> Force {
+            let mut f = w.cross_force(ix);
+            let back = inertia.apply(&w.cross_motion(x));
+            f.moment -= back.moment;
+            f.force -= back.force;
+            f
+        };
+        let mut df = d_inertia(&data.accelerations[i], &self.accel_momenta[i]);
+        df.add_assign(&inertia.apply(da));
+        df.add_assign(&dv.cross_force(&self.momenta[i]));
+        let mut d_momentum = d_inertia(v, &self.momenta[i]);
+        d_momentum.add_assign(&inertia.apply(dv));
+        df.add_assign(&v.cross_force(&d_momentum));
+        df
     }
 }
 

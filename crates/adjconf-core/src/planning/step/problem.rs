@@ -44,7 +44,6 @@ pub(super) struct Evaluation {
     q_s: Vec<f64>,
     qd_s: Vec<f64>,
     qdd_s: Vec<f64>,
-    zero: Vec<f64>,
     dq: Vec<f64>,
     dqd: Vec<f64>,
     dqdd: Vec<f64>,
@@ -110,7 +109,6 @@ impl<'c, 'a> AdjacentProblem<'c, 'a> {
             q_s: vec![0.0; n],
             qd_s: vec![0.0; n],
             qdd_s: vec![0.0; n],
-            zero: vec![0.0; n],
             dq: vec![0.0; n],
             dqd: vec![0.0; n],
             dqdd: vec![0.0; n],
@@ -288,26 +286,18 @@ impl<'c, 'a> AdjacentProblem<'c, 'a> {
             }
             let mut du = std::mem::take(&mut e.dq);
             e.tangent
-                .directional(&e.data, &e.zero, &e.dqd, &e.dqdd, &mut du)?;
+                .rate_direction(&e.data, &e.dqd, &e.dqdd, &mut du)?;
             for (d, v) in e.dtau_du[j * n..(j + 1) * n].iter_mut().zip(&du) {
                 *d = v * self.u_scale;
             }
             e.dq = du;
             for l in 0..n {
-                e.dq.fill(0.0);
-                e.dqd.fill(0.0);
-                e.dqdd.fill(0.0);
-                e.dq[l] = h;
-                e.dqd[l] = h1 * root_u;
-                e.dqdd[l] = h2 * u;
-                let mut col = std::mem::take(&mut e.qd_s);
-                // The primal's q̇ was copied into the tangent, so the buffer can be reused.
+                // The tangent along joint l alone: (δq, δq̇, δq̈) = e_l·(h, h'√u, h''u).
                 e.tangent
-                    .directional(&e.data, &e.dq, &e.dqd, &e.dqdd, &mut col)?;
+                    .joint_direction(&e.data, l, [h, h1 * root_u, h2 * u], &mut e.dq)?;
                 for k in 0..n {
-                    e.dtau_dq[(j * n + k) * n + l] = col[k];
+                    e.dtau_dq[(j * n + k) * n + l] = e.dq[k];
                 }
-                e.qd_s = col;
             }
         }
         e.column = tau;
