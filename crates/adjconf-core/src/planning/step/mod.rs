@@ -10,6 +10,7 @@
 
 mod bounds;
 pub mod certificate;
+mod dense;
 pub mod outcome;
 mod problem;
 mod rows;

@@ -2,14 +2,17 @@
 //! connections: the tracked point on its target (steps only), condition 2,
 //! the joint limits, the closed-form minimum time and the torques at its
 //! samples, and the clearance along the whole motion by the motion-check
-//! policy of [`crate::collision::dense_clearance`]. Before this function
+//! policy of [`crate::collision::dense_clearance`] (computed as
+//! `dense.rs` does: the same answer to the bit, skipping the poses and
+//! parts proven not to lower it). Before this function
 //! existed the connections used other tolerances (condition 2 at
 //! `r_min/2 + 1e-9`); now both use the SPEC's.
 
+use super::dense::dense_clearance_skipping;
 use super::outcome::Rejection;
 use super::StepContext;
 use crate::algorithm::{forward_kinematics, point_position, Data};
-use crate::collision::{dense_clearance, CLEARANCE_TOLERANCE};
+use crate::collision::CLEARANCE_TOLERANCE;
 use crate::error::Result;
 use crate::trajectory::{minimum_time, MinimumTime, TorqueSamples};
 use nalgebra::Vector3;
@@ -95,7 +98,7 @@ pub fn verify_motion(
     }
     let mut clearance = f64::INFINITY;
     if let Some(scene) = ctx.scene {
-        let along = dense_clearance(model, data, scene, q_from, q, settings.margin)?;
+        let along = dense_clearance_skipping(model, data, scene, q_from, q, settings.margin)?;
         clearance = along.distance;
         if along.distance < settings.margin - CLEARANCE_TOLERANCE {
             return Ok(Verdict::Rejected(Rejection::Clearance {

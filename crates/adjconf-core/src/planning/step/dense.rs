@@ -1,0 +1,256 @@
+//! The dense clearance check of a step or a connection (SPEC §3), with the
+//! same answer as [`crate::collision::dense_clearance`] to the bit, for less
+//! work.
+//!
+//! That policy runs the conservative advancement and then evaluates every
+//! pair at [`DENSE_POSES`] evenly spaced poses, keeping a pose's minimum
+//! when it is strictly below the smallest clearance found so far. Once the
+//! advancement has run, that smallest clearance `m` is known before any of
+//! those poses; a pose can only change the answer where some pair comes
+//! below `m`. Along the cubic `q(h) = q0 + (q1 − q0)·h` a part `i` moves by
+//! at most `V_i·|h − h'|` between two poses (`V_i = Σ_j R_ij·|Δq_j|`, the
+//! lever bounds of the advancement), and its clearance to any obstacle is
+//! 1-Lipschitz in that motion (a self pair's in the sum of its two parts'
+//! motions). So from the last pose where part `i`'s clearances were
+//! evaluated (or bounded below), `d_i − V_i·|h − h_i|` bounds them at pose
+//! `h`; a part whose bound is above the running minimum (plus
+//! [`SKIP_SLACK`] for rounding) is not evaluated there, and a pose where no
+//! part needs evaluating is skipped with its forward kinematics. Every
+//! skipped pair is proven above the running minimum, so it could not have
+//! been strictly below it: the minimum, its pose and its pair are those of
+//! the policy (checked to the bit by the tests below).
+
+use crate::algorithm::{forward_kinematics, Data};
+use crate::collision::{
+    motion_clearance, pair_clearance, MotionClearance, MotionOptions, MotionProfile, Scene,
+    ADVANCEMENT_RELATIVE, ADVANCEMENT_TOLERANCE, DENSE_POSES,
+};
+use crate::error::Result;
+use crate::model::{JointKind, Model};
+use crate::trajectory::blend;
+
+/// A part or self pair is skipped only when its bound exceeds the running
+/// minimum by this (m): far more than the rounding of a distance kernel, so
+/// a skipped pair's computed clearance could not have come out below it.
+pub const SKIP_SLACK: f64 = 1e-6;
+
+/// [`crate::collision::dense_clearance`] of the rest-to-rest cubic
+/// `q0 → q1`: the same advancement and the same [`DENSE_POSES`] poses,
+/// skipping the parts (and poses) proven not to come below the running
+/// minimum. Allocates its per-call bounds (a few numbers per part).
+pub fn dense_clearance_skipping(
+    model: &Model,
+    data: &mut Data,
+    scene: &Scene,
+    q0: &[f64],
+    q1: &[f64],
+    margin: f64,
+) -> Result<MotionClearance> {
+    let mut along = motion_clearance(
+        model,
+        data,
+        scene,
+        q0,
+        q1,
+        MotionProfile::Cubic,
+        &MotionOptions {
+            tolerance: ADVANCEMENT_TOLERANCE,
+            relative_tolerance: ADVANCEMENT_RELATIVE,
+            level: margin,
+            ..MotionOptions::default()
+        },
+    )?;
+    if scene.pair_count() == 0 {
+        return Ok(along);
+    }
+    let n = model.dof();
+    let m = scene.obstacles().len();
+    let parts = scene.parts().len();
+    let q_abs_max: Vec<f64> = q0
+        .iter()
+        .zip(q1)
+        .map(|(a, b)| a.abs().max(b.abs()))
+        .collect();
+    // V_i: bound of part i's motion per unit of h (as the advancement's).
+    let speed: Vec<f64> = (0..parts)
+        .map(|i| {
+            (0..scene.parts()[i].body.min(n))
+                .map(|j| {
+                    let lever = match model.joints[j].kind {
+                        JointKind::Revolute => scene.reach_at(model, i, j, &q_abs_max),
+                        JointKind::Prismatic => 1.0,
+                    };
+                    lever * (q1[j] - q0[j]).abs()
+                })
+                .sum()
+        })
+        .collect();
+    let self_speed: Vec<f64> = scene
+        .self_pairs()
+        .iter()
+        .map(|&(a, b)| speed[a] + speed[b])
+        .collect();
+    // (h, d): at pose h every clearance of the part (self pair) was ≥ d.
+    let mut part_anchor = vec![(0.0, f64::NEG_INFINITY); parts];
+    let mut self_anchor = vec![(0.0, f64::NEG_INFINITY); scene.self_pairs().len()];
+    let bound = |(at, d): (f64, f64), v: f64, h: f64| d - v * (h - at).abs();
+    let mut q = vec![0.0; n];
+    let mut part_needed = vec![false; parts];
+    let mut self_needed = vec![false; self_anchor.len()];
+    for j in 0..DENSE_POSES {
+        let s = j as f64 / (DENSE_POSES - 1) as f64;
+        let h = blend(s).0;
+        let ceiling = along.distance + SKIP_SLACK;
+        let mut any = false;
+        for (i, needed) in part_needed.iter_mut().enumerate() {
+            *needed = !(bound(part_anchor[i], speed[i], h) > ceiling);
+            any |= *needed;
+        }
+        for (k, needed) in self_needed.iter_mut().enumerate() {
+            *needed = !(bound(self_anchor[k], self_speed[k], h) > ceiling);
+            any |= *needed;
+        }
+        if !any {
+            continue;
+        }
+        for k in 0..n {
+            q[k] = q0[k] + (q1[k] - q0[k]) * h;
+        }
+        forward_kinematics(model, data, &q)?;
+        scene.check_poses(data)?;
+        // Pairs in the policy's order; a strictly smaller clearance wins,
+        // as the policy keeps the first minimum of the first pose.
+        let mut consider = |part: usize, obstacle: usize, slot: &mut f64| {
+            if scene.pair_has_polytope(part, obstacle) {
+                let lower = scene.pair_lower_bound(data, part, obstacle);
+                if lower > along.distance + SKIP_SLACK {
+                    *slot = slot.min(lower);
+                    return;
+                }
+            }
+            let c = pair_clearance(scene, data, part, obstacle);
+            *slot = slot.min(c.distance);
+            if c.distance < along.distance {
+                along.distance = c.distance;
+                along.s = s;
+                along.pair = Some(c);
+            }
+        };
+        for part in 0..parts {
+            if !part_needed[part] {
+                continue;
+            }
+            let mut low = f64::INFINITY;
+            for obstacle in 0..m {
+                consider(part, obstacle, &mut low);
+            }
+            part_anchor[part] = (h, low);
+        }
+        for (k, &(part, _)) in scene.self_pairs().iter().enumerate() {
+            if !self_needed[k] {
+                continue;
+            }
+            let mut low = f64::INFINITY;
+            consider(part, m + k, &mut low);
+            self_anchor[k] = (h, low);
+        }
+    }
+    Ok(along)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::collision::{dense_clearance, Obstacle};
+    use crate::scenario::{builtin, Scenario};
+
+    /// Bit for bit the policy's answer (distance, pose, pair) on random
+    /// motions of every builtin scene's robot among its obstacles, near and
+    /// far, colliding or not.
+    #[test]
+    fn skipping_poses_gives_the_policys_answer_to_the_bit() {
+        let mut state: u64 = 0x9e37_79b9_7f4a_7c15;
+        let mut uniform = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut checked = 0;
+        let mut differing_from_advancement = 0;
+        for (name, text) in builtin() {
+            let scenario = Scenario::from_toml_str(text, None).unwrap();
+            if scenario.obstacles.is_empty() {
+                continue;
+            }
+            let model = &scenario.model;
+            let scene = scenario.scene().unwrap();
+            let mut data = Data::new(model);
+            let n = model.dof();
+            for trial in 0..40 {
+                let q0: Vec<f64> = model
+                    .joints
+                    .iter()
+                    .map(|j| {
+                        let [lo, hi] = j.limits;
+                        let (lo, hi) = (lo.max(-3.0), hi.min(3.0));
+                        lo + (hi - lo) * uniform()
+                    })
+                    .collect();
+                // Steps of a planner's size and longer motions.
+                let reach = if trial % 2 == 0 { 0.3 } else { 1.5 };
+                let q1: Vec<f64> = (0..n)
+                    .map(|k| {
+                        let [lo, hi] = model.joints[k].limits;
+                        (q0[k] + reach * (2.0 * uniform() - 1.0)).clamp(lo, hi)
+                    })
+                    .collect();
+                for margin in [0.0, 0.05] {
+                    let want = dense_clearance(model, &mut data, &scene, &q0, &q1, margin).unwrap();
+                    let got = dense_clearance_skipping(model, &mut data, &scene, &q0, &q1, margin)
+                        .unwrap();
+                    assert_eq!(
+                        want.distance.to_bits(),
+                        got.distance.to_bits(),
+                        "{name}: {want:?} vs {got:?}"
+                    );
+                    assert_eq!(want.s.to_bits(), got.s.to_bits(), "{name}");
+                    assert_eq!(want.pair, got.pair, "{name}");
+                    assert_eq!(want.poses, got.poses, "{name}");
+                    checked += 1;
+                }
+                let plain = motion_clearance(
+                    model,
+                    &mut data,
+                    &scene,
+                    &q0,
+                    &q1,
+                    MotionProfile::Cubic,
+                    &MotionOptions {
+                        tolerance: ADVANCEMENT_TOLERANCE,
+                        relative_tolerance: ADVANCEMENT_RELATIVE,
+                        ..MotionOptions::default()
+                    },
+                )
+                .unwrap();
+                let dense = dense_clearance(model, &mut data, &scene, &q0, &q1, 0.0).unwrap();
+                if dense.distance < plain.distance {
+                    differing_from_advancement += 1;
+                }
+            }
+        }
+        assert!(checked > 500, "{checked}");
+        // The dense poses do lower some minima, so the skipping is exercised
+        // where it matters.
+        assert!(differing_from_advancement > 0);
+        // A scene without pairs answers as the policy does.
+        let model = Model::puma560();
+        let scene = Scene::new(&model, &[] as &[Obstacle]).unwrap();
+        let mut data = Data::new(&model);
+        let q0 = vec![0.0; 6];
+        let q1 = vec![0.3; 6];
+        let want = dense_clearance(&model, &mut data, &scene, &q0, &q1, 0.0).unwrap();
+        let got = dense_clearance_skipping(&model, &mut data, &scene, &q0, &q1, 0.0).unwrap();
+        assert_eq!(want, got);
+    }
+}
