@@ -24,6 +24,27 @@ struct Options {
     clarabel_steps: bool,
 }
 
+/// The process's CPU time so far (user + system, all threads, those that
+/// ended included), from `/proc/self/stat` in clock ticks of 10 ms; NaN
+/// where that file does not exist. Under load the wall time of a plan
+/// says little; its CPU time compares builds.
+fn process_cpu_seconds() -> f64 {
+    let Ok(stat) = std::fs::read_to_string("/proc/self/stat") else {
+        return f64::NAN;
+    };
+    // Fields after the command name (which is in parentheses): state is
+    // the first, utime the 12th and stime the 13th.
+    let Some(rest) = stat.rsplit_once(')').map(|(_, r)| r) else {
+        return f64::NAN;
+    };
+    let fields: Vec<&str> = rest.split_whitespace().collect();
+    let ticks = |i: usize| fields.get(i).and_then(|f| f.parse::<f64>().ok());
+    match (ticks(11), ticks(12)) {
+        (Some(user), Some(system)) => (user + system) / 100.0,
+        _ => f64::NAN,
+    }
+}
+
 fn fingerprint(name: &str, scenario: &Scenario, options: &Options) -> Value {
     let mut task = scenario
         .task
@@ -40,7 +61,9 @@ fn fingerprint(name: &str, scenario: &Scenario, options: &Options) -> Value {
     }
     let scene = scenario.scene().expect("the benchmark's scene");
     let scene = (!scenario.obstacles.is_empty()).then_some(&scene);
+    let cpu_before = process_cpu_seconds();
     let plan = plan(&scenario.model, scene, &task, &|_, _| {}).expect("the benchmark plans");
+    let cpu = process_cpu_seconds() - cpu_before;
     let r = &plan.report;
     let attempts = &plan.space.attempts;
     let pairs = |converged: bool| -> Vec<[usize; 2]> {
@@ -87,6 +110,10 @@ fn fingerprint(name: &str, scenario: &Scenario, options: &Options) -> Value {
     eprintln!(
         "{name}: {} attempts, {} converged, {:.3} s, failures {:?}",
         r.attempts, r.converged, r.planning_seconds, r.failures
+    );
+    eprintln!(
+        "  plan CPU (graph, smoothing{}): {cpu:.2} s",
+        if options.graph_only { "" } else { ", fastest" }
     );
     json!({
         "name": name,

@@ -36,10 +36,38 @@ pub(crate) fn joint_origins_at_zero(model: &Model, data: &mut Data) -> Result<Ve
         .collect())
 }
 
+/// [`forward_kinematics`] of the first `joints` joints only: the poses of
+/// bodies `0..=joints` and the subspaces of joints `0..joints` (the same
+/// values as the full pass; the later entries of `data` are left as they
+/// were). For callers that look only at the start of the chain.
+pub(crate) fn forward_kinematics_through(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    joints: usize,
+) -> Result<()> {
+    check_state(model, data, q)?;
+    forward_kinematics_first(model, data, q, joints.min(model.dof()));
+    Ok(())
+}
+
 /// [`forward_kinematics`] without the input checks (for callers that checked).
+#[inline]
 pub(crate) fn forward_kinematics_unchecked(model: &Model, data: &mut Data, q: &[f64]) {
+    forward_kinematics_first(model, data, q, model.dof());
+}
+
+/// The first `count` joints' pass of [`forward_kinematics`], unchecked.
+#[inline]
+fn forward_kinematics_first(model: &Model, data: &mut Data, q: &[f64], count: usize) {
     let mut parent = Pose::IDENTITY;
-    for (i, (joint, placement)) in model.joints.iter().zip(&data.joints).enumerate() {
+    for (i, (joint, placement)) in model
+        .joints
+        .iter()
+        .zip(&data.joints)
+        .enumerate()
+        .take(count)
+    {
         // Joint frame before the motion, its z axis the joint axis.
         let mut moved = if placement.pre_is_identity {
             parent

@@ -31,7 +31,7 @@ use super::bounds::{self, FirstAxis, SLACK as CERTIFICATE_SLACK};
 use super::verify::POINT_TOLERANCE;
 use super::StepContext;
 use crate::algorithm::{
-    forward_kinematics, joint_origins_at_zero, point_jacobian, point_position, Data,
+    forward_kinematics_through, joint_origins_at_zero, point_jacobian, point_position, Data,
 };
 use crate::collision::{pair_clearance, ADVANCEMENT_TOLERANCE, CLEARANCE_TOLERANCE};
 use crate::error::Result;
@@ -234,7 +234,10 @@ impl PositionChain {
             for j in 0..k {
                 q[j] = q_from[j] + (centre[j] - q_from[j]) * h;
             }
-            forward_kinematics(model, data, q)?;
+            // Only the chain's bodies and the one after it (the tracked
+            // point's, when the last position joint's axis passes
+            // through it) are looked at.
+            forward_kinematics_through(model, data, q, k + 1)?;
             if p == 0 {
                 if let Some(exclusion) =
                     self.end_pose_excluded(ctx, data, from_points, target, w, jac)

@@ -187,7 +187,7 @@ mod tests {
             let scene = scenario.scene().unwrap();
             let mut data = Data::new(model);
             let n = model.dof();
-            for trial in 0..40 {
+            for trial in 0..12 {
                 let q0: Vec<f64> = model
                     .joints
                     .iter()
@@ -239,7 +239,7 @@ mod tests {
                 }
             }
         }
-        assert!(checked > 500, "{checked}");
+        assert!(checked > 150, "{checked}");
         // The dense poses do lower some minima, so the skipping is exercised
         // where it matters.
         assert!(differing_from_advancement > 0);

@@ -276,7 +276,8 @@ pub fn solve_adjacent(
         }
 
         // ── Verification (SPEC §3) ──
-        let verdict = verify_motion(
+        // The row check above left the torques of q_from → q in `samples`.
+        let verdict = verify::verify_with_samples(
             ctx,
             &mut data,
             &mut samples,
@@ -284,6 +285,7 @@ pub fn solve_adjacent(
             &significant_from,
             q,
             Some(target),
+            true,
         )?;
         if let Some(outcome) = judge(ctx, &mut data, &mut rows, q_from, verdict, u, outcome)? {
             return finish(outcome);

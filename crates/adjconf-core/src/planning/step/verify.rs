@@ -57,6 +57,23 @@ pub fn verify_motion(
     q: &[f64],
     target: Option<&Vector3<f64>>,
 ) -> Result<Verdict> {
+    verify_with_samples(ctx, data, samples, q_from, from_points, q, target, false)
+}
+
+/// [`verify_motion`]; with `samples_current`, `samples` already hold the
+/// torques of `q_from → q` (a step's last row check computed them) and
+/// are not computed again.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn verify_with_samples(
+    ctx: &StepContext<'_>,
+    data: &mut Data,
+    samples: &mut TorqueSamples,
+    q_from: &[f64],
+    from_points: &[Vector3<f64>],
+    q: &[f64],
+    target: Option<&Vector3<f64>>,
+    samples_current: bool,
+) -> Result<Verdict> {
     let model = ctx.model;
     let settings = &ctx.settings;
     forward_kinematics(model, data, q)?;
@@ -78,7 +95,9 @@ pub fn verify_motion(
     if let Err(e) = model.check_within_limits("q", q, JOINT_LIMIT_TOLERANCE) {
         return Ok(Verdict::Rejected(Rejection::JointLimits(e.to_string())));
     }
-    samples.compute(model, data, q_from, q)?;
+    if !samples_current {
+        samples.compute(model, data, q_from, q)?;
+    }
     let timing = match minimum_time(model, samples) {
         Ok(t) => t,
         Err(e) => return Ok(Verdict::Rejected(Rejection::Timing(e.to_string()))),
