@@ -47,19 +47,39 @@ pub(crate) fn forward_kinematics_through(
     joints: usize,
 ) -> Result<()> {
     check_state(model, data, q)?;
-    forward_kinematics_first(model, data, q, joints.min(model.dof()));
+    forward_kinematics_first(model, data, q, joints.min(model.dof()), |_, q| q.sin_cos());
     Ok(())
 }
 
 /// [`forward_kinematics`] without the input checks (for callers that checked).
 #[inline]
 pub(crate) fn forward_kinematics_unchecked(model: &Model, data: &mut Data, q: &[f64]) {
-    forward_kinematics_first(model, data, q, model.dof());
+    forward_kinematics_first(model, data, q, model.dof(), |_, q| q.sin_cos());
 }
 
-/// The first `count` joints' pass of [`forward_kinematics`], unchecked.
+/// [`forward_kinematics_unchecked`] with the revolute joints' `(sin q_i,
+/// cos q_i)` given in `trig` (entry `i`; prismatic joints' entries unused),
+/// for callers that have them more cheaply than the library functions.
 #[inline]
-fn forward_kinematics_first(model: &Model, data: &mut Data, q: &[f64], count: usize) {
+pub(crate) fn forward_kinematics_with_trig(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    trig: &[(f64, f64)],
+) {
+    forward_kinematics_first(model, data, q, model.dof(), |i, _| trig[i]);
+}
+
+/// The first `count` joints' pass of [`forward_kinematics`], unchecked;
+/// `sin_cos(i, q_i)` gives each revolute joint's sine and cosine.
+#[inline]
+fn forward_kinematics_first(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    count: usize,
+    sin_cos: impl Fn(usize, f64) -> (f64, f64),
+) {
     let mut parent = Pose::IDENTITY;
     for (i, (joint, placement)) in model
         .joints
@@ -78,7 +98,7 @@ fn forward_kinematics_first(model: &Model, data: &mut Data, q: &[f64], count: us
         match joint.kind {
             JointKind::Revolute => {
                 // R · Rz(q): rotate the first two columns.
-                let (s, c) = q[i].sin_cos();
+                let (s, c) = sin_cos(i, q[i]);
                 let x = moved.rotation.column(0).into_owned();
                 let y = moved.rotation.column(1).into_owned();
                 moved.rotation.set_column(0, &(x * c + y * s));

@@ -1,7 +1,7 @@
 //! Inverse dynamics by the recursive Newton–Euler algorithm (Luh–Walker–Paul),
 //! `τ = M(q) q̈ + C(q, q̇) q̇ + g(q)`.
 
-use super::kinematics::{check_state, forward_kinematics_unchecked};
+use super::kinematics::{check_state, forward_kinematics_unchecked, forward_kinematics_with_trig};
 use super::spatial::{Force, Motion};
 use super::Data;
 use crate::error::{check_len, check_vector, Result};
@@ -128,4 +128,156 @@ pub fn gravity_torque(model: &Model, data: &mut Data, q: &[f64], tau: &mut [f64]
         tau[i - 1] = data.motion_subspaces[i - 1].dot(&carried);
     }
     Ok(())
+}
+
+/// Largest joint travel (rad) of a cubic whose sines and cosines
+/// [`rnea_along_cubic`] takes by angle addition: on `|φ| ≤ 1` the Taylor
+/// polynomials below are exact to 1e-17; a joint travelling farther gets
+/// the library's functions.
+const SERIES_TRAVEL: f64 = 1.0;
+
+/// `(sin φ, cos φ)` for `|φ| ≤ 1` by Taylor polynomials of degree 17 and
+/// 18 (remainders below `1/19! ≈ 8e-18` and `1/20! ≈ 4e-19`).
+#[inline]
+fn small_sin_cos(phi: f64) -> (f64, f64) {
+    let x2 = phi * phi;
+    // Coefficients 1/k! with alternating signs, in Horner form.
+    let sin = phi
+        * (1.0
+            + x2 * (-1.0 / 6.0
+                + x2 * (1.0 / 120.0
+                    + x2 * (-1.0 / 5040.0
+                        + x2 * (1.0 / 362_880.0
+                            + x2 * (-1.0 / 39_916_800.0
+                                + x2 * (1.0 / 6_227_020_800.0
+                                    + x2 * (-1.0 / 1_307_674_368_000.0
+                                        + x2 * (1.0 / 355_687_428_096_000.0)))))))));
+    let cos = 1.0
+        + x2 * (-0.5
+            + x2 * (1.0 / 24.0
+                + x2 * (-1.0 / 720.0
+                    + x2 * (1.0 / 40_320.0
+                        + x2 * (-1.0 / 3_628_800.0
+                            + x2 * (1.0 / 479_001_600.0
+                                + x2 * (-1.0 / 87_178_291_200.0
+                                    + x2 * (1.0 / 20_922_789_888_000.0
+                                        + x2 * (-1.0 / 6_402_373_705_728_000.0)))))))));
+    (sin, cos)
+}
+
+/// The torques of the rest-to-rest cubic `from → to` lasting `time` at
+/// `poses` evenly spaced `s_j = j/(poses − 1)`, by RNEA (the same as
+/// [`rnea`] at each sample to a few ulp of the joint angles' sines):
+/// `visit(j, τ_j)` receives each. Cheaper than a loop of [`rnea`] for a
+/// batch: the inputs are checked once, and each revolute joint's sine and
+/// cosine at `q_k(s) = from_k + Δ_k·h(s)` come by angle addition from those
+/// of `from_k` and a short polynomial in `Δ_k·h(s)` instead of two library
+/// calls. Allocates its per-call buffers (a few n-vectors).
+pub fn rnea_along_cubic(
+    model: &Model,
+    data: &mut Data,
+    from: &[f64],
+    to: &[f64],
+    time: f64,
+    poses: usize,
+    mut visit: impl FnMut(usize, &[f64]),
+) -> Result<()> {
+    check_state(model, data, from)?;
+    let n = model.dof();
+    check_vector("to", n, to)?;
+    if !(time.is_finite() && time > 0.0) {
+        return Err(crate::error::Error::invalid(
+            "time",
+            format!("must be finite and > 0, got {time}"),
+        ));
+    }
+    if poses < 2 {
+        return Err(crate::error::Error::invalid("poses", "must be >= 2"));
+    }
+    let (mut q, mut qd, mut qdd, mut tau) =
+        (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let start: Vec<(f64, f64)> = from.iter().map(|a| a.sin_cos()).collect();
+    let mut trig = vec![(0.0, 1.0); n];
+    let (i1, i2) = (1.0 / time, 1.0 / (time * time));
+    for j in 0..poses {
+        let (h, h1, h2) = crate::trajectory::blend(j as f64 / (poses - 1) as f64);
+        for k in 0..n {
+            let d = to[k] - from[k];
+            q[k] = from[k] + d * h;
+            qd[k] = d * h1 * i1;
+            qdd[k] = d * h2 * i2;
+            trig[k] = if d.abs() <= SERIES_TRAVEL {
+                let (s0, c0) = start[k];
+                let (s, c) = small_sin_cos(d * h);
+                (s0 * c + c0 * s, c0 * c - s0 * s)
+            } else {
+                q[k].sin_cos()
+            };
+        }
+        forward_kinematics_with_trig(model, data, &q, &trig);
+        rnea_passes(model, data, &qd, &qdd, &model.gravity, &mut tau);
+        visit(j, &tau);
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The batch equals a loop of `rnea` to rounding, on the PUMA with
+    /// short and long (library-trig) joint travels.
+    #[test]
+    fn torques_along_a_cubic_equal_rnea_at_each_sample() {
+        let model = Model::puma560();
+        let n = model.dof();
+        let mut data = Data::new(&model);
+        let mut tau = vec![0.0; n];
+        for (from, to) in [
+            (
+                vec![0.1, -0.7, 0.4, 1.2, -0.5, 2.0],
+                vec![0.3, -0.2, 0.1, 0.2, 0.4, 2.9],
+            ),
+            (
+                vec![-2.5, 0.3, -1.0, -3.0, 1.0, 0.0],
+                vec![-2.6, 2.1, 1.4, 3.0, 0.9, -0.8],
+            ),
+        ] {
+            let cubic = crate::trajectory::RestToRestCubic {
+                from: &from,
+                to: &to,
+            };
+            let (mut q, mut qd, mut qdd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+            let mut visited = 0;
+            let mut batch = Data::new(&model);
+            rnea_along_cubic(&model, &mut batch, &from, &to, 0.8, 51, |j, got| {
+                cubic.sample(j as f64 / 50.0, 0.8, &mut q, &mut qd, &mut qdd);
+                rnea(&model, &mut data, &q, &qd, &qdd, &mut tau).unwrap();
+                for (a, b) in got.iter().zip(&tau) {
+                    assert!((a - b).abs() <= 1e-12 * (1.0 + b.abs()), "{a} vs {b}");
+                }
+                visited += 1;
+            })
+            .unwrap();
+            assert_eq!(visited, 51);
+        }
+        assert!(
+            rnea_along_cubic(&model, &mut data, &[0.0; 6], &[0.0; 6], 0.0, 5, |_, _| {}).is_err()
+        );
+        assert!(
+            rnea_along_cubic(&model, &mut data, &[0.0; 6], &[0.0; 5], 1.0, 5, |_, _| {}).is_err()
+        );
+    }
+
+    /// The series sine and cosine are within 2 ulp of the library's on |φ| ≤ 1.
+    #[test]
+    fn series_sine_and_cosine_match_the_library() {
+        for i in 0..=20_000 {
+            let phi = -1.0 + i as f64 / 10_000.0;
+            let (s, c) = small_sin_cos(phi);
+            let (s0, c0) = phi.sin_cos();
+            assert!((s - s0).abs() <= 4.5e-16, "sin {phi}: {s} vs {s0}");
+            assert!((c - c0).abs() <= 4.5e-16, "cos {phi}: {c} vs {c0}");
+        }
+    }
 }
