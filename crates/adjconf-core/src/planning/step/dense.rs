@@ -94,6 +94,9 @@ pub fn dense_clearance_skipping(
     let mut part_anchor = vec![(0.0, f64::NEG_INFINITY); parts];
     let mut self_anchor = vec![(0.0, f64::NEG_INFINITY); scene.self_pairs().len()];
     let bound = |(at, d): (f64, f64), v: f64, h: f64| d - v * (h - at).abs();
+    // Needed unless proven above the ceiling (a NaN bound proves nothing).
+    let needed_at =
+        |b: f64, ceiling: f64| b.partial_cmp(&ceiling) != Some(std::cmp::Ordering::Greater);
     let mut q = vec![0.0; n];
     let mut part_needed = vec![false; parts];
     let mut self_needed = vec![false; self_anchor.len()];
@@ -103,11 +106,11 @@ pub fn dense_clearance_skipping(
         let ceiling = along.distance + SKIP_SLACK;
         let mut any = false;
         for (i, needed) in part_needed.iter_mut().enumerate() {
-            *needed = !(bound(part_anchor[i], speed[i], h) > ceiling);
+            *needed = needed_at(bound(part_anchor[i], speed[i], h), ceiling);
             any |= *needed;
         }
         for (k, needed) in self_needed.iter_mut().enumerate() {
-            *needed = !(bound(self_anchor[k], self_speed[k], h) > ceiling);
+            *needed = needed_at(bound(self_anchor[k], self_speed[k], h), ceiling);
             any |= *needed;
         }
         if !any {
