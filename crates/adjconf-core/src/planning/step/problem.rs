@@ -182,8 +182,11 @@ impl<'c, 'a> AdjacentProblem<'c, 'a> {
         for (i, point) in self.ctx.significant.iter().enumerate() {
             e.significant[i] = point_position(&e.data, point.body, &point.at);
         }
-        let ns = self.ctx.settings.torque_samples;
         let e = &mut *e;
+        // Their Jacobians while the robot stands at q (a few columns, so
+        // the derivatives need no second forward kinematics at q).
+        self.point_jacobians(e)?;
+        let ns = self.ctx.settings.torque_samples;
         // Only the samples some torque row looks at.
         for &j in &self.torque_sample_set {
             self.sample(e, q, u, j as f64 / (ns - 1) as f64);
@@ -197,7 +200,10 @@ impl<'c, 'a> AdjacentProblem<'c, 'a> {
             )?;
         }
         if let Some(scene) = self.ctx.scene {
-            let clearance = &mut e.clearance;
+            // The rows' gradients too, while the robot stands at each row's
+            // pose: the derivatives at this point then need no second pass
+            // over the poses (the same values as one would give).
+            let (clearance, gradient) = (&mut e.clearance, &mut e.clearance_gradient);
             for_each_clearance_row(
                 model,
                 scene,
@@ -206,8 +212,13 @@ impl<'c, 'a> AdjacentProblem<'c, 'a> {
                 self.q_from,
                 q,
                 &self.clearance_rows,
-                |r, _, _, c| {
+                |r, h, data, c| {
                     clearance[r] = c.distance;
+                    // Through the scene: a self-collision pair's distance
+                    // does not change with the joints before both parts.
+                    for l in 0..n {
+                        gradient[(r, l)] = pair_gradient_entry(scene, data, &c, l) * h;
+                    }
                     Ok(())
                 },
             )?;
@@ -227,17 +238,17 @@ impl<'c, 'a> AdjacentProblem<'c, 'a> {
         let n = self.n();
         let (q, u) = (&x[..n], x[n] * self.u_scale);
         let e = &mut *e;
-        self.point_jacobians(e, q)?;
         self.torque_derivatives(e, q, u)?;
-        self.clearance_gradients(e, q)?;
+        // The points' Jacobians and the clearance rows' gradients came
+        // with their values at `x`.
         e.x_derivatives.copy_from_slice(x);
         Ok(())
     }
 
-    /// The tracked and significant points' Jacobians at `q`.
-    fn point_jacobians(&self, e: &mut Evaluation, q: &[f64]) -> Result<()> {
+    /// The tracked and significant points' Jacobians, after forward
+    /// kinematics at `q` and their positions.
+    fn point_jacobians(&self, e: &mut Evaluation) -> Result<()> {
         let model = self.ctx.model;
-        forward_kinematics(model, &mut e.data, q)?;
         let tracked = e.tracked;
         point_jacobian(
             model,
@@ -302,32 +313,6 @@ impl<'c, 'a> AdjacentProblem<'c, 'a> {
         }
         e.column = tau;
         Ok(())
-    }
-
-    /// The clearance rows' gradients in `q` (none without a scene).
-    fn clearance_gradients(&self, e: &mut Evaluation, q: &[f64]) -> Result<()> {
-        let Some(scene) = self.ctx.scene else {
-            return Ok(());
-        };
-        let n = self.n();
-        let gradient = &mut e.clearance_gradient;
-        for_each_clearance_row(
-            self.ctx.model,
-            scene,
-            &mut e.data,
-            &mut e.q_s,
-            self.q_from,
-            q,
-            &self.clearance_rows,
-            |r, h, data, c| {
-                // Through the scene: a self-collision pair's distance
-                // does not change with the joints before both parts.
-                for l in 0..n {
-                    gradient[(r, l)] = pair_gradient_entry(scene, data, &c, l) * h;
-                }
-                Ok(())
-            },
-        )
     }
 
     /// The `u = 1/t²` scale of the last variable.
