@@ -64,6 +64,7 @@ fn fingerprint(name: &str, scenario: &Scenario, options: &Options) -> Value {
     let cpu_before = process_cpu_seconds();
     let plan = plan(&scenario.model, scene, &task, &|_, _| {}).expect("the benchmark plans");
     let cpu = process_cpu_seconds() - cpu_before;
+    let plan_threads = task.threads;
     let r = &plan.report;
     let attempts = &plan.space.attempts;
     let pairs = |converged: bool| -> Vec<[usize; 2]> {
@@ -102,6 +103,33 @@ fn fingerprint(name: &str, scenario: &Scenario, options: &Options) -> Value {
             v.len(),
             median(v),
             total
+        );
+    }
+    // How well the levels can keep the threads busy: a level lasts at
+    // least its longest attempt and at least its attempts' sum over the
+    // threads, so the attempts' sum over the threads divided by the sum of
+    // those per-level bounds caps the graph's parallel efficiency (the
+    // attempts' own times are wall times inside the workers).
+    let threads = match plan_threads {
+        0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
+        t => t,
+    } as f64;
+    let levels = attempts.iter().map(|a| a.level + 1).max().unwrap_or(0);
+    let (mut total, mut bound) = (0.0, 0.0);
+    for level in 0..levels {
+        let times = attempts
+            .iter()
+            .filter(|a| a.level == level)
+            .map(|a| a.result.seconds);
+        let (sum, longest) = times.fold((0.0, 0.0f64), |(s, m), t| (s + t, m.max(t)));
+        total += sum;
+        bound += (sum / threads).max(longest);
+    }
+    if bound > 0.0 {
+        eprintln!(
+            "  levels: {levels}, attempts {:.1} ms in all; efficiency on {threads} threads at most {:.1} %",
+            1e3 * total,
+            100.0 * total / threads / bound
         );
     }
     if !boxes.is_empty() {
