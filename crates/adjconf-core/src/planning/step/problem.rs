@@ -16,7 +16,7 @@ use super::StepContext;
 use crate::algorithm::{
     forward_kinematics, point_jacobian, point_position, rnea, Data, RneaTangent,
 };
-use crate::collision::pair_gradient_entry;
+use crate::collision::{pair_clearance, pair_gradient_entry};
 use crate::error::Result;
 use crate::optim::{ConstraintRef, Problem};
 use crate::trajectory::blend;
@@ -63,6 +63,13 @@ pub(super) struct AdjacentProblem<'c, 'a> {
     torque_sample_set: Vec<usize>,
     /// Every clearance row in the NLP.
     clearance_rows: Vec<ClearanceRow>,
+    /// Runs of clearance rows at one pose (`s`, rows). A run at the pose of
+    /// a torque sample is evaluated where that sample's inverse dynamics
+    /// has just placed the robot (`sample_runs`, by position in
+    /// `torque_sample_set`); the others (`free_runs`) place it themselves.
+    row_runs: Vec<(f64, Range<usize>)>,
+    sample_runs: Vec<Option<usize>>,
+    free_runs: Vec<usize>,
     /// Row ranges of the three inequality blocks.
     condition2_block: Range<usize>,
     torque_block: Range<usize>,
@@ -128,7 +135,31 @@ impl<'c, 'a> AdjacentProblem<'c, 'a> {
             .map(|(k, j)| (k, 2.25 / (j.velocity_limit * j.velocity_limit)))
             .collect();
         let velocity_block = clearance_block.end..clearance_block.end + velocity_rows.len();
+        // Runs split where the pose changes, as `for_each_clearance_row` does.
+        let mut row_runs: Vec<(f64, Range<usize>)> = Vec::new();
+        for (r, row) in clearance_rows.iter().enumerate() {
+            match row_runs.last_mut() {
+                Some((s, run)) if *s == row.s => run.end = r + 1,
+                _ => row_runs.push((row.s, r..r + 1)),
+            }
+        }
+        let mut claimed = vec![false; row_runs.len()];
+        let sample_runs: Vec<Option<usize>> = torque_sample_set
+            .iter()
+            .map(|&j| {
+                let s = j as f64 / (ns - 1) as f64;
+                let run = (0..row_runs.len()).find(|&k| !claimed[k] && row_runs[k].0 == s);
+                if let Some(k) = run {
+                    claimed[k] = true;
+                }
+                run
+            })
+            .collect();
+        let free_runs = (0..row_runs.len()).filter(|&k| !claimed[k]).collect();
         AdjacentProblem {
+            row_runs,
+            sample_runs,
+            free_runs,
             ctx,
             velocity_rows,
             velocity_block,
@@ -187,9 +218,13 @@ impl<'c, 'a> AdjacentProblem<'c, 'a> {
         // the derivatives need no second forward kinematics at q).
         self.point_jacobians(e)?;
         let ns = self.ctx.settings.torque_samples;
-        // Only the samples some torque row looks at.
-        for &j in &self.torque_sample_set {
-            self.sample(e, q, u, j as f64 / (ns - 1) as f64);
+        // Only the samples some torque row looks at; the clearance rows at
+        // a sample's pose while the robot stands there, with their
+        // gradients (so the derivatives at this point need no second pass
+        // over the poses: the same values as one would give).
+        let scene = self.ctx.scene;
+        for (t, &j) in self.torque_sample_set.iter().enumerate() {
+            let (h, _, _) = self.sample(e, q, u, j as f64 / (ns - 1) as f64);
             rnea(
                 model,
                 &mut e.data,
@@ -198,30 +233,40 @@ impl<'c, 'a> AdjacentProblem<'c, 'a> {
                 &e.qdd_s,
                 &mut e.tau[j * n..(j + 1) * n],
             )?;
+            if let (Some(scene), Some(k)) = (scene, self.sample_runs[t]) {
+                for r in self.row_runs[k].1.clone() {
+                    let row = &self.clearance_rows[r];
+                    let c = pair_clearance(scene, &e.data, row.part, row.obstacle);
+                    clearance_row(
+                        scene,
+                        &e.data,
+                        (&mut e.clearance, &mut e.clearance_gradient),
+                        r,
+                        h,
+                        &c,
+                    );
+                }
+            }
         }
-        if let Some(scene) = self.ctx.scene {
-            // The rows' gradients too, while the robot stands at each row's
-            // pose: the derivatives at this point then need no second pass
-            // over the poses (the same values as one would give).
-            let (clearance, gradient) = (&mut e.clearance, &mut e.clearance_gradient);
-            for_each_clearance_row(
-                model,
-                scene,
-                &mut e.data,
-                &mut e.q_s,
-                self.q_from,
-                q,
-                &self.clearance_rows,
-                |r, h, data, c| {
-                    clearance[r] = c.distance;
-                    // Through the scene: a self-collision pair's distance
-                    // does not change with the joints before both parts.
-                    for l in 0..n {
-                        gradient[(r, l)] = pair_gradient_entry(scene, data, &c, l) * h;
-                    }
-                    Ok(())
-                },
-            )?;
+        if let Some(scene) = scene {
+            for &k in &self.free_runs {
+                let run = self.row_runs[k].1.clone();
+                let start = run.start;
+                let (clearance, gradient) = (&mut e.clearance, &mut e.clearance_gradient);
+                for_each_clearance_row(
+                    model,
+                    scene,
+                    &mut e.data,
+                    &mut e.q_s,
+                    self.q_from,
+                    q,
+                    &self.clearance_rows[run],
+                    |r, h, data, c| {
+                        clearance_row(scene, data, (clearance, gradient), start + r, h, &c);
+                        Ok(())
+                    },
+                )?;
+            }
         }
         e.x_values.copy_from_slice(x);
         // Kinematic buffers now hold sample poses: derivatives must recompute.
@@ -364,6 +409,24 @@ impl<'c, 'a> AdjacentProblem<'c, 'a> {
                 }
             }
         }
+    }
+}
+
+/// Row `r`'s clearance and its gradient `−nᵀJ_p·h(s)` from its pair
+/// clearance `c`, the robot placed at the row's pose in `data`.
+fn clearance_row(
+    scene: &crate::collision::Scene,
+    data: &Data,
+    (clearance, gradient): (&mut Vec<f64>, &mut DMatrix<f64>),
+    r: usize,
+    h: f64,
+    c: &crate::collision::PairClearance,
+) {
+    clearance[r] = c.distance;
+    // Through the scene: a self-collision pair's distance does not change
+    // with the joints before both parts.
+    for l in 0..gradient.ncols() {
+        gradient[(r, l)] = pair_gradient_entry(scene, data, c, l) * h;
     }
 }
 
