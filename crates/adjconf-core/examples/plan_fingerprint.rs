@@ -9,6 +9,7 @@
 //! (`--no-shortcuts`: every attempt solved; `--small`: the seven benchmarks only;
 //! `--graph-only`: no fastest trajectory, for profiling the graph;
 //! `--robot ur5`: another robot's benchmarks;
+//! `--only NAME`: only the plans whose name contains NAME, e.g. `12x9x9`;
 //! `--clarabel-steps`: the step QPs solved by Clarabel alone, as before the
 //! dual active-set method served them, to compare both in one build).
 
@@ -21,6 +22,27 @@ struct Options {
     shortcuts: bool,
     graph_only: bool,
     clarabel_steps: bool,
+}
+
+/// The process's CPU time so far (user + system, all threads, those that
+/// ended included), from `/proc/self/stat` in clock ticks of 10 ms; NaN
+/// where that file does not exist. Under load the wall time of a plan
+/// says little; its CPU time compares builds.
+fn process_cpu_seconds() -> f64 {
+    let Ok(stat) = std::fs::read_to_string("/proc/self/stat") else {
+        return f64::NAN;
+    };
+    // Fields after the command name (which is in parentheses): state is
+    // the first, utime the 12th and stime the 13th.
+    let Some(rest) = stat.rsplit_once(')').map(|(_, r)| r) else {
+        return f64::NAN;
+    };
+    let fields: Vec<&str> = rest.split_whitespace().collect();
+    let ticks = |i: usize| fields.get(i).and_then(|f| f.parse::<f64>().ok());
+    match (ticks(11), ticks(12)) {
+        (Some(user), Some(system)) => (user + system) / 100.0,
+        _ => f64::NAN,
+    }
 }
 
 fn fingerprint(name: &str, scenario: &Scenario, options: &Options) -> Value {
@@ -39,7 +61,10 @@ fn fingerprint(name: &str, scenario: &Scenario, options: &Options) -> Value {
     }
     let scene = scenario.scene().expect("the benchmark's scene");
     let scene = (!scenario.obstacles.is_empty()).then_some(&scene);
+    let cpu_before = process_cpu_seconds();
     let plan = plan(&scenario.model, scene, &task, &|_, _| {}).expect("the benchmark plans");
+    let cpu = process_cpu_seconds() - cpu_before;
+    let plan_threads = task.threads;
     let r = &plan.report;
     let attempts = &plan.space.attempts;
     let pairs = |converged: bool| -> Vec<[usize; 2]> {
@@ -80,12 +105,43 @@ fn fingerprint(name: &str, scenario: &Scenario, options: &Options) -> Value {
             total
         );
     }
+    // How well the levels can keep the threads busy: a level lasts at
+    // least its longest attempt and at least its attempts' sum over the
+    // threads, so the attempts' sum over the threads divided by the sum of
+    // those per-level bounds caps the graph's parallel efficiency (the
+    // attempts' own times are wall times inside the workers).
+    let threads = match plan_threads {
+        0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
+        t => t,
+    } as f64;
+    let levels = attempts.iter().map(|a| a.level + 1).max().unwrap_or(0);
+    let (mut total, mut bound) = (0.0, 0.0);
+    for level in 0..levels {
+        let times = attempts
+            .iter()
+            .filter(|a| a.level == level)
+            .map(|a| a.result.seconds);
+        let (sum, longest) = times.fold((0.0, 0.0f64), |(s, m), t| (s + t, m.max(t)));
+        total += sum;
+        bound += (sum / threads).max(longest);
+    }
+    if bound > 0.0 {
+        eprintln!(
+            "  levels: {levels}, attempts {:.1} ms in all; efficiency on {threads} threads at most {:.1} %",
+            1e3 * total,
+            100.0 * total / threads / bound
+        );
+    }
     if !boxes.is_empty() {
         eprintln!("  certificate boxes: median {}", median(&mut boxes));
     }
     eprintln!(
         "{name}: {} attempts, {} converged, {:.3} s, failures {:?}",
         r.attempts, r.converged, r.planning_seconds, r.failures
+    );
+    eprintln!(
+        "  plan CPU (graph, smoothing{}): {cpu:.2} s",
+        if options.graph_only { "" } else { ", fastest" }
     );
     json!({
         "name": name,
@@ -117,6 +173,12 @@ fn main() {
         clarabel_steps: args.iter().any(|a| a == "--clarabel-steps"),
     };
     let small = args.iter().any(|a| a == "--small");
+    // `--only NAME`: only the plans whose name contains NAME (for profiling one).
+    let only = args
+        .iter()
+        .position(|a| a == "--only")
+        .and_then(|i| args.get(i + 1))
+        .map_or("", String::as_str);
     let mut out = Vec::new();
     // `--robot NAME`: that robot's benchmarks instead of the PUMA 560's.
     let robot = args
@@ -124,7 +186,10 @@ fn main() {
         .position(|a| a == "--robot")
         .and_then(|i| args.get(i + 1))
         .map_or("puma560", String::as_str);
-    for (name, text) in builtin().iter().filter(|(n, _)| n.starts_with(robot)) {
+    for (name, text) in builtin()
+        .iter()
+        .filter(|(n, _)| n.starts_with(robot) && n.contains(only))
+    {
         let scenario = Scenario::from_toml_str(text, None).expect("a builtin scenario");
         out.push(fingerprint(name, &scenario, &options));
     }
@@ -160,6 +225,9 @@ fn main() {
                 26
             }
         );
+        if !name.contains(only) {
+            continue;
+        }
         out.push(fingerprint(&name, &scenario, &options));
     }
     println!("{}", serde_json::to_string_pretty(&out).expect("JSON"));

@@ -36,10 +36,58 @@ pub(crate) fn joint_origins_at_zero(model: &Model, data: &mut Data) -> Result<Ve
         .collect())
 }
 
+/// [`forward_kinematics`] of the first `joints` joints only: the poses of
+/// bodies `0..=joints` and the subspaces of joints `0..joints` (the same
+/// values as the full pass; the later entries of `data` are left as they
+/// were). For callers that look only at the start of the chain.
+pub(crate) fn forward_kinematics_through(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    joints: usize,
+) -> Result<()> {
+    check_state(model, data, q)?;
+    forward_kinematics_first(model, data, q, joints.min(model.dof()), |_, q| q.sin_cos());
+    Ok(())
+}
+
 /// [`forward_kinematics`] without the input checks (for callers that checked).
+#[inline]
 pub(crate) fn forward_kinematics_unchecked(model: &Model, data: &mut Data, q: &[f64]) {
+    forward_kinematics_first(model, data, q, model.dof(), |_, q| q.sin_cos());
+}
+
+/// [`forward_kinematics_unchecked`] with the revolute joints' `(sin q_i,
+/// cos q_i)` given in `trig` (entry `i`; prismatic joints' entries unused),
+/// for callers that have them more cheaply than the library functions.
+#[inline]
+pub(crate) fn forward_kinematics_with_trig(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    trig: &[(f64, f64)],
+) {
+    forward_kinematics_first(model, data, q, model.dof(), |i, _| trig[i]);
+}
+
+/// The first `count` joints' pass of [`forward_kinematics`], unchecked;
+/// `sin_cos(i, q_i)` gives each revolute joint's sine and cosine.
+#[inline]
+fn forward_kinematics_first(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    count: usize,
+    sin_cos: impl Fn(usize, f64) -> (f64, f64),
+) {
     let mut parent = Pose::IDENTITY;
-    for (i, (joint, placement)) in model.joints.iter().zip(&data.joints).enumerate() {
+    for (i, (joint, placement)) in model
+        .joints
+        .iter()
+        .zip(&data.joints)
+        .enumerate()
+        .take(count)
+    {
         // Joint frame before the motion, its z axis the joint axis.
         let mut moved = if placement.pre_is_identity {
             parent
@@ -50,7 +98,7 @@ pub(crate) fn forward_kinematics_unchecked(model: &Model, data: &mut Data, q: &[
         match joint.kind {
             JointKind::Revolute => {
                 // R · Rz(q): rotate the first two columns.
-                let (s, c) = q[i].sin_cos();
+                let (s, c) = sin_cos(i, q[i]);
                 let x = moved.rotation.column(0).into_owned();
                 let y = moved.rotation.column(1).into_owned();
                 moved.rotation.set_column(0, &(x * c + y * s));
