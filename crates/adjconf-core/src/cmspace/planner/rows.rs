@@ -59,12 +59,12 @@ fn golden_minimum(f: &dyn Fn(f64) -> f64, lo: f64, hi: f64, f_lo: f64, f_hi: f64
     best.min(f1).min(f2)
 }
 
-/// Slack (m) of the singular-margin rows of a crossing, `min(b_j, m)` not
-/// increasing towards `C`: far from `C` both sides of such a row are `m`
-/// and the row is 0, which the SQP's epigraph (it asks every row for
-/// `≥` [`crate::cmspace::minimax::Epigraph::MARGIN`]) would read as
-/// violated, declaring every crossing locally infeasible. Far below the
-/// dense re-check's tolerance on the margin.
+/// Slack (m) of the singular-margin rows of a crossing (see
+/// [`StrategyProblem::margin_rows`]): two intervals within the margin
+/// whose bounds are equal make the row 0, which the SQP's epigraph (it
+/// asks every row for `≥` [`crate::cmspace::minimax::Epigraph::MARGIN`])
+/// would read as violated. Far below the dense re-check's tolerance on the
+/// margin.
 const MONOTONE_SLACK: f64 = 1e-7 + 1e-9;
 
 /// Scale of the rows at `C` (curvature, continuity; m/s² → the metres of
@@ -198,6 +198,17 @@ impl StrategyProblem<'_> {
     /// `b_j ≥ m`; a crossing may come closer only on its approach to `C`,
     /// so `min(b_j, m)` may not increase towards `C` (then every interval
     /// farther from `C` than the first one within `m` keeps `m`).
+    ///
+    /// That rule is written as `b_j ≥ min(b_{j+1}, m)` (`j + 1` the
+    /// interval nearer `C`), which holds exactly when
+    /// `min(b_j, m) ≥ min(b_{j+1}, m)` does, with a gradient wherever it
+    /// could bind: far from `C` it reads `b_j − m`, clearly positive. The
+    /// form `min(b_j, m) − min(b_{j+1}, m)` was a constant 0 (plus the
+    /// slack) there, rows 1e-9 from binding with no gradient: with them
+    /// the SQP's active-set guess answered none of the QPs of the doggett
+    /// inner polish (0 of 47 and 0 of 55; 11 of 16 and 22 of 25 with this
+    /// form) and the polish took twice the iterations (32 and 41; 14 and
+    /// 19).
     pub(super) fn margin_rows(
         &self,
         k: usize,
@@ -216,11 +227,11 @@ impl StrategyProblem<'_> {
             }
         } else if k == 0 {
             for j in 0..bounds.len() - 1 {
-                sink(capped(j) - capped(j + 1) + MONOTONE_SLACK)?;
+                sink(bounds[j] - capped(j + 1) + MONOTONE_SLACK)?;
             }
         } else {
             for j in 1..bounds.len() {
-                sink(capped(j) - capped(j - 1) + MONOTONE_SLACK)?;
+                sink(bounds[j] - capped(j - 1) + MONOTONE_SLACK)?;
             }
         }
         ControlFlow::Continue(())
