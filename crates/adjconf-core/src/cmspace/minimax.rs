@@ -91,9 +91,37 @@ pub struct Epigraph<'a, P: MinimaxProblem> {
     /// their Jacobian there, whose base point is the same evaluation (a
     /// deterministic one, so reusing it changes no bit of the result).
     last: Mutex<(Vec<f64>, Vec<f64>)>,
+    /// The stall stop's record of the accepted iterates
+    /// ([`Epigraph::STALL_ITERATIONS`]).
+    stall: Mutex<Stall>,
+    /// Whether the stall stop ends the solve.
+    stop_stalls: bool,
+}
+
+/// What the stall stop of an [`Epigraph`] solve remembers.
+#[derive(Default)]
+struct Stall {
+    /// The last accepted iterate `(s, z)`.
+    previous: Vec<f64>,
+    /// Accepted iterates in a row that were feasible and moved less than
+    /// [`Epigraph::STALL_STEP`].
+    still: usize,
+    /// Where the solve was stopped, once it was.
+    stopped: Option<Vec<f64>>,
 }
 
 impl<'a, P: MinimaxProblem> Epigraph<'a, P> {
+    /// The solve stops after this many accepted iterates in a row that
+    /// meet every row (to [`FEASIBILITY_TOLERANCE`]) and move no variable
+    /// by more than [`Epigraph::STALL_STEP`] (relative, at least 1): the
+    /// rows are piecewise smooth and their forward differences noisy, so
+    /// the KKT test never passes and the SQP otherwise creeps on until its
+    /// line search or its iteration budget gives out.
+    pub const STALL_ITERATIONS: usize = 3;
+
+    /// Relative step of a still iterate (see [`Epigraph::STALL_ITERATIONS`]).
+    pub const STALL_STEP: f64 = 1e-8;
+
     /// The SQP meets `g ≥ 0` to its feasibility tolerance only; asking for
     /// `g ≥ MARGIN` lands it strictly inside.
     pub const MARGIN: f64 = 1e-7;
@@ -110,7 +138,37 @@ impl<'a, P: MinimaxProblem> Epigraph<'a, P> {
             phases: f.len(),
             constraints: g.len(),
             last: Mutex::new((Vec::new(), Vec::new())),
+            stall: Mutex::new(Stall::default()),
+            stop_stalls: false,
         })
+    }
+
+    /// Where the stall stop ended the solve, if it did.
+    fn stopped_at(&self) -> Option<Vec<f64>> {
+        self.stall
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .stopped
+            .clone()
+    }
+
+    /// Whether the accepted iterate `x` meets every constraint row `g_j`
+    /// (to [`FEASIBILITY_TOLERANCE`]; the phase rows only define `s`),
+    /// read from the evaluation the line search accepted it with (`false`
+    /// if that is not the last one recorded).
+    fn feasible(&self, x: &[f64]) -> bool {
+        let last = self.last.lock().unwrap_or_else(|e| e.into_inner());
+        let z = &x[1..];
+        let same = last.0.len() == z.len()
+            && last
+                .0
+                .iter()
+                .zip(z)
+                .all(|(a, b)| a.to_bits() == b.to_bits());
+        same && last.1.len() == self.phases + self.constraints
+            && last.1[self.phases..]
+                .iter()
+                .all(|c| c + Self::MARGIN >= -FEASIBILITY_TOLERANCE)
     }
 
     fn fill(&self, z: &[f64], c: &mut [f64]) {
@@ -168,6 +226,35 @@ impl<P: MinimaxProblem + Sync> Problem for Epigraph<'_, P> {
         drop(last);
         for v in &mut c[..self.phases] {
             *v += x[0];
+        }
+        Ok(())
+    }
+
+    /// The stall stop (see [`Epigraph::STALL_ITERATIONS`]): an `Err` ends
+    /// the solve, and [`sqp_endpoint`] takes the point recorded here.
+    fn iteration_done(&self, _iteration: usize, x: &[f64], _objective: f64) -> Result<()> {
+        let feasible = self.feasible(x);
+        let mut stall = self.stall.lock().unwrap_or_else(|e| e.into_inner());
+        let step = if stall.previous.len() == x.len() {
+            x.iter()
+                .zip(&stall.previous)
+                .map(|(a, b)| (a - b).abs() / a.abs().max(1.0))
+                .fold(0.0, f64::max)
+        } else {
+            f64::INFINITY
+        };
+        stall.still = if feasible && step <= Self::STALL_STEP {
+            stall.still + 1
+        } else {
+            0
+        };
+        stall.previous.clear();
+        stall.previous.extend_from_slice(x);
+        if self.stop_stalls && stall.still >= Self::STALL_ITERATIONS {
+            stall.stopped = Some(x.to_vec());
+            return Err(crate::error::Error::Cancelled {
+                what: "cmspace polish (stalled)".into(),
+            });
         }
         Ok(())
     }
@@ -247,8 +334,21 @@ pub fn sqp_endpoint<P: MinimaxProblem + Sync>(
     z: &[f64],
     max_iterations: usize,
 ) -> Option<Vec<f64>> {
+    sqp_endpoint_with(problem, z, max_iterations, false)
+}
+
+/// [`sqp_endpoint`], which with `stop_stalls` also ends the solve once
+/// [`Epigraph::STALL_ITERATIONS`] accepted iterates in a row are feasible
+/// and still (the point it ends at is the last of them).
+pub fn sqp_endpoint_with<P: MinimaxProblem + Sync>(
+    problem: &P,
+    z: &[f64],
+    max_iterations: usize,
+    stop_stalls: bool,
+) -> Option<Vec<f64>> {
     let (value, _) = merit(problem, z)?;
-    let nlp = Epigraph::new(problem, z)?;
+    let mut nlp = Epigraph::new(problem, z)?;
+    nlp.stop_stalls = stop_stalls;
     let settings = SqpSettings {
         max_iterations,
         ..SqpSettings::default()
@@ -257,7 +357,15 @@ pub fn sqp_endpoint<P: MinimaxProblem + Sync>(
     let mut x0 = Vec::with_capacity(z.len() + 1);
     x0.push(value);
     x0.extend_from_slice(z);
-    let result = sqp.solve(&nlp, &x0).ok()?;
+    let result = match sqp.solve(&nlp, &x0) {
+        Ok(result) => result,
+        // The stall stop ends the solve by an error; any other error
+        // leaves no point.
+        Err(_) => {
+            let x = nlp.stopped_at()?;
+            return Some(x[1..].to_vec());
+        }
+    };
     Some(result.x[1..].to_vec())
 }
 

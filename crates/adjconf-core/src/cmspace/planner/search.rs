@@ -229,7 +229,12 @@ fn improve(sp: &mut StrategyProblem<'_>, sol: &mut MinimaxSolution, check: &mut 
     let mut from = z0.clone();
     let mut last: Option<Vec<f64>> = None;
     for _ in 0..SQP_ROUNDS {
-        let Some(z) = minimax::sqp_endpoint(sp, &from, iterations) else {
+        // The stall stop for the stage with the obstacle-peak variables
+        // only: the plain stage's end point is that stage's start, and the
+        // split SQP from a point 1e-8 away ends elsewhere (stopping the
+        // plain stage when it stalls moved the doggett inner result from
+        // 30.162 to 30.177 N).
+        let Some(z) = minimax::sqp_endpoint_with(sp, &from, iterations, sp.splits) else {
             break;
         };
         let end = MinimaxSolution::at(sp, &z);
