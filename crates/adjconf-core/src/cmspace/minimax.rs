@@ -25,7 +25,7 @@ use crate::error::Result;
 use crate::optim::{Problem, Sqp, SqpSettings};
 use nalgebra::DMatrix;
 use rayon::prelude::*;
-use std::ops::ControlFlow;
+use std::ops::{ControlFlow, Range};
 use std::sync::Mutex;
 
 /// A bounded minimax problem `min max_k f_k(z)` s.t. `g(z) ≥ 0`.
@@ -53,6 +53,38 @@ pub trait MinimaxProblem {
         candidate: &Self::Candidate,
         sink: &mut dyn FnMut(f64) -> ControlFlow<()>,
     ) -> ControlFlow<()>;
+
+    /// Optionally, constraint rows (indices in the order of
+    /// [`MinimaxProblem::constraints`]) that free variable `j` does not
+    /// enter: a forward difference in `j` keeps their values at the base
+    /// point instead of evaluating them. `None` (the default): `j` may
+    /// enter every row.
+    fn rows_independent_of(&self, j: usize) -> Option<Range<usize>> {
+        let _ = j;
+        None
+    }
+
+    /// [`MinimaxProblem::constraints`] without the rows `skip` (a range
+    /// [`MinimaxProblem::rows_independent_of`] gave): the other rows'
+    /// values, in their order. The default evaluates every row and drops
+    /// those.
+    fn constraints_without(
+        &self,
+        candidate: &Self::Candidate,
+        skip: Range<usize>,
+        sink: &mut dyn FnMut(f64) -> ControlFlow<()>,
+    ) -> ControlFlow<()> {
+        let mut index = 0;
+        self.constraints(candidate, &mut |g| {
+            let kept = !skip.contains(&index);
+            index += 1;
+            if kept {
+                sink(g)
+            } else {
+                ControlFlow::Continue(())
+            }
+        })
+    }
 }
 
 /// Fills the phase values `f_k(z)` and the constraints `g_j(z)`; `false`
@@ -169,6 +201,49 @@ impl<'a, P: MinimaxProblem> Epigraph<'a, P> {
             && last.1[self.phases..]
                 .iter()
                 .all(|c| c + Self::MARGIN >= -FEASIBILITY_TOLERANCE)
+    }
+
+    /// [`Epigraph::fill`] at `z`, a forward-difference point whose
+    /// variation leaves the constraint rows `skip` as they are at the
+    /// base point, whose values `base` holds: those are copied, the
+    /// others evaluated (the same values [`Epigraph::fill`] gives).
+    fn fill_without(&self, z: &[f64], skip: Range<usize>, base: &[f64], c: &mut [f64]) {
+        let undefined = |c: &mut [f64]| c.iter_mut().for_each(|v| *v = Self::UNDEFINED);
+        let Some(candidate) = self.problem.candidate(z) else {
+            return undefined(c);
+        };
+        let mut f = Vec::with_capacity(self.phases);
+        self.problem.phases(&candidate, &mut f);
+        if f.len() != self.phases || skip.end > self.constraints {
+            return undefined(c);
+        }
+        for (k, fk) in f.iter().enumerate() {
+            c[k] = -fk.sqrt();
+        }
+        let rows = &mut c[self.phases..];
+        let mut index = 0;
+        let mut overflow = false;
+        let _ = self
+            .problem
+            .constraints_without(&candidate, skip.clone(), &mut |g| {
+                if index == skip.start {
+                    index = skip.end;
+                }
+                match rows.get_mut(index) {
+                    Some(r) => *r = g - Self::MARGIN,
+                    None => overflow = true,
+                }
+                index += 1;
+                ControlFlow::Continue(())
+            });
+        if index == skip.start {
+            index = skip.end;
+        }
+        if overflow || index != self.constraints {
+            return undefined(c);
+        }
+        let at = self.phases + skip.start..self.phases + skip.end;
+        c[at.clone()].copy_from_slice(&base[at]);
     }
 
     fn fill(&self, z: &[f64], c: &mut [f64]) {
@@ -298,7 +373,14 @@ impl<P: MinimaxProblem + Sync> Problem for Epigraph<'_, P> {
                 let mut bumped_z = z.to_vec();
                 bumped_z[j] += h;
                 let mut bumped = vec![0.0; m];
-                self.fill(&bumped_z, &mut bumped);
+                match self.problem.rows_independent_of(j) {
+                    // Rows the variable does not enter keep their base
+                    // values (the difference is 0 there, bit for bit).
+                    Some(skip) if !skip.is_empty() && base[0] != Self::UNDEFINED => {
+                        self.fill_without(&bumped_z, skip, &base, &mut bumped)
+                    }
+                    _ => self.fill(&bumped_z, &mut bumped),
+                }
                 (h, bumped)
             })
             .collect();

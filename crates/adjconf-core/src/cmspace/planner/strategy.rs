@@ -10,7 +10,7 @@ use crate::cmspace::path::{CmPath, CmSegment, Switch};
 use crate::cmspace::space::{Boundary, Parity};
 use crate::trajectory::bang_bang::BangBang;
 use std::f64::consts::PI;
-use std::ops::ControlFlow;
+use std::ops::{ControlFlow, Range};
 use std::sync::Mutex;
 
 use super::rows::{
@@ -298,11 +298,97 @@ impl MinimaxProblem for StrategyProblem<'_> {
         path: &CmPath,
         sink: &mut dyn FnMut(f64) -> ControlFlow<()>,
     ) -> ControlFlow<()> {
+        self.rows_but(path, None, sink)
+    }
+
+    /// A split variable of one sub-path of a crossing enters its own
+    /// sub-path's rows and the rows at `C`, never the other sub-path's
+    /// (which is built from `t_C`, `C`, its tangent speed and its own
+    /// split alone).
+    fn rows_independent_of(&self, j: usize) -> Option<Range<usize>> {
+        if !self.splits || !matches!(self.kind, StrategyKind::Switch(_)) {
+            return None;
+        }
+        let k = j.checked_sub(PLAIN_SWITCH_VARS)? / SPLIT_VARS;
+        Some(self.segment_row_range(1 - k.min(1)))
+    }
+
+    fn constraints_without(
+        &self,
+        path: &CmPath,
+        skip: Range<usize>,
+        sink: &mut dyn FnMut(f64) -> ControlFlow<()>,
+    ) -> ControlFlow<()> {
+        let segment = (0..path.segments.len()).find(|&k| self.segment_row_range(k) == skip);
+        match segment {
+            Some(k) => self.rows_but(path, Some(k), sink),
+            None => {
+                let mut index = 0;
+                self.rows_but(path, None, &mut |g| {
+                    let kept = !skip.contains(&index);
+                    index += 1;
+                    if kept {
+                        sink(g)
+                    } else {
+                        ControlFlow::Continue(())
+                    }
+                })
+            }
+        }
+    }
+}
+
+impl StrategyProblem<'_> {
+    /// Every row of `path` in order, but those of sub-path `skip`.
+    fn rows_but(
+        &self,
+        path: &CmPath,
+        skip: Option<usize>,
+        sink: &mut dyn FnMut(f64) -> ControlFlow<()>,
+    ) -> ControlFlow<()> {
         let mut interval_bounds = Vec::with_capacity(self.sampling.samples);
         for k in 0..path.segments.len() {
-            self.segment_rows(path, k, &mut interval_bounds, sink)?;
+            if Some(k) == skip {
+                continue;
+            }
+            #[cfg(debug_assertions)]
+            let mut count = 0;
+            #[cfg(debug_assertions)]
+            let sink = &mut |g| {
+                count += 1;
+                sink(g)
+            };
+            let flow = self.segment_rows(path, k, &mut interval_bounds, sink);
+            #[cfg(debug_assertions)]
+            if flow.is_continue() {
+                let range = self.segment_row_range(k);
+                debug_assert_eq!(count, range.end - range.start, "rows of sub-path {k}");
+            }
+            flow?;
         }
         self.crossing_rows(path, sink)
+    }
+
+    /// The indices of sub-path `k`'s rows among all rows (its rows come
+    /// in sub-path order, before the rows at `C`): per interval a
+    /// clearance row and an annulus row (none at `C`), per sample two
+    /// torque rows with torque limits, per witness instant a clearance
+    /// row (and its torque rows), and the singular-margin rows.
+    fn segment_row_range(&self, k: usize) -> Range<usize> {
+        let n = self.sampling.samples;
+        let crossing = usize::from(matches!(self.kind, StrategyKind::Switch(_)));
+        let torque = if self.ctx.options.torque_limits.is_some() {
+            2
+        } else {
+            0
+        };
+        let count = |k: usize| {
+            let witnesses = self.sampling.witnesses.get(k).map_or(0, Vec::len);
+            let margin = if self.margin > 0.0 { n - crossing } else { 0 };
+            n + (n - crossing) + torque * (n + 1) + witnesses * (1 + torque) + margin
+        };
+        let start: usize = (0..k).map(count).sum();
+        start..start + count(k)
     }
 }
 
