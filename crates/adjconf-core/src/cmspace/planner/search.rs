@@ -24,8 +24,8 @@ const SQP_ROUNDS: usize = 3;
 
 /// A start is polished only while its peak is within this factor of the
 /// best polished result so far (the starts in order of peak): on the
-/// doggett scene the SQP gains at most 1.0 % from a plain start (inner
-/// 30.47 → 30.17 N, outer 116.14 → 115.00 N), so a start 1.5 % above the
+/// doggett scene the SQP gains at most 1.1 % from a plain start (inner
+/// 30.47 → 30.16 N, outer 115.25 → 113.94 N), so a start 1.5 % above the
 /// best result would not beat it.
 const POLISH_RATIO: f64 = 1.015;
 
