@@ -45,11 +45,22 @@ pub(super) struct Found {
 /// Searches strategy `kind` (which applies to the task).
 pub(super) fn search(ctx: &Context<'_>, kind: StrategyKind) -> Result<Found, String> {
     let plain = StrategyProblem::new(ctx, kind, false);
-    let (grid, starts, report) = scan_starts(&plain)?;
-    let explored = match kind {
-        StrategyKind::Switch(b) => explore(&plain, b, &grid.axes[1]),
-        StrategyKind::Stay(_) => Vec::new(),
+    let grid = match plain.kind {
+        StrategyKind::Switch(b) => switch_grid(&plain, b)?,
+        StrategyKind::Stay(_) => stay_grid(&plain),
     };
+    // The scan (serial: in order of peak) and the exploration (which needs
+    // only the grid's free angles) side by side: a core that another
+    // strategy leaves idle takes the exploration's scouts while the scan
+    // runs. Each is deterministic alone.
+    let (scanned, explored) = rayon::join(
+        || scan_starts(&plain, &grid),
+        || match kind {
+            StrategyKind::Switch(b) => explore(&plain, b, &grid.axes[1]),
+            StrategyKind::Stay(_) => Vec::new(),
+        },
+    );
+    let (starts, report) = scanned?;
     // The grid starts zoomed (in parallel, each alone), then every start
     // polished in order of peak.
     let mut candidates: Vec<Start> = starts
@@ -71,26 +82,19 @@ pub(super) fn search(ctx: &Context<'_>, kind: StrategyKind) -> Result<Found, Str
     })
 }
 
-/// The scan of the plain family of `plain`'s strategy: its grid, the best
+/// The scan of the plain family of `plain`'s strategy on `grid`: the best
 /// distinct verified grid points (at least one) and the scan's report.
-fn scan_starts(plain: &StrategyProblem<'_>) -> Result<(Grid, Vec<Start>, SearchReport), String> {
+fn scan_starts(
+    plain: &StrategyProblem<'_>,
+    grid: &Grid,
+) -> Result<(Vec<Start>, SearchReport), String> {
     let ctx = plain.ctx;
-    let grid = match plain.kind {
-        StrategyKind::Switch(b) => switch_grid(plain, b)?,
-        StrategyKind::Stay(_) => stay_grid(plain),
-    };
-    let peaks = grid_peaks(plain, &grid);
+    let peaks = grid_peaks(plain, grid);
     if ctx.cancel.is_cancelled() {
         return Err("cancelled".into());
     }
     let mut report = grid.report(peaks.len());
-    let starts = scan(
-        plain,
-        &grid,
-        &peaks,
-        ctx.options.starts,
-        &mut report.checked,
-    );
+    let starts = scan(plain, grid, &peaks, ctx.options.starts, &mut report.checked);
     let Some(first) = starts.first() else {
         return Err(format!(
             "no point of the scan grid ({} points of {} × {} × {}) passes the dense re-check",
@@ -102,7 +106,7 @@ fn scan_starts(plain: &StrategyProblem<'_>) -> Result<(Grid, Vec<Start>, SearchR
     };
     report.grid_peak_force = ctx.space.total_mass * first.peak;
     report.refined = starts.len();
-    Ok((grid, starts, report))
+    Ok((starts, report))
 }
 
 /// Polishes the verified `candidates` in order of peak, each only while
