@@ -24,8 +24,8 @@ const SQP_ROUNDS: usize = 3;
 
 /// A start is polished only while its peak is within this factor of the
 /// best polished result so far (the starts in order of peak): on the
-/// doggett scene the SQP gains at most 1.0 % from a plain start (inner
-/// 30.47 → 30.17 N, outer 116.14 → 115.00 N), so a start 1.5 % above the
+/// doggett scene the SQP gains at most 1.1 % from a plain start (inner
+/// 30.47 → 30.16 N, outer 115.25 → 113.94 N), so a start 1.5 % above the
 /// best result would not beat it.
 const POLISH_RATIO: f64 = 1.015;
 
@@ -45,11 +45,22 @@ pub(super) struct Found {
 /// Searches strategy `kind` (which applies to the task).
 pub(super) fn search(ctx: &Context<'_>, kind: StrategyKind) -> Result<Found, String> {
     let plain = StrategyProblem::new(ctx, kind, false);
-    let (grid, starts, report) = scan_starts(&plain)?;
-    let explored = match kind {
-        StrategyKind::Switch(b) => explore(&plain, b, &grid.axes[1]),
-        StrategyKind::Stay(_) => Vec::new(),
+    let grid = match plain.kind {
+        StrategyKind::Switch(b) => switch_grid(&plain, b)?,
+        StrategyKind::Stay(_) => stay_grid(&plain),
     };
+    // The scan (serial: in order of peak) and the exploration (which needs
+    // only the grid's free angles) side by side: a core that another
+    // strategy leaves idle takes the exploration's scouts while the scan
+    // runs. Each is deterministic alone.
+    let (scanned, explored) = rayon::join(
+        || scan_starts(&plain, &grid),
+        || match kind {
+            StrategyKind::Switch(b) => explore(&plain, b, &grid.axes[1]),
+            StrategyKind::Stay(_) => Vec::new(),
+        },
+    );
+    let (starts, report) = scanned?;
     // The grid starts zoomed (in parallel, each alone), then every start
     // polished in order of peak.
     let mut candidates: Vec<Start> = starts
@@ -71,26 +82,19 @@ pub(super) fn search(ctx: &Context<'_>, kind: StrategyKind) -> Result<Found, Str
     })
 }
 
-/// The scan of the plain family of `plain`'s strategy: its grid, the best
+/// The scan of the plain family of `plain`'s strategy on `grid`: the best
 /// distinct verified grid points (at least one) and the scan's report.
-fn scan_starts(plain: &StrategyProblem<'_>) -> Result<(Grid, Vec<Start>, SearchReport), String> {
+fn scan_starts(
+    plain: &StrategyProblem<'_>,
+    grid: &Grid,
+) -> Result<(Vec<Start>, SearchReport), String> {
     let ctx = plain.ctx;
-    let grid = match plain.kind {
-        StrategyKind::Switch(b) => switch_grid(plain, b)?,
-        StrategyKind::Stay(_) => stay_grid(plain),
-    };
-    let peaks = grid_peaks(plain, &grid);
+    let peaks = grid_peaks(plain, grid);
     if ctx.cancel.is_cancelled() {
         return Err("cancelled".into());
     }
     let mut report = grid.report(peaks.len());
-    let starts = scan(
-        plain,
-        &grid,
-        &peaks,
-        ctx.options.starts,
-        &mut report.checked,
-    );
+    let starts = scan(plain, grid, &peaks, ctx.options.starts, &mut report.checked);
     let Some(first) = starts.first() else {
         return Err(format!(
             "no point of the scan grid ({} points of {} × {} × {}) passes the dense re-check",
@@ -102,7 +106,7 @@ fn scan_starts(plain: &StrategyProblem<'_>) -> Result<(Grid, Vec<Start>, SearchR
     };
     report.grid_peak_force = ctx.space.total_mass * first.peak;
     report.refined = starts.len();
-    Ok((grid, starts, report))
+    Ok((starts, report))
 }
 
 /// Polishes the verified `candidates` in order of peak, each only while
@@ -229,7 +233,12 @@ fn improve(sp: &mut StrategyProblem<'_>, sol: &mut MinimaxSolution, check: &mut 
     let mut from = z0.clone();
     let mut last: Option<Vec<f64>> = None;
     for _ in 0..SQP_ROUNDS {
-        let Some(z) = minimax::sqp_endpoint(sp, &from, iterations) else {
+        // The stall stop for the stage with the obstacle-peak variables
+        // only: the plain stage's end point is that stage's start, and the
+        // split SQP from a point 1e-8 away ends elsewhere (stopping the
+        // plain stage when it stalls moved the doggett inner result from
+        // 30.162 to 30.177 N).
+        let Some(z) = minimax::sqp_endpoint_with(sp, &from, iterations, sp.splits) else {
             break;
         };
         let end = MinimaxSolution::at(sp, &z);
