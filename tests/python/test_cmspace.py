@@ -399,10 +399,10 @@ def test_planner_reaches_the_brute_force_optimum_with_the_singular_margin():
     result = _plan_scene("doggett")
     scene = _Scene(**args)
     # The planner's margin rows bound the distance to the circles over each
-    # interval (conservative), the brute force reads it at its samples:
-    # inner within 0.5 %, outer within 1 % (measured 0.64 %: 115.82 N
-    # against 115.09 N).
-    for boundary, slack in (("inner", 1.005), ("outer", 1.01)):
+    # interval (conservative), the brute force reads it at its samples; the
+    # planner is still within the 0.5 % on both boundaries (it was
+    # 0.64 % above on the outer one before the margin rows had a gradient).
+    for boundary, slack in (("inner", 1.005), ("outer", 1.005)):
         force, at = _brute_force_refined(scene, boundary, margin=0.02)
         s = result.strategy(boundary)
         assert s.feasible and s.peak_force <= slack * force, (boundary, s.peak_force, force, at)
