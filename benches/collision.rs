@@ -149,7 +149,6 @@ fn bench_panda_meshes_as<M: criterion::measurement::Measurement>(
     ];
     let scene = Scene::new(&model, &obstacles).unwrap();
     let mut data = Data::new(&model);
-    let mut out = Clearances::new(&scene);
     // The configurations of the first measurements: ±1.2 rad about zero
     // (half of them outside the limits of joints 4 and 6, folding the
     // fingers into link 5), and as many spread over the joint limits (the
@@ -171,6 +170,17 @@ fn bench_panda_meshes_as<M: criterion::measurement::Measurement>(
                 .collect()
         })
         .collect();
+    let (plan_dense, plan_rows) = panda_plan_poses();
+    // The plan's dense-check poses out of order: the same poses without the
+    // coherence of a motion (each query far from the one before).
+    let mut plan_dense_shuffled = plan_dense.clone();
+    let mut state = 0x9e37_79b9_7f4a_7c15_u64;
+    for i in (1..plan_dense_shuffled.len()).rev() {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        plan_dense_shuffled.swap(i, (state % (i as u64 + 1)) as usize);
+    }
     let name = format!(
         "{prefix}_{}parts_x5_{}self",
         scene.parts().len(),
@@ -189,7 +199,35 @@ fn bench_panda_meshes_as<M: criterion::measurement::Measurement>(
                 && (scene.parts()[part].body > 0 || other.is_some())
         })
         .collect();
-    for (label, qs) in [("", &about_zero), ("_within_limits", &within_limits)] {
+    // The plan's poses among the plan's own obstacles (the ball and the
+    // table of `panda_obstacles`) and three of the above that its path does
+    // not meet (the second sphere, the floor, the capsule): the random sets'
+    // box would hold the hand at the plan's start.
+    let plan_obstacles = [
+        Obstacle::Sphere {
+            center: Vector3::new(0.64, -0.02, 0.46),
+            radius: 0.06,
+        },
+        Obstacle::Box {
+            center: Vector3::new(0.6, 0.0, 0.04),
+            half_extents: Vector3::new(0.2, 0.45, 0.04),
+            rpy: [0.0, 0.0, 0.0],
+        },
+        obstacles[1].clone(),
+        obstacles[3].clone(),
+        obstacles[4].clone(),
+    ];
+    let plan_scene = Scene::new(&model, &plan_obstacles).unwrap();
+    for (label, qs, scene) in [
+        ("", &about_zero, &scene),
+        ("_within_limits", &within_limits, &scene),
+        ("_plan_dense", &plan_dense, &plan_scene),
+        ("_plan_dense_shuffled", &plan_dense_shuffled, &plan_scene),
+        ("_plan_rows", &plan_rows, &plan_scene),
+    ] {
+        // Buffers (and GJK starts) of this scene, the sequence's first
+        // query cold.
+        let mut out = Clearances::new(scene);
         // What the query is made of: how many pairs reach GJK at each
         // distance (printed once).
         for within in [0.1, 0.25, f64::INFINITY] {
@@ -209,6 +247,8 @@ fn bench_panda_meshes_as<M: criterion::measurement::Measurement>(
                 scene.pair_count()
             );
         }
+        // The counting pass above warmed the starts: begin cold again.
+        out = Clearances::new(scene);
         let mut k = 0;
         group.bench_function(format!("clearance_with_gradients{label}"), |b| {
             b.iter(|| {
@@ -252,6 +292,60 @@ fn bench_panda_meshes_as<M: criterion::measurement::Measurement>(
         }
     }
     group.finish();
+}
+
+/// Pose sequences the planner really queries, from one plan of the
+/// shipped `panda_obstacles` benchmark (planned here, on this build): for
+/// each of its first 16 converged step attempts, from the attempt's start
+/// node to its result,
+/// - the dense check's 101 evenly spaced poses along the step's cubic
+///   (`dense_clearance`'s pose loop; its conservative advancement adds
+///   poses between these), in the order it queries them: consecutive
+///   poses ~1 % of a step apart;
+/// - the step NLP's 20 clearance-row poses at the converged result
+///   (`s = j/20`, `j = 1..20`, 21 torque samples), in order: consecutive
+///   poses 5 % of a step apart (the NLP itself queries each row pose again
+///   at the next iterate, nearer than that).
+fn panda_plan_poses() -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
+    use adjconf::planning::{plan, StepStatus};
+    use adjconf::scenario::{builtin, Scenario};
+    use adjconf::trajectory::blend;
+    let text = builtin()
+        .iter()
+        .find(|(n, _)| *n == "panda_obstacles")
+        .expect("the shipped panda_obstacles benchmark")
+        .1;
+    let scenario = Scenario::from_toml_str(text, None).expect("a builtin scenario");
+    let task = scenario
+        .task
+        .as_ref()
+        .expect("a [task]")
+        .plan_task(&scenario.solver);
+    let scene = scenario.scene().expect("the benchmark's scene");
+    let p = plan(&scenario.model, Some(&scene), &task, &|_, _| {}).expect("the benchmark plans");
+    let (mut dense, mut rows) = (Vec::new(), Vec::new());
+    let along = |q0: &[f64], q1: &[f64], s: f64| -> Vec<f64> {
+        let h = blend(s).0;
+        q0.iter().zip(q1).map(|(a, b)| a + (b - a) * h).collect()
+    };
+    for a in p
+        .space
+        .attempts
+        .iter()
+        .filter(|a| a.result.status == StepStatus::Converged)
+        .take(16)
+    {
+        let from = p.space.configurations[a.from]
+            .as_ref()
+            .expect("an attempt starts at a configured node");
+        for j in 0..101 {
+            dense.push(along(from, &a.result.q, j as f64 / 100.0));
+        }
+        for j in 1..21 {
+            rows.push(along(from, &a.result.q, j as f64 / 20.0));
+        }
+    }
+    (dense, rows)
 }
 
 /// Thread CPU time: on a shared, loaded machine

@@ -146,11 +146,13 @@ fn min_clearance_is_the_minimum_of_every_pair() {
     let obstacles = panda_obstacles();
     let scene = Scene::new(&model, &obstacles).unwrap();
     let mut data = Data::new(&model);
-    let mut out = Clearances::new(&scene);
     for k in 0..40 {
         let q: Vec<f64> = (0..7)
             .map(|i| 1.5 * (0.37 * i as f64 + 1.3 * k as f64).sin())
             .collect();
+        // New buffers: GJK starts as `min_clearance`'s does, so the two
+        // agree to the last bit (warm starts: `warm_started_clearance_equals_a_cold_query`).
+        let mut out = Clearances::new(&scene);
         clearance(&model, &mut data, &scene, &q, &mut out).unwrap();
         let all = out.min_distance();
         let fast = min_clearance(&model, &mut data, &scene, &q, f64::NEG_INFINITY)
@@ -236,17 +238,16 @@ fn clearance_within_is_exact_near_and_a_lower_bound_far() {
     let obstacles = panda_obstacles();
     let scene = Scene::new(&model, &obstacles).unwrap();
     let mut data = Data::new(&model);
-    let (mut all, mut near, mut shifted) = (
-        Clearances::new(&scene),
-        Clearances::new(&scene),
-        Clearances::new(&scene),
-    );
+    let mut shifted = Clearances::new(&scene);
     let within = 0.1;
     let (mut bounds, mut exact_near, mut gradients) = (0, 0, 0);
     for k in 0..40 {
         let q: Vec<f64> = (0..7)
             .map(|i| 1.5 * (0.37 * i as f64 + 1.3 * k as f64).sin())
             .collect();
+        // New buffers at each pose: both queries start GJK alike and agree
+        // to the last bit (warm starts: `warm_started_clearance_equals_a_cold_query`).
+        let (mut all, mut near) = (Clearances::new(&scene), Clearances::new(&scene));
         clearance(&model, &mut data, &scene, &q, &mut all).unwrap();
         clearance_within(&model, &mut data, &scene, &q, within, &mut near).unwrap();
         for p in 0..scene.pair_count() {
@@ -287,5 +288,76 @@ fn clearance_within_is_exact_near_and_a_lower_bound_far() {
     assert!(
         bounds > 500 && exact_near > 50 && gradients > 1000,
         "{bounds} {exact_near} {gradients}"
+    );
+}
+
+/// The queries keep each pair's last GJK simplex as the next start: along
+/// a motion (nearby poses), across far jumps (a stale start) and back, the
+/// warm-started clearance equals a first query's (fresh buffers) to GJK's
+/// tolerance, overlapping pairs (EPA) included, for every pair.
+#[test]
+fn warm_started_clearance_equals_a_cold_query() {
+    use adjconf::collision::clearance_within;
+    let model = Model::panda();
+    let mut obstacles = panda_obstacles();
+    // The floor under the base: box parts and hulls against a box.
+    obstacles.push(adjconf::collision::Obstacle::Box {
+        center: nalgebra::Vector3::new(0.0, 0.0, -0.05),
+        half_extents: nalgebra::Vector3::new(1.0, 1.0, 0.04),
+        rpy: [0.0, 0.0, 0.0],
+    });
+    let scene = Scene::new(&model, &obstacles).unwrap();
+    let mut data = Data::new(&model);
+    let (mut warm, mut warm_within) = (Clearances::new(&scene), Clearances::new(&scene));
+    let (mut overlapping, mut compared) = (0, 0);
+    // A slow sweep, then jumps between far poses (±1.5 rad: fingers folded
+    // into link 5), then the sweep again.
+    let sweep = |k: usize| -> Vec<f64> {
+        (0..7)
+            .map(|i| 1.4 * (0.37 * i as f64 + 0.02 * k as f64).sin())
+            .collect()
+    };
+    let jump = |k: usize| -> Vec<f64> {
+        (0..7)
+            .map(|i| 1.5 * (0.37 * i as f64 + 1.3 * k as f64).sin())
+            .collect()
+    };
+    let poses: Vec<Vec<f64>> = (0..60)
+        .map(sweep)
+        .chain((0..40).map(jump))
+        .chain((0..60).map(sweep))
+        .collect();
+    for q in &poses {
+        let mut cold = Clearances::new(&scene);
+        clearance(&model, &mut data, &scene, q, &mut cold).unwrap();
+        clearance(&model, &mut data, &scene, q, &mut warm).unwrap();
+        clearance_within(&model, &mut data, &scene, q, 0.1, &mut warm_within).unwrap();
+        for p in 0..scene.pair_count() {
+            let (c, w) = (&cold.pairs[p], &warm.pairs[p]);
+            assert!(
+                (c.distance - w.distance).abs() <= 1e-9,
+                "pair {p} at {q:?}: cold {} warm {}",
+                c.distance,
+                w.distance
+            );
+            if warm_within.exact[p] {
+                let d = warm_within.pairs[p].distance;
+                assert!(
+                    (c.distance - d).abs() <= 1e-9,
+                    "pair {p}: {d} {}",
+                    c.distance
+                );
+            }
+            compared += 1;
+            overlapping += usize::from(c.distance < 0.0);
+        }
+        assert_eq!(
+            in_collision(&model, &mut data, &scene, q).unwrap(),
+            cold.min_distance() < -1e-9
+        );
+    }
+    assert!(
+        overlapping > 50 && compared > 10_000,
+        "{overlapping} {compared}"
     );
 }

@@ -2,7 +2,7 @@
 //! and every self-collision pair at a configuration, with witness points,
 //! normals and gradients.
 
-use super::shape::{core_contact, robot_robot_contact, RobotCore};
+use super::shape::{core_contact, robot_robot_contact, ContactStart, EpaBuffers, RobotCore, Warm};
 use super::Scene;
 use crate::algorithm::{forward_kinematics, point_jacobian_column, Data};
 use crate::error::{Error, Result};
@@ -65,6 +65,11 @@ pub struct Clearances {
     /// [`clearance`]); `false` after [`clearance_within`] for a far pair,
     /// whose entry is then a proven lower bound (see there).
     pub exact: Vec<bool>,
+    /// Per pair, where GJK starts at the next query: the simplex of the
+    /// last one (queries along a motion or over solver iterates come at
+    /// nearby poses), and EPA's reused buffers.
+    starts: Vec<ContactStart>,
+    epa: EpaBuffers,
 }
 
 impl Clearances {
@@ -75,6 +80,8 @@ impl Clearances {
             pairs: vec![PairClearance::EMPTY; p],
             gradient: DMatrix::zeros(p, scene.dof()),
             exact: vec![true; p],
+            starts: vec![ContactStart::none(); p],
+            epa: EpaBuffers::default(),
         }
     }
 
@@ -100,11 +107,82 @@ pub(crate) fn pair_clearance(
     part: usize,
     obstacle: usize,
 ) -> PairClearance {
+    pair_clearance_from(
+        scene,
+        data,
+        part,
+        obstacle,
+        &mut ContactStart::none(),
+        &mut EpaBuffers::default(),
+    )
+}
+
+/// [`pair_clearance`] with GJK started from `start` (updated to the new
+/// query's final simplex, see [`PairStarts`]) and EPA in `epa`'s buffers:
+/// the same distance (to GJK's tolerance), fewer iterations at a pose
+/// near the previous one.
+#[inline]
+pub(crate) fn pair_clearance_from(
+    scene: &Scene,
+    data: &Data,
+    part: usize,
+    obstacle: usize,
+    start: &mut ContactStart,
+    epa: &mut EpaBuffers,
+) -> PairClearance {
     let m = scene.obstacles().len();
+    let warm = Warm { start, epa };
     if obstacle >= m {
-        return self_clearance(scene, data, obstacle - m);
+        return self_clearance(scene, data, obstacle - m, warm);
     }
-    part_clearance(scene, &scene.robot_core(data, part), part, obstacle)
+    scene.fixed_clearance(part, obstacle).unwrap_or_else(|| {
+        core_clearance(scene, &scene.robot_core(data, part), part, obstacle, warm)
+    })
+}
+
+/// GJK starts for a list of pairs that a caller queries again and again
+/// (the step NLP's clearance rows over the solver's iterates), with the
+/// EPA buffers: see [`pair_clearance_from`].
+#[derive(Debug, Clone, Default)]
+pub(crate) struct PairStarts {
+    starts: Vec<ContactStart>,
+    epa: EpaBuffers,
+}
+
+impl PairStarts {
+    /// Starts for `count` pairs, none known yet.
+    pub(crate) fn new(count: usize) -> Self {
+        PairStarts {
+            starts: vec![ContactStart::none(); count],
+            epa: EpaBuffers::default(),
+        }
+    }
+
+    /// The clearance of pair (`part`, `obstacle`), the `index`-th of the
+    /// caller's list, from its last GJK simplex (see [`PairStarts::warm`]).
+    #[inline]
+    pub(crate) fn pair_clearance(
+        &mut self,
+        scene: &Scene,
+        data: &Data,
+        index: usize,
+        part: usize,
+        obstacle: usize,
+    ) -> PairClearance {
+        let Warm { start, epa } = self.warm(index);
+        pair_clearance_from(scene, data, part, obstacle, start, epa)
+    }
+
+    /// The start of the `index`-th pair of the list and the EPA buffers.
+    /// Panics when `index` is beyond the list (a caller's bug: starts of
+    /// one pair must never serve another, whose shapes differ).
+    #[inline]
+    pub(crate) fn warm(&mut self, index: usize) -> Warm<'_> {
+        Warm {
+            start: &mut self.starts[index],
+            epa: &mut self.epa,
+        }
+    }
 }
 
 /// Entry `j` of the gradient of a pair's distance (`∂ distance / ∂q_j`)
@@ -121,12 +199,18 @@ pub(crate) fn pair_gradient_entry(scene: &Scene, data: &Data, c: &PairClearance,
 }
 
 /// The clearance of self-collision pair `s` after forward kinematics.
-pub(crate) fn self_clearance(scene: &Scene, data: &Data, s: usize) -> PairClearance {
+pub(crate) fn self_clearance(
+    scene: &Scene,
+    data: &Data,
+    s: usize,
+    warm: Warm<'_>,
+) -> PairClearance {
     let (part, other) = scene.self_pairs()[s];
     let (r_robot, r_other) = (scene.parts()[part].radius, scene.parts()[other].radius);
     let c = robot_robot_contact(
         &scene.robot_core(data, part),
         &scene.robot_core(data, other),
+        warm,
     );
     PairClearance {
         part,
@@ -147,10 +231,11 @@ pub(crate) fn part_clearance(
     robot: &RobotCore,
     part: usize,
     obstacle: usize,
+    warm: Warm<'_>,
 ) -> PairClearance {
     scene
         .fixed_clearance(part, obstacle)
-        .unwrap_or_else(|| core_clearance(scene, robot, part, obstacle))
+        .unwrap_or_else(|| core_clearance(scene, robot, part, obstacle, warm))
 }
 
 /// [`part_clearance`] by the kernel, always.
@@ -160,10 +245,11 @@ pub(crate) fn core_clearance(
     robot: &RobotCore,
     part: usize,
     obstacle: usize,
+    warm: Warm<'_>,
 ) -> PairClearance {
     let (core, r_obstacle) = scene.core(obstacle);
     let r_robot = scene.parts()[part].radius;
-    let c = core_contact(robot, core);
+    let c = core_contact(robot, core, warm);
     PairClearance {
         part,
         obstacle,
@@ -252,6 +338,11 @@ fn clearance_screened(
         scene.pair_count(),
         out.pairs.len(),
     )?;
+    crate::error::check_len(
+        "clearances (built for another scene)",
+        scene.pair_count(),
+        out.starts.len(),
+    )?;
     let (m, pairs, dof) = (scene.obstacles().len(), scene.pair_count(), model.dof());
     if out.gradient.shape() != (pairs, dof) {
         return Err(Error::invalid(
@@ -277,7 +368,13 @@ fn clearance_screened(
                 Some(c) => (c, true),
                 None => match screened(scene, data, part, obstacle, within) {
                     Some(bound) => (bound, false),
-                    None => (core_clearance(scene, &robot, part, obstacle), true),
+                    None => {
+                        let warm = Warm {
+                            start: &mut out.starts[k],
+                            epa: &mut out.epa,
+                        };
+                        (core_clearance(scene, &robot, part, obstacle, warm), true)
+                    }
                 },
             };
             out.exact[k] = exact;
@@ -297,7 +394,13 @@ fn clearance_screened(
         let part = scene.self_pairs()[s].0;
         let (c, exact) = match screened(scene, data, part, m + s, within) {
             Some(bound) => (bound, false),
-            None => (self_clearance(scene, data, s), true),
+            None => {
+                let warm = Warm {
+                    start: &mut out.starts[k],
+                    epa: &mut out.epa,
+                };
+                (self_clearance(scene, data, s, warm), true)
+            }
         };
         out.exact[k] = exact;
         let moving = scene.moving_joints(c.part, c.obstacle);
@@ -353,7 +456,34 @@ pub fn min_clearance(
     check(model, data, scene, q)?;
     forward_kinematics(model, data, q)?;
     scene.check_poses(data)?;
-    Ok(min_clearance_after_fk(scene, data, stop_below))
+    Ok(min_clearance_after_fk(scene, data, stop_below, None))
+}
+
+/// [`min_clearance`] (same answer) with each pair's GJK started from its
+/// last simplex in `starts` (one per pair of the scene, pair order): for
+/// a caller that checks a sequence of nearby poses.
+pub(crate) fn min_clearance_from(
+    model: &Model,
+    data: &mut Data,
+    scene: &Scene,
+    q: &[f64],
+    stop_below: f64,
+    starts: &mut PairStarts,
+) -> Result<Option<PairClearance>> {
+    check(model, data, scene, q)?;
+    crate::error::check_len(
+        "starts (built for another scene)",
+        scene.pair_count(),
+        starts.starts.len(),
+    )?;
+    forward_kinematics(model, data, q)?;
+    scene.check_poses(data)?;
+    Ok(min_clearance_after_fk(
+        scene,
+        data,
+        stop_below,
+        Some(starts),
+    ))
 }
 
 /// The minimum by branch and bound: a pair whose lower bound (bounding
@@ -361,17 +491,35 @@ pub fn min_clearance(
 /// already above the best distance so far cannot be the
 /// minimum, nor below `stop_below` (the best is not, or the search would
 /// have stopped), so it is skipped; the answer is the exact minimum.
-fn min_clearance_after_fk(scene: &Scene, data: &Data, stop_below: f64) -> Option<PairClearance> {
+fn min_clearance_after_fk(
+    scene: &Scene,
+    data: &Data,
+    stop_below: f64,
+    starts: Option<&mut PairStarts>,
+) -> Option<PairClearance> {
+    let mut starts = starts;
     let mut best: Option<PairClearance> = None;
-    let beaten =
-        |best: &Option<PairClearance>, bound: f64| best.is_some_and(|b| bound >= b.distance);
+    // Without kept starts: a new start per pair, one EPA's buffers for the
+    // query's overlapping pairs.
+    let (mut fresh, mut epa) = (ContactStart::none(), EpaBuffers::default());
+    let (m, first) = (scene.obstacles().len(), scene.obstacle_pair_count());
+    // The capsule bound only when the spheres' does not settle it.
+    let beaten = |best: &Option<PairClearance>, part: usize, obstacle: usize| {
+        best.is_some_and(|b| scene.pair_bound_reaches(data, part, obstacle, b.distance))
+    };
     for part in 0..scene.parts().len() {
         let robot = scene.robot_core(data, part);
         for obstacle in 0..scene.obstacles().len() {
-            if beaten(&best, scene.pair_lower_bound(data, part, obstacle)) {
+            if beaten(&best, part, obstacle) {
                 continue;
             }
-            let c = part_clearance(scene, &robot, part, obstacle);
+            let c = part_clearance(
+                scene,
+                &robot,
+                part,
+                obstacle,
+                warm_of(&mut starts, &mut fresh, &mut epa, part * m + obstacle),
+            );
             if best.is_none_or(|b| c.distance < b.distance) {
                 best = Some(c);
             }
@@ -380,13 +528,17 @@ fn min_clearance_after_fk(scene: &Scene, data: &Data, stop_below: f64) -> Option
             }
         }
     }
-    let m = scene.obstacles().len();
     for s in 0..scene.self_pairs().len() {
         let part = scene.self_pairs()[s].0;
-        if beaten(&best, scene.pair_lower_bound(data, part, m + s)) {
+        if beaten(&best, part, m + s) {
             continue;
         }
-        let c = self_clearance(scene, data, s);
+        let c = self_clearance(
+            scene,
+            data,
+            s,
+            warm_of(&mut starts, &mut fresh, &mut epa, first + s),
+        );
         if best.is_none_or(|b| c.distance < b.distance) {
             best = Some(c);
         }
@@ -395,6 +547,23 @@ fn min_clearance_after_fk(scene: &Scene, data: &Data, stop_below: f64) -> Option
         }
     }
     best
+}
+
+/// Pair `k`'s kept start when there are kept starts, else `fresh` (reset).
+#[inline]
+fn warm_of<'w>(
+    starts: &'w mut Option<&mut PairStarts>,
+    fresh: &'w mut ContactStart,
+    epa: &'w mut EpaBuffers,
+    k: usize,
+) -> Warm<'w> {
+    match starts {
+        Some(kept) => kept.warm(k),
+        None => {
+            *fresh = ContactStart::none();
+            Warm { start: fresh, epa }
+        }
+    }
 }
 
 /// Whether `q` collides: some clearance below `−COLLISION_TOLERANCE`

@@ -26,7 +26,7 @@
 
 mod clearance;
 mod hull;
-pub(crate) use clearance::{pair_clearance, pair_gradient_entry};
+pub(crate) use clearance::{pair_clearance, pair_gradient_entry, PairStarts};
 mod kernel;
 mod motion;
 mod motion_check;

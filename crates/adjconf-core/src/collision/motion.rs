@@ -29,7 +29,7 @@
 //! joints need not move monotonically, with a bound on their excursions
 //! instead.
 
-use super::clearance::{part_clearance, self_clearance, PairClearance};
+use super::clearance::{part_clearance, self_clearance, PairClearance, PairStarts};
 use super::Scene;
 use crate::algorithm::{forward_kinematics, Data};
 use crate::error::{check_len, Error, Result};
@@ -334,6 +334,10 @@ fn advance(
     let mut self_min = vec![f64::INFINITY; scene.self_pairs().len()];
     let mut allowance = vec![0.0; scene.parts().len()];
     let mut q = vec![0.0; model.dof()];
+    // Consecutive poses are close: each pair's GJK starts from its simplex
+    // at the previous pose.
+    let mut starts = PairStarts::new(scene.pair_count());
+    let first_self = scene.obstacle_pair_count();
     let mut result = MotionClearance {
         distance: f64::INFINITY,
         s: 0.0,
@@ -365,7 +369,8 @@ fn advance(
                         continue;
                     }
                 }
-                let c = part_clearance(scene, &robot, part, obstacle);
+                let warm = starts.warm(part * m + obstacle);
+                let c = part_clearance(scene, &robot, part, obstacle, warm);
                 *slot = slot.min(c.distance);
                 best = best.min(c.distance);
                 if c.distance < result.distance {
@@ -384,7 +389,7 @@ fn advance(
                     continue;
                 }
             }
-            let c = self_clearance(scene, data, pair);
+            let c = self_clearance(scene, data, pair, starts.warm(first_self + pair));
             *slot = c.distance;
             best = best.min(c.distance);
             if c.distance < result.distance {

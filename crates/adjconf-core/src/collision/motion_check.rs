@@ -4,9 +4,8 @@
 //! The step verification, the connections and the smoothed spline all use
 //! these, so an edge, a connection and a spline are judged by one rule.
 
-use super::{
-    min_clearance, motion_clearance, MotionClearance, MotionOptions, MotionProfile, Scene,
-};
+use super::clearance::{min_clearance_from, PairStarts};
+use super::{motion_clearance, MotionClearance, MotionOptions, MotionProfile, Scene};
 use crate::algorithm::Data;
 use crate::error::Result;
 use crate::model::Model;
@@ -59,13 +58,17 @@ pub fn dense_clearance(
     )?;
     let n = model.dof();
     let mut q = vec![0.0; n];
+    // Consecutive poses are 1 % of the motion apart: each pair's GJK
+    // starts from its simplex at the last pose that needed it.
+    let mut starts = PairStarts::new(scene.pair_count());
     for j in 0..DENSE_POSES {
         let s = j as f64 / (DENSE_POSES - 1) as f64;
         let h = blend(s).0;
         for k in 0..n {
             q[k] = q0[k] + (q1[k] - q0[k]) * h;
         }
-        if let Some(c) = min_clearance(model, data, scene, &q, f64::NEG_INFINITY)? {
+        if let Some(c) = min_clearance_from(model, data, scene, &q, f64::NEG_INFINITY, &mut starts)?
+        {
             if c.distance < along.distance {
                 along.distance = c.distance;
                 along.s = s;

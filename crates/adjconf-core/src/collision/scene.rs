@@ -333,6 +333,10 @@ impl Scene {
                         &self.robot_core(&data, part),
                         part,
                         obstacle,
+                        super::shape::Warm {
+                            start: &mut super::shape::ContactStart::none(),
+                            epa: &mut Default::default(),
+                        },
                     )
                 })
             })
@@ -636,6 +640,23 @@ impl Scene {
             Some(c) => spheres.max(c.distance),
             None => spheres,
         }
+    }
+
+    /// Whether [`Scene::pair_lower_bound`] is at least `level`, computing
+    /// the bounding shapes' distance only when the spheres' does not
+    /// already reach it (the same answer: the bound is the larger of the two).
+    #[inline]
+    pub(crate) fn pair_bound_reaches(
+        &self,
+        data: &Data,
+        part: usize,
+        obstacle: usize,
+        level: f64,
+    ) -> bool {
+        self.distance_lower_bound(data, part, obstacle) >= level
+            || self
+                .capsule_bound(data, part, obstacle)
+                .is_some_and(|c| c.distance >= level)
     }
 
     /// The signed distance between the bounding shapes of a pair with a

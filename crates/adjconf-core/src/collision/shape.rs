@@ -17,10 +17,9 @@ use super::kernel::{
     OrientedBox, Parallelogram,
 };
 use nalgebra::{Isometry3, Point3, Vector3};
-use parry3d_f64::query::details::{
-    contact_convex_polyhedron_ball, contact_support_map_support_map,
-};
-use parry3d_f64::query::gjk::VoronoiSimplex;
+use parry3d_f64::query::details::contact_convex_polyhedron_ball;
+use parry3d_f64::query::epa::EPA;
+use parry3d_f64::query::gjk::{self, CSOPoint, GJKResult, VoronoiSimplex};
 use parry3d_f64::query::point::local_point_projection_on_support_map;
 use parry3d_f64::shape::{Ball, Cuboid, Segment, SupportMap};
 
@@ -137,29 +136,113 @@ impl<'s> RobotCore<'s> {
     }
 }
 
-/// Parry's contact of two support-mapped cores with an unbounded prediction
-/// distance, so it always answers with the signed distance (GJK when apart,
-/// EPA when overlapping). `None` when EPA gives up on a degenerate (flat)
-/// overlap, or answers one without a unit normal.
+/// Where GJK starts for one pair: the vertices of the simplex it ended on
+/// at the pair's previous query, each as the two shapes' points in their
+/// own frames (`count` 0: no previous query). Any points of the two
+/// shapes make a valid start (their differences lie in the Minkowski
+/// difference), so a stale start costs iterations, never exactness; at a
+/// nearby pose the old closest features usually still are the closest,
+/// and GJK only confirms them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct ContactStart {
+    points: [[Point3<f64>; 2]; 4],
+    count: u8,
+}
+
+impl ContactStart {
+    /// No previous query: GJK starts along the line of the frame origins.
+    pub(crate) fn none() -> ContactStart {
+        ContactStart {
+            points: [[Point3::origin(); 2]; 4],
+            count: 0,
+        }
+    }
+}
+
+/// EPA's buffers, kept by the caller between queries (parry's
+/// `contact_support_map_support_map` builds a new EPA, several vectors and
+/// a heap, at every overlapping pair).
+#[derive(Default)]
+pub(crate) struct EpaBuffers(EPA);
+
+impl Clone for EpaBuffers {
+    /// Buffers hold no result between queries: a clone starts empty.
+    fn clone(&self) -> Self {
+        EpaBuffers::default()
+    }
+}
+
+impl std::fmt::Debug for EpaBuffers {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("EpaBuffers")
+    }
+}
+
+/// A pair's GJK start and the EPA buffers a query may reuse.
+pub(crate) struct Warm<'w> {
+    /// Read before GJK, overwritten with its final simplex after.
+    pub start: &'w mut ContactStart,
+    /// Reused by EPA when the cores overlap.
+    pub epa: &'w mut EpaBuffers,
+}
+
+/// Parry's GJK (exact distance, unbounded) on two support-mapped cores,
+/// EPA when they overlap — what parry's `contact_support_map_support_map`
+/// does — started from `warm`'s simplex when it has one (see
+/// [`ContactStart`]) and with `warm`'s EPA buffers. `None` when EPA gives
+/// up on a degenerate (flat) overlap, or answers one without a unit
+/// normal.
 fn support_contact<G1, G2>(
     iso1: &Isometry3<f64>,
     g1: &G1,
     iso2: &Isometry3<f64>,
     g2: &G2,
+    warm: Warm<'_>,
 ) -> Option<CoreContact>
 where
     G1: SupportMap,
     G2: SupportMap,
 {
     let pos12 = iso1.inv_mul(iso2);
-    contact_support_map_support_map(&pos12, g1, g2, f64::INFINITY)
-        .filter(|c| (c.normal1.norm() - 1.0).abs() < 1e-6)
-        .map(|c| CoreContact {
-            dist: c.dist,
-            robot: iso1 * c.point1,
-            obstacle: iso2 * c.point2,
-            normal: iso1 * c.normal1.into_inner(),
-        })
+    let mut simplex = VoronoiSimplex::new();
+    let start = &mut *warm.start;
+    if start.count == 0 {
+        // Parry's own start: along the line of the two frames' origins.
+        let dir =
+            nalgebra::Unit::try_new(pos12.translation.vector, parry3d_f64::math::DEFAULT_EPSILON)
+                .unwrap_or_else(Vector3::x_axis);
+        simplex.reset(CSOPoint::from_shapes(&pos12, g1, g2, &dir));
+    } else {
+        let point = |[a, b]: [Point3<f64>; 2]| CSOPoint::new(a, pos12 * b);
+        simplex.reset(point(start.points[0]));
+        for &p in &start.points[1..usize::from(start.count)] {
+            // A point the simplex rejects (degenerate at the new pose) is
+            // left out: GJK finds its own.
+            simplex.add_point(point(p));
+        }
+    }
+    let found = match gjk::closest_points(&pos12, g1, g2, f64::INFINITY, true, &mut simplex) {
+        GJKResult::ClosestPoints(p1, p2, n) => Some((p1, p2, n)),
+        GJKResult::Intersection => warm.epa.0.closest_points(&pos12, g1, g2, &simplex),
+        GJKResult::NoIntersection(_) | GJKResult::Proximity(_) => None,
+    };
+    let dim = simplex.dimension();
+    start.count = dim as u8 + 1;
+    for i in 0..=dim {
+        let v = simplex.point(i);
+        start.points[i] = [v.orig1, pos12.inverse_transform_point(&v.orig2)];
+    }
+    // `p2` in the first core's frame, as `n`.
+    let (p1, p2, n) = found?;
+    if (n.norm() - 1.0).abs() >= 1e-6 {
+        return None;
+    }
+    Some(CoreContact {
+        dist: (p2 - p1).dot(&n),
+        robot: iso1 * p1,
+        obstacle: iso1 * p2,
+        normal: iso1 * n.into_inner(),
+    })
 }
 
 /// Signed distance between a support-mapped core and a point (exact: a
@@ -229,8 +312,13 @@ fn degenerate_overlap(robot: &RobotCore) -> CoreContact {
     }
 }
 
-/// The dispatch: signed distance between a robot core and an obstacle core.
-pub(crate) fn core_contact(robot: &RobotCore, obstacle: &ObstacleCore) -> CoreContact {
+/// The dispatch: signed distance between a robot core and an obstacle core
+/// (GJK started from and updating `warm`, see [`ContactStart`]).
+pub(crate) fn core_contact(
+    robot: &RobotCore,
+    obstacle: &ObstacleCore,
+    warm: Warm<'_>,
+) -> CoreContact {
     let id = Isometry3::identity();
     let found = match (robot, obstacle) {
         (RobotCore::Segment(s), ObstacleCore::Point(p)) => return segment_point(&s.a, &s.b, p),
@@ -241,36 +329,46 @@ pub(crate) fn core_contact(robot: &RobotCore, obstacle: &ObstacleCore) -> CoreCo
             return segment_parallelogram(&s.a, &s.b, g)
         }
         (RobotCore::Segment(s), ObstacleCore::Cuboid(g, ..)) => return segment_box(&s.a, &s.b, g),
-        (RobotCore::Segment(s), ObstacleCore::Prism(g)) => support_contact(&id, s, &id, g),
+        (RobotCore::Segment(s), ObstacleCore::Prism(g)) => support_contact(&id, s, &id, g, warm),
         (RobotCore::Cuboid(c, iso), ObstacleCore::Point(p)) => point_contact(iso, c, p),
-        (RobotCore::Cuboid(c, iso), ObstacleCore::Segment(s)) => support_contact(iso, c, &id, s),
+        (RobotCore::Cuboid(c, iso), ObstacleCore::Segment(s)) => {
+            support_contact(iso, c, &id, s, warm)
+        }
         (RobotCore::Cuboid(c, iso), ObstacleCore::Parallelogram(g)) => {
-            support_contact(iso, c, &id, g)
+            support_contact(iso, c, &id, g, warm)
         }
         (RobotCore::Cuboid(c, iso), ObstacleCore::Cuboid(_, c2, iso2)) => {
-            support_contact(iso, c, iso2, c2)
+            support_contact(iso, c, iso2, c2, warm)
         }
-        (RobotCore::Cuboid(c, iso), ObstacleCore::Prism(g)) => support_contact(iso, c, &id, g),
+        (RobotCore::Cuboid(c, iso), ObstacleCore::Prism(g)) => {
+            support_contact(iso, c, &id, g, warm)
+        }
         (RobotCore::Hull(h, iso), ObstacleCore::Point(p)) => hull_point_contact(iso, h, p),
-        (RobotCore::Hull(h, iso), ObstacleCore::Segment(s)) => support_contact(iso, *h, &id, s),
+        (RobotCore::Hull(h, iso), ObstacleCore::Segment(s)) => {
+            support_contact(iso, *h, &id, s, warm)
+        }
         (RobotCore::Hull(h, iso), ObstacleCore::Parallelogram(g)) => {
-            support_contact(iso, *h, &id, g)
+            support_contact(iso, *h, &id, g, warm)
         }
         (RobotCore::Hull(h, iso), ObstacleCore::Cuboid(_, c2, iso2)) => {
-            support_contact(iso, *h, iso2, c2)
+            support_contact(iso, *h, iso2, c2, warm)
         }
-        (RobotCore::Hull(h, iso), ObstacleCore::Prism(g)) => support_contact(iso, *h, &id, g),
+        (RobotCore::Hull(h, iso), ObstacleCore::Prism(g)) => support_contact(iso, *h, &id, g, warm),
     };
     found.unwrap_or_else(|| degenerate_overlap(robot))
 }
 
 /// Signed distance between two robot cores (a self-collision pair), the
 /// normal pointing from `robot` towards `other`: closed form for two
-/// segments, GJK / EPA otherwise.
-pub(crate) fn robot_robot_contact(robot: &RobotCore, other: &RobotCore) -> CoreContact {
+/// segments, GJK / EPA otherwise (started from and updating `warm`).
+pub(crate) fn robot_robot_contact(
+    robot: &RobotCore,
+    other: &RobotCore,
+    warm: Warm<'_>,
+) -> CoreContact {
     if let (RobotCore::Segment(a), RobotCore::Segment(b)) = (robot, other) {
         return segment_segment(&a.a, &a.b, &b.a, &b.b);
     }
     let ((a, iso_a), (b, iso_b)) = (robot.local(), other.local());
-    support_contact(&iso_a, &a, &iso_b, &b).unwrap_or_else(|| degenerate_overlap(robot))
+    support_contact(&iso_a, &a, &iso_b, &b, warm).unwrap_or_else(|| degenerate_overlap(robot))
 }

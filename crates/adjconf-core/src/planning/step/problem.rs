@@ -16,7 +16,7 @@ use super::StepContext;
 use crate::algorithm::{
     forward_kinematics, point_jacobian, point_position, rnea, Data, RneaTangent,
 };
-use crate::collision::pair_gradient_entry;
+use crate::collision::{pair_gradient_entry, PairStarts};
 use crate::error::Result;
 use crate::optim::{ConstraintRef, Problem};
 use crate::trajectory::blend;
@@ -41,6 +41,8 @@ pub(super) struct Evaluation {
     dtau_dq: Vec<f64>,
     dtau_du: Vec<f64>,
     clearance_gradient: DMatrix<f64>,
+    /// Each clearance row's GJK start (its last simplex).
+    starts: PairStarts,
     q_s: Vec<f64>,
     qd_s: Vec<f64>,
     qdd_s: Vec<f64>,
@@ -107,6 +109,7 @@ impl<'c, 'a> AdjacentProblem<'c, 'a> {
             dtau_dq: vec![0.0; ns * n * n],
             dtau_du: vec![0.0; ns * n],
             clearance_gradient: DMatrix::zeros(rows, n),
+            starts: PairStarts::new(rows),
             q_s: vec![0.0; n],
             qd_s: vec![0.0; n],
             qdd_s: vec![0.0; n],
@@ -208,6 +211,7 @@ impl<'c, 'a> AdjacentProblem<'c, 'a> {
                 self.q_from,
                 q,
                 &self.clearance_rows,
+                &mut e.starts,
                 |r, _, _, c| {
                     clearance[r] = c.distance;
                     Ok(())
@@ -329,6 +333,7 @@ impl<'c, 'a> AdjacentProblem<'c, 'a> {
             self.q_from,
             q,
             &self.clearance_rows,
+            &mut e.starts,
             |r, h, data, c| {
                 // Through the scene: a self-collision pair's distance
                 // does not change with the joints before both parts.

@@ -6,7 +6,7 @@
 
 use super::StepContext;
 use crate::algorithm::{forward_kinematics, Data};
-use crate::collision::{pair_clearance, PairClearance, Scene};
+use crate::collision::{pair_clearance, PairClearance, PairStarts, Scene};
 use crate::error::Result;
 use crate::model::Model;
 use crate::trajectory::{blend, TorqueSamples};
@@ -289,7 +289,10 @@ pub(super) fn nearby_pairs(ctx: &StepContext<'_>, data: &Data) -> Vec<(usize, us
 /// Walks the clearance rows along the cubic `q_from → q`, placing the robot
 /// (into `data`, pose in `pose`) once per run of rows at the same `s`, and
 /// hands each row's index, `h(s)`, the placed robot and its pair clearance
-/// to `visit`.
+/// to `visit`. A hull or box row's GJK starts from its simplex at the last
+/// walk (`starts`, one per row: the solver's iterates, and the values and
+/// derivatives at one iterate, come at nearby or equal poses).
+#[allow(clippy::too_many_arguments)]
 pub(super) fn for_each_clearance_row(
     model: &Model,
     scene: &Scene,
@@ -298,6 +301,7 @@ pub(super) fn for_each_clearance_row(
     q_from: &[f64],
     q: &[f64],
     rows: &[ClearanceRow],
+    starts: &mut PairStarts,
     mut visit: impl FnMut(usize, f64, &Data, PairClearance) -> Result<()>,
 ) -> Result<()> {
     let mut last_s = f64::NAN;
@@ -311,12 +315,8 @@ pub(super) fn for_each_clearance_row(
             forward_kinematics(model, data, pose)?;
             last_s = row.s;
         }
-        visit(
-            r,
-            h,
-            data,
-            pair_clearance(scene, data, row.part, row.obstacle),
-        )?;
+        let c = starts.pair_clearance(scene, data, r, row.part, row.obstacle);
+        visit(r, h, data, c)?;
     }
     Ok(())
 }
