@@ -84,6 +84,16 @@ impl SupportMap for Prism {
     }
 }
 
+/// A point as a support map: its own frame's origin.
+struct Origin;
+
+impl SupportMap for Origin {
+    #[inline]
+    fn local_support_point(&self, _dir: &Vector3<f64>) -> Point3<f64> {
+        Point3::origin()
+    }
+}
+
 /// The core of an obstacle, built once, in world coordinates.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) enum ObstacleCore {
@@ -343,7 +353,15 @@ pub(crate) fn core_contact(
         (RobotCore::Cuboid(c, iso), ObstacleCore::Prism(g)) => {
             support_contact(iso, c, &id, g, warm)
         }
-        (RobotCore::Hull(h, iso), ObstacleCore::Point(p)) => hull_point_contact(iso, h, p),
+        (RobotCore::Hull(h, iso), ObstacleCore::Point(p)) => {
+            // GJK on the hull and the point (warm-started, EPA inside);
+            // parry's projection for a point on the surface, where GJK
+            // knows no direction and the feature normal answers.
+            let at = Isometry3::translation(p.x, p.y, p.z);
+            support_contact(iso, *h, &at, &Origin, warm)
+                .filter(|c| c.dist.abs() > parry3d_f64::math::DEFAULT_EPSILON)
+                .or_else(|| hull_point_contact(iso, h, p))
+        }
         (RobotCore::Hull(h, iso), ObstacleCore::Segment(s)) => {
             support_contact(iso, *h, &id, s, warm)
         }
