@@ -233,7 +233,7 @@ fn bench_panda_meshes_as<M: criterion::measurement::Measurement>(
         for within in [0.1, 0.25, f64::INFINITY] {
             let (mut exact, mut overlapping) = (0, 0);
             for q in qs {
-                clearance_within(&model, &mut data, &scene, q, within, &mut out).unwrap();
+                clearance_within(&model, &mut data, scene, q, within, &mut out).unwrap();
                 for &k in &moving_polytope_pairs {
                     exact += usize::from(out.exact[k]);
                     overlapping += usize::from(out.exact[k] && out.pairs[k].distance < 0.0);
@@ -253,14 +253,14 @@ fn bench_panda_meshes_as<M: criterion::measurement::Measurement>(
         group.bench_function(format!("clearance_with_gradients{label}"), |b| {
             b.iter(|| {
                 k = (k + 1) % qs.len();
-                clearance(&model, &mut data, &scene, black_box(&qs[k]), &mut out).unwrap();
+                clearance(&model, &mut data, scene, black_box(&qs[k]), &mut out).unwrap();
                 black_box(out.pairs[0].distance)
             })
         });
         group.bench_function(format!("in_collision{label}"), |b| {
             b.iter(|| {
                 k = (k + 1) % qs.len();
-                black_box(in_collision(&model, &mut data, &scene, black_box(&qs[k])).unwrap())
+                black_box(in_collision(&model, &mut data, scene, black_box(&qs[k])).unwrap())
             })
         });
         // Exact for every pair within `within` m, a proven lower bound (the
@@ -280,7 +280,7 @@ fn bench_panda_meshes_as<M: criterion::measurement::Measurement>(
                     clearance_within(
                         &model,
                         &mut data,
-                        &scene,
+                        scene,
                         black_box(&qs[k]),
                         within,
                         &mut out,
