@@ -157,6 +157,7 @@ pub fn motion_clearance(
             }
             s
         },
+        |i, h0, h1| speed[i] * (h1 - h0),
         |h, allowance| {
             let step = allowance
                 .iter()
@@ -228,6 +229,15 @@ pub fn piece_clearance(
                 *qj = c0 + s * (c1 + s * (c2 + s * c3));
             }
             s
+        },
+        |i, s0, s1| {
+            let d = s1 - s0;
+            let b: f64 = levers[i * n..(i + 1) * n]
+                .iter()
+                .zip(&coefficients)
+                .map(|(r, [_, c1, c2, c3])| r * (c1 + s0 * (2.0 * c2 + 3.0 * s0 * c3)).abs())
+                .sum();
+            b * d + quadratic[i] * d * d
         },
         |s, allowance| {
             let mut step = f64::INFINITY;
@@ -315,8 +325,17 @@ fn levers(model: &Model, scene: &Scene, q_abs_max: &[f64]) -> Vec<f64> {
 /// stays at least this large for it (every skipped bound is at least the
 /// pose's minimum plus this), so the step is still set by the near pairs.
 /// Capsule pairs, whose exact kernels are as cheap as a bound, are always
-/// exact.
+/// exact. A polytope pair's bound (or exact distance) from an earlier pose,
+/// less the largest displacement of its parts since, is a lower bound too:
+/// while it stays this far above the minimum it stands, and the pair costs
+/// nothing at the pose.
 const SCREEN_DISTANCE: f64 = 0.05;
+
+/// A carried bound stands only while it has lost at most this share of its
+/// height above the pose's minimum (then it is computed afresh): a bound
+/// worn down much further would shrink its parts' allowance, and so the
+/// steps, more than its computation costs.
+const CARRIED_LOSS: f64 = 0.25;
 
 /// Conservative advancement over a motion parameter `x ∈ [0, 1]`:
 /// `pose(x, q)` writes the pose and returns the `s` to report for it;
@@ -328,6 +347,7 @@ fn advance(
     scene: &Scene,
     options: &MotionOptions,
     pose: impl Fn(f64, &mut [f64]) -> f64,
+    moved: impl Fn(usize, f64, f64) -> f64,
     next: impl Fn(f64, &[f64]) -> f64,
 ) -> Result<MotionClearance> {
     let mut part_min = vec![f64::INFINITY; scene.parts().len()];
@@ -338,6 +358,10 @@ fn advance(
     // at the previous pose.
     let mut starts = PairStarts::new(scene.pair_count());
     let first_self = scene.obstacle_pair_count();
+    // Each polytope pair's last computed bound or distance and the `x` it
+    // was computed at: lowered by how far its parts may have moved since,
+    // it is still a lower bound, and stands while it is far enough.
+    let mut carried = vec![(f64::NEG_INFINITY, 0.0); scene.pair_count()];
     let mut result = MotionClearance {
         distance: f64::INFINITY,
         s: 0.0,
@@ -362,15 +386,27 @@ fn advance(
             *slot = f64::INFINITY;
             let robot = scene.robot_core(data, part);
             for obstacle in 0..m {
-                if scene.pair_has_polytope(part, obstacle) {
+                let k = part * m + obstacle;
+                let polytope = scene.pair_has_polytope(part, obstacle);
+                if polytope {
+                    let (b0, x0) = carried[k];
+                    let lost = moved(part, x0, x);
+                    let kept = b0 - lost;
+                    if kept >= best + SCREEN_DISTANCE && lost <= CARRIED_LOSS * (b0 - best) {
+                        *slot = slot.min(kept);
+                        continue;
+                    }
                     let bound = scene.pair_lower_bound(data, part, obstacle);
+                    carried[k] = (bound, x);
                     if bound >= best + SCREEN_DISTANCE {
                         *slot = slot.min(bound);
                         continue;
                     }
                 }
-                let warm = starts.warm(part * m + obstacle);
-                let c = part_clearance(scene, &robot, part, obstacle, warm);
+                let c = part_clearance(scene, &robot, part, obstacle, starts.warm(k));
+                if polytope {
+                    carried[k] = (c.distance, x);
+                }
                 *slot = slot.min(c.distance);
                 best = best.min(c.distance);
                 if c.distance < result.distance {
@@ -382,14 +418,28 @@ fn advance(
         }
         for (pair, slot) in self_min.iter_mut().enumerate() {
             let part = scene.self_pairs()[pair].0;
-            if scene.pair_has_polytope(part, m + pair) {
+            let other = scene.self_pairs()[pair].1;
+            let k = first_self + pair;
+            let polytope = scene.pair_has_polytope(part, m + pair);
+            if polytope {
+                let (b0, x0) = carried[k];
+                let lost = moved(part, x0, x) + moved(other, x0, x);
+                let kept = b0 - lost;
+                if kept >= best + SCREEN_DISTANCE && lost <= CARRIED_LOSS * (b0 - best) {
+                    *slot = kept;
+                    continue;
+                }
                 let bound = scene.pair_lower_bound(data, part, m + pair);
+                carried[k] = (bound, x);
                 if bound >= best + SCREEN_DISTANCE {
                     *slot = bound;
                     continue;
                 }
             }
-            let c = self_clearance(scene, data, pair, starts.warm(first_self + pair));
+            let c = self_clearance(scene, data, pair, starts.warm(k));
+            if polytope {
+                carried[k] = (c.distance, x);
+            }
             *slot = c.distance;
             best = best.min(c.distance);
             if c.distance < result.distance {
