@@ -459,33 +459,6 @@ pub fn min_clearance(
     Ok(min_clearance_after_fk(scene, data, stop_below, None))
 }
 
-/// [`min_clearance`] (same answer) with each pair's GJK started from its
-/// last simplex in `starts` (one per pair of the scene, pair order): for
-/// a caller that checks a sequence of nearby poses.
-pub(crate) fn min_clearance_from(
-    model: &Model,
-    data: &mut Data,
-    scene: &Scene,
-    q: &[f64],
-    stop_below: f64,
-    starts: &mut PairStarts,
-) -> Result<Option<PairClearance>> {
-    check(model, data, scene, q)?;
-    crate::error::check_len(
-        "starts (built for another scene)",
-        scene.pair_count(),
-        starts.starts.len(),
-    )?;
-    forward_kinematics(model, data, q)?;
-    scene.check_poses(data)?;
-    Ok(min_clearance_after_fk(
-        scene,
-        data,
-        stop_below,
-        Some(starts),
-    ))
-}
-
 /// The minimum by branch and bound: a pair whose lower bound (bounding
 /// spheres; capsules too for a mesh hull, [`Scene::pair_lower_bound`]) is
 /// already above the best distance so far cannot be the

@@ -290,8 +290,8 @@ pub(super) fn nearby_pairs(ctx: &StepContext<'_>, data: &Data) -> Vec<(usize, us
 /// (into `data`, pose in `pose`) once per run of rows at the same `s`, and
 /// hands each row's index, `h(s)`, the placed robot and its pair clearance
 /// to `visit`. A hull or box row's GJK starts from its simplex at the last
-/// walk (`starts`, one per row: the solver's iterates, and the values and
-/// derivatives at one iterate, come at nearby or equal poses).
+/// walk (`starts`, one per row of the caller's list, of which `rows`
+/// begins at row `first`: the solver's iterates come at nearby poses).
 #[allow(clippy::too_many_arguments)]
 pub(super) fn for_each_clearance_row(
     model: &Model,
@@ -301,7 +301,7 @@ pub(super) fn for_each_clearance_row(
     q_from: &[f64],
     q: &[f64],
     rows: &[ClearanceRow],
-    starts: &mut PairStarts,
+    (starts, first): (&mut PairStarts, usize),
     mut visit: impl FnMut(usize, f64, &Data, PairClearance) -> Result<()>,
 ) -> Result<()> {
     let mut last_s = f64::NAN;
@@ -315,7 +315,7 @@ pub(super) fn for_each_clearance_row(
             forward_kinematics(model, data, pose)?;
             last_s = row.s;
         }
-        let c = starts.pair_clearance(scene, data, r, row.part, row.obstacle);
+        let c = starts.pair_clearance(scene, data, first + r, row.part, row.obstacle);
         visit(r, h, data, c)?;
     }
     Ok(())

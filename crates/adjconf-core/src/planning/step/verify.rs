@@ -2,14 +2,17 @@
 //! connections: the tracked point on its target (steps only), condition 2,
 //! the joint limits, the closed-form minimum time and the torques at its
 //! samples, and the clearance along the whole motion by the motion-check
-//! policy of [`crate::collision::dense_clearance`]. Before this function
+//! policy of [`crate::collision::dense_clearance`] (computed as
+//! `dense.rs` does: the same answer to the bit, skipping the poses and
+//! parts proven not to lower it). Before this function
 //! existed the connections used other tolerances (condition 2 at
 //! `r_min/2 + 1e-9`); now both use the SPEC's.
 
+use super::dense::dense_clearance_skipping;
 use super::outcome::Rejection;
 use super::StepContext;
 use crate::algorithm::{forward_kinematics, point_position, Data};
-use crate::collision::{dense_clearance, CLEARANCE_TOLERANCE};
+use crate::collision::CLEARANCE_TOLERANCE;
 use crate::error::Result;
 use crate::trajectory::{minimum_time, MinimumTime, TorqueSamples};
 use nalgebra::Vector3;
@@ -54,6 +57,23 @@ pub fn verify_motion(
     q: &[f64],
     target: Option<&Vector3<f64>>,
 ) -> Result<Verdict> {
+    verify_with_samples(ctx, data, samples, q_from, from_points, q, target, false)
+}
+
+/// [`verify_motion`]; with `samples_current`, `samples` already hold the
+/// torques of `q_from → q` (a step's last row check computed them) and
+/// are not computed again.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn verify_with_samples(
+    ctx: &StepContext<'_>,
+    data: &mut Data,
+    samples: &mut TorqueSamples,
+    q_from: &[f64],
+    from_points: &[Vector3<f64>],
+    q: &[f64],
+    target: Option<&Vector3<f64>>,
+    samples_current: bool,
+) -> Result<Verdict> {
     let model = ctx.model;
     let settings = &ctx.settings;
     forward_kinematics(model, data, q)?;
@@ -75,7 +95,9 @@ pub fn verify_motion(
     if let Err(e) = model.check_within_limits("q", q, JOINT_LIMIT_TOLERANCE) {
         return Ok(Verdict::Rejected(Rejection::JointLimits(e.to_string())));
     }
-    samples.compute(model, data, q_from, q)?;
+    if !samples_current {
+        samples.compute(model, data, q_from, q)?;
+    }
     let timing = match minimum_time(model, samples) {
         Ok(t) => t,
         Err(e) => return Ok(Verdict::Rejected(Rejection::Timing(e.to_string()))),
@@ -95,7 +117,7 @@ pub fn verify_motion(
     }
     let mut clearance = f64::INFINITY;
     if let Some(scene) = ctx.scene {
-        let along = dense_clearance(model, data, scene, q_from, q, settings.margin)?;
+        let along = dense_clearance_skipping(model, data, scene, q_from, q, settings.margin)?;
         clearance = along.distance;
         if along.distance < settings.margin - CLEARANCE_TOLERANCE {
             return Ok(Verdict::Rejected(Rejection::Clearance {
