@@ -59,6 +59,9 @@ pub fn dense_clearance(
     )?;
     let n = model.dof();
     let mut q = vec![0.0; n];
+    // Cold GJK starts at each pose (no kept starts): the step
+    // verification's pose-skipping version of this check is compared with
+    // it bit for bit, and computes its pairs from cold starts.
     for j in 0..DENSE_POSES {
         let s = j as f64 / (DENSE_POSES - 1) as f64;
         let h = blend(s).0;

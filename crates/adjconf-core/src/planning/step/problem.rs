@@ -16,7 +16,7 @@ use super::StepContext;
 use crate::algorithm::{
     forward_kinematics, point_jacobian, point_position, rnea, Data, RneaTangent,
 };
-use crate::collision::{pair_clearance, pair_gradient_entry};
+use crate::collision::{pair_gradient_entry, PairStarts};
 use crate::error::Result;
 use crate::optim::{ConstraintRef, Problem};
 use crate::trajectory::blend;
@@ -41,6 +41,8 @@ pub(super) struct Evaluation {
     dtau_dq: Vec<f64>,
     dtau_du: Vec<f64>,
     clearance_gradient: DMatrix<f64>,
+    /// Each clearance row's GJK start (its last simplex).
+    starts: PairStarts,
     q_s: Vec<f64>,
     qd_s: Vec<f64>,
     qdd_s: Vec<f64>,
@@ -113,6 +115,7 @@ impl<'c, 'a> AdjacentProblem<'c, 'a> {
             dtau_dq: vec![0.0; ns * n * n],
             dtau_du: vec![0.0; ns * n],
             clearance_gradient: DMatrix::zeros(rows, n),
+            starts: PairStarts::new(rows),
             q_s: vec![0.0; n],
             qd_s: vec![0.0; n],
             qdd_s: vec![0.0; n],
@@ -236,7 +239,9 @@ impl<'c, 'a> AdjacentProblem<'c, 'a> {
             if let (Some(scene), Some(k)) = (scene, self.sample_runs[t]) {
                 for r in self.row_runs[k].1.clone() {
                     let row = &self.clearance_rows[r];
-                    let c = pair_clearance(scene, &e.data, row.part, row.obstacle);
+                    let c = e
+                        .starts
+                        .pair_clearance(scene, &e.data, r, row.part, row.obstacle);
                     clearance_row(
                         scene,
                         &e.data,
@@ -261,6 +266,7 @@ impl<'c, 'a> AdjacentProblem<'c, 'a> {
                     self.q_from,
                     q,
                     &self.clearance_rows[run],
+                    (&mut e.starts, start),
                     |r, h, data, c| {
                         clearance_row(scene, data, (clearance, gradient), start + r, h, &c);
                         Ok(())
