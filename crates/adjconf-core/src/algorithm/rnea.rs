@@ -113,6 +113,13 @@ pub fn gravity_torque(model: &Model, data: &mut Data, q: &[f64], tau: &mut [f64]
     check_state(model, data, q)?;
     check_len("tau", model.dof(), tau.len())?;
     forward_kinematics_unchecked(model, data, q);
+    gravity_pass(model, data, tau);
+    Ok(())
+}
+
+/// The gravity torque's one backward pass, after forward kinematics (the
+/// body poses and motion subspaces in `data` are those of the state).
+pub(crate) fn gravity_pass(model: &Model, data: &Data, tau: &mut [f64]) {
     // With q̇ = q̈ = 0 each body only feels −g: f = [c × m(−g); m(−g)].
     let minus_g = -model.gravity;
     let mut carried = Force::ZERO;
@@ -127,7 +134,6 @@ pub fn gravity_torque(model: &Model, data: &mut Data, q: &[f64], tau: &mut [f64]
         });
         tau[i - 1] = data.motion_subspaces[i - 1].dot(&carried);
     }
-    Ok(())
 }
 
 /// Largest joint travel (rad) of a cubic whose sines and cosines

@@ -9,8 +9,8 @@
 //! closed-form. The rest-to-rest cubic (SPEC §3) and the smoothed spline
 //! (SPEC §4 b) are both timed this way.
 
-use crate::algorithm::{gravity_torque, rnea_with_gravity, Data};
-use crate::error::Result;
+use crate::algorithm::{gravity_pass, rnea_with_gravity, Data};
+use crate::error::{check_len, Result};
 use crate::model::Model;
 use nalgebra::Vector3;
 
@@ -27,7 +27,11 @@ pub(crate) fn split_torque(
     gravity: &mut [f64],
 ) -> Result<()> {
     rnea_with_gravity(model, data, q, qd, qdd, &Vector3::zeros(), inertial)?;
-    gravity_torque(model, data, q, gravity)
+    // The same configuration: the poses forward kinematics just placed serve
+    // the gravity pass too (the same bits as `gravity_torque`).
+    check_len("gravity", model.dof(), gravity.len())?;
+    gravity_pass(model, data, gravity);
+    Ok(())
 }
 
 /// [`split_torque`] of one state into row `row` of row-major `rows × n`
