@@ -13,8 +13,10 @@ use adjconf::collision::{
     min_clearance, motion_clearance, MotionOptions, MotionProfile, Obstacle, Scene,
 };
 use adjconf::model::Model;
-use adjconf::planning::{smooth, AdjacentSettings, Plan, StepContext};
+use adjconf::planning::smooth::smooth_every_sample;
+use adjconf::planning::{plan, smooth, AdjacentSettings, Plan, Smoothing, StepContext};
 use adjconf::scenario::{builtin, Scenario};
+use adjconf::trajectory::spline_time::time_spline_every_sample;
 use adjconf::trajectory::{time_spline, SplineTiming};
 
 /// Torque ratio allowed above 1 on the 16 × denser re-sampling: the timing
@@ -309,4 +311,87 @@ fn a_colliding_spline_is_not_used_and_the_plan_falls_back_to_the_chain() {
     assert_eq!(knots.len(), plan.path_edge_times.len() + 1);
     assert!((knots.last().unwrap() - plan.report.path_time).abs() < 1e-12);
     assert!(plan.smoothed_trajectory(&model, 0.0).is_err());
+}
+
+/// Every output of the timing and of the smoothing, bit for bit (all but
+/// the wall time).
+fn assert_same_smoothing(label: &str, got: &Smoothing, want: &Smoothing) {
+    assert_eq!(got.spline, want.spline, "{label}: spline");
+    for (what, a, b) in [
+        ("candidate_time", got.candidate_time, want.candidate_time),
+        ("torque_ratio", got.torque_ratio, want.torque_ratio),
+        ("clearance", got.clearance, want.clearance),
+    ] {
+        assert_eq!(a.to_bits(), b.to_bits(), "{label}: {what} {a} vs {b}");
+    }
+    assert_eq!(got.status, want.status, "{label}: status");
+}
+
+/// The timing's search stops evaluating a shape at the first sample that
+/// proves it no faster; on every PUMA 560 benchmark's path it returns what
+/// evaluating every sample of every shape returns (the reference kept for
+/// this comparison): the same spline, time, torque ratio, binding, shape
+/// count, and so the same smoothing. Also with velocity limits that bind
+/// (the peak-speed bounds of the search) and with a position limit the
+/// spline's overshoot meets (shapes rejected before any dynamics).
+#[test]
+fn smoothing_stopping_at_the_first_violation_equals_evaluating_every_sample() {
+    let mut compared = 0;
+    for (name, text) in builtin().iter().filter(|(n, _)| n.starts_with("puma560")) {
+        let scenario = Scenario::from_toml_str(text, None).unwrap();
+        let mut task = scenario.task.as_ref().unwrap().plan_task(&scenario.solver);
+        task.fastest.enabled = false;
+        let scene = scenario.scene().unwrap();
+        let scene = (!scenario.obstacles.is_empty()).then_some(&scene);
+        let model = &scenario.model;
+        let planned = plan(model, scene, &task, &|_, _| {}).unwrap();
+        let configs = planned.path_configurations();
+        let edges = &planned.path_edge_times;
+        let ctx = StepContext::new(model, scene, task.step.clone()).unwrap();
+        let reference = smooth_every_sample(&ctx, &configs, edges);
+        assert!(reference.used(), "{name}: {}", reference.status);
+        assert_same_smoothing(name, &planned.smoothing, &reference);
+        assert_same_smoothing(name, &smooth(&ctx, &configs, edges), &reference);
+
+        let mut variants = vec![(format!("{name}"), model.clone())];
+        let mut slow = model.clone();
+        for joint in &mut slow.joints {
+            joint.velocity_limit = 3.0;
+        }
+        variants.push((format!("{name}, 3 rad/s"), slow));
+        // Joint 1's upper limit just above the waypoints' largest value:
+        // some shapes overshoot it, others not.
+        let mut tight = model.clone();
+        let top = configs
+            .iter()
+            .map(|c| c[1])
+            .fold(f64::NEG_INFINITY, f64::max);
+        tight.joints[1].limits[1] = top + 1e-3;
+        variants.push((format!("{name}, tight joint 2"), tight));
+        let settings = SplineTiming::default();
+        for (label, model) in &variants {
+            let mut data = Data::new(model);
+            let got = time_spline(model, &mut data, &configs, edges, &settings);
+            let want = time_spline_every_sample(model, &mut data, &configs, edges, &settings);
+            match (got, want) {
+                (Ok(got), Ok(want)) => {
+                    assert_eq!(got, want, "{label}");
+                    assert_eq!(got.time.to_bits(), want.time.to_bits(), "{label}");
+                    compared += 1;
+                }
+                (Err(a), Err(b)) => assert_eq!(a.to_string(), b.to_string(), "{label}"),
+                (a, b) => panic!("{label}: {a:?} vs {b:?}"),
+            }
+        }
+        // The velocity limits bind: the spline is slower than without them.
+        let mut data = Data::new(&variants[1].1);
+        let slow = time_spline(&variants[1].1, &mut data, &configs, edges, &settings).unwrap();
+        assert!(
+            slow.time > reference.candidate_time * 1.01,
+            "{name}: 3 rad/s does not bind ({} s vs {} s)",
+            slow.time,
+            reference.candidate_time
+        );
+    }
+    assert!(compared >= 14, "only {compared} timings compared");
 }

@@ -13,7 +13,8 @@ use crate::collision::{
 };
 use crate::error::Result;
 use crate::model::Model;
-use crate::trajectory::{time_spline, CubicSpline, SplineTiming};
+use crate::trajectory::spline_time::time_spline_every_sample;
+use crate::trajectory::{time_spline, CubicSpline, SplineTiming, TimedSpline};
 use std::time::Instant;
 
 /// The smoothed trajectory of a plan and why it is or is not used.
@@ -67,11 +68,36 @@ impl Smoothing {
 /// spline's starting intervals), among `ctx.scene`'s obstacles with
 /// `ctx.settings.margin`. Never fails: what goes wrong is the status.
 pub fn smooth(ctx: &StepContext<'_>, configs: &[Vec<f64>], edge_times: &[f64]) -> Smoothing {
+    smooth_timed_by(ctx, configs, edge_times, time_spline)
+}
+
+/// [`smooth`] with the spline timed by
+/// [`time_spline_every_sample`](crate::trajectory::spline_time::time_spline_every_sample),
+/// the timing as it was before its search stopped at the first deciding
+/// sample: the same result, bit for bit (the equivalence test's reference).
+#[doc(hidden)]
+pub fn smooth_every_sample(
+    ctx: &StepContext<'_>,
+    configs: &[Vec<f64>],
+    edge_times: &[f64],
+) -> Smoothing {
+    smooth_timed_by(ctx, configs, edge_times, time_spline_every_sample)
+}
+
+/// How the spline is timed: [`time_spline`] or its reference.
+type Timing = fn(&Model, &mut Data, &[Vec<f64>], &[f64], &SplineTiming) -> Result<TimedSpline>;
+
+fn smooth_timed_by(
+    ctx: &StepContext<'_>,
+    configs: &[Vec<f64>],
+    edge_times: &[f64],
+    timing: Timing,
+) -> Smoothing {
     let started = Instant::now();
     let mut result = if configs.len() < 2 {
         Smoothing::rejected("not used: no path".into())
     } else {
-        candidate(ctx, configs, edge_times)
+        candidate(ctx, configs, edge_times, timing)
             .unwrap_or_else(|e| Smoothing::rejected(format!("not used: {e}")))
     };
     result.seconds = started.elapsed().as_secs_f64();
@@ -79,10 +105,15 @@ pub fn smooth(ctx: &StepContext<'_>, configs: &[Vec<f64>], edge_times: &[f64]) -
 }
 
 /// Times the spline, then rejects it when slower than (a) or colliding.
-fn candidate(ctx: &StepContext<'_>, configs: &[Vec<f64>], edge_times: &[f64]) -> Result<Smoothing> {
+fn candidate(
+    ctx: &StepContext<'_>,
+    configs: &[Vec<f64>],
+    edge_times: &[f64],
+    timing: Timing,
+) -> Result<Smoothing> {
     let model = ctx.model;
     let mut data = Data::new(model);
-    let timed = time_spline(
+    let timed = timing(
         model,
         &mut data,
         configs,

@@ -312,18 +312,46 @@ fn shape_error(
             reason: "gravity alone saturates a torque limit on it: no speed is feasible".into(),
         });
     }
-    for (j, (joint, [lo, hi])) in model.joints.iter().zip(spline.ranges()).enumerate() {
+    if let Some((j, joint, [lo, hi])) = outside_limits(model, spline) {
         let [min, max] = joint.limits;
-        if lo < min || hi > max {
-            return Some(Error::Infeasible {
-                what: format!("smoothed spline, joint {j} ('{}')", joint.name),
-                reason: format!(
-                    "it spans [{lo:.4}, {hi:.4}] between the waypoints, outside the limits [{min}, {max}]"
-                ),
-            });
-        }
+        return Some(Error::Infeasible {
+            what: format!("smoothed spline, joint {j} ('{}')", joint.name),
+            reason: format!(
+                "it spans [{lo:.4}, {hi:.4}] between the waypoints, outside the limits [{min}, {max}]"
+            ),
+        });
     }
     None
+}
+
+/// The first joint whose range over `spline` leaves its position limits,
+/// with that range (as [`CubicSpline::ranges`] gives it, without
+/// allocating).
+fn outside_limits<'m>(
+    model: &'m Model,
+    spline: &CubicSpline,
+) -> Option<(usize, &'m crate::model::Joint, [f64; 2])> {
+    model.joints.iter().enumerate().find_map(|(j, joint)| {
+        let [lo, hi] = spline
+            .pieces()
+            .map(|p| p.range(j))
+            .fold([f64::INFINITY, f64::NEG_INFINITY], |[lo, hi], [a, b]| {
+                [lo.min(a), hi.max(b)]
+            });
+        let [min, max] = joint.limits;
+        (lo < min || hi > max).then_some((j, joint, [lo, hi]))
+    })
+}
+
+/// How the compass search decides whether a move gains.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Search {
+    /// Stop evaluating a shape at the first sample that proves it slower
+    /// than the threshold ([`Timer::gain`]).
+    FirstViolation,
+    /// Every sample of every shape, as [`Timer::scale`] does: the reference
+    /// the first mode is tested against.
+    EverySample,
 }
 
 /// One spline re-timed over and over on one torque grid.
@@ -364,6 +392,115 @@ impl Timer<'_> {
     }
 }
 
+impl Timer<'_> {
+    /// Whether shape `h` at its fastest feasible scale takes less than
+    /// `threshold` seconds: `Some(time)` with `h` scaled to it, exactly as
+    /// [`Timer::time`] would give them, `None` when it does not (or no
+    /// scale is feasible). `hint` is a sample row to evaluate first; it is
+    /// set to the row that decided a `None`.
+    ///
+    /// Why it can stop early and still decide as [`Timer::time`]: the
+    /// shape's `u*` is the minimum of the per-sample bounds, so the running
+    /// minimum `m` only falls as samples are added, the scale `c = 1/√m`
+    /// only grows (rounded `√` and division are monotone), and so does the
+    /// rounded sum `Σ c·h_i`. Once that sum is no longer below `threshold`,
+    /// the exact time is not either. Every other rejection of
+    /// [`shape_error`] (a joint outside its limits, gravity overloading a
+    /// pose, `u* ≤ 0` or `∞`) is also "no gain" there. The samples are the
+    /// same states as [`TorqueGrid::fill`]'s, so the bounds are the same
+    /// numbers; only the order differs, which a minimum does not see.
+    fn gain(
+        &mut self,
+        data: &mut Data,
+        h: &mut [f64],
+        threshold: f64,
+        hint: &mut usize,
+    ) -> Result<Option<f64>> {
+        self.evaluations += 1;
+        self.spline.set_intervals(h)?;
+        if outside_limits(self.model, &self.spline).is_some() {
+            return Ok(None);
+        }
+        let (model, grid, spline) = (self.model, &mut self.grid, &self.spline);
+        let n = grid.dof;
+        let time_at = |u: f64| {
+            let c = 1.0 / u.sqrt();
+            h.iter().map(|hi| hi * c).sum::<f64>()
+        };
+        // The velocity bound at each piece's inner peak of |q̇| (cheap: no
+        // dynamics), as `fill` and `bounds` take it.
+        let mut m = f64::INFINITY;
+        if model.joints.iter().any(|j| j.velocity_limit.is_finite()) {
+            for piece in spline.pieces() {
+                piece.sample(0.0, &mut grid.q, &mut grid.qd, &mut grid.qdd_start)?;
+                piece.sample(1.0, &mut grid.q, &mut grid.qd, &mut grid.qdd_end)?;
+                for (k, joint) in model.joints.iter().enumerate() {
+                    let (a, b) = (grid.qdd_start[k], grid.qdd_end[k]);
+                    if a * b < 0.0 && joint.velocity_limit.is_finite() {
+                        piece.sample(a / (a - b), &mut grid.q, &mut grid.qd, &mut grid.qdd)?;
+                        let w = grid.qd[k].abs();
+                        if w > 0.0 {
+                            m = m.min((joint.velocity_limit / w).powi(2));
+                        }
+                    }
+                }
+            }
+            if m <= 0.0 || !(time_at(m) < threshold) {
+                return Ok(None);
+            }
+        }
+        let rows = grid.rows();
+        let first = (*hint < rows).then_some(*hint);
+        for row in first
+            .into_iter()
+            .chain((0..rows).filter(|&r| Some(r) != first))
+        {
+            let (i, s) = grid.at(row);
+            if let Some(piece) = spline.piece(i) {
+                piece.sample(s, &mut grid.q, &mut grid.qd, &mut grid.qdd)?;
+            }
+            let state = [&grid.q[..], &grid.qd, &grid.qdd];
+            split_torque_row(
+                model,
+                data,
+                state,
+                &mut grid.inertial,
+                &mut grid.gravity,
+                row,
+            )?;
+            let at = row * n..(row + 1) * n;
+            let bound = match largest_u(model, &grid.inertial[at.clone()], &grid.gravity[at]) {
+                Ok(b) => b.u,
+                Err(_) => {
+                    *hint = row;
+                    return Ok(None);
+                }
+            };
+            let mut u = bound;
+            for (k, joint) in model.joints.iter().enumerate() {
+                let w = grid.qd[k].abs();
+                if joint.velocity_limit.is_finite() && w > 0.0 {
+                    u = u.min((joint.velocity_limit / w).powi(2));
+                }
+            }
+            if u < m {
+                m = u;
+                if m <= 0.0 || !(time_at(m) < threshold) {
+                    *hint = row;
+                    return Ok(None);
+                }
+            }
+        }
+        if m.is_infinite() {
+            return Ok(None);
+        }
+        // As `time`: the scale, the scaled intervals, their sum.
+        let c = 1.0 / m.sqrt();
+        h.iter_mut().for_each(|hi| *hi *= c);
+        Ok(Some(h.iter().sum()))
+    }
+}
+
 /// The fastest spline through `points` (configurations of `model`) within
 /// its torque and joint limits, starting from the knot intervals `initial`
 /// (see the [module docs](self) for the method). An error when no scale of
@@ -375,6 +512,39 @@ pub fn time_spline<P: AsRef<[f64]>>(
     points: &[P],
     initial: &[f64],
     settings: &SplineTiming,
+) -> Result<TimedSpline> {
+    time_spline_with(
+        model,
+        data,
+        points,
+        initial,
+        settings,
+        Search::FirstViolation,
+    )
+}
+
+/// [`time_spline`] evaluating every sample of every shape the compass
+/// search tries, as it did before it stopped at the first sample that
+/// decides: the same result, bit for bit, only slower. Kept as the
+/// reference the equivalence test compares [`time_spline`] with.
+#[doc(hidden)]
+pub fn time_spline_every_sample<P: AsRef<[f64]>>(
+    model: &Model,
+    data: &mut Data,
+    points: &[P],
+    initial: &[f64],
+    settings: &SplineTiming,
+) -> Result<TimedSpline> {
+    time_spline_with(model, data, points, initial, settings, Search::EverySample)
+}
+
+fn time_spline_with<P: AsRef<[f64]>>(
+    model: &Model,
+    data: &mut Data,
+    points: &[P],
+    initial: &[f64],
+    settings: &SplineTiming,
+    search: Search,
 ) -> Result<TimedSpline> {
     settings.validate()?;
     let n = model.dof();
@@ -418,16 +588,27 @@ pub fn time_spline<P: AsRef<[f64]>>(
 
     // Polish: a compass search, one interval at a time, halving its step
     // when no move gains.
+    // A move usually fails where it failed last time: each move (interval,
+    // direction) starts at the sample row that decided its last failure.
     let mut step = COMPASS_STEP;
     let mut trial = best.clone();
+    let mut hints = vec![usize::MAX; 2 * pieces];
     while step >= COMPASS_MIN_STEP && timer.evaluations < settings.max_evaluations {
         let mut gained = false;
         for i in 0..pieces {
-            for factor in [1.0 - step, 1.0 + step] {
+            for (d, factor) in [1.0 - step, 1.0 + step].into_iter().enumerate() {
                 trial.copy_from_slice(&best);
                 trial[i] *= factor;
-                let time = timer.time(data, &mut trial)?;
-                if time < best_time * (1.0 - GAIN) {
+                let threshold = best_time * (1.0 - GAIN);
+                let time = match search {
+                    Search::FirstViolation => {
+                        timer.gain(data, &mut trial, threshold, &mut hints[2 * i + d])?
+                    }
+                    Search::EverySample => {
+                        Some(timer.time(data, &mut trial)?).filter(|&t| t < threshold)
+                    }
+                };
+                if let Some(time) = time {
                     best_time = time;
                     best.copy_from_slice(&trial);
                     gained = true;
