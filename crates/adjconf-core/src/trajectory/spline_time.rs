@@ -32,6 +32,15 @@
 //!    interval gains (10 % down to 0.2 %). Every shape tried is scaled to
 //!    feasibility by step 1 and only gains are kept, so the result is never
 //!    slower than the scaled starting spline, whatever the heuristics do.
+//!    A compass move only needs a yes/no (is its time below the best one?),
+//!    so its shape is evaluated sample by sample and dropped at the first
+//!    sample whose bound already makes it no faster, starting at the row
+//!    that decided the same move's last failure; only a move that gains is
+//!    evaluated on every sample, for its exact scale. This decides exactly
+//!    as evaluating every sample (`Timer::gain` says why) and costs
+//!    a few samples instead of the whole grid for most moves;
+//!    [`time_spline_every_sample`] keeps the exhaustive search as the
+//!    reference the tests compare with.
 //! 3. **A denser final check.** The kept spline is rescaled once more so that
 //!    the torque limits hold exactly on a grid [`SplineTiming::check_samples`]
 //!    per piece, `check_samples / samples` times denser than the grid it was
