@@ -353,7 +353,7 @@ fn smoothing_stopping_at_the_first_violation_equals_evaluating_every_sample() {
         assert_same_smoothing(name, &planned.smoothing, &reference);
         assert_same_smoothing(name, &smooth(&ctx, &configs, edges), &reference);
 
-        let mut variants = vec![(format!("{name}"), model.clone())];
+        let mut variants = vec![(name.to_string(), model.clone())];
         let mut slow = model.clone();
         for joint in &mut slow.joints {
             joint.velocity_limit = 3.0;

@@ -436,6 +436,10 @@ impl Timer<'_> {
             let c = 1.0 / u.sqrt();
             h.iter().map(|hi| hi * c).sum::<f64>()
         };
+        // Not below the threshold (NaN included), or no scale at all.
+        let no_faster = |u: f64| {
+            u <= 0.0 || time_at(u).partial_cmp(&threshold) != Some(std::cmp::Ordering::Less)
+        };
         // The velocity bound at each piece's inner peak of |q̇| (cheap: no
         // dynamics), as `fill` and `bounds` take it.
         let mut m = f64::INFINITY;
@@ -454,7 +458,7 @@ impl Timer<'_> {
                     }
                 }
             }
-            if m <= 0.0 || !(time_at(m) < threshold) {
+            if no_faster(m) {
                 return Ok(None);
             }
         }
@@ -494,7 +498,7 @@ impl Timer<'_> {
             }
             if u < m {
                 m = u;
-                if m <= 0.0 || !(time_at(m) < threshold) {
+                if no_faster(m) {
                     *hint = row;
                     return Ok(None);
                 }
