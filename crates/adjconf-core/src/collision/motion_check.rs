@@ -27,6 +27,34 @@ pub const ADVANCEMENT_RELATIVE: f64 = 0.05;
 /// Evenly spaced poses [`dense_clearance`] checks besides the advancement.
 pub const DENSE_POSES: usize = 101;
 
+/// The conservative advancement of [`dense_clearance`] alone, along the
+/// rest-to-rest cubic `q0 → q1` with the policy's tolerances and `margin`
+/// as its level: the first half of the dense check, shared with the step
+/// verification's pose-skipping version of it.
+pub(crate) fn dense_advancement(
+    model: &Model,
+    data: &mut Data,
+    scene: &Scene,
+    q0: &[f64],
+    q1: &[f64],
+    margin: f64,
+) -> Result<MotionClearance> {
+    motion_clearance(
+        model,
+        data,
+        scene,
+        q0,
+        q1,
+        MotionProfile::Cubic,
+        &MotionOptions {
+            tolerance: ADVANCEMENT_TOLERANCE,
+            relative_tolerance: ADVANCEMENT_RELATIVE,
+            level: margin,
+            ..MotionOptions::default()
+        },
+    )
+}
+
 /// The smallest clearance along the rest-to-rest cubic `q0 → q1`, checked
 /// densely as SPEC §3 asks: at [`DENSE_POSES`] evenly spaced poses, and
 /// between them by conservative advancement (which cannot step over a thin
@@ -43,20 +71,7 @@ pub fn dense_clearance(
     q1: &[f64],
     margin: f64,
 ) -> Result<MotionClearance> {
-    let mut along = motion_clearance(
-        model,
-        data,
-        scene,
-        q0,
-        q1,
-        MotionProfile::Cubic,
-        &MotionOptions {
-            tolerance: ADVANCEMENT_TOLERANCE,
-            relative_tolerance: ADVANCEMENT_RELATIVE,
-            level: margin,
-            ..MotionOptions::default()
-        },
-    )?;
+    let mut along = dense_advancement(model, data, scene, q0, q1, margin)?;
     let n = model.dof();
     let mut q = vec![0.0; n];
     // Cold GJK starts at each pose (no kept starts): the step

@@ -198,23 +198,35 @@ impl TorqueGrid {
         spline.knots()[piece] + s * spline.intervals()[piece]
     }
 
+    /// Samples `spline` at sample `row` (its state left in `q`, `qd`,
+    /// `qdd`) and writes `a` and `g` there.
+    fn fill_row(
+        &mut self,
+        model: &Model,
+        data: &mut Data,
+        spline: &CubicSpline,
+        row: usize,
+    ) -> Result<()> {
+        let (i, s) = self.at(row);
+        if let Some(piece) = spline.piece(i) {
+            piece.sample(s, &mut self.q, &mut self.qd, &mut self.qdd)?;
+        }
+        let state = [&self.q[..], &self.qd, &self.qdd];
+        split_torque_row(
+            model,
+            data,
+            state,
+            &mut self.inertial,
+            &mut self.gravity,
+            row,
+        )
+    }
+
     /// Fills `a` and `g` at every sample of `spline`.
     fn fill(&mut self, model: &Model, data: &mut Data, spline: &CubicSpline) -> Result<()> {
         let n = self.dof;
         for row in 0..self.rows() {
-            let (i, s) = self.at(row);
-            if let Some(piece) = spline.piece(i) {
-                piece.sample(s, &mut self.q, &mut self.qd, &mut self.qdd)?;
-            }
-            let state = [&self.q[..], &self.qd, &self.qdd];
-            split_torque_row(
-                model,
-                data,
-                state,
-                &mut self.inertial,
-                &mut self.gravity,
-                row,
-            )?;
+            self.fill_row(model, data, spline, row)?;
             for k in 0..n {
                 self.speed[row * n + k] = self.qd[k].abs();
             }
@@ -468,19 +480,7 @@ impl Timer<'_> {
             .into_iter()
             .chain((0..rows).filter(|&r| Some(r) != first))
         {
-            let (i, s) = grid.at(row);
-            if let Some(piece) = spline.piece(i) {
-                piece.sample(s, &mut grid.q, &mut grid.qd, &mut grid.qdd)?;
-            }
-            let state = [&grid.q[..], &grid.qd, &grid.qdd];
-            split_torque_row(
-                model,
-                data,
-                state,
-                &mut grid.inertial,
-                &mut grid.gravity,
-                row,
-            )?;
+            grid.fill_row(model, data, spline, row)?;
             let at = row * n..(row + 1) * n;
             let bound = match largest_u(model, &grid.inertial[at.clone()], &grid.gravity[at]) {
                 Ok(b) => b.u,

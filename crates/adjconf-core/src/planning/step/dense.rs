@@ -21,10 +21,7 @@
 //! the policy (checked to the bit by the tests below).
 
 use crate::algorithm::{forward_kinematics, Data};
-use crate::collision::{
-    motion_clearance, pair_clearance, MotionClearance, MotionOptions, MotionProfile, Scene,
-    ADVANCEMENT_RELATIVE, ADVANCEMENT_TOLERANCE, DENSE_POSES,
-};
+use crate::collision::{dense_advancement, pair_clearance, MotionClearance, Scene, DENSE_POSES};
 use crate::error::Result;
 use crate::model::{JointKind, Model};
 use crate::trajectory::blend;
@@ -46,20 +43,7 @@ pub fn dense_clearance_skipping(
     q1: &[f64],
     margin: f64,
 ) -> Result<MotionClearance> {
-    let mut along = motion_clearance(
-        model,
-        data,
-        scene,
-        q0,
-        q1,
-        MotionProfile::Cubic,
-        &MotionOptions {
-            tolerance: ADVANCEMENT_TOLERANCE,
-            relative_tolerance: ADVANCEMENT_RELATIVE,
-            level: margin,
-            ..MotionOptions::default()
-        },
-    )?;
+    let mut along = dense_advancement(model, data, scene, q0, q1, margin)?;
     if scene.pair_count() == 0 {
         return Ok(along);
     }
@@ -222,20 +206,7 @@ mod tests {
                     assert_eq!(want.poses, got.poses, "{name}");
                     checked += 1;
                 }
-                let plain = motion_clearance(
-                    model,
-                    &mut data,
-                    &scene,
-                    &q0,
-                    &q1,
-                    MotionProfile::Cubic,
-                    &MotionOptions {
-                        tolerance: ADVANCEMENT_TOLERANCE,
-                        relative_tolerance: ADVANCEMENT_RELATIVE,
-                        ..MotionOptions::default()
-                    },
-                )
-                .unwrap();
+                let plain = dense_advancement(model, &mut data, &scene, &q0, &q1, 0.0).unwrap();
                 let dense = dense_clearance(model, &mut data, &scene, &q0, &q1, 0.0).unwrap();
                 if dense.distance < plain.distance {
                     differing_from_advancement += 1;
