@@ -50,37 +50,10 @@ pub fn dense_clearance_skipping(
     let n = model.dof();
     let m = scene.obstacles().len();
     let parts = scene.parts().len();
-    let q_abs_max: Vec<f64> = q0
-        .iter()
-        .zip(q1)
-        .map(|(a, b)| a.abs().max(b.abs()))
-        .collect();
-    // V_i: bound of part i's motion per unit of h (as the advancement's).
-    let speed: Vec<f64> = (0..parts)
-        .map(|i| {
-            (0..scene.parts()[i].body.min(n))
-                .map(|j| {
-                    let lever = match model.joints[j].kind {
-                        JointKind::Revolute => scene.reach_at(model, i, j, &q_abs_max),
-                        JointKind::Prismatic => 1.0,
-                    };
-                    lever * (q1[j] - q0[j]).abs()
-                })
-                .sum()
-        })
-        .collect();
-    let self_speed: Vec<f64> = scene
-        .self_pairs()
-        .iter()
-        .map(|&(a, b)| speed[a] + speed[b])
-        .collect();
+    let (speed, self_speed) = motion_speeds(model, scene, q0, q1);
     // (h, d): at pose h every clearance of the part (self pair) was ≥ d.
     let mut part_anchor = vec![(0.0, f64::NEG_INFINITY); parts];
     let mut self_anchor = vec![(0.0, f64::NEG_INFINITY); scene.self_pairs().len()];
-    let bound = |(at, d): (f64, f64), v: f64, h: f64| d - v * (h - at).abs();
-    // Needed unless proven above the ceiling (a NaN bound proves nothing).
-    let needed_at =
-        |b: f64, ceiling: f64| b.partial_cmp(&ceiling) != Some(std::cmp::Ordering::Greater);
     let mut q = vec![0.0; n];
     let mut part_needed = vec![false; parts];
     let mut self_needed = vec![false; self_anchor.len()];
@@ -88,16 +61,9 @@ pub fn dense_clearance_skipping(
         let s = j as f64 / (DENSE_POSES - 1) as f64;
         let h = blend(s).0;
         let ceiling = along.distance + SKIP_SLACK;
-        let mut any = false;
-        for (i, needed) in part_needed.iter_mut().enumerate() {
-            *needed = needed_at(bound(part_anchor[i], speed[i], h), ceiling);
-            any |= *needed;
-        }
-        for (k, needed) in self_needed.iter_mut().enumerate() {
-            *needed = needed_at(bound(self_anchor[k], self_speed[k], h), ceiling);
-            any |= *needed;
-        }
-        if !any {
+        let parts_any = mark_needed(&mut part_needed, &part_anchor, &speed, h, ceiling);
+        let self_any = mark_needed(&mut self_needed, &self_anchor, &self_speed, h, ceiling);
+        if !(parts_any || self_any) {
             continue;
         }
         for k in 0..n {
@@ -143,6 +109,57 @@ pub fn dense_clearance_skipping(
         }
     }
     Ok(along)
+}
+
+/// `V_i` of every part (the bound of its motion per unit of `h` along
+/// `q0 → q1`, as the advancement's lever bounds) and the sum of the two
+/// parts' for every self pair.
+fn motion_speeds(model: &Model, scene: &Scene, q0: &[f64], q1: &[f64]) -> (Vec<f64>, Vec<f64>) {
+    let n = model.dof();
+    let q_abs_max: Vec<f64> = q0
+        .iter()
+        .zip(q1)
+        .map(|(a, b)| a.abs().max(b.abs()))
+        .collect();
+    // V_i: bound of part i's motion per unit of h (as the advancement's).
+    let speed: Vec<f64> = (0..scene.parts().len())
+        .map(|i| {
+            (0..scene.parts()[i].body.min(n))
+                .map(|j| {
+                    let lever = match model.joints[j].kind {
+                        JointKind::Revolute => scene.reach_at(model, i, j, &q_abs_max),
+                        JointKind::Prismatic => 1.0,
+                    };
+                    lever * (q1[j] - q0[j]).abs()
+                })
+                .sum()
+        })
+        .collect();
+    let self_speed: Vec<f64> = scene
+        .self_pairs()
+        .iter()
+        .map(|&(a, b)| speed[a] + speed[b])
+        .collect();
+    (speed, self_speed)
+}
+
+/// Marks in `needed` whom the bounds `d − V·|h − h_anchor|` from their
+/// `anchors` do not prove above `ceiling` at pose `h` (a NaN bound proves
+/// nothing); whether any is needed.
+fn mark_needed(
+    needed: &mut [bool],
+    anchors: &[(f64, f64)],
+    speeds: &[f64],
+    h: f64,
+    ceiling: f64,
+) -> bool {
+    let mut any = false;
+    for ((needed, &(at, d)), v) in needed.iter_mut().zip(anchors).zip(speeds) {
+        let bound = d - v * (h - at).abs();
+        *needed = bound.partial_cmp(&ceiling) != Some(std::cmp::Ordering::Greater);
+        any |= *needed;
+    }
+    any
 }
 
 #[cfg(test)]
