@@ -85,23 +85,12 @@ pub(super) struct AdjacentProblem<'c, 'a> {
     eval: RefCell<Evaluation>,
 }
 
-impl<'c, 'a> AdjacentProblem<'c, 'a> {
-    pub fn new(
-        ctx: &'c StepContext<'a>,
-        q_from: &'c [f64],
-        q_goal: &'c [f64],
-        target: Vector3<f64>,
-        significant_from: Vec<Vector3<f64>>,
-        torque_rows: Vec<TorqueRow>,
-        clearance_rows: Vec<ClearanceRow>,
-        u_scale: f64,
-    ) -> Self {
-        let model = ctx.model;
+impl Evaluation {
+    /// Buffers for a step of `model` with `ns` torque samples, `m`
+    /// significant points and `rows` clearance rows.
+    fn new(model: &crate::model::Model, ns: usize, m: usize, rows: usize) -> Self {
         let n = model.dof();
-        let ns = ctx.settings.torque_samples;
-        let m = ctx.significant.len();
-        let rows = clearance_rows.len();
-        let eval = Evaluation {
+        Evaluation {
             data: Data::new(model),
             tangent: RneaTangent::new(model),
             x_values: vec![f64::NAN; n + 1],
@@ -123,7 +112,61 @@ impl<'c, 'a> AdjacentProblem<'c, 'a> {
             dqd: vec![0.0; n],
             dqdd: vec![0.0; n],
             column: vec![0.0; n],
-        };
+        }
+    }
+}
+
+/// A run of clearance rows at one pose: `(s, rows)`.
+type PoseRun = (f64, Range<usize>);
+
+/// The clearance rows' runs at one pose, split where the pose
+/// changes as `for_each_clearance_row` does; for each torque sample (by
+/// position in `torque_sample_set`) the run at its pose, if any; and the
+/// runs at no torque sample's pose.
+fn pose_runs(
+    clearance_rows: &[ClearanceRow],
+    torque_sample_set: &[usize],
+    ns: usize,
+) -> (Vec<PoseRun>, Vec<Option<usize>>, Vec<usize>) {
+    let mut row_runs: Vec<PoseRun> = Vec::new();
+    for (r, row) in clearance_rows.iter().enumerate() {
+        match row_runs.last_mut() {
+            Some((s, run)) if *s == row.s => run.end = r + 1,
+            _ => row_runs.push((row.s, r..r + 1)),
+        }
+    }
+    let mut claimed = vec![false; row_runs.len()];
+    let sample_runs: Vec<Option<usize>> = torque_sample_set
+        .iter()
+        .map(|&j| {
+            let s = j as f64 / (ns - 1) as f64;
+            let run = (0..row_runs.len()).find(|&k| !claimed[k] && row_runs[k].0 == s);
+            if let Some(k) = run {
+                claimed[k] = true;
+            }
+            run
+        })
+        .collect();
+    let free_runs = (0..row_runs.len()).filter(|&k| !claimed[k]).collect();
+    (row_runs, sample_runs, free_runs)
+}
+
+impl<'c, 'a> AdjacentProblem<'c, 'a> {
+    pub fn new(
+        ctx: &'c StepContext<'a>,
+        q_from: &'c [f64],
+        q_goal: &'c [f64],
+        target: Vector3<f64>,
+        significant_from: Vec<Vector3<f64>>,
+        torque_rows: Vec<TorqueRow>,
+        clearance_rows: Vec<ClearanceRow>,
+        u_scale: f64,
+    ) -> Self {
+        let model = ctx.model;
+        let ns = ctx.settings.torque_samples;
+        let m = ctx.significant.len();
+        let rows = clearance_rows.len();
+        let eval = Evaluation::new(model, ns, m, rows);
         let mut torque_sample_set: Vec<usize> = torque_rows.iter().map(|r| r.sample).collect();
         torque_sample_set.sort_unstable();
         torque_sample_set.dedup();
@@ -138,27 +181,7 @@ impl<'c, 'a> AdjacentProblem<'c, 'a> {
             .map(|(k, j)| (k, 2.25 / (j.velocity_limit * j.velocity_limit)))
             .collect();
         let velocity_block = clearance_block.end..clearance_block.end + velocity_rows.len();
-        // Runs split where the pose changes, as `for_each_clearance_row` does.
-        let mut row_runs: Vec<(f64, Range<usize>)> = Vec::new();
-        for (r, row) in clearance_rows.iter().enumerate() {
-            match row_runs.last_mut() {
-                Some((s, run)) if *s == row.s => run.end = r + 1,
-                _ => row_runs.push((row.s, r..r + 1)),
-            }
-        }
-        let mut claimed = vec![false; row_runs.len()];
-        let sample_runs: Vec<Option<usize>> = torque_sample_set
-            .iter()
-            .map(|&j| {
-                let s = j as f64 / (ns - 1) as f64;
-                let run = (0..row_runs.len()).find(|&k| !claimed[k] && row_runs[k].0 == s);
-                if let Some(k) = run {
-                    claimed[k] = true;
-                }
-                run
-            })
-            .collect();
-        let free_runs = (0..row_runs.len()).filter(|&k| !claimed[k]).collect();
+        let (row_runs, sample_runs, free_runs) = pose_runs(&clearance_rows, &torque_sample_set, ns);
         AdjacentProblem {
             row_runs,
             sample_runs,
