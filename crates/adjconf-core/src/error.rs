@@ -139,6 +139,27 @@ pub fn check_nonnegative(what: &str, value: f64) -> Result<()> {
     }
 }
 
+/// Checks that `value` is finite and `> 0`, naming it `what`.
+pub fn check_positive(what: &str, value: f64) -> Result<()> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(Error::invalid(
+            what,
+            format!("must be finite and > 0, got {value}"),
+        ))
+    }
+}
+
+/// Checks that every value of `values` is finite and `> 0`, naming
+/// `what[i]` otherwise.
+pub fn check_each_positive(what: &str, values: &[f64]) -> Result<()> {
+    match values.iter().position(|v| !(v.is_finite() && *v > 0.0)) {
+        None => Ok(()),
+        Some(i) => check_positive(&format!("{what}[{i}]"), values[i]),
+    }
+}
+
 /// Checks that a size `value` lies in `[min, max]`, naming `what`; `why`
 /// says what the upper limit protects (memory, run time), so that the user
 /// knows whether to lower the value or split the work.

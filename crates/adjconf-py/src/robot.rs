@@ -9,6 +9,7 @@ use crate::errors::{to_py_err, IntoPyResult};
 use crate::values::to_value;
 use adjconf::algorithm::{self, Data};
 use adjconf::cancel::Cancel;
+use adjconf::error::check_positive;
 use adjconf::model::{DhConvention, MeshCollision, Model, Planar2rParams, UrdfOptions};
 use adjconf::Error;
 use nalgebra::{DMatrix, Matrix3xX, Vector3};
@@ -662,12 +663,7 @@ impl Robot {
         // A motion the joints cannot make is no answer, however fast.
         self.model.check_within_limits("q_start", &q0, 0.0).py()?;
         self.model.check_within_limits("q_end", &q1, 0.0).py()?;
-        if !(dt.is_finite() && dt > 0.0) {
-            return Err(to_py_err(Error::invalid(
-                "dt",
-                format!("must be finite and > 0, got {dt}"),
-            )));
-        }
+        check_positive("dt", dt).py()?;
         let defaults = ToppSettings::default();
         let settings = ToppSettings {
             grid_points: grid_points

@@ -191,12 +191,7 @@ pub fn rnea_along_cubic(
     check_state(model, data, from)?;
     let n = model.dof();
     check_vector("to", n, to)?;
-    if !(time.is_finite() && time > 0.0) {
-        return Err(crate::error::Error::invalid(
-            "time",
-            format!("must be finite and > 0, got {time}"),
-        ));
-    }
+    crate::error::check_positive("time", time)?;
     if poses < 2 {
         return Err(crate::error::Error::invalid("poses", "must be >= 2"));
     }

@@ -1,6 +1,6 @@
 //! The workspace prism of SPEC §4 and its lattice of grid nodes.
 
-use crate::error::{check_finite, Error, Result};
+use crate::error::{check_finite, check_positive, Error, Result};
 use nalgebra::Vector3;
 
 /// Which lattice neighbours a node attempts to reach.
@@ -180,12 +180,7 @@ impl Grid {
     /// Checks SPEC §6's rule: `r_min/2` must exceed the largest step, or every
     /// step breaks condition 2 at the tracked point.
     pub fn check_r_min(&self, r_min: f64) -> Result<()> {
-        if !(r_min.is_finite() && r_min > 0.0) {
-            return Err(Error::invalid(
-                "task.r_min",
-                format!("must be finite and > 0, got {r_min}"),
-            ));
-        }
+        check_positive("task.r_min", r_min)?;
         let step = self.largest_step();
         if r_min / 2.0 <= step {
             return Err(Error::invalid(

@@ -13,7 +13,7 @@ use super::step::{
 use crate::algorithm::{gravity_torque, rnea, Data};
 use crate::cancel::Cancel;
 use crate::collision::{in_collision, Scene};
-use crate::error::{check_count, Error, Result};
+use crate::error::{check_count, check_positive, Error, Result};
 use crate::model::Model;
 use crate::trajectory::{RestToRestCubic, TorqueSamples};
 use std::time::Instant;
@@ -497,12 +497,7 @@ fn sample_pieces(
     cancel: &Cancel,
     sample: impl Fn(usize, f64, &mut [f64], &mut [f64], &mut [f64]) -> Result<()>,
 ) -> Result<SampledTrajectory> {
-    if !(dt.is_finite() && dt > 0.0) {
-        return Err(Error::invalid(
-            "dt",
-            format!("must be finite and > 0, got {dt}"),
-        ));
-    }
+    check_positive("dt", dt)?;
     let total: f64 = durations.iter().sum();
     let steps = (total / dt).floor();
     if steps.is_nan() || steps >= MAX_TRAJECTORY_SAMPLES as f64 {

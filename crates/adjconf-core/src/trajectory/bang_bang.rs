@@ -16,7 +16,7 @@
 //! For a fixed duration this is the profile of smallest peak `|a|`; its peak
 //! is `2(|E| + R)/T²`.
 
-use crate::error::{check_finite, Error, Result};
+use crate::error::{check_finite, check_positive, Result};
 
 /// Which of the seed's two cases a profile is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -44,12 +44,7 @@ impl BangBang {
     /// is not positive.
     pub fn new(x0: f64, v0: f64, x1: f64, v1: f64, duration: f64) -> Result<BangBang> {
         check_finite("bang_bang.boundary", &[x0, v0, x1, v1])?;
-        if !(duration.is_finite() && duration > 0.0) {
-            return Err(Error::invalid(
-                "bang_bang.duration",
-                format!("must be finite and > 0, got {duration}"),
-            ));
-        }
+        check_positive("bang_bang.duration", duration)?;
         Ok(Self::new_unchecked(x0, v0, x1, v1, duration))
     }
 

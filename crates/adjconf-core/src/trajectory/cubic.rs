@@ -8,7 +8,7 @@
 
 use super::scaling::{largest_u, ratio_of, split_torque_row};
 use crate::algorithm::Data;
-use crate::error::{check_count, check_len, Error, Result};
+use crate::error::{check_count, check_len, check_positive, Error, Result};
 use crate::model::Model;
 
 /// The blend `h(s) = 3s² − 2s³` and its first two derivatives in `s`.
@@ -186,12 +186,7 @@ pub fn torque_ratio(
     poses: usize,
 ) -> Result<f64> {
     let n = model.dof();
-    if !(time.is_finite() && time > 0.0) {
-        return Err(Error::invalid(
-            "time",
-            format!("must be finite and > 0, got {time}"),
-        ));
-    }
+    check_positive("time", time)?;
     if poses < 2 {
         return Err(Error::invalid("poses", "must be >= 2"));
     }

@@ -22,7 +22,7 @@
 //! (re-timing) and [`CubicSpline::evaluate`] allocate nothing, so a timing
 //! loop can re-solve and sample one spline many times.
 
-use crate::error::{check_finite, check_len, Error, Result};
+use crate::error::{check_each_positive, check_finite, check_len, check_positive, Error, Result};
 
 /// A clamped C² cubic spline through waypoints in `ℝⁿ` (see the
 /// [module docs](self)).
@@ -88,14 +88,7 @@ impl CubicSpline {
     /// nothing. On error the spline is left unchanged.
     pub fn set_intervals(&mut self, intervals: &[f64]) -> Result<()> {
         check_len("intervals", self.intervals.len(), intervals.len())?;
-        for (i, &h) in intervals.iter().enumerate() {
-            if !(h.is_finite() && h > 0.0) {
-                return Err(Error::invalid(
-                    format!("intervals[{i}]"),
-                    format!("must be finite and > 0, got {h}"),
-                ));
-            }
-        }
+        check_each_positive("intervals", intervals)?;
         let total: f64 = intervals.iter().sum();
         if !total.is_finite() {
             return Err(Error::invalid("intervals", "their sum overflows"));
@@ -264,12 +257,7 @@ impl<'a> SplinePiece<'a> {
             check_len(what, n, v.len())?;
             check_finite(what, v)?;
         }
-        if !(duration.is_finite() && duration > 0.0) {
-            return Err(Error::invalid(
-                "duration",
-                format!("must be finite and > 0, got {duration}"),
-            ));
-        }
+        check_positive("duration", duration)?;
         Ok(SplinePiece {
             q0,
             v0,

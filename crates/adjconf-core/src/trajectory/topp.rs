@@ -30,7 +30,7 @@
 use super::scaling::{ratio_of, split_torque};
 use crate::algorithm::{rnea, rnea_with_gravity, Data};
 use crate::cancel::Cancel;
-use crate::error::{check_count, Error, Result};
+use crate::error::{check_count, check_positive, Error, Result};
 use crate::model::Model;
 use nalgebra::Vector3;
 
@@ -266,12 +266,7 @@ pub fn time_optimal_cancellable(
         ));
     }
     let length = path.length();
-    if !(length.is_finite() && length > 0.0) {
-        return Err(Error::invalid(
-            "path.length",
-            format!("must be finite and > 0, got {length}"),
-        ));
-    }
+    check_positive("path.length", length)?;
     for (k, j) in model.joints.iter().enumerate() {
         let [lo, hi] = j.torque_limits;
         if !(lo < 0.0 && hi > 0.0) {

@@ -29,7 +29,7 @@ use super::path::{CmPath, Switch, ViaPoint};
 use super::space::{Boundary, CmSpace, GoalParity, Parity};
 use crate::cancel::Cancel;
 use crate::collision::Polygon;
-use crate::error::{check_finite, Error, Result};
+use crate::error::{check_finite, check_positive, Error, Result};
 use crate::model::{Model, Planar2rParams};
 use rayon::prelude::*;
 use strategy::StrategyProblem;
@@ -252,12 +252,7 @@ impl<'a> Context<'a> {
         options.validate()?;
         check_finite("start", &problem.start)?;
         check_finite("goal_point", &problem.goal_point)?;
-        if !(problem.duration.is_finite() && problem.duration > 0.0) {
-            return Err(Error::invalid(
-                "duration",
-                format!("must be finite and > 0, got {}", problem.duration),
-            ));
-        }
+        check_positive("duration", problem.duration)?;
         // Below it the search (its crossing time kept about 1e-7 s from
         // either end of the motion) would build sub-paths of negative
         // duration.

@@ -1,6 +1,6 @@
 //! The planner's options and their checks.
 
-use crate::error::{check_count, Error, Result};
+use crate::error::{check_count, check_each_positive, check_nonnegative, Error, Result};
 
 /// Most grid nodes per axis of the CM maps: each map holds `grid²`
 /// clearances, one collision query each.
@@ -152,37 +152,18 @@ impl CmOptions {
     /// The real-valued options: finite, and not negative (torque limits
     /// positive).
     fn validate_values(&self) -> Result<()> {
-        if !(self.crossing_radial_acceleration.is_finite()
-            && self.crossing_radial_acceleration >= 0.0)
-        {
-            return Err(Error::invalid(
-                "options.crossing_radial_acceleration",
-                format!(
-                    "must be finite and >= 0, got {}",
-                    self.crossing_radial_acceleration
-                ),
-            ));
-        }
         for (what, v) in [
+            (
+                "options.crossing_radial_acceleration",
+                self.crossing_radial_acceleration,
+            ),
             ("options.contact_tolerance", self.contact_tolerance),
             ("options.singular_margin", self.singular_margin),
         ] {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(Error::invalid(
-                    what,
-                    format!("must be finite and >= 0, got {v}"),
-                ));
-            }
+            check_nonnegative(what, v)?;
         }
         if let Some(limits) = self.torque_limits {
-            for (j, v) in limits.iter().enumerate() {
-                if !(v.is_finite() && *v > 0.0) {
-                    return Err(Error::invalid(
-                        format!("options.torque_limits[{j}]"),
-                        format!("must be finite and > 0, got {v}"),
-                    ));
-                }
-            }
+            check_each_positive("options.torque_limits", &limits)?;
         }
         Ok(())
     }

@@ -23,7 +23,7 @@ pub use verify::{verify_motion, Verdict, Verified};
 
 use crate::algorithm::{forward_kinematics, point_position, rnea_along_cubic, Data};
 use crate::collision::Scene;
-use crate::error::{check_finite, Error, Result};
+use crate::error::{check_finite, check_positive, Error, Result};
 use crate::model::{Model, NamedPoint};
 use crate::optim::{Sqp, SqpResult, SqpSettings, SqpStatus, StallStop};
 use crate::trajectory::scaling::ratio_of;
@@ -107,12 +107,7 @@ impl AdjacentSettings {
                 format!("must be finite and >= 0, got {}", self.margin),
             ));
         }
-        if !(self.r_min.is_finite() && self.r_min > 0.0) {
-            return Err(Error::invalid(
-                "r_min",
-                format!("must be finite and > 0, got {}", self.r_min),
-            ));
-        }
+        check_positive("r_min", self.r_min)?;
         if self.activation_distance.is_nan() || self.activation_distance < 0.0 {
             return Err(Error::invalid("activation_distance", "must be >= 0"));
         }
