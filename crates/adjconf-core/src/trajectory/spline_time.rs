@@ -55,10 +55,10 @@
 //! feasible fallback.
 
 use super::scaling::{largest_u, ratio_of, split_torque_row, GravityOverload};
-use super::spline::CubicSpline;
+use super::spline::{CubicSpline, SplinePiece};
 use crate::algorithm::{rnea, Data};
 use crate::error::{check_len, Error, Result};
-use crate::model::Model;
+use crate::model::{Joint, Model};
 
 /// The exponent β of the equalisation step: 1 would shorten each slack piece
 /// as if it were alone; half of that converges without oscillating on the
@@ -231,21 +231,33 @@ impl TorqueGrid {
                 self.speed[row * n + k] = self.qd[k].abs();
             }
         }
-        // On a cubic piece q̈ is linear in s: q̇ peaks inside where it is 0.
         for (i, piece) in spline.pieces().enumerate() {
-            piece.sample(0.0, &mut self.q, &mut self.qd, &mut self.qdd_start)?;
-            piece.sample(1.0, &mut self.q, &mut self.qd, &mut self.qdd_end)?;
+            self.sample_ends(&piece)?;
             for k in 0..n {
-                let (a, b) = (self.qdd_start[k], self.qdd_end[k]);
-                self.peak_speed[i * n + k] = if a * b < 0.0 {
-                    piece.sample(a / (a - b), &mut self.q, &mut self.qd, &mut self.qdd)?;
-                    self.qd[k].abs()
-                } else {
-                    0.0
-                };
+                self.peak_speed[i * n + k] = self.inner_peak_speed(&piece, k)?;
             }
         }
         Ok(())
+    }
+
+    /// `q̈` at both ends of `piece` into `qdd_start` and `qdd_end`, for
+    /// [`TorqueGrid::inner_peak_speed`].
+    fn sample_ends(&mut self, piece: &SplinePiece<'_>) -> Result<()> {
+        piece.sample(0.0, &mut self.q, &mut self.qd, &mut self.qdd_start)?;
+        piece.sample(1.0, &mut self.q, &mut self.qd, &mut self.qdd_end)
+    }
+
+    /// `|q̇_k|` where it peaks inside `piece` (after
+    /// [`TorqueGrid::sample_ends`]), 0 when it peaks at an end: on a cubic
+    /// piece q̈ is linear in s, so q̇ peaks inside where q̈ changes sign.
+    fn inner_peak_speed(&mut self, piece: &SplinePiece<'_>, k: usize) -> Result<f64> {
+        let (a, b) = (self.qdd_start[k], self.qdd_end[k]);
+        if a * b < 0.0 {
+            piece.sample(a / (a - b), &mut self.q, &mut self.qd, &mut self.qdd)?;
+            Ok(self.qd[k].abs())
+        } else {
+            Ok(0.0)
+        }
     }
 
     /// Each piece's `u_i` into `piece_u`; returns `u* = min u_i` and the
@@ -264,9 +276,6 @@ impl TorqueGrid {
                     ..o
                 },
             )?;
-            // Scaling the intervals by c divides the velocities by c: a
-            // joint of speed w (unit scale) within its limit v needs
-            // u = 1/c² ≤ (v / w)².
             let mut piece_u = b.u;
             let mut piece_binding = b.binding.map(|(row, joint)| (row + i * m, joint));
             for row in i * m..=i * m + m + 1 {
@@ -278,8 +287,7 @@ impl TorqueGrid {
                         self.peak_speed[i * n + k]
                     };
                     let row = row.min(i * m + m);
-                    if joint.velocity_limit.is_finite() && w > 0.0 {
-                        let u_v = (joint.velocity_limit / w).powi(2);
+                    if let Some(u_v) = velocity_u(joint, w) {
                         if u_v < piece_u {
                             (piece_u, piece_binding) = (u_v, Some((row, k)));
                         }
@@ -345,13 +353,21 @@ fn shape_error(
     None
 }
 
+/// The largest `u = 1/c²` that keeps `joint`, moving at speed `w` at unit
+/// scale, within its velocity limit `v`: scaling the intervals by `c`
+/// divides the velocities by `c`, so `u ≤ (v / w)²`. `None` when the joint
+/// has no limit or does not move.
+fn velocity_u(joint: &Joint, w: f64) -> Option<f64> {
+    (joint.velocity_limit.is_finite() && w > 0.0).then(|| (joint.velocity_limit / w).powi(2))
+}
+
 /// The first joint whose range over `spline` leaves its position limits,
 /// with that range (as [`CubicSpline::ranges`] gives it, without
 /// allocating).
 fn outside_limits<'m>(
     model: &'m Model,
     spline: &CubicSpline,
-) -> Option<(usize, &'m crate::model::Joint, [f64; 2])> {
+) -> Option<(usize, &'m Joint, [f64; 2])> {
     model.joints.iter().enumerate().find_map(|(j, joint)| {
         let [lo, hi] = spline
             .pieces()
@@ -457,15 +473,12 @@ impl Timer<'_> {
         let mut m = f64::INFINITY;
         if model.joints.iter().any(|j| j.velocity_limit.is_finite()) {
             for piece in spline.pieces() {
-                piece.sample(0.0, &mut grid.q, &mut grid.qd, &mut grid.qdd_start)?;
-                piece.sample(1.0, &mut grid.q, &mut grid.qd, &mut grid.qdd_end)?;
+                grid.sample_ends(&piece)?;
                 for (k, joint) in model.joints.iter().enumerate() {
-                    let (a, b) = (grid.qdd_start[k], grid.qdd_end[k]);
-                    if a * b < 0.0 && joint.velocity_limit.is_finite() {
-                        piece.sample(a / (a - b), &mut grid.q, &mut grid.qd, &mut grid.qdd)?;
-                        let w = grid.qd[k].abs();
-                        if w > 0.0 {
-                            m = m.min((joint.velocity_limit / w).powi(2));
+                    if joint.velocity_limit.is_finite() {
+                        let w = grid.inner_peak_speed(&piece, k)?;
+                        if let Some(u_v) = velocity_u(joint, w) {
+                            m = m.min(u_v);
                         }
                     }
                 }
@@ -491,9 +504,8 @@ impl Timer<'_> {
             };
             let mut u = bound;
             for (k, joint) in model.joints.iter().enumerate() {
-                let w = grid.qd[k].abs();
-                if joint.velocity_limit.is_finite() && w > 0.0 {
-                    u = u.min((joint.velocity_limit / w).powi(2));
+                if let Some(u_v) = velocity_u(joint, grid.qd[k].abs()) {
+                    u = u.min(u_v);
                 }
             }
             if u < m {
