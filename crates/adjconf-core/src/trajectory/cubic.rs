@@ -8,7 +8,7 @@
 
 use super::scaling::{largest_u, ratio_of, split_torque_row};
 use crate::algorithm::Data;
-use crate::error::{check_count, check_len, check_positive, Error, Result};
+use crate::error::{check_count, check_len, Error, Result};
 use crate::model::Model;
 
 /// The blend `h(s) = 3s² − 2s³` and its first two derivatives in `s`.
@@ -176,7 +176,8 @@ pub fn minimum_time(model: &Model, torques: &TorqueSamples) -> Result<MinimumTim
 
 /// The largest torque ratio (`τ/τ_hi` where `τ > 0`, `τ/τ_lo` where
 /// `τ < 0`) along the cubic `from → to` of duration `time`, on `poses`
-/// evenly spaced poses (SPEC §3 asks for `10(N_s − 1) + 1`).
+/// evenly spaced poses (SPEC §3 asks for `10(N_s − 1) + 1`), by the batch
+/// RNEA along the cubic ([`crate::algorithm::rnea_along_cubic`]).
 pub fn torque_ratio(
     model: &Model,
     data: &mut Data,
@@ -185,25 +186,9 @@ pub fn torque_ratio(
     time: f64,
     poses: usize,
 ) -> Result<f64> {
-    let n = model.dof();
-    check_positive("time", time)?;
-    if poses < 2 {
-        return Err(Error::invalid("poses", "must be >= 2"));
-    }
-    let cubic = RestToRestCubic { from, to };
-    let (mut q, mut qd, mut qdd, mut tau) =
-        (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
     let mut worst: f64 = 0.0;
-    for j in 0..poses {
-        cubic.sample(
-            j as f64 / (poses - 1) as f64,
-            time,
-            &mut q,
-            &mut qd,
-            &mut qdd,
-        );
-        crate::algorithm::rnea(model, data, &q, &qd, &qdd, &mut tau)?;
-        worst = worst.max(ratio_of(model, &tau));
-    }
+    crate::algorithm::rnea_along_cubic(model, data, from, to, time, poses, |_, tau| {
+        worst = worst.max(ratio_of(model, tau))
+    })?;
     Ok(worst)
 }

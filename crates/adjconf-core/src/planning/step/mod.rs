@@ -21,13 +21,12 @@ pub use certificate::NodeCertificate;
 pub use outcome::{Rejection, StepConstraint, StepResult, StepStatus, Violation};
 pub use verify::{verify_motion, Verdict, Verified};
 
-use crate::algorithm::{forward_kinematics, point_position, rnea_along_cubic, Data};
+use crate::algorithm::{forward_kinematics, point_position, Data};
 use crate::collision::Scene;
 use crate::error::{check_finite, check_positive, Error, Result};
 use crate::model::{Model, NamedPoint};
 use crate::optim::{Sqp, SqpResult, SqpSettings, SqpStatus, StallStop};
-use crate::trajectory::scaling::ratio_of;
-use crate::trajectory::TorqueSamples;
+use crate::trajectory::{torque_ratio, TorqueSamples};
 use certificate::PositionChain;
 use nalgebra::Vector3;
 use problem::AdjacentProblem;
@@ -362,18 +361,14 @@ fn verified(
     let time = v.timing.time;
     outcome.time = time;
     outcome.clearance = v.clearance;
-    // As `trajectory::torque_ratio`, by the batch RNEA along the cubic.
-    let mut ratio: f64 = 0.0;
-    rnea_along_cubic(
+    outcome.torque_ratio = torque_ratio(
         ctx.model,
         data,
         q_from,
         &outcome.q,
         time,
         10 * (settings.torque_samples - 1) + 1,
-        |_, tau| ratio = ratio.max(ratio_of(ctx.model, tau)),
     )?;
-    outcome.torque_ratio = ratio;
     let w = settings.weights[0];
     // The same expression as the NLP's objective with T² for 1/u.
     outcome.objective = outcome.objective - w / u + w * time * time;
