@@ -286,23 +286,16 @@ pub(super) fn nearby_pairs(ctx: &StepContext<'_>, data: &Data) -> Vec<(usize, us
     pairs
 }
 
-/// Walks the clearance rows along the cubic `q_from → q`, placing the robot
-/// (into `data`, pose in `pose`) once per run of rows at the same `s`, and
-/// hands each row's index, `h(s)`, the placed robot and its pair clearance
-/// to `visit`. A hull or box row's GJK starts from its simplex at the last
-/// walk (`starts`, one per row of the caller's list, of which `rows`
-/// begins at row `first`: the solver's iterates come at nearby poses).
-#[allow(clippy::too_many_arguments)]
-pub(super) fn for_each_clearance_row(
+/// Walks `rows` along the cubic `q_from → q`, placing the robot (into
+/// `data`, pose in `pose`) once per run of rows at the same `s`, and hands
+/// each row's index, the row, `h(s)` and the placed robot to `visit`.
+fn walk_rows(
     model: &Model,
-    scene: &Scene,
     data: &mut Data,
     pose: &mut [f64],
-    q_from: &[f64],
-    q: &[f64],
+    (q_from, q): (&[f64], &[f64]),
     rows: &[ClearanceRow],
-    (starts, first): (&mut PairStarts, usize),
-    mut visit: impl FnMut(usize, f64, &Data, PairClearance) -> Result<()>,
+    mut visit: impl FnMut(usize, &ClearanceRow, f64, &Data) -> Result<()>,
 ) -> Result<()> {
     let mut last_s = f64::NAN;
     let mut h = 0.0;
@@ -315,10 +308,32 @@ pub(super) fn for_each_clearance_row(
             forward_kinematics(model, data, pose)?;
             last_s = row.s;
         }
-        let c = starts.pair_clearance(scene, data, first + r, row.part, row.obstacle);
-        visit(r, h, data, c)?;
+        visit(r, row, h, data)?;
     }
     Ok(())
+}
+
+/// [`walk_rows`] handing each row's index, `h(s)`, the placed robot and its
+/// pair clearance to `visit`. A hull or box row's GJK starts from its
+/// simplex at the last walk (`starts`, one per row of the caller's list, of
+/// which `rows` begins at row `first`: the solver's iterates come at nearby
+/// poses).
+#[allow(clippy::too_many_arguments)]
+pub(super) fn for_each_clearance_row(
+    model: &Model,
+    scene: &Scene,
+    data: &mut Data,
+    pose: &mut [f64],
+    q_from: &[f64],
+    q: &[f64],
+    rows: &[ClearanceRow],
+    (starts, first): (&mut PairStarts, usize),
+    mut visit: impl FnMut(usize, f64, &Data, PairClearance) -> Result<()>,
+) -> Result<()> {
+    walk_rows(model, data, pose, (q_from, q), rows, |r, row, h, data| {
+        let c = starts.pair_clearance(scene, data, first + r, row.part, row.obstacle);
+        visit(r, h, data, c)
+    })
 }
 
 /// The clearance of each row along the cubic `q_from → q`, or, for a hull
@@ -336,24 +351,23 @@ fn row_clearances(
 ) -> Result<Vec<f64>> {
     let mut pose = vec![0.0; q.len()];
     let mut out = Vec::with_capacity(rows.len());
-    let mut last_s = f64::NAN;
-    for row in rows {
-        if row.s != last_s {
-            let h = blend(row.s).0;
-            for k in 0..q.len() {
-                pose[k] = q_from[k] + (q[k] - q_from[k]) * h;
+    walk_rows(
+        model,
+        data,
+        &mut pose,
+        (q_from, q),
+        rows,
+        |_, row, _, data| {
+            if scene.pair_has_polytope(row.part, row.obstacle) {
+                let bound = scene.pair_lower_bound(data, row.part, row.obstacle);
+                if bound > above {
+                    out.push(bound);
+                    return Ok(());
+                }
             }
-            forward_kinematics(model, data, &pose)?;
-            last_s = row.s;
-        }
-        if scene.pair_has_polytope(row.part, row.obstacle) {
-            let bound = scene.pair_lower_bound(data, row.part, row.obstacle);
-            if bound > above {
-                out.push(bound);
-                continue;
-            }
-        }
-        out.push(pair_clearance(scene, data, row.part, row.obstacle).distance);
-    }
+            out.push(pair_clearance(scene, data, row.part, row.obstacle).distance);
+            Ok(())
+        },
+    )?;
     Ok(out)
 }
