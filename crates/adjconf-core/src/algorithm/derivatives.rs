@@ -110,7 +110,6 @@ impl RneaTangent {
             w = w.add(&s.scaled(dq[i - 1]));
             let (qd_i, qdd_i) = (self.qd[i - 1], self.qdd[i - 1]);
             let v = data.velocities[i];
-            let a = data.accelerations[i];
             let s_qd = s.scaled(qd_i);
             let ds_qd = ds.scaled(qd_i).add(&s.scaled(dqd[i - 1]));
             let dv = self.dv[i - 1].add(&ds_qd);
@@ -119,21 +118,7 @@ impl RneaTangent {
                 .add(&s.scaled(dqdd[i - 1]))
                 .add(&dv.cross_motion(&s_qd))
                 .add(&v.cross_motion(&ds_qd));
-            let inertia = &self.inertias[i];
-            // δI·x = w ×_f (I x) − I (w ×ₘ x)
-            let d_inertia = |x: &Motion, ix: &Force| -> Force {
-                let mut f = w.cross_force(ix);
-                let back = inertia.apply(&w.cross_motion(x));
-                f.moment -= back.moment;
-                f.force -= back.force;
-                f
-            };
-            let mut df = d_inertia(&a, &self.accel_momenta[i]);
-            df.add_assign(&inertia.apply(&da));
-            df.add_assign(&dv.cross_force(&self.momenta[i]));
-            let mut d_momentum = d_inertia(&v, &self.momenta[i]);
-            d_momentum.add_assign(&inertia.apply(&dv));
-            df.add_assign(&v.cross_force(&d_momentum));
+            let df = self.force_tangent(data, i, &w, &dv, &da);
             self.dv[i] = dv;
             self.da[i] = da;
             self.df[i] = df;
@@ -247,12 +232,14 @@ impl RneaTangent {
     }
 
     /// The force tangent of body `i` for its displacement `w` and its
-    /// velocity and acceleration tangents (the terms of
-    /// [`directional`](Self::directional), in its order).
+    /// velocity and acceleration tangents (the forward pass of
+    /// [`directional`](Self::directional) and of
+    /// [`joint_direction`](Self::joint_direction)).
     #[inline]
     fn force_tangent(&self, data: &Data, i: usize, w: &Motion, dv: &Motion, da: &Motion) -> Force {
         let inertia = &self.inertias[i];
         let v = &data.velocities[i];
+        // δI·x = w ×_f (I x) − I (w ×ₘ x)
         let d_inertia = |x: &Motion, ix: &Force| -> Force {
             let mut f = w.cross_force(ix);
             let back = inertia.apply(&w.cross_motion(x));
