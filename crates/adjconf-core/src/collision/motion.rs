@@ -139,10 +139,14 @@ pub fn motion_clearance(
         .map(|(a, b)| a.abs().max(b.abs()))
         .collect();
     // V_i: bound of part i's displacement per unit of h.
-    let speed: Vec<f64> = levers(model, scene, &q_abs_max)
+    let levers = levers(model, scene, &q_abs_max);
+    let speed: Vec<f64> = levers
         .chunks(n.max(1))
         .map(|lever| lever.iter().zip(&dq).map(|(r, d)| r * d.abs()).sum())
         .collect();
+    let local = scene
+        .has_costly_pairs()
+        .then(|| LocalSpeed::new(model, &levers, &dq));
     // The advancement runs on the shape value h, the pose is at s(h).
     advance(
         model,
@@ -158,12 +162,19 @@ pub fn motion_clearance(
             s
         },
         |i, h0, h1| speed[i] * (h1 - h0),
-        |h, allowance| {
+        |h, allowance, data| {
             let step = allowance
                 .iter()
                 .zip(&speed)
-                .filter(|(_, v)| **v > 0.0)
-                .map(|(d, v)| d / v)
+                .enumerate()
+                .filter(|(_, (_, v))| **v > 0.0)
+                .map(|(i, (d, v))| {
+                    let chain = d / v;
+                    match &local {
+                        Some(local) => chain.max(local.step(scene, data, i, *d)),
+                        None => chain,
+                    }
+                })
                 .fold(f64::INFINITY, f64::min);
             if step.is_finite() {
                 (h + step).min(1.0)
@@ -239,7 +250,7 @@ pub fn piece_clearance(
                 .sum();
             b * d + quadratic[i] * d * d
         },
-        |s, allowance| {
+        |s, allowance, _| {
             let mut step = f64::INFINITY;
             for ((d, lever), a) in allowance
                 .iter()
@@ -260,6 +271,66 @@ pub fn piece_clearance(
             (s + step).min(1.0)
         },
     )
+}
+
+/// The motion bound of each part at the current pose along a straight
+/// joint-space line `q(h) = q0 + Δq·h` (the cubic's shape), tighter than the
+/// chain lengths `V_i` far from the base: the speed of part `i`'s points per
+/// unit of `h` is at most `Σ_j |Δq_j|·r_ij` with `r_ij` the part's distance
+/// from joint `j`'s axis *at this pose* ([`Scene::axis_distance`]). That
+/// distance changes only as the joints after `j` move the part relative to
+/// joint `j`'s axis (the joints before it move both rigidly, `j` itself
+/// turns the part about it), by at most `Σ_{k>j} R_ik·|Δq_k|` per unit of
+/// `h` (`R_ik` the chain lengths); so over `[h, h + Δ]` the part moves by at
+/// most `b_i·Δ + ½·g_i·Δ²` with `b_i = Σ_j |Δq_j|·r_ij(h)` and
+/// `g_i = Σ_{j revolute} |Δq_j|·Σ_{k>j} R_ik·|Δq_k|` (a prismatic joint's
+/// speed does not grow).
+struct LocalSpeed {
+    /// `|Δq_j|`.
+    travel: Vec<f64>,
+    /// `½·g_i` per part.
+    growth: Vec<f64>,
+}
+
+impl LocalSpeed {
+    fn new(model: &Model, levers: &[f64], dq: &[f64]) -> Self {
+        let n = model.dof();
+        let travel: Vec<f64> = dq.iter().map(|d| d.abs()).collect();
+        let growth = levers
+            .chunks(n.max(1))
+            .map(|lever| {
+                let mut g = 0.0;
+                // Σ_{k>j} R_ik |Δq_k|, accumulated from the last joint down.
+                let mut after = 0.0;
+                for j in (0..n).rev() {
+                    if model.joints[j].kind == JointKind::Revolute {
+                        g += travel[j] * after;
+                    }
+                    after += lever[j] * travel[j];
+                }
+                0.5 * g
+            })
+            .collect();
+        LocalSpeed { travel, growth }
+    }
+
+    /// The largest `Δ` over which part `i` moves by at most `allowance`
+    /// from the pose in `data` (the positive root of `½g·Δ² + b·Δ = allowance`).
+    fn step(&self, scene: &Scene, data: &Data, i: usize, allowance: f64) -> f64 {
+        let body = scene.parts()[i].body.min(self.travel.len());
+        let b: f64 = (0..body)
+            .filter(|&j| self.travel[j] > 0.0)
+            .map(|j| self.travel[j] * scene.axis_distance(data, i, j))
+            .sum();
+        let a = self.growth[i];
+        // Cancellation-free root; 0 when nothing is known (NaN guards).
+        let root = 2.0 * allowance / (b + (b * b + 4.0 * a * allowance).sqrt());
+        if root.is_finite() {
+            root
+        } else {
+            0.0
+        }
+    }
 }
 
 /// The checks shared by [`motion_clearance`] and [`piece_clearance`].
@@ -348,7 +419,7 @@ fn advance(
     options: &MotionOptions,
     pose: impl Fn(f64, &mut [f64]) -> f64,
     moved: impl Fn(usize, f64, f64) -> f64,
-    next: impl Fn(f64, &[f64]) -> f64,
+    next: impl Fn(f64, &[f64], &Data) -> f64,
 ) -> Result<MotionClearance> {
     let mut part_min = vec![f64::INFINITY; scene.parts().len()];
     let mut self_min = vec![f64::INFINITY; scene.self_pairs().len()];
@@ -372,15 +443,26 @@ fn advance(
     if scene.pair_count() == 0 {
         return Ok(result);
     }
+    // The last pose's smallest exact distance, its pair's parts, and the
+    // pose's `x`.
+    let mut last_min: Option<(f64, usize, Option<usize>, f64)> = None;
     let mut x = 0.0;
     loop {
         let s = pose(x, &mut q);
         forward_kinematics(model, data, &q)?;
         scene.check_poses(data)?;
         result.poses += 1;
-        // The smallest exact distance at this pose so far: a hull pair whose
-        // closed-form bound is SCREEN_DISTANCE above it keeps the bound.
-        let mut best = f64::INFINITY;
+        // An upper bound of the smallest distance at this pose, lowered by
+        // every exact distance found here: a hull pair whose closed-form
+        // bound is SCREEN_DISTANCE above it keeps the bound. Before any pair
+        // is evaluated it is the last pose's smallest exact distance plus
+        // how far that pair's parts may have moved since (a distance is
+        // 1-Lipschitz in that motion), so the screening holds from the
+        // first pair on instead of only after the first exact one.
+        let mut best = last_min.map_or(f64::INFINITY, |(d, part, other, x0)| {
+            d + moved(part, x0, x) + other.map_or(0.0, |o| moved(o, x0, x))
+        });
+        let mut pose_min = (f64::INFINITY, 0, None);
         let m = scene.obstacles().len();
         for (part, slot) in part_min.iter_mut().enumerate() {
             *slot = f64::INFINITY;
@@ -409,6 +491,9 @@ fn advance(
                 }
                 *slot = slot.min(c.distance);
                 best = best.min(c.distance);
+                if c.distance < pose_min.0 {
+                    pose_min = (c.distance, part, None);
+                }
                 if c.distance < result.distance {
                     result.distance = c.distance;
                     result.s = s;
@@ -442,11 +527,17 @@ fn advance(
             }
             *slot = c.distance;
             best = best.min(c.distance);
+            if c.distance < pose_min.0 {
+                pose_min = (c.distance, part, Some(other));
+            }
             if c.distance < result.distance {
                 result.distance = c.distance;
                 result.s = s;
                 result.pair = Some(c);
             }
+        }
+        if pose_min.0.is_finite() {
+            last_min = Some((pose_min.0, pose_min.1, pose_min.2, x));
         }
         if result.distance < options.stop_below {
             result.complete = x >= 1.0;
@@ -474,6 +565,82 @@ fn advance(
             allowance[part] = allowance[part].min(half);
             allowance[other] = allowance[other].min(half);
         }
-        x = next(x, &allowance);
+        x = next(x, &allowance, data);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::collision::Obstacle;
+    use nalgebra::Vector3;
+
+    /// The pose-local bound of a part's motion holds: over the step it
+    /// allows, no vertex of any part moves by more than the allowance
+    /// (sampled finely along random joint-space lines of the UR5 and the
+    /// Panda), and it allows longer steps than the chain lengths.
+    #[test]
+    fn local_speed_bounds_every_vertex_motion_and_beats_the_chain_lengths() {
+        let mut state: u64 = 0x2545_f491_4f6c_dd1d;
+        let mut uniform = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let obstacle = Obstacle::Sphere {
+            center: Vector3::new(0.5, 0.0, 0.4),
+            radius: 0.05,
+        };
+        let (mut longer, mut compared) = (0, 0);
+        for model in [Model::ur5(), Model::panda()] {
+            let scene = Scene::new(&model, std::slice::from_ref(&obstacle)).unwrap();
+            assert!(scene.has_costly_pairs());
+            let n = model.dof();
+            let mut data = Data::new(&model);
+            let mut probe = Data::new(&model);
+            for _ in 0..20 {
+                let q0: Vec<f64> = (0..n).map(|_| 3.0 * (2.0 * uniform() - 1.0)).collect();
+                let dq: Vec<f64> = (0..n).map(|_| 0.6 * (2.0 * uniform() - 1.0)).collect();
+                let q1: Vec<f64> = q0.iter().zip(&dq).map(|(a, d)| a + d).collect();
+                let q_abs_max: Vec<f64> = q0
+                    .iter()
+                    .zip(&q1)
+                    .map(|(a, b)| a.abs().max(b.abs()))
+                    .collect();
+                let levers = levers(&model, &scene, &q_abs_max);
+                let local = LocalSpeed::new(&model, &levers, &dq);
+                let at = |h: f64| -> Vec<f64> { (0..n).map(|j| q0[j] + dq[j] * h).collect() };
+                let h = 0.8 * uniform();
+                forward_kinematics(&model, &mut data, &at(h)).unwrap();
+                for (i, part) in scene.parts().iter().enumerate() {
+                    let allowance = 0.002 + 0.03 * uniform();
+                    let step = local.step(&scene, &data, i, allowance);
+                    let chain: f64 = (0..n).map(|j| levers[i * n + j] * dq[j].abs()).sum();
+                    if chain > 0.0 {
+                        compared += 1;
+                        longer += usize::from(step > allowance / chain);
+                    }
+                    let step = step.min(1.0 - h);
+                    let pose0 = data.body_poses[part.body];
+                    for k in 1..=50 {
+                        let t = h + step * k as f64 / 50.0;
+                        forward_kinematics(&model, &mut probe, &at(t)).unwrap();
+                        let pose = &probe.body_poses[part.body];
+                        for v in &part.vertices {
+                            let moved = (pose.transform_point(v) - pose0.transform_point(v)).norm();
+                            assert!(
+                                moved <= allowance + 1e-12,
+                                "part {} moved {moved} > {allowance} over {}",
+                                part.name,
+                                t - h
+                            );
+                        }
+                    }
+                }
+            }
+        }
+        // The bound at the pose is the tighter one nearly everywhere.
+        assert!(longer * 10 >= compared * 8, "{longer} of {compared}");
     }
 }

@@ -375,9 +375,20 @@ fn verified(
     Ok(outcome)
 }
 
+/// A first-round solve that stalled ([`UNCERTIFIED_STALL_STOP`]) with a
+/// constraint still violated by more than this is not retried from the
+/// step's start configuration: the retry solves the same NLP from farther
+/// off the target, and on the UR5 and Panda benchmarks it never converged
+/// after such a stall (21 of 21 retries failed, 13 SQP iterations each on
+/// average, a third of those attempts' time; the one retry that converged
+/// followed a stall 2.4e-4 from feasibility). Only arms without
+/// certificates have the stall stop, so the PUMA's solves are unchanged.
+pub const STALL_RETRY_VIOLATION: f64 = 1e-3;
+
 /// One round's SQP solve from `x`; in the first round a failure is retried
 /// from the configuration the step starts from (which satisfies every
-/// constraint but the target), and the better of the two kept.
+/// constraint but the target), and the better of the two kept — unless the
+/// solve stalled far from feasibility ([`STALL_RETRY_VIOLATION`]).
 fn solve_round(
     sqp: &Sqp,
     problem: &AdjacentProblem<'_, '_>,
@@ -388,7 +399,9 @@ fn solve_round(
 ) -> Result<SqpResult> {
     let mut result = sqp.solve(problem, x)?;
     *iterations += result.iterations;
-    if !result.status.is_converged() && first_round {
+    let hopeless_stall = matches!(result.status, SqpStatus::StalledInfeasibility { .. })
+        && result.max_violation > STALL_RETRY_VIOLATION;
+    if !result.status.is_converged() && first_round && !hopeless_stall {
         let from_start: Vec<f64> = q_from.iter().copied().chain([1.0]).collect();
         let retry = sqp.solve(problem, &from_start)?;
         *iterations += retry.iterations;
