@@ -163,19 +163,23 @@ pub fn motion_clearance(
         },
         |i, h0, h1| speed[i] * (h1 - h0),
         |h, allowance, data| {
-            let step = allowance
-                .iter()
-                .zip(&speed)
-                .enumerate()
-                .filter(|(_, (_, v))| **v > 0.0)
-                .map(|(i, (d, v))| {
-                    let chain = d / v;
-                    match &local {
-                        Some(local) => chain.max(local.step(scene, data, i, *d)),
-                        None => chain,
-                    }
-                })
-                .fold(f64::INFINITY, f64::min);
+            let mut step = f64::INFINITY;
+            for (i, (d, v)) in allowance.iter().zip(&speed).enumerate() {
+                if *v <= 0.0 {
+                    continue;
+                }
+                let chain = d / v;
+                // A part's step is the longer of the two bounds', so one
+                // whose chain step already exceeds the shortest so far
+                // cannot shorten it: its pose bound is not needed.
+                if chain >= step {
+                    continue;
+                }
+                step = match &local {
+                    Some(local) => chain.max(local.step(scene, data, i, *d)),
+                    None => chain,
+                };
+            }
             if step.is_finite() {
                 (h + step).min(1.0)
             } else {
@@ -277,7 +281,8 @@ pub fn piece_clearance(
 /// joint-space line `q(h) = q0 + Δq·h` (the cubic's shape), tighter than the
 /// chain lengths `V_i` far from the base: the speed of part `i`'s points per
 /// unit of `h` is at most `Σ_j |Δq_j|·r_ij` with `r_ij` the part's distance
-/// from joint `j`'s axis *at this pose* ([`Scene::axis_distance`]). That
+/// from joint `j`'s axis *at this pose*
+/// ([`super::scene::PlacedBound::axis_distance`]). That
 /// distance changes only as the joints after `j` move the part relative to
 /// joint `j`'s axis (the joints before it move both rigidly, `j` itself
 /// turns the part about it), by at most `Σ_{k>j} R_ik·|Δq_k|` per unit of
@@ -318,9 +323,10 @@ impl LocalSpeed {
     /// from the pose in `data` (the positive root of `½g·Δ² + b·Δ = allowance`).
     fn step(&self, scene: &Scene, data: &Data, i: usize, allowance: f64) -> f64 {
         let body = scene.parts()[i].body.min(self.travel.len());
+        let placed = scene.placed_bound(data, i);
         let b: f64 = (0..body)
             .filter(|&j| self.travel[j] > 0.0)
-            .map(|j| self.travel[j] * scene.axis_distance(data, i, j))
+            .map(|j| self.travel[j] * placed.axis_distance(data, j))
             .sum();
         let a = self.growth[i];
         // Cancellation-free root; 0 when nothing is known (NaN guards).
@@ -466,7 +472,8 @@ fn advance(
         let m = scene.obstacles().len();
         for (part, slot) in part_min.iter_mut().enumerate() {
             *slot = f64::INFINITY;
-            let robot = scene.robot_core(data, part);
+            // Placed when a pair of the part is first evaluated exactly.
+            let mut robot = None;
             for obstacle in 0..m {
                 let k = part * m + obstacle;
                 let polytope = scene.pair_has_polytope(part, obstacle);
@@ -485,7 +492,8 @@ fn advance(
                         continue;
                     }
                 }
-                let c = part_clearance(scene, &robot, part, obstacle, starts.warm(k));
+                let robot = robot.get_or_insert_with(|| scene.robot_core(data, part));
+                let c = part_clearance(scene, robot, part, obstacle, starts.warm(k));
                 if polytope {
                     carried[k] = (c.distance, x);
                 }

@@ -105,6 +105,30 @@ enum BoundShape {
     Box(OrientedBox),
 }
 
+/// A part's bounding capsule placed in the world ([`Scene::placed_bound`]).
+pub(crate) struct PlacedBound {
+    ends: [Vector3<f64>; 2],
+    radius: f64,
+}
+
+impl PlacedBound {
+    /// After forward kinematics: a bound of the distance of every point of
+    /// the part from joint `j`'s axis at this pose (revolute), or 1
+    /// (prismatic: every point moves with the joint's unit speed) — in both
+    /// cases a bound of the speed of the part's points per unit of `q_j`.
+    /// It is the speed `|s_j.linear + s_j.angular × x|` (`s_j` the joint's
+    /// world motion subspace) at the capsule's ends plus its radius times
+    /// `|s_j.angular|`: the speed is affine in `x`, so its norm is convex and
+    /// largest at an end of the segment. Only for joints before the part's
+    /// body.
+    #[inline]
+    pub(crate) fn axis_distance(&self, data: &Data, j: usize) -> f64 {
+        let s = &data.motion_subspaces[j];
+        let speed = |w: &Vector3<f64>| (s.linear + s.angular.cross(w)).norm();
+        speed(&self.ends[0]).max(speed(&self.ends[1])) + self.radius * s.angular.norm()
+    }
+}
+
 /// A capsule fixed to a body: segment ends (body frame) and radius.
 type BodyCapsule = (Vector3<f64>, Vector3<f64>, f64);
 
@@ -825,7 +849,7 @@ impl Scene {
     /// Whether the scene has a pair with a mesh hull or a box part, or a
     /// self-collision pair: a pose of the motion checks then costs GJK
     /// calls, and [`super::motion_clearance`] bounds its parts' motion at
-    /// each pose ([`Scene::axis_distance`]) instead of by the constant chain
+    /// each pose ([`PlacedBound::axis_distance`]) instead of by the constant chain
     /// lengths alone. A scene of capsules only (the PUMA's) keeps the chain
     /// lengths: its poses, and so its plans, stay as they were.
     pub(crate) fn has_costly_pairs(&self) -> bool {
@@ -836,31 +860,26 @@ impl Scene {
                 .any(|p| !matches!(p.shape, PartShape::Capsule { .. }))
     }
 
-    /// After forward kinematics: a bound of the distance of every point of
-    /// `part` from joint `j`'s axis at this pose (revolute), or 1 (prismatic:
-    /// every point moves with the joint's unit speed) — in both cases a
-    /// bound of the speed of the part's points per unit of `q_j`. It is the
-    /// speed `|s_j.linear + s_j.angular × x|` (`s_j` the joint's world motion
-    /// subspace) at the ends of the part's bounding capsule (a hull's) or
-    /// at its bounding sphere's centre, plus the radius times `|s_j.angular|`:
-    /// the speed is affine in `x`, so its norm is convex and largest at an
-    /// end of the segment. Only for joints before the part's body.
+    /// After forward kinematics: the capsule that holds `part` in world
+    /// coordinates (a hull's bounding capsule, otherwise the part's bounding
+    /// sphere as a capsule of length 0), for [`PlacedBound::axis_distance`].
     #[inline]
-    pub(crate) fn axis_distance(&self, data: &Data, part: usize, j: usize) -> f64 {
-        let s = &data.motion_subspaces[j];
+    pub(crate) fn placed_bound(&self, data: &Data, part: usize) -> PlacedBound {
         let pose = &data.body_poses[self.parts[part].body];
-        let speed = |x: &Vector3<f64>| {
-            let w = pose.transform_point(x);
-            (s.linear + s.angular.cross(&w)).norm()
-        };
-        let (far, radius) = match &self.hull_capsules[part] {
-            Some((a, b, r)) => (speed(a).max(speed(b)), *r),
+        match &self.hull_capsules[part] {
+            Some((a, b, r)) => PlacedBound {
+                ends: [pose.transform_point(a), pose.transform_point(b)],
+                radius: *r,
+            },
             None => {
                 let (c, r) = &self.part_spheres[part];
-                (speed(c), *r)
+                let c = pose.transform_point(c);
+                PlacedBound {
+                    ends: [c, c],
+                    radius: *r,
+                }
             }
-        };
-        far + radius * s.angular.norm()
+        }
     }
 
     /// The prismatic joints `k` that lie in part `part`'s chain after joint
