@@ -234,6 +234,7 @@ pub fn piece_clearance(
                 .sum::<f64>()
         })
         .collect();
+    let local = n <= MAX_LOCAL_JOINTS && scene.has_costly_pairs();
     advance(
         model,
         data,
@@ -254,27 +255,95 @@ pub fn piece_clearance(
                 .sum();
             b * d + quadratic[i] * d * d
         },
-        |s, allowance, _| {
+        |s, allowance, data| {
             let mut step = f64::INFINITY;
-            for ((d, lever), a) in allowance
+            // |q_j'(s)|, for the bound at the pose.
+            let mut speeds = [0.0; MAX_LOCAL_JOINTS];
+            if local {
+                for (v, [_, c1, c2, c3]) in speeds.iter_mut().zip(&coefficients) {
+                    *v = (c1 + s * (2.0 * c2 + 3.0 * s * c3)).abs();
+                }
+            }
+            for (i, ((d, lever), a)) in allowance
                 .iter()
                 .zip(levers.chunks(n.max(1)))
                 .zip(&quadratic)
+                .enumerate()
             {
                 let b: f64 = lever
                     .iter()
                     .zip(&coefficients)
                     .map(|(r, [_, c1, c2, c3])| r * (c1 + s * (2.0 * c2 + 3.0 * s * c3)).abs())
                     .sum();
-                // The positive root of a·Δ² + b·Δ = d, in cancellation-free form.
-                let root = 2.0 * d / (b + (b * b + 4.0 * a * d).sqrt());
-                if root.is_finite() {
-                    step = step.min(root);
+                let root = positive_root(*a, b, *d);
+                // As for the line: a part whose chain step is not shorter
+                // than the shortest so far needs no bound at the pose.
+                if !(root.is_finite() && root < step) {
+                    continue;
                 }
+                step = if local {
+                    let (b, a) = piece_bound_at(model, scene, data, i, lever, &speeds, &curvature);
+                    root.max(positive_root(a, b, *d))
+                } else {
+                    root
+                };
             }
             (s + step).min(1.0)
         },
     )
+}
+
+/// Joints up to which [`piece_clearance`] bounds a part's motion at the
+/// pose (a longer chain keeps the chain lengths alone).
+const MAX_LOCAL_JOINTS: usize = 16;
+
+/// The positive root of `a·Δ² + b·Δ = d` in cancellation-free form (∞ or
+/// NaN when `a = b = 0`: the part does not move).
+#[inline]
+fn positive_root(a: f64, b: f64, d: f64) -> f64 {
+    2.0 * d / (b + (b * b + 4.0 * a * d).sqrt())
+}
+
+/// The bound at the pose of part `i`'s motion along a spline piece, as the
+/// line's ([`LocalSpeed`]) with joint speeds that change: over
+/// `[s, s + Δ]`, `|q_j'| ≤ v_j + A_j·t` (`v_j = |q_j'(s)|`, `A_j` the
+/// largest `|q_j''|`), and the part's distance from joint `j`'s axis grows
+/// from `r_ij` by at most `Σ_{k>j} R_ik·(v_k·t + ½A_k·t²) = W_j·t + U_j·t²`.
+/// The part moves by at most `∫₀^Δ Σ_j (v_j + A_j t)(r_ij + W_j t + U_j t²) dt`,
+/// which for `Δ ≤ 1` (the piece's whole normalised time) is at most
+/// `b·Δ + a·Δ²` with `b = Σ_j v_j r_ij` and
+/// `a = Σ_j [½(v_j W_j + A_j r_ij) + ⅓(v_j U_j + A_j W_j) + ¼ A_j U_j]`
+/// (the cubic and quartic terms folded into the square). Returns `(b, a)`.
+fn piece_bound_at(
+    model: &Model,
+    scene: &Scene,
+    data: &Data,
+    i: usize,
+    lever: &[f64],
+    speeds: &[f64],
+    curvature: &[f64],
+) -> (f64, f64) {
+    let body = scene.parts()[i].body.min(lever.len());
+    let placed = scene.placed_bound(data, i);
+    let (mut b, mut a) = (0.0, 0.0);
+    // W_j and U_j accumulated from the last joint of the chain down.
+    let (mut w, mut u) = (0.0, 0.0);
+    for j in (0..body).rev() {
+        let (v, big_a) = (speeds[j], curvature[j]);
+        if v > 0.0 || big_a > 0.0 {
+            let r = placed.axis_distance(data, j);
+            let (wj, uj) = if model.joints[j].kind == JointKind::Revolute {
+                (w, u)
+            } else {
+                (0.0, 0.0)
+            };
+            b += v * r;
+            a += 0.5 * (v * wj + big_a * r) + (v * uj + big_a * wj) / 3.0 + 0.25 * big_a * uj;
+        }
+        w += lever[j] * v;
+        u += 0.5 * lever[j] * big_a;
+    }
+    (b, a)
 }
 
 /// The motion bound of each part at the current pose along a straight
@@ -650,5 +719,98 @@ mod tests {
         }
         // The bound at the pose is the tighter one nearly everywhere.
         assert!(longer * 10 >= compared * 8, "{longer} of {compared}");
+    }
+
+    /// The same for a spline piece with nonzero end velocities (joints
+    /// that turn back inside the piece): no vertex moves by more than the
+    /// allowance over the step the bound at the pose allows.
+    #[test]
+    fn piece_bound_at_the_pose_holds_every_vertex_motion() {
+        let mut state: u64 = 0x9e37_79b9_7f4a_7c15;
+        let mut uniform = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let obstacle = Obstacle::Sphere {
+            center: Vector3::new(0.5, 0.0, 0.4),
+            radius: 0.05,
+        };
+        let (mut longer, mut compared) = (0, 0);
+        for model in [Model::ur5(), Model::panda()] {
+            let scene = Scene::new(&model, std::slice::from_ref(&obstacle)).unwrap();
+            let n = model.dof();
+            let mut data = Data::new(&model);
+            let mut probe = Data::new(&model);
+            for _ in 0..20 {
+                let mut random = |scale: f64| -> Vec<f64> {
+                    (0..n).map(|_| scale * (2.0 * uniform() - 1.0)).collect()
+                };
+                let (q0, v0, dq, v1) = (random(2.5), random(1.5), random(0.5), random(1.5));
+                let q1: Vec<f64> = q0.iter().zip(&dq).map(|(a, d)| a + d).collect();
+                let piece = SplinePiece::new(&q0, &v0, &q1, &v1, 0.7).unwrap();
+                let coefficients: Vec<[f64; 4]> = (0..n).map(|j| piece.coefficients(j)).collect();
+                let q_abs_max: Vec<f64> = (0..n)
+                    .map(|j| {
+                        let [lo, hi] = piece.range(j);
+                        lo.abs().max(hi.abs())
+                    })
+                    .collect();
+                let levers = levers(&model, &scene, &q_abs_max);
+                let curvature: Vec<f64> = coefficients
+                    .iter()
+                    .map(|[_, _, c2, c3]| (2.0 * c2).abs().max((2.0 * c2 + 6.0 * c3).abs()))
+                    .collect();
+                let at = |s: f64| -> Vec<f64> {
+                    coefficients
+                        .iter()
+                        .map(|[c0, c1, c2, c3]| c0 + s * (c1 + s * (c2 + s * c3)))
+                        .collect()
+                };
+                let s = 0.8 * uniform();
+                let speeds: Vec<f64> = coefficients
+                    .iter()
+                    .map(|[_, c1, c2, c3]| (c1 + s * (2.0 * c2 + 3.0 * s * c3)).abs())
+                    .collect();
+                forward_kinematics(&model, &mut data, &at(s)).unwrap();
+                for (i, part) in scene.parts().iter().enumerate() {
+                    let lever = &levers[i * n..(i + 1) * n];
+                    let allowance = 0.002 + 0.03 * uniform();
+                    let (b, a) =
+                        piece_bound_at(&model, &scene, &data, i, lever, &speeds, &curvature);
+                    let step = positive_root(a, b, allowance);
+                    if !step.is_finite() {
+                        continue;
+                    }
+                    let b_chain: f64 = lever.iter().zip(&speeds).map(|(r, v)| r * v).sum();
+                    let a_chain: f64 = 0.5
+                        * lever
+                            .iter()
+                            .zip(&curvature)
+                            .map(|(r, a)| r * a)
+                            .sum::<f64>();
+                    compared += 1;
+                    longer += usize::from(step > positive_root(a_chain, b_chain, allowance));
+                    let step = step.min(1.0 - s);
+                    let pose0 = data.body_poses[part.body];
+                    for k in 1..=50 {
+                        let t = s + step * k as f64 / 50.0;
+                        forward_kinematics(&model, &mut probe, &at(t)).unwrap();
+                        let pose = &probe.body_poses[part.body];
+                        for v in &part.vertices {
+                            let moved = (pose.transform_point(v) - pose0.transform_point(v)).norm();
+                            assert!(
+                                moved <= allowance + 1e-12,
+                                "part {} moved {moved} > {allowance} over {}",
+                                part.name,
+                                t - s
+                            );
+                        }
+                    }
+                }
+            }
+        }
+        assert!(longer * 10 >= compared * 7, "{longer} of {compared}");
     }
 }

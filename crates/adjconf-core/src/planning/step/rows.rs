@@ -172,9 +172,15 @@ impl ActiveRows {
 
     /// The clearance rows in the NLP, pose by pose.
     pub fn clearance(&self) -> Vec<ClearanceRow> {
+        // The left-out rows, sorted, looked up by bisection (the plain
+        // `contains` scan over hundreds of rows for each of hundreds of
+        // rows was a few per cent of a Panda step).
+        let key = |r: &ClearanceRow| (r.s.to_bits(), r.part, r.obstacle);
+        let mut left_out: Vec<_> = self.left_out.iter().map(key).collect();
+        left_out.sort_unstable();
         self.every_clearance_row()
             .into_iter()
-            .filter(|r| !self.left_out.contains(r))
+            .filter(|r| left_out.binary_search(&key(r)).is_err())
             .collect()
     }
 
@@ -359,7 +365,14 @@ fn row_clearances(
         rows,
         |_, row, _, data| {
             if scene.pair_has_polytope(row.part, row.obstacle) {
-                let bound = scene.pair_lower_bound(data, row.part, row.obstacle);
+                // The bounding spheres' bound first (a few flops), the
+                // bounding shapes' only when that is not above.
+                let spheres = scene.distance_lower_bound(data, row.part, row.obstacle);
+                let bound = if spheres > above {
+                    spheres
+                } else {
+                    scene.pair_lower_bound(data, row.part, row.obstacle)
+                };
                 if bound > above {
                     out.push(bound);
                     return Ok(());
