@@ -75,6 +75,20 @@ pub struct Data {
     pub(crate) velocities: Vec<Motion>,
     pub(crate) accelerations: Vec<Motion>,
     pub(crate) forces: Vec<Force>,
+    /// Buffers of [`super::rnea_along_cubic`] (taken out during a call).
+    pub(crate) cubic: CubicBuffers,
+}
+
+/// The per-pose state of [`super::rnea_along_cubic`]: `q`, `q̇`, `q̈`, `τ`,
+/// the joints' sines and cosines at the start and at the pose.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct CubicBuffers {
+    pub q: Vec<f64>,
+    pub qd: Vec<f64>,
+    pub qdd: Vec<f64>,
+    pub tau: Vec<f64>,
+    pub start: Vec<(f64, f64)>,
+    pub trig: Vec<(f64, f64)>,
 }
 
 impl Data {
@@ -88,6 +102,14 @@ impl Data {
             velocities: vec![Motion::ZERO; n + 1],
             accelerations: vec![Motion::ZERO; n + 1],
             forces: vec![Force::ZERO; n + 1],
+            cubic: CubicBuffers {
+                q: vec![0.0; n],
+                qd: vec![0.0; n],
+                qdd: vec![0.0; n],
+                tau: vec![0.0; n],
+                start: vec![(0.0, 1.0); n],
+                trig: vec![(0.0, 1.0); n],
+            },
         }
     }
 

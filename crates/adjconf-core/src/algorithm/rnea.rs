@@ -178,7 +178,7 @@ fn small_sin_cos(phi: f64) -> (f64, f64) {
 /// batch: the inputs are checked once, and each revolute joint's sine and
 /// cosine at `q_k(s) = from_k + Δ_k·h(s)` come by angle addition from those
 /// of `from_k` and a short polynomial in `Δ_k·h(s)` instead of two library
-/// calls. Allocates its per-call buffers (a few n-vectors).
+/// calls. Allocates nothing: its buffers live in `data`.
 pub fn rnea_along_cubic(
     model: &Model,
     data: &mut Data,
@@ -195,10 +195,20 @@ pub fn rnea_along_cubic(
     if poses < 2 {
         return Err(crate::error::Error::invalid("poses", "must be >= 2"));
     }
-    let (mut q, mut qd, mut qdd, mut tau) =
-        (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-    let start: Vec<(f64, f64)> = from.iter().map(|a| a.sin_cos()).collect();
-    let mut trig = vec![(0.0, 1.0); n];
+    // The buffers leave `data` for the loop (forward kinematics and the
+    // passes borrow it) and come back after.
+    let mut buffers = std::mem::take(&mut data.cubic);
+    let super::data::CubicBuffers {
+        q,
+        qd,
+        qdd,
+        tau,
+        start,
+        trig,
+    } = &mut buffers;
+    for (s, a) in start.iter_mut().zip(from) {
+        *s = a.sin_cos();
+    }
     let (i1, i2) = (1.0 / time, 1.0 / (time * time));
     for j in 0..poses {
         let (h, h1, h2) = crate::trajectory::blend(j as f64 / (poses - 1) as f64);
@@ -215,10 +225,11 @@ pub fn rnea_along_cubic(
                 q[k].sin_cos()
             };
         }
-        forward_kinematics_with_trig(model, data, &q, &trig);
-        rnea_passes(model, data, &qd, &qdd, &model.gravity, &mut tau);
-        visit(j, &tau);
+        forward_kinematics_with_trig(model, data, q, trig);
+        rnea_passes(model, data, qd, qdd, &model.gravity, tau);
+        visit(j, tau);
     }
+    data.cubic = buffers;
     Ok(())
 }
 

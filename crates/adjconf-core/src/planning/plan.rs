@@ -7,9 +7,7 @@ use super::graph::{expand_until, ConfigurationSpace, StepResult};
 use super::grid::{Grid, Neighbourhood};
 use super::report::PlanReport;
 use super::smooth::{smooth, Smoothing};
-use super::step::{
-    solve_adjacent, verify_motion, AdjacentSettings, StepContext, StepStatus, Verdict,
-};
+use super::step::{solve_adjacent, verify_connection, AdjacentSettings, StepContext, StepStatus};
 use crate::algorithm::{gravity_torque, rnea, Data};
 use crate::cancel::Cancel;
 use crate::collision::{in_collision, Scene};
@@ -157,18 +155,16 @@ fn check_endpoint(
 
 /// The time of a valid cubic between two stored configurations, or
 /// `None`: the motion passes the same SPEC §3 verification as a step
-/// ([`verify_motion`]) but for the target (condition 2 on the significant
-/// points, the limits, the torques, the clearance along the whole motion).
+/// ([`verify_motion`](super::step::verify_motion)) but for the target
+/// (condition 2 on the significant points, the limits, the torques, the
+/// clearance along the whole motion). Only the verdict and the time are
+/// kept, so [`verify_connection`] may prove the clearance by lever bounds
+/// instead of running the motion-check policy.
 fn connection_time(ctx: &StepContext<'_>, a: &[f64], b: &[f64]) -> Result<Option<f64>> {
     let mut data = Data::new(ctx.model);
     let mut samples = TorqueSamples::new(ctx.settings.torque_samples, ctx.model.dof())?;
     let from = ctx.significant_positions(&mut data, a)?;
-    Ok(
-        match verify_motion(ctx, &mut data, &mut samples, a, &from, b, None)? {
-            Verdict::Verified(v) => Some(v.timing.time),
-            Verdict::Rejected(_) => None,
-        },
-    )
+    Ok(verify_connection(ctx, &mut data, &mut samples, a, &from, b)?.map(|t| t.time))
 }
 
 /// Plans `task` for `model` among the obstacles of `scene`; `progress` is

@@ -8,7 +8,7 @@
 //! existed the connections used other tolerances (condition 2 at
 //! `r_min/2 + 1e-9`); now both use the SPEC's.
 
-use super::dense::dense_clearance_skipping;
+use super::dense::{clear_by_lever_bounds, dense_clearance_skipping, PROOF_SLACK};
 use super::outcome::Rejection;
 use super::StepContext;
 use crate::algorithm::{forward_kinematics, point_position, Data};
@@ -60,6 +60,31 @@ pub fn verify_motion(
     verify_with_samples(ctx, data, samples, q_from, from_points, q, target, false)
 }
 
+/// [`verify_motion`] for a caller that needs the verdict and the time
+/// alone, not the clearance's value (a connection): the same verdict, but
+/// where lever bounds prove the whole motion clear
+/// ([`clear_by_lever_bounds`]) the motion-check policy does not run, and
+/// the verified time comes back; `None` where the motion is rejected.
+pub fn verify_connection(
+    ctx: &StepContext<'_>,
+    data: &mut Data,
+    samples: &mut TorqueSamples,
+    q_from: &[f64],
+    from_points: &[Vector3<f64>],
+    q: &[f64],
+) -> Result<Option<MinimumTime>> {
+    let checks = Checks {
+        samples_current: false,
+        clearance_value: false,
+    };
+    Ok(
+        match verify_checked(ctx, data, samples, q_from, from_points, q, None, checks)? {
+            Verdict::Verified(v) => Some(v.timing),
+            Verdict::Rejected(_) => None,
+        },
+    )
+}
+
 /// [`verify_motion`]; with `samples_current`, `samples` already hold the
 /// torques of `q_from → q` (a step's last row check computed them) and
 /// are not computed again.
@@ -73,6 +98,39 @@ pub(super) fn verify_with_samples(
     q: &[f64],
     target: Option<&Vector3<f64>>,
     samples_current: bool,
+) -> Result<Verdict> {
+    let checks = Checks {
+        samples_current,
+        clearance_value: true,
+    };
+    verify_checked(ctx, data, samples, q_from, from_points, q, target, checks)
+}
+
+/// What a verification may take as known or leave out.
+#[derive(Debug, Clone, Copy)]
+struct Checks {
+    /// `samples` already hold the torques of the motion.
+    samples_current: bool,
+    /// The caller reads the clearance's value (a step reports it); without,
+    /// a lever-bound proof of the verdict stands in for the policy and
+    /// `Verified::clearance` is only a lower bound (the proof's level).
+    clearance_value: bool,
+}
+
+/// The checks of [`verify_with_samples`] and [`verify_connection`].
+#[allow(clippy::too_many_arguments)]
+fn verify_checked(
+    ctx: &StepContext<'_>,
+    data: &mut Data,
+    samples: &mut TorqueSamples,
+    q_from: &[f64],
+    from_points: &[Vector3<f64>],
+    q: &[f64],
+    target: Option<&Vector3<f64>>,
+    Checks {
+        samples_current,
+        clearance_value,
+    }: Checks,
 ) -> Result<Verdict> {
     let model = ctx.model;
     let settings = &ctx.settings;
@@ -117,6 +175,12 @@ pub(super) fn verify_with_samples(
     }
     let mut clearance = f64::INFINITY;
     if let Some(scene) = ctx.scene {
+        if !clearance_value
+            && clear_by_lever_bounds(model, data, scene, q_from, q, settings.margin)?
+        {
+            let clearance = settings.margin + PROOF_SLACK;
+            return Ok(Verdict::Verified(Verified { timing, clearance }));
+        }
         let along = dense_clearance_skipping(model, data, scene, q_from, q, settings.margin)?;
         clearance = along.distance;
         if along.distance < settings.margin - CLEARANCE_TOLERANCE {
