@@ -21,7 +21,10 @@
 //! the policy (checked to the bit by the tests below).
 
 use crate::algorithm::{forward_kinematics, Data};
-use crate::collision::{dense_advancement, pair_clearance, MotionClearance, Scene, DENSE_POSES};
+use crate::collision::{
+    dense_advancement, pair_clearance, MotionClearance, Scene, ADVANCEMENT_TOLERANCE,
+    CLEARANCE_TOLERANCE, DENSE_POSES,
+};
 use crate::error::Result;
 use crate::model::{JointKind, Model};
 use crate::trajectory::blend;
@@ -111,58 +114,98 @@ pub fn dense_clearance_skipping(
     Ok(along)
 }
 
-/// Poses [`clear_by_lever_bounds`] evaluates at most before it gives up
-/// (the ends, then midpoints of the intervals it cannot yet prove).
+/// Poses [`lever_verdict`] evaluates at most before it gives up (the ends,
+/// then midpoints of the intervals it has not yet proven, lowest bound
+/// first).
 pub const PROOF_POSES: usize = 17;
 
-/// [`clear_by_lever_bounds`] proves the clearances at least this much
-/// (m) above the level, far more than a distance kernel's rounding, so
-/// that the policy's computed clearances cannot come out below the level.
+/// [`lever_verdict`] proves the clearances at least this much (m) above
+/// the level, and a collision this much below the policy's limit, far more
+/// than a distance kernel's rounding.
 pub const PROOF_SLACK: f64 = 1e-5;
 
-/// Whether lever bounds prove every clearance along the rest-to-rest cubic
-/// `q0 → q1` at least `level + PROOF_SLACK`: then the motion-check policy
-/// ([`crate::collision::dense_clearance`]) cannot report a clearance below
-/// `level − CLEARANCE_TOLERANCE` (its values are computed clearances at
-/// poses of this motion), so its verdict is known without running it.
-/// `false` says only that no proof was found within [`PROOF_POSES`] poses
-/// (or that some pose is closer than that): the caller runs the policy.
+/// What [`lever_verdict`] could decide about a motion's clearance.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum LeverVerdict {
+    /// Every clearance along the motion is at least `level + PROOF_SLACK`:
+    /// the motion-check policy cannot reject it.
+    Clear,
+    /// A pose of the motion (at `h` of the blend `q0 + (q1 − q0)·h`) where
+    /// pair (`part`, `obstacle`) is so close (`distance`, exact) that the
+    /// policy must reject the motion.
+    Collides {
+        /// The pose's blend value `h ∈ [0, 1]`.
+        h: f64,
+        /// The pair's exact clearance there (m).
+        distance: f64,
+        /// The robot part.
+        part: usize,
+        /// The obstacle (`≥ M`: a self pair, as in [`Scene::pair`]).
+        obstacle: usize,
+    },
+    /// Neither was shown within [`PROOF_POSES`] poses: the policy decides.
+    Unknown,
+}
+
+/// The motion-check policy's verdict ([`crate::collision::dense_clearance`]
+/// against `level − CLEARANCE_TOLERANCE`) on the rest-to-rest cubic
+/// `q0 → q1`, where a few poses and lever bounds decide it:
 ///
-/// The proof: part `i` moves by at most `V_i·|h − h'|` between the poses
-/// `h` and `h'` (the lever bounds of `dense.rs`), so on an interval
-/// `[a, b]` whose ends have the clearances (or lower bounds) `d_a`, `d_b`
-/// its clearances stay above `min(d_a, d_b, (d_a + d_b − V_i·(b − a))/2)`;
-/// an interval not proven is halved. For the verdict alone (a connection's
-/// time needs nothing else) this replaces the advancement's many poses by
-/// a few.
-pub fn clear_by_lever_bounds(
+/// - [`LeverVerdict::Clear`]: part `i` moves by at most `V_i·|h − h'|`
+///   between the poses `h` and `h'` (the lever bounds of this file), so on
+///   an interval `[a, b]` whose ends have the clearances (or lower bounds)
+///   `d_a`, `d_b` its clearances stay above
+///   `min(d_a, d_b, (d_a + d_b − V_i·(b − a))/2)`. Once every interval is
+///   proven above `level + PROOF_SLACK`, the policy, whose values are
+///   clearances computed at poses of this motion, cannot come below
+///   `level − CLEARANCE_TOLERANCE`.
+/// - [`LeverVerdict::Collides`]: a pose with an exact clearance below
+///   `level − CLEARANCE_TOLERANCE − ADVANCEMENT_TOLERANCE − PROOF_SLACK`.
+///   The policy's advancement guarantees the true minimum at least
+///   `m − max(ADVANCEMENT_TOLERANCE, ADVANCEMENT_RELATIVE·(m − level))`
+///   below its reported `m` (`collision/motion.rs`, the advancement run to
+///   its end), and that floor grows with `m`: had it reported
+///   `m ≥ level − CLEARANCE_TOLERANCE`, the true minimum would be at least
+///   `level − CLEARANCE_TOLERANCE − ADVANCEMENT_TOLERANCE`, above this
+///   pose. Its dense poses only lower `m`. So it rejects.
+/// - [`LeverVerdict::Unknown`] otherwise (a pose near the level, a long
+///   motion): the caller runs the policy.
+///
+/// For a caller that needs the verdict alone (a connection's time needs
+/// nothing else): a clear motion far from the obstacles is proven in a few
+/// poses, and a colliding one stopped at its first pose found inside,
+/// where the advancement takes hundreds to thousands of poses to find the
+/// minimum (it slows down as it closes on a contact).
+pub fn lever_verdict(
     model: &Model,
     data: &mut Data,
     scene: &Scene,
     q0: &[f64],
     q1: &[f64],
     level: f64,
-) -> Result<bool> {
+) -> Result<LeverVerdict> {
     if scene.pair_count() == 0 {
-        return Ok(true);
+        return Ok(LeverVerdict::Clear);
     }
     let n = model.dof();
     let m = scene.obstacles().len();
-    let parts = scene.parts().len();
     let (speed, self_speed) = motion_speeds(model, scene, q0, q1);
     let speeds: Vec<f64> = speed.iter().chain(&self_speed).copied().collect();
     let floor = level + PROOF_SLACK;
+    let inside = level - CLEARANCE_TOLERANCE - ADVANCEMENT_TOLERANCE - PROOF_SLACK;
     let mut q = vec![0.0; n];
     // Each part's smallest clearance to the obstacles at pose h, then each
-    // self pair's; `None` where one is below `floor` (no proof can follow).
-    let mut lows_at = |h: f64| -> Result<Option<Vec<f64>>> {
+    // self pair's; `Err(collides)` when some pair is inside. Every value
+    // below `floor` is an exact clearance, never a bound.
+    let mut lows_at = |h: f64| -> Result<std::result::Result<Vec<f64>, LeverVerdict>> {
         for k in 0..n {
             q[k] = q0[k] + (q1[k] - q0[k]) * h;
         }
         forward_kinematics(model, data, &q)?;
         scene.check_poses(data)?;
         let mut lows = Vec::with_capacity(speeds.len());
-        let pair_low = |part: usize, obstacle: usize, speed: f64| -> f64 {
+        let mut closest = (f64::INFINITY, 0, 0);
+        let mut pair_low = |part: usize, obstacle: usize, speed: f64| -> f64 {
             // A polytope pair's closed-form bound, where it proves the part
             // clear over the whole motion; else its exact clearance.
             if scene.pair_has_polytope(part, obstacle) {
@@ -171,7 +214,11 @@ pub fn clear_by_lever_bounds(
                     return lower;
                 }
             }
-            pair_clearance(scene, data, part, obstacle).distance
+            let d = pair_clearance(scene, data, part, obstacle).distance;
+            if d < closest.0 {
+                closest = (d, part, obstacle);
+            }
+            d
         };
         for (part, &v) in speed.iter().enumerate() {
             let low = (0..m).fold(f64::INFINITY, |low, o| low.min(pair_low(part, o, v)));
@@ -180,36 +227,74 @@ pub fn clear_by_lever_bounds(
         for (k, (&(part, _), &v)) in scene.self_pairs().iter().zip(&self_speed).enumerate() {
             lows.push(pair_low(part, m + k, v));
         }
-        // NaN is not at least the floor either.
-        Ok(lows.iter().all(|d| *d >= floor).then_some(lows))
+        let (distance, part, obstacle) = closest;
+        Ok(if distance < inside {
+            Err(LeverVerdict::Collides {
+                h,
+                distance,
+                part,
+                obstacle,
+            })
+        } else {
+            Ok(lows)
+        })
     };
-    debug_assert_eq!(parts + scene.self_pairs().len(), speeds.len());
-    let (Some(first), Some(last)) = (lows_at(0.0)?, lows_at(1.0)?) else {
-        return Ok(false);
+    // The bound an interval proves (the smallest over the parts; NaN where
+    // a value is NaN, which proves nothing).
+    let bound = |low_a: &[f64], low_b: &[f64], length: f64| -> f64 {
+        low_a
+            .iter()
+            .zip(low_b)
+            .zip(&speeds)
+            .map(|((da, db), v)| da.min(*db).min(0.5 * (da + db - v * length)))
+            .fold(f64::INFINITY, |m, b| {
+                if b.is_nan() || m.is_nan() {
+                    f64::NAN
+                } else {
+                    m.min(b)
+                }
+            })
+    };
+    let first = match lows_at(0.0)? {
+        Ok(lows) => lows,
+        Err(collides) => return Ok(collides),
+    };
+    let last = match lows_at(1.0)? {
+        Ok(lows) => lows,
+        Err(collides) => return Ok(collides),
     };
     let mut poses = 2;
-    let mut open = vec![(0.0, first, 1.0, last)];
-    while let Some((a, low_a, b, low_b)) = open.pop() {
-        let length = b - a;
-        let proven = low_a.iter().zip(&low_b).zip(&speeds).all(|((da, db), v)| {
-            let bound = da.min(*db).min(0.5 * (da + db - v * length));
-            bound >= floor
-        });
-        if proven {
-            continue;
-        }
+    // Intervals not yet proven, with their bounds; the lowest is split
+    // first (where a collision, if any, is likeliest).
+    let mut open = vec![(bound(&first, &last, 1.0), 0.0, first, 1.0, last)];
+    loop {
+        open.retain(|(b, ..)| !(*b >= floor));
+        let Some(k) = (0..open.len()).min_by(|&i, &j| {
+            let key = |b: f64| if b.is_nan() { f64::NEG_INFINITY } else { b };
+            key(open[i].0).total_cmp(&key(open[j].0))
+        }) else {
+            return Ok(LeverVerdict::Clear);
+        };
         if poses >= PROOF_POSES {
-            return Ok(false);
+            return Ok(LeverVerdict::Unknown);
         }
+        let (_, a, low_a, b, low_b) = open.swap_remove(k);
         let mid = 0.5 * (a + b);
-        let Some(low_mid) = lows_at(mid)? else {
-            return Ok(false);
+        let low_mid = match lows_at(mid)? {
+            Ok(lows) => lows,
+            Err(collides) => return Ok(collides),
         };
         poses += 1;
-        open.push((mid, low_mid.clone(), b, low_b));
-        open.push((a, low_a, mid, low_mid));
+        let half = 0.5 * (b - a);
+        open.push((
+            bound(&low_a, &low_mid, half),
+            a,
+            low_a,
+            mid,
+            low_mid.clone(),
+        ));
+        open.push((bound(&low_mid, &low_b, half), mid, low_mid, b, low_b));
     }
-    Ok(true)
 }
 
 /// `V_i` of every part (the bound of its motion per unit of `h` along
@@ -266,18 +351,19 @@ fn mark_needed(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::collision::{dense_clearance, Obstacle, CLEARANCE_TOLERANCE};
+    use crate::collision::{dense_clearance, Obstacle};
     use crate::scenario::{builtin, Scenario};
 
-    /// Where the lever bounds prove a motion clear of `level`, the policy's
-    /// own answer (advancement and dense poses, computed independently) is
-    /// at least `level + PROOF_SLACK` up to rounding, so its verdict is
-    /// "clear": on random motions, short and long, of every builtin scene's
-    /// robot (capsules, hulls, boxes, self pairs) at three levels. Both
-    /// outcomes occur, and some clear motions are not proven (the proof
-    /// gives up, the policy decides).
+    /// The lever verdict is the policy's wherever it decides: where it says
+    /// clear, the policy's own answer (advancement and dense poses,
+    /// computed independently) is at least `level + PROOF_SLACK` up to
+    /// rounding; where it says a pose collides, the policy's answer is below
+    /// `level − CLEARANCE_TOLERANCE` (it rejects) and that pose's exact
+    /// clearance is what it says. On random motions, short and long, of
+    /// every builtin scene's robot (capsules, hulls, boxes, self pairs) at
+    /// three levels; all three outcomes occur.
     #[test]
-    fn a_lever_bound_proof_of_clearance_agrees_with_the_policy() {
+    fn the_lever_verdict_is_the_policys_where_it_decides() {
         let mut state: u64 = 0x2545_f491_4f6c_dd1d;
         let mut uniform = move || {
             state ^= state << 13;
@@ -285,7 +371,7 @@ mod tests {
             state ^= state << 17;
             (state >> 11) as f64 / (1u64 << 53) as f64
         };
-        let (mut proven, mut clear_unproven, mut colliding) = (0, 0, 0);
+        let (mut clear, mut collides, mut unknown) = (0, 0, 0);
         for (name, text) in builtin() {
             let scenario = Scenario::from_toml_str(text, None).unwrap();
             if scenario.obstacles.is_empty() {
@@ -316,32 +402,46 @@ mod tests {
                     let policy = dense_clearance(model, &mut data, &scene, &q0, &q1, level)
                         .unwrap()
                         .distance;
-                    if clear_by_lever_bounds(model, &mut data, &scene, &q0, &q1, level).unwrap() {
-                        assert!(
-                            policy >= level + PROOF_SLACK - 1e-9,
-                            "{name}: proven clear of {level} but the policy finds {policy}"
-                        );
-                        proven += 1;
-                    } else if policy >= level - CLEARANCE_TOLERANCE {
-                        clear_unproven += 1;
-                    } else {
-                        colliding += 1;
+                    match lever_verdict(model, &mut data, &scene, &q0, &q1, level).unwrap() {
+                        LeverVerdict::Clear => {
+                            assert!(
+                                policy >= level + PROOF_SLACK - 1e-9,
+                                "{name}: proven clear of {level}, the policy finds {policy}"
+                            );
+                            clear += 1;
+                        }
+                        LeverVerdict::Collides {
+                            h,
+                            distance,
+                            part,
+                            obstacle,
+                        } => {
+                            assert!(
+                                policy < level - CLEARANCE_TOLERANCE,
+                                "{name}: a pose inside {level}, the policy finds {policy}"
+                            );
+                            let q: Vec<f64> = (0..n).map(|k| q0[k] + (q1[k] - q0[k]) * h).collect();
+                            forward_kinematics(model, &mut data, &q).unwrap();
+                            let at = pair_clearance(&scene, &data, part, obstacle).distance;
+                            assert_eq!(at.to_bits(), distance.to_bits(), "{name}");
+                            assert!(distance < level - ADVANCEMENT_TOLERANCE, "{name}");
+                            collides += 1;
+                        }
+                        LeverVerdict::Unknown => unknown += 1,
                     }
                 }
             }
         }
-        assert!(proven > 30, "{proven}");
         assert!(
-            clear_unproven > 0 && colliding > 0,
-            "{clear_unproven} {colliding}"
+            clear > 30 && collides > 30 && unknown > 0,
+            "{clear} {collides} {unknown}"
         );
         // No pairs: nothing to prove.
         let model = Model::puma560();
         let scene = Scene::new(&model, &[] as &[Obstacle]).unwrap();
         let mut data = Data::new(&model);
-        assert!(
-            clear_by_lever_bounds(&model, &mut data, &scene, &[0.0; 6], &[0.3; 6], 0.0).unwrap()
-        );
+        let verdict = lever_verdict(&model, &mut data, &scene, &[0.0; 6], &[0.3; 6], 0.0).unwrap();
+        assert_eq!(verdict, LeverVerdict::Clear);
     }
 
     /// Bit for bit the policy's answer (distance, pose, pair) on random

@@ -8,7 +8,7 @@
 //! existed the connections used other tolerances (condition 2 at
 //! `r_min/2 + 1e-9`); now both use the SPEC's.
 
-use super::dense::{clear_by_lever_bounds, dense_clearance_skipping, PROOF_SLACK};
+use super::dense::{dense_clearance_skipping, lever_verdict, LeverVerdict, PROOF_SLACK};
 use super::outcome::Rejection;
 use super::StepContext;
 use crate::algorithm::{forward_kinematics, point_position, Data};
@@ -62,9 +62,9 @@ pub fn verify_motion(
 
 /// [`verify_motion`] for a caller that needs the verdict and the time
 /// alone, not the clearance's value (a connection): the same verdict, but
-/// where lever bounds prove the whole motion clear
-/// ([`clear_by_lever_bounds`]) the motion-check policy does not run, and
-/// the verified time comes back; `None` where the motion is rejected.
+/// where lever bounds decide the clearance's verdict ([`lever_verdict`])
+/// the motion-check policy does not run; the verified time comes back,
+/// `None` where the motion is rejected.
 pub fn verify_connection(
     ctx: &StepContext<'_>,
     data: &mut Data,
@@ -112,8 +112,9 @@ struct Checks {
     /// `samples` already hold the torques of the motion.
     samples_current: bool,
     /// The caller reads the clearance's value (a step reports it); without,
-    /// a lever-bound proof of the verdict stands in for the policy and
-    /// `Verified::clearance` is only a lower bound (the proof's level).
+    /// a lever-bound verdict stands in for the policy where it decides:
+    /// `Verified::clearance` is then only a lower bound (the proof's
+    /// level), and a rejection names a pose inside, not the minimum.
     clearance_value: bool,
 }
 
@@ -175,11 +176,28 @@ fn verify_checked(
     }
     let mut clearance = f64::INFINITY;
     if let Some(scene) = ctx.scene {
-        if !clearance_value
-            && clear_by_lever_bounds(model, data, scene, q_from, q, settings.margin)?
-        {
-            let clearance = settings.margin + PROOF_SLACK;
-            return Ok(Verdict::Verified(Verified { timing, clearance }));
+        if !clearance_value {
+            match lever_verdict(model, data, scene, q_from, q, settings.margin)? {
+                LeverVerdict::Clear => {
+                    let clearance = settings.margin + PROOF_SLACK;
+                    return Ok(Verdict::Verified(Verified { timing, clearance }));
+                }
+                LeverVerdict::Collides {
+                    h,
+                    distance,
+                    part,
+                    obstacle,
+                } => {
+                    // The cubic's s at blend value h: 3s² − 2s³ = h.
+                    let s = (0.5 - ((1.0 - 2.0 * h).asin() / 3.0).sin()).clamp(0.0, 1.0);
+                    return Ok(Verdict::Rejected(Rejection::Clearance {
+                        distance,
+                        s,
+                        pair: Some((part, obstacle)),
+                    }));
+                }
+                LeverVerdict::Unknown => {}
+            }
         }
         let along = dense_clearance_skipping(model, data, scene, q_from, q, settings.margin)?;
         clearance = along.distance;
