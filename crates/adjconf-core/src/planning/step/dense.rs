@@ -268,7 +268,7 @@ pub fn lever_verdict(
     // first (where a collision, if any, is likeliest).
     let mut open = vec![(bound(&first, &last, 1.0), 0.0, first, 1.0, last)];
     loop {
-        open.retain(|(b, ..)| !(*b >= floor));
+        open.retain(|(b, ..)| b.is_nan() || *b < floor);
         let Some(k) = (0..open.len()).min_by(|&i, &j| {
             let key = |b: f64| if b.is_nan() { f64::NEG_INFINITY } else { b };
             key(open[i].0).total_cmp(&key(open[j].0))

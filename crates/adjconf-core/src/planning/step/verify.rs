@@ -62,7 +62,7 @@ pub fn verify_motion(
 
 /// [`verify_motion`] for a caller that needs the verdict and the time
 /// alone, not the clearance's value (a connection): the same verdict, but
-/// where lever bounds decide the clearance's verdict ([`lever_verdict`])
+/// where lever bounds decide the clearance's verdict (`lever_verdict` in `dense.rs`)
 /// the motion-check policy does not run; the verified time comes back,
 /// `None` where the motion is rejected.
 pub fn verify_connection(
