@@ -12,6 +12,7 @@
 //! value as the scan (`hill_climb_matches_the_scan` below, and the coal
 //! comparisons of the tests).
 
+use super::kernel::Facets;
 use nalgebra::{Point3, Vector3};
 use parry3d_f64::shape::{ConvexPolyhedron, SupportMap};
 
@@ -80,13 +81,22 @@ pub(crate) struct Hull {
     /// The support vertex of the centre direction of each cube-map cell
     /// ([`cube_map_cell`]): where the climb starts.
     seeds: Vec<u32>,
+    /// The hull's triangles as faces and edges, for the exact penetration
+    /// depth of a box, segment or point by separating axes (`None` if the
+    /// triangulation has a degenerate triangle: EPA then).
+    facets: Option<Facets>,
 }
 
 impl Hull {
     /// The hull of `points` (`None` when they are degenerate: fewer than 4
     /// or all in one plane).
     pub(crate) fn new(points: &[Point3<f64>]) -> Option<Hull> {
-        let polyhedron = ConvexPolyhedron::from_convex_hull(points)?;
+        // What `ConvexPolyhedron::from_convex_hull` does, keeping the
+        // triangles (the polyhedron merges nearly coplanar ones, whose
+        // normals then are off by up to 1e-4 rad: too coarse for facets).
+        let (vertices, triangles) = parry3d_f64::transformation::try_convex_hull(points).ok()?;
+        let facets = Facets::of_hull(&vertices, &triangles);
+        let polyhedron = ConvexPolyhedron::from_convex_mesh(vertices, &triangles)?;
         let points = polyhedron.points().to_vec();
         let n = points.len();
         let mut adjacency: Vec<Vec<u32>> = vec![Vec::new(); n];
@@ -116,7 +126,13 @@ impl Hull {
             first,
             neighbours,
             seeds,
+            facets,
         })
+    }
+
+    /// The hull's triangles as faces and edges (see the field).
+    pub(crate) fn facets(&self) -> Option<&Facets> {
+        self.facets.as_ref()
     }
 
     /// Parry's polyhedron of the same hull.

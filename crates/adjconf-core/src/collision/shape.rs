@@ -13,10 +13,10 @@
 
 use super::hull::Hull;
 use super::kernel::{
-    any_normal, segment_box, segment_parallelogram, segment_point, segment_segment, CoreContact,
-    OrientedBox, Parallelogram,
+    any_normal, box_penetration, segment_box, segment_parallelogram, segment_point,
+    segment_segment, BoxFacets, BoxLike, CoreContact, OrientedBox, Overlap, Parallelogram,
 };
-use nalgebra::{Isometry3, Point3, Vector3};
+use nalgebra::{Isometry3, Matrix3, Point3, Vector3};
 use parry3d_f64::query::details::contact_convex_polyhedron_ball;
 use parry3d_f64::query::epa::EPA;
 use parry3d_f64::query::gjk::{self, CSOPoint, GJKResult, VoronoiSimplex};
@@ -169,11 +169,15 @@ impl ContactStart {
     }
 }
 
-/// EPA's buffers, kept by the caller between queries (parry's
-/// `contact_support_map_support_map` builds a new EPA, several vectors and
-/// a heap, at every overlapping pair).
+/// The overlap solvers' buffers, kept by the caller between queries:
+/// EPA's (parry's `contact_support_map_support_map` builds a new EPA,
+/// several vectors and a heap, at every overlapping pair) and the face
+/// dot products of the separating-axis depth ([`box_penetration`]).
 #[derive(Default)]
-pub(crate) struct EpaBuffers(EPA);
+pub(crate) struct EpaBuffers {
+    epa: EPA,
+    dots: Vec<[f64; 3]>,
+}
 
 impl Clone for EpaBuffers {
     /// Buffers hold no result between queries: a clone starts empty.
@@ -197,17 +201,20 @@ pub(crate) struct Warm<'w> {
 }
 
 /// Parry's GJK (exact distance, unbounded) on two support-mapped cores,
-/// EPA when they overlap — what parry's `contact_support_map_support_map`
-/// does — started from `warm`'s simplex when it has one (see
-/// [`ContactStart`]) and with `warm`'s EPA buffers. `None` when EPA gives
-/// up on a degenerate (flat) overlap, or answers one without a unit
-/// normal.
+/// and when they overlap the exact depth by separating axes of `sides`
+/// (when one is a polytope and the other a box, a segment or a point,
+/// [`facet_overlap`]) or else EPA — what parry's
+/// `contact_support_map_support_map` does — started from `warm`'s simplex
+/// when it has one (see [`ContactStart`]) and with `warm`'s buffers.
+/// `None` when EPA gives up on a degenerate (flat) overlap, or answers one
+/// without a unit normal.
 fn support_contact<G1, G2>(
     iso1: &Isometry3<f64>,
     g1: &G1,
     iso2: &Isometry3<f64>,
     g2: &G2,
     warm: Warm<'_>,
+    sides: Option<(Side<'_>, Side<'_>)>,
 ) -> Option<CoreContact>
 where
     G1: SupportMap,
@@ -233,15 +240,18 @@ where
     }
     let found = match gjk::closest_points(&pos12, g1, g2, f64::INFINITY, true, &mut simplex) {
         GJKResult::ClosestPoints(p1, p2, n) => Some((p1, p2, n)),
-        GJKResult::Intersection => warm.epa.0.closest_points(&pos12, g1, g2, &simplex),
+        GJKResult::Intersection => {
+            let facets =
+                sides.and_then(|(robot, other)| facet_overlap(&robot, &other, &mut warm.epa.dots));
+            if facets.is_some() {
+                save_simplex(start, &simplex, &pos12);
+                return facets;
+            }
+            warm.epa.epa.closest_points(&pos12, g1, g2, &simplex)
+        }
         GJKResult::NoIntersection(_) | GJKResult::Proximity(_) => None,
     };
-    let dim = simplex.dimension();
-    start.count = dim as u8 + 1;
-    for i in 0..=dim {
-        let v = simplex.point(i);
-        start.points[i] = [v.orig1, pos12.inverse_transform_point(&v.orig2)];
-    }
+    save_simplex(start, &simplex, &pos12);
     // `p2` in the first core's frame, as `n`.
     let (p1, p2, n) = found?;
     if (n.norm() - 1.0).abs() >= 1e-6 {
@@ -252,6 +262,141 @@ where
         robot: iso1 * p1,
         obstacle: iso1 * p2,
         normal: iso1 * n.into_inner(),
+    })
+}
+
+/// Keeps GJK's final simplex as the pair's next start (the second shape's
+/// points back in its own frame).
+fn save_simplex(start: &mut ContactStart, simplex: &VoronoiSimplex, pos12: &Isometry3<f64>) {
+    let dim = simplex.dimension();
+    start.count = dim as u8 + 1;
+    for i in 0..=dim {
+        let v = simplex.point(i);
+        start.points[i] = [v.orig1, pos12.inverse_transform_point(&v.orig2)];
+    }
+}
+
+/// One solid of a pair as the separating-axis depth sees it (world frame).
+#[derive(Clone, Copy)]
+enum Side<'a> {
+    Hull(&'a Hull, &'a Isometry3<f64>),
+    Cuboid(&'a Cuboid, &'a Isometry3<f64>),
+    Segment(&'a Segment),
+    Point(&'a Point3<f64>),
+}
+
+impl<'a> Side<'a> {
+    /// The side of a robot core.
+    fn of_robot(core: &'a RobotCore<'a>) -> Side<'a> {
+        match core {
+            RobotCore::Segment(s) => Side::Segment(s),
+            RobotCore::Cuboid(c, iso) => Side::Cuboid(c, iso),
+            RobotCore::Hull(h, iso) => Side::Hull(h, iso),
+        }
+    }
+
+    /// The solid as a box (centre, axes, half-extents; world frame), for a
+    /// box, a segment or a point.
+    fn box_like(&self) -> Option<BoxLike> {
+        Some(match *self {
+            Side::Hull(..) => return None,
+            Side::Cuboid(c, iso) => BoxLike {
+                centre: iso.translation.vector,
+                axes: iso.rotation.to_rotation_matrix().into_inner(),
+                half: c.half_extents,
+            },
+            Side::Segment(s) => {
+                let d = s.b - s.a;
+                let len = d.norm();
+                let x = if len > 0.0 { d / len } else { Vector3::x() };
+                let y = any_normal(&x);
+                BoxLike {
+                    centre: nalgebra::center(&s.a, &s.b).coords,
+                    axes: Matrix3::from_columns(&[x, y, x.cross(&y)]),
+                    half: Vector3::new(0.5 * len, 0.0, 0.0),
+                }
+            }
+            Side::Point(p) => BoxLike {
+                centre: p.coords,
+                axes: Matrix3::identity(),
+                half: Vector3::zeros(),
+            },
+        })
+    }
+}
+
+/// The exact penetration of two overlapping solids by separating axes
+/// ([`box_penetration`]) when one is a polytope (a hull with facets, else a
+/// box) and the other a box, a segment or a point; `None` for the other
+/// pairs (two hulls: EPA), for a hull without facets, or when the
+/// candidates find the solids apart (a touching pair GJK called
+/// overlapping: EPA decides).
+fn facet_overlap(
+    robot: &Side<'_>,
+    other: &Side<'_>,
+    dots: &mut Vec<[f64; 3]>,
+) -> Option<CoreContact> {
+    // The polytope `A` and whether it is the robot's side.
+    let (a, b, robot_is_a) = match (robot, other) {
+        (Side::Hull(..), Side::Hull(..)) => return None,
+        (_, Side::Hull(..)) | (Side::Segment(_) | Side::Point(_), Side::Cuboid(..)) => {
+            (other, robot, false)
+        }
+        (Side::Hull(..), _) | (Side::Cuboid(..), Side::Segment(_) | Side::Point(_)) => {
+            (robot, other, true)
+        }
+        (Side::Cuboid(..), Side::Cuboid(..)) => (other, robot, false),
+        _ => return None,
+    };
+    let world = b.box_like()?;
+    let local = |iso: &Isometry3<f64>| {
+        let r = iso.rotation.to_rotation_matrix().into_inner();
+        BoxLike {
+            centre: r.tr_mul(&(world.centre - iso.translation.vector)),
+            axes: r.tr_mul(&world.axes),
+            half: world.half,
+        }
+    };
+    let (o, iso): (Overlap, &Isometry3<f64>) = match *a {
+        Side::Hull(hull, iso) => {
+            let o = box_penetration(
+                hull.facets()?.view(),
+                |u| hull.local_support_point(u),
+                &local(iso),
+                dots,
+            );
+            (o, iso)
+        }
+        Side::Cuboid(c, iso) => {
+            let h = c.half_extents;
+            let o = box_penetration(
+                BoxFacets::new(&h).view(),
+                |u| Point3::from(u.map(f64::signum).component_mul(&h)),
+                &local(iso),
+                dots,
+            );
+            (o, iso)
+        }
+        _ => return None,
+    };
+    if !(o.depth >= 0.0) {
+        return None;
+    }
+    let (u, on_a, on_b) = (iso * o.u, iso * o.on_a, iso * o.on_b);
+    Some(if robot_is_a {
+        CoreContact {
+            dist: -o.depth,
+            robot: on_a,
+            obstacle: on_b,
+            normal: u,
+        }
+    } else {
+        CoreContact {
+            dist: -o.depth,
+            robot: on_b,
+            obstacle: on_a,
+            normal: -u,
+        }
     })
 }
 
@@ -339,39 +484,54 @@ pub(crate) fn core_contact(
             return segment_parallelogram(&s.a, &s.b, g)
         }
         (RobotCore::Segment(s), ObstacleCore::Cuboid(g, ..)) => return segment_box(&s.a, &s.b, g),
-        (RobotCore::Segment(s), ObstacleCore::Prism(g)) => support_contact(&id, s, &id, g, warm),
+        (RobotCore::Segment(s), ObstacleCore::Prism(g)) => {
+            support_contact(&id, s, &id, g, warm, None)
+        }
         (RobotCore::Cuboid(c, iso), ObstacleCore::Point(p)) => point_contact(iso, c, p),
         (RobotCore::Cuboid(c, iso), ObstacleCore::Segment(s)) => {
-            support_contact(iso, c, &id, s, warm)
+            let sides = (Side::Cuboid(c, iso), Side::Segment(s));
+            support_contact(iso, c, &id, s, warm, Some(sides))
         }
         (RobotCore::Cuboid(c, iso), ObstacleCore::Parallelogram(g)) => {
-            support_contact(iso, c, &id, g, warm)
+            support_contact(iso, c, &id, g, warm, None)
         }
         (RobotCore::Cuboid(c, iso), ObstacleCore::Cuboid(_, c2, iso2)) => {
-            support_contact(iso, c, iso2, c2, warm)
+            let sides = (Side::Cuboid(c, iso), Side::Cuboid(c2, iso2));
+            support_contact(iso, c, iso2, c2, warm, Some(sides))
         }
         (RobotCore::Cuboid(c, iso), ObstacleCore::Prism(g)) => {
-            support_contact(iso, c, &id, g, warm)
+            support_contact(iso, c, &id, g, warm, None)
         }
         (RobotCore::Hull(h, iso), ObstacleCore::Point(p)) => {
             // GJK on the hull and the point (warm-started, EPA inside);
             // parry's projection for a point on the surface, where GJK
             // knows no direction and the feature normal answers.
             let at = Isometry3::translation(p.x, p.y, p.z);
-            support_contact(iso, *h, &at, &Origin, warm)
-                .filter(|c| c.dist.abs() > parry3d_f64::math::DEFAULT_EPSILON)
-                .or_else(|| hull_point_contact(iso, h, p))
+            support_contact(
+                iso,
+                *h,
+                &at,
+                &Origin,
+                warm,
+                Some((Side::Hull(h, iso), Side::Point(p))),
+            )
+            .filter(|c| c.dist.abs() > parry3d_f64::math::DEFAULT_EPSILON)
+            .or_else(|| hull_point_contact(iso, h, p))
         }
         (RobotCore::Hull(h, iso), ObstacleCore::Segment(s)) => {
-            support_contact(iso, *h, &id, s, warm)
+            let sides = (Side::Hull(h, iso), Side::Segment(s));
+            support_contact(iso, *h, &id, s, warm, Some(sides))
         }
         (RobotCore::Hull(h, iso), ObstacleCore::Parallelogram(g)) => {
-            support_contact(iso, *h, &id, g, warm)
+            support_contact(iso, *h, &id, g, warm, None)
         }
         (RobotCore::Hull(h, iso), ObstacleCore::Cuboid(_, c2, iso2)) => {
-            support_contact(iso, *h, iso2, c2, warm)
+            let sides = (Side::Hull(h, iso), Side::Cuboid(c2, iso2));
+            support_contact(iso, *h, iso2, c2, warm, Some(sides))
         }
-        (RobotCore::Hull(h, iso), ObstacleCore::Prism(g)) => support_contact(iso, *h, &id, g, warm),
+        (RobotCore::Hull(h, iso), ObstacleCore::Prism(g)) => {
+            support_contact(iso, *h, &id, g, warm, None)
+        }
     };
     found.unwrap_or_else(|| degenerate_overlap(robot))
 }
@@ -388,5 +548,147 @@ pub(crate) fn robot_robot_contact(
         return segment_segment(&a.a, &a.b, &b.a, &b.b);
     }
     let ((a, iso_a), (b, iso_b)) = (robot.local(), other.local());
-    support_contact(&iso_a, &a, &iso_b, &b, warm).unwrap_or_else(|| degenerate_overlap(robot))
+    let sides = (Side::of_robot(robot), Side::of_robot(other));
+    support_contact(&iso_a, &a, &iso_b, &b, warm, Some(sides))
+        .unwrap_or_else(|| degenerate_overlap(robot))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::Model;
+    use nalgebra::UnitQuaternion;
+
+    /// xorshift in [−1, 1).
+    fn rng(seed: u64) -> impl FnMut() -> f64 {
+        let mut state = seed;
+        move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        }
+    }
+
+    /// The same pair through the facets and through EPA (no sides).
+    fn both(
+        robot: &RobotCore,
+        obstacle: &ObstacleCore,
+        sides: Option<(Side, Side)>,
+    ) -> (Option<CoreContact>, Option<CoreContact>) {
+        let (mut s1, mut s2) = (ContactStart::none(), ContactStart::none());
+        let (mut b1, mut b2) = (EpaBuffers::default(), EpaBuffers::default());
+        let run = |start: &mut ContactStart, epa: &mut EpaBuffers, sides| {
+            let warm = Warm { start, epa };
+            let id = Isometry3::identity();
+            match (robot, obstacle) {
+                (RobotCore::Hull(h, iso), ObstacleCore::Cuboid(_, c, iso2)) => {
+                    support_contact(iso, *h, iso2, c, warm, sides)
+                }
+                (RobotCore::Hull(h, iso), ObstacleCore::Segment(s)) => {
+                    support_contact(iso, *h, &id, s, warm, sides)
+                }
+                (RobotCore::Hull(h, iso), ObstacleCore::Point(p)) => {
+                    let at = Isometry3::translation(p.x, p.y, p.z);
+                    support_contact(iso, *h, &at, &Origin, warm, sides)
+                }
+                (RobotCore::Cuboid(c, iso), ObstacleCore::Cuboid(_, c2, iso2)) => {
+                    support_contact(iso, c, iso2, c2, warm, sides)
+                }
+                _ => unreachable!(),
+            }
+        };
+        (run(&mut s1, &mut b1, sides), run(&mut s2, &mut b2, None))
+    }
+
+    /// The separating-axis depth of a box, a segment, a point in the
+    /// Panda's link-5 hull and of a box in a box equals EPA's (parry) to
+    /// 1e-7 m, and its witnesses are on the solids' surfaces one depth
+    /// apart along the normal.
+    #[test]
+    fn facet_depth_matches_epa() {
+        let model = Model::panda();
+        let mesh = model
+            .meshes
+            .iter()
+            .find(|m| m.name.starts_with("panda_link5"))
+            .unwrap();
+        let points: Vec<Point3<f64>> = mesh.vertices.iter().map(|v| Point3::from(*v)).collect();
+        let hull = Hull::new(&points).unwrap();
+        assert!(hull.facets().is_some());
+        let mut rand = rng(0x2545_f491_4f6c_dd1d);
+        let mut rotation =
+            || UnitQuaternion::from_scaled_axis(Vector3::new(rand(), rand(), rand()) * 3.0);
+        let hull_iso =
+            Isometry3::from_parts(nalgebra::Translation3::new(0.1, -0.2, 0.3), rotation());
+        let mut rand = rng(0x9e37_79b9_7f4a_7c15);
+        let (mut compared, mut worst) = (0, 0.0f64);
+        for k in 0..3000 {
+            // Near a random hull vertex, in world coordinates.
+            let v = points[(rand().abs() * points.len() as f64) as usize % points.len()];
+            let centre = hull_iso * v + Vector3::new(rand(), rand(), rand()) * 0.03;
+            let q = UnitQuaternion::from_scaled_axis(Vector3::new(rand(), rand(), rand()) * 3.0);
+            let half = Vector3::new(rand().abs(), rand().abs(), rand().abs()) * 0.03
+                + Vector3::repeat(0.002);
+            let box_iso = Isometry3::from_parts(centre.coords.into(), q);
+            let cuboid = Cuboid::new(half);
+            let segment = Segment::new(centre, centre + q * Vector3::x() * 0.05);
+            let robot = RobotCore::Hull(&hull, hull_iso);
+            let robot_box = RobotCore::Cuboid(Cuboid::new(half * 1.5), hull_iso);
+            let obstacles = [
+                ObstacleCore::Cuboid(
+                    OrientedBox::new(centre.coords, q.to_rotation_matrix().into_inner(), half),
+                    cuboid,
+                    box_iso,
+                ),
+                ObstacleCore::Segment(segment),
+                ObstacleCore::Point(centre),
+            ];
+            let which = k % 4;
+            let (r, o) = if which == 3 {
+                (&robot_box, &obstacles[0])
+            } else {
+                (&robot, &obstacles[which])
+            };
+            let sides = match (r, o) {
+                (RobotCore::Hull(h, iso), ObstacleCore::Cuboid(_, c, iso2)) => {
+                    (Side::Hull(h, iso), Side::Cuboid(c, iso2))
+                }
+                (RobotCore::Hull(h, iso), ObstacleCore::Segment(s)) => {
+                    (Side::Hull(h, iso), Side::Segment(s))
+                }
+                (RobotCore::Hull(h, iso), ObstacleCore::Point(p)) => {
+                    (Side::Hull(h, iso), Side::Point(p))
+                }
+                (RobotCore::Cuboid(c, iso), ObstacleCore::Cuboid(_, c2, iso2)) => {
+                    (Side::Cuboid(c, iso), Side::Cuboid(c2, iso2))
+                }
+                _ => unreachable!(),
+            };
+            let (Some(facets), Some(epa)) = both(r, o, Some(sides)) else {
+                continue;
+            };
+            if epa.dist >= 0.0 {
+                assert_eq!(facets, epa, "apart: the same GJK answer");
+                continue;
+            }
+            compared += 1;
+            let direct = facet_overlap(&sides.0, &sides.1, &mut Vec::new());
+            assert_eq!(direct, Some(facets), "case {k}: the facets answered");
+            let err = (facets.dist - epa.dist).abs();
+            worst = worst.max(err);
+            assert!(
+                err < 1e-7,
+                "case {k} ({which}): facets {facets:?} epa {epa:?}"
+            );
+            assert!((facets.normal.norm() - 1.0).abs() < 1e-12);
+            let along = facets.obstacle - facets.robot;
+            assert!(
+                (along - facets.normal * facets.dist).norm() < 1e-12,
+                "{facets:?}"
+            );
+        }
+        assert!(compared > 300, "{compared} overlapping cases");
+        eprintln!("facet depth vs EPA: {compared} overlaps, worst difference {worst:.2e} m");
+    }
 }

@@ -1,0 +1,159 @@
+//! What the Panda clearance query of `benches/collision.rs` is made of: the
+//! same scene (the Panda's 9 mesh hulls and 8 finger boxes among 5
+//! obstacles, 44 self pairs) and pose sets, `clearance_within(…, 0.1 m)`
+//! with gradients looped, and per pair kind (hull or box against an
+//! obstacle kind, or against another part) how many pairs per pose are
+//! exact, how many of those overlap, and their distances.
+//!
+//! `cargo run --release -p adjconf --example profile_panda_clearance [-- SET [SECONDS]]`
+//! with `SET` one of `zero` (±1.2 rad about zero, default), `limits` (spread
+//! over the joint limits); loops the query for `SECONDS` of CPU time (default
+//! 3) and prints the CPU time per query, e.g. under `perf record`.
+
+use adjconf::algorithm::Data;
+use adjconf::collision::{clearance_within, Clearances, Obstacle, PartShape, Scene};
+use adjconf::model::Model;
+use nalgebra::Vector3;
+use std::collections::BTreeMap;
+
+/// CPU time of this process (s), from `/proc/self/stat` (utime + stime,
+/// clock ticks of 1/100 s).
+fn process_cpu() -> f64 {
+    let text = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
+    let after = text.rsplit(')').next().unwrap_or("");
+    let fields: Vec<&str> = after.split_whitespace().collect();
+    let ticks = |i: usize| -> f64 { fields.get(i).and_then(|v| v.parse().ok()).unwrap_or(0.0) };
+    (ticks(11) + ticks(12)) / 100.0
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let set = args.first().map_or("zero", String::as_str);
+    let seconds: f64 = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(3.0);
+    let model = Model::panda();
+    // The bench's five obstacles.
+    let obstacles = [
+        Obstacle::Sphere {
+            center: Vector3::new(0.45, 0.2, 0.5),
+            radius: 0.08,
+        },
+        Obstacle::Sphere {
+            center: Vector3::new(-0.3, -0.4, 0.6),
+            radius: 0.1,
+        },
+        Obstacle::Box {
+            center: Vector3::new(0.5, -0.3, 0.15),
+            half_extents: Vector3::new(0.1, 0.15, 0.15),
+            rpy: [0.0, 0.0, 0.3],
+        },
+        Obstacle::Box {
+            center: Vector3::new(0.0, 0.0, -0.05),
+            half_extents: Vector3::new(1.0, 1.0, 0.04),
+            rpy: [0.0, 0.0, 0.0],
+        },
+        Obstacle::Capsule {
+            from: Vector3::new(-0.5, 0.5, 0.2),
+            to: Vector3::new(0.5, 0.5, 0.9),
+            radius: 0.04,
+        },
+    ];
+    let scene = Scene::new(&model, &obstacles).expect("the bench's scene");
+    let wave = |k: usize, i: usize| (0.37 * i as f64 + 1.3 * k as f64).sin();
+    let qs: Vec<Vec<f64>> = match set {
+        "limits" => (0..64)
+            .map(|k| {
+                model
+                    .joints
+                    .iter()
+                    .enumerate()
+                    .map(|(i, j)| {
+                        let [lo, hi] = j.limits;
+                        0.5 * (lo + hi) + 0.45 * (hi - lo) * wave(k, i)
+                    })
+                    .collect()
+            })
+            .collect(),
+        _ => (0..64)
+            .map(|k| (0..7).map(|i| 1.2 * wave(k, i)).collect())
+            .collect(),
+    };
+    let mut data = Data::new(&model);
+    let mut out = Clearances::new(&scene);
+    let m = obstacles.len();
+    let kind = |p: usize| match scene.parts()[p].shape {
+        PartShape::Capsule { .. } => "capsule",
+        PartShape::Box { .. } => "box",
+        PartShape::Hull { .. } => "hull",
+    };
+    let pair_kind = |k: usize| {
+        let (part, obstacle) = scene.pair(k);
+        if obstacle < m {
+            format!("{} - {}", kind(part), obstacles[obstacle].kind())
+        } else {
+            let other = scene.self_pairs()[obstacle - m].1;
+            format!("{} - {} (self)", kind(part), kind(other))
+        }
+    };
+    // Per kind: exact pairs, overlapping ones, their distances.
+    let mut counts: BTreeMap<String, (usize, usize, Vec<f64>)> = BTreeMap::new();
+    let mut names: BTreeMap<String, usize> = BTreeMap::new();
+    for q in &qs {
+        clearance_within(&model, &mut data, &scene, q, 0.1, &mut out).expect("a query");
+        for k in 0..scene.pair_count() {
+            let (part, obstacle) = scene.pair(k);
+            if !out.exact[k] || !scene_moves(&scene, part, obstacle, m) {
+                continue;
+            }
+            let entry = counts.entry(pair_kind(k)).or_default();
+            entry.0 += 1;
+            entry.1 += usize::from(out.pairs[k].distance < 0.0);
+            entry.2.push(out.pairs[k].distance);
+            let other = if obstacle < m {
+                format!("obstacle[{obstacle}]")
+            } else {
+                scene.parts()[scene.self_pairs()[obstacle - m].1]
+                    .name
+                    .clone()
+            };
+            *names
+                .entry(format!("{} - {other}", scene.parts()[part].name))
+                .or_default() += 1;
+        }
+    }
+    let n = qs.len() as f64;
+    println!("set {set}: exact pairs per pose at 0.1 m (moving parts), by kind");
+    for (kind, (exact, overlapping, d)) in &counts {
+        let (lo, hi) = d
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+                (a.min(x), b.max(x))
+            });
+        println!(
+            "  {kind:<28} {:5.2} exact, {:5.2} overlapping, distances {lo:+.3} .. {hi:+.3} m",
+            *exact as f64 / n,
+            *overlapping as f64 / n
+        );
+    }
+    println!("by pair:");
+    for (name, count) in &names {
+        println!("  {name:<44} {:5.2}", *count as f64 / n);
+    }
+    let start = process_cpu();
+    let mut queries = 0usize;
+    while process_cpu() - start < seconds {
+        for q in &qs {
+            clearance_within(&model, &mut data, &scene, q, 0.1, &mut out).expect("a query");
+        }
+        queries += qs.len();
+    }
+    println!(
+        "{queries} queries, {:.2} µs CPU per query",
+        (process_cpu() - start) / queries as f64 * 1e6
+    );
+}
+
+/// Whether pair (`part`, `obstacle`) moves with the joints (a self pair, or
+/// a part off the base): the base's obstacle pairs are computed once.
+fn scene_moves(scene: &Scene, part: usize, obstacle: usize, m: usize) -> bool {
+    obstacle >= m || scene.parts()[part].body > 0
+}

@@ -1,0 +1,373 @@
+//! The penetration depth of a box (or a segment, or a point) overlapping a
+//! convex polytope (a mesh hull or another box), exact, by the separating
+//! axes of their Minkowski difference.
+//!
+//! For overlapping convex solids `A` and `B` the penetration depth is
+//! `δ = min_{|u|=1} g(u)` with `g(u) = h_A(u) + h_B(−u)` the support
+//! function of `A − B` (`h_X(u) = max_{x∈X} u·x`), and on polytopes the
+//! minimum is attained at a facet normal of `A − B`. Those are the face
+//! normals of `A`, the face normals of `B` and, for an edge of `A` and an
+//! edge of `B` whose arcs on the two Gauss maps cross, the normal at the
+//! crossing. Every candidate is a unit vector, so `g` there is at least `δ`,
+//! and the facet normals are among them: the smallest candidate value is
+//! `δ` exactly (what EPA approximates by iterations, at several times the
+//! cost on a hull of 300 faces).
+//!
+//! The box's side is cheap in closed form: with centre `c`, unit axes `R_i`
+//! and half-extents `h_i`, `h_B(−u) = −u·c + Σ h_i |u·R_i|`. Its edges run
+//! along the axes, and the arcs of the four edges along `R_i` make up the
+//! great circle orthogonal to `R_i`: an edge of `A` between faces of normals
+//! `n₁`, `n₂` crosses it exactly when `(n₁·R_i)(n₂·R_i) < 0`, at
+//! `u ∝ |n₁·R_i| n₂ + |n₂·R_i| n₁`, where `h_A(u)` is `u` dotted with any
+//! point of the edge. So the candidates cost one pass over `A`'s faces (four
+//! dot products each) and one over its edges (sign tests), plus the six box
+//! faces (a support of `A` each). A segment is a box with one non-zero
+//! half-extent (edges along that axis only), a point a box with none.
+
+use nalgebra::{Matrix3, Point3, Vector3};
+
+/// An edge of a polytope for the crossing test: its two faces and its ends
+/// (in the polytope's frame).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct FacetEdge {
+    faces: [u32; 2],
+    ends: [Point3<f64>; 2],
+}
+
+/// A convex polytope's faces and edges (own frame): unit outward normals,
+/// offsets `h(n)` and the edges between faces.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Facets {
+    normals: Vec<Vector3<f64>>,
+    offsets: Vec<f64>,
+    edges: Vec<FacetEdge>,
+}
+
+/// Borrowed [`Facets`] (a box's live on the stack).
+#[derive(Clone, Copy)]
+pub(crate) struct FacetsRef<'a> {
+    normals: &'a [Vector3<f64>],
+    offsets: &'a [f64],
+    edges: &'a [FacetEdge],
+}
+
+impl Facets {
+    /// The faces and edges of the convex hull `triangles` of `points`
+    /// (outward normals). `None` when a triangle is degenerate (no normal)
+    /// or an edge does not have exactly two triangles: the caller then has
+    /// no exact depth by facets and keeps EPA.
+    pub(crate) fn of_hull(points: &[Point3<f64>], triangles: &[[u32; 3]]) -> Option<Facets> {
+        if points.is_empty() {
+            return None;
+        }
+        let centroid = points.iter().map(|p| p.coords).sum::<Vector3<f64>>() / points.len() as f64;
+        let mut normals = Vec::with_capacity(triangles.len());
+        let mut offsets = Vec::with_capacity(triangles.len());
+        for t in triangles {
+            let [a, b, c] = t.map(|i| points.get(i as usize).copied());
+            let (a, b, c) = (a?, b?, c?);
+            let n = (b - a).cross(&(c - a));
+            let len = n.norm();
+            if !(len > 1e-14 * (b - a).norm().max((c - a).norm()).powi(2)) {
+                return None;
+            }
+            let mut n = n / len;
+            if n.dot(&(centroid - a.coords)) > 0.0 {
+                n = -n;
+            }
+            // The support value itself (not the plane through the
+            // triangle): an exact h_A(n) even where rounding left the
+            // hull a hair non-convex.
+            let offset = points
+                .iter()
+                .map(|p| p.coords.dot(&n))
+                .fold(f64::NEG_INFINITY, f64::max);
+            normals.push(n);
+            offsets.push(offset);
+        }
+        // Each undirected edge with the triangles on its two sides.
+        let mut sides: std::collections::HashMap<(u32, u32), Vec<u32>> =
+            std::collections::HashMap::new();
+        for (f, t) in triangles.iter().enumerate() {
+            for k in 0..3 {
+                let (i, j) = (t[k], t[(k + 1) % 3]);
+                sides
+                    .entry((i.min(j), i.max(j)))
+                    .or_default()
+                    .push(f as u32);
+            }
+        }
+        let mut edges = Vec::with_capacity(sides.len());
+        let mut keys: Vec<_> = sides.into_iter().collect();
+        keys.sort_unstable();
+        for ((i, j), faces) in keys {
+            if faces.len() != 2 {
+                return None;
+            }
+            edges.push(FacetEdge {
+                faces: [faces[0], faces[1]],
+                ends: [points[i as usize], points[j as usize]],
+            });
+        }
+        Some(Facets {
+            normals,
+            offsets,
+            edges,
+        })
+    }
+
+    /// The borrowed view.
+    pub(crate) fn view(&self) -> FacetsRef<'_> {
+        FacetsRef {
+            normals: &self.normals,
+            offsets: &self.offsets,
+            edges: &self.edges,
+        }
+    }
+}
+
+/// A box's faces and edges in its own frame: faces `2i` (`+e_i`) and
+/// `2i + 1` (`−e_i`), the twelve edges between them.
+pub(crate) struct BoxFacets {
+    normals: [Vector3<f64>; 6],
+    offsets: [f64; 6],
+    edges: [FacetEdge; 12],
+}
+
+impl BoxFacets {
+    /// The facets of the box `|x_i| ≤ h_i`.
+    pub(crate) fn new(h: &Vector3<f64>) -> BoxFacets {
+        let mut normals = [Vector3::zeros(); 6];
+        let mut offsets = [0.0; 6];
+        for i in 0..3 {
+            normals[2 * i][i] = 1.0;
+            normals[2 * i + 1][i] = -1.0;
+            offsets[2 * i] = h[i];
+            offsets[2 * i + 1] = h[i];
+        }
+        let mut edges = [FacetEdge {
+            faces: [0, 0],
+            ends: [Point3::origin(); 2],
+        }; 12];
+        let mut k = 0;
+        for i in 0..3 {
+            let (j, l) = ((i + 1) % 3, (i + 2) % 3);
+            for sj in [1.0, -1.0] {
+                for sl in [1.0, -1.0] {
+                    let mut p = Vector3::zeros();
+                    p[j] = sj * h[j];
+                    p[l] = sl * h[l];
+                    let mut along = Vector3::zeros();
+                    along[i] = h[i];
+                    let face = |axis: usize, s: f64| (2 * axis + usize::from(s < 0.0)) as u32;
+                    edges[k] = FacetEdge {
+                        faces: [face(j, sj), face(l, sl)],
+                        ends: [Point3::from(p - along), Point3::from(p + along)],
+                    };
+                    k += 1;
+                }
+            }
+        }
+        BoxFacets {
+            normals,
+            offsets,
+            edges,
+        }
+    }
+
+    /// The borrowed view.
+    pub(crate) fn view(&self) -> FacetsRef<'_> {
+        FacetsRef {
+            normals: &self.normals,
+            offsets: &self.offsets,
+            edges: &self.edges,
+        }
+    }
+}
+
+/// A box, a segment or a point as the second solid, in the polytope's
+/// frame: centre, unit axes (columns), half-extents (≥ 0; a segment has
+/// one non-zero, a point none).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct BoxLike {
+    pub centre: Vector3<f64>,
+    pub axes: Matrix3<f64>,
+    pub half: Vector3<f64>,
+}
+
+/// The penetration of a [`BoxLike`] `B` into a polytope `A`, in `A`'s
+/// frame: `depth = δ` (negative when the candidates prove the solids
+/// apart: the caller asked on overlapping ones), `u` the unit direction out
+/// of `A` along which `B` leaves (the minimiser), and witnesses `on_a ∈ A`,
+/// `on_b ∈ B` with `on_a − on_b = depth · u`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Overlap {
+    pub depth: f64,
+    pub u: Vector3<f64>,
+    pub on_a: Point3<f64>,
+    pub on_b: Point3<f64>,
+}
+
+/// Which candidate won.
+enum Best {
+    Face(usize),
+    BoxFace(usize, f64),
+    Edge(usize, usize, Vector3<f64>),
+}
+
+/// The exact penetration depth of `b` into the polytope `a` (module docs).
+/// `support_a` is `A`'s support point along a direction; `dots` a reused
+/// buffer (the faces' normals against the box axes).
+pub(crate) fn box_penetration(
+    a: FacetsRef<'_>,
+    support_a: impl Fn(&Vector3<f64>) -> Point3<f64>,
+    b: &BoxLike,
+    dots: &mut Vec<[f64; 3]>,
+) -> Overlap {
+    let (c, r, h) = (&b.centre, &b.axes, &b.half);
+    let axis = |i: usize| r.column(i).into_owned();
+    let (r0, r1, r2) = (axis(0), axis(1), axis(2));
+    dots.clear();
+    let mut best_value = f64::INFINITY;
+    let mut best = Best::Face(0);
+    // A's faces: g(n) = o − n·c + Σ h_i |n·R_i|.
+    for (f, (n, o)) in a.normals.iter().zip(a.offsets).enumerate() {
+        let s = [n.dot(&r0), n.dot(&r1), n.dot(&r2)];
+        dots.push(s);
+        let g = o - n.dot(c) + h.x * s[0].abs() + h.y * s[1].abs() + h.z * s[2].abs();
+        if g < best_value {
+            best_value = g;
+            best = Best::Face(f);
+        }
+    }
+    // B's faces: u = ±R_i, g = h_A(u) ∓ R_i·c + h_i.
+    for i in 0..3 {
+        for sign in [1.0, -1.0] {
+            let u = axis(i) * sign;
+            let g = support_a(&u).coords.dot(&u) - u.dot(c) + h[i];
+            if g < best_value {
+                best_value = g;
+                best = Best::BoxFace(i, sign);
+            }
+        }
+    }
+    // Edge pairs: A's edges whose arc crosses the great circle ⊥ R_i, for
+    // the axes along which B has edges.
+    for (e, edge) in a.edges.iter().enumerate() {
+        let (s1, s2) = (&dots[edge.faces[0] as usize], &dots[edge.faces[1] as usize]);
+        for i in 0..3 {
+            if h[i] == 0.0 || s1[i] * s2[i] >= 0.0 {
+                continue;
+            }
+            let (n1, n2) = (
+                &a.normals[edge.faces[0] as usize],
+                &a.normals[edge.faces[1] as usize],
+            );
+            let d = n2 * s1[i].abs() + n1 * s2[i].abs();
+            let len = d.norm();
+            if !(len > 0.0) {
+                continue;
+            }
+            let u = d / len;
+            let g = u.dot(&(edge.ends[0].coords - c))
+                + h.x * u.dot(&r0).abs()
+                + h.y * u.dot(&r1).abs()
+                + h.z * u.dot(&r2).abs();
+            if g < best_value {
+                best_value = g;
+                best = Best::Edge(e, i, u);
+            }
+        }
+    }
+    // B's point farthest along −u (the centre of its supporting feature).
+    let support_b = |u: &Vector3<f64>| -> Point3<f64> {
+        let mut p = *c;
+        for i in 0..3 {
+            let x = u.dot(&axis(i));
+            if x != 0.0 {
+                p -= axis(i) * (h[i] * x.signum());
+            }
+        }
+        Point3::from(p)
+    };
+    let depth = best_value;
+    match best {
+        Best::Face(f) => {
+            let u = a.normals[f];
+            let on_b = support_b(&u);
+            Overlap {
+                depth,
+                u,
+                on_a: on_b + u * depth,
+                on_b,
+            }
+        }
+        Best::BoxFace(i, sign) => {
+            let u = axis(i) * sign;
+            let on_a = support_a(&u);
+            Overlap {
+                depth,
+                u,
+                on_a,
+                on_b: on_a - u * depth,
+            }
+        }
+        Best::Edge(e, i, u) => {
+            // The edges' closest points: on A's edge, and B's edge along
+            // R_i through B's support along −u.
+            let edge = &a.edges[e];
+            let mid = support_b(&u).coords;
+            let half = axis(i) * h[i];
+            let c = super::segment_segment(
+                &edge.ends[0],
+                &edge.ends[1],
+                &Point3::from(mid - half),
+                &Point3::from(mid + half),
+            );
+            Overlap {
+                depth,
+                u,
+                on_a: c.robot,
+                on_b: c.robot - u * depth,
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn box_facets_are_a_box() {
+        let h = Vector3::new(0.3, 0.2, 0.1);
+        let f = BoxFacets::new(&h);
+        for e in &f.edges {
+            for &face in &e.faces {
+                let n = f.normals[face as usize];
+                for p in &e.ends {
+                    assert!((p.coords.dot(&n) - f.offsets[face as usize]).abs() < 1e-15);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn depth_of_a_box_in_a_box_is_the_least_push() {
+        // A unit cube A; B a small axis-aligned box pushed 0.05 into its
+        // top face, nearer the top than any other face.
+        let fa = BoxFacets::new(&Vector3::new(0.5, 0.5, 0.5));
+        let support = |u: &Vector3<f64>| {
+            Point3::new(0.5 * u.x.signum(), 0.5 * u.y.signum(), 0.5 * u.z.signum())
+        };
+        let b = BoxLike {
+            centre: Vector3::new(0.1, -0.2, 0.5 + 0.1 - 0.05),
+            axes: Matrix3::identity(),
+            half: Vector3::new(0.1, 0.1, 0.1),
+        };
+        let o = box_penetration(fa.view(), support, &b, &mut Vec::new());
+        assert!((o.depth - 0.05).abs() < 1e-15, "{o:?}");
+        assert!((o.u - Vector3::z()).norm() < 1e-15);
+        assert!((o.on_a - o.on_b - o.u * o.depth).norm() < 1e-15);
+    }
+}
