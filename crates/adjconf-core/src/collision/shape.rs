@@ -14,7 +14,8 @@
 use super::hull::Hull;
 use super::kernel::{
     any_normal, box_penetration, segment_box, segment_parallelogram, segment_point,
-    segment_segment, BoxFacets, BoxLike, CoreContact, OrientedBox, Overlap, Parallelogram,
+    segment_segment, BoxFacets, BoxLike, CoreContact, FacetScratch, OrientedBox, Overlap,
+    Parallelogram,
 };
 use nalgebra::{Isometry3, Matrix3, Point3, Vector3};
 use parry3d_f64::query::details::contact_convex_polyhedron_ball;
@@ -176,7 +177,7 @@ impl ContactStart {
 #[derive(Default)]
 pub(crate) struct EpaBuffers {
     epa: EPA,
-    dots: Vec<[f64; 3]>,
+    facets: FacetScratch,
 }
 
 impl Clone for EpaBuffers {
@@ -241,8 +242,8 @@ where
     let found = match gjk::closest_points(&pos12, g1, g2, f64::INFINITY, true, &mut simplex) {
         GJKResult::ClosestPoints(p1, p2, n) => Some((p1, p2, n)),
         GJKResult::Intersection => {
-            let facets =
-                sides.and_then(|(robot, other)| facet_overlap(&robot, &other, &mut warm.epa.dots));
+            let facets = sides
+                .and_then(|(robot, other)| facet_overlap(&robot, &other, &mut warm.epa.facets));
             if facets.is_some() {
                 save_simplex(start, &simplex, &pos12);
                 return facets;
@@ -334,7 +335,7 @@ impl<'a> Side<'a> {
 fn facet_overlap(
     robot: &Side<'_>,
     other: &Side<'_>,
-    dots: &mut Vec<[f64; 3]>,
+    scratch: &mut FacetScratch,
 ) -> Option<CoreContact> {
     // The polytope `A` and whether it is the robot's side.
     let (a, b, robot_is_a) = match (robot, other) {
@@ -363,7 +364,7 @@ fn facet_overlap(
                 hull.facets()?.view(),
                 |u| hull.local_support_point(u),
                 &local(iso),
-                dots,
+                scratch,
             );
             (o, iso)
         }
@@ -373,7 +374,7 @@ fn facet_overlap(
                 BoxFacets::new(&h).view(),
                 |u| Point3::from(u.map(f64::signum).component_mul(&h)),
                 &local(iso),
-                dots,
+                scratch,
             );
             (o, iso)
         }
@@ -673,7 +674,15 @@ mod tests {
                 continue;
             }
             compared += 1;
-            let direct = facet_overlap(&sides.0, &sides.1, &mut Vec::new());
+            let direct = facet_overlap(&sides.0, &sides.1, &mut FacetScratch::default());
+            if std::env::var("TIME_FACETS").is_ok() {
+                let t = std::time::Instant::now();
+                let mut dots = FacetScratch::default();
+                for _ in 0..1000 {
+                    std::hint::black_box(facet_overlap(&sides.0, &sides.1, &mut dots));
+                }
+                eprintln!("{which} {:.2} us", t.elapsed().as_secs_f64() * 1e3);
+            }
             assert_eq!(direct, Some(facets), "case {k}: the facets answered");
             let err = (facets.dist - epa.dist).abs();
             worst = worst.max(err);

@@ -34,21 +34,51 @@ pub(crate) struct FacetEdge {
     ends: [Point3<f64>; 2],
 }
 
-/// A convex polytope's faces and edges (own frame): unit outward normals,
-/// offsets `h(n)` and the edges between faces.
+/// A convex polytope's faces and edges (own frame): unit outward normals
+/// (also by component, for the pass over every face), offsets `h(n)`, the
+/// edges between faces and each face's edges.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct Facets {
     normals: Vec<Vector3<f64>>,
+    nx: Vec<f64>,
+    ny: Vec<f64>,
+    nz: Vec<f64>,
     offsets: Vec<f64>,
     edges: Vec<FacetEdge>,
+    /// Face `f`'s edges: `face_edges[first[f]..first[f + 1]]`.
+    first: Vec<u32>,
+    face_edges: Vec<u32>,
 }
 
 /// Borrowed [`Facets`] (a box's live on the stack).
 #[derive(Clone, Copy)]
 pub(crate) struct FacetsRef<'a> {
     normals: &'a [Vector3<f64>],
+    nx: &'a [f64],
+    ny: &'a [f64],
+    nz: &'a [f64],
     offsets: &'a [f64],
     edges: &'a [FacetEdge],
+    first: &'a [u32],
+    face_edges: &'a [u32],
+}
+
+/// Each face's edges in compressed rows.
+fn edges_of_faces(faces: usize, edges: &[FacetEdge]) -> (Vec<u32>, Vec<u32>) {
+    let mut lists = vec![Vec::new(); faces];
+    for (e, edge) in edges.iter().enumerate() {
+        for &f in &edge.faces {
+            lists[f as usize].push(e as u32);
+        }
+    }
+    let mut first = Vec::with_capacity(faces + 1);
+    let mut list = Vec::new();
+    for l in lists {
+        first.push(list.len() as u32);
+        list.extend(l);
+    }
+    first.push(list.len() as u32);
+    (first, list)
 }
 
 impl Facets {
@@ -109,10 +139,16 @@ impl Facets {
                 ends: [points[i as usize], points[j as usize]],
             });
         }
+        let (first, face_edges) = edges_of_faces(normals.len(), &edges);
         Some(Facets {
+            nx: normals.iter().map(|n| n.x).collect(),
+            ny: normals.iter().map(|n| n.y).collect(),
+            nz: normals.iter().map(|n| n.z).collect(),
             normals,
             offsets,
             edges,
+            first,
+            face_edges,
         })
     }
 
@@ -120,8 +156,13 @@ impl Facets {
     pub(crate) fn view(&self) -> FacetsRef<'_> {
         FacetsRef {
             normals: &self.normals,
+            nx: &self.nx,
+            ny: &self.ny,
+            nz: &self.nz,
             offsets: &self.offsets,
             edges: &self.edges,
+            first: &self.first,
+            face_edges: &self.face_edges,
         }
     }
 }
@@ -130,8 +171,13 @@ impl Facets {
 /// `2i + 1` (`−e_i`), the twelve edges between them.
 pub(crate) struct BoxFacets {
     normals: [Vector3<f64>; 6],
+    nx: [f64; 6],
+    ny: [f64; 6],
+    nz: [f64; 6],
     offsets: [f64; 6],
     edges: [FacetEdge; 12],
+    first: [u32; 7],
+    face_edges: [u32; 24],
 }
 
 impl BoxFacets {
@@ -150,6 +196,7 @@ impl BoxFacets {
             ends: [Point3::origin(); 2],
         }; 12];
         let mut k = 0;
+        let face = |axis: usize, s: f64| (2 * axis + usize::from(s < 0.0)) as u32;
         for i in 0..3 {
             let (j, l) = ((i + 1) % 3, (i + 2) % 3);
             for sj in [1.0, -1.0] {
@@ -159,7 +206,6 @@ impl BoxFacets {
                     p[l] = sl * h[l];
                     let mut along = Vector3::zeros();
                     along[i] = h[i];
-                    let face = |axis: usize, s: f64| (2 * axis + usize::from(s < 0.0)) as u32;
                     edges[k] = FacetEdge {
                         faces: [face(j, sj), face(l, sl)],
                         ends: [Point3::from(p - along), Point3::from(p + along)],
@@ -168,10 +214,29 @@ impl BoxFacets {
                 }
             }
         }
+        // Every face has four edges.
+        let mut first = [0u32; 7];
+        let mut face_edges = [0u32; 24];
+        let mut fill = [0usize; 6];
+        for f in 0..6 {
+            first[f + 1] = 4 * (f as u32 + 1);
+        }
+        for (e, edge) in edges.iter().enumerate() {
+            for &f in &edge.faces {
+                let f = f as usize;
+                face_edges[4 * f + fill[f]] = e as u32;
+                fill[f] += 1;
+            }
+        }
         BoxFacets {
+            nx: normals.map(|n| n.x),
+            ny: normals.map(|n| n.y),
+            nz: normals.map(|n| n.z),
             normals,
             offsets,
             edges,
+            first,
+            face_edges,
         }
     }
 
@@ -179,8 +244,13 @@ impl BoxFacets {
     pub(crate) fn view(&self) -> FacetsRef<'_> {
         FacetsRef {
             normals: &self.normals,
+            nx: &self.nx,
+            ny: &self.ny,
+            nz: &self.nz,
             offsets: &self.offsets,
             edges: &self.edges,
+            first: &self.first,
+            face_edges: &self.face_edges,
         }
     }
 }
@@ -208,6 +278,14 @@ pub(crate) struct Overlap {
     pub on_b: Point3<f64>,
 }
 
+/// Buffers of [`box_penetration`], reused between calls: every face's
+/// plane distance, and the faces that may be within reach.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct FacetScratch {
+    rho: Vec<f64>,
+    near: Vec<u32>,
+}
+
 /// Which candidate won.
 enum Best {
     Face(usize),
@@ -216,32 +294,46 @@ enum Best {
 }
 
 /// The exact penetration depth of `b` into the polytope `a` (module docs).
-/// `support_a` is `A`'s support point along a direction; `dots` a reused
-/// buffer (the faces' normals against the box axes).
+/// `support_a` is `A`'s support point along a direction; `scratch` reused
+/// buffers.
 pub(crate) fn box_penetration(
     a: FacetsRef<'_>,
     support_a: impl Fn(&Vector3<f64>) -> Point3<f64>,
     b: &BoxLike,
-    dots: &mut Vec<[f64; 3]>,
+    scratch: &mut FacetScratch,
 ) -> Overlap {
+    let FacetScratch { rho, near } = scratch;
     let (c, r, h) = (&b.centre, &b.axes, &b.half);
     let axis = |i: usize| r.column(i).into_owned();
     let (r0, r1, r2) = (axis(0), axis(1), axis(2));
-    dots.clear();
-    let mut best_value = f64::INFINITY;
-    let mut best = Best::Face(0);
-    // A's faces: g(n) = o − n·c + Σ h_i |n·R_i|.
-    for (f, (n, o)) in a.normals.iter().zip(a.offsets).enumerate() {
-        let s = [n.dot(&r0), n.dot(&r1), n.dot(&r2)];
-        dots.push(s);
-        let g = o - n.dot(c) + h.x * s[0].abs() + h.y * s[1].abs() + h.z * s[2].abs();
-        if g < best_value {
-            best_value = g;
-            best = Best::Face(f);
+    // Every face's plane distance ρ_f, and the faces that may be within
+    // reach: a face's value is at most ρ_f + |h| (|Σ h_i n·R_i| ≤ |h|), so
+    // none beyond the smallest ρ so far plus |h| can win.
+    let reach = h.norm();
+    rho.clear();
+    near.clear();
+    let (mut nearest, mut rho_min) = (0, f64::INFINITY);
+    for f in 0..a.offsets.len() {
+        let v = a.offsets[f] - (a.nx[f] * c.x + a.ny[f] * c.y + a.nz[f] * c.z);
+        rho.push(v);
+        if v < rho_min {
+            rho_min = v;
+            nearest = f;
+        }
+        if v <= rho_min + reach {
+            near.push(f as u32);
         }
     }
-    // B's faces: u = ±R_i, g = h_A(u) ∓ R_i·c + h_i.
+    let box_terms =
+        |u: &Vector3<f64>| h.x * u.dot(&r0).abs() + h.y * u.dot(&r1).abs() + h.z * u.dot(&r2).abs();
+    let mut best = Best::Face(nearest);
+    let mut best_value = rho_min + box_terms(&a.normals[nearest]);
+    // B's faces: u = ±R_i, g = h_A(u) ∓ R_i·c + h_i ≥ ρ_min + h_i (c
+    // inside A: no support of A − c is below ρ_min).
     for i in 0..3 {
+        if rho_min >= 0.0 && rho_min + h[i] >= best_value {
+            continue;
+        }
         for sign in [1.0, -1.0] {
             let u = axis(i) * sign;
             let g = support_a(&u).coords.dot(&u) - u.dot(c) + h[i];
@@ -251,31 +343,51 @@ pub(crate) fn box_penetration(
             }
         }
     }
-    // Edge pairs: A's edges whose arc crosses the great circle ⊥ R_i, for
-    // the axes along which B has edges.
-    for (e, edge) in a.edges.iter().enumerate() {
-        let (s1, s2) = (&dots[edge.faces[0] as usize], &dots[edge.faces[1] as usize]);
-        for i in 0..3 {
-            if h[i] == 0.0 || s1[i] * s2[i] >= 0.0 {
+    // A's faces within reach, and their edges (each from its face of the
+    // smaller ρ, which is within reach whenever the edge may win).
+    for &f in near.iter() {
+        let f = f as usize;
+        if rho[f] > best_value {
+            continue;
+        }
+        let n = &a.normals[f];
+        let g = rho[f] + box_terms(n);
+        if g < best_value {
+            best_value = g;
+            best = Best::Face(f);
+        }
+        for &e in &a.face_edges[a.first[f] as usize..a.first[f + 1] as usize] {
+            let edge = &a.edges[e as usize];
+            let other = if edge.faces[0] as usize == f {
+                edge.faces[1]
+            } else {
+                edge.faces[0]
+            } as usize;
+            if rho[other] < rho[f] || (rho[other] == rho[f] && other < f) {
                 continue;
             }
-            let (n1, n2) = (
-                &a.normals[edge.faces[0] as usize],
-                &a.normals[edge.faces[1] as usize],
-            );
-            let d = n2 * s1[i].abs() + n1 * s2[i].abs();
-            let len = d.norm();
-            if !(len > 0.0) {
-                continue;
-            }
-            let u = d / len;
-            let g = u.dot(&(edge.ends[0].coords - c))
-                + h.x * u.dot(&r0).abs()
-                + h.y * u.dot(&r1).abs()
-                + h.z * u.dot(&r2).abs();
-            if g < best_value {
-                best_value = g;
-                best = Best::Edge(e, i, u);
+            let n_other = &a.normals[other];
+            for i in 0..3 {
+                if h[i] == 0.0 {
+                    continue;
+                }
+                let x = axis(i);
+                let (s1, s2) = (n.dot(&x), n_other.dot(&x));
+                if s1 * s2 >= 0.0 {
+                    continue;
+                }
+                // The crossing of the edge's arc with the circle ⊥ R_i.
+                let d = n_other * s1.abs() + n * s2.abs();
+                let len = d.norm();
+                if !(len > 0.0) {
+                    continue;
+                }
+                let u = d / len;
+                let g = u.dot(&(edge.ends[0].coords - c)) + box_terms(&u);
+                if g < best_value {
+                    best_value = g;
+                    best = Best::Edge(e as usize, i, u);
+                }
             }
         }
     }
@@ -365,7 +477,7 @@ mod tests {
             axes: Matrix3::identity(),
             half: Vector3::new(0.1, 0.1, 0.1),
         };
-        let o = box_penetration(fa.view(), support, &b, &mut Vec::new());
+        let o = box_penetration(fa.view(), support, &b, &mut FacetScratch::default());
         assert!((o.depth - 0.05).abs() < 1e-15, "{o:?}");
         assert!((o.u - Vector3::z()).norm() < 1e-15);
         assert!((o.on_a - o.on_b - o.u * o.depth).norm() < 1e-15);
