@@ -32,6 +32,8 @@ use nalgebra::{Matrix3, Point3, Vector3};
 pub(crate) struct FacetEdge {
     faces: [u32; 2],
     ends: [Point3<f64>; 2],
+    /// The cosine between the two faces' normals.
+    cosine: f64,
 }
 
 /// A convex polytope's faces and edges (own frame): unit outward normals
@@ -137,6 +139,7 @@ impl Facets {
             edges.push(FacetEdge {
                 faces: [faces[0], faces[1]],
                 ends: [points[i as usize], points[j as usize]],
+                cosine: normals[faces[0] as usize].dot(&normals[faces[1] as usize]),
             });
         }
         let (first, face_edges) = edges_of_faces(normals.len(), &edges);
@@ -194,6 +197,7 @@ impl BoxFacets {
         let mut edges = [FacetEdge {
             faces: [0, 0],
             ends: [Point3::origin(); 2],
+            cosine: 0.0,
         }; 12];
         let mut k = 0;
         let face = |axis: usize, s: f64| (2 * axis + usize::from(s < 0.0)) as u32;
@@ -209,6 +213,7 @@ impl BoxFacets {
                     edges[k] = FacetEdge {
                         faces: [face(j, sj), face(l, sl)],
                         ends: [Point3::from(p - along), Point3::from(p + along)],
+                        cosine: 0.0,
                     };
                     k += 1;
                 }
@@ -351,7 +356,8 @@ pub(crate) fn box_penetration(
             continue;
         }
         let n = &a.normals[f];
-        let g = rho[f] + box_terms(n);
+        let sf = [n.dot(&r0), n.dot(&r1), n.dot(&r2)];
+        let g = rho[f] + h.x * sf[0].abs() + h.y * sf[1].abs() + h.z * sf[2].abs();
         if g < best_value {
             best_value = g;
             best = Best::Face(f);
@@ -367,26 +373,32 @@ pub(crate) fn box_penetration(
                 continue;
             }
             let n_other = &a.normals[other];
+            let so = [n_other.dot(&r0), n_other.dot(&r1), n_other.dot(&r2)];
             for i in 0..3 {
-                if h[i] == 0.0 {
+                if h[i] == 0.0 || sf[i] * so[i] >= 0.0 {
                     continue;
                 }
-                let x = axis(i);
-                let (s1, s2) = (n.dot(&x), n_other.dot(&x));
-                if s1 * s2 >= 0.0 {
+                // The crossing of the edge's arc with the circle ⊥ R_i,
+                // d = |s_f| n_o + |s_o| n (unnormalised), and g(d)·|d| from
+                // the faces' own numbers: d·(x − c) = |s_f| ρ_o + |s_o| ρ_f
+                // for a point x of the edge (on both planes), d·R_j from
+                // the faces' dot products.
+                let (wf, wo) = (sf[i].abs(), so[i].abs());
+                let len2 = wf * wf + wo * wo + 2.0 * wf * wo * edge.cosine;
+                if !(len2 > 0.0) {
                     continue;
                 }
-                // The crossing of the edge's arc with the circle ⊥ R_i.
-                let d = n_other * s1.abs() + n * s2.abs();
-                let len = d.norm();
-                if !(len > 0.0) {
-                    continue;
-                }
-                let u = d / len;
-                let g = u.dot(&(edge.ends[0].coords - c)) + box_terms(&u);
+                let along = |j: usize| (wf * so[j] + wo * sf[j]).abs();
+                let scaled = wf * rho[other]
+                    + wo * rho[f]
+                    + h.x * along(0)
+                    + h.y * along(1)
+                    + h.z * along(2);
+                let len = len2.sqrt();
+                let g = scaled / len;
                 if g < best_value {
                     best_value = g;
-                    best = Best::Edge(e as usize, i, u);
+                    best = Best::Edge(e as usize, i, (n_other * wf + n * wo) / len);
                 }
             }
         }
