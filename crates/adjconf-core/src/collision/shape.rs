@@ -328,8 +328,9 @@ impl<'a> Side<'a> {
 
 /// The exact penetration of two overlapping solids by separating axes
 /// ([`box_penetration`]) when one is a polytope (a hull with facets, else a
-/// box) and the other a box, a segment or a point; `None` for the other
-/// pairs (two hulls: EPA), for a hull without facets, or when the
+/// box) and the other a box, a segment or a point (smaller than the hull);
+/// `None` for the other pairs (two hulls: EPA), for a hull without facets,
+/// a box-like solid larger than the hull, or when the
 /// candidates find the solids apart (a touching pair GJK called
 /// overlapping: EPA decides).
 fn facet_overlap(
@@ -360,8 +361,15 @@ fn facet_overlap(
     };
     let (o, iso): (Overlap, &Isometry3<f64>) = match *a {
         Side::Hull(hull, iso) => {
+            let facets = hull.facets()?;
+            // A box-like solid as large as the hull is near every face, and
+            // all its edges cross: EPA is then cheaper (a floor under a
+            // link, a long capsule through it).
+            if world.half.norm() > facets.radius() {
+                return None;
+            }
             let o = box_penetration(
-                hull.facets()?.view(),
+                facets.view(),
                 |u| hull.local_support_point(u),
                 &local(iso),
                 scratch,

@@ -50,6 +50,8 @@ pub(crate) struct Facets {
     /// Face `f`'s edges: `face_edges[first[f]..first[f + 1]]`.
     first: Vec<u32>,
     face_edges: Vec<u32>,
+    /// The largest distance of a vertex from the vertices' centroid.
+    radius: f64,
 }
 
 /// Borrowed [`Facets`] (a box's live on the stack).
@@ -143,7 +145,12 @@ impl Facets {
             });
         }
         let (first, face_edges) = edges_of_faces(normals.len(), &edges);
+        let radius = points
+            .iter()
+            .map(|p| (p.coords - centroid).norm())
+            .fold(0.0, f64::max);
         Some(Facets {
+            radius,
             nx: normals.iter().map(|n| n.x).collect(),
             ny: normals.iter().map(|n| n.y).collect(),
             nz: normals.iter().map(|n| n.z).collect(),
@@ -167,6 +174,13 @@ impl Facets {
             first: &self.first,
             face_edges: &self.face_edges,
         }
+    }
+
+    /// The largest distance of a vertex from the vertices' centroid: a
+    /// box-like solid much larger than this reaches every face (see
+    /// [`box_penetration`]'s pruning), where EPA is the cheaper answer.
+    pub(crate) fn radius(&self) -> f64 {
+        self.radius
     }
 }
 
