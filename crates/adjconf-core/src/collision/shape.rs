@@ -388,7 +388,8 @@ fn facet_overlap(
         }
         _ => return None,
     };
-    if !(o.depth >= 0.0) {
+    // NaN or negative: not a proven overlap.
+    if o.depth.is_nan() || o.depth < 0.0 {
         return None;
     }
     let (u, on_a, on_b) = (iso * o.u, iso * o.on_a, iso * o.on_b);
@@ -683,14 +684,6 @@ mod tests {
             }
             compared += 1;
             let direct = facet_overlap(&sides.0, &sides.1, &mut FacetScratch::default());
-            if std::env::var("TIME_FACETS").is_ok() {
-                let t = std::time::Instant::now();
-                let mut dots = FacetScratch::default();
-                for _ in 0..1000 {
-                    std::hint::black_box(facet_overlap(&sides.0, &sides.1, &mut dots));
-                }
-                eprintln!("{which} {:.2} us", t.elapsed().as_secs_f64() * 1e3);
-            }
             assert_eq!(direct, Some(facets), "case {k}: the facets answered");
             let err = (facets.dist - epa.dist).abs();
             worst = worst.max(err);

@@ -102,7 +102,8 @@ impl Facets {
             let (a, b, c) = (a?, b?, c?);
             let n = (b - a).cross(&(c - a));
             let len = n.norm();
-            if !(len > 1e-14 * (b - a).norm().max((c - a).norm()).powi(2)) {
+            let scale = (b - a).norm().max((c - a).norm()).powi(2);
+            if len.is_nan() || len <= 1e-14 * scale {
                 return None;
             }
             let mut n = n / len;
@@ -399,7 +400,7 @@ pub(crate) fn box_penetration(
                 // the faces' dot products.
                 let (wf, wo) = (sf[i].abs(), so[i].abs());
                 let len2 = wf * wf + wo * wo + 2.0 * wf * wo * edge.cosine;
-                if !(len2 > 0.0) {
+                if len2.is_nan() || len2 <= 0.0 {
                     continue;
                 }
                 let along = |j: usize| (wf * so[j] + wo * sf[j]).abs();
