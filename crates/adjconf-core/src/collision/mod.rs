@@ -19,8 +19,9 @@
 //!
 //! A link capsule's segment has a closed-form kernel against every obstacle
 //! core but the polygon prism; link boxes, mesh hulls, self-collision pairs
-//! (but capsule–capsule) and prisms go through parry's GJK / EPA, and
-//! this module is the only one that uses it. The tests check the kernels
+//! (but capsule–capsule) and prisms go through parry's GJK / EPA (a box,
+//! segment or point overlapping a hull or box: the exact depth by separating
+//! axes instead of EPA), and this module is the only one that uses parry. The tests check the kernels
 //! against the seed's closed forms, parry's GJK and brute force. See
 //! `docs/collision.md`.
 

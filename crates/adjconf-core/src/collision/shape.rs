@@ -9,7 +9,9 @@
 //! prisms. A segment core (every link capsule) has a closed-form kernel
 //! against each obstacle core but the prism ([`super::kernel`]); the rest —
 //! link boxes, and segments against polygon prisms — goes through parry's
-//! GJK (exact on polytopes) and, when the cores overlap, EPA.
+//! GJK (exact on polytopes) and, when the cores overlap, the exact depth by
+//! separating axes when one side is a hull or box and the other a box, a
+//! segment or a point ([`box_penetration`]), else EPA.
 
 use super::hull::Hull;
 use super::kernel::{
@@ -173,7 +175,7 @@ impl ContactStart {
 /// The overlap solvers' buffers, kept by the caller between queries:
 /// EPA's (parry's `contact_support_map_support_map` builds a new EPA,
 /// several vectors and a heap, at every overlapping pair) and the face
-/// dot products of the separating-axis depth ([`box_penetration`]).
+/// plane distances of the separating-axis depth ([`box_penetration`]).
 #[derive(Default)]
 pub(crate) struct EpaBuffers {
     epa: EPA,
