@@ -34,6 +34,8 @@ pub mod model;
 pub mod optim;
 pub mod planning;
 pub mod scenario;
+#[cfg(test)]
+mod test_support;
 pub mod trajectory;
 
 pub use error::{Error, Result};

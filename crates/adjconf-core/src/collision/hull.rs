@@ -196,13 +196,7 @@ mod tests {
     /// Points of a noisy ellipsoid (many coplanar-free vertices) and of a
     /// cube with points on its faces and edges (ties and flat faces).
     fn clouds() -> Vec<Vec<Point3<f64>>> {
-        let mut state = 0x2545_f491_4f6c_dd1d_u64;
-        let mut rand = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rand = crate::test_support::uniform(0x2545_f491_4f6c_dd1d);
         let mut ellipsoid = Vec::new();
         for _ in 0..400 {
             let v = Vector3::new(rand() - 0.5, rand() - 0.5, rand() - 0.5).normalize();
@@ -232,12 +226,9 @@ mod tests {
 
     #[test]
     fn hill_climb_matches_the_scan() {
-        let mut state = 0x9e37_79b9_7f4a_7c15_u64;
-        let mut rand = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        let mut rand = {
+            let mut uniform = crate::test_support::uniform(0x9e37_79b9_7f4a_7c15);
+            move || uniform() * 2.0 - 1.0
         };
         for cloud in clouds() {
             let hull = Hull::new(&cloud).unwrap();

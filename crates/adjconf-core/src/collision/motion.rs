@@ -658,13 +658,7 @@ mod tests {
     /// Panda), and it allows longer steps than the chain lengths.
     #[test]
     fn local_speed_bounds_every_vertex_motion_and_beats_the_chain_lengths() {
-        let mut state: u64 = 0x2545_f491_4f6c_dd1d;
-        let mut uniform = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut uniform = crate::test_support::uniform(0x2545_f491_4f6c_dd1d);
         let obstacle = Obstacle::Sphere {
             center: Vector3::new(0.5, 0.0, 0.4),
             radius: 0.05,
@@ -726,13 +720,7 @@ mod tests {
     /// allowance over the step the bound at the pose allows.
     #[test]
     fn piece_bound_at_the_pose_holds_every_vertex_motion() {
-        let mut state: u64 = 0x9e37_79b9_7f4a_7c15;
-        let mut uniform = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut uniform = crate::test_support::uniform(0x9e37_79b9_7f4a_7c15);
         let obstacle = Obstacle::Sphere {
             center: Vector3::new(0.5, 0.0, 0.4),
             radius: 0.05,

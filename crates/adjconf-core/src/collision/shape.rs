@@ -573,13 +573,8 @@ mod tests {
 
     /// xorshift in [−1, 1).
     fn rng(seed: u64) -> impl FnMut() -> f64 {
-        let mut state = seed;
-        move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        }
+        let mut uniform = crate::test_support::uniform(seed);
+        move || uniform() * 2.0 - 1.0
     }
 
     /// The same pair through the facets and through EPA (no sides).

@@ -364,13 +364,7 @@ mod tests {
     /// three levels; all three outcomes occur.
     #[test]
     fn the_lever_verdict_is_the_policys_where_it_decides() {
-        let mut state: u64 = 0x2545_f491_4f6c_dd1d;
-        let mut uniform = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut uniform = crate::test_support::uniform(0x2545_f491_4f6c_dd1d);
         let (mut clear, mut collides, mut unknown) = (0, 0, 0);
         for (name, text) in builtin() {
             let scenario = Scenario::from_toml_str(text, None).unwrap();
@@ -449,13 +443,7 @@ mod tests {
     /// far, colliding or not.
     #[test]
     fn skipping_poses_gives_the_policys_answer_to_the_bit() {
-        let mut state: u64 = 0x9e37_79b9_7f4a_7c15;
-        let mut uniform = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut uniform = crate::test_support::uniform(0x9e37_79b9_7f4a_7c15);
         let mut checked = 0;
         let mut differing_from_advancement = 0;
         for (name, text) in builtin() {
