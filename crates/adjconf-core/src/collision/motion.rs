@@ -652,6 +652,37 @@ mod tests {
     use crate::collision::Obstacle;
     use nalgebra::Vector3;
 
+    /// Every vertex of `part` stays within `allowance` of where it is in
+    /// `start` (the pose at `from`) over `from … from + step` of the motion
+    /// `at`, sampled at 50 poses.
+    #[allow(clippy::too_many_arguments)]
+    fn assert_vertices_stay_within(
+        model: &Model,
+        start: &Data,
+        probe: &mut Data,
+        part: &crate::collision::scene::RobotPart,
+        at: &dyn Fn(f64) -> Vec<f64>,
+        from: f64,
+        step: f64,
+        allowance: f64,
+    ) {
+        let pose0 = &start.body_poses[part.body];
+        for k in 1..=50 {
+            let t = from + step * k as f64 / 50.0;
+            forward_kinematics(model, probe, &at(t)).unwrap();
+            let pose = &probe.body_poses[part.body];
+            for v in &part.vertices {
+                let moved = (pose.transform_point(v) - pose0.transform_point(v)).norm();
+                assert!(
+                    moved <= allowance + 1e-12,
+                    "part {} moved {moved} > {allowance} over {}",
+                    part.name,
+                    t - from
+                );
+            }
+        }
+    }
+
     /// The pose-local bound of a part's motion holds: over the step it
     /// allows, no vertex of any part moves by more than the allowance
     /// (sampled finely along random joint-space lines of the UR5 and the
@@ -693,21 +724,9 @@ mod tests {
                         longer += usize::from(step > allowance / chain);
                     }
                     let step = step.min(1.0 - h);
-                    let pose0 = data.body_poses[part.body];
-                    for k in 1..=50 {
-                        let t = h + step * k as f64 / 50.0;
-                        forward_kinematics(&model, &mut probe, &at(t)).unwrap();
-                        let pose = &probe.body_poses[part.body];
-                        for v in &part.vertices {
-                            let moved = (pose.transform_point(v) - pose0.transform_point(v)).norm();
-                            assert!(
-                                moved <= allowance + 1e-12,
-                                "part {} moved {moved} > {allowance} over {}",
-                                part.name,
-                                t - h
-                            );
-                        }
-                    }
+                    assert_vertices_stay_within(
+                        &model, &data, &mut probe, part, &at, h, step, allowance,
+                    );
                 }
             }
         }
@@ -781,21 +800,9 @@ mod tests {
                     compared += 1;
                     longer += usize::from(step > positive_root(a_chain, b_chain, allowance));
                     let step = step.min(1.0 - s);
-                    let pose0 = data.body_poses[part.body];
-                    for k in 1..=50 {
-                        let t = s + step * k as f64 / 50.0;
-                        forward_kinematics(&model, &mut probe, &at(t)).unwrap();
-                        let pose = &probe.body_poses[part.body];
-                        for v in &part.vertices {
-                            let moved = (pose.transform_point(v) - pose0.transform_point(v)).norm();
-                            assert!(
-                                moved <= allowance + 1e-12,
-                                "part {} moved {moved} > {allowance} over {}",
-                                part.name,
-                                t - s
-                            );
-                        }
-                    }
+                    assert_vertices_stay_within(
+                        &model, &data, &mut probe, part, &at, s, step, allowance,
+                    );
                 }
             }
         }
