@@ -354,6 +354,35 @@ mod tests {
     use crate::collision::{dense_clearance, Obstacle};
     use crate::scenario::{builtin, Scenario};
 
+    /// A random motion `q0 → q1` of `model`: `q0` within its limits (and
+    /// ±3 rad), `q1` up to `reach` from it in each joint, clamped to the
+    /// limits.
+    fn random_motion(
+        model: &Model,
+        uniform: &mut impl FnMut() -> f64,
+        reach: f64,
+    ) -> (Vec<f64>, Vec<f64>) {
+        let q0: Vec<f64> = model
+            .joints
+            .iter()
+            .map(|j| {
+                let [lo, hi] = j.limits;
+                let (lo, hi) = (lo.max(-3.0), hi.min(3.0));
+                lo + (hi - lo) * uniform()
+            })
+            .collect();
+        let q1 = model
+            .joints
+            .iter()
+            .zip(&q0)
+            .map(|(j, a)| {
+                let [lo, hi] = j.limits;
+                (a + reach * (2.0 * uniform() - 1.0)).clamp(lo, hi)
+            })
+            .collect();
+        (q0, q1)
+    }
+
     /// The lever verdict is the policy's wherever it decides: where it says
     /// clear, the policy's own answer (advancement and dense poses,
     /// computed independently) is at least `level + PROOF_SLACK` up to
@@ -376,22 +405,8 @@ mod tests {
             let mut data = Data::new(model);
             let n = model.dof();
             for trial in 0..15 {
-                let q0: Vec<f64> = model
-                    .joints
-                    .iter()
-                    .map(|j| {
-                        let [lo, hi] = j.limits;
-                        let (lo, hi) = (lo.max(-3.0), hi.min(3.0));
-                        lo + (hi - lo) * uniform()
-                    })
-                    .collect();
                 let reach = [0.05, 0.3, 1.5][trial % 3];
-                let q1: Vec<f64> = (0..n)
-                    .map(|k| {
-                        let [lo, hi] = model.joints[k].limits;
-                        (q0[k] + reach * (2.0 * uniform() - 1.0)).clamp(lo, hi)
-                    })
-                    .collect();
+                let (q0, q1) = random_motion(model, &mut uniform, reach);
                 for level in [0.0, 0.02, 0.05] {
                     let policy = dense_clearance(model, &mut data, &scene, &q0, &q1, level)
                         .unwrap()
@@ -454,25 +469,10 @@ mod tests {
             let model = &scenario.model;
             let scene = scenario.scene().unwrap();
             let mut data = Data::new(model);
-            let n = model.dof();
             for trial in 0..12 {
-                let q0: Vec<f64> = model
-                    .joints
-                    .iter()
-                    .map(|j| {
-                        let [lo, hi] = j.limits;
-                        let (lo, hi) = (lo.max(-3.0), hi.min(3.0));
-                        lo + (hi - lo) * uniform()
-                    })
-                    .collect();
                 // Steps of a planner's size and longer motions.
                 let reach = if trial % 2 == 0 { 0.3 } else { 1.5 };
-                let q1: Vec<f64> = (0..n)
-                    .map(|k| {
-                        let [lo, hi] = model.joints[k].limits;
-                        (q0[k] + reach * (2.0 * uniform() - 1.0)).clamp(lo, hi)
-                    })
-                    .collect();
+                let (q0, q1) = random_motion(model, &mut uniform, reach);
                 for margin in [0.0, 0.05] {
                     let want = dense_clearance(model, &mut data, &scene, &q0, &q1, margin).unwrap();
                     let got = dense_clearance_skipping(model, &mut data, &scene, &q0, &q1, margin)
