@@ -72,16 +72,26 @@ pub trait MinimaxProblem {
         skip: Range<usize>,
         sink: &mut dyn FnMut(f64) -> ControlFlow<()>,
     ) -> ControlFlow<()> {
-        let mut index = 0;
-        self.constraints(candidate, &mut |g| {
-            let kept = !skip.contains(&index);
-            index += 1;
-            if kept {
-                sink(g)
-            } else {
-                ControlFlow::Continue(())
-            }
-        })
+        self.constraints(candidate, &mut skipping_rows(skip, sink))
+    }
+}
+
+/// `sink` behind a filter that drops the rows `skip` (indices in the order
+/// the rows are handed over), for the implementations of
+/// [`MinimaxProblem::constraints_without`] that evaluate every row.
+pub(crate) fn skipping_rows(
+    skip: Range<usize>,
+    sink: &mut dyn FnMut(f64) -> ControlFlow<()>,
+) -> impl FnMut(f64) -> ControlFlow<()> + '_ {
+    let mut index = 0;
+    move |g| {
+        let kept = !skip.contains(&index);
+        index += 1;
+        if kept {
+            sink(g)
+        } else {
+            ControlFlow::Continue(())
+        }
     }
 }
 

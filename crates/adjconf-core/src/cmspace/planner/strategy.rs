@@ -4,7 +4,7 @@
 
 use super::{Context, Sampling, StrategyKind};
 use crate::algorithm::{rnea, Data};
-use crate::cmspace::minimax::MinimaxProblem;
+use crate::cmspace::minimax::{skipping_rows, MinimaxProblem};
 use crate::cmspace::motion::joint_rates;
 use crate::cmspace::path::{CmPath, CmSegment, Switch};
 use crate::cmspace::space::{Boundary, Parity};
@@ -322,18 +322,7 @@ impl MinimaxProblem for StrategyProblem<'_> {
         let segment = (0..path.segments.len()).find(|&k| self.segment_row_range(k) == skip);
         match segment {
             Some(k) => self.rows_but(path, Some(k), sink),
-            None => {
-                let mut index = 0;
-                self.rows_but(path, None, &mut |g| {
-                    let kept = !skip.contains(&index);
-                    index += 1;
-                    if kept {
-                        sink(g)
-                    } else {
-                        ControlFlow::Continue(())
-                    }
-                })
-            }
+            None => self.rows_but(path, None, &mut skipping_rows(skip, sink)),
         }
     }
 }
