@@ -10,6 +10,10 @@
 mod mixed_obstacles;
 use mixed_obstacles::mixed_obstacles;
 
+// The Panda scene and pose sets, the same as the profiling example's.
+#[path = "support/panda_scene.rs"]
+mod panda_scene;
+
 use adjconf::algorithm::Data;
 use adjconf::collision::{
     clearance, clearance_within, in_collision, motion_clearance, Clearances, MotionOptions,
@@ -122,54 +126,15 @@ fn bench_panda_meshes_as<M: criterion::measurement::Measurement>(
 ) {
     use nalgebra::Vector3;
     let model = Model::panda();
-    let obstacles = [
-        Obstacle::Sphere {
-            center: Vector3::new(0.45, 0.2, 0.5),
-            radius: 0.08,
-        },
-        Obstacle::Sphere {
-            center: Vector3::new(-0.3, -0.4, 0.6),
-            radius: 0.1,
-        },
-        Obstacle::Box {
-            center: Vector3::new(0.5, -0.3, 0.15),
-            half_extents: Vector3::new(0.1, 0.15, 0.15),
-            rpy: [0.0, 0.0, 0.3],
-        },
-        Obstacle::Box {
-            center: Vector3::new(0.0, 0.0, -0.05),
-            half_extents: Vector3::new(1.0, 1.0, 0.04),
-            rpy: [0.0, 0.0, 0.0],
-        },
-        Obstacle::Capsule {
-            from: Vector3::new(-0.5, 0.5, 0.2),
-            to: Vector3::new(0.5, 0.5, 0.9),
-            radius: 0.04,
-        },
-    ];
+    let obstacles = panda_scene::obstacles();
     let scene = Scene::new(&model, &obstacles).unwrap();
     let mut data = Data::new(&model);
     // The configurations of the first measurements: ±1.2 rad about zero
     // (half of them outside the limits of joints 4 and 6, folding the
     // fingers into link 5), and as many spread over the joint limits (the
     // planner only meets those), each 64, cycled.
-    let wave = |k: usize, i: usize| (0.37 * i as f64 + 1.3 * k as f64).sin();
-    let about_zero: Vec<Vec<f64>> = (0..64)
-        .map(|k| (0..7).map(|i| 1.2 * wave(k, i)).collect())
-        .collect();
-    let within_limits: Vec<Vec<f64>> = (0..64)
-        .map(|k| {
-            model
-                .joints
-                .iter()
-                .enumerate()
-                .map(|(i, j)| {
-                    let [lo, hi] = j.limits;
-                    0.5 * (lo + hi) + 0.45 * (hi - lo) * wave(k, i)
-                })
-                .collect()
-        })
-        .collect();
+    let about_zero = panda_scene::poses_about_zero();
+    let within_limits = panda_scene::poses_within_limits(&model);
     let (plan_dense, plan_rows) = panda_plan_poses();
     // The plan's dense-check poses out of order: the same poses without the
     // coherence of a motion (each query far from the one before).

@@ -9,6 +9,11 @@
 // `criterion_group!` expands to an undocumented `pub fn`.
 #![allow(missing_docs)]
 
+// Process CPU time: the bench machine is shared, and CPU time is far less
+// disturbed by other processes than wall time, so it is reported beside
+// criterion's.
+#[path = "support/cpu.rs"]
+mod cpu;
 use adjconf::optim::{Problem, Sqp, SqpSettings, SqpStatus};
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use nalgebra::DMatrix;
@@ -269,23 +274,15 @@ fn report(name: &str, p: &dyn Problem, x0: &[f64]) {
     );
 }
 
-/// Process CPU time (user + system) in seconds, from `/proc/self/stat`
-/// (Linux). The bench machine is shared: CPU time is far less disturbed by
-/// other processes than wall time, so it is reported beside criterion's.
-fn cpu_seconds() -> Option<f64> {
-    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
-    let fields: Vec<&str> = stat.rsplit(')').next()?.split_whitespace().collect();
-    let ticks: f64 = fields.get(11)?.parse::<f64>().ok()? + fields.get(12)?.parse::<f64>().ok()?;
-    Some(ticks / 100.0)
-}
-
 /// Mean CPU time per solve over enough solves for the 10 ms clock tick.
 fn cpu_per_solve(name: &str, sqp: &Sqp, p: &dyn Problem, x0: &[f64], count: usize) {
-    let Some(t0) = cpu_seconds() else { return };
+    let Some(t0) = cpu::process_cpu_seconds() else {
+        return;
+    };
     for _ in 0..count {
         black_box(sqp.solve(black_box(p), black_box(x0)).unwrap());
     }
-    if let Some(t1) = cpu_seconds() {
+    if let Some(t1) = cpu::process_cpu_seconds() {
         eprintln!(
             "{name}: {:.1} µs CPU per solve (mean of {count})",
             (t1 - t0) / count as f64 * 1e6

@@ -13,6 +13,8 @@
 //! `--clarabel-steps`: the step QPs solved by Clarabel alone, as before the
 //! dual active-set method served them, to compare both in one build).
 
+#[path = "../../../benches/support/cpu.rs"]
+mod cpu;
 use adjconf::planning::{plan, Neighbourhood, StepStatus};
 use adjconf::scenario::{builtin, Scenario};
 use serde_json::{json, Value};
@@ -24,25 +26,11 @@ struct Options {
     clarabel_steps: bool,
 }
 
-/// The process's CPU time so far (user + system, all threads, those that
-/// ended included), from `/proc/self/stat` in clock ticks of 10 ms; NaN
-/// where that file does not exist. Under load the wall time of a plan
-/// says little; its CPU time compares builds.
+/// The process's CPU time so far; NaN where `/proc/self/stat` does not
+/// exist. Under load the wall time of a plan says little; its CPU time
+/// compares builds.
 fn process_cpu_seconds() -> f64 {
-    let Ok(stat) = std::fs::read_to_string("/proc/self/stat") else {
-        return f64::NAN;
-    };
-    // Fields after the command name (which is in parentheses): state is
-    // the first, utime the 12th and stime the 13th.
-    let Some(rest) = stat.rsplit_once(')').map(|(_, r)| r) else {
-        return f64::NAN;
-    };
-    let fields: Vec<&str> = rest.split_whitespace().collect();
-    let ticks = |i: usize| fields.get(i).and_then(|f| f.parse::<f64>().ok());
-    match (ticks(11), ticks(12)) {
-        (Some(user), Some(system)) => (user + system) / 100.0,
-        _ => f64::NAN,
-    }
+    cpu::process_cpu_seconds().unwrap_or(f64::NAN)
 }
 
 fn fingerprint(name: &str, scenario: &Scenario, options: &Options) -> Value {

@@ -10,20 +10,19 @@
 //! over the joint limits); loops the query for `SECONDS` of CPU time (default
 //! 3) and prints the CPU time per query, e.g. under `perf record`.
 
+#[path = "../../../benches/support/cpu.rs"]
+mod cpu;
+#[path = "../../../benches/support/panda_scene.rs"]
+mod panda_scene;
 use adjconf::algorithm::Data;
-use adjconf::collision::{clearance_within, Clearances, Obstacle, PartShape, Scene};
+use adjconf::collision::{clearance_within, Clearances, PartShape, Scene};
 use adjconf::model::Model;
-use nalgebra::Vector3;
 use std::collections::BTreeMap;
 
-/// CPU time of this process (s), from `/proc/self/stat` (utime + stime,
-/// clock ticks of 1/100 s).
+/// CPU time of this process (s): the loop below runs until it has spent
+/// the time asked for, so it needs the clock.
 fn process_cpu() -> f64 {
-    let text = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
-    let after = text.rsplit(')').next().unwrap_or("");
-    let fields: Vec<&str> = after.split_whitespace().collect();
-    let ticks = |i: usize| -> f64 { fields.get(i).and_then(|v| v.parse().ok()).unwrap_or(0.0) };
-    (ticks(11) + ticks(12)) / 100.0
+    cpu::process_cpu_seconds().expect("the process CPU time from /proc/self/stat (Linux)")
 }
 
 fn main() {
@@ -31,51 +30,11 @@ fn main() {
     let set = args.first().map_or("zero", String::as_str);
     let seconds: f64 = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(3.0);
     let model = Model::panda();
-    // The bench's five obstacles.
-    let obstacles = [
-        Obstacle::Sphere {
-            center: Vector3::new(0.45, 0.2, 0.5),
-            radius: 0.08,
-        },
-        Obstacle::Sphere {
-            center: Vector3::new(-0.3, -0.4, 0.6),
-            radius: 0.1,
-        },
-        Obstacle::Box {
-            center: Vector3::new(0.5, -0.3, 0.15),
-            half_extents: Vector3::new(0.1, 0.15, 0.15),
-            rpy: [0.0, 0.0, 0.3],
-        },
-        Obstacle::Box {
-            center: Vector3::new(0.0, 0.0, -0.05),
-            half_extents: Vector3::new(1.0, 1.0, 0.04),
-            rpy: [0.0, 0.0, 0.0],
-        },
-        Obstacle::Capsule {
-            from: Vector3::new(-0.5, 0.5, 0.2),
-            to: Vector3::new(0.5, 0.5, 0.9),
-            radius: 0.04,
-        },
-    ];
+    let obstacles = panda_scene::obstacles();
     let scene = Scene::new(&model, &obstacles).expect("the bench's scene");
-    let wave = |k: usize, i: usize| (0.37 * i as f64 + 1.3 * k as f64).sin();
-    let qs: Vec<Vec<f64>> = match set {
-        "limits" => (0..64)
-            .map(|k| {
-                model
-                    .joints
-                    .iter()
-                    .enumerate()
-                    .map(|(i, j)| {
-                        let [lo, hi] = j.limits;
-                        0.5 * (lo + hi) + 0.45 * (hi - lo) * wave(k, i)
-                    })
-                    .collect()
-            })
-            .collect(),
-        _ => (0..64)
-            .map(|k| (0..7).map(|i| 1.2 * wave(k, i)).collect())
-            .collect(),
+    let qs = match set {
+        "limits" => panda_scene::poses_within_limits(&model),
+        _ => panda_scene::poses_about_zero(),
     };
     let mut data = Data::new(&model);
     let mut out = Clearances::new(&scene);

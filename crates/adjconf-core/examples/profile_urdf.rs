@@ -7,18 +7,14 @@
 //! `RAYON_NUM_THREADS=1 cargo run --release -p adjconf --example profile_urdf [-- NAME...]`
 //! (one thread: the CPU time is then the plan's own), e.g. under `perf record`.
 
+#[path = "../../../benches/support/cpu.rs"]
+mod cpu;
 use adjconf::planning::{plan, StepStatus};
 use adjconf::scenario::{builtin, Scenario};
 
-/// CPU time of this process (s), from `/proc/self/stat` (utime + stime,
-/// clock ticks of 1/100 s).
+/// CPU time of this process (s); NaN where `/proc/self/stat` does not exist.
 fn process_cpu() -> f64 {
-    let text = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
-    let after = text.rsplit(')').next().unwrap_or("");
-    let fields: Vec<&str> = after.split_whitespace().collect();
-    let ticks = |i: usize| -> f64 { fields.get(i).and_then(|v| v.parse().ok()).unwrap_or(0.0) };
-    // Fields after the command name: state is 0, utime 11, stime 12.
-    (ticks(11) + ticks(12)) / 100.0
+    cpu::process_cpu_seconds().unwrap_or(f64::NAN)
 }
 
 fn main() {
