@@ -57,7 +57,7 @@ impl MotionProfile {
     }
 
     /// The `s ∈ [0, 1]` with `h(s) = h` (clamped).
-    fn inverse(self, h: f64) -> f64 {
+    pub(super) fn inverse(self, h: f64) -> f64 {
         let h = h.clamp(0.0, 1.0);
         match self {
             MotionProfile::Straight => h,
@@ -409,7 +409,12 @@ impl LocalSpeed {
 }
 
 /// The checks shared by [`motion_clearance`] and [`piece_clearance`].
-fn check_inputs(model: &Model, data: &Data, scene: &Scene, options: &MotionOptions) -> Result<()> {
+pub(super) fn check_inputs(
+    model: &Model,
+    data: &Data,
+    scene: &Scene,
+    options: &MotionOptions,
+) -> Result<()> {
     scene.check_model(model)?;
     check_len("data (built for another model)", model.dof(), data.dof())?;
     if !(options.tolerance.is_finite() && options.tolerance > 0.0) {
@@ -449,7 +454,7 @@ fn check_inputs(model: &Model, data: &Data, scene: &Scene, options: &MotionOptio
 /// from joint `j`'s axis (revolute; 1 for prismatic), 0 for the joints after
 /// the part's body. `q_abs_max` bounds `|q|` along the motion (the reach of
 /// prismatic joints grows with it).
-fn levers(model: &Model, scene: &Scene, q_abs_max: &[f64]) -> Vec<f64> {
+pub(super) fn levers(model: &Model, scene: &Scene, q_abs_max: &[f64]) -> Vec<f64> {
     let n = model.dof();
     let mut levers = vec![0.0; scene.parts().len() * n];
     for (i, row) in levers.chunks_mut(n.max(1)).enumerate() {

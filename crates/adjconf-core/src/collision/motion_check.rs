@@ -4,10 +4,12 @@
 //! The step verification, the connections and the smoothed spline all use
 //! these, so an edge, a connection and a spline are judged by one rule.
 
+use super::clearance::{part_clearance, PairStarts};
+use super::motion::{check_inputs, levers};
 use super::{
-    min_clearance, motion_clearance, MotionClearance, MotionOptions, MotionProfile, Scene,
+    min_clearance, motion_clearance, MotionClearance, MotionOptions, MotionProfile, Obstacle, Scene,
 };
-use crate::algorithm::Data;
+use crate::algorithm::{forward_kinematics, Data};
 use crate::error::Result;
 use crate::model::Model;
 use crate::trajectory::blend;
@@ -39,20 +41,256 @@ pub(crate) fn dense_advancement(
     q1: &[f64],
     margin: f64,
 ) -> Result<MotionClearance> {
-    motion_clearance(
-        model,
-        data,
-        scene,
-        q0,
-        q1,
-        MotionProfile::Cubic,
-        &MotionOptions {
-            tolerance: ADVANCEMENT_TOLERANCE,
-            relative_tolerance: ADVANCEMENT_RELATIVE,
-            level: margin,
-            ..MotionOptions::default()
-        },
-    )
+    let options = MotionOptions {
+        tolerance: ADVANCEMENT_TOLERANCE,
+        relative_tolerance: ADVANCEMENT_RELATIVE,
+        level: margin,
+        ..MotionOptions::default()
+    };
+    if closed_form_scene(scene) {
+        return closed_form_advancement(model, data, scene, q0, q1, &options);
+    }
+    motion_clearance(model, data, scene, q0, q1, MotionProfile::Cubic, &options)
+}
+
+/// A pair whose carried lower bound exceeds the running minimum by this
+/// (m) is not evaluated: far more than a closed-form kernel's rounding, so
+/// its computed clearance could not have come out at or below that minimum.
+const CARRIED_SLACK: f64 = 1e-6;
+
+/// Whether every pair of `scene` has a closed-form kernel without state: link
+/// capsules only (no box or mesh part, so no self pair either: those make
+/// [`Scene::has_costly_pairs`]) and no polygon (whose prism goes through a
+/// warm-started GJK, so skipping it at a pose would change its next start).
+fn closed_form_scene(scene: &Scene) -> bool {
+    !scene.has_costly_pairs()
+        && !scene
+            .obstacles()
+            .iter()
+            .any(|o| matches!(o, Obstacle::Polygon(_)))
+}
+
+/// [`motion_clearance`] of the rest-to-rest cubic with `options`, on a
+/// [`closed_form_scene`], to the bit (the same poses, minimum, pose and
+/// pair, pose count), evaluating only the pairs that can matter.
+///
+/// The advancement's poses follow from each part's smallest clearance
+/// `d_i` at the pose: the next step is `min_i (d_i − floor)/V_i`, `floor`
+/// the running minimum less its tolerance, `V_i` the part's lever speed
+/// (`collision/motion.rs`). A pair's clearance is 1-Lipschitz in its
+/// part's motion, at most `V_i·(h − h_k)` since the pose `h_k` where it was
+/// last evaluated, so `b_k = d_k − V_i·(h − h_k)` bounds it below. A pair
+/// with `b_k − CARRIED_SLACK` above the running minimum cannot be strictly
+/// below it, so it leaves the minimum, its pose and its pair alone. Its
+/// part's step computed from the bound is no longer than the exact one
+/// (the step is monotone in `d_i`), so while the shortest step belongs to
+/// a part whose pairs were all evaluated it is the exact step; when it
+/// belongs to a part with a bounded pair, that part is evaluated and the
+/// step taken again. (On the PUMA's cylinder scene the parts away from the
+/// bar then cost nothing at most poses: the steps' dense checks were a
+/// quarter of the plan.)
+fn closed_form_advancement(
+    model: &Model,
+    data: &mut Data,
+    scene: &Scene,
+    q0: &[f64],
+    q1: &[f64],
+    options: &MotionOptions,
+) -> Result<MotionClearance> {
+    closed_form_counted(model, data, scene, q0, q1, options).map(|(along, _)| along)
+}
+
+/// [`closed_form_advancement`] and the number of pair evaluations it made.
+fn closed_form_counted(
+    model: &Model,
+    data: &mut Data,
+    scene: &Scene,
+    q0: &[f64],
+    q1: &[f64],
+    options: &MotionOptions,
+) -> Result<(MotionClearance, usize)> {
+    check_inputs(model, data, scene, options)?;
+    model.check_configuration("q0", q0)?;
+    model.check_configuration("q1", q1)?;
+    let profile = MotionProfile::Cubic;
+    let n = model.dof();
+    let parts = scene.parts().len();
+    let m = scene.obstacles().len();
+    let dq: Vec<f64> = q0.iter().zip(q1).map(|(a, b)| b - a).collect();
+    let q_abs_max: Vec<f64> = q0
+        .iter()
+        .zip(q1)
+        .map(|(a, b)| a.abs().max(b.abs()))
+        .collect();
+    // V_i exactly as `motion_clearance` computes it.
+    let levers = levers(model, scene, &q_abs_max);
+    let speed: Vec<f64> = levers
+        .chunks(n.max(1))
+        .map(|lever| lever.iter().zip(&dq).map(|(r, d)| r * d.abs()).sum())
+        .collect();
+    let mut result = MotionClearance {
+        distance: f64::INFINITY,
+        s: 0.0,
+        pair: None,
+        poses: 0,
+        complete: true,
+    };
+    if scene.pair_count() == 0 {
+        return Ok((result, 0));
+    }
+    let mut pairs = PairBounds {
+        // Stateless kernels: the starts are never read.
+        starts: PairStarts::new(scene.pair_count()),
+        anchor: vec![(f64::NEG_INFINITY, 0.0); parts * m],
+        known: vec![false; parts * m],
+        exact: vec![0.0; parts * m],
+        m,
+        evaluated: 0,
+    };
+    let mut q = vec![0.0; n];
+    let mut h = 0.0;
+    loop {
+        let s = profile.inverse(h);
+        let hs = profile.shape(s);
+        for j in 0..n {
+            q[j] = q0[j] + dq[j] * hs;
+        }
+        forward_kinematics(model, data, &q)?;
+        scene.check_poses(data)?;
+        result.poses += 1;
+        // A part is evaluated unless every pair of it is bounded above the
+        // minimum so far (which only falls during the pose), in the
+        // policy's order.
+        for part in 0..parts {
+            let mut needed = false;
+            for obstacle in 0..m {
+                let k = part * m + obstacle;
+                pairs.known[k] = false;
+                let bound = pairs.bound(k, speed[part], h);
+                needed |= !(bound.is_finite() && bound > result.distance);
+            }
+            if needed {
+                pairs.evaluate(scene, data, part, h, s, &mut result);
+            }
+        }
+        if result.distance < options.stop_below {
+            result.complete = h >= 1.0;
+            return Ok((result, pairs.evaluated));
+        }
+        if h >= 1.0 {
+            return Ok((result, pairs.evaluated));
+        }
+        if result.poses >= options.max_poses {
+            result.complete = false;
+            return Ok((result, pairs.evaluated));
+        }
+        let step = loop {
+            // The largest step that keeps every part above m − ε(m).
+            let slack = options
+                .tolerance
+                .max(options.relative_tolerance * (result.distance - options.level));
+            let floor = result.distance - slack;
+            if !floor.is_finite() {
+                // No finite clearance yet: every pair exact, the policy's
+                // rule on its own values.
+                for part in 0..parts {
+                    pairs.evaluate(scene, data, part, h, s, &mut result);
+                }
+            }
+            // The policy's step from each part's smallest clearance (a
+            // bounded pair's bound standing in for its value: never NaN
+            // with a finite floor), and the first part it is set by.
+            let mut step = f64::INFINITY;
+            let mut owner = None;
+            for (part, &v) in speed.iter().enumerate() {
+                let mut low = f64::INFINITY;
+                let mut bounded = false;
+                for obstacle in 0..m {
+                    let k = part * m + obstacle;
+                    low = low.min(if pairs.known[k] {
+                        pairs.exact[k]
+                    } else {
+                        bounded = true;
+                        pairs.bound(k, v, h)
+                    });
+                }
+                if v <= 0.0 {
+                    continue;
+                }
+                let chain = (low - floor) / v;
+                if chain >= step {
+                    continue;
+                }
+                step = chain;
+                owner = Some((part, bounded));
+            }
+            match owner {
+                Some((part, true)) => pairs.evaluate(scene, data, part, h, s, &mut result),
+                _ => break step,
+            }
+        };
+        h = if step.is_finite() {
+            (h + step).min(1.0)
+        } else {
+            1.0
+        };
+    }
+}
+
+/// The pairs' state in [`closed_form_advancement`], parts × obstacles.
+struct PairBounds {
+    starts: PairStarts,
+    /// Each pair's last exact clearance and the `h` it was computed at
+    /// (`−∞`: none yet).
+    anchor: Vec<(f64, f64)>,
+    /// Whether the pair was evaluated at this pose, and its value there.
+    known: Vec<bool>,
+    exact: Vec<f64>,
+    /// Obstacles.
+    m: usize,
+    /// Pairs evaluated (for the tests).
+    evaluated: usize,
+}
+
+impl PairBounds {
+    /// The lower bound of pair `k`'s clearance at `h` carried from its
+    /// anchor by its part's speed `v`, less [`CARRIED_SLACK`].
+    #[inline]
+    fn bound(&self, k: usize, v: f64, h: f64) -> f64 {
+        let (d, at) = self.anchor[k];
+        d - v * (h - at) - CARRIED_SLACK
+    }
+
+    /// Evaluates the pairs of `part` not yet known at this pose (at `h`,
+    /// reported as `s`), in the policy's order, keeping a strictly smaller
+    /// clearance in `result` as the policy does.
+    fn evaluate(
+        &mut self,
+        scene: &Scene,
+        data: &Data,
+        part: usize,
+        h: f64,
+        s: f64,
+        result: &mut MotionClearance,
+    ) {
+        let robot = scene.robot_core(data, part);
+        for obstacle in 0..self.m {
+            let k = part * self.m + obstacle;
+            if self.known[k] {
+                continue;
+            }
+            let c = part_clearance(scene, &robot, part, obstacle, self.starts.warm(k));
+            self.known[k] = true;
+            self.evaluated += 1;
+            self.exact[k] = c.distance;
+            self.anchor[k] = (c.distance, h);
+            if c.distance < result.distance {
+                result.distance = c.distance;
+                result.s = s;
+                result.pair = Some(c);
+            }
+        }
+    }
 }
 
 /// The smallest clearance along the rest-to-rest cubic `q0 → q1`, checked
@@ -92,4 +330,80 @@ pub fn dense_clearance(
         }
     }
     Ok(along)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::{builtin, Scenario};
+
+    /// The carried bounds change nothing: on random motions of every
+    /// builtin scene whose pairs are all closed-form (the PUMA's), short
+    /// and long, through the obstacles or clear of them, at two margins and
+    /// with a pose budget that runs out, the advancement's answer (distance,
+    /// pose, pair with its witnesses, pose count, completeness) is
+    /// `motion_clearance`'s to the bit; and it skips most pair evaluations.
+    #[test]
+    fn carried_bounds_give_the_advancements_answer_to_the_bit() {
+        let mut uniform = crate::test_support::uniform(0x6a09_e667_f3bc_c908);
+        let (mut checked, mut scenes) = (0, 0);
+        let (mut evaluated, mut all) = (0, 0);
+        for (name, text) in builtin() {
+            let scenario = Scenario::from_toml_str(text, None).unwrap();
+            let scene = scenario.scene().unwrap();
+            if scenario.obstacles.is_empty() || !closed_form_scene(&scene) {
+                continue;
+            }
+            scenes += 1;
+            let model = &scenario.model;
+            let mut data = Data::new(model);
+            for trial in 0..40 {
+                let reach = [0.05, 0.3, 1.5][trial % 3];
+                let q0: Vec<f64> = model
+                    .joints
+                    .iter()
+                    .map(|j| {
+                        let (lo, hi) = (j.limits[0].max(-3.0), j.limits[1].min(3.0));
+                        lo + (hi - lo) * uniform()
+                    })
+                    .collect();
+                let q1: Vec<f64> = model
+                    .joints
+                    .iter()
+                    .zip(&q0)
+                    .map(|(j, a)| {
+                        (a + reach * (2.0 * uniform() - 1.0)).clamp(j.limits[0], j.limits[1])
+                    })
+                    .collect();
+                for (margin, max_poses) in [(0.0, 100_000), (0.05, 100_000), (0.0, 7)] {
+                    let options = MotionOptions {
+                        tolerance: ADVANCEMENT_TOLERANCE,
+                        relative_tolerance: ADVANCEMENT_RELATIVE,
+                        level: margin,
+                        max_poses,
+                        ..MotionOptions::default()
+                    };
+                    let want = motion_clearance(
+                        model,
+                        &mut data,
+                        &scene,
+                        &q0,
+                        &q1,
+                        MotionProfile::Cubic,
+                        &options,
+                    )
+                    .unwrap();
+                    let (got, count) =
+                        closed_form_counted(model, &mut data, &scene, &q0, &q1, &options).unwrap();
+                    // Debug prints every number to its last bit.
+                    assert_eq!(format!("{want:?}"), format!("{got:?}"), "{name}");
+                    evaluated += count;
+                    all += got.poses * scene.pair_count();
+                    checked += 1;
+                }
+            }
+        }
+        assert!(scenes >= 6 && checked >= 700, "{scenes} {checked}");
+        assert!(2 * evaluated < all, "{evaluated} of {all} pair evaluations");
+    }
 }
