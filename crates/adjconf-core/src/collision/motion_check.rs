@@ -5,7 +5,9 @@
 //! these, so an edge, a connection and a spline are judged by one rule.
 
 use super::clearance::{part_clearance, PairStarts};
+use super::kernel::{segment_point_distance, segment_segment_distance};
 use super::motion::{check_inputs, levers};
+use super::shape::{ObstacleCore, RobotCore};
 use super::{
     min_clearance, motion_clearance, MotionClearance, MotionOptions, MotionProfile, Obstacle, Scene,
 };
@@ -237,6 +239,26 @@ fn closed_form_counted(
     }
 }
 
+/// [`part_clearance`]'s distance alone, to the bit, for a link capsule and
+/// a sphere or a capsule (cylinder) obstacle on a moving body: the kernels
+/// without the witnesses and the normal. `None` for the other pairs.
+#[inline]
+fn pair_distance(scene: &Scene, robot: &RobotCore, part: usize, obstacle: usize) -> Option<f64> {
+    let RobotCore::Segment(segment) = robot else {
+        return None;
+    };
+    if scene.fixed_clearance(part, obstacle).is_some() {
+        return None;
+    }
+    let (core, r_obstacle) = scene.core(obstacle);
+    let dist = match core {
+        ObstacleCore::Point(p) => segment_point_distance(&segment.a, &segment.b, p),
+        ObstacleCore::Segment(o) => segment_segment_distance(&segment.a, &segment.b, &o.a, &o.b),
+        _ => return None,
+    };
+    Some(dist - scene.parts()[part].radius - r_obstacle)
+}
+
 /// The pairs' state in [`closed_form_advancement`], parts × obstacles.
 struct PairBounds {
     starts: PairStarts,
@@ -279,12 +301,17 @@ impl PairBounds {
             if self.known[k] {
                 continue;
             }
-            let c = part_clearance(scene, &robot, part, obstacle, self.starts.warm(k));
+            let distance = pair_distance(scene, &robot, part, obstacle).unwrap_or_else(|| {
+                part_clearance(scene, &robot, part, obstacle, self.starts.warm(k)).distance
+            });
             self.known[k] = true;
             self.evaluated += 1;
-            self.exact[k] = c.distance;
-            self.anchor[k] = (c.distance, h);
-            if c.distance < result.distance {
+            self.exact[k] = distance;
+            self.anchor[k] = (distance, h);
+            if distance < result.distance {
+                // The pair's witnesses and normal only where it is the
+                // minimum so far.
+                let c = part_clearance(scene, &robot, part, obstacle, self.starts.warm(k));
                 result.distance = c.distance;
                 result.s = s;
                 result.pair = Some(c);

@@ -33,7 +33,9 @@ mod segment;
 pub(crate) use cuboid::{segment_box, OrientedBox};
 pub(crate) use parallelogram::{segment_parallelogram, Parallelogram};
 pub(crate) use polytope::{box_penetration, BoxFacets, BoxLike, FacetScratch, Facets, Overlap};
-pub(crate) use segment::{any_normal, segment_point, segment_segment};
+pub(crate) use segment::{
+    any_normal, segment_point, segment_point_distance, segment_segment, segment_segment_distance,
+};
 
 use nalgebra::{Point3, Vector3};
 

@@ -88,6 +88,42 @@ pub(crate) fn segment_point(a: &Point3<f64>, b: &Point3<f64>, p: &Point3<f64>) -
     })
 }
 
+/// The `dist` that [`CoreContact::apart`] gives the closest points `x`
+/// (robot) and `y`, or 0 where they touch (the value the kernels then
+/// report): the same bits.
+#[inline]
+fn apart_distance(x: &Point3<f64>, y: &Point3<f64>) -> f64 {
+    let dist = (y - x).norm();
+    if dist > super::TOUCHING {
+        dist
+    } else {
+        0.0
+    }
+}
+
+/// The `dist` of [`segment_point`] alone, to the bit, without its
+/// witnesses' normal (for callers that need the distance of most pairs and
+/// the contact of few).
+#[inline]
+pub(crate) fn segment_point_distance(a: &Point3<f64>, b: &Point3<f64>, p: &Point3<f64>) -> f64 {
+    let x = a + (b - a) * closest_on_segment(p, a, b);
+    apart_distance(&x, p)
+}
+
+/// The `dist` of [`segment_segment`] alone, to the bit, as
+/// [`segment_point_distance`].
+#[inline]
+pub(crate) fn segment_segment_distance(
+    a: &Point3<f64>,
+    b: &Point3<f64>,
+    c: &Point3<f64>,
+    d: &Point3<f64>,
+) -> f64 {
+    let (s, t) = closest_segment_segment(a, b, c, d);
+    let (x, y) = (a + (b - a) * s, c + (d - c) * t);
+    apart_distance(&x, &y)
+}
+
 /// Signed distance from the segment `a–b` (robot) to the segment `c–d`.
 /// Crossing segments have depth 0; the normal is then their common
 /// perpendicular (any normal of the robot's segment when they are parallel).
@@ -107,4 +143,39 @@ pub(crate) fn segment_segment(
             .map(|u| u.into_inner())
             .unwrap_or_else(|| any_normal(&(b - a))),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The distance-only kernels give the full kernels' `dist` to the bit:
+    /// on random segments and points, crossing and touching ones (the
+    /// fallback), parallel and zero-length segments included.
+    #[test]
+    fn distance_only_kernels_equal_the_full_kernels_to_the_bit() {
+        let mut uniform = crate::test_support::uniform(0xbb67_ae85_84ca_a73b);
+        let mut point = || Point3::new(uniform() - 0.5, uniform() - 0.5, uniform() - 0.5);
+        let mut cases = Vec::new();
+        for _ in 0..2000 {
+            cases.push([point(), point(), point(), point()]);
+        }
+        let (a, b) = (Point3::new(-1.0, 0.0, 0.0), Point3::new(1.0, 0.0, 0.0));
+        // Crossing, touching at an end, parallel, degenerate.
+        cases.push([a, b, Point3::new(0.0, -1.0, 0.0), Point3::new(0.0, 1.0, 0.0)]);
+        cases.push([a, b, b, Point3::new(2.0, 1.0, 0.0)]);
+        cases.push([a, b, Point3::new(-0.5, 0.3, 0.0), Point3::new(0.5, 0.3, 0.0)]);
+        cases.push([a, a, b, b]);
+        cases.push([a, b, Point3::new(0.25, 0.0, 0.0), Point3::new(0.25, 0.0, 0.0)]);
+        let mut touching = 0;
+        for [a, b, c, d] in cases {
+            let full = segment_segment(&a, &b, &c, &d).dist;
+            let fast = segment_segment_distance(&a, &b, &c, &d);
+            assert_eq!(full.to_bits(), fast.to_bits(), "{a} {b} {c} {d}");
+            let full = segment_point(&a, &b, &c).dist;
+            assert_eq!(full.to_bits(), segment_point_distance(&a, &b, &c).to_bits());
+            touching += usize::from(fast == 0.0);
+        }
+        assert!(touching >= 3, "{touching}");
+    }
 }
