@@ -7,7 +7,9 @@ use super::graph::{expand_until, ConfigurationSpace, StepResult};
 use super::grid::{Grid, Neighbourhood};
 use super::report::PlanReport;
 use super::smooth::{smooth, Smoothing};
-use super::step::{solve_adjacent, verify_connection, AdjacentSettings, StepContext, StepStatus};
+use super::step::{
+    solve_adjacent, verify_connection, AdjacentSettings, LeverScratch, StepContext, StepStatus,
+};
 use crate::algorithm::{gravity_torque, rnea, Data};
 use crate::cancel::Cancel;
 use crate::collision::{in_collision, Scene};
@@ -164,7 +166,15 @@ fn connection_time(ctx: &StepContext<'_>, a: &[f64], b: &[f64]) -> Result<Option
     let mut data = Data::new(ctx.model);
     let mut samples = TorqueSamples::new(ctx.settings.torque_samples, ctx.model.dof())?;
     let from = ctx.significant_positions(&mut data, a)?;
-    Ok(verify_connection(ctx, &mut data, &mut samples, a, &from, b)?.map(|t| t.time))
+    // The lever verdict's buffers, one set per worker thread for all its
+    // connections (they grow to a motion's size once).
+    thread_local! {
+        static SCRATCH: std::cell::RefCell<LeverScratch> = Default::default();
+    }
+    SCRATCH.with(|scratch| {
+        let scratch = &mut scratch.borrow_mut();
+        Ok(verify_connection(ctx, &mut data, &mut samples, scratch, a, &from, b)?.map(|t| t.time))
+    })
 }
 
 /// Plans `task` for `model` among the obstacles of `scene`; `progress` is

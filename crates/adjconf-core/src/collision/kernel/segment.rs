@@ -162,11 +162,26 @@ mod tests {
         }
         let (a, b) = (Point3::new(-1.0, 0.0, 0.0), Point3::new(1.0, 0.0, 0.0));
         // Crossing, touching at an end, parallel, degenerate.
-        cases.push([a, b, Point3::new(0.0, -1.0, 0.0), Point3::new(0.0, 1.0, 0.0)]);
+        cases.push([
+            a,
+            b,
+            Point3::new(0.0, -1.0, 0.0),
+            Point3::new(0.0, 1.0, 0.0),
+        ]);
         cases.push([a, b, b, Point3::new(2.0, 1.0, 0.0)]);
-        cases.push([a, b, Point3::new(-0.5, 0.3, 0.0), Point3::new(0.5, 0.3, 0.0)]);
+        cases.push([
+            a,
+            b,
+            Point3::new(-0.5, 0.3, 0.0),
+            Point3::new(0.5, 0.3, 0.0),
+        ]);
         cases.push([a, a, b, b]);
-        cases.push([a, b, Point3::new(0.25, 0.0, 0.0), Point3::new(0.25, 0.0, 0.0)]);
+        cases.push([
+            a,
+            b,
+            Point3::new(0.25, 0.0, 0.0),
+            Point3::new(0.25, 0.0, 0.0),
+        ]);
         let mut touching = 0;
         for [a, b, c, d] in cases {
             let full = segment_segment(&a, &b, &c, &d).dist;

@@ -175,7 +175,8 @@ pub enum LeverVerdict {
 /// nothing else): a clear motion far from the obstacles is proven in a few
 /// poses, and a colliding one stopped at its first pose found inside,
 /// where the advancement takes hundreds to thousands of poses to find the
-/// minimum (it slows down as it closes on a contact).
+/// minimum (it slows down as it closes on a contact). Its buffers are the
+/// caller's `scratch` (reused across calls, nothing allocated once grown).
 pub fn lever_verdict(
     model: &Model,
     data: &mut Data,
@@ -183,27 +184,43 @@ pub fn lever_verdict(
     q0: &[f64],
     q1: &[f64],
     level: f64,
+    scratch: &mut LeverScratch,
 ) -> Result<LeverVerdict> {
     if scene.pair_count() == 0 {
         return Ok(LeverVerdict::Clear);
     }
     let n = model.dof();
     let m = scene.obstacles().len();
-    let (speed, self_speed) = motion_speeds(model, scene, q0, q1);
-    let speeds: Vec<f64> = speed.iter().chain(&self_speed).copied().collect();
+    let parts = scene.parts().len();
+    let LeverScratch {
+        q,
+        q_abs_max,
+        speeds,
+        lows,
+        open,
+    } = scratch;
+    motion_speeds_into(model, scene, q0, q1, q_abs_max, speeds);
+    // One row of `lows` per evaluated pose: each part's smallest clearance
+    // to the obstacles, then each self pair's.
+    let width = speeds.len();
+    lows.clear();
+    open.clear();
+    q.clear();
+    q.resize(n, 0.0);
     let floor = level + PROOF_SLACK;
     let inside = level - CLEARANCE_TOLERANCE - ADVANCEMENT_TOLERANCE - PROOF_SLACK;
-    let mut q = vec![0.0; n];
-    // Each part's smallest clearance to the obstacles at pose h, then each
-    // self pair's; `Err(collides)` when some pair is inside. Every value
-    // below `floor` is an exact clearance, never a bound.
-    let mut lows_at = |h: f64| -> Result<std::result::Result<Vec<f64>, LeverVerdict>> {
+    // Appends the row of pose h to `lows` (its index is returned), or
+    // `Some(collides)` when some pair is inside. Every value below `floor`
+    // is an exact clearance, never a bound.
+    let mut lows_at = |h: f64,
+                       lows: &mut Vec<f64>|
+     -> Result<std::result::Result<usize, LeverVerdict>> {
         for k in 0..n {
             q[k] = q0[k] + (q1[k] - q0[k]) * h;
         }
-        forward_kinematics(model, data, &q)?;
+        forward_kinematics(model, data, q)?;
         scene.check_poses(data)?;
-        let mut lows = Vec::with_capacity(speeds.len());
+        let row = lows.len() / width.max(1);
         let mut closest = (f64::INFINITY, 0, 0);
         let mut pair_low = |part: usize, obstacle: usize, speed: f64| -> f64 {
             // A polytope pair's closed-form bound, where it proves the part
@@ -220,11 +237,11 @@ pub fn lever_verdict(
             }
             d
         };
-        for (part, &v) in speed.iter().enumerate() {
+        for (part, &v) in speeds[..parts].iter().enumerate() {
             let low = (0..m).fold(f64::INFINITY, |low, o| low.min(pair_low(part, o, v)));
             lows.push(low);
         }
-        for (k, (&(part, _), &v)) in scene.self_pairs().iter().zip(&self_speed).enumerate() {
+        for (k, (&(part, _), &v)) in scene.self_pairs().iter().zip(&speeds[parts..]).enumerate() {
             lows.push(pair_low(part, m + k, v));
         }
         let (distance, part, obstacle) = closest;
@@ -236,16 +253,20 @@ pub fn lever_verdict(
                 obstacle,
             })
         } else {
-            Ok(lows)
+            Ok(row)
         })
     };
     // The bound an interval proves (the smallest over the parts; NaN where
     // a value is NaN, which proves nothing).
-    let bound = |low_a: &[f64], low_b: &[f64], length: f64| -> f64 {
+    let bound = |lows: &[f64], a: usize, b: usize, length: f64| -> f64 {
+        let (low_a, low_b) = (
+            &lows[a * width..(a + 1) * width],
+            &lows[b * width..(b + 1) * width],
+        );
         low_a
             .iter()
             .zip(low_b)
-            .zip(&speeds)
+            .zip(speeds.iter())
             .map(|((da, db), v)| da.min(*db).min(0.5 * (da + db - v * length)))
             .fold(f64::INFINITY, |m, b| {
                 if b.is_nan() || m.is_nan() {
@@ -255,18 +276,18 @@ pub fn lever_verdict(
                 }
             })
     };
-    let first = match lows_at(0.0)? {
-        Ok(lows) => lows,
+    let first = match lows_at(0.0, lows)? {
+        Ok(row) => row,
         Err(collides) => return Ok(collides),
     };
-    let last = match lows_at(1.0)? {
-        Ok(lows) => lows,
+    let last = match lows_at(1.0, lows)? {
+        Ok(row) => row,
         Err(collides) => return Ok(collides),
     };
     let mut poses = 2;
-    // Intervals not yet proven, with their bounds; the lowest is split
-    // first (where a collision, if any, is likeliest).
-    let mut open = vec![(bound(&first, &last, 1.0), 0.0, first, 1.0, last)];
+    // Intervals not yet proven, with their bounds and their ends' rows;
+    // the lowest is split first (where a collision, if any, is likeliest).
+    open.push((bound(lows, first, last, 1.0), 0.0, first, 1.0, last));
     loop {
         open.retain(|(b, ..)| b.is_nan() || *b < floor);
         let Some(k) = (0..open.len()).min_by(|&i, &j| {
@@ -278,23 +299,80 @@ pub fn lever_verdict(
         if poses >= PROOF_POSES {
             return Ok(LeverVerdict::Unknown);
         }
-        let (_, a, low_a, b, low_b) = open.swap_remove(k);
+        let (_, a, row_a, b, row_b) = open.swap_remove(k);
         let mid = 0.5 * (a + b);
-        let low_mid = match lows_at(mid)? {
-            Ok(lows) => lows,
+        let row_mid = match lows_at(mid, lows)? {
+            Ok(row) => row,
             Err(collides) => return Ok(collides),
         };
         poses += 1;
         let half = 0.5 * (b - a);
-        open.push((
-            bound(&low_a, &low_mid, half),
-            a,
-            low_a,
-            mid,
-            low_mid.clone(),
-        ));
-        open.push((bound(&low_mid, &low_b, half), mid, low_mid, b, low_b));
+        open.push((bound(lows, row_a, row_mid, half), a, row_a, mid, row_mid));
+        open.push((bound(lows, row_mid, row_b, half), mid, row_mid, b, row_b));
     }
+}
+
+/// The buffers of [`lever_verdict`], owned by its caller: reused from
+/// call to call, they allocate only while they grow to a motion's size
+/// (at most [`PROOF_POSES`] rows of clearances).
+#[derive(Debug, Clone, Default)]
+pub struct LeverScratch {
+    /// The pose.
+    q: Vec<f64>,
+    /// `max(|q0|, |q1|)` per joint, for the lever bounds.
+    q_abs_max: Vec<f64>,
+    /// `V_i` of each part, then of each self pair.
+    speeds: Vec<f64>,
+    /// One row per evaluated pose (its parts' then self pairs' lows).
+    lows: Vec<f64>,
+    /// Open intervals: (bound, a, row of a, b, row of b).
+    open: Vec<(f64, f64, usize, f64, usize)>,
+}
+
+/// [`motion_speeds`] into `speeds` (the parts' `V_i`, then the self pairs'
+/// sums), the same numbers, with `q_abs_max` as its buffer.
+fn motion_speeds_into(
+    model: &Model,
+    scene: &Scene,
+    q0: &[f64],
+    q1: &[f64],
+    q_abs_max: &mut Vec<f64>,
+    speeds: &mut Vec<f64>,
+) {
+    let n = model.dof();
+    q_abs_max.clear();
+    q_abs_max.extend(q0.iter().zip(q1).map(|(a, b)| a.abs().max(b.abs())));
+    speeds.clear();
+    speeds.extend(
+        (0..scene.parts().len()).map(|i| part_speed(model, scene, q0, q1, q_abs_max, i, n)),
+    );
+    let parts = scene.parts().len();
+    for &(a, b) in scene.self_pairs() {
+        let sum = speeds[a] + speeds[b];
+        speeds.push(sum);
+    }
+    debug_assert_eq!(speeds.len(), parts + scene.self_pairs().len());
+}
+
+/// `V_i` of part `i` along `q0 → q1` (see [`motion_speeds`]).
+fn part_speed(
+    model: &Model,
+    scene: &Scene,
+    q0: &[f64],
+    q1: &[f64],
+    q_abs_max: &[f64],
+    i: usize,
+    n: usize,
+) -> f64 {
+    (0..scene.parts()[i].body.min(n))
+        .map(|j| {
+            let lever = match model.joints[j].kind {
+                JointKind::Revolute => scene.reach_at(model, i, j, q_abs_max),
+                JointKind::Prismatic => 1.0,
+            };
+            lever * (q1[j] - q0[j]).abs()
+        })
+        .sum()
 }
 
 /// `V_i` of every part (the bound of its motion per unit of `h` along
@@ -309,17 +387,7 @@ fn motion_speeds(model: &Model, scene: &Scene, q0: &[f64], q1: &[f64]) -> (Vec<f
         .collect();
     // V_i: bound of part i's motion per unit of h (as the advancement's).
     let speed: Vec<f64> = (0..scene.parts().len())
-        .map(|i| {
-            (0..scene.parts()[i].body.min(n))
-                .map(|j| {
-                    let lever = match model.joints[j].kind {
-                        JointKind::Revolute => scene.reach_at(model, i, j, &q_abs_max),
-                        JointKind::Prismatic => 1.0,
-                    };
-                    lever * (q1[j] - q0[j]).abs()
-                })
-                .sum()
-        })
+        .map(|i| part_speed(model, scene, q0, q1, &q_abs_max, i, n))
         .collect();
     let self_speed: Vec<f64> = scene
         .self_pairs()
@@ -404,6 +472,8 @@ mod tests {
             let scene = scenario.scene().unwrap();
             let mut data = Data::new(model);
             let n = model.dof();
+            // One scratch for every call, as a caller keeps it.
+            let mut scratch = LeverScratch::default();
             for trial in 0..15 {
                 let reach = [0.05, 0.3, 1.5][trial % 3];
                 let (q0, q1) = random_motion(model, &mut uniform, reach);
@@ -411,7 +481,9 @@ mod tests {
                     let policy = dense_clearance(model, &mut data, &scene, &q0, &q1, level)
                         .unwrap()
                         .distance;
-                    match lever_verdict(model, &mut data, &scene, &q0, &q1, level).unwrap() {
+                    match lever_verdict(model, &mut data, &scene, &q0, &q1, level, &mut scratch)
+                        .unwrap()
+                    {
                         LeverVerdict::Clear => {
                             assert!(
                                 policy >= level + PROOF_SLACK - 1e-9,
@@ -449,7 +521,17 @@ mod tests {
         let model = Model::puma560();
         let scene = Scene::new(&model, &[] as &[Obstacle]).unwrap();
         let mut data = Data::new(&model);
-        let verdict = lever_verdict(&model, &mut data, &scene, &[0.0; 6], &[0.3; 6], 0.0).unwrap();
+        let mut scratch = LeverScratch::default();
+        let verdict = lever_verdict(
+            &model,
+            &mut data,
+            &scene,
+            &[0.0; 6],
+            &[0.3; 6],
+            0.0,
+            &mut scratch,
+        )
+        .unwrap();
         assert_eq!(verdict, LeverVerdict::Clear);
     }
 

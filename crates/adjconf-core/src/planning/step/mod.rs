@@ -19,7 +19,7 @@ pub mod verify;
 
 pub use certificate::NodeCertificate;
 pub use outcome::{Rejection, StepConstraint, StepResult, StepStatus, Violation};
-pub use verify::{verify_connection, verify_motion, Verdict, Verified};
+pub use verify::{verify_connection, verify_motion, LeverScratch, Verdict, Verified};
 
 use crate::algorithm::{forward_kinematics, point_position, Data};
 use crate::collision::Scene;

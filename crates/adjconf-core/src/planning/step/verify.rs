@@ -8,6 +8,7 @@
 //! existed the connections used other tolerances (condition 2 at
 //! `r_min/2 + 1e-9`); now both use the SPEC's.
 
+pub use super::dense::LeverScratch;
 use super::dense::{dense_clearance_skipping, lever_verdict, LeverVerdict, PROOF_SLACK};
 use super::outcome::Rejection;
 use super::StepContext;
@@ -64,11 +65,14 @@ pub fn verify_motion(
 /// alone, not the clearance's value (a connection): the same verdict, but
 /// where lever bounds decide the clearance's verdict (`lever_verdict` in `dense.rs`)
 /// the motion-check policy does not run; the verified time comes back,
-/// `None` where the motion is rejected.
+/// `None` where the motion is rejected. `scratch` holds the lever
+/// verdict's buffers (the caller's, reused from connection to connection).
+#[allow(clippy::too_many_arguments)]
 pub fn verify_connection(
     ctx: &StepContext<'_>,
     data: &mut Data,
     samples: &mut TorqueSamples,
+    scratch: &mut LeverScratch,
     q_from: &[f64],
     from_points: &[Vector3<f64>],
     q: &[f64],
@@ -78,7 +82,17 @@ pub fn verify_connection(
         clearance_value: false,
     };
     Ok(
-        match verify_checked(ctx, data, samples, q_from, from_points, q, None, checks)? {
+        match verify_checked(
+            ctx,
+            data,
+            samples,
+            scratch,
+            q_from,
+            from_points,
+            q,
+            None,
+            checks,
+        )? {
             Verdict::Verified(v) => Some(v.timing),
             Verdict::Rejected(_) => None,
         },
@@ -103,7 +117,20 @@ pub(super) fn verify_with_samples(
         samples_current,
         clearance_value: true,
     };
-    verify_checked(ctx, data, samples, q_from, from_points, q, target, checks)
+    // A step reads the clearance's value: no lever verdict, whose buffers
+    // stay empty (nothing allocated).
+    let mut scratch = LeverScratch::default();
+    verify_checked(
+        ctx,
+        data,
+        samples,
+        &mut scratch,
+        q_from,
+        from_points,
+        q,
+        target,
+        checks,
+    )
 }
 
 /// What a verification may take as known or leave out.
@@ -124,6 +151,7 @@ fn verify_checked(
     ctx: &StepContext<'_>,
     data: &mut Data,
     samples: &mut TorqueSamples,
+    scratch: &mut LeverScratch,
     q_from: &[f64],
     from_points: &[Vector3<f64>],
     q: &[f64],
@@ -177,7 +205,7 @@ fn verify_checked(
     let mut clearance = f64::INFINITY;
     if let Some(scene) = ctx.scene {
         if !clearance_value {
-            match lever_verdict(model, data, scene, q_from, q, settings.margin)? {
+            match lever_verdict(model, data, scene, q_from, q, settings.margin, scratch)? {
                 LeverVerdict::Clear => {
                     let clearance = settings.margin + PROOF_SLACK;
                     return Ok(Verdict::Verified(Verified { timing, clearance }));
