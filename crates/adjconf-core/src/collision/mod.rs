@@ -43,7 +43,7 @@ pub use clearance::{
 pub use motion::{
     motion_clearance, piece_clearance, MotionClearance, MotionOptions, MotionProfile,
 };
-pub(crate) use motion_check::dense_advancement;
+pub(crate) use motion_check::{dense_advancement, pair_distance_at};
 pub use motion_check::{
     dense_clearance, ADVANCEMENT_RELATIVE, ADVANCEMENT_TOLERANCE, CLEARANCE_TOLERANCE, DENSE_POSES,
 };

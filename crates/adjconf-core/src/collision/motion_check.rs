@@ -4,7 +4,7 @@
 //! The step verification, the connections and the smoothed spline all use
 //! these, so an edge, a connection and a spline are judged by one rule.
 
-use super::clearance::{part_clearance, PairStarts};
+use super::clearance::{pair_clearance, part_clearance, PairStarts};
 use super::kernel::{segment_point_distance, segment_segment_distance};
 use super::motion::{check_inputs, levers};
 use super::shape::{ObstacleCore, RobotCore};
@@ -259,6 +259,23 @@ fn pair_distance(scene: &Scene, robot: &RobotCore, part: usize, obstacle: usize)
     Some(dist - scene.parts()[part].radius - r_obstacle)
 }
 
+/// `pair_clearance(scene, data, part, obstacle).distance` to the bit (after
+/// forward kinematics into `data`), by the distance-only kernels where the
+/// pair has one: for callers that read a pair's distance and not its
+/// witnesses.
+#[inline]
+pub(crate) fn pair_distance_at(scene: &Scene, data: &Data, part: usize, obstacle: usize) -> f64 {
+    // A link capsule against an obstacle (the polytope parts' robot cores
+    // are not built twice).
+    if obstacle < scene.obstacles().len() && !scene.pair_has_polytope(part, obstacle) {
+        let robot = scene.robot_core(data, part);
+        if let Some(d) = pair_distance(scene, &robot, part, obstacle) {
+            return d;
+        }
+    }
+    pair_clearance(scene, data, part, obstacle).distance
+}
+
 /// The pairs' state in [`closed_form_advancement`], parts × obstacles.
 struct PairBounds {
     starts: PairStarts,
@@ -363,6 +380,49 @@ pub fn dense_clearance(
 mod tests {
     use super::*;
     use crate::scenario::{builtin, Scenario};
+
+    /// `pair_distance_at` is `pair_clearance`'s distance to the bit for
+    /// every pair (capsules, boxes, hulls, self pairs) of every builtin
+    /// scene at random configurations.
+    #[test]
+    fn pair_distance_at_is_the_pair_clearances_distance() {
+        let mut uniform = crate::test_support::uniform(0x3c6e_f372_fe94_f82b);
+        let mut fast = 0;
+        for (name, text) in builtin() {
+            let scenario = Scenario::from_toml_str(text, None).unwrap();
+            let scene = scenario.scene().unwrap();
+            let model = &scenario.model;
+            let mut data = Data::new(model);
+            for _ in 0..30 {
+                let q: Vec<f64> = model
+                    .joints
+                    .iter()
+                    .map(|j| {
+                        let (lo, hi) = (j.limits[0].max(-3.0), j.limits[1].min(3.0));
+                        lo + (hi - lo) * uniform()
+                    })
+                    .collect();
+                forward_kinematics(model, &mut data, &q).unwrap();
+                let m = scene.obstacles().len();
+                for part in 0..scene.parts().len() {
+                    for obstacle in 0..m {
+                        let want = pair_clearance(&scene, &data, part, obstacle).distance;
+                        let got = pair_distance_at(&scene, &data, part, obstacle);
+                        assert_eq!(want.to_bits(), got.to_bits(), "{name}");
+                        let robot = scene.robot_core(&data, part);
+                        fast +=
+                            usize::from(pair_distance(&scene, &robot, part, obstacle).is_some());
+                    }
+                }
+                for (k, &(part, _)) in scene.self_pairs().iter().enumerate() {
+                    let want = pair_clearance(&scene, &data, part, m + k).distance;
+                    let got = pair_distance_at(&scene, &data, part, m + k);
+                    assert_eq!(want.to_bits(), got.to_bits(), "{name}");
+                }
+            }
+        }
+        assert!(fast > 1000, "{fast}");
+    }
 
     /// The carried bounds change nothing: on random motions of every
     /// builtin scene whose pairs are all closed-form (the PUMA's), short

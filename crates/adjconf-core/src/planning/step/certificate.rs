@@ -33,7 +33,7 @@ use super::StepContext;
 use crate::algorithm::{
     forward_kinematics_through, joint_origins_at_zero, point_jacobian, point_position, Data,
 };
-use crate::collision::{pair_clearance, ADVANCEMENT_TOLERANCE, CLEARANCE_TOLERANCE};
+use crate::collision::{pair_distance_at, ADVANCEMENT_TOLERANCE, CLEARANCE_TOLERANCE};
 use crate::error::Result;
 use crate::model::JointKind;
 use crate::trajectory::blend;
@@ -476,7 +476,7 @@ fn part_collides(
     jac: &mut Matrix3xX<f64>,
 ) -> bool {
     let d = (0..scene.obstacles().len())
-        .map(|o| pair_clearance(scene, data, part, o).distance)
+        .map(|o| pair_distance_at(scene, data, part, o))
         .fold(f64::INFINITY, f64::min);
     if d >= floor {
         return false;

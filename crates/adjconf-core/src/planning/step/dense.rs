@@ -22,8 +22,8 @@
 
 use crate::algorithm::{forward_kinematics, Data};
 use crate::collision::{
-    dense_advancement, pair_clearance, MotionClearance, Scene, ADVANCEMENT_TOLERANCE,
-    CLEARANCE_TOLERANCE, DENSE_POSES,
+    dense_advancement, pair_clearance, pair_distance_at, MotionClearance, Scene,
+    ADVANCEMENT_TOLERANCE, CLEARANCE_TOLERANCE, DENSE_POSES,
 };
 use crate::error::Result;
 use crate::model::{JointKind, Model};
@@ -84,9 +84,11 @@ pub fn dense_clearance_skipping(
                     return;
                 }
             }
-            let c = pair_clearance(scene, data, part, obstacle);
-            *slot = slot.min(c.distance);
-            if c.distance < along.distance {
+            let d = pair_distance_at(scene, data, part, obstacle);
+            *slot = slot.min(d);
+            if d < along.distance {
+                // The witnesses only for a new minimum (the same distance).
+                let c = pair_clearance(scene, data, part, obstacle);
                 along.distance = c.distance;
                 along.s = s;
                 along.pair = Some(c);
@@ -231,7 +233,7 @@ pub fn lever_verdict(
                     return lower;
                 }
             }
-            let d = pair_clearance(scene, data, part, obstacle).distance;
+            let d = pair_distance_at(scene, data, part, obstacle);
             if d < closest.0 {
                 closest = (d, part, obstacle);
             }
