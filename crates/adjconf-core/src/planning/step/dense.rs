@@ -314,9 +314,10 @@ pub fn lever_verdict(
     }
 }
 
-/// The buffers of [`lever_verdict`], owned by its caller: reused from
-/// call to call, they allocate only while they grow to a motion's size
-/// (at most [`PROOF_POSES`] rows of clearances).
+/// The buffers of the connections' lever verdict (`lever_verdict` in
+/// `planning/step/dense.rs`), owned by its caller: reused from call to
+/// call, they allocate only while they grow to a motion's size (at most
+/// 17 rows of clearances, one per pose it evaluates).
 #[derive(Debug, Clone, Default)]
 pub struct LeverScratch {
     /// The pose.
