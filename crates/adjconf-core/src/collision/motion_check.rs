@@ -60,10 +60,10 @@ pub(crate) fn dense_advancement(
 /// its computed clearance could not have come out at or below that minimum.
 const CARRIED_SLACK: f64 = 1e-6;
 
-/// Whether every pair of `scene` has a closed-form kernel without state: link
-/// capsules only (no box or mesh part, so no self pair either: those make
-/// [`Scene::has_costly_pairs`]) and no polygon (whose prism goes through a
-/// warm-started GJK, so skipping it at a pose would change its next start).
+/// Whether every pair of `scene` has a closed-form kernel without state:
+/// link capsules only and no self pair (not [`Scene::has_costly_pairs`]),
+/// and no polygon (whose prism goes through a warm-started GJK, so
+/// skipping it at a pose would change its next start).
 fn closed_form_scene(scene: &Scene) -> bool {
     !scene.has_costly_pairs()
         && !scene
@@ -88,9 +88,9 @@ fn closed_form_scene(scene: &Scene) -> bool {
 /// (the step is monotone in `d_i`), so while the shortest step belongs to
 /// a part whose pairs were all evaluated it is the exact step; when it
 /// belongs to a part with a bounded pair, that part is evaluated and the
-/// step taken again. (On the PUMA's cylinder scene the parts away from the
-/// bar then cost nothing at most poses: the steps' dense checks were a
-/// quarter of the plan.)
+/// step taken again. (On the PUMA's cylinder scene about one pair of five
+/// is evaluated at a pose: the steps' dense checks were nearly a third of
+/// the plan.)
 fn closed_form_advancement(
     model: &Model,
     data: &mut Data,
