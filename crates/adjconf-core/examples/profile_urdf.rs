@@ -6,10 +6,13 @@
 //!
 //! `RAYON_NUM_THREADS=1 cargo run --release -p adjconf --example profile_urdf [-- NAME...]`
 //! (one thread: the CPU time is then the plan's own), e.g. under `perf record`.
+//! Each plan's fastest time and its fastest stage's wall time and status
+//! follow; with `stage=N` the fastest stage alone is run N more times from
+//! the plan's path and its least and median process CPU time printed.
 
 #[path = "../../../benches/support/cpu.rs"]
 mod cpu;
-use adjconf::planning::{plan, StepStatus};
+use adjconf::planning::{fastest, plan, StepStatus};
 use adjconf::scenario::{builtin, Scenario};
 
 /// CPU time of this process (s); NaN where `/proc/self/stat` does not exist.
@@ -17,10 +20,24 @@ fn process_cpu() -> f64 {
     cpu::process_cpu_seconds().unwrap_or(f64::NAN)
 }
 
+/// CPU time of this process, every thread (s), at nanosecond resolution.
+fn precise_cpu() -> f64 {
+    let t = rustix::time::clock_gettime(rustix::time::ClockId::ProcessCPUTime);
+    t.tv_sec as f64 + 1e-9 * t.tv_nsec as f64
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let verbose = args.iter().any(|a| a == "-v");
-    let names: Vec<String> = args.iter().filter(|a| *a != "-v").cloned().collect();
+    let stage_runs: usize = args
+        .iter()
+        .find_map(|a| a.strip_prefix("stage=")?.parse().ok())
+        .unwrap_or(0);
+    let names: Vec<String> = args
+        .iter()
+        .filter(|a| *a != "-v" && !a.starts_with("stage="))
+        .cloned()
+        .collect();
     let chosen = |n: &str| {
         if names.is_empty() {
             n.starts_with("ur5") || n.starts_with("panda") || n.starts_with("puma560")
@@ -52,6 +69,33 @@ fn main() {
             "{name}: {} attempts, {} converged, plan CPU {:.2} s, wall {:.2} s",
             r.attempts, r.converged, cpu, r.planning_seconds
         );
+        println!(
+            "  fastest: {:.4} s (smoothed {:.4} s), stage wall {:.3} s, {}",
+            r.fastest_time, r.smoothed_path_time, r.fastest_seconds, r.fastest_status
+        );
+        if stage_runs > 0 {
+            let configs = p.path_configurations();
+            let mut cpus: Vec<f64> = (0..stage_runs)
+                .map(|_| {
+                    let start = precise_cpu();
+                    std::hint::black_box(fastest(
+                        &scenario.model,
+                        scene,
+                        task.step.margin,
+                        &configs,
+                        r.smoothed_path_time,
+                        &task.fastest,
+                    ));
+                    precise_cpu() - start
+                })
+                .collect();
+            cpus.sort_by(f64::total_cmp);
+            println!(
+                "  fastest stage alone, {stage_runs} runs: CPU least {:.4} s, median {:.4} s",
+                cpus[0],
+                cpus[cpus.len() / 2]
+            );
+        }
         let mut by_kind: Vec<(String, Vec<(f64, usize)>)> = Vec::new();
         for a in &p.space.attempts {
             let kind = match &a.result.status {
