@@ -33,9 +33,13 @@ fn main() {
         .iter()
         .find_map(|a| a.strip_prefix("stage=")?.parse().ok())
         .unwrap_or(0);
+    // `iterations=N`: the fastest stage's SQP iteration limit.
+    let iterations: Option<usize> = args
+        .iter()
+        .find_map(|a| a.strip_prefix("iterations=")?.parse().ok());
     let names: Vec<String> = args
         .iter()
-        .filter(|a| *a != "-v" && !a.starts_with("stage="))
+        .filter(|a| *a != "-v" && !a.contains('='))
         .cloned()
         .collect();
     let chosen = |n: &str| {
@@ -49,11 +53,14 @@ fn main() {
     let mut puma_count = 0;
     for (name, text) in builtin().iter().filter(|(n, _)| chosen(n)) {
         let scenario = Scenario::from_toml_str(text, None).expect("a builtin scenario");
-        let task = scenario
+        let mut task = scenario
             .task
             .as_ref()
             .expect("a [task]")
             .plan_task(&scenario.solver);
+        if let Some(k) = iterations {
+            task.fastest.sqp.max_iterations = k;
+        }
         let scene = scenario.scene().expect("the benchmark's scene");
         let has_pairs = scene.pair_count() > 0;
         let scene = has_pairs.then_some(&scene);
