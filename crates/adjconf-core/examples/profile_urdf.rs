@@ -77,7 +77,7 @@ fn main() {
             r.attempts, r.converged, cpu, r.planning_seconds
         );
         println!(
-            "  fastest: {:.4} s (smoothed {:.4} s), stage wall {:.3} s, {}",
+            "  fastest: {:.7} s (smoothed {:.4} s), stage wall {:.3} s, {}",
             r.fastest_time, r.smoothed_path_time, r.fastest_seconds, r.fastest_status
         );
         if stage_runs > 0 {
