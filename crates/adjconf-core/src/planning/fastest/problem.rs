@@ -37,8 +37,8 @@
 //! unconstrained and its torques unbounded between grid points).
 
 use super::trajectory::blend_law;
-use crate::algorithm::{mass_matrix, rnea, rnea_partials, Data, RneaTangent};
-use crate::collision::{clearance, Clearances, Scene};
+use crate::algorithm::{forward_kinematics, mass_matrix, rnea, rnea_partials, Data, RneaTangent};
+use crate::collision::{pair_gradient_entry, PairStarts, Scene};
 use crate::error::Result;
 use crate::model::Model;
 use crate::optim::Problem;
@@ -76,7 +76,11 @@ struct Scratch {
     dtau_dq: DMatrix<f64>,
     dtau_dqd: DMatrix<f64>,
     mass: DMatrix<f64>,
-    clearances: Option<Clearances>,
+    /// Per clearance row, where its pair's GJK starts: the simplex of the
+    /// row's last evaluation (the solver's iterates come at nearby poses).
+    starts: PairStarts,
+    /// One clearance row's gradient `∂d/∂q`.
+    row_gradient: Vec<f64>,
     q: Vec<f64>,
     c1: Vec<f64>,
     c2: Vec<f64>,
@@ -157,7 +161,8 @@ impl<'a> MinimumTimeProblem<'a> {
             dtau_dq: DMatrix::zeros(n, n),
             dtau_dqd: DMatrix::zeros(n, n),
             mass: DMatrix::zeros(n, n),
-            clearances: scene.map(Clearances::new),
+            starts: PairStarts::new(clearance_poses.iter().map(|p| p.pairs.len()).sum()),
+            row_gradient: vec![0.0; n],
             q: vec![0.0; n],
             c1: vec![0.0; n],
             c2: vec![0.0; n],
@@ -337,7 +342,9 @@ impl<'a> MinimumTimeProblem<'a> {
     }
 
     /// The clearance rows, from row `row` on, with their Jacobian rows
-    /// when `jac` is given.
+    /// when `jac` is given: at each pose only its constrained pairs are
+    /// computed (forward kinematics once per pose), each from its row's
+    /// last GJK simplex.
     fn clearance_rows(
         &self,
         s: &mut Scratch,
@@ -345,22 +352,31 @@ impl<'a> MinimumTimeProblem<'a> {
         c: &mut [f64],
         mut jac: Option<&mut DMatrix<f64>>,
     ) -> Result<()> {
-        let (Some(scene), Some(out)) = (self.scene, s.clearances.as_mut()) else {
+        let Some(scene) = self.scene else {
             return Ok(());
         };
         let n = self.model.dof();
+        let first = row;
         for pose in &self.clearance_poses {
             s.path
                 .evaluate_with(&pose.basis, &mut s.q, &mut s.c1, &mut s.c2);
-            clearance(self.model, &mut s.data, scene, &s.q, out)?;
+            forward_kinematics(self.model, &mut s.data, &s.q)?;
+            scene.check_poses(&s.data)?;
             for &pair in &pose.pairs {
-                c[row] = out.pairs[pair].distance - self.margin;
+                let (part, obstacle) = scene.pair(pair);
+                let pc = s
+                    .starts
+                    .pair_clearance(scene, &s.data, row - first, part, obstacle);
+                c[row] = pc.distance - self.margin;
                 if let Some(jac) = jac.as_deref_mut() {
+                    for (m, g) in s.row_gradient.iter_mut().enumerate() {
+                        *g = pair_gradient_entry(scene, &s.data, &pc, m);
+                    }
                     for (i, p) in (pose.basis.first..pose.basis.first + 4).enumerate() {
                         let Some(col) = self.column(p) else { continue };
                         let w0 = pose.basis.weights[0][i];
                         for m in 0..n {
-                            jac[(row, col + m)] = out.gradient[(pair, m)] * w0;
+                            jac[(row, col + m)] = s.row_gradient[m] * w0;
                         }
                     }
                 }
