@@ -47,7 +47,7 @@ pub use self::trajectory::{FastestTiming, FastestTrajectory};
 use self::optimise::optimise;
 use self::shortcut::{polyline_spline, shortcut};
 use self::timing::{fastest_verified, timed_candidates, Checked, Retimer};
-use self::verify::MotionCheck;
+use self::verify::{CurveClearances, MotionCheck};
 use crate::algorithm::Data;
 use crate::collision::Scene;
 use crate::error::{check_nonnegative, Error, Result};
@@ -251,9 +251,11 @@ fn search(
     );
     let mut notes = Vec::new();
     let optimised = optimised?;
-    let iterations = optimised.as_ref().map_or(0, |o| o.1);
+    let iterations = optimised.as_ref().map_or(0, |o| o.2);
+    let mut curves = CurveClearances::default();
     match optimised {
-        Some((path, _, sqp_status)) => {
+        Some((path, clearance, _, sqp_status)) => {
+            curves.record(&path, clearance);
             candidates.extend(timed_candidates(
                 model,
                 &timer,
@@ -267,7 +269,7 @@ fn search(
         }
         None => notes.push("optimisation not started: the polyline cannot be timed".into()),
     }
-    let best = fastest_verified(model, &check, candidates, &mut notes)?;
+    let best = fastest_verified(model, &check, &mut curves, candidates, &mut notes)?;
     Ok(outcome(
         best,
         kept,

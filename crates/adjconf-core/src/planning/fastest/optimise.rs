@@ -4,7 +4,7 @@
 
 use super::problem::{ClearancePose, MinimumTimeProblem};
 use super::timing::largest_blend_u;
-use super::verify::{path_clearance, MotionCheck};
+use super::verify::{path_clearance, MotionCheck, PathClearance};
 use super::FastestSettings;
 use crate::algorithm::Data;
 use crate::collision::{clearance, Clearances, Scene};
@@ -13,10 +13,14 @@ use crate::model::Model;
 use crate::optim::Sqp;
 use crate::trajectory::BSplinePath;
 
-/// Stage 3: the minimum-time optimisation from `initial`. Returns the
-/// optimised curve, the SQP iterations and a note on how the SQP ended
-/// (empty when it converged), or `None` when the curve cannot be timed at
-/// a uniform speed (gravity alone over a limit).
+/// What stage 3 returns: the optimised curve, its dense clearance (the
+/// last round's dip check, which the final check reuses), the SQP
+/// iterations and a note on how the SQP ended (empty when it converged).
+pub(super) type Optimised = (BSplinePath, PathClearance, usize, String);
+
+/// Stage 3: the minimum-time optimisation from `initial`, or `None` when
+/// the curve cannot be timed at a uniform speed (gravity alone over a
+/// limit).
 pub(super) fn optimise(
     model: &Model,
     scene: Option<&Scene>,
@@ -25,7 +29,7 @@ pub(super) fn optimise(
     settings: &FastestSettings,
     data: &mut Data,
     check: &MotionCheck<'_>,
-) -> Result<Option<(BSplinePath, usize, String)>> {
+) -> Result<Option<Optimised>> {
     let samples = settings.samples_per_span * initial.spans() + 1;
     let sample_times: Vec<f64> = (0..samples)
         .map(|j| j as f64 / (samples - 1) as f64)
@@ -67,7 +71,7 @@ pub(super) fn optimise(
                 poses.push(clearance_pose(model, data, scene, &path, s, settings)?);
                 x = Some(result.x);
             }
-            _ => return Ok(Some((path, iterations, note))),
+            _ => return Ok(Some((path, along, iterations, note))),
         }
     }
     unreachable!("the last round returns")

@@ -6,7 +6,7 @@ use super::problem::timed_basis;
 use super::trajectory::{blend_times, FastestTiming, FastestTrajectory, BLEND_CHECK_TIMES};
 #[cfg(doc)]
 use super::verify::CHECK_PER_INTERVAL;
-use super::verify::{verify, MotionCheck, Verified};
+use super::verify::{verify, CurveClearances, MotionCheck, Verified};
 use crate::algorithm::Data;
 use crate::error::{Error, Result};
 use crate::model::Model;
@@ -49,11 +49,13 @@ pub(super) fn timed_candidates(
 
 /// The fastest of `candidates` (named, in a fixed order) that passes the
 /// dense check, the first of equals: they are checked fastest first, so
-/// the slower ones are checked only when a faster one fails. The notes of
-/// the untimed and the rejected go to `notes`.
+/// the slower ones are checked only when a faster one fails (a curve's
+/// clearance once, in `curves`). The notes of the untimed and the rejected
+/// go to `notes`.
 pub(super) fn fastest_verified(
     model: &Model,
     check: &MotionCheck<'_>,
+    curves: &mut CurveClearances,
     candidates: Vec<(String, Timed)>,
     notes: &mut Vec<String>,
 ) -> Result<Option<Checked>> {
@@ -68,7 +70,7 @@ pub(super) fn fastest_verified(
     timed.sort_by(|a, b| a.1.duration().total_cmp(&b.1.duration()));
     let mut data = Data::new(model);
     for (name, trajectory) in timed {
-        match verify(model, &mut data, check, &trajectory)? {
+        match verify(model, &mut data, check, curves, &trajectory)? {
             Ok(verified) => return Ok(Some((trajectory, verified))),
             Err(why) => notes.push(format!("{name}: rejected ({why})")),
         }
@@ -204,14 +206,28 @@ mod tests {
         // With a corner: along the blend law (the curve stops at the corner).
         let corner = polyline_spline(6, &[&a, &b, &c], 12).unwrap();
         let timed = blend_timing(&model, &mut data, &corner).unwrap();
-        let verified = verify(&model, &mut data, &check, &timed).unwrap();
+        let verified = verify(
+            &model,
+            &mut data,
+            &check,
+            &mut CurveClearances::default(),
+            &timed,
+        )
+        .unwrap();
         assert!(verified.is_ok(), "{verified:?}");
         // A straight segment, time-optimally: within 1 % of the straight
         // line's own time-optimal timing on a fine grid (the same curve,
         // parameterised unevenly, so the grid's discretisation differs).
         let line = polyline_spline(6, &[&a, &c], 12).unwrap();
         let timed = Retimer::new(&model, 1000).time(&mut data, &line).unwrap();
-        let verified = verify(&model, &mut data, &check, &timed).unwrap();
+        let verified = verify(
+            &model,
+            &mut data,
+            &check,
+            &mut CurveClearances::default(),
+            &timed,
+        )
+        .unwrap();
         assert!(verified.is_ok(), "{verified:?}");
         let straight = crate::trajectory::StraightPath::new(&model, &a, &c).unwrap();
         let reference = time_optimal(

@@ -137,12 +137,56 @@ pub(crate) struct Verified {
     pub clearance: f64,
 }
 
+/// The clearance of each curve checked so far: a curve's clearance does
+/// not depend on its time law, so the two timings of one curve (and the
+/// optimisation's last dip check of it) share one dense check. A curve
+/// counts as the same only when its control points are equal bit for bit.
+#[derive(Debug, Default)]
+pub(crate) struct CurveClearances {
+    curves: Vec<(BSplinePath, PathClearance)>,
+}
+
+impl CurveClearances {
+    /// Records `clearance`, the [`path_clearance`] of `path` under the
+    /// check that [`verify`] is given.
+    pub fn record(&mut self, path: &BSplinePath, clearance: PathClearance) {
+        if self.find(path).is_none() {
+            self.curves.push((path.clone(), clearance));
+        }
+    }
+
+    fn find(&self, path: &BSplinePath) -> Option<PathClearance> {
+        self.curves
+            .iter()
+            .find(|(known, _)| known == path)
+            .map(|(_, clearance)| *clearance)
+    }
+
+    /// The clearance of `path`: recorded, or checked now (and recorded).
+    fn of(
+        &mut self,
+        model: &Model,
+        data: &mut Data,
+        check: &MotionCheck<'_>,
+        path: &BSplinePath,
+    ) -> Result<PathClearance> {
+        if let Some(known) = self.find(path) {
+            return Ok(known);
+        }
+        let clearance = path_clearance(model, data, check, path)?;
+        self.curves.push((path.clone(), clearance));
+        Ok(clearance)
+    }
+}
+
 /// The final, independent check of a candidate (see the module docs):
-/// `Ok(Ok(verified))`, or `Ok(Err(why))` when it fails.
+/// `Ok(Ok(verified))`, or `Ok(Err(why))` when it fails. Its curve's
+/// clearance comes from `curves` when that curve was checked before.
 pub(crate) fn verify(
     model: &Model,
     data: &mut Data,
     check: &MotionCheck<'_>,
+    curves: &mut CurveClearances,
     trajectory: &FastestTrajectory,
 ) -> Result<std::result::Result<Verified, String>> {
     let ranges = trajectory.path.ranges()?;
@@ -155,11 +199,15 @@ pub(crate) fn verify(
             )));
         }
     }
-    // The clearance and the torques are independent checks: side by side.
-    let (clearance, ratios) = rayon::join(
-        || path_clearance(model, data, check, &trajectory.path),
-        || limit_ratios(model, trajectory),
-    );
+    // The clearance and the torques are independent checks: side by side
+    // (the clearance only when this curve has not been checked yet).
+    let (clearance, ratios) = match curves.find(&trajectory.path) {
+        Some(known) => (Ok(known), limit_ratios(model, trajectory)),
+        None => rayon::join(
+            || curves.of(model, data, check, &trajectory.path),
+            || limit_ratios(model, trajectory),
+        ),
+    };
     let clearance = clearance?;
     if let Some((s, pair)) = clearance.dip {
         return Ok(Err(format!(
