@@ -4,9 +4,7 @@
 
 use super::problem::timed_basis;
 use super::trajectory::{blend_times, FastestTiming, FastestTrajectory, BLEND_CHECK_TIMES};
-#[cfg(doc)]
-use super::verify::CHECK_PER_INTERVAL;
-use super::verify::{verify, CurveClearances, MotionCheck, Verified};
+use super::verify::{verify, CurveClearances, MotionCheck, Verified, CHECK_PER_INTERVAL};
 use crate::algorithm::Data;
 use crate::error::{Error, Result};
 use crate::model::Model;
@@ -100,6 +98,9 @@ const TOPP_SAFETY: f64 = 1e-5;
 /// torque check.
 const TOPP_CHECK_PER_INTERVAL: usize = 4;
 
+/// Most retimings with tightened speed limits (see [`Retimer::time`]).
+const MAX_SPEED_TIGHTENINGS: usize = 3;
+
 impl Retimer {
     pub(super) fn new(model: &Model, grid_points: usize) -> Self {
         let mut strict = model.clone();
@@ -113,6 +114,15 @@ impl Retimer {
         }
     }
 
+    /// The time-optimal timing of `path`. The parameterisation bounds the
+    /// joint speeds at its grid points only; between them (constant path
+    /// acceleration, a curving tangent) a speed-limited joint can exceed
+    /// its limit by a relative 1e-5 to 1e-4, and the final check would
+    /// reject the candidate. So the speeds are measured on the final
+    /// check's grid ([`CHECK_PER_INTERVAL`] samples per interval) and, when
+    /// one exceeds the strict limit, the speed limits are tightened by the
+    /// excess and the path timed again (at most [`MAX_SPEED_TIGHTENINGS`]
+    /// times; the final check still decides).
     pub(super) fn time(&self, data: &mut Data, path: &BSplinePath) -> Result<FastestTrajectory> {
         let spans = path.spans();
         let per_span = (self.grid_points - 1).div_ceil(spans).max(1);
@@ -122,12 +132,50 @@ impl Retimer {
             max_tightenings: 5,
             ..ToppSettings::default()
         };
-        let timing = time_optimal(&self.strict, data, path, &settings)?;
-        Ok(FastestTrajectory {
-            path: path.clone(),
-            timing: FastestTiming::TimeOptimal(timing),
-        })
+        let mut tightened: Option<Model> = None;
+        let mut round = 0;
+        loop {
+            let model = tightened.as_ref().unwrap_or(&self.strict);
+            let timing = time_optimal(model, data, path, &settings)?;
+            let trajectory = FastestTrajectory {
+                path: path.clone(),
+                timing: FastestTiming::TimeOptimal(timing),
+            };
+            let ratio = speed_ratio(&self.strict, &trajectory);
+            if ratio <= 1.0 || round == MAX_SPEED_TIGHTENINGS {
+                return Ok(trajectory);
+            }
+            // Tighten by the excess (the speed between grid points scales
+            // with the limit), a little more so that the next round
+            // usually passes (as the torque rounds do).
+            let model = tightened.get_or_insert_with(|| self.strict.clone());
+            for joint in &mut model.joints {
+                joint.velocity_limit *= (1.0 - TOPP_SAFETY) / ratio;
+            }
+            round += 1;
+        }
     }
+}
+
+/// The largest joint speed ratio `|q̇|/q̇_max` of `trajectory` against
+/// `model`'s speed limits (the strict ones) on the final check's grid (0
+/// without limits).
+fn speed_ratio(model: &Model, trajectory: &FastestTrajectory) -> f64 {
+    if model.joints.iter().all(|j| !j.velocity_limit.is_finite()) {
+        return 0.0;
+    }
+    let n = model.dof();
+    let (mut q, mut qd, mut qdd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let mut ratio = 0.0f64;
+    for t in trajectory.check_times(CHECK_PER_INTERVAL) {
+        trajectory.state(t, &mut q, &mut qd, &mut qdd);
+        for (v, joint) in qd.iter().zip(&model.joints) {
+            if joint.velocity_limit.is_finite() {
+                ratio = ratio.max(v.abs() / joint.velocity_limit);
+            }
+        }
+    }
+    ratio
 }
 
 /// `path` run along the blend law as fast as the torque and speed limits
