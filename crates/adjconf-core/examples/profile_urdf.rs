@@ -37,6 +37,10 @@ fn main() {
     let iterations: Option<usize> = args
         .iter()
         .find_map(|a| a.strip_prefix("iterations=")?.parse().ok());
+    // `activation=D`: the fastest stage's clearance-row activation distance (m).
+    let activation: Option<f64> = args
+        .iter()
+        .find_map(|a| a.strip_prefix("activation=")?.parse().ok());
     let names: Vec<String> = args
         .iter()
         .filter(|a| *a != "-v" && !a.contains('='))
@@ -60,6 +64,9 @@ fn main() {
             .plan_task(&scenario.solver);
         if let Some(k) = iterations {
             task.fastest.sqp.max_iterations = k;
+        }
+        if let Some(d) = activation {
+            task.fastest.activation_distance = d;
         }
         let scene = scenario.scene().expect("the benchmark's scene");
         let has_pairs = scene.pair_count() > 0;

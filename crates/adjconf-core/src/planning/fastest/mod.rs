@@ -70,7 +70,10 @@ pub struct FastestSettings {
     pub grid_points: usize,
     /// Part–obstacle pairs farther than this (m) at a sample of the
     /// starting curve get no clearance row there; the dense check still
-    /// covers them and adds rows where needed.
+    /// covers them and adds rows where needed. (0.1 m: on the eleven
+    /// benchmarks no row of a pair between 0.1 and 0.15 m ever entered a
+    /// QP's active set, the fastest times are the same to 1e-7 s as with
+    /// 0.15 m, and the Panda's rows among obstacles are 20 % fewer.)
     pub activation_distance: f64,
     /// Weight `ε ≥ 0` of the smoothness term of the objective (see
     /// `problem.rs`): second differences of the control points.
@@ -91,7 +94,7 @@ impl Default for FastestSettings {
             control_points: 12,
             samples_per_span: 3,
             grid_points: 1000,
-            activation_distance: 0.15,
+            activation_distance: 0.1,
             clearance_buffer: 0.002,
             smoothness: 1e-2,
             extra_rounds: 3,

@@ -4,7 +4,9 @@
 
 use super::problem::timed_basis;
 use super::trajectory::{blend_times, FastestTiming, FastestTrajectory, BLEND_CHECK_TIMES};
-use super::verify::{verify, CurveClearances, MotionCheck, Verified, CHECK_PER_INTERVAL};
+#[cfg(doc)]
+use super::verify::CHECK_PER_INTERVAL;
+use super::verify::{verify, CurveClearances, MotionCheck, Verified};
 use crate::algorithm::Data;
 use crate::error::{Error, Result};
 use crate::model::Model;
@@ -118,11 +120,13 @@ impl Retimer {
     /// joint speeds at its grid points only; between them (constant path
     /// acceleration, a curving tangent) a speed-limited joint can exceed
     /// its limit by a relative 1e-5 to 1e-4, and the final check would
-    /// reject the candidate. So the speeds are measured on the final
-    /// check's grid ([`CHECK_PER_INTERVAL`] samples per interval) and, when
-    /// one exceeds the strict limit, the speed limits are tightened by the
-    /// excess and the path timed again (at most [`MAX_SPEED_TIGHTENINGS`]
-    /// times; the final check still decides).
+    /// reject the candidate. So the speeds are measured at
+    /// [`TOPP_CHECK_PER_INTERVAL`] samples per interval (the excess is
+    /// smooth within an interval, largest near its middle, which the
+    /// samples hold) and, when one exceeds the strict limit, the speed
+    /// limits are tightened by the excess and the path timed again (at
+    /// most [`MAX_SPEED_TIGHTENINGS`] times); the final check, on a grid
+    /// [`CHECK_PER_INTERVAL`] times finer than the time law's, still decides.
     pub(super) fn time(&self, data: &mut Data, path: &BSplinePath) -> Result<FastestTrajectory> {
         let spans = path.spans();
         let per_span = (self.grid_points - 1).div_ceil(spans).max(1);
@@ -158,8 +162,8 @@ impl Retimer {
 }
 
 /// The largest joint speed ratio `|q̇|/q̇_max` of `trajectory` against
-/// `model`'s speed limits (the strict ones) on the final check's grid (0
-/// without limits).
+/// `model`'s speed limits (the strict ones), [`TOPP_CHECK_PER_INTERVAL`]
+/// samples per interval of its time law (0 without limits).
 fn speed_ratio(model: &Model, trajectory: &FastestTrajectory) -> f64 {
     if model.joints.iter().all(|j| !j.velocity_limit.is_finite()) {
         return 0.0;
@@ -167,7 +171,7 @@ fn speed_ratio(model: &Model, trajectory: &FastestTrajectory) -> f64 {
     let n = model.dof();
     let (mut q, mut qd, mut qdd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
     let mut ratio = 0.0f64;
-    for t in trajectory.check_times(CHECK_PER_INTERVAL) {
+    for t in trajectory.check_times(TOPP_CHECK_PER_INTERVAL) {
         trajectory.state(t, &mut q, &mut qd, &mut qdd);
         for (v, joint) in qd.iter().zip(&model.joints) {
             if joint.velocity_limit.is_finite() {
