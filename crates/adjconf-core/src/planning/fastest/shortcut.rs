@@ -34,7 +34,52 @@ pub(crate) fn shortcut(
     // Every segment's rest-to-rest time first, side by side on the plan's
     // threads (the timings are independent; `None`: not timed).
     let times = segment_times(model, configs)?;
-    // Dijkstra over a DAG in order: best[j] = min_i best[i] + time(i, j).
+    // The best polyline over the segments not known to collide, checked
+    // lazily: a segment is checked for collision only when it lies on the
+    // best polyline of the segments not yet ruled out (the check costs far
+    // more than the timing). When every segment of that polyline is free,
+    // it is the best polyline of the free segments too: each of those is a
+    // candidate of the search, and none is faster. A colliding segment is
+    // ruled out and the search runs again.
+    let mut free: Vec<Vec<Option<bool>>> = times.iter().map(|row| vec![None; row.len()]).collect();
+    loop {
+        let Some((kept, time)) = best_polyline(&times, &free) else {
+            return Ok(None);
+        };
+        let mut all_free = true;
+        for pair in kept.windows(2) {
+            let (i, j) = (pair[0], pair[1]);
+            let known = &mut free[i][j - i - 1];
+            if known.is_none() {
+                *known = Some(segment_clearance_ok(
+                    model,
+                    data,
+                    check,
+                    &configs[i],
+                    &configs[j],
+                )?);
+            }
+            if *known == Some(false) {
+                all_free = false;
+                break;
+            }
+        }
+        if all_free {
+            return Ok(Some((kept, time)));
+        }
+    }
+}
+
+/// The fastest polyline through the configurations in order (Dijkstra
+/// over the DAG in order, `best[j] = min_i best[i] + time(i, j)`, the first
+/// of equals kept) over the timed segments not ruled out by `free`
+/// (`Some(false)`; row `i` holds `j = i + 1, i + 2, …` as `times` does):
+/// the kept indices, first and last included, and the total time.
+fn best_polyline(
+    times: &[Vec<Option<f64>>],
+    free: &[Vec<Option<bool>>],
+) -> Option<(Vec<usize>, f64)> {
+    let w = times.len();
     let mut best = vec![f64::INFINITY; w];
     let mut parent = vec![usize::MAX; w];
     best[0] = 0.0;
@@ -43,23 +88,21 @@ pub(crate) fn shortcut(
             continue;
         }
         // Every later configuration is tried, so the result is the optimum
-        // of the family, not a greedy farthest-visible choice. A segment is
-        // checked for collision only when its time would improve on the
-        // best way found so far (the check costs more than the timing);
-        // the result is the same as checking every one.
+        // of the family, not a greedy farthest-visible choice.
         for j in i + 1..w {
-            let Some(time) = times[i][j - i - 1] else {
+            let (Some(time), false) = (times[i][j - i - 1], free[i][j - i - 1] == Some(false))
+            else {
                 continue;
             };
             let t = best[i] + time;
-            if t < best[j] && segment_clearance_ok(model, data, check, &configs[i], &configs[j])? {
+            if t < best[j] {
                 best[j] = t;
                 parent[j] = i;
             }
         }
     }
     if !best[w - 1].is_finite() {
-        return Ok(None);
+        return None;
     }
     let mut kept = vec![w - 1];
     while let Some(&last) = kept.last() {
@@ -69,7 +112,7 @@ pub(crate) fn shortcut(
         kept.push(parent[last]);
     }
     kept.reverse();
-    Ok(Some((kept, best[w - 1])))
+    Some((kept, best[w - 1]))
 }
 
 /// The rest-to-rest time of every straight segment `configs[i] → configs[j]`
