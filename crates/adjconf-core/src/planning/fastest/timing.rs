@@ -136,27 +136,45 @@ impl Retimer {
             max_tightenings: 5,
             ..ToppSettings::default()
         };
+        // With speed limits, the first timing only measures the speed
+        // excess: without the dense torque check and its tightening rounds,
+        // which change the path speed only where a torque binds, not where
+        // a speed does.
+        let probe_settings = ToppSettings {
+            check_per_interval: 0,
+            max_tightenings: 0,
+            ..settings
+        };
+        let mut probe = self
+            .strict
+            .joints
+            .iter()
+            .any(|j| j.velocity_limit.is_finite());
         let mut tightened: Option<Model> = None;
         let mut round = 0;
         loop {
             let model = tightened.as_ref().unwrap_or(&self.strict);
-            let timing = time_optimal(model, data, path, &settings)?;
+            let round_settings = if probe { &probe_settings } else { &settings };
+            let timing = time_optimal(model, data, path, round_settings)?;
             let trajectory = FastestTrajectory {
                 path: path.clone(),
                 timing: FastestTiming::TimeOptimal(timing),
             };
             let ratio = speed_ratio(&self.strict, &trajectory);
-            if ratio <= 1.0 || round == MAX_SPEED_TIGHTENINGS {
+            if !probe && (ratio <= 1.0 || round == MAX_SPEED_TIGHTENINGS) {
                 return Ok(trajectory);
             }
-            // Tighten by the excess (the speed between grid points scales
-            // with the limit), a little more so that the next round
-            // usually passes (as the torque rounds do).
-            let model = tightened.get_or_insert_with(|| self.strict.clone());
-            for joint in &mut model.joints {
-                joint.velocity_limit *= (1.0 - TOPP_SAFETY) / ratio;
+            probe = false;
+            if ratio > 1.0 {
+                // Tighten by the excess (the speed between grid points
+                // scales with the limit), a little more so that the next
+                // round usually passes (as the torque rounds do).
+                let model = tightened.get_or_insert_with(|| self.strict.clone());
+                for joint in &mut model.joints {
+                    joint.velocity_limit *= (1.0 - TOPP_SAFETY) / ratio;
+                }
+                round += 1;
             }
-            round += 1;
         }
     }
 }
