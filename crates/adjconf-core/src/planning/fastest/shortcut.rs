@@ -31,55 +31,107 @@ pub(crate) fn shortcut(
     if w < 2 {
         return Ok(None);
     }
-    // Every segment's rest-to-rest time first, side by side on the plan's
-    // threads (the timings are independent; `None`: not timed).
-    let times = segment_times(model, configs)?;
-    // The best polyline over the segments not known to collide, checked
-    // lazily: a segment is checked for collision only when it lies on the
-    // best polyline of the segments not yet ruled out (the check costs far
-    // more than the timing). When every segment of that polyline is free,
-    // it is the best polyline of the free segments too: each of those is a
-    // candidate of the search, and none is faster. A colliding segment is
-    // ruled out and the search runs again.
-    let mut free: Vec<Vec<Option<bool>>> = times.iter().map(|row| vec![None; row.len()]).collect();
+    // The best polyline over the segments not known to collide, timed and
+    // checked lazily: a segment is timed (a coarse time-optimal
+    // parameterisation) only when it lies on the best polyline by the
+    // times known and the lower bounds of the others, and checked for
+    // collision only when it lies on the best polyline of exact times (the
+    // check costs far more than the timing). When every segment of that
+    // polyline is timed and free, it is the best polyline of the free
+    // segments: every other one takes at least its bound-or-time sum, which
+    // is no shorter. A segment that cannot be timed or collides is ruled out
+    // and the search runs again.
+    let topp = ToppSettings {
+        grid_points: 60,
+        check_per_interval: 0,
+        max_tightenings: 0,
+        ..ToppSettings::default()
+    };
+    let mut segments: Vec<Vec<Segment>> = (0..w)
+        .map(|i| {
+            (i + 1..w)
+                .map(|j| Segment::Bound(speed_bound(model, &configs[i], &configs[j])))
+                .collect()
+        })
+        .collect();
     loop {
-        let Some((kept, time)) = best_polyline(&times, &free) else {
+        let Some((kept, time)) = best_polyline(&segments) else {
             return Ok(None);
         };
-        let mut all_free = true;
+        let mut settled = true;
+        // Time the segments of this polyline first; only then check them.
         for pair in kept.windows(2) {
             let (i, j) = (pair[0], pair[1]);
-            let known = &mut free[i][j - i - 1];
-            if known.is_none() {
-                *known = Some(segment_clearance_ok(
-                    model,
-                    data,
-                    check,
-                    &configs[i],
-                    &configs[j],
-                )?);
+            let segment = &mut segments[i][j - i - 1];
+            if let Segment::Bound(_) = segment {
+                let line = StraightPath::new(model, &configs[i], &configs[j])?;
+                *segment = match time_optimal(model, data, &line, &topp) {
+                    Ok(timing) => Segment::Timed(timing.duration(), None),
+                    Err(_) => Segment::RuledOut,
+                };
+                settled = false;
             }
-            if *known == Some(false) {
-                all_free = false;
+        }
+        if !settled {
+            continue;
+        }
+        for pair in kept.windows(2) {
+            let (i, j) = (pair[0], pair[1]);
+            let segment = &mut segments[i][j - i - 1];
+            if let Segment::Timed(t, None) = *segment {
+                let free = segment_clearance_ok(model, data, check, &configs[i], &configs[j])?;
+                *segment = if free {
+                    Segment::Timed(t, Some(true))
+                } else {
+                    Segment::RuledOut
+                };
+            }
+            if *segment == Segment::RuledOut {
+                settled = false;
                 break;
             }
         }
-        if all_free {
+        if settled {
             return Ok(Some((kept, time)));
         }
     }
 }
 
+/// What the shortcut knows of one straight segment.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Segment {
+    /// Not timed yet: a lower bound of its time (s).
+    Bound(f64),
+    /// Its rest-to-rest time (s), and whether it is free (`None`: not
+    /// checked yet).
+    Timed(f64, Option<bool>),
+    /// It cannot be timed or it collides.
+    RuledOut,
+}
+
+/// A lower bound of the rest-to-rest time of the straight segment `a → b`:
+/// no joint moves faster than its speed limit, so joint `k` takes at least
+/// `|Δq_k| / q̇_max,k` (0 without speed limits); the time-optimal timing of
+/// a straight segment holds the speed limits everywhere (its path speed is
+/// monotone between grid points), a relative 1e-9 below for rounding.
+fn speed_bound(model: &Model, a: &[f64], b: &[f64]) -> f64 {
+    let bound = model
+        .joints
+        .iter()
+        .zip(a.iter().zip(b))
+        .filter(|(joint, _)| joint.velocity_limit.is_finite() && joint.velocity_limit > 0.0)
+        .map(|(joint, (x, y))| (y - x).abs() / joint.velocity_limit)
+        .fold(0.0f64, f64::max);
+    bound * (1.0 - 1e-9)
+}
+
 /// The fastest polyline through the configurations in order (Dijkstra
 /// over the DAG in order, `best[j] = min_i best[i] + time(i, j)`, the first
-/// of equals kept) over the timed segments not ruled out by `free`
-/// (`Some(false)`; row `i` holds `j = i + 1, i + 2, …` as `times` does):
-/// the kept indices, first and last included, and the total time.
-fn best_polyline(
-    times: &[Vec<Option<f64>>],
-    free: &[Vec<Option<bool>>],
-) -> Option<(Vec<usize>, f64)> {
-    let w = times.len();
+/// of equals kept), each segment at its time or its bound and the ruled
+/// out ones left out (row `i` holds `j = i + 1, i + 2, …`): the kept
+/// indices, first and last included, and the total.
+fn best_polyline(segments: &[Vec<Segment>]) -> Option<(Vec<usize>, f64)> {
+    let w = segments.len();
     let mut best = vec![f64::INFINITY; w];
     let mut parent = vec![usize::MAX; w];
     best[0] = 0.0;
@@ -90,9 +142,9 @@ fn best_polyline(
         // Every later configuration is tried, so the result is the optimum
         // of the family, not a greedy farthest-visible choice.
         for j in i + 1..w {
-            let (Some(time), false) = (times[i][j - i - 1], free[i][j - i - 1] == Some(false))
-            else {
-                continue;
+            let time = match segments[i][j - i - 1] {
+                Segment::Bound(t) | Segment::Timed(t, _) => t,
+                Segment::RuledOut => continue,
             };
             let t = best[i] + time;
             if t < best[j] {
@@ -113,34 +165,6 @@ fn best_polyline(
     }
     kept.reverse();
     Some((kept, best[w - 1]))
-}
-
-/// The rest-to-rest time of every straight segment `configs[i] → configs[j]`
-/// (`j > i`; row `i` holds `j = i + 1, i + 2, …`), by a coarse time-optimal
-/// parameterisation; `None` where it cannot be timed.
-fn segment_times(model: &Model, configs: &[Vec<f64>]) -> Result<Vec<Vec<Option<f64>>>> {
-    use rayon::prelude::*;
-    let topp = ToppSettings {
-        grid_points: 60,
-        check_per_interval: 0,
-        max_tightenings: 0,
-        ..ToppSettings::default()
-    };
-    let w = configs.len();
-    (0..w)
-        .into_par_iter()
-        .map(|i| {
-            let mut data = Data::new(model);
-            (i + 1..w)
-                .map(|j| {
-                    let segment = StraightPath::new(model, &configs[i], &configs[j])?;
-                    Ok(time_optimal(model, &mut data, &segment, &topp)
-                        .ok()
-                        .map(|timing| timing.duration()))
-                })
-                .collect()
-        })
-        .collect()
 }
 
 /// The clamped cubic B-spline that runs exactly along the polyline
