@@ -230,3 +230,70 @@ fn a_plan_with_the_fastest_stage_switched_off_says_so_and_keeps_the_smoothed_tra
         .unwrap();
     assert_eq!(fast, smooth);
 }
+
+/// On a speed-limited URDF arm the time-optimal retiming of the optimised
+/// curve bounds the joint speeds only at its grid points; the stage
+/// measures the excess between them and retimes with tightened speed
+/// limits, so the kept trajectory is the time-optimal one (not the curve's
+/// slower blend law) and its joints keep their URDF speed limits: checked
+/// here by the mean speed over every 1e-4 s step of the sampled motion
+/// (`|Δq|/Δt` never exceeds the largest speed within the step), besides
+/// the torques on the same samples.
+#[test]
+fn a_speed_limited_arm_keeps_its_time_optimal_candidate_within_the_speed_limits() {
+    use adjconf::planning::FastestTiming;
+    for name in ["ur5_free", "panda_free"] {
+        let text = builtin()
+            .iter()
+            .find(|(n, _)| *n == name)
+            .map(|(_, t)| *t)
+            .unwrap();
+        let scenario = Scenario::from_toml_str(text, None).unwrap();
+        let plan = scenario.plan(&|_, _| {}).unwrap();
+        let model = &scenario.model;
+        let trajectory = plan.fastest.trajectory.as_ref().expect("used");
+        assert!(
+            matches!(trajectory.timing, FastestTiming::TimeOptimal(_)),
+            "{name}: {}",
+            plan.report.fastest_status
+        );
+        assert!(plan.report.fastest_time < plan.report.smoothed_path_time);
+        let dt = 1e-4;
+        let n = model.dof();
+        let traj = plan.fastest_trajectory(model, dt).unwrap();
+        let mut data = Data::new(model);
+        let mut tau = vec![0.0; n];
+        let (mut speed, mut torque) = (0.0f64, 0.0f64);
+        for i in 0..traj.t.len() {
+            let q = &traj.q[i * n..(i + 1) * n];
+            if i > 0 {
+                let step = traj.t[i] - traj.t[i - 1];
+                for (k, joint) in model.joints.iter().enumerate() {
+                    let mean = (q[k] - traj.q[(i - 1) * n + k]).abs() / step;
+                    speed = speed.max(mean / joint.velocity_limit);
+                }
+            }
+            rnea(
+                model,
+                &mut data,
+                q,
+                &traj.qd[i * n..(i + 1) * n],
+                &traj.qdd[i * n..(i + 1) * n],
+                &mut tau,
+            )
+            .unwrap();
+            for (k, joint) in model.joints.iter().enumerate() {
+                let [lo, hi] = joint.torque_limits;
+                torque = torque.max(tau[k] / hi).max(tau[k] / lo);
+            }
+        }
+        assert!(speed <= 1.0 + 1e-9, "{name}: speed ratio {speed}");
+        // The mean over a step is at least 99 % of the limit somewhere: the
+        // motion is speed-limited (else this test checks nothing new).
+        assert!(speed > 0.99, "{name}: speed ratio {speed}");
+        assert!(
+            torque <= 1.0 + DENSE_TORQUE_EPSILON,
+            "{name}: torque ratio {torque}"
+        );
+    }
+}

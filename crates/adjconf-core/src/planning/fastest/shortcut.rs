@@ -249,6 +249,63 @@ mod tests {
             .sqrt()
     }
 
+    /// The lazy search (segments timed and checked only on the current
+    /// best polyline) against the exhaustive one: every segment timed and
+    /// checked, then the best polyline of the free ones, on a PUMA path
+    /// among obstacles and on a UR5 path among obstacles (speed limits:
+    /// the timings' lower bounds at work).
+    #[test]
+    fn the_lazy_shortcut_is_the_best_polyline_of_every_free_segment() {
+        use crate::scenario::{builtin, Scenario};
+        for name in ["puma560_two_spheres", "ur5_obstacles"] {
+            let text = builtin().iter().find(|(n, _)| *n == name).unwrap().1;
+            let scenario = Scenario::from_toml_str(text, None).unwrap();
+            let plan = scenario.plan(&|_, _| {}).unwrap();
+            let configs = plan.path_configurations();
+            let model = &scenario.model;
+            let scene = scenario.scene().unwrap();
+            let task = scenario.task.as_ref().unwrap().plan_task(&scenario.solver);
+            let check = MotionCheck {
+                scene: Some(&scene),
+                margin: task.step.margin,
+            };
+            let mut data = Data::new(model);
+            let topp = ToppSettings {
+                grid_points: 60,
+                check_per_interval: 0,
+                max_tightenings: 0,
+                ..ToppSettings::default()
+            };
+            let w = configs.len();
+            let mut every = Vec::new();
+            let mut checked = 0;
+            for i in 0..w {
+                let mut row = Vec::new();
+                for j in i + 1..w {
+                    let line = StraightPath::new(model, &configs[i], &configs[j]).unwrap();
+                    let time = time_optimal(model, &mut data, &line, &topp).map(|t| t.duration());
+                    let free =
+                        segment_clearance_ok(model, &mut data, &check, &configs[i], &configs[j])
+                            .unwrap();
+                    checked += 1;
+                    row.push(match (time, free) {
+                        (Ok(t), true) => Segment::Timed(t, Some(true)),
+                        _ => Segment::RuledOut,
+                    });
+                }
+                every.push(row);
+            }
+            let reference = best_polyline(&every).unwrap();
+            let lazy = shortcut(model, &mut data, &check, &configs)
+                .unwrap()
+                .unwrap();
+            assert_eq!(lazy.0, reference.0, "{name}");
+            assert_eq!(lazy.1, reference.1, "{name}");
+            assert!(reference.0.len() >= 3, "{name}: the straight line collides");
+            assert!(checked > 20, "{name}");
+        }
+    }
+
     #[test]
     fn the_polyline_spline_runs_exactly_along_the_polyline_and_stops_at_its_corners() {
         let w: [&[f64]; 3] = [&[0.0, 0.0], &[1.0, 0.0], &[1.0, 2.0]];
