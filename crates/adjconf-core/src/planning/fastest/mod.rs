@@ -71,9 +71,9 @@ pub struct FastestSettings {
     /// Part–obstacle pairs farther than this (m) at a sample of the
     /// starting curve get no clearance row there; the dense check still
     /// covers them and adds rows where needed. (0.1 m: on the eleven
-    /// benchmarks no row of a pair between 0.1 and 0.15 m ever entered a
-    /// QP's active set, the fastest times are the same to 1e-7 s as with
-    /// 0.15 m, and the Panda's rows among obstacles are 20 % fewer.)
+    /// benchmarks the fastest times are the same to 1e-7 s as with 0.15 m,
+    /// so the rows of the pairs between did not bind, and the Panda's
+    /// stage among obstacles costs 10 % less CPU.)
     pub activation_distance: f64,
     /// Weight `ε ≥ 0` of the smoothness term of the objective (see
     /// `problem.rs`): second differences of the control points.
