@@ -8,6 +8,10 @@
 //! of every edge of the graph); and its torques and joint speeds hold the
 //! limits on a time grid [`CHECK_PER_INTERVAL`] times finer than the
 //! time-optimal parameterisation's own grid, where the time law is exact.
+//! The clearance along a curve is a function of the curve alone (the same
+//! advancement from the same start, deterministic), so it is computed once
+//! per curve ([`CurveClearances`]) and shared by the curve's time laws and
+//! the optimisation's last dip check, which runs this very check.
 
 use super::FastestTrajectory;
 use crate::algorithm::{rnea, Data};
