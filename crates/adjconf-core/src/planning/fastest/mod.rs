@@ -47,7 +47,7 @@ pub use self::trajectory::{FastestTiming, FastestTrajectory};
 use self::optimise::optimise;
 use self::shortcut::{polyline_spline, shortcut};
 use self::timing::{fastest_verified, timed_candidates, Checked, Retimer};
-use self::verify::MotionCheck;
+use self::verify::{CurveClearances, MotionCheck};
 use crate::algorithm::Data;
 use crate::collision::Scene;
 use crate::error::{check_nonnegative, Error, Result};
@@ -70,7 +70,10 @@ pub struct FastestSettings {
     pub grid_points: usize,
     /// Part–obstacle pairs farther than this (m) at a sample of the
     /// starting curve get no clearance row there; the dense check still
-    /// covers them and adds rows where needed.
+    /// covers them and adds rows where needed. (0.1 m: on the eleven
+    /// benchmarks the fastest times are the same to 1e-7 s as with 0.15 m,
+    /// so the rows of the pairs between did not bind, and the Panda's
+    /// stage among obstacles costs 10 % less CPU.)
     pub activation_distance: f64,
     /// Weight `ε ≥ 0` of the smoothness term of the objective (see
     /// `problem.rs`): second differences of the control points.
@@ -91,7 +94,7 @@ impl Default for FastestSettings {
             control_points: 12,
             samples_per_span: 3,
             grid_points: 1000,
-            activation_distance: 0.15,
+            activation_distance: 0.1,
             clearance_buffer: 0.002,
             smoothness: 1e-2,
             extra_rounds: 3,
@@ -251,9 +254,11 @@ fn search(
     );
     let mut notes = Vec::new();
     let optimised = optimised?;
-    let iterations = optimised.as_ref().map_or(0, |o| o.1);
+    let iterations = optimised.as_ref().map_or(0, |o| o.2);
+    let mut curves = CurveClearances::default();
     match optimised {
-        Some((path, _, sqp_status)) => {
+        Some((path, clearance, _, sqp_status)) => {
+            curves.record(&path, clearance);
             candidates.extend(timed_candidates(
                 model,
                 &timer,
@@ -267,7 +272,7 @@ fn search(
         }
         None => notes.push("optimisation not started: the polyline cannot be timed".into()),
     }
-    let best = fastest_verified(model, &check, candidates, &mut notes)?;
+    let best = fastest_verified(model, &check, &mut curves, candidates, &mut notes)?;
     Ok(outcome(
         best,
         kept,

@@ -31,10 +31,107 @@ pub(crate) fn shortcut(
     if w < 2 {
         return Ok(None);
     }
-    // Every segment's rest-to-rest time first, side by side on the plan's
-    // threads (the timings are independent; `None`: not timed).
-    let times = segment_times(model, configs)?;
-    // Dijkstra over a DAG in order: best[j] = min_i best[i] + time(i, j).
+    // The best polyline over the segments not known to collide, timed and
+    // checked lazily: a segment is timed (a coarse time-optimal
+    // parameterisation) only when it lies on the best polyline by the
+    // times known and the lower bounds of the others, and checked for
+    // collision only when it lies on the best polyline of exact times (the
+    // check costs far more than the timing). When every segment of that
+    // polyline is timed and free, it is the best polyline of the free
+    // segments: every other one takes at least its bound-or-time sum, which
+    // is no shorter. A segment that cannot be timed or collides is ruled out
+    // and the search runs again.
+    let topp = ToppSettings {
+        grid_points: 60,
+        check_per_interval: 0,
+        max_tightenings: 0,
+        ..ToppSettings::default()
+    };
+    let mut segments: Vec<Vec<Segment>> = (0..w)
+        .map(|i| {
+            (i + 1..w)
+                .map(|j| Segment::Bound(speed_bound(model, &configs[i], &configs[j])))
+                .collect()
+        })
+        .collect();
+    loop {
+        let Some((kept, time)) = best_polyline(&segments) else {
+            return Ok(None);
+        };
+        let mut settled = true;
+        // Time the segments of this polyline first; only then check them.
+        for pair in kept.windows(2) {
+            let (i, j) = (pair[0], pair[1]);
+            let segment = &mut segments[i][j - i - 1];
+            if let Segment::Bound(_) = segment {
+                let line = StraightPath::new(model, &configs[i], &configs[j])?;
+                *segment = match time_optimal(model, data, &line, &topp) {
+                    Ok(timing) => Segment::Timed(timing.duration(), None),
+                    Err(_) => Segment::RuledOut,
+                };
+                settled = false;
+            }
+        }
+        if !settled {
+            continue;
+        }
+        for pair in kept.windows(2) {
+            let (i, j) = (pair[0], pair[1]);
+            let segment = &mut segments[i][j - i - 1];
+            if let Segment::Timed(t, None) = *segment {
+                let free = segment_clearance_ok(model, data, check, &configs[i], &configs[j])?;
+                *segment = if free {
+                    Segment::Timed(t, Some(true))
+                } else {
+                    Segment::RuledOut
+                };
+            }
+            if *segment == Segment::RuledOut {
+                settled = false;
+                break;
+            }
+        }
+        if settled {
+            return Ok(Some((kept, time)));
+        }
+    }
+}
+
+/// What the shortcut knows of one straight segment.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Segment {
+    /// Not timed yet: a lower bound of its time (s).
+    Bound(f64),
+    /// Its rest-to-rest time (s), and whether it is free (`None`: not
+    /// checked yet).
+    Timed(f64, Option<bool>),
+    /// It cannot be timed or it collides.
+    RuledOut,
+}
+
+/// A lower bound of the rest-to-rest time of the straight segment `a → b`:
+/// no joint moves faster than its speed limit, so joint `k` takes at least
+/// `|Δq_k| / q̇_max,k` (0 without speed limits); the time-optimal timing of
+/// a straight segment holds the speed limits everywhere (its path speed is
+/// monotone between grid points), a relative 1e-9 below for rounding.
+fn speed_bound(model: &Model, a: &[f64], b: &[f64]) -> f64 {
+    let bound = model
+        .joints
+        .iter()
+        .zip(a.iter().zip(b))
+        .filter(|(joint, _)| joint.velocity_limit.is_finite() && joint.velocity_limit > 0.0)
+        .map(|(joint, (x, y))| (y - x).abs() / joint.velocity_limit)
+        .fold(0.0f64, f64::max);
+    bound * (1.0 - 1e-9)
+}
+
+/// The fastest polyline through the configurations in order (Dijkstra
+/// over the DAG in order, `best[j] = min_i best[i] + time(i, j)`, the first
+/// of equals kept), each segment at its time or its bound and the ruled
+/// out ones left out (row `i` holds `j = i + 1, i + 2, …`): the kept
+/// indices, first and last included, and the total.
+fn best_polyline(segments: &[Vec<Segment>]) -> Option<(Vec<usize>, f64)> {
+    let w = segments.len();
     let mut best = vec![f64::INFINITY; w];
     let mut parent = vec![usize::MAX; w];
     best[0] = 0.0;
@@ -43,23 +140,21 @@ pub(crate) fn shortcut(
             continue;
         }
         // Every later configuration is tried, so the result is the optimum
-        // of the family, not a greedy farthest-visible choice. A segment is
-        // checked for collision only when its time would improve on the
-        // best way found so far (the check costs more than the timing);
-        // the result is the same as checking every one.
+        // of the family, not a greedy farthest-visible choice.
         for j in i + 1..w {
-            let Some(time) = times[i][j - i - 1] else {
-                continue;
+            let time = match segments[i][j - i - 1] {
+                Segment::Bound(t) | Segment::Timed(t, _) => t,
+                Segment::RuledOut => continue,
             };
             let t = best[i] + time;
-            if t < best[j] && segment_clearance_ok(model, data, check, &configs[i], &configs[j])? {
+            if t < best[j] {
                 best[j] = t;
                 parent[j] = i;
             }
         }
     }
     if !best[w - 1].is_finite() {
-        return Ok(None);
+        return None;
     }
     let mut kept = vec![w - 1];
     while let Some(&last) = kept.last() {
@@ -69,35 +164,7 @@ pub(crate) fn shortcut(
         kept.push(parent[last]);
     }
     kept.reverse();
-    Ok(Some((kept, best[w - 1])))
-}
-
-/// The rest-to-rest time of every straight segment `configs[i] → configs[j]`
-/// (`j > i`; row `i` holds `j = i + 1, i + 2, …`), by a coarse time-optimal
-/// parameterisation; `None` where it cannot be timed.
-fn segment_times(model: &Model, configs: &[Vec<f64>]) -> Result<Vec<Vec<Option<f64>>>> {
-    use rayon::prelude::*;
-    let topp = ToppSettings {
-        grid_points: 60,
-        check_per_interval: 0,
-        max_tightenings: 0,
-        ..ToppSettings::default()
-    };
-    let w = configs.len();
-    (0..w)
-        .into_par_iter()
-        .map(|i| {
-            let mut data = Data::new(model);
-            (i + 1..w)
-                .map(|j| {
-                    let segment = StraightPath::new(model, &configs[i], &configs[j])?;
-                    Ok(time_optimal(model, &mut data, &segment, &topp)
-                        .ok()
-                        .map(|timing| timing.duration()))
-                })
-                .collect()
-        })
-        .collect()
+    Some((kept, best[w - 1]))
 }
 
 /// The clamped cubic B-spline that runs exactly along the polyline
@@ -180,6 +247,63 @@ mod tests {
             .map(|(x, y)| (x - f * y).powi(2))
             .sum::<f64>()
             .sqrt()
+    }
+
+    /// The lazy search (segments timed and checked only on the current
+    /// best polyline) against the exhaustive one: every segment timed and
+    /// checked, then the best polyline of the free ones, on a PUMA path
+    /// among obstacles and on a UR5 path among obstacles (speed limits:
+    /// the timings' lower bounds at work).
+    #[test]
+    fn the_lazy_shortcut_is_the_best_polyline_of_every_free_segment() {
+        use crate::scenario::{builtin, Scenario};
+        for name in ["puma560_two_spheres", "ur5_obstacles"] {
+            let text = builtin().iter().find(|(n, _)| *n == name).unwrap().1;
+            let scenario = Scenario::from_toml_str(text, None).unwrap();
+            let plan = scenario.plan(&|_, _| {}).unwrap();
+            let configs = plan.path_configurations();
+            let model = &scenario.model;
+            let scene = scenario.scene().unwrap();
+            let task = scenario.task.as_ref().unwrap().plan_task(&scenario.solver);
+            let check = MotionCheck {
+                scene: Some(&scene),
+                margin: task.step.margin,
+            };
+            let mut data = Data::new(model);
+            let topp = ToppSettings {
+                grid_points: 60,
+                check_per_interval: 0,
+                max_tightenings: 0,
+                ..ToppSettings::default()
+            };
+            let w = configs.len();
+            let mut every = Vec::new();
+            let mut checked = 0;
+            for i in 0..w {
+                let mut row = Vec::new();
+                for j in i + 1..w {
+                    let line = StraightPath::new(model, &configs[i], &configs[j]).unwrap();
+                    let time = time_optimal(model, &mut data, &line, &topp).map(|t| t.duration());
+                    let free =
+                        segment_clearance_ok(model, &mut data, &check, &configs[i], &configs[j])
+                            .unwrap();
+                    checked += 1;
+                    row.push(match (time, free) {
+                        (Ok(t), true) => Segment::Timed(t, Some(true)),
+                        _ => Segment::RuledOut,
+                    });
+                }
+                every.push(row);
+            }
+            let reference = best_polyline(&every).unwrap();
+            let lazy = shortcut(model, &mut data, &check, &configs)
+                .unwrap()
+                .unwrap();
+            assert_eq!(lazy.0, reference.0, "{name}");
+            assert_eq!(lazy.1, reference.1, "{name}");
+            assert!(reference.0.len() >= 3, "{name}: the straight line collides");
+            assert!(checked > 20, "{name}");
+        }
     }
 
     #[test]

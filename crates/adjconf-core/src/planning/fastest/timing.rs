@@ -6,7 +6,7 @@ use super::problem::timed_basis;
 use super::trajectory::{blend_times, FastestTiming, FastestTrajectory, BLEND_CHECK_TIMES};
 #[cfg(doc)]
 use super::verify::CHECK_PER_INTERVAL;
-use super::verify::{verify, MotionCheck, Verified};
+use super::verify::{verify, CurveClearances, MotionCheck, Verified};
 use crate::algorithm::Data;
 use crate::error::{Error, Result};
 use crate::model::Model;
@@ -49,11 +49,13 @@ pub(super) fn timed_candidates(
 
 /// The fastest of `candidates` (named, in a fixed order) that passes the
 /// dense check, the first of equals: they are checked fastest first, so
-/// the slower ones are checked only when a faster one fails. The notes of
-/// the untimed and the rejected go to `notes`.
+/// the slower ones are checked only when a faster one fails (a curve's
+/// clearance once, in `curves`). The notes of the untimed and the rejected
+/// go to `notes`.
 pub(super) fn fastest_verified(
     model: &Model,
     check: &MotionCheck<'_>,
+    curves: &mut CurveClearances,
     candidates: Vec<(String, Timed)>,
     notes: &mut Vec<String>,
 ) -> Result<Option<Checked>> {
@@ -68,7 +70,7 @@ pub(super) fn fastest_verified(
     timed.sort_by(|a, b| a.1.duration().total_cmp(&b.1.duration()));
     let mut data = Data::new(model);
     for (name, trajectory) in timed {
-        match verify(model, &mut data, check, &trajectory)? {
+        match verify(model, &mut data, check, curves, &trajectory)? {
             Ok(verified) => return Ok(Some((trajectory, verified))),
             Err(why) => notes.push(format!("{name}: rejected ({why})")),
         }
@@ -98,6 +100,9 @@ const TOPP_SAFETY: f64 = 1e-5;
 /// torque check.
 const TOPP_CHECK_PER_INTERVAL: usize = 4;
 
+/// Most retimings with tightened speed limits (see [`Retimer::time`]).
+const MAX_SPEED_TIGHTENINGS: usize = 3;
+
 impl Retimer {
     pub(super) fn new(model: &Model, grid_points: usize) -> Self {
         let mut strict = model.clone();
@@ -111,6 +116,17 @@ impl Retimer {
         }
     }
 
+    /// The time-optimal timing of `path`. The parameterisation bounds the
+    /// joint speeds at its grid points only; between them (constant path
+    /// acceleration, a curving tangent) a speed-limited joint can exceed
+    /// its limit by a relative 1e-5 to 1e-4, and the final check would
+    /// reject the candidate. So the speeds are measured at
+    /// [`TOPP_CHECK_PER_INTERVAL`] samples per interval (the excess is
+    /// smooth within an interval, largest near its middle, which the
+    /// samples hold) and, when one exceeds the strict limit, the speed
+    /// limits are tightened by the excess and the path timed again (at
+    /// most [`MAX_SPEED_TIGHTENINGS`] times); the final check, on a grid
+    /// [`CHECK_PER_INTERVAL`] times finer than the time law's, still decides.
     pub(super) fn time(&self, data: &mut Data, path: &BSplinePath) -> Result<FastestTrajectory> {
         let spans = path.spans();
         let per_span = (self.grid_points - 1).div_ceil(spans).max(1);
@@ -120,12 +136,68 @@ impl Retimer {
             max_tightenings: 5,
             ..ToppSettings::default()
         };
-        let timing = time_optimal(&self.strict, data, path, &settings)?;
-        Ok(FastestTrajectory {
-            path: path.clone(),
-            timing: FastestTiming::TimeOptimal(timing),
-        })
+        // With speed limits, the first timing only measures the speed
+        // excess: without the dense torque check and its tightening rounds,
+        // which change the path speed only where a torque binds, not where
+        // a speed does.
+        let probe_settings = ToppSettings {
+            check_per_interval: 0,
+            max_tightenings: 0,
+            ..settings
+        };
+        let mut probe = self
+            .strict
+            .joints
+            .iter()
+            .any(|j| j.velocity_limit.is_finite());
+        let mut tightened: Option<Model> = None;
+        let mut round = 0;
+        loop {
+            let model = tightened.as_ref().unwrap_or(&self.strict);
+            let round_settings = if probe { &probe_settings } else { &settings };
+            let timing = time_optimal(model, data, path, round_settings)?;
+            let trajectory = FastestTrajectory {
+                path: path.clone(),
+                timing: FastestTiming::TimeOptimal(timing),
+            };
+            let ratio = speed_ratio(&self.strict, &trajectory);
+            if !probe && (ratio <= 1.0 || round == MAX_SPEED_TIGHTENINGS) {
+                return Ok(trajectory);
+            }
+            probe = false;
+            if ratio > 1.0 {
+                // Tighten by the excess (the speed between grid points
+                // scales with the limit), a little more so that the next
+                // round usually passes (as the torque rounds do).
+                let model = tightened.get_or_insert_with(|| self.strict.clone());
+                for joint in &mut model.joints {
+                    joint.velocity_limit *= (1.0 - TOPP_SAFETY) / ratio;
+                }
+                round += 1;
+            }
+        }
     }
+}
+
+/// The largest joint speed ratio `|q̇|/q̇_max` of `trajectory` against
+/// `model`'s speed limits (the strict ones), [`TOPP_CHECK_PER_INTERVAL`]
+/// samples per interval of its time law (0 without limits).
+fn speed_ratio(model: &Model, trajectory: &FastestTrajectory) -> f64 {
+    if model.joints.iter().all(|j| !j.velocity_limit.is_finite()) {
+        return 0.0;
+    }
+    let n = model.dof();
+    let (mut q, mut qd, mut qdd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let mut ratio = 0.0f64;
+    for t in trajectory.check_times(TOPP_CHECK_PER_INTERVAL) {
+        trajectory.state(t, &mut q, &mut qd, &mut qdd);
+        for (v, joint) in qd.iter().zip(&model.joints) {
+            if joint.velocity_limit.is_finite() {
+                ratio = ratio.max(v.abs() / joint.velocity_limit);
+            }
+        }
+    }
+    ratio
 }
 
 /// `path` run along the blend law as fast as the torque and speed limits
@@ -204,14 +276,28 @@ mod tests {
         // With a corner: along the blend law (the curve stops at the corner).
         let corner = polyline_spline(6, &[&a, &b, &c], 12).unwrap();
         let timed = blend_timing(&model, &mut data, &corner).unwrap();
-        let verified = verify(&model, &mut data, &check, &timed).unwrap();
+        let verified = verify(
+            &model,
+            &mut data,
+            &check,
+            &mut CurveClearances::default(),
+            &timed,
+        )
+        .unwrap();
         assert!(verified.is_ok(), "{verified:?}");
         // A straight segment, time-optimally: within 1 % of the straight
         // line's own time-optimal timing on a fine grid (the same curve,
         // parameterised unevenly, so the grid's discretisation differs).
         let line = polyline_spline(6, &[&a, &c], 12).unwrap();
         let timed = Retimer::new(&model, 1000).time(&mut data, &line).unwrap();
-        let verified = verify(&model, &mut data, &check, &timed).unwrap();
+        let verified = verify(
+            &model,
+            &mut data,
+            &check,
+            &mut CurveClearances::default(),
+            &timed,
+        )
+        .unwrap();
         assert!(verified.is_ok(), "{verified:?}");
         let straight = crate::trajectory::StraightPath::new(&model, &a, &c).unwrap();
         let reference = time_optimal(
