@@ -2,12 +2,15 @@
 //! and every self-collision pair at a configuration, with witness points,
 //! normals and gradients.
 
-use super::shape::{core_contact, robot_robot_contact, ContactStart, EpaBuffers, RobotCore, Warm};
-use super::Scene;
+use super::kernel::segment_point;
+use super::shape::{
+    core_contact, robot_robot_contact, ContactStart, EpaBuffers, ObstacleCore, RobotCore, Warm,
+};
+use super::{PartShape, Scene};
 use crate::algorithm::{forward_kinematics, point_jacobian_column, Data};
 use crate::error::{Error, Result};
 use crate::model::Model;
-use nalgebra::{DMatrix, Vector3};
+use nalgebra::{DMatrix, Point3, Vector3};
 
 /// A configuration collides when some clearance is below `−COLLISION_TOLERANCE`
 /// (SPEC §2: touching is not colliding).
@@ -70,6 +73,30 @@ pub struct Clearances {
     /// nearby poses), and EPA's reused buffers.
     starts: Vec<ContactStart>,
     epa: EpaBuffers,
+    /// Each part's bounding shapes placed at the query's pose (once per
+    /// part, not once per pair), for [`clearance_within`]'s screening.
+    placed: Vec<PlacedPart>,
+}
+
+/// A part's bounding sphere (world centre, radius) and, for a mesh hull,
+/// its bounding capsule (world ends, radius) at one pose.
+#[derive(Debug, Clone, Copy)]
+struct PlacedPart {
+    centre: Vector3<f64>,
+    radius: f64,
+    capsule: Option<(Point3<f64>, Point3<f64>, f64)>,
+    /// Whether the part is a box (its sphere then screens it against
+    /// capsules before the iterative box kernel).
+    is_box: bool,
+}
+
+impl PlacedPart {
+    const EMPTY: PlacedPart = PlacedPart {
+        centre: Vector3::new(0.0, 0.0, 0.0),
+        radius: 0.0,
+        capsule: None,
+        is_box: false,
+    };
 }
 
 impl Clearances {
@@ -82,6 +109,7 @@ impl Clearances {
             exact: vec![true; p],
             starts: vec![ContactStart::none(); p],
             epa: EpaBuffers::default(),
+            placed: vec![PlacedPart::EMPTY; scene.parts().len()],
         }
     }
 
@@ -343,6 +371,11 @@ fn clearance_screened(
         scene.pair_count(),
         out.starts.len(),
     )?;
+    crate::error::check_len(
+        "clearances (built for another scene)",
+        scene.parts().len(),
+        out.placed.len(),
+    )?;
     let (m, pairs, dof) = (scene.obstacles().len(), scene.pair_count(), model.dof());
     if out.gradient.shape() != (pairs, dof) {
         return Err(Error::invalid(
@@ -356,6 +389,9 @@ fn clearance_screened(
     }
     forward_kinematics(model, data, q)?;
     scene.check_poses(data)?;
+    if within < f64::INFINITY {
+        place_bounds(scene, data, &mut out.placed);
+    }
     // Column-major P × n: entry (k, j) is at j·P + k.
     let gradient = out.gradient.as_mut_slice();
     for part in 0..scene.parts().len() {
@@ -366,7 +402,7 @@ fn clearance_screened(
             let k = part * m + obstacle;
             let (c, exact) = match scene.fixed_clearance(part, obstacle) {
                 Some(c) => (c, true),
-                None => match screened(scene, data, part, obstacle, within) {
+                None => match screened(scene, data, &out.placed, part, obstacle, within) {
                     Some(bound) => (bound, false),
                     None => {
                         let warm = Warm {
@@ -392,7 +428,7 @@ fn clearance_screened(
     for s in 0..scene.self_pairs().len() {
         let k = first + s;
         let part = scene.self_pairs()[s].0;
-        let (c, exact) = match screened(scene, data, part, m + s, within) {
+        let (c, exact) = match screened(scene, data, &out.placed, part, m + s, within) {
             Some(bound) => (bound, false),
             None => {
                 let warm = Warm {
@@ -417,14 +453,42 @@ fn clearance_screened(
     Ok(())
 }
 
+/// Every part's bounding shapes at the pose in `data` (see [`PlacedPart`]).
+fn place_bounds(scene: &Scene, data: &Data, placed: &mut [PlacedPart]) {
+    for (part, slot) in placed.iter_mut().enumerate() {
+        let p = &scene.parts()[part];
+        let pose = &data.body_poses[p.body];
+        let (centre, radius) = scene.part_sphere(part);
+        *slot = PlacedPart {
+            centre: pose.transform_point(&centre),
+            radius,
+            capsule: scene.hull_capsule(part).map(|(a, b, r)| {
+                (
+                    pose.transform_point(&a).into(),
+                    pose.transform_point(&b).into(),
+                    r,
+                )
+            }),
+            is_box: matches!(p.shape, PartShape::Box { .. }),
+        };
+    }
+}
+
 /// A closed-form bound of a hull or box pair when it exceeds `within` (the
 /// pair then needs no exact distance), `None` otherwise: the bounding
-/// spheres' when they already suffice (a few flops), else the tighter
-/// bounding shapes' ([`Scene::capsule_bound`]).
+/// spheres' when they already suffice (a few flops), then for a box part
+/// and a capsule (an obstacle's, or a hull's bounding one) the box's sphere
+/// against the capsule (closed form), else the tighter bounding shapes'
+/// ([`Scene::capsule_bound`]; for a box and a capsule an iterative kernel).
+/// Each is a lower bound of the pair's distance (a solid's signed distance
+/// only falls when it grows); the sphere–capsule one never exceeds the
+/// box–capsule one (the box lies in its sphere), so the pairs left exact are
+/// the same as with that one alone.
 #[inline]
 fn screened(
     scene: &Scene,
     data: &Data,
+    placed: &[PlacedPart],
     part: usize,
     obstacle: usize,
     within: f64,
@@ -432,14 +496,94 @@ fn screened(
     if within == f64::INFINITY || !scene.pair_has_polytope(part, obstacle) {
         return None;
     }
-    scene
-        .sphere_bound(data, part, obstacle)
+    let m = scene.obstacles().len();
+    let me = &placed[part];
+    let other = (obstacle >= m).then(|| &placed[scene.self_pairs()[obstacle - m].1]);
+    let (c2, r2) = match other {
+        Some(o) => (o.centre, o.radius),
+        None => scene.obstacle_sphere(obstacle),
+    };
+    // The bounding spheres' signed distance (the exact gradient of the
+    // bound: the robot witness lies on the line of the centres).
+    if r2.is_finite() {
+        let gap = c2 - me.centre;
+        let length = gap.norm();
+        let distance = length - me.radius - r2;
+        if length > 0.0 && distance > within {
+            let normal = gap / length;
+            return Some(PairClearance {
+                part,
+                obstacle,
+                distance,
+                witness_robot: me.centre + normal * me.radius,
+                witness_obstacle: c2 - normal * r2,
+                normal,
+            });
+        }
+    }
+    sphere_capsule_bound(scene, me, other, part, obstacle)
         .filter(|b| b.distance > within)
         .or_else(|| {
             scene
                 .capsule_bound(data, part, obstacle)
                 .filter(|b| b.distance > within)
         })
+}
+
+/// For a box part against a capsule (a capsule obstacle, or a hull part's
+/// bounding capsule in a self pair, either side), the signed distance of
+/// the box's bounding sphere and the capsule, with witnesses, normal (robot
+/// to obstacle) and so the bound's exact gradient: the robot witness lies
+/// on the line from the sphere's centre (or the capsule's closest point)
+/// along the normal. `None` for the other pairs.
+#[inline]
+fn sphere_capsule_bound(
+    scene: &Scene,
+    me: &PlacedPart,
+    other: Option<&PlacedPart>,
+    part: usize,
+    obstacle: usize,
+) -> Option<PairClearance> {
+    // The capsule on the obstacle's side and the robot's sphere, or the
+    // reverse.
+    let (a, b, r_capsule, sphere, robot_is_sphere) = match other {
+        None if me.is_box => match scene.core(obstacle) {
+            (ObstacleCore::Segment(o), r) => (o.a, o.b, *r, me, true),
+            _ => return None,
+        },
+        None => return None,
+        Some(o) if me.is_box => {
+            let (a, b, r) = o.capsule?;
+            (a, b, r, me, true)
+        }
+        Some(o) if o.is_box => {
+            let (a, b, r) = me.capsule?;
+            (a, b, r, o, false)
+        }
+        Some(_) => return None,
+    };
+    let c = segment_point(&a, &b, &Point3::from(sphere.centre));
+    let distance = c.dist - r_capsule - sphere.radius;
+    Some(if robot_is_sphere {
+        // The kernel's robot side is the capsule: turn it around.
+        PairClearance {
+            part,
+            obstacle,
+            distance,
+            witness_robot: sphere.centre - c.normal * sphere.radius,
+            witness_obstacle: c.robot.coords + c.normal * r_capsule,
+            normal: -c.normal,
+        }
+    } else {
+        PairClearance {
+            part,
+            obstacle,
+            distance,
+            witness_robot: c.robot.coords + c.normal * r_capsule,
+            witness_obstacle: c.obstacle.coords - c.normal * sphere.radius,
+            normal: c.normal,
+        }
+    })
 }
 
 /// The smallest clearance at `q`, without gradients, stopping at the first

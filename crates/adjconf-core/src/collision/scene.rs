@@ -537,6 +537,27 @@ impl Scene {
         self.dof
     }
 
+    /// The sphere holding `part` (centre in its body frame, radius with the
+    /// part's own): a query places it once per pose and bounds every pair
+    /// of the part with it.
+    #[inline]
+    pub(crate) fn part_sphere(&self, part: usize) -> (Vector3<f64>, f64) {
+        self.part_spheres[part]
+    }
+
+    /// The sphere holding `obstacle` (world frame; radius ∞ for a prism).
+    #[inline]
+    pub(crate) fn obstacle_sphere(&self, obstacle: usize) -> (Vector3<f64>, f64) {
+        self.obstacle_spheres[obstacle]
+    }
+
+    /// The capsule holding mesh hull `part` (segment ends in its body
+    /// frame, radius), `None` for the other parts.
+    #[inline]
+    pub(crate) fn hull_capsule(&self, part: usize) -> Option<(Vector3<f64>, Vector3<f64>, f64)> {
+        self.hull_capsules[part]
+    }
+
     /// The bounding spheres (world centre, radius) of pair (`part`,
     /// `obstacle`)'s two sides after forward kinematics; the other side is
     /// an obstacle's or, for a self pair, the other part's.
@@ -566,35 +587,6 @@ impl Scene {
     pub(crate) fn distance_lower_bound(&self, data: &Data, part: usize, obstacle: usize) -> f64 {
         let ((centre, r), (c2, r2)) = self.pair_spheres(data, part, obstacle);
         (centre - c2).norm() - r - r2
-    }
-
-    /// The signed distance between the bounding spheres of pair (`part`,
-    /// `obstacle`) after forward kinematics, as a [`PairClearance`] (a lower
-    /// bound of the pair's distance, the cheapest, with its exact gradient
-    /// `−nᵀ·J_p`: the witness lies on the line of the centres). `None`
-    /// against a prism or when the centres coincide.
-    #[inline]
-    pub(crate) fn sphere_bound(
-        &self,
-        data: &Data,
-        part: usize,
-        obstacle: usize,
-    ) -> Option<PairClearance> {
-        let ((centre, r), (c2, r2)) = self.pair_spheres(data, part, obstacle);
-        let gap = c2 - centre;
-        let length = gap.norm();
-        if !(r2.is_finite() && length > 0.0) {
-            return None;
-        }
-        let normal = gap / length;
-        Some(PairClearance {
-            part,
-            obstacle,
-            distance: length - r - r2,
-            witness_robot: centre + normal * r,
-            witness_obstacle: c2 - normal * r2,
-            normal,
-        })
     }
 
     /// Whether pair (`part`, `obstacle`) involves a mesh hull or a box part,

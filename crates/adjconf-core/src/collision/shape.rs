@@ -15,7 +15,7 @@
 
 use super::hull::Hull;
 use super::kernel::{
-    any_normal, box_penetration, segment_box, segment_parallelogram, segment_point,
+    any_normal, box_face_penetration, box_penetration, segment_box, segment_parallelogram, segment_point,
     segment_segment, BoxFacets, BoxLike, CoreContact, FacetScratch, OrientedBox, Overlap,
     Parallelogram,
 };
@@ -364,11 +364,15 @@ fn facet_overlap(
     let (o, iso): (Overlap, &Isometry3<f64>) = match *a {
         Side::Hull(hull, iso) => {
             let facets = hull.facets()?;
-            // A box-like solid as large as the hull is near every face, and
-            // all its edges cross: EPA is then cheaper (a floor under a
-            // link, a long capsule through it).
-            if world.half.norm() > facets.radius() {
-                return None;
+            // A box as large as the hull is near every face, and all its
+            // edges cross: then the box's own faces when one of them alone
+            // decides the depth (a floor under a link), else EPA. A segment
+            // has one axis of edges, so its separating axes stay cheaper
+            // than EPA however long it is (a long capsule through a link).
+            let large = world.half.norm() > facets.radius();
+            if large && world.half.iter().filter(|&&x| x > 0.0).count() > 1 {
+                let o = box_face_penetration(|u| hull.local_support_point(u), &local(iso))?;
+                return Some(contact_of(o, iso, robot_is_a));
             }
             let o = box_penetration(
                 facets.view(),
@@ -394,8 +398,14 @@ fn facet_overlap(
     if o.depth.is_nan() || o.depth < 0.0 {
         return None;
     }
+    Some(contact_of(o, iso, robot_is_a))
+}
+
+/// The contact of an [`Overlap`] found in the frame `iso` of the polytope
+/// `A`, with `A` on the robot's side or not.
+fn contact_of(o: Overlap, iso: &Isometry3<f64>, robot_is_a: bool) -> CoreContact {
     let (u, on_a, on_b) = (iso * o.u, iso * o.on_a, iso * o.on_b);
-    Some(if robot_is_a {
+    if robot_is_a {
         CoreContact {
             dist: -o.depth,
             robot: on_a,
@@ -409,7 +419,7 @@ fn facet_overlap(
             obstacle: on_a,
             normal: -u,
         }
-    })
+    }
 }
 
 /// Signed distance between a support-mapped core and a point (exact: a
@@ -697,5 +707,151 @@ mod tests {
         }
         assert!(compared > 300, "{compared} overlapping cases");
         eprintln!("facet depth vs EPA: {compared} overlaps, worst difference {worst:.2e} m");
+    }
+
+    /// A large box (a floor slab) under a hull and a long segment through
+    /// it: the depth by the box's faces ([`box_face_penetration`], where it
+    /// applies) and by the segment's separating axes equals EPA's (parry)
+    /// to 1e-7 m, with witnesses one depth apart along the normal; where the
+    /// face rule does not apply, the answer is EPA's itself.
+    #[test]
+    fn large_box_and_long_segment_depths_match_epa() {
+        let model = Model::panda();
+        let mut by_rule = [0usize; 2];
+        let mut compared = 0;
+        let (mut worst, mut epa_gap) = (0.0f64, 0.0f64);
+        for name in ["panda_link5", "panda_link2", "panda_hand"] {
+            let mesh = model
+                .meshes
+                .iter()
+                .find(|m| m.name.starts_with(name))
+                .unwrap();
+            let points: Vec<Point3<f64>> =
+                mesh.vertices.iter().map(|v| Point3::from(*v)).collect();
+            let hull = Hull::new(&points).unwrap();
+            let mut rand = rng(0x5851_f42d_4c95_7f2d);
+            for k in 0..1500 {
+                let mut rotation =
+                    || UnitQuaternion::from_scaled_axis(Vector3::new(rand(), rand(), rand()) * 3.0);
+                let hull_iso =
+                    Isometry3::from_parts(nalgebra::Translation3::new(0.1, -0.2, 0.3), rotation());
+                let q = rotation();
+                let robot = RobotCore::Hull(&hull, hull_iso);
+                let (obstacle, which) = if k % 2 == 0 {
+                    // The slab's top face `depth` above the hull's lowest
+                    // point along its normal, shifted sideways.
+                    let half = Vector3::new(1.0, 0.8, 0.04);
+                    let n = q * Vector3::z();
+                    let deepest = hull_iso * hull.local_support_point(&(hull_iso.inverse() * -n));
+                    let depth = 0.07 * rand().abs() + 1e-4;
+                    let side = q * Vector3::new(rand() * 0.5, rand() * 0.5, 0.0);
+                    let centre = deepest + n * (depth - half.z) + side;
+                    let iso = Isometry3::from_parts(centre.coords.into(), q);
+                    (
+                        ObstacleCore::Cuboid(
+                            OrientedBox::new(
+                                centre.coords,
+                                q.to_rotation_matrix().into_inner(),
+                                half,
+                            ),
+                            Cuboid::new(half),
+                            iso,
+                        ),
+                        0,
+                    )
+                } else {
+                    // A 1.2 m segment through a point near the hull's centre.
+                    let centre = hull_iso * hull.points()[k % hull.points().len()]
+                        + Vector3::new(rand(), rand(), rand()) * 0.03;
+                    let d = q * Vector3::x() * 0.6;
+                    (ObstacleCore::Segment(Segment::new(centre - d, centre + d)), 1)
+                };
+                let sides = match &obstacle {
+                    ObstacleCore::Cuboid(_, c, iso2) => {
+                        (Side::Hull(&hull, &hull_iso), Side::Cuboid(c, iso2))
+                    }
+                    ObstacleCore::Segment(seg) => (Side::Hull(&hull, &hull_iso), Side::Segment(seg)),
+                    _ => unreachable!(),
+                };
+                let (Some(facets), Some(epa)) = both(&robot, &obstacle, Some(sides)) else {
+                    continue;
+                };
+                if epa.dist >= 0.0 {
+                    continue;
+                }
+                compared += 1;
+                let direct = facet_overlap(&sides.0, &sides.1, &mut FacetScratch::default());
+                if let Some(d) = direct {
+                    assert_eq!(d, facets, "case {k}: the rule answered");
+                    by_rule[which] += 1;
+                } else {
+                    assert_eq!(facets, epa, "case {k}: EPA answered");
+                    continue;
+                }
+                // EPA's polytope grows inside the Minkowski difference: its
+                // depth is at most the exact one (and it may stop short).
+                assert!(epa.dist >= facets.dist - 1e-9, "case {k}: {facets:?} {epa:?}");
+                epa_gap = epa_gap.max(epa.dist - facets.dist);
+                // The reference: every separating axis of the two solids
+                // (hull faces, box faces, all edge crossings), unpruned.
+                let reference = match &obstacle {
+                    ObstacleCore::Cuboid(_, c, iso2) => {
+                        let r = hull_iso.rotation.to_rotation_matrix().into_inner();
+                        let axes = iso2.rotation.to_rotation_matrix().into_inner();
+                        let b = BoxLike {
+                            centre: r.tr_mul(&(iso2.translation.vector - hull_iso.translation.vector)),
+                            axes: r.tr_mul(&axes),
+                            half: c.half_extents,
+                        };
+                        all_axes_depth(&hull, &b)
+                    }
+                    // The segment's own answer is the separating axes:
+                    // EPA is the reference (to its tolerance).
+                    _ => -epa.dist,
+                };
+                let err = (facets.dist + reference).abs();
+                worst = worst.max(err);
+                assert!(err < 1e-7, "case {k} ({which}, {name}): rule {facets:?} reference {reference}");
+                assert!((facets.normal.norm() - 1.0).abs() < 1e-12);
+                let along = facets.obstacle - facets.robot;
+                assert!((along - facets.normal * facets.dist).norm() < 1e-12, "{facets:?}");
+            }
+        }
+        assert!(by_rule[0] > 300 && by_rule[1] > 300, "{by_rule:?} of {compared}");
+        eprintln!(
+            "large box / long segment: {compared} overlaps, {by_rule:?} by faces / axes, worst difference {worst:.2e} m, EPA short by up to {epa_gap:.2e} m"
+        );
+    }
+
+    /// The depth of a box in a hull over every separating axis (no
+    /// pruning): the smallest of `h_A(u) + h_B(−u)` over the hull's face
+    /// normals, the box's and the crossings of every hull edge's arc with
+    /// the box's three great circles, each support value by a scan of the
+    /// hull's vertices.
+    fn all_axes_depth(hull: &Hull, b: &BoxLike) -> f64 {
+        let facets = hull.facets().unwrap();
+        let pts = hull.points();
+        let h_a = |u: &Vector3<f64>| pts.iter().map(|p| p.coords.dot(u)).fold(f64::NEG_INFINITY, f64::max);
+        let h_b_minus = |u: &Vector3<f64>| {
+            -u.dot(&b.centre) + (0..3).map(|i| b.half[i] * u.dot(&b.axes.column(i)).abs()).sum::<f64>()
+        };
+        let g = |u: &Vector3<f64>| h_a(u) + h_b_minus(u);
+        let mut best = f64::INFINITY;
+        for n in facets.normals() {
+            best = best.min(g(n));
+        }
+        for i in 0..3 {
+            let r = b.axes.column(i).into_owned();
+            best = best.min(g(&r)).min(g(&-r));
+            for [f1, f2] in facets.edge_faces() {
+                let (n1, n2) = (facets.normals()[f1 as usize], facets.normals()[f2 as usize]);
+                let (s1, s2) = (n1.dot(&r), n2.dot(&r));
+                if s1 * s2 < 0.0 {
+                    let u = (n2 * s1.abs() + n1 * s2.abs()).normalize();
+                    best = best.min(g(&u));
+                }
+            }
+        }
+        best
     }
 }

@@ -32,7 +32,9 @@ mod segment;
 
 pub(crate) use cuboid::{segment_box, OrientedBox};
 pub(crate) use parallelogram::{segment_parallelogram, Parallelogram};
-pub(crate) use polytope::{box_penetration, BoxFacets, BoxLike, FacetScratch, Facets, Overlap};
+pub(crate) use polytope::{
+    box_face_penetration, box_penetration, BoxFacets, BoxLike, FacetScratch, Facets, Overlap,
+};
 pub(crate) use segment::{any_normal, segment_point, segment_segment};
 
 use nalgebra::{Point3, Vector3};

@@ -177,6 +177,18 @@ impl Facets {
         }
     }
 
+    /// The unit outward face normals (tests: reference depths).
+    #[cfg(test)]
+    pub(crate) fn normals(&self) -> &[Vector3<f64>] {
+        &self.normals
+    }
+
+    /// Each edge's two faces (tests: reference depths).
+    #[cfg(test)]
+    pub(crate) fn edge_faces(&self) -> impl Iterator<Item = [u32; 2]> + '_ {
+        self.edges.iter().map(|e| e.faces)
+    }
+
     /// The largest distance of a vertex from the vertices' centroid: a
     /// box-like solid much larger than this reaches every face (see
     /// [`box_penetration`]'s pruning), where EPA is the cheaper answer.
@@ -471,6 +483,69 @@ pub(crate) fn box_penetration(
             }
         }
     }
+}
+
+/// The exact penetration of a convex solid `A` (by its support points)
+/// into a box `B` when one of `B`'s faces alone decides it, in `A`'s frame
+/// (the [`Overlap`] convention: `u` is the direction out of `A` along which
+/// `B` leaves, `on_a − on_b = depth · u`); `None` when the rule does not
+/// apply (then the caller needs another method).
+///
+/// The rule (docs/collision.md, "A solid under one face of a box"): for a
+/// face `f` of `B` with outward normal `n_f`, let `p_f` be `A`'s point
+/// deepest below it (its support along `−n_f`) and `d_f = h_B(n_f) − n_f·p_f`
+/// the push along `n_f` that lifts `A` out of `B`. Every `d_f` is an upper
+/// bound of the depth `δ` (the separating translation `d_f·n_f`). Take the
+/// face of the smallest `d_f`; if `p_f` is no nearer to any other face plane
+/// of `B` than to `f`'s (`h_B(n_g) − n_g·p_f ≥ d_f` for every `g`), the ball
+/// of radius `d_f` about `p_f` lies in `B`, so every translation shorter than
+/// `d_f` leaves `p_f` inside `B` and the solids still overlapping: `δ ≥ d_f`,
+/// hence `δ = d_f`. Six support points of `A` and 36 dot products: the
+/// answer for a large box (a floor slab) under a link, where the
+/// separating axes of [`box_penetration`] would reach every face of `A`.
+pub(crate) fn box_face_penetration(
+    support_a: impl Fn(&Vector3<f64>) -> Point3<f64>,
+    b: &BoxLike,
+) -> Option<Overlap> {
+    let (c, h) = (&b.centre, &b.half);
+    // Face k = 2i (+R_i) or 2i + 1 (−R_i): normal, offset h_B(n) = n·c + h_i.
+    let face = |k: usize| -> (Vector3<f64>, f64) {
+        let i = k / 2;
+        let n = b.axes.column(i).into_owned() * if k % 2 == 0 { 1.0 } else { -1.0 };
+        let offset = n.dot(c) + h[i];
+        (n, offset)
+    };
+    let mut best: Option<(usize, f64, Point3<f64>)> = None;
+    for k in 0..6 {
+        let (n, offset) = face(k);
+        let p = support_a(&-n);
+        let d = offset - n.dot(&p.coords);
+        if best.is_none_or(|(_, bd, _)| d < bd) {
+            best = Some((k, d, p));
+        }
+    }
+    let (k, d, p) = best?;
+    if d.is_nan() || d <= 0.0 {
+        return None;
+    }
+    for g in 0..6 {
+        if g == k {
+            continue;
+        }
+        let (n, offset) = face(g);
+        // Not proven (the deepest point is nearer another face, or the
+        // sums rounded across): another method decides.
+        if offset - n.dot(&p.coords) < d {
+            return None;
+        }
+    }
+    let (n, _) = face(k);
+    Some(Overlap {
+        depth: d,
+        u: -n,
+        on_a: p,
+        on_b: p + n * d,
+    })
 }
 
 #[cfg(test)]
