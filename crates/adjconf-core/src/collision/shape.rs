@@ -14,6 +14,7 @@
 //! segment or a point ([`box_penetration`]), else EPA.
 
 use super::hull::Hull;
+use super::kernel::gjk as own_gjk;
 use super::kernel::{
     any_normal, box_face_penetration, box_penetration, segment_box, segment_parallelogram, segment_point,
     segment_segment, BoxFacets, BoxLike, CoreContact, FacetScratch, OrientedBox, Overlap,
@@ -268,6 +269,76 @@ where
     })
 }
 
+/// [`support_contact`] with the project's own GJK ([`own_gjk::distance`]:
+/// rotation matrices, Ericson's simplex regions) instead of parry's, for
+/// the pairs of a box or hull part; the overlap depth as there (separating
+/// axes of `sides`, else parry's EPA from GJK's final simplex). The same
+/// warm start: `warm`'s simplex at the new pose, updated after.
+fn own_support_contact<G1, G2>(
+    iso1: &Isometry3<f64>,
+    g1: &G1,
+    iso2: &Isometry3<f64>,
+    g2: &G2,
+    warm: Warm<'_>,
+    sides: Option<(Side<'_>, Side<'_>)>,
+) -> Option<CoreContact>
+where
+    G1: SupportMap,
+    G2: SupportMap,
+{
+    let pos12 = iso1.inv_mul(iso2);
+    let frame = own_gjk::Frame {
+        rotation: pos12.rotation.to_rotation_matrix().into_inner(),
+        translation: pos12.translation.vector,
+    };
+    let start = &mut *warm.start;
+    let mut simplex = own_gjk::Simplex::new();
+    for &[a, b] in &start.points[..usize::from(start.count)] {
+        simplex.push_independent(own_gjk::vertex(&frame, a, b));
+    }
+    let result = own_gjk::distance(g1, g2, &frame, &mut simplex);
+    start.count = simplex.count as u8;
+    for (slot, v) in start.points.iter_mut().zip(&simplex.vertices[..simplex.count]) {
+        *slot = [v.a, v.b_local];
+    }
+    match result {
+        own_gjk::Distance::Apart {
+            dist,
+            on_a,
+            on_b,
+            normal,
+        } => Some(CoreContact {
+            dist,
+            robot: iso1 * on_a,
+            obstacle: iso1 * on_b,
+            normal: iso1 * normal,
+        }),
+        own_gjk::Distance::Overlap => {
+            if let Some(c) =
+                sides.and_then(|(robot, other)| facet_overlap(&robot, &other, &mut warm.epa.facets))
+            {
+                return Some(c);
+            }
+            let mut voronoi = VoronoiSimplex::new();
+            let vertices = &simplex.vertices[..simplex.count];
+            voronoi.reset(CSOPoint::new(vertices[0].a, vertices[0].b));
+            for v in &vertices[1..] {
+                voronoi.add_point(CSOPoint::new(v.a, v.b));
+            }
+            let (p1, p2, n) = warm.epa.epa.closest_points(&pos12, g1, g2, &voronoi)?;
+            if (n.norm() - 1.0).abs() >= 1e-6 {
+                return None;
+            }
+            Some(CoreContact {
+                dist: (p2 - p1).dot(&n),
+                robot: iso1 * p1,
+                obstacle: iso1 * p2,
+                normal: iso1 * n.into_inner(),
+            })
+        }
+    }
+}
+
 /// Keeps GJK's final simplex as the pair's next start (the second shape's
 /// points back in its own frame).
 fn save_simplex(start: &mut ContactStart, simplex: &VoronoiSimplex, pos12: &Isometry3<f64>) {
@@ -512,24 +583,24 @@ pub(crate) fn core_contact(
         (RobotCore::Cuboid(c, iso), ObstacleCore::Point(p)) => point_contact(iso, c, p),
         (RobotCore::Cuboid(c, iso), ObstacleCore::Segment(s)) => {
             let sides = (Side::Cuboid(c, iso), Side::Segment(s));
-            support_contact(iso, c, &id, s, warm, Some(sides))
+            own_support_contact(iso, c, &id, s, warm, Some(sides))
         }
         (RobotCore::Cuboid(c, iso), ObstacleCore::Parallelogram(g)) => {
-            support_contact(iso, c, &id, g, warm, None)
+            own_support_contact(iso, c, &id, g, warm, None)
         }
         (RobotCore::Cuboid(c, iso), ObstacleCore::Cuboid(_, c2, iso2)) => {
             let sides = (Side::Cuboid(c, iso), Side::Cuboid(c2, iso2));
-            support_contact(iso, c, iso2, c2, warm, Some(sides))
+            own_support_contact(iso, c, iso2, c2, warm, Some(sides))
         }
         (RobotCore::Cuboid(c, iso), ObstacleCore::Prism(g)) => {
-            support_contact(iso, c, &id, g, warm, None)
+            own_support_contact(iso, c, &id, g, warm, None)
         }
         (RobotCore::Hull(h, iso), ObstacleCore::Point(p)) => {
             // GJK on the hull and the point (warm-started, EPA inside);
             // parry's projection for a point on the surface, where GJK
             // knows no direction and the feature normal answers.
             let at = Isometry3::translation(p.x, p.y, p.z);
-            support_contact(
+            own_support_contact(
                 iso,
                 *h,
                 &at,
@@ -542,17 +613,17 @@ pub(crate) fn core_contact(
         }
         (RobotCore::Hull(h, iso), ObstacleCore::Segment(s)) => {
             let sides = (Side::Hull(h, iso), Side::Segment(s));
-            support_contact(iso, *h, &id, s, warm, Some(sides))
+            own_support_contact(iso, *h, &id, s, warm, Some(sides))
         }
         (RobotCore::Hull(h, iso), ObstacleCore::Parallelogram(g)) => {
-            support_contact(iso, *h, &id, g, warm, None)
+            own_support_contact(iso, *h, &id, g, warm, None)
         }
         (RobotCore::Hull(h, iso), ObstacleCore::Cuboid(_, c2, iso2)) => {
             let sides = (Side::Hull(h, iso), Side::Cuboid(c2, iso2));
-            support_contact(iso, *h, iso2, c2, warm, Some(sides))
+            own_support_contact(iso, *h, iso2, c2, warm, Some(sides))
         }
         (RobotCore::Hull(h, iso), ObstacleCore::Prism(g)) => {
-            support_contact(iso, *h, &id, g, warm, None)
+            own_support_contact(iso, *h, &id, g, warm, None)
         }
     };
     found.unwrap_or_else(|| degenerate_overlap(robot))
@@ -570,8 +641,14 @@ pub(crate) fn robot_robot_contact(
         return segment_segment(&a.a, &a.b, &b.a, &b.b);
     }
     let ((a, iso_a), (b, iso_b)) = (robot.local(), other.local());
+    if matches!(robot, RobotCore::Segment(_)) || matches!(other, RobotCore::Segment(_)) {
+        // A capsule part's segment lives in world coordinates, which move
+        // with the pose: its points of the last query are no points of it
+        // now, so they are no valid start.
+        warm.start.count = 0;
+    }
     let sides = (Side::of_robot(robot), Side::of_robot(other));
-    support_contact(&iso_a, &a, &iso_b, &b, warm, Some(sides))
+    own_support_contact(&iso_a, &a, &iso_b, &b, warm, Some(sides))
         .unwrap_or_else(|| degenerate_overlap(robot))
 }
 
@@ -707,6 +784,132 @@ mod tests {
         }
         assert!(compared > 300, "{compared} overlapping cases");
         eprintln!("facet depth vs EPA: {compared} overlaps, worst difference {worst:.2e} m");
+    }
+
+    /// The project's GJK against parry's on random pairs of the Panda's
+    /// hulls, boxes and segments, cold and warm-started from the same
+    /// pair's query at a nearby pose: the same verdict (apart or overlapping) and, apart,
+    /// the same distance to 1e-9 m with witnesses one distance apart along
+    /// the normal; overlapping, the same depth (to 1e-9 m where the
+    /// separating axes decide both; two hulls go through parry's EPA from
+    /// the two GJKs' different final simplices, which agree to EPA's own
+    /// accuracy only, 1e-3 m here).
+    #[test]
+    fn own_gjk_matches_parry() {
+        let model = Model::panda();
+        let hulls: Vec<Hull> = model
+            .meshes
+            .iter()
+            .map(|m| {
+                let p: Vec<Point3<f64>> = m.vertices.iter().map(|v| Point3::from(*v)).collect();
+                Hull::new(&p).unwrap()
+            })
+            .collect();
+        let mut rand = rng(0x1234_5678_9abc_def1);
+        let (mut apart, mut overlapping, mut worst, mut worst_epa) = (0, 0, 0.0f64, 0.0f64);
+        let mut epa = EpaBuffers::default();
+        for k in 0..4000 {
+            let mut pose = |scale: f64| {
+                Isometry3::from_parts(
+                    nalgebra::Translation3::new(rand() * scale, rand() * scale, rand() * scale),
+                    UnitQuaternion::from_scaled_axis(Vector3::new(rand(), rand(), rand()) * 3.0),
+                )
+            };
+            let iso1 = pose(0.05);
+            let iso2 = pose(0.18);
+            // The same pair at a nearby pose before (the warm start's).
+            let nudge = pose(0.01);
+            let nudge = Isometry3::from_parts(
+                nudge.translation,
+                UnitQuaternion::from_scaled_axis(nudge.rotation.scaled_axis() * 0.02),
+            );
+            let prev1 = nudge * iso1;
+            let h1 = &hulls[k % hulls.len()];
+            let h2 = &hulls[(k / hulls.len() + 3) % hulls.len()];
+            let cuboid = Cuboid::new(Vector3::new(0.02, 0.03, 0.05));
+            let seg = Segment::new(Point3::new(-0.1, 0.0, 0.0), Point3::new(0.1, 0.02, 0.0));
+            let kind = k % 4;
+            // The segment is fixed in the world (an obstacle's core).
+            let seg = Segment::new(iso2 * seg.a, iso2 * seg.b);
+            let run = |own: bool, iso1: &Isometry3<f64>, start: &mut ContactStart, epa: &mut EpaBuffers| {
+                let iso1 = *iso1;
+                let warm = Warm { start, epa };
+                let id = Isometry3::identity();
+                match kind {
+                    0 => {
+                        let sides = (Side::Hull(h1, &iso1), Side::Hull(h2, &iso2));
+                        if own {
+                            own_support_contact(&iso1, h1, &iso2, h2, warm, Some(sides))
+                        } else {
+                            support_contact(&iso1, h1, &iso2, h2, warm, Some(sides))
+                        }
+                    }
+                    1 => {
+                        let sides = (Side::Hull(h1, &iso1), Side::Cuboid(&cuboid, &iso2));
+                        if own {
+                            own_support_contact(&iso1, h1, &iso2, &cuboid, warm, Some(sides))
+                        } else {
+                            support_contact(&iso1, h1, &iso2, &cuboid, warm, Some(sides))
+                        }
+                    }
+                    2 => {
+                        let c1 = Cuboid::new(Vector3::new(0.04, 0.01, 0.03));
+                        let sides = (Side::Cuboid(&c1, &iso1), Side::Cuboid(&cuboid, &iso2));
+                        if own {
+                            own_support_contact(&iso1, &c1, &iso2, &cuboid, warm, Some(sides))
+                        } else {
+                            support_contact(&iso1, &c1, &iso2, &cuboid, warm, Some(sides))
+                        }
+                    }
+                    _ => {
+                        let sides = (Side::Hull(h1, &iso1), Side::Segment(&seg));
+                        if own {
+                            own_support_contact(&iso1, h1, &id, &seg, warm, Some(sides))
+                        } else {
+                            support_contact(&iso1, h1, &id, &seg, warm, Some(sides))
+                        }
+                    }
+                }
+            };
+            let reference = run(false, &iso1, &mut ContactStart::none(), &mut EpaBuffers::default());
+            let cold = run(true, &iso1, &mut ContactStart::none(), &mut epa);
+            // Warm: the same pair queried at the nearby pose first.
+            let mut start = ContactStart::none();
+            run(true, &prev1, &mut start, &mut epa);
+            let warm = run(true, &iso1, &mut start, &mut epa);
+            let (Some(r), Some(c), Some(w)) = (reference, cold, warm) else {
+                panic!("case {k}: no answer {reference:?} {cold:?} {warm:?}");
+            };
+            for (label, x) in [("cold", c), ("warm", w)] {
+                assert!((x.normal.norm() - 1.0).abs() < 1e-9, "case {k} {label}: {x:?}");
+                let along = x.obstacle - x.robot;
+                assert!((along - x.normal * x.dist).norm() < 1e-9, "case {k} {label}: {x:?}");
+                if r.dist.abs() < 1e-9 {
+                    continue; // touching: either verdict
+                }
+                assert_eq!(x.dist > 0.0, r.dist > 0.0, "case {k} {label}: {x:?} vs {r:?}");
+                let err = (x.dist - r.dist).abs();
+                // Two overlapping hulls: parry's EPA from different
+                // simplices, which stops within its tolerance.
+                let by_epa = r.dist < 0.0 && kind == 0;
+                let tolerance = if by_epa { 1e-3 } else { 1e-9 };
+                assert!(err < tolerance, "case {k} ({kind}) {label}: {x:?} vs parry {r:?}");
+                if by_epa {
+                    worst_epa = worst_epa.max(err);
+                } else {
+                    worst = worst.max(err);
+                }
+            }
+            if r.dist > 0.0 {
+                apart += 1;
+            } else {
+                overlapping += 1;
+            }
+        }
+        assert!(apart > 1000 && overlapping > 500, "{apart} apart, {overlapping} overlapping");
+        eprintln!(
+            "own GJK vs parry: {apart} apart, {overlapping} overlapping, worst {worst:.2e} m (hull-hull EPA {worst_epa:.2e} m)"
+        );
     }
 
     /// A large box (a floor slab) under a hull and a long segment through

@@ -342,20 +342,28 @@ pub(crate) fn box_penetration(
     // reach: a face's value is at most ρ_f + |h| (|Σ h_i n·R_i| ≤ |h|), so
     // none beyond the smallest ρ so far plus |h| can win.
     let reach = h.norm();
+    // One tight pass for the distances (no branch but the minimum's), a
+    // second for the faces within reach of the final minimum.
+    let faces = a.offsets.len();
     rho.clear();
-    near.clear();
+    rho.extend(
+        (0..faces).map(|f| a.offsets[f] - (a.nx[f] * c.x + a.ny[f] * c.y + a.nz[f] * c.z)),
+    );
     let (mut nearest, mut rho_min) = (0, f64::INFINITY);
-    for f in 0..a.offsets.len() {
-        let v = a.offsets[f] - (a.nx[f] * c.x + a.ny[f] * c.y + a.nz[f] * c.z);
-        rho.push(v);
+    for (f, &v) in rho.iter().enumerate() {
         if v < rho_min {
             rho_min = v;
             nearest = f;
         }
-        if v <= rho_min + reach {
-            near.push(f as u32);
-        }
     }
+    near.clear();
+    let limit = rho_min + reach;
+    near.extend(
+        rho.iter()
+            .enumerate()
+            .filter(|&(_, &v)| v <= limit)
+            .map(|(f, _)| f as u32),
+    );
     let box_terms =
         |u: &Vector3<f64>| h.x * u.dot(&r0).abs() + h.y * u.dot(&r1).abs() + h.z * u.dot(&r2).abs();
     let mut best = Best::Face(nearest);
