@@ -494,66 +494,106 @@ pub(crate) fn box_penetration(
 }
 
 /// The exact penetration of a convex solid `A` (by its support points)
-/// into a box `B` when one of `B`'s faces alone decides it, in `A`'s frame
-/// (the [`Overlap`] convention: `u` is the direction out of `A` along which
-/// `B` leaves, `on_a − on_b = depth · u`); `None` when the rule does not
-/// apply (then the caller needs another method).
+/// into a box `B` when `B`'s faces alone decide it, in `A`'s frame (the
+/// [`Overlap`] convention: `u` is the direction out of `A` along which `B`
+/// leaves, `on_a − on_b = depth · u`); `None` when neither rule below
+/// applies (then the caller needs another method). Both rules use the same
+/// six support points of `A`, along `±R_i` (`B`'s axes); docs/collision.md,
+/// "A solid under the faces of a large box", has the proofs.
 ///
-/// The rule (docs/collision.md, "A solid under one face of a box"): for a
-/// face `f` of `B` with outward normal `n_f`, let `p_f` be `A`'s point
-/// deepest below it (its support along `−n_f`) and `d_f = h_B(n_f) − n_f·p_f`
-/// the push along `n_f` that lifts `A` out of `B`. Every `d_f` is an upper
-/// bound of the depth `δ` (the separating translation `d_f·n_f`). Take the
-/// face of the smallest `d_f`; if `p_f` is no nearer to any other face plane
-/// of `B` than to `f`'s (`h_B(n_g) − n_g·p_f ≥ d_f` for every `g`), the ball
-/// of radius `d_f` about `p_f` lies in `B`, so every translation shorter than
-/// `d_f` leaves `p_f` inside `B` and the solids still overlapping: `δ ≥ d_f`,
-/// hence `δ = d_f`. Six support points of `A` and 36 dot products: the
-/// answer for a large box (a floor slab) under a link, where the
-/// separating axes of [`box_penetration`] would reach every face of `A`.
+/// - **Slab**: along axis `k`, `A` leaves the slab `|R_k·(x − c)| ≤ h_k`
+///   by the shorter of the pushes up and down,
+///   `d_k = min(R_k·c + h_k + h_A(−R_k), h_A(R_k) − R_k·c + h_k)`, which is
+///   the depth of `A` in that infinite slab (their Minkowski difference is a
+///   slab along `R_k`). `B` lies in the slab, so `δ ≤ d_k`; and when `A`'s
+///   extent along each other axis `j` stays within `B`'s by `d_k`
+///   (`h_A(±R_j) ∓ R_j·c + d_k ≤ h_j`), every translation shorter than `d_k`
+///   leaves a point of the slab in `A` that is also within `B`'s side
+///   planes: `δ ≥ d_k`, so `δ = d_k`. A floor slab under a link.
+/// - **Face**: for a face `f` of `B` (normal `n_f`), `p_f` the point of `A`
+///   deepest below it (support along `−n_f`) and `d_f = h_B(n_f) − n_f·p_f`
+///   (an upper bound of `δ`: the push `d_f·n_f` separates). For the face of
+///   the smallest `d_f`, if `p_f` is no nearer any other face plane of `B`
+///   (`h_B(n_g) − n_g·p_f ≥ d_f`), the ball of radius `d_f` about `p_f` lies
+///   in `B`, so every shorter translation leaves `p_f` inside `B`: `δ = d_f`.
+///
+/// Six support points of `A` and a few dozen flops: the answer for a large
+/// box, where the separating axes of [`box_penetration`] would reach every
+/// face and edge of `A`.
 pub(crate) fn box_face_penetration(
     support_a: impl Fn(&Vector3<f64>) -> Point3<f64>,
     b: &BoxLike,
 ) -> Option<Overlap> {
     let (c, h) = (&b.centre, &b.half);
-    // Face k = 2i (+R_i) or 2i + 1 (−R_i): normal, offset h_B(n) = n·c + h_i.
-    let face = |k: usize| -> (Vector3<f64>, f64) {
-        let i = k / 2;
-        let n = b.axes.column(i).into_owned() * if k % 2 == 0 { 1.0 } else { -1.0 };
-        let offset = n.dot(c) + h[i];
-        (n, offset)
+    let axis = |i: usize| b.axes.column(i).into_owned();
+    // Per axis i: the points of A farthest along +R_i and −R_i, and A's
+    // extent beyond B's centre plane on each side, R_i·(p − c).
+    let mut high = [Point3::origin(); 3];
+    let mut low = [Point3::origin(); 3];
+    let mut above = [0.0; 3]; // max over A of R_i·(x − c)
+    let mut below = [0.0; 3]; // max over A of −R_i·(x − c)
+    for i in 0..3 {
+        let r = axis(i);
+        high[i] = support_a(&r);
+        low[i] = support_a(&-r);
+        let rc = r.dot(c);
+        above[i] = r.dot(&high[i].coords) - rc;
+        below[i] = rc - r.dot(&low[i].coords);
+    }
+    let mut best: Option<Overlap> = None;
+    let mut consider = |o: Overlap| {
+        if o.depth.is_finite() && o.depth > 0.0 && best.is_none_or(|b| o.depth < b.depth) {
+            best = Some(o);
+        }
     };
-    let mut best: Option<(usize, f64, Point3<f64>)> = None;
-    for k in 0..6 {
-        let (n, offset) = face(k);
-        let p = support_a(&-n);
-        let d = offset - n.dot(&p.coords);
-        if best.is_none_or(|(_, bd, _)| d < bd) {
-            best = Some((k, d, p));
+    // Face k = (axis i, sign s): normal s·R_i, offset h_B = s·R_i·c + h_i;
+    // A's deepest point below it and the push that lifts A out.
+    for i in 0..3 {
+        let r = axis(i);
+        // Up: out through +R_i (A moves along +R_i, B leaves along −R_i).
+        let up = h[i] + below[i];
+        let down = h[i] + above[i];
+        let sides_hold = |d: f64| {
+            (0..3)
+                .filter(|&j| j != i)
+                .all(|j| above[j] + d <= h[j] && below[j] + d <= h[j])
+        };
+        let (d, u, p) = if up <= down {
+            (up, -r, low[i])
+        } else {
+            (down, r, high[i])
+        };
+        if sides_hold(d) {
+            consider(Overlap {
+                depth: d,
+                u,
+                on_a: p,
+                on_b: p - u * d,
+            });
+        }
+        // The face rule for both faces of this axis.
+        for (d, u, p) in [(up, -r, low[i]), (down, r, high[i])] {
+            // p's distance to every face plane of B: h_j ∓ R_j·(p − c).
+            let proven = (0..3).all(|j| {
+                let x = axis(j).dot(&(p.coords - c));
+                let (to_plus, to_minus) = (h[j] - x, h[j] + x);
+                // The face itself is at distance d; every other one no nearer.
+                let own = j == i;
+                let plus_ok = (own && u == -axis(j)) || to_plus >= d;
+                let minus_ok = (own && u == axis(j)) || to_minus >= d;
+                plus_ok && minus_ok
+            });
+            if proven {
+                consider(Overlap {
+                    depth: d,
+                    u,
+                    on_a: p,
+                    on_b: p - u * d,
+                });
+            }
         }
     }
-    let (k, d, p) = best?;
-    if d.is_nan() || d <= 0.0 {
-        return None;
-    }
-    for g in 0..6 {
-        if g == k {
-            continue;
-        }
-        let (n, offset) = face(g);
-        // Not proven (the deepest point is nearer another face, or the
-        // sums rounded across): another method decides.
-        if offset - n.dot(&p.coords) < d {
-            return None;
-        }
-    }
-    let (n, _) = face(k);
-    Some(Overlap {
-        depth: d,
-        u: -n,
-        on_a: p,
-        on_b: p + n * d,
-    })
+    best
 }
 
 #[cfg(test)]
