@@ -16,9 +16,9 @@
 use super::hull::Hull;
 use super::kernel::gjk as own_gjk;
 use super::kernel::{
-    any_normal, box_face_penetration, box_penetration, segment_box, segment_parallelogram, segment_point,
-    segment_segment, BoxFacets, BoxLike, CoreContact, FacetScratch, OrientedBox, Overlap,
-    Parallelogram,
+    any_normal, box_face_penetration, box_penetration, segment_box, segment_parallelogram,
+    segment_point, segment_segment, BoxFacets, BoxLike, CoreContact, FacetScratch, OrientedBox,
+    Overlap, Parallelogram,
 };
 use nalgebra::{Isometry3, Matrix3, Point3, Vector3};
 use parry3d_f64::query::details::contact_convex_polyhedron_ball;
@@ -298,7 +298,11 @@ where
     }
     let result = own_gjk::distance(g1, g2, &frame, &mut simplex);
     start.count = simplex.count as u8;
-    for (slot, v) in start.points.iter_mut().zip(&simplex.vertices[..simplex.count]) {
+    for (slot, v) in start
+        .points
+        .iter_mut()
+        .zip(&simplex.vertices[..simplex.count])
+    {
         *slot = [v.a, v.b_local];
     }
     match result {
@@ -831,7 +835,10 @@ mod tests {
             let kind = k % 4;
             // The segment is fixed in the world (an obstacle's core).
             let seg = Segment::new(iso2 * seg.a, iso2 * seg.b);
-            let run = |own: bool, iso1: &Isometry3<f64>, start: &mut ContactStart, epa: &mut EpaBuffers| {
+            let run = |own: bool,
+                       iso1: &Isometry3<f64>,
+                       start: &mut ContactStart,
+                       epa: &mut EpaBuffers| {
                 let iso1 = *iso1;
                 let warm = Warm { start, epa };
                 let id = Isometry3::identity();
@@ -871,7 +878,12 @@ mod tests {
                     }
                 }
             };
-            let reference = run(false, &iso1, &mut ContactStart::none(), &mut EpaBuffers::default());
+            let reference = run(
+                false,
+                &iso1,
+                &mut ContactStart::none(),
+                &mut EpaBuffers::default(),
+            );
             let cold = run(true, &iso1, &mut ContactStart::none(), &mut epa);
             // Warm: the same pair queried at the nearby pose first.
             let mut start = ContactStart::none();
@@ -881,19 +893,32 @@ mod tests {
                 panic!("case {k}: no answer {reference:?} {cold:?} {warm:?}");
             };
             for (label, x) in [("cold", c), ("warm", w)] {
-                assert!((x.normal.norm() - 1.0).abs() < 1e-9, "case {k} {label}: {x:?}");
+                assert!(
+                    (x.normal.norm() - 1.0).abs() < 1e-9,
+                    "case {k} {label}: {x:?}"
+                );
                 let along = x.obstacle - x.robot;
-                assert!((along - x.normal * x.dist).norm() < 1e-9, "case {k} {label}: {x:?}");
+                assert!(
+                    (along - x.normal * x.dist).norm() < 1e-9,
+                    "case {k} {label}: {x:?}"
+                );
                 if r.dist.abs() < 1e-9 {
                     continue; // touching: either verdict
                 }
-                assert_eq!(x.dist > 0.0, r.dist > 0.0, "case {k} {label}: {x:?} vs {r:?}");
+                assert_eq!(
+                    x.dist > 0.0,
+                    r.dist > 0.0,
+                    "case {k} {label}: {x:?} vs {r:?}"
+                );
                 let err = (x.dist - r.dist).abs();
                 // Two overlapping hulls: parry's EPA from different
                 // simplices, which stops within its tolerance.
                 let by_epa = r.dist < 0.0 && kind == 0;
                 let tolerance = if by_epa { 1e-3 } else { 1e-9 };
-                assert!(err < tolerance, "case {k} ({kind}) {label}: {x:?} vs parry {r:?}");
+                assert!(
+                    err < tolerance,
+                    "case {k} ({kind}) {label}: {x:?} vs parry {r:?}"
+                );
                 if by_epa {
                     worst_epa = worst_epa.max(err);
                 } else {
@@ -906,7 +931,10 @@ mod tests {
                 overlapping += 1;
             }
         }
-        assert!(apart > 1000 && overlapping > 500, "{apart} apart, {overlapping} overlapping");
+        assert!(
+            apart > 1000 && overlapping > 500,
+            "{apart} apart, {overlapping} overlapping"
+        );
         eprintln!(
             "own GJK vs parry: {apart} apart, {overlapping} overlapping, worst {worst:.2e} m (hull-hull EPA {worst_epa:.2e} m)"
         );
@@ -929,8 +957,7 @@ mod tests {
                 .iter()
                 .find(|m| m.name.starts_with(name))
                 .unwrap();
-            let points: Vec<Point3<f64>> =
-                mesh.vertices.iter().map(|v| Point3::from(*v)).collect();
+            let points: Vec<Point3<f64>> = mesh.vertices.iter().map(|v| Point3::from(*v)).collect();
             let hull = Hull::new(&points).unwrap();
             let mut rand = rng(0x5851_f42d_4c95_7f2d);
             for k in 0..1500 {
@@ -967,13 +994,18 @@ mod tests {
                     let centre = hull_iso * hull.points()[k % hull.points().len()]
                         + Vector3::new(rand(), rand(), rand()) * 0.03;
                     let d = q * Vector3::x() * 0.6;
-                    (ObstacleCore::Segment(Segment::new(centre - d, centre + d)), 1)
+                    (
+                        ObstacleCore::Segment(Segment::new(centre - d, centre + d)),
+                        1,
+                    )
                 };
                 let sides = match &obstacle {
                     ObstacleCore::Cuboid(_, c, iso2) => {
                         (Side::Hull(&hull, &hull_iso), Side::Cuboid(c, iso2))
                     }
-                    ObstacleCore::Segment(seg) => (Side::Hull(&hull, &hull_iso), Side::Segment(seg)),
+                    ObstacleCore::Segment(seg) => {
+                        (Side::Hull(&hull, &hull_iso), Side::Segment(seg))
+                    }
                     _ => unreachable!(),
                 };
                 let (Some(facets), Some(epa)) = both(&robot, &obstacle, Some(sides)) else {
@@ -993,7 +1025,10 @@ mod tests {
                 }
                 // EPA's polytope grows inside the Minkowski difference: its
                 // depth is at most the exact one (and it may stop short).
-                assert!(epa.dist >= facets.dist - 1e-9, "case {k}: {facets:?} {epa:?}");
+                assert!(
+                    epa.dist >= facets.dist - 1e-9,
+                    "case {k}: {facets:?} {epa:?}"
+                );
                 epa_gap = epa_gap.max(epa.dist - facets.dist);
                 // The reference: every separating axis of the two solids
                 // (hull faces, box faces, all edge crossings), unpruned.
@@ -1002,7 +1037,8 @@ mod tests {
                         let r = hull_iso.rotation.to_rotation_matrix().into_inner();
                         let axes = iso2.rotation.to_rotation_matrix().into_inner();
                         let b = BoxLike {
-                            centre: r.tr_mul(&(iso2.translation.vector - hull_iso.translation.vector)),
+                            centre: r
+                                .tr_mul(&(iso2.translation.vector - hull_iso.translation.vector)),
                             axes: r.tr_mul(&axes),
                             half: c.half_extents,
                         };
@@ -1014,13 +1050,22 @@ mod tests {
                 };
                 let err = (facets.dist + reference).abs();
                 worst = worst.max(err);
-                assert!(err < 1e-7, "case {k} ({which}, {name}): rule {facets:?} reference {reference}");
+                assert!(
+                    err < 1e-7,
+                    "case {k} ({which}, {name}): rule {facets:?} reference {reference}"
+                );
                 assert!((facets.normal.norm() - 1.0).abs() < 1e-12);
                 let along = facets.obstacle - facets.robot;
-                assert!((along - facets.normal * facets.dist).norm() < 1e-12, "{facets:?}");
+                assert!(
+                    (along - facets.normal * facets.dist).norm() < 1e-12,
+                    "{facets:?}"
+                );
             }
         }
-        assert!(by_rule[0] > 300 && by_rule[1] > 300, "{by_rule:?} of {compared}");
+        assert!(
+            by_rule[0] > 300 && by_rule[1] > 300,
+            "{by_rule:?} of {compared}"
+        );
         eprintln!(
             "large box / long segment: {compared} overlaps, {by_rule:?} by faces / axes, worst difference {worst:.2e} m, EPA short by up to {epa_gap:.2e} m"
         );
@@ -1034,9 +1079,16 @@ mod tests {
     fn all_axes_depth(hull: &Hull, b: &BoxLike) -> f64 {
         let facets = hull.facets().unwrap();
         let pts = hull.points();
-        let h_a = |u: &Vector3<f64>| pts.iter().map(|p| p.coords.dot(u)).fold(f64::NEG_INFINITY, f64::max);
+        let h_a = |u: &Vector3<f64>| {
+            pts.iter()
+                .map(|p| p.coords.dot(u))
+                .fold(f64::NEG_INFINITY, f64::max)
+        };
         let h_b_minus = |u: &Vector3<f64>| {
-            -u.dot(&b.centre) + (0..3).map(|i| b.half[i] * u.dot(&b.axes.column(i)).abs()).sum::<f64>()
+            -u.dot(&b.centre)
+                + (0..3)
+                    .map(|i| b.half[i] * u.dot(&b.axes.column(i)).abs())
+                    .sum::<f64>()
         };
         let g = |u: &Vector3<f64>| h_a(u) + h_b_minus(u);
         let mut best = f64::INFINITY;

@@ -105,11 +105,7 @@ impl Simplex {
                 (b - a).cross(&(v.w - a)).norm_squared() > 1e-30 * (b - a).norm_squared().max(1e-12)
             }
             3 => {
-                let (a, b, c) = (
-                    self.vertices[0].w,
-                    self.vertices[1].w,
-                    self.vertices[2].w,
-                );
+                let (a, b, c) = (self.vertices[0].w, self.vertices[1].w, self.vertices[2].w);
                 let n = (b - a).cross(&(c - a));
                 let det = n.dot(&(v.w - a));
                 det * det > 1e-30 * n.norm_squared().max(1e-24)
@@ -234,7 +230,7 @@ impl Simplex {
             };
         }
         let sum = va + vb + vc;
-        if !(sum > 0.0) {
+        if sum.is_nan() || sum <= 0.0 {
             // A degenerate triangle: its best edge.
             return [self.segment(i, j), self.segment(i, k), self.segment(j, k)]
                 .into_iter()
@@ -311,12 +307,7 @@ pub(crate) fn vertex(frame: &Frame, a: Point3<f64>, b_local: Point3<f64>) -> Sim
 /// GJK from `simplex` (empty: from the support along the line of the
 /// frames' origins), leaving in it the final simplex (the overlap's, or the
 /// closest features').
-pub(crate) fn distance<G1, G2>(
-    g1: &G1,
-    g2: &G2,
-    frame: &Frame,
-    simplex: &mut Simplex,
-) -> Distance
+pub(crate) fn distance<G1, G2>(g1: &G1, g2: &G2, frame: &Frame, simplex: &mut Simplex) -> Distance
 where
     G1: SupportMap + ?Sized,
     G2: SupportMap + ?Sized,

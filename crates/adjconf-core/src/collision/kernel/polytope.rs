@@ -346,9 +346,7 @@ pub(crate) fn box_penetration(
     // second for the faces within reach of the final minimum.
     let faces = a.offsets.len();
     rho.clear();
-    rho.extend(
-        (0..faces).map(|f| a.offsets[f] - (a.nx[f] * c.x + a.ny[f] * c.y + a.nz[f] * c.z)),
-    );
+    rho.extend((0..faces).map(|f| a.offsets[f] - (a.nx[f] * c.x + a.ny[f] * c.y + a.nz[f] * c.z)));
     let (mut nearest, mut rho_min) = (0, f64::INFINITY);
     for (f, &v) in rho.iter().enumerate() {
         if v < rho_min {
