@@ -2,7 +2,7 @@
 //! and every self-collision pair at a configuration, with witness points,
 //! normals and gradients.
 
-use super::kernel::segment_point;
+use super::kernel::{segment_box, segment_point};
 use super::shape::{
     core_contact, robot_robot_contact, ContactStart, EpaBuffers, ObstacleCore, RobotCore, Warm,
 };
@@ -476,14 +476,12 @@ fn place_bounds(scene: &Scene, data: &Data, placed: &mut [PlacedPart]) {
 
 /// A closed-form bound of a hull or box pair when it exceeds `within` (the
 /// pair then needs no exact distance), `None` otherwise: the bounding
-/// spheres' when they already suffice (a few flops), then for a box part
-/// and a capsule (an obstacle's, or a hull's bounding one) the box's sphere
-/// against the capsule (closed form), else the tighter bounding shapes'
-/// ([`Scene::capsule_bound`]; for a box and a capsule an iterative kernel).
-/// Each is a lower bound of the pair's distance (a solid's signed distance
-/// only falls when it grows); the sphere–capsule one never exceeds the
-/// box–capsule one (the box lies in its sphere), so the pairs left exact are
-/// the same as with that one alone.
+/// spheres' when they already suffice (a few flops), then a part's sphere
+/// where the next bound is an iterative kernel ([`sphere_first_bound`]: a
+/// box part against a capsule, a hull against a box obstacle), else the
+/// tighter bounding shapes' ([`Scene::capsule_bound`]). Each is a lower bound of the pair's distance (a
+/// solid's signed distance only falls when it grows), so a pair whose
+/// clearance is within `within` is never settled by one.
 #[inline]
 fn screened(
     scene: &Scene,
@@ -521,7 +519,7 @@ fn screened(
             });
         }
     }
-    sphere_capsule_bound(scene, me, other, part, obstacle)
+    sphere_first_bound(scene, me, other, part, obstacle)
         .filter(|b| b.distance > within)
         .or_else(|| {
             scene
@@ -530,14 +528,17 @@ fn screened(
         })
 }
 
-/// For a box part against a capsule (a capsule obstacle, or a hull part's
-/// bounding capsule in a self pair, either side), the signed distance of
-/// the box's bounding sphere and the capsule, with witnesses, normal (robot
-/// to obstacle) and so the bound's exact gradient: the robot witness lies
-/// on the line from the sphere's centre (or the capsule's closest point)
-/// along the normal. `None` for the other pairs.
+/// A bound by a part's bounding sphere where the next one is an iterative
+/// kernel: for a box part against a capsule (a capsule obstacle, or a hull
+/// part's bounding capsule in a self pair, either side), the box's sphere
+/// against the capsule; for a hull part against a box obstacle (a floor
+/// slab, whose own bounding sphere is too large to settle anything), the
+/// hull's sphere against the box. The signed distance with witnesses,
+/// normal (robot to obstacle) and so the bound's exact gradient: the robot
+/// witness lies on the line from the sphere's centre (or the capsule's
+/// closest point) along the normal. `None` for the other pairs.
 #[inline]
-fn sphere_capsule_bound(
+fn sphere_first_bound(
     scene: &Scene,
     me: &PlacedPart,
     other: Option<&PlacedPart>,
@@ -551,7 +552,24 @@ fn sphere_capsule_bound(
             (ObstacleCore::Segment(o), r) => (o.a, o.b, *r, me, true),
             _ => return None,
         },
-        None => return None,
+        None => match scene.core(obstacle) {
+            // A hull's sphere against a box obstacle (a floor slab, whose
+            // own bounding sphere is huge): the point–box kernel, closed
+            // form, before the iterative capsule–box one.
+            (ObstacleCore::Cuboid(g, ..), r) if me.capsule.is_some() => {
+                let centre = Point3::from(me.centre);
+                let c = segment_box(&centre, &centre, g);
+                return Some(PairClearance {
+                    part,
+                    obstacle,
+                    distance: c.dist - me.radius - r,
+                    witness_robot: c.robot.coords + c.normal * me.radius,
+                    witness_obstacle: c.obstacle.coords - c.normal * *r,
+                    normal: c.normal,
+                });
+            }
+            _ => return None,
+        },
         Some(o) if me.is_box => {
             let (a, b, r) = o.capsule?;
             (a, b, r, me, true)

@@ -18,11 +18,13 @@
 //!   with its tolerances.
 //!
 //! A link capsule's segment has a closed-form kernel against every obstacle
-//! core but the polygon prism; link boxes, mesh hulls, self-collision pairs
-//! (but capsule–capsule) and prisms go through parry's GJK / EPA (a box,
-//! segment or point overlapping a hull or box: the exact depth by separating
-//! axes instead of EPA), and this module is the only one that uses parry. The tests check the kernels
-//! against the seed's closed forms, parry's GJK and brute force. See
+//! core but the polygon prism; link boxes, mesh hulls and self-collision
+//! pairs (but capsule–capsule) go through the project's GJK
+//! (`kernel/gjk.rs`) and, overlapping, the exact depth by separating axes
+//! (a box, segment or point in a hull or box) or by a large box's faces,
+//! else parry's EPA; segments against prisms through parry's GJK / EPA. This
+//! module is the only one that uses parry. The tests check the kernels
+//! against the seed's closed forms, parry's GJK and EPA, and brute force. See
 //! `docs/collision.md`.
 
 mod clearance;

@@ -8,10 +8,12 @@
 //! so the kernels only meet points, segments, parallelograms, cuboids and
 //! prisms. A segment core (every link capsule) has a closed-form kernel
 //! against each obstacle core but the prism ([`super::kernel`]); the rest —
-//! link boxes, and segments against polygon prisms — goes through parry's
-//! GJK (exact on polytopes) and, when the cores overlap, the exact depth by
+//! link boxes and hulls, through the project's GJK ([`own_gjk`]), and
+//! segments against polygon prisms, through parry's — goes through GJK
+//! (exact on polytopes) and, when the cores overlap, the exact depth by
 //! separating axes when one side is a hull or box and the other a box, a
-//! segment or a point ([`box_penetration`]), else EPA.
+//! segment or a point ([`box_penetration`]) or by the faces of a large box
+//! ([`box_face_penetration`]), else parry's EPA.
 
 use super::hull::Hull;
 use super::kernel::gjk as own_gjk;
