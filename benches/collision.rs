@@ -205,7 +205,7 @@ fn bench_panda_meshes_as<M: criterion::measurement::Measurement>(
                 }
             }
             eprintln!(
-                "configurations{label}, within {within} m: {:.1} of {} pairs of a moving hull or box per pose exact (GJK; {:.1} of them overlapping: EPA), {} pairs in all",
+                "configurations{label}, within {within} m: {:.1} of {} pairs of a moving hull or box per pose exact (GJK; {:.1} of them overlapping: separating axes, box faces or EPA), {} pairs in all",
                 exact as f64 / qs.len() as f64,
                 moving_polytope_pairs.len(),
                 overlapping as f64 / qs.len() as f64,
