@@ -36,7 +36,9 @@ pub(crate) use parallelogram::{segment_parallelogram, Parallelogram};
 pub(crate) use polytope::{
     box_face_penetration, box_penetration, BoxFacets, BoxLike, FacetScratch, Facets, Overlap,
 };
-pub(crate) use segment::{any_normal, segment_point, segment_segment};
+pub(crate) use segment::{
+    any_normal, segment_point, segment_point_distance, segment_segment, segment_segment_distance,
+};
 
 use nalgebra::{Point3, Vector3};
 
