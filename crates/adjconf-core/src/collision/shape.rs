@@ -8,16 +8,19 @@
 //! so the kernels only meet points, segments, parallelograms, cuboids and
 //! prisms. A segment core (every link capsule) has a closed-form kernel
 //! against each obstacle core but the prism ([`super::kernel`]); the rest —
-//! link boxes, and segments against polygon prisms — goes through parry's
-//! GJK (exact on polytopes) and, when the cores overlap, the exact depth by
+//! link boxes and hulls, through the project's GJK ([`own_gjk`]), and
+//! segments against polygon prisms, through parry's — goes through GJK
+//! (exact on polytopes) and, when the cores overlap, the exact depth by
 //! separating axes when one side is a hull or box and the other a box, a
-//! segment or a point ([`box_penetration`]), else EPA.
+//! segment or a point ([`box_penetration`]) or by the faces of a large box
+//! ([`box_face_penetration`]), else parry's EPA.
 
 use super::hull::Hull;
+use super::kernel::gjk as own_gjk;
 use super::kernel::{
-    any_normal, box_penetration, segment_box, segment_parallelogram, segment_point,
-    segment_segment, BoxFacets, BoxLike, CoreContact, FacetScratch, OrientedBox, Overlap,
-    Parallelogram,
+    any_normal, box_face_penetration, box_penetration, segment_box, segment_parallelogram,
+    segment_point, segment_segment, BoxFacets, BoxLike, CoreContact, FacetScratch, OrientedBox,
+    Overlap, Parallelogram,
 };
 use nalgebra::{Isometry3, Matrix3, Point3, Vector3};
 use parry3d_f64::query::details::contact_convex_polyhedron_ball;
@@ -268,6 +271,80 @@ where
     })
 }
 
+/// [`support_contact`] with the project's own GJK ([`own_gjk::distance`]:
+/// rotation matrices, Ericson's simplex regions) instead of parry's, for
+/// the pairs of a box or hull part; the overlap depth as there (separating
+/// axes of `sides`, else parry's EPA from GJK's final simplex). The same
+/// warm start: `warm`'s simplex at the new pose, updated after.
+fn own_support_contact<G1, G2>(
+    iso1: &Isometry3<f64>,
+    g1: &G1,
+    iso2: &Isometry3<f64>,
+    g2: &G2,
+    warm: Warm<'_>,
+    sides: Option<(Side<'_>, Side<'_>)>,
+) -> Option<CoreContact>
+where
+    G1: SupportMap,
+    G2: SupportMap,
+{
+    let pos12 = iso1.inv_mul(iso2);
+    let frame = own_gjk::Frame {
+        rotation: pos12.rotation.to_rotation_matrix().into_inner(),
+        translation: pos12.translation.vector,
+    };
+    let start = &mut *warm.start;
+    let mut simplex = own_gjk::Simplex::new();
+    for &[a, b] in &start.points[..usize::from(start.count)] {
+        simplex.push_independent(own_gjk::vertex(&frame, a, b));
+    }
+    let result = own_gjk::distance(g1, g2, &frame, &mut simplex);
+    start.count = simplex.count as u8;
+    for (slot, v) in start
+        .points
+        .iter_mut()
+        .zip(&simplex.vertices[..simplex.count])
+    {
+        *slot = [v.a, v.b_local];
+    }
+    match result {
+        own_gjk::Distance::Apart {
+            dist,
+            on_a,
+            on_b,
+            normal,
+        } => Some(CoreContact {
+            dist,
+            robot: iso1 * on_a,
+            obstacle: iso1 * on_b,
+            normal: iso1 * normal,
+        }),
+        own_gjk::Distance::Overlap => {
+            if let Some(c) =
+                sides.and_then(|(robot, other)| facet_overlap(&robot, &other, &mut warm.epa.facets))
+            {
+                return Some(c);
+            }
+            let mut voronoi = VoronoiSimplex::new();
+            let vertices = &simplex.vertices[..simplex.count];
+            voronoi.reset(CSOPoint::new(vertices[0].a, vertices[0].b));
+            for v in &vertices[1..] {
+                voronoi.add_point(CSOPoint::new(v.a, v.b));
+            }
+            let (p1, p2, n) = warm.epa.epa.closest_points(&pos12, g1, g2, &voronoi)?;
+            if (n.norm() - 1.0).abs() >= 1e-6 {
+                return None;
+            }
+            Some(CoreContact {
+                dist: (p2 - p1).dot(&n),
+                robot: iso1 * p1,
+                obstacle: iso1 * p2,
+                normal: iso1 * n.into_inner(),
+            })
+        }
+    }
+}
+
 /// Keeps GJK's final simplex as the pair's next start (the second shape's
 /// points back in its own frame).
 fn save_simplex(start: &mut ContactStart, simplex: &VoronoiSimplex, pos12: &Isometry3<f64>) {
@@ -364,11 +441,15 @@ fn facet_overlap(
     let (o, iso): (Overlap, &Isometry3<f64>) = match *a {
         Side::Hull(hull, iso) => {
             let facets = hull.facets()?;
-            // A box-like solid as large as the hull is near every face, and
-            // all its edges cross: EPA is then cheaper (a floor under a
-            // link, a long capsule through it).
-            if world.half.norm() > facets.radius() {
-                return None;
+            // A box as large as the hull is near every face, and all its
+            // edges cross: then the box's own faces when one of them alone
+            // decides the depth (a floor under a link), else EPA. A segment
+            // has one axis of edges, so its separating axes stay cheaper
+            // than EPA however long it is (a long capsule through a link).
+            let large = world.half.norm() > facets.radius();
+            if large && world.half.iter().filter(|&&x| x > 0.0).count() > 1 {
+                let o = box_face_penetration(|u| hull.local_support_point(u), &local(iso))?;
+                return Some(contact_of(o, iso, robot_is_a));
             }
             let o = box_penetration(
                 facets.view(),
@@ -394,8 +475,14 @@ fn facet_overlap(
     if o.depth.is_nan() || o.depth < 0.0 {
         return None;
     }
+    Some(contact_of(o, iso, robot_is_a))
+}
+
+/// The contact of an [`Overlap`] found in the frame `iso` of the polytope
+/// `A`, with `A` on the robot's side or not.
+fn contact_of(o: Overlap, iso: &Isometry3<f64>, robot_is_a: bool) -> CoreContact {
     let (u, on_a, on_b) = (iso * o.u, iso * o.on_a, iso * o.on_b);
-    Some(if robot_is_a {
+    if robot_is_a {
         CoreContact {
             dist: -o.depth,
             robot: on_a,
@@ -409,7 +496,7 @@ fn facet_overlap(
             obstacle: on_a,
             normal: -u,
         }
-    })
+    }
 }
 
 /// Signed distance between a support-mapped core and a point (exact: a
@@ -502,24 +589,24 @@ pub(crate) fn core_contact(
         (RobotCore::Cuboid(c, iso), ObstacleCore::Point(p)) => point_contact(iso, c, p),
         (RobotCore::Cuboid(c, iso), ObstacleCore::Segment(s)) => {
             let sides = (Side::Cuboid(c, iso), Side::Segment(s));
-            support_contact(iso, c, &id, s, warm, Some(sides))
+            own_support_contact(iso, c, &id, s, warm, Some(sides))
         }
         (RobotCore::Cuboid(c, iso), ObstacleCore::Parallelogram(g)) => {
-            support_contact(iso, c, &id, g, warm, None)
+            own_support_contact(iso, c, &id, g, warm, None)
         }
         (RobotCore::Cuboid(c, iso), ObstacleCore::Cuboid(_, c2, iso2)) => {
             let sides = (Side::Cuboid(c, iso), Side::Cuboid(c2, iso2));
-            support_contact(iso, c, iso2, c2, warm, Some(sides))
+            own_support_contact(iso, c, iso2, c2, warm, Some(sides))
         }
         (RobotCore::Cuboid(c, iso), ObstacleCore::Prism(g)) => {
-            support_contact(iso, c, &id, g, warm, None)
+            own_support_contact(iso, c, &id, g, warm, None)
         }
         (RobotCore::Hull(h, iso), ObstacleCore::Point(p)) => {
             // GJK on the hull and the point (warm-started, EPA inside);
             // parry's projection for a point on the surface, where GJK
             // knows no direction and the feature normal answers.
             let at = Isometry3::translation(p.x, p.y, p.z);
-            support_contact(
+            own_support_contact(
                 iso,
                 *h,
                 &at,
@@ -532,17 +619,17 @@ pub(crate) fn core_contact(
         }
         (RobotCore::Hull(h, iso), ObstacleCore::Segment(s)) => {
             let sides = (Side::Hull(h, iso), Side::Segment(s));
-            support_contact(iso, *h, &id, s, warm, Some(sides))
+            own_support_contact(iso, *h, &id, s, warm, Some(sides))
         }
         (RobotCore::Hull(h, iso), ObstacleCore::Parallelogram(g)) => {
-            support_contact(iso, *h, &id, g, warm, None)
+            own_support_contact(iso, *h, &id, g, warm, None)
         }
         (RobotCore::Hull(h, iso), ObstacleCore::Cuboid(_, c2, iso2)) => {
             let sides = (Side::Hull(h, iso), Side::Cuboid(c2, iso2));
-            support_contact(iso, *h, iso2, c2, warm, Some(sides))
+            own_support_contact(iso, *h, iso2, c2, warm, Some(sides))
         }
         (RobotCore::Hull(h, iso), ObstacleCore::Prism(g)) => {
-            support_contact(iso, *h, &id, g, warm, None)
+            own_support_contact(iso, *h, &id, g, warm, None)
         }
     };
     found.unwrap_or_else(|| degenerate_overlap(robot))
@@ -560,8 +647,14 @@ pub(crate) fn robot_robot_contact(
         return segment_segment(&a.a, &a.b, &b.a, &b.b);
     }
     let ((a, iso_a), (b, iso_b)) = (robot.local(), other.local());
+    if matches!(robot, RobotCore::Segment(_)) || matches!(other, RobotCore::Segment(_)) {
+        // A capsule part's segment lives in world coordinates, which move
+        // with the pose: its points of the last query are no points of it
+        // now, so they are no valid start.
+        warm.start.count = 0;
+    }
     let sides = (Side::of_robot(robot), Side::of_robot(other));
-    support_contact(&iso_a, &a, &iso_b, &b, warm, Some(sides))
+    own_support_contact(&iso_a, &a, &iso_b, &b, warm, Some(sides))
         .unwrap_or_else(|| degenerate_overlap(robot))
 }
 
@@ -697,5 +790,325 @@ mod tests {
         }
         assert!(compared > 300, "{compared} overlapping cases");
         eprintln!("facet depth vs EPA: {compared} overlaps, worst difference {worst:.2e} m");
+    }
+
+    /// The project's GJK against parry's on random pairs of the Panda's
+    /// hulls, boxes and segments, cold and warm-started from the same
+    /// pair's query at a nearby pose: the same verdict (apart or overlapping) and, apart,
+    /// the same distance to 1e-9 m with witnesses one distance apart along
+    /// the normal; overlapping, the same depth (to 1e-9 m where the
+    /// separating axes decide both; two hulls go through parry's EPA from
+    /// the two GJKs' different final simplices, which agree to EPA's own
+    /// accuracy only, 1e-3 m here).
+    #[test]
+    fn own_gjk_matches_parry() {
+        let model = Model::panda();
+        let hulls: Vec<Hull> = model
+            .meshes
+            .iter()
+            .map(|m| {
+                let p: Vec<Point3<f64>> = m.vertices.iter().map(|v| Point3::from(*v)).collect();
+                Hull::new(&p).unwrap()
+            })
+            .collect();
+        let mut rand = rng(0x1234_5678_9abc_def1);
+        let (mut apart, mut overlapping, mut worst, mut worst_epa) = (0, 0, 0.0f64, 0.0f64);
+        let mut epa = EpaBuffers::default();
+        for k in 0..4000 {
+            let mut pose = |scale: f64| {
+                Isometry3::from_parts(
+                    nalgebra::Translation3::new(rand() * scale, rand() * scale, rand() * scale),
+                    UnitQuaternion::from_scaled_axis(Vector3::new(rand(), rand(), rand()) * 3.0),
+                )
+            };
+            let iso1 = pose(0.05);
+            let iso2 = pose(0.18);
+            // The same pair at a nearby pose before (the warm start's).
+            let nudge = pose(0.01);
+            let nudge = Isometry3::from_parts(
+                nudge.translation,
+                UnitQuaternion::from_scaled_axis(nudge.rotation.scaled_axis() * 0.02),
+            );
+            let prev1 = nudge * iso1;
+            let h1 = &hulls[k % hulls.len()];
+            let h2 = &hulls[(k / hulls.len() + 3) % hulls.len()];
+            let cuboid = Cuboid::new(Vector3::new(0.02, 0.03, 0.05));
+            let seg = Segment::new(Point3::new(-0.1, 0.0, 0.0), Point3::new(0.1, 0.02, 0.0));
+            let kind = k % 4;
+            // The segment is fixed in the world (an obstacle's core).
+            let seg = Segment::new(iso2 * seg.a, iso2 * seg.b);
+            let run = |own: bool,
+                       iso1: &Isometry3<f64>,
+                       start: &mut ContactStart,
+                       epa: &mut EpaBuffers| {
+                let iso1 = *iso1;
+                let warm = Warm { start, epa };
+                let id = Isometry3::identity();
+                match kind {
+                    0 => {
+                        let sides = (Side::Hull(h1, &iso1), Side::Hull(h2, &iso2));
+                        if own {
+                            own_support_contact(&iso1, h1, &iso2, h2, warm, Some(sides))
+                        } else {
+                            support_contact(&iso1, h1, &iso2, h2, warm, Some(sides))
+                        }
+                    }
+                    1 => {
+                        let sides = (Side::Hull(h1, &iso1), Side::Cuboid(&cuboid, &iso2));
+                        if own {
+                            own_support_contact(&iso1, h1, &iso2, &cuboid, warm, Some(sides))
+                        } else {
+                            support_contact(&iso1, h1, &iso2, &cuboid, warm, Some(sides))
+                        }
+                    }
+                    2 => {
+                        let c1 = Cuboid::new(Vector3::new(0.04, 0.01, 0.03));
+                        let sides = (Side::Cuboid(&c1, &iso1), Side::Cuboid(&cuboid, &iso2));
+                        if own {
+                            own_support_contact(&iso1, &c1, &iso2, &cuboid, warm, Some(sides))
+                        } else {
+                            support_contact(&iso1, &c1, &iso2, &cuboid, warm, Some(sides))
+                        }
+                    }
+                    _ => {
+                        let sides = (Side::Hull(h1, &iso1), Side::Segment(&seg));
+                        if own {
+                            own_support_contact(&iso1, h1, &id, &seg, warm, Some(sides))
+                        } else {
+                            support_contact(&iso1, h1, &id, &seg, warm, Some(sides))
+                        }
+                    }
+                }
+            };
+            let reference = run(
+                false,
+                &iso1,
+                &mut ContactStart::none(),
+                &mut EpaBuffers::default(),
+            );
+            let cold = run(true, &iso1, &mut ContactStart::none(), &mut epa);
+            // Warm: the same pair queried at the nearby pose first.
+            let mut start = ContactStart::none();
+            run(true, &prev1, &mut start, &mut epa);
+            let warm = run(true, &iso1, &mut start, &mut epa);
+            let (Some(r), Some(c), Some(w)) = (reference, cold, warm) else {
+                panic!("case {k}: no answer {reference:?} {cold:?} {warm:?}");
+            };
+            for (label, x) in [("cold", c), ("warm", w)] {
+                assert!(
+                    (x.normal.norm() - 1.0).abs() < 1e-9,
+                    "case {k} {label}: {x:?}"
+                );
+                let along = x.obstacle - x.robot;
+                assert!(
+                    (along - x.normal * x.dist).norm() < 1e-9,
+                    "case {k} {label}: {x:?}"
+                );
+                if r.dist.abs() < 1e-9 {
+                    continue; // touching: either verdict
+                }
+                assert_eq!(
+                    x.dist > 0.0,
+                    r.dist > 0.0,
+                    "case {k} {label}: {x:?} vs {r:?}"
+                );
+                let err = (x.dist - r.dist).abs();
+                // Two overlapping hulls: parry's EPA from different
+                // simplices, which stops within its tolerance.
+                let by_epa = r.dist < 0.0 && kind == 0;
+                let tolerance = if by_epa { 1e-3 } else { 1e-9 };
+                assert!(
+                    err < tolerance,
+                    "case {k} ({kind}) {label}: {x:?} vs parry {r:?}"
+                );
+                if by_epa {
+                    worst_epa = worst_epa.max(err);
+                } else {
+                    worst = worst.max(err);
+                }
+            }
+            if r.dist > 0.0 {
+                apart += 1;
+            } else {
+                overlapping += 1;
+            }
+        }
+        assert!(
+            apart > 1000 && overlapping > 500,
+            "{apart} apart, {overlapping} overlapping"
+        );
+        eprintln!(
+            "own GJK vs parry: {apart} apart, {overlapping} overlapping, worst {worst:.2e} m (hull-hull EPA {worst_epa:.2e} m)"
+        );
+    }
+
+    /// A large box (a floor slab) under a hull and a long segment through
+    /// it: the depth by the box's faces ([`box_face_penetration`], where it
+    /// applies) and by the segment's separating axes equals EPA's (parry)
+    /// to 1e-7 m, with witnesses one depth apart along the normal; where the
+    /// face rule does not apply, the answer is EPA's itself.
+    #[test]
+    fn large_box_and_long_segment_depths_match_epa() {
+        let model = Model::panda();
+        let mut by_rule = [0usize; 2];
+        let mut compared = 0;
+        let (mut worst, mut epa_gap) = (0.0f64, 0.0f64);
+        for name in ["panda_link5", "panda_link2", "panda_hand"] {
+            let mesh = model
+                .meshes
+                .iter()
+                .find(|m| m.name.starts_with(name))
+                .unwrap();
+            let points: Vec<Point3<f64>> = mesh.vertices.iter().map(|v| Point3::from(*v)).collect();
+            let hull = Hull::new(&points).unwrap();
+            let mut rand = rng(0x5851_f42d_4c95_7f2d);
+            for k in 0..1500 {
+                let mut rotation =
+                    || UnitQuaternion::from_scaled_axis(Vector3::new(rand(), rand(), rand()) * 3.0);
+                let hull_iso =
+                    Isometry3::from_parts(nalgebra::Translation3::new(0.1, -0.2, 0.3), rotation());
+                let q = rotation();
+                let robot = RobotCore::Hull(&hull, hull_iso);
+                let (obstacle, which) = if k % 2 == 0 {
+                    // The slab's top face `depth` above the hull's lowest
+                    // point along its normal, shifted sideways.
+                    let half = Vector3::new(1.0, 0.8, 0.04);
+                    let n = q * Vector3::z();
+                    let deepest = hull_iso * hull.local_support_point(&(hull_iso.inverse() * -n));
+                    let depth = 0.07 * rand().abs() + 1e-4;
+                    let side = q * Vector3::new(rand() * 0.5, rand() * 0.5, 0.0);
+                    let centre = deepest + n * (depth - half.z) + side;
+                    let iso = Isometry3::from_parts(centre.coords.into(), q);
+                    (
+                        ObstacleCore::Cuboid(
+                            OrientedBox::new(
+                                centre.coords,
+                                q.to_rotation_matrix().into_inner(),
+                                half,
+                            ),
+                            Cuboid::new(half),
+                            iso,
+                        ),
+                        0,
+                    )
+                } else {
+                    // A 1.2 m segment through a point near the hull's centre.
+                    let centre = hull_iso * hull.points()[k % hull.points().len()]
+                        + Vector3::new(rand(), rand(), rand()) * 0.03;
+                    let d = q * Vector3::x() * 0.6;
+                    (
+                        ObstacleCore::Segment(Segment::new(centre - d, centre + d)),
+                        1,
+                    )
+                };
+                let sides = match &obstacle {
+                    ObstacleCore::Cuboid(_, c, iso2) => {
+                        (Side::Hull(&hull, &hull_iso), Side::Cuboid(c, iso2))
+                    }
+                    ObstacleCore::Segment(seg) => {
+                        (Side::Hull(&hull, &hull_iso), Side::Segment(seg))
+                    }
+                    _ => unreachable!(),
+                };
+                let (Some(facets), Some(epa)) = both(&robot, &obstacle, Some(sides)) else {
+                    continue;
+                };
+                if epa.dist >= 0.0 {
+                    continue;
+                }
+                compared += 1;
+                let direct = facet_overlap(&sides.0, &sides.1, &mut FacetScratch::default());
+                if let Some(d) = direct {
+                    assert_eq!(d, facets, "case {k}: the rule answered");
+                    by_rule[which] += 1;
+                } else {
+                    assert_eq!(facets, epa, "case {k}: EPA answered");
+                    continue;
+                }
+                // EPA's polytope grows inside the Minkowski difference: its
+                // depth is at most the exact one (and it may stop short).
+                assert!(
+                    epa.dist >= facets.dist - 1e-9,
+                    "case {k}: {facets:?} {epa:?}"
+                );
+                epa_gap = epa_gap.max(epa.dist - facets.dist);
+                // The reference: every separating axis of the two solids
+                // (hull faces, box faces, all edge crossings), unpruned.
+                let reference = match &obstacle {
+                    ObstacleCore::Cuboid(_, c, iso2) => {
+                        let r = hull_iso.rotation.to_rotation_matrix().into_inner();
+                        let axes = iso2.rotation.to_rotation_matrix().into_inner();
+                        let b = BoxLike {
+                            centre: r
+                                .tr_mul(&(iso2.translation.vector - hull_iso.translation.vector)),
+                            axes: r.tr_mul(&axes),
+                            half: c.half_extents,
+                        };
+                        all_axes_depth(&hull, &b)
+                    }
+                    // The segment's own answer is the separating axes:
+                    // EPA is the reference (to its tolerance).
+                    _ => -epa.dist,
+                };
+                let err = (facets.dist + reference).abs();
+                worst = worst.max(err);
+                assert!(
+                    err < 1e-7,
+                    "case {k} ({which}, {name}): rule {facets:?} reference {reference}"
+                );
+                assert!((facets.normal.norm() - 1.0).abs() < 1e-12);
+                let along = facets.obstacle - facets.robot;
+                assert!(
+                    (along - facets.normal * facets.dist).norm() < 1e-12,
+                    "{facets:?}"
+                );
+            }
+        }
+        assert!(
+            by_rule[0] > 300 && by_rule[1] > 300,
+            "{by_rule:?} of {compared}"
+        );
+        eprintln!(
+            "large box / long segment: {compared} overlaps, {by_rule:?} by faces / axes, worst difference {worst:.2e} m, EPA short by up to {epa_gap:.2e} m"
+        );
+    }
+
+    /// The depth of a box in a hull over every separating axis (no
+    /// pruning): the smallest of `h_A(u) + h_B(−u)` over the hull's face
+    /// normals, the box's and the crossings of every hull edge's arc with
+    /// the box's three great circles, each support value by a scan of the
+    /// hull's vertices.
+    fn all_axes_depth(hull: &Hull, b: &BoxLike) -> f64 {
+        let facets = hull.facets().unwrap();
+        let pts = hull.points();
+        let h_a = |u: &Vector3<f64>| {
+            pts.iter()
+                .map(|p| p.coords.dot(u))
+                .fold(f64::NEG_INFINITY, f64::max)
+        };
+        let h_b_minus = |u: &Vector3<f64>| {
+            -u.dot(&b.centre)
+                + (0..3)
+                    .map(|i| b.half[i] * u.dot(&b.axes.column(i)).abs())
+                    .sum::<f64>()
+        };
+        let g = |u: &Vector3<f64>| h_a(u) + h_b_minus(u);
+        let mut best = f64::INFINITY;
+        for n in facets.normals() {
+            best = best.min(g(n));
+        }
+        for i in 0..3 {
+            let r = b.axes.column(i).into_owned();
+            best = best.min(g(&r)).min(g(&-r));
+            for [f1, f2] in facets.edge_faces() {
+                let (n1, n2) = (facets.normals()[f1 as usize], facets.normals()[f2 as usize]);
+                let (s1, s2) = (n1.dot(&r), n2.dot(&r));
+                if s1 * s2 < 0.0 {
+                    let u = (n2 * s1.abs() + n1 * s2.abs()).normalize();
+                    best = best.min(g(&u));
+                }
+            }
+        }
+        best
     }
 }

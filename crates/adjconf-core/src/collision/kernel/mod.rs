@@ -26,13 +26,16 @@
 //! is where EPA, which needs a volume, used to give up.
 
 mod cuboid;
+pub(crate) mod gjk;
 mod parallelogram;
 mod polytope;
 mod segment;
 
 pub(crate) use cuboid::{segment_box, OrientedBox};
 pub(crate) use parallelogram::{segment_parallelogram, Parallelogram};
-pub(crate) use polytope::{box_penetration, BoxFacets, BoxLike, FacetScratch, Facets, Overlap};
+pub(crate) use polytope::{
+    box_face_penetration, box_penetration, BoxFacets, BoxLike, FacetScratch, Facets, Overlap,
+};
 pub(crate) use segment::{
     any_normal, segment_point, segment_point_distance, segment_segment, segment_segment_distance,
 };

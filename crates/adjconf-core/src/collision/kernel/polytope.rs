@@ -177,6 +177,18 @@ impl Facets {
         }
     }
 
+    /// The unit outward face normals (tests: reference depths).
+    #[cfg(test)]
+    pub(crate) fn normals(&self) -> &[Vector3<f64>] {
+        &self.normals
+    }
+
+    /// Each edge's two faces (tests: reference depths).
+    #[cfg(test)]
+    pub(crate) fn edge_faces(&self) -> impl Iterator<Item = [u32; 2]> + '_ {
+        self.edges.iter().map(|e| e.faces)
+    }
+
     /// The largest distance of a vertex from the vertices' centroid: a
     /// box-like solid much larger than this reaches every face (see
     /// [`box_penetration`]'s pruning), where EPA is the cheaper answer.
@@ -330,20 +342,26 @@ pub(crate) fn box_penetration(
     // reach: a face's value is at most ρ_f + |h| (|Σ h_i n·R_i| ≤ |h|), so
     // none beyond the smallest ρ so far plus |h| can win.
     let reach = h.norm();
+    // One tight pass for the distances (no branch but the minimum's), a
+    // second for the faces within reach of the final minimum.
+    let faces = a.offsets.len();
     rho.clear();
-    near.clear();
+    rho.extend((0..faces).map(|f| a.offsets[f] - (a.nx[f] * c.x + a.ny[f] * c.y + a.nz[f] * c.z)));
     let (mut nearest, mut rho_min) = (0, f64::INFINITY);
-    for f in 0..a.offsets.len() {
-        let v = a.offsets[f] - (a.nx[f] * c.x + a.ny[f] * c.y + a.nz[f] * c.z);
-        rho.push(v);
+    for (f, &v) in rho.iter().enumerate() {
         if v < rho_min {
             rho_min = v;
             nearest = f;
         }
-        if v <= rho_min + reach {
-            near.push(f as u32);
-        }
     }
+    near.clear();
+    let limit = rho_min + reach;
+    near.extend(
+        rho.iter()
+            .enumerate()
+            .filter(|&(_, &v)| v <= limit)
+            .map(|(f, _)| f as u32),
+    );
     let box_terms =
         |u: &Vector3<f64>| h.x * u.dot(&r0).abs() + h.y * u.dot(&r1).abs() + h.z * u.dot(&r2).abs();
     let mut best = Best::Face(nearest);
@@ -471,6 +489,109 @@ pub(crate) fn box_penetration(
             }
         }
     }
+}
+
+/// The exact penetration of a convex solid `A` (by its support points)
+/// into a box `B` when `B`'s faces alone decide it, in `A`'s frame (the
+/// [`Overlap`] convention: `u` is the direction out of `A` along which `B`
+/// leaves, `on_a − on_b = depth · u`); `None` when neither rule below
+/// applies (then the caller needs another method). Both rules use the same
+/// six support points of `A`, along `±R_i` (`B`'s axes); docs/collision.md,
+/// "A solid under the faces of a large box", has the proofs.
+///
+/// - **Slab**: along axis `k`, `A` leaves the slab `|R_k·(x − c)| ≤ h_k`
+///   by the shorter of the pushes up and down,
+///   `d_k = min(R_k·c + h_k + h_A(−R_k), h_A(R_k) − R_k·c + h_k)`, which is
+///   the depth of `A` in that infinite slab (their Minkowski difference is a
+///   slab along `R_k`). `B` lies in the slab, so `δ ≤ d_k`; and when `A`'s
+///   extent along each other axis `j` stays within `B`'s by `d_k`
+///   (`h_A(±R_j) ∓ R_j·c + d_k ≤ h_j`), every translation shorter than `d_k`
+///   leaves a point of the slab in `A` that is also within `B`'s side
+///   planes: `δ ≥ d_k`, so `δ = d_k`. A floor slab under a link.
+/// - **Face**: for a face `f` of `B` (normal `n_f`), `p_f` the point of `A`
+///   deepest below it (support along `−n_f`) and `d_f = h_B(n_f) − n_f·p_f`
+///   (an upper bound of `δ`: the push `d_f·n_f` separates). For the face of
+///   the smallest `d_f`, if `p_f` is no nearer any other face plane of `B`
+///   (`h_B(n_g) − n_g·p_f ≥ d_f`), the ball of radius `d_f` about `p_f` lies
+///   in `B`, so every shorter translation leaves `p_f` inside `B`: `δ = d_f`.
+///
+/// Six support points of `A` and a few dozen flops: the answer for a large
+/// box, where the separating axes of [`box_penetration`] would reach every
+/// face and edge of `A`.
+pub(crate) fn box_face_penetration(
+    support_a: impl Fn(&Vector3<f64>) -> Point3<f64>,
+    b: &BoxLike,
+) -> Option<Overlap> {
+    let (c, h) = (&b.centre, &b.half);
+    let axis = |i: usize| b.axes.column(i).into_owned();
+    // Per axis i: the points of A farthest along +R_i and −R_i, and A's
+    // extent beyond B's centre plane on each side, R_i·(p − c).
+    let mut high = [Point3::origin(); 3];
+    let mut low = [Point3::origin(); 3];
+    let mut above = [0.0; 3]; // max over A of R_i·(x − c)
+    let mut below = [0.0; 3]; // max over A of −R_i·(x − c)
+    for i in 0..3 {
+        let r = axis(i);
+        high[i] = support_a(&r);
+        low[i] = support_a(&-r);
+        let rc = r.dot(c);
+        above[i] = r.dot(&high[i].coords) - rc;
+        below[i] = rc - r.dot(&low[i].coords);
+    }
+    let mut best: Option<Overlap> = None;
+    let mut consider = |o: Overlap| {
+        if o.depth.is_finite() && o.depth > 0.0 && best.is_none_or(|b| o.depth < b.depth) {
+            best = Some(o);
+        }
+    };
+    // Face k = (axis i, sign s): normal s·R_i, offset h_B = s·R_i·c + h_i;
+    // A's deepest point below it and the push that lifts A out.
+    for i in 0..3 {
+        let r = axis(i);
+        // Up: out through +R_i (A moves along +R_i, B leaves along −R_i).
+        let up = h[i] + below[i];
+        let down = h[i] + above[i];
+        let sides_hold = |d: f64| {
+            (0..3)
+                .filter(|&j| j != i)
+                .all(|j| above[j] + d <= h[j] && below[j] + d <= h[j])
+        };
+        let (d, u, p) = if up <= down {
+            (up, -r, low[i])
+        } else {
+            (down, r, high[i])
+        };
+        if sides_hold(d) {
+            consider(Overlap {
+                depth: d,
+                u,
+                on_a: p,
+                on_b: p - u * d,
+            });
+        }
+        // The face rule for both faces of this axis.
+        for (d, u, p) in [(up, -r, low[i]), (down, r, high[i])] {
+            // p's distance to every face plane of B: h_j ∓ R_j·(p − c).
+            let proven = (0..3).all(|j| {
+                let x = axis(j).dot(&(p.coords - c));
+                let (to_plus, to_minus) = (h[j] - x, h[j] + x);
+                // The face itself is at distance d; every other one no nearer.
+                let own = j == i;
+                let plus_ok = (own && u == -axis(j)) || to_plus >= d;
+                let minus_ok = (own && u == axis(j)) || to_minus >= d;
+                plus_ok && minus_ok
+            });
+            if proven {
+                consider(Overlap {
+                    depth: d,
+                    u,
+                    on_a: p,
+                    on_b: p - u * d,
+                });
+            }
+        }
+    }
+    best
 }
 
 #[cfg(test)]
