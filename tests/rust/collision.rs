@@ -1009,3 +1009,57 @@ fn bad_configurations_are_rejected_naming_the_argument() {
         "scene",
     );
 }
+
+/// The queries keep each pair's last GJK simplex as the next start. A
+/// planar arm's link segments against polygon prisms (the doggett table
+/// and box) along a slow sweep, across far jumps and back: the kept-start
+/// clearance equals a first query's (fresh buffers) to GJK's tolerance, so
+/// a start from the link's earlier pose never leaks into the answer.
+#[test]
+fn warm_started_polygon_clearance_equals_a_cold_query() {
+    let model = Model::planar2r(&Planar2rParams {
+        link_radius: 0.1,
+        ..Planar2rParams::default()
+    })
+    .unwrap();
+    let obstacles = vec![
+        Obstacle::Polygon(
+            Polygon::new(
+                "table",
+                &[[5.0, -1.0], [8.0, -1.0], [8.0, -0.2], [5.0, -0.2]],
+            )
+            .unwrap(),
+        ),
+        Obstacle::Polygon(
+            Polygon::new("box", &[[5.5, -0.2], [6.5, -0.2], [6.5, 0.6], [5.5, 0.6]]).unwrap(),
+        ),
+    ];
+    let scene = Scene::new(&model, &obstacles).unwrap();
+    let mut data = Data::new(&model);
+    let mut warm = Clearances::new(&scene);
+    let sweep = |k: usize| vec![-1.2 + 0.01 * k as f64, 1.6 - 0.012 * k as f64];
+    let jump = |k: usize| vec![1.1 * (1.3 * k as f64).sin(), 2.0 * (0.7 * k as f64).cos()];
+    let poses: Vec<Vec<f64>> = (0..150)
+        .map(sweep)
+        .chain((0..40).map(jump))
+        .chain((0..150).map(sweep))
+        .collect();
+    let (mut compared, mut near) = (0, 0);
+    for q in &poses {
+        let mut cold = Clearances::new(&scene);
+        clearance(&model, &mut data, &scene, q, &mut cold).unwrap();
+        clearance(&model, &mut data, &scene, q, &mut warm).unwrap();
+        for p in 0..scene.pair_count() {
+            let (c, w) = (&cold.pairs[p], &warm.pairs[p]);
+            assert!(
+                (c.distance - w.distance).abs() <= 1e-9,
+                "pair {p} at {q:?}: cold {} warm {}",
+                c.distance,
+                w.distance
+            );
+            compared += 1;
+            near += usize::from(c.distance < 0.5);
+        }
+    }
+    assert!(compared > 1000 && near > 50, "{compared} {near}");
+}

@@ -584,6 +584,11 @@ pub(crate) fn core_contact(
         }
         (RobotCore::Segment(s), ObstacleCore::Cuboid(g, ..)) => return segment_box(&s.a, &s.b, g),
         (RobotCore::Segment(s), ObstacleCore::Prism(g)) => {
+            // The link's segment is in world coordinates, which move with
+            // the pose: the last query's points are no points of it now,
+            // so no valid start (EPA from such a simplex answered 2.7 cm
+            // off, `warm_started_polygon_clearance_equals_a_cold_query`).
+            warm.start.count = 0;
             support_contact(&id, s, &id, g, warm, None)
         }
         (RobotCore::Cuboid(c, iso), ObstacleCore::Point(p)) => point_contact(iso, c, p),
