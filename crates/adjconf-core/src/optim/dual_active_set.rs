@@ -133,7 +133,7 @@ impl DualActiveSet {
         self.factorise(p)?;
         self.load_rows(a);
         self.unconstrained_minimum(q);
-        self.set_reference(b);
+        self.set_reference(a, b);
         self.active.clear();
         self.u.clear();
         self.is_active.fill(false);
@@ -144,7 +144,7 @@ impl DualActiveSet {
         // Every addition or drop changes the active set; a cycle would
         // repeat sets, so a generous cap only stops degenerate loops.
         let mut changes_left = 10 * (n + self.rows) + 100;
-        while let Some((row, mut value)) = self.most_violated(b, m_e) {
+        while let Some((row, mut value)) = self.most_violated(a, b, m_e) {
             let mut pending = 0.0;
             loop {
                 if changes_left == 0 {
@@ -303,10 +303,20 @@ impl DualActiveSet {
         v
     }
 
-    /// Makes the current `x` the reference of the row bounds.
-    fn set_reference(&mut self, b: &[f64]) {
-        for row in 0..self.rows {
-            self.reference_value[row] = self.row_value(row, b);
+    /// Makes the current `x` the reference of the row bounds: every row's
+    /// [`row_value`](Self::row_value), computed by columns of `a` (the CSC
+    /// the rows were loaded from). Each row receives the same products in
+    /// the same order (`load_rows` lays a row's entries out by ascending
+    /// column), so the values are `row_value`'s to the bit, while the loop
+    /// runs along whole columns instead of many short rows.
+    fn set_reference(&mut self, a: &CscMatrix<f64>, b: &[f64]) {
+        let values = &mut self.reference_value;
+        values.copy_from_slice(&b[..self.rows]);
+        for (jc, &xj) in self.x.iter().enumerate() {
+            let column = a.colptr[jc]..a.colptr[jc + 1];
+            for (&row, &v) in a.rowval[column.clone()].iter().zip(&a.nzval[column]) {
+                values[row] -= v * xj;
+            }
         }
         self.reference.copy_from_slice(&self.x);
     }
@@ -315,7 +325,7 @@ impl DualActiveSet {
     /// violation tolerance, with its value. Rows whose bound from the
     /// reference point proves them satisfied are not evaluated; when more
     /// than a quarter of them must be, the reference moves to `x`.
-    fn most_violated(&mut self, b: &[f64], m_e: usize) -> Option<(usize, f64)> {
+    fn most_violated(&mut self, a: &CscMatrix<f64>, b: &[f64], m_e: usize) -> Option<(usize, f64)> {
         let moved = self
             .x
             .iter()
@@ -327,7 +337,7 @@ impl DualActiveSet {
             })
             .count();
         let moved = if 4 * uncertain > self.rows - m_e {
-            self.set_reference(b);
+            self.set_reference(a, b);
             0.0
         } else {
             moved
