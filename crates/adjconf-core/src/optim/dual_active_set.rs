@@ -546,3 +546,50 @@ impl Givens {
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The reference values by columns are `row_value`'s to the bit, on
+    /// random sparse rows with entries of mixed magnitudes.
+    #[test]
+    fn reference_by_columns_equals_row_values_to_the_bit() {
+        let mut uniform = crate::test_support::uniform(0x9e37_79b9_7f4a_7c15);
+        let (n, rows) = (13, 41);
+        let mut dense = vec![vec![0.0; n]; rows];
+        for row in dense.iter_mut() {
+            for v in row.iter_mut() {
+                let u = uniform();
+                if u < 0.4 {
+                    *v = (uniform() - 0.5) * 10f64.powi((u * 20.0) as i32 - 4);
+                }
+            }
+        }
+        let (mut colptr, mut rowval, mut nzval) = (vec![0], Vec::new(), Vec::new());
+        for jc in 0..n {
+            for (r, row) in dense.iter().enumerate() {
+                if row[jc] != 0.0 {
+                    rowval.push(r);
+                    nzval.push(row[jc]);
+                }
+            }
+            colptr.push(rowval.len());
+        }
+        let a = CscMatrix::new(rows, n, colptr, rowval, nzval);
+        let b: Vec<f64> = (0..rows).map(|_| uniform() - 0.5).collect();
+        let mut qp = DualActiveSet::new(n, rows);
+        qp.load_rows(&a);
+        for x in qp.x.iter_mut() {
+            *x = (uniform() - 0.5) * 1e3;
+        }
+        qp.set_reference(&a, &b);
+        for row in 0..rows {
+            assert_eq!(
+                qp.reference_value[row].to_bits(),
+                qp.row_value(row, &b).to_bits(),
+                "row {row}"
+            );
+        }
+    }
+}
