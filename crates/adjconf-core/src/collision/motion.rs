@@ -128,22 +128,8 @@ pub fn motion_clearance(
     profile: MotionProfile,
     options: &MotionOptions,
 ) -> Result<MotionClearance> {
-    check_inputs(model, data, scene, options)?;
-    model.check_configuration("q0", q0)?;
-    model.check_configuration("q1", q1)?;
+    let LineMotion { dq, levers, speed } = LineMotion::new(model, data, scene, q0, q1, options)?;
     let n = model.dof();
-    let dq: Vec<f64> = q0.iter().zip(q1).map(|(a, b)| b - a).collect();
-    let q_abs_max: Vec<f64> = q0
-        .iter()
-        .zip(q1)
-        .map(|(a, b)| a.abs().max(b.abs()))
-        .collect();
-    // V_i: bound of part i's displacement per unit of h.
-    let levers = levers(model, scene, &q_abs_max);
-    let speed: Vec<f64> = levers
-        .chunks(n.max(1))
-        .map(|lever| lever.iter().zip(&dq).map(|(r, d)| r * d.abs()).sum())
-        .collect();
     let local = scene
         .has_costly_pairs()
         .then(|| LocalSpeed::new(model, &levers, &dq));
@@ -409,12 +395,7 @@ impl LocalSpeed {
 }
 
 /// The checks shared by [`motion_clearance`] and [`piece_clearance`].
-pub(super) fn check_inputs(
-    model: &Model,
-    data: &Data,
-    scene: &Scene,
-    options: &MotionOptions,
-) -> Result<()> {
+fn check_inputs(model: &Model, data: &Data, scene: &Scene, options: &MotionOptions) -> Result<()> {
     scene.check_model(model)?;
     check_len("data (built for another model)", model.dof(), data.dof())?;
     if !(options.tolerance.is_finite() && options.tolerance > 0.0) {
@@ -450,11 +431,52 @@ pub(super) fn check_inputs(
     Ok(())
 }
 
+/// A motion along the joint-space line from `q0` to `q1`, checked and
+/// bounded for the advancement: `dq = q1 − q0`, each part's [`levers`]
+/// (row-major, one row of `dof` per part) and its speed bound
+/// `V_i = Σ_j lever_ij·|dq_j|`, the part's displacement per unit of the
+/// shape value `h` (both advancements along a line take these, so they
+/// step alike).
+pub(super) struct LineMotion {
+    pub dq: Vec<f64>,
+    pub levers: Vec<f64>,
+    pub speed: Vec<f64>,
+}
+
+impl LineMotion {
+    /// Checks the inputs and the end configurations, then bounds the parts.
+    pub(super) fn new(
+        model: &Model,
+        data: &Data,
+        scene: &Scene,
+        q0: &[f64],
+        q1: &[f64],
+        options: &MotionOptions,
+    ) -> Result<LineMotion> {
+        check_inputs(model, data, scene, options)?;
+        model.check_configuration("q0", q0)?;
+        model.check_configuration("q1", q1)?;
+        let n = model.dof();
+        let dq: Vec<f64> = q0.iter().zip(q1).map(|(a, b)| b - a).collect();
+        let q_abs_max: Vec<f64> = q0
+            .iter()
+            .zip(q1)
+            .map(|(a, b)| a.abs().max(b.abs()))
+            .collect();
+        let levers = levers(model, scene, &q_abs_max);
+        let speed: Vec<f64> = levers
+            .chunks(n.max(1))
+            .map(|lever| lever.iter().zip(&dq).map(|(r, d)| r * d.abs()).sum())
+            .collect();
+        Ok(LineMotion { dq, levers, speed })
+    }
+}
+
 /// `R_ij`, row-major parts × n: a bound of the distance of part `i`'s core
 /// from joint `j`'s axis (revolute; 1 for prismatic), 0 for the joints after
 /// the part's body. `q_abs_max` bounds `|q|` along the motion (the reach of
 /// prismatic joints grows with it).
-pub(super) fn levers(model: &Model, scene: &Scene, q_abs_max: &[f64]) -> Vec<f64> {
+fn levers(model: &Model, scene: &Scene, q_abs_max: &[f64]) -> Vec<f64> {
     let n = model.dof();
     let mut levers = vec![0.0; scene.parts().len() * n];
     for (i, row) in levers.chunks_mut(n.max(1)).enumerate() {

@@ -6,7 +6,7 @@
 
 use super::clearance::{pair_clearance, part_clearance, PairStarts};
 use super::kernel::{segment_point_distance, segment_segment_distance};
-use super::motion::{check_inputs, levers};
+use super::motion::LineMotion;
 use super::shape::{ObstacleCore, RobotCore};
 use super::{
     min_clearance, motion_clearance, MotionClearance, MotionOptions, MotionProfile, Obstacle, Scene,
@@ -111,25 +111,11 @@ fn closed_form_counted(
     q1: &[f64],
     options: &MotionOptions,
 ) -> Result<(MotionClearance, usize)> {
-    check_inputs(model, data, scene, options)?;
-    model.check_configuration("q0", q0)?;
-    model.check_configuration("q1", q1)?;
+    let LineMotion { dq, speed, .. } = LineMotion::new(model, data, scene, q0, q1, options)?;
     let profile = MotionProfile::Cubic;
     let n = model.dof();
     let parts = scene.parts().len();
     let m = scene.obstacles().len();
-    let dq: Vec<f64> = q0.iter().zip(q1).map(|(a, b)| b - a).collect();
-    let q_abs_max: Vec<f64> = q0
-        .iter()
-        .zip(q1)
-        .map(|(a, b)| a.abs().max(b.abs()))
-        .collect();
-    // V_i exactly as `motion_clearance` computes it.
-    let levers = levers(model, scene, &q_abs_max);
-    let speed: Vec<f64> = levers
-        .chunks(n.max(1))
-        .map(|lever| lever.iter().zip(&dq).map(|(r, d)| r * d.abs()).sum())
-        .collect();
     let mut result = MotionClearance {
         distance: f64::INFINITY,
         s: 0.0,
