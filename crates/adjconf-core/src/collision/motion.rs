@@ -116,6 +116,20 @@ pub struct MotionClearance {
     pub complete: bool,
 }
 
+impl MotionClearance {
+    /// Before the first pose: no clearance found (`+∞`), nothing covered
+    /// yet but nothing stopped either.
+    pub(super) fn nothing_yet() -> MotionClearance {
+        MotionClearance {
+            distance: f64::INFINITY,
+            s: 0.0,
+            pair: None,
+            poses: 0,
+            complete: true,
+        }
+    }
+}
+
 /// The minimum clearance along the motion from `q0` to `q1` with time law
 /// `profile`, by conservative advancement (see the module docs of `collision::motion`).
 /// Allocates only its per-call bounds (one vector per part).
@@ -535,13 +549,7 @@ fn advance(
     // was computed at: lowered by how far its parts may have moved since,
     // it is still a lower bound, and stands while it is far enough.
     let mut carried = vec![(f64::NEG_INFINITY, 0.0); scene.pair_count()];
-    let mut result = MotionClearance {
-        distance: f64::INFINITY,
-        s: 0.0,
-        pair: None,
-        poses: 0,
-        complete: true,
-    };
+    let mut result = MotionClearance::nothing_yet();
     if scene.pair_count() == 0 {
         return Ok(result);
     }

@@ -116,13 +116,7 @@ fn closed_form_counted(
     let n = model.dof();
     let parts = scene.parts().len();
     let m = scene.obstacles().len();
-    let mut result = MotionClearance {
-        distance: f64::INFINITY,
-        s: 0.0,
-        pair: None,
-        poses: 0,
-        complete: true,
-    };
+    let mut result = MotionClearance::nothing_yet();
     if scene.pair_count() == 0 {
         return Ok((result, 0));
     }
