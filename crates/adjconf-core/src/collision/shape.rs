@@ -142,6 +142,16 @@ impl SupportMap for LocalCore<'_> {
 }
 
 impl<'s> RobotCore<'s> {
+    /// Whether a GJK start kept from an earlier pose is still made of
+    /// points of this core. A box and a hull keep theirs in their own
+    /// frame, which moves with them; a capsule part's segment lives in
+    /// world coordinates, which move with the pose, so the last query's
+    /// points are no points of it now (EPA from such a simplex answered an
+    /// overlap 2.7 cm off, `warm_started_polygon_clearance_equals_a_cold_query`).
+    fn keeps_start(&self) -> bool {
+        !matches!(self, RobotCore::Segment(_))
+    }
+
     /// The core in its own frame, and that frame.
     fn local(&self) -> (LocalCore<'_>, Isometry3<f64>) {
         match self {
@@ -573,6 +583,9 @@ pub(crate) fn core_contact(
     obstacle: &ObstacleCore,
     warm: Warm<'_>,
 ) -> CoreContact {
+    if !robot.keeps_start() {
+        warm.start.count = 0;
+    }
     let id = Isometry3::identity();
     let found = match (robot, obstacle) {
         (RobotCore::Segment(s), ObstacleCore::Point(p)) => return segment_point(&s.a, &s.b, p),
@@ -584,11 +597,6 @@ pub(crate) fn core_contact(
         }
         (RobotCore::Segment(s), ObstacleCore::Cuboid(g, ..)) => return segment_box(&s.a, &s.b, g),
         (RobotCore::Segment(s), ObstacleCore::Prism(g)) => {
-            // The link's segment is in world coordinates, which move with
-            // the pose: the last query's points are no points of it now,
-            // so no valid start (EPA from such a simplex answered 2.7 cm
-            // off, `warm_started_polygon_clearance_equals_a_cold_query`).
-            warm.start.count = 0;
             support_contact(&id, s, &id, g, warm, None)
         }
         (RobotCore::Cuboid(c, iso), ObstacleCore::Point(p)) => point_contact(iso, c, p),
@@ -652,10 +660,7 @@ pub(crate) fn robot_robot_contact(
         return segment_segment(&a.a, &a.b, &b.a, &b.b);
     }
     let ((a, iso_a), (b, iso_b)) = (robot.local(), other.local());
-    if matches!(robot, RobotCore::Segment(_)) || matches!(other, RobotCore::Segment(_)) {
-        // A capsule part's segment lives in world coordinates, which move
-        // with the pose: its points of the last query are no points of it
-        // now, so they are no valid start.
+    if !robot.keeps_start() || !other.keeps_start() {
         warm.start.count = 0;
     }
     let sides = (Side::of_robot(robot), Side::of_robot(other));
