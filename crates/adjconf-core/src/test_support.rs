@@ -1,5 +1,7 @@
 //! What the unit tests share.
 
+use crate::model::Model;
+
 /// A seeded xorshift stream of uniform numbers in `[0, 1)`: random
 /// configurations and clouds that are the same on every run and machine.
 pub(crate) fn uniform(seed: u64) -> impl FnMut() -> f64 {
@@ -10,4 +12,38 @@ pub(crate) fn uniform(seed: u64) -> impl FnMut() -> f64 {
         state ^= state << 17;
         (state >> 11) as f64 / (1u64 << 53) as f64
     }
+}
+
+/// A random configuration of `model` within its limits (and ±3 rad), one
+/// draw of `uniform` per joint.
+pub(crate) fn random_configuration(model: &Model, uniform: &mut impl FnMut() -> f64) -> Vec<f64> {
+    model
+        .joints
+        .iter()
+        .map(|j| {
+            let [lo, hi] = j.limits;
+            let (lo, hi) = (lo.max(-3.0), hi.min(3.0));
+            lo + (hi - lo) * uniform()
+        })
+        .collect()
+}
+
+/// A random motion `q0 → q1` of `model`: `q0` a [`random_configuration`],
+/// `q1` up to `reach` from it in each joint, clamped to the limits.
+pub(crate) fn random_motion(
+    model: &Model,
+    uniform: &mut impl FnMut() -> f64,
+    reach: f64,
+) -> (Vec<f64>, Vec<f64>) {
+    let q0 = random_configuration(model, uniform);
+    let q1 = model
+        .joints
+        .iter()
+        .zip(&q0)
+        .map(|(j, a)| {
+            let [lo, hi] = j.limits;
+            (a + reach * (2.0 * uniform() - 1.0)).clamp(lo, hi)
+        })
+        .collect();
+    (q0, q1)
 }

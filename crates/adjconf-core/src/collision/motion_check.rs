@@ -360,6 +360,7 @@ pub fn dense_clearance(
 mod tests {
     use super::*;
     use crate::scenario::{builtin, Scenario};
+    use crate::test_support::{random_configuration, random_motion};
 
     /// `pair_distance_at` is `pair_clearance`'s distance to the bit for
     /// every pair (capsules, boxes, hulls, self pairs) of every builtin
@@ -374,14 +375,7 @@ mod tests {
             let model = &scenario.model;
             let mut data = Data::new(model);
             for _ in 0..30 {
-                let q: Vec<f64> = model
-                    .joints
-                    .iter()
-                    .map(|j| {
-                        let (lo, hi) = (j.limits[0].max(-3.0), j.limits[1].min(3.0));
-                        lo + (hi - lo) * uniform()
-                    })
-                    .collect();
+                let q = random_configuration(model, &mut uniform);
                 forward_kinematics(model, &mut data, &q).unwrap();
                 let m = scene.obstacles().len();
                 for part in 0..scene.parts().len() {
@@ -426,22 +420,7 @@ mod tests {
             let mut data = Data::new(model);
             for trial in 0..40 {
                 let reach = [0.05, 0.3, 1.5][trial % 3];
-                let q0: Vec<f64> = model
-                    .joints
-                    .iter()
-                    .map(|j| {
-                        let (lo, hi) = (j.limits[0].max(-3.0), j.limits[1].min(3.0));
-                        lo + (hi - lo) * uniform()
-                    })
-                    .collect();
-                let q1: Vec<f64> = model
-                    .joints
-                    .iter()
-                    .zip(&q0)
-                    .map(|(j, a)| {
-                        (a + reach * (2.0 * uniform() - 1.0)).clamp(j.limits[0], j.limits[1])
-                    })
-                    .collect();
+                let (q0, q1) = random_motion(model, &mut uniform, reach);
                 for (margin, max_poses) in [(0.0, 100_000), (0.05, 100_000), (0.0, 7)] {
                     let options = MotionOptions {
                         tolerance: ADVANCEMENT_TOLERANCE,

@@ -424,35 +424,7 @@ mod tests {
     use super::*;
     use crate::collision::{dense_clearance, Obstacle};
     use crate::scenario::{builtin, Scenario};
-
-    /// A random motion `q0 → q1` of `model`: `q0` within its limits (and
-    /// ±3 rad), `q1` up to `reach` from it in each joint, clamped to the
-    /// limits.
-    fn random_motion(
-        model: &Model,
-        uniform: &mut impl FnMut() -> f64,
-        reach: f64,
-    ) -> (Vec<f64>, Vec<f64>) {
-        let q0: Vec<f64> = model
-            .joints
-            .iter()
-            .map(|j| {
-                let [lo, hi] = j.limits;
-                let (lo, hi) = (lo.max(-3.0), hi.min(3.0));
-                lo + (hi - lo) * uniform()
-            })
-            .collect();
-        let q1 = model
-            .joints
-            .iter()
-            .zip(&q0)
-            .map(|(j, a)| {
-                let [lo, hi] = j.limits;
-                (a + reach * (2.0 * uniform() - 1.0)).clamp(lo, hi)
-            })
-            .collect();
-        (q0, q1)
-    }
+    use crate::test_support::random_motion;
 
     /// The lever verdict is the policy's wherever it decides: where it says
     /// clear, the policy's own answer (advancement and dense poses,
