@@ -8,6 +8,8 @@
 //! wall seconds and in process CPU seconds (every thread; a loaded machine
 //! inflates those less).
 
+#[path = "../../../benches/support/cpu.rs"]
+mod cpu;
 use adjconf::collision::Scene;
 use adjconf::planning::{fastest, plan, Fastest, Neighbourhood, Plan, PlanTask};
 use adjconf::scenario::{builtin, Scenario};
@@ -125,10 +127,7 @@ fn stage_costs(
     task: &PlanTask,
     result: &Plan,
 ) -> adjconf::Result<[f64; 4]> {
-    let cpu = || {
-        let t = rustix::time::clock_gettime(rustix::time::ClockId::ProcessCPUTime);
-        t.tv_sec as f64 + 1e-9 * t.tv_nsec as f64
-    };
+    let cpu = cpu::precise_process_cpu_seconds;
     let mut graph_only = task.clone();
     graph_only.fastest.enabled = false;
     let configs = result.path_configurations();

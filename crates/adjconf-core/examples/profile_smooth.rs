@@ -10,14 +10,12 @@
 //! Run: `cargo run --release -p adjconf --example profile_smooth -- [--repeat N] [--only NAME] [--plans]`
 //! (`--plans`: time N whole plans instead, for profiling them under perf).
 
+/// Process CPU time (s): the shared machine's load does not count.
+#[path = "../../../benches/support/cpu.rs"]
+mod cpu_clock;
 use adjconf::planning::{plan, smooth, StepContext};
 use adjconf::scenario::{builtin, Scenario};
-
-/// Process CPU time (s): the shared machine's load does not count.
-fn cpu() -> f64 {
-    let t = rustix::time::clock_gettime(rustix::time::ClockId::ProcessCPUTime);
-    t.tv_sec as f64 + 1e-9 * t.tv_nsec as f64
-}
+use cpu_clock::precise_process_cpu_seconds as cpu;
 
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);

@@ -20,12 +20,6 @@ fn process_cpu() -> f64 {
     cpu::process_cpu_seconds().unwrap_or(f64::NAN)
 }
 
-/// CPU time of this process, every thread (s), at nanosecond resolution.
-fn precise_cpu() -> f64 {
-    let t = rustix::time::clock_gettime(rustix::time::ClockId::ProcessCPUTime);
-    t.tv_sec as f64 + 1e-9 * t.tv_nsec as f64
-}
-
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let verbose = args.iter().any(|a| a == "-v");
@@ -91,7 +85,7 @@ fn main() {
             let configs = p.path_configurations();
             let mut cpus: Vec<f64> = (0..stage_runs)
                 .map(|_| {
-                    let start = precise_cpu();
+                    let start = cpu::precise_process_cpu_seconds();
                     std::hint::black_box(fastest(
                         &scenario.model,
                         scene,
@@ -100,7 +94,7 @@ fn main() {
                         r.smoothed_path_time,
                         &task.fastest,
                     ));
-                    precise_cpu() - start
+                    cpu::precise_process_cpu_seconds() - start
                 })
                 .collect();
             cpus.sort_by(f64::total_cmp);
