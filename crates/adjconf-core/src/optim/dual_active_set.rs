@@ -78,6 +78,21 @@ pub(crate) struct DualActiveSet {
     /// convention: `Gd + q + Aᵀy = 0`, `y ≥ 0` on inequality rows).
     pub x: Vec<f64>,
     pub y: Vec<f64>,
+    /// Start each QP from the last solved one's active inequality rows
+    /// (see [`Self::set_warm_start`]).
+    warm_start: bool,
+    /// The active inequality rows of the last solved QP, in the order they
+    /// were added (only kept with a warm start).
+    last_active: Vec<usize>,
+    /// The working-set start's `R⁻ᵀβ` (then `R⁻¹(R⁻ᵀβ + J₁ᵀq)`, its
+    /// multipliers).
+    warm_values: Vec<f64>,
+    /// The last solve's active-set changes in the dual iteration (each
+    /// partial or full step: a drop or an addition; a warm start's rows
+    /// are not counted).
+    pub changes: usize,
+    /// Whether the last solve started warm and was answered from there.
+    pub started_warm: bool,
 }
 
 /// Relative size below which the part of a new normal outside the span of
@@ -113,13 +128,42 @@ impl DualActiveSet {
             dual_step: vec![0.0; n],
             x: vec![0.0; n],
             y: vec![0.0; rows],
+            warm_start: false,
+            last_active: Vec::with_capacity(n),
+            warm_values: vec![0.0; n],
+            changes: 0,
+            started_warm: false,
         }
+    }
+
+    /// With `on`, each QP starts from the active inequality rows of the
+    /// last one this workspace solved (see [`Self::solve`]); the answer is
+    /// the same optimum (the QP is strictly convex), reached through other
+    /// active sets, so it agrees with the cold start's to rounding, not to
+    /// the bit. Off by default.
+    pub fn set_warm_start(&mut self, on: bool) {
+        self.warm_start = on;
+        self.last_active.clear();
     }
 
     /// Solves the QP with `G` given by the upper triangle `p` (CSC, `n × n`
     /// or wider: columns past `n` are ignored), linear cost `q`, rows `a`
     /// (CSC, `rows × n`), right-hand side `b`, the first `m_e` rows
     /// equalities. On success the answer is in `x` and `y`.
+    ///
+    /// With a warm start ([`Self::set_warm_start`]) and a last QP, the
+    /// method starts from that QP's active inequality rows instead of
+    /// the unconstrained minimum: they join the active set as equalities
+    /// (those that depend linearly on the rows before them are left out),
+    /// the minimum on them and its multipliers follow in closed form, and
+    /// rows whose multiplier is negative are dropped, most negative first,
+    /// until every multiplier is nonnegative. That pair (the minimum on an
+    /// active set, its multipliers dual feasible) is a valid start of the
+    /// dual method, which then adds the violated rows as from a cold start
+    /// and ends at the QP's optimum. When consecutive QPs share most of
+    /// their active set (the SQP's iterates), this replaces the hundreds of
+    /// additions and drops of a cold start by one addition per row kept.
+    /// Should the warm start give no answer, the QP is solved cold.
     pub fn solve(
         &mut self,
         p: &CscMatrix<f64>,
@@ -128,8 +172,40 @@ impl DualActiveSet {
         b: &[f64],
         m_e: usize,
     ) -> Result<(), DualFailure> {
+        if !self.warm_start {
+            return self.solve_from(p, q, a, b, m_e, false);
+        }
+        let warm = !self.last_active.is_empty();
+        self.started_warm = warm;
+        let answer = match self.solve_from(p, q, a, b, m_e, warm) {
+            Err(_) if warm => {
+                self.started_warm = false;
+                self.solve_from(p, q, a, b, m_e, false)
+            }
+            answer => answer,
+        };
+        self.last_active.clear();
+        if answer.is_ok() {
+            let inequalities = self.active.iter().filter(|&&row| row >= m_e);
+            self.last_active.extend(inequalities);
+        }
+        answer
+    }
+
+    /// [`Self::solve`], from the last QP's active rows when `warm` (and
+    /// there are any), from the unconstrained minimum otherwise.
+    fn solve_from(
+        &mut self,
+        p: &CscMatrix<f64>,
+        q: &[f64],
+        a: &CscMatrix<f64>,
+        b: &[f64],
+        m_e: usize,
+        warm: bool,
+    ) -> Result<(), DualFailure> {
         let n = self.n;
         self.m_e = m_e;
+        self.changes = 0;
         self.factorise(p)?;
         self.load_rows(a);
         self.unconstrained_minimum(q);
@@ -141,6 +217,10 @@ impl DualActiveSet {
         for row in 0..m_e {
             self.add_equality(row, b)?;
         }
+        if warm && !self.last_active.is_empty() {
+            self.start_on_last_active(q, b);
+            self.set_reference(a, b);
+        }
         // Every addition or drop changes the active set; a cycle would
         // repeat sets, so a generous cap only stops degenerate loops.
         let mut changes_left = 10 * (n + self.rows) + 100;
@@ -151,6 +231,7 @@ impl DualActiveSet {
                     return Err(DualFailure::Degenerate);
                 }
                 changes_left -= 1;
+                self.changes += 1;
                 self.directions(row);
                 let (partial, drop) = self.dual_step_limit();
                 let curvature = self.outside_norm_squared();
@@ -278,6 +359,92 @@ impl DualActiveSet {
         for r in 0..self.rows {
             let entries = &self.val[self.row_start[r]..self.row_start[r + 1]];
             self.row_l1[r] = entries.iter().map(|v| v.abs()).sum();
+        }
+    }
+
+    /// The warm start of [`Self::solve`]: the last QP's active inequality
+    /// rows (after the equalities) as the active set, `x` the minimum on
+    /// them and `u` its multipliers, rows of negative multiplier dropped.
+    fn start_on_last_active(&mut self, q: &[f64], b: &[f64]) {
+        let guess = std::mem::take(&mut self.last_active);
+        for &row in &guess {
+            if row < self.m_e || row >= self.rows || self.is_active[row] {
+                continue;
+            }
+            if self.active.len() == self.n {
+                break;
+            }
+            self.normal_in_j(row);
+            // `add` rotates only the columns of J outside the active span
+            // before it refuses a dependent row, so J stays valid.
+            self.add(row, 0.0);
+        }
+        self.last_active = guess;
+        loop {
+            self.minimum_on_active(q, b);
+            let mut worst: Option<(usize, f64)> = None;
+            for (k, &row) in self.active.iter().enumerate() {
+                if row >= self.m_e && self.u[k] < 0.0 && worst.is_none_or(|(_, w)| self.u[k] < w) {
+                    worst = Some((k, self.u[k]));
+                }
+            }
+            match worst {
+                Some((k, _)) => self.drop(k),
+                None => break,
+            }
+        }
+    }
+
+    /// `dn = Jᵀ·normal` for `row`, normal `−A_rowᵀ` (the first part of
+    /// [`Self::directions`]).
+    fn normal_in_j(&mut self, row: usize) {
+        let n = self.n;
+        let (start, end) = (self.row_start[row], self.row_start[row + 1]);
+        for i in 0..n {
+            let column = &self.j[i * n..(i + 1) * n];
+            let mut s = 0.0;
+            for k in start..end {
+                s -= column[self.col[k]] * self.val[k];
+            }
+            self.dn[i] = s;
+        }
+    }
+
+    /// The minimum of the QP with the active rows as equalities and its
+    /// multipliers, from the factorisation: with `JᵀGJ = I` and
+    /// `JᵀN = [R; 0]` (`N` the active normals `−A_rᵀ`, `β = −b` their
+    /// right-hand sides), `x = J₁R⁻ᵀβ − J₂J₂ᵀq` and
+    /// `u = R⁻¹(R⁻ᵀβ + J₁ᵀq)`.
+    fn minimum_on_active(&mut self, q: &[f64], b: &[f64]) {
+        let n = self.n;
+        let iq = self.active.len();
+        let w = &mut self.warm_values;
+        // Rᵀw = β, forwards (R(k, i) at r[i·n + k]).
+        for i in 0..iq {
+            let mut s = -b[self.active[i]];
+            for k in 0..i {
+                s -= self.r[i * n + k] * w[k];
+            }
+            w[i] = s / self.r[i * n + i];
+        }
+        self.x.fill(0.0);
+        for i in 0..n {
+            let column = &self.j[i * n..(i + 1) * n];
+            let t = if i < iq { w[i] } else { -dot(column, &q[..n]) };
+            for k in 0..n {
+                self.x[k] += t * column[k];
+            }
+        }
+        // R u = w + J₁ᵀq, backwards.
+        for i in 0..iq {
+            w[i] += dot(&self.j[i * n..(i + 1) * n], &q[..n]);
+        }
+        for i in (0..iq).rev() {
+            let mut s = w[i];
+            for k in i + 1..iq {
+                s -= self.r[k * n + i] * self.u[k];
+            }
+            self.u[i] = s / self.r[i * n + i];
         }
     }
 

@@ -53,6 +53,8 @@ mod sqp;
 mod working_set;
 
 pub use problem::Problem;
+#[cfg(test)]
+pub(crate) use qp::recording;
 pub use result::{
     ConstraintRef, EvaluationCounts, IterationRecord, Multipliers, SqpResult, SqpStatus,
 };

@@ -74,6 +74,9 @@ pub(crate) struct QpMethods {
     /// bounding the dual step: the dual is unbounded) as the plain QP's
     /// answer, instead of asking Clarabel for its own certificate.
     pub trust_dual_infeasibility: bool,
+    /// Start the dual method on each plain QP from the last one's active
+    /// rows (`DualActiveSet::set_warm_start`).
+    pub dual_warm_start: bool,
 }
 
 /// Why a QP solve failed.
@@ -224,7 +227,9 @@ impl ElasticQp {
             }
         }
         if methods.dual_active_set && !elastic {
-            qp.dual = Some(Box::new(DualActiveSet::new(n, rows.total)));
+            let mut dual = Box::new(DualActiveSet::new(n, rows.total));
+            dual.set_warm_start(methods.dual_warm_start);
+            qp.dual = Some(dual);
         }
         if methods.dual_active_set && elastic {
             let layout = qp.elastic_rows();
@@ -445,6 +450,8 @@ impl ElasticQp {
             }
         }
         if let Some(mut dual) = self.dual.take() {
+            #[cfg(test)]
+            recording::record(self);
             let answer = dual.solve(&self.p, &self.q, &self.a, &self.b, self.m_e);
             if answer == Err(DualFailure::Infeasible) && self.trust_dual_infeasibility {
                 self.dual = Some(dual);
@@ -557,6 +564,108 @@ impl ElasticQp {
         for (k, &j) in self.upper.iter().enumerate() {
             self.mu_bounds[j] -= z[rows.upper + k];
         }
+    }
+}
+
+/// Test support: the plain QPs given to the dual method on this thread,
+/// recorded, and replayed with and without a warm start.
+#[cfg(test)]
+pub(crate) mod recording {
+    use super::*;
+    use std::cell::RefCell;
+
+    /// One plain QP in the layout the dual method reads.
+    pub(crate) struct RecordedQp {
+        p: CscMatrix<f64>,
+        q: Vec<f64>,
+        a: CscMatrix<f64>,
+        b: Vec<f64>,
+        m_e: usize,
+        n: usize,
+    }
+
+    thread_local! {
+        static RECORDED: RefCell<Option<Vec<RecordedQp>>> = const { RefCell::new(None) };
+    }
+
+    /// Starts recording on this thread.
+    pub(crate) fn start() {
+        RECORDED.with(|r| *r.borrow_mut() = Some(Vec::new()));
+    }
+
+    /// Stops recording and returns what was recorded.
+    pub(crate) fn take() -> Vec<RecordedQp> {
+        RECORDED.with(|r| r.borrow_mut().take().unwrap_or_default())
+    }
+
+    pub(super) fn record(qp: &ElasticQp) {
+        RECORDED.with(|r| {
+            if let Some(list) = r.borrow_mut().as_mut() {
+                list.push(RecordedQp {
+                    p: qp.p.clone(),
+                    q: qp.q.clone(),
+                    a: qp.a.clone(),
+                    b: qp.b.clone(),
+                    m_e: qp.m_e,
+                    n: qp.n,
+                });
+            }
+        });
+    }
+
+    /// One QP solved cold and warm (from the previous QP's active set).
+    #[derive(Debug)]
+    pub(crate) struct Replay {
+        /// Largest difference of the step and of the multipliers.
+        pub step_difference: f64,
+        pub multiplier_difference: f64,
+        /// Largest step entry and multiplier, for scale.
+        pub step_size: f64,
+        pub multiplier_size: f64,
+        /// Whether the warm start answered (no cold retry).
+        pub started_warm: bool,
+        /// The dual iteration's active-set changes, warm and cold.
+        pub changes: (usize, usize),
+    }
+
+    /// Solves every recorded QP cold, and in order with one warm-started
+    /// workspace; `None` for a QP the cold method gives no answer.
+    pub(crate) fn replay(qps: &[RecordedQp]) -> Vec<Option<Replay>> {
+        let Some(first) = qps.first() else {
+            return Vec::new();
+        };
+        let rows = first.b.len();
+        let mut warm = DualActiveSet::new(first.n, rows);
+        warm.set_warm_start(true);
+        qps.iter()
+            .map(|qp| {
+                let mut cold = DualActiveSet::new(qp.n, rows);
+                let cold_answer = cold.solve(&qp.p, &qp.q, &qp.a, &qp.b, qp.m_e);
+                let warm_answer = warm.solve(&qp.p, &qp.q, &qp.a, &qp.b, qp.m_e);
+                if cold_answer.is_err() {
+                    return None;
+                }
+                assert_eq!(
+                    warm_answer,
+                    Ok(()),
+                    "the warm start answers what the cold one does"
+                );
+                let largest = |v: &[f64]| v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+                let difference = |u: &[f64], v: &[f64]| {
+                    u.iter()
+                        .zip(v)
+                        .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()))
+                };
+                Some(Replay {
+                    step_difference: difference(&warm.x, &cold.x),
+                    multiplier_difference: difference(&warm.y, &cold.y),
+                    step_size: largest(&cold.x),
+                    multiplier_size: largest(&cold.y),
+                    started_warm: warm.started_warm,
+                    changes: (warm.changes, cold.changes),
+                })
+            })
+            .collect()
     }
 }
 
@@ -757,6 +866,173 @@ mod dual_active_set_tests {
                 proptest::prop_assert!(ours <= theirs + 1e-9 * (1.0 + theirs.abs()), "{ours} > {theirs}");
             } else {
                 proptest::prop_assert_eq!(got, expected);
+            }
+        }
+    }
+
+    /// Loads `data` with every entry moved by up to `size` (relative to
+    /// one), the Hessian kept positive definite: the next SQP iterate's QP.
+    fn load_perturbed(qp: &mut ElasticQp, data: &RandomQp, size: f64, seed: u64) -> RandomQp {
+        let mut state = seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) | 1;
+        let mut r = move || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            size * ((state >> 11) as f64 / (1u64 << 52) as f64 - 1.0)
+        };
+        let n = data.g.len();
+        let f = DMatrix::from_fn(n, n, |_, _| r());
+        let hess = &data.hess + &f * f.transpose();
+        let g: Vec<f64> = data.g.iter().map(|v| v + r()).collect();
+        let jac_eq = data.jac_eq.map(|v| v + r());
+        let c_eq: Vec<f64> = data.c_eq.iter().map(|v| v + r()).collect();
+        let jac = data.jac.map(|v| v + r());
+        let c: Vec<f64> = data.c.iter().map(|v| v + r()).collect();
+        qp.set_hessian(&hess);
+        qp.set_cost(&g, 0.0);
+        qp.set_jacobians(&jac_eq, &jac);
+        qp.set_rhs(&c_eq, &c, &vec![0.0; n], &vec![-1.0; n], &vec![1.0; n]);
+        RandomQp {
+            hess,
+            g,
+            jac_eq,
+            c_eq,
+            jac,
+            c,
+        }
+    }
+
+    /// A warm-started dual method (from the previous QP's active rows)
+    /// gives the cold method's step and multipliers to 1e-9 on sequences
+    /// of random QPs that drift like an SQP's, with far fewer changes of
+    /// the active set once the active sets settle.
+    #[test]
+    fn the_warm_started_dual_method_gives_the_cold_solution() {
+        let cold_methods = QpMethods {
+            dual_active_set: true,
+            ..Default::default()
+        };
+        let warm_methods = QpMethods {
+            dual_warm_start: true,
+            ..cold_methods
+        };
+        let mut counts = EvaluationCounts::default();
+        let (mut warm_changes, mut cold_changes, mut warm_answers) = (0, 0, 0);
+        let mut binding = 0;
+        for (case, (n, m_e, m)) in [(8, 0, 300), (12, 2, 60), (30, 3, 200), (40, 0, 400)]
+            .into_iter()
+            .enumerate()
+        {
+            let mut warm = with(warm_methods, n, m_e, m);
+            // Tight rows (most bind at the unconstrained minimum) so that
+            // the active sets are large and move from QP to QP.
+            let mut data = load_random(&mut warm, n, m_e, m, 500 + case as u64);
+            for c in data.c.iter_mut() {
+                *c *= 0.3;
+            }
+            for step in 0..8u64 {
+                let size = if step == 0 { 0.0 } else { 0.02 };
+                let mut cold = with(cold_methods, n, m_e, m);
+                let seed = 1000 * case as u64 + step;
+                let qp_data = load_perturbed(&mut warm, &data, size, seed);
+                load_perturbed(&mut cold, &data, size, seed);
+                let before = counts.qp_dual_active_set;
+                cold.solve(&mut counts).unwrap();
+                warm.solve(&mut counts).unwrap();
+                assert_eq!(
+                    counts.qp_dual_active_set,
+                    before + 2,
+                    "case {case} step {step}"
+                );
+                let violation = qp_data.kkt_violation(&warm);
+                assert!(
+                    violation < 1e-9,
+                    "case {case} step {step}: KKT {violation:e}"
+                );
+                for j in 0..n {
+                    let (a, b) = (warm.d[j], cold.d[j]);
+                    assert!(
+                        (a - b).abs() < 1e-9,
+                        "case {case} step {step} d[{j}]: {a} vs {b}"
+                    );
+                    let (a, b) = (warm.mu_bounds[j], cold.mu_bounds[j]);
+                    assert!(
+                        (a - b).abs() < 1e-9,
+                        "case {case} step {step} mu[{j}]: {a} vs {b}"
+                    );
+                }
+                for i in 0..m_e {
+                    assert!((warm.lambda_eq[i] - cold.lambda_eq[i]).abs() < 1e-9);
+                }
+                for i in 0..m {
+                    let (a, b) = (warm.lambda_ineq[i], cold.lambda_ineq[i]);
+                    assert!(
+                        (a - b).abs() < 1e-9,
+                        "case {case} step {step} row {i}: {a} vs {b}"
+                    );
+                }
+                binding += warm.lambda_ineq.iter().filter(|&&l| l > 1e-6).count();
+                let (w, c) = (warm.dual.as_ref().unwrap(), cold.dual.as_ref().unwrap());
+                assert!(!c.started_warm);
+                if step > 0 {
+                    warm_answers += usize::from(w.started_warm);
+                    warm_changes += w.changes;
+                    cold_changes += c.changes;
+                }
+                data = qp_data;
+            }
+        }
+        assert!(
+            binding > 200,
+            "the QPs are not trivial: {binding} binding rows"
+        );
+        assert_eq!(
+            warm_answers, 28,
+            "every later QP is answered from its warm start"
+        );
+        assert!(
+            2 * warm_changes < cold_changes,
+            "warm {warm_changes} changes, cold {cold_changes}"
+        );
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(64))]
+        /// Whatever the sizes and however far the second QP is from the
+        /// first: warm-started from the first's active rows, the dual
+        /// method's answer to the second is a KKT point of it (so its
+        /// unique minimum) with the cold start's objective value.
+        #[test]
+        fn warm_answers_agree_with_cold_ones(
+            n in 1usize..16, m_e in 0usize..3, m in 0usize..60, seed in 0u64..1000,
+            drift in 0usize..3
+        ) {
+            let m_e = m_e.min(n - 1);
+            let cold_methods = QpMethods { dual_active_set: true, ..Default::default() };
+            let warm_methods = QpMethods { dual_warm_start: true, ..cold_methods };
+            let mut counts = EvaluationCounts::default();
+            let mut warm = with(warm_methods, n, m_e, m);
+            let mut cold = with(cold_methods, n, m_e, m);
+            let data = load_random(&mut warm, n, m_e, m, seed);
+            let _ = warm.solve(&mut counts);
+            let size = [0.01, 0.1, 1.0][drift];
+            let qp_data = load_perturbed(&mut warm, &data, size, seed + 7);
+            load_perturbed(&mut cold, &data, size, seed + 7);
+            let before = counts.qp_dual_active_set;
+            let cold_answer = cold.solve(&mut counts);
+            let cold_by_dual = counts.qp_dual_active_set > before;
+            let before = counts.qp_dual_active_set;
+            let warm_answer = warm.solve(&mut counts);
+            let warm_by_dual = counts.qp_dual_active_set > before;
+            if warm_by_dual {
+                proptest::prop_assert!(warm_answer.is_ok());
+                let violation = qp_data.kkt_violation(&warm);
+                proptest::prop_assert!(violation < 1e-8, "KKT violation {violation:e}");
+            }
+            if warm_by_dual && cold_by_dual {
+                proptest::prop_assert!(cold_answer.is_ok());
+                let (ours, theirs) = (qp_data.objective(&warm.d), qp_data.objective(&cold.d));
+                proptest::prop_assert!((ours - theirs).abs() <= 1e-9 * (1.0 + theirs.abs()), "{ours} vs {theirs}");
             }
         }
     }

@@ -102,6 +102,13 @@ pub struct SqpSettings {
     /// elastic QP without a Clarabel certificate. Off by default (the
     /// fastest stage's recorded iterates); on for the planner's steps.
     pub dual_active_set_elastic_qp: bool,
+    /// Start the dual method on each plain QP from the active rows of the
+    /// last QP it solved in this SQP solve (`optim::dual_active_set`): the
+    /// QP's same optimum, to rounding rather than to the bit, after far
+    /// fewer changes of the active set when consecutive QPs share most of
+    /// theirs. Off by default (the planner's steps keep their iterates to
+    /// the bit); on for the fastest trajectory.
+    pub dual_active_set_warm_start: bool,
     /// Record one [`IterationRecord`](super::IterationRecord) per iteration.
     pub record_history: bool,
     /// Fewest iterations before the solve may end as converged (`0`: an
@@ -157,6 +164,7 @@ impl Default for SqpSettings {
             working_set_guess: true,
             dual_active_set_qp: false,
             dual_active_set_elastic_qp: false,
+            dual_active_set_warm_start: false,
             record_history: false,
             min_iterations: 0,
             relative_termination: false,

@@ -252,6 +252,7 @@ impl Sqp {
                 working_set_guess: st.working_set_guess,
                 dual_active_set: st.dual_active_set_qp,
                 trust_dual_infeasibility: st.dual_active_set_elastic_qp,
+                dual_warm_start: st.dual_active_set_warm_start,
             },
         );
         let mut elastic: Option<ElasticQp> = None;

@@ -105,6 +105,7 @@ impl Default for FastestSettings {
                 tol_complementarity: 1e-6,
                 time_limit: 10.0,
                 dual_active_set_qp: true,
+                dual_active_set_warm_start: true,
                 working_set_guess: false,
                 ..SqpSettings::default()
             },

@@ -135,3 +135,65 @@ fn clearance_pose(
     }
     Ok(ClearancePose { basis, pairs })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::super::shortcut::polyline_spline;
+    use super::*;
+    use crate::optim::recording;
+    use crate::scenario::{builtin, Scenario};
+
+    /// The fastest stage's own QPs, recorded while its SQP runs on the UR5
+    /// and Panda benchmarks (92 variables, about a thousand rows, dense
+    /// BFGS Hessians): each solved warm from the previous one's active
+    /// rows gives the cold start's step and multipliers to 1e-9 of their
+    /// size, and once the active sets settle with a fraction of the cold
+    /// start's changes of the active set.
+    #[test]
+    fn warm_started_fastest_stage_qps_give_the_cold_solution() {
+        for name in ["panda_obstacles", "ur5_free"] {
+            let text = builtin().iter().find(|(n, _)| *n == name).unwrap().1;
+            let scenario = Scenario::from_toml_str(text, None).unwrap();
+            let spec = scenario.task.as_ref().unwrap();
+            let task = spec.plan_task(&scenario.solver);
+            let scene = scenario.scene().unwrap();
+            let scene = (scene.pair_count() > 0).then_some(&scene);
+            let model = &scenario.model;
+            let mut settings = task.fastest.clone();
+            settings.sqp.max_iterations = 8;
+            settings.extra_rounds = 0;
+            let waypoints = [spec.start.as_slice(), spec.goal.as_slice()];
+            let initial =
+                polyline_spline(model.dof(), &waypoints, settings.control_points).unwrap();
+            let margin = task.step.margin;
+            let check = MotionCheck { scene, margin };
+            let mut data = Data::new(model);
+            recording::start();
+            let optimised = optimise(model, scene, margin, &initial, &settings, &mut data, &check);
+            let qps = recording::take();
+            assert!(optimised.unwrap().is_some(), "{name}");
+            let replays = recording::replay(&qps);
+            let answered: Vec<_> = replays.iter().flatten().collect();
+            assert!(
+                answered.len() >= 8,
+                "{name}: {} of {} QPs",
+                answered.len(),
+                qps.len()
+            );
+            let (mut warm, mut cold) = (0, 0);
+            for (k, r) in answered.iter().enumerate() {
+                assert!(
+                    r.step_difference <= 1e-9 * r.step_size.max(1.0)
+                        && r.multiplier_difference <= 1e-9 * r.multiplier_size.max(1.0),
+                    "{name} QP {k}: {r:?}"
+                );
+                if k > 0 {
+                    assert!(r.started_warm, "{name} QP {k}: {r:?}");
+                    warm += r.changes.0;
+                    cold += r.changes.1;
+                }
+            }
+            assert!(2 * warm < cold, "{name}: {warm} changes warm, {cold} cold");
+        }
+    }
+}
