@@ -8,7 +8,8 @@
 //! (one thread: the CPU time is then the plan's own), e.g. under `perf record`.
 //! Each plan's fastest time and its fastest stage's wall time and status
 //! follow; with `stage=N` the fastest stage alone is run N more times from
-//! the plan's path and its least and median process CPU time printed.
+//! the plan's path and its least and median process CPU time printed;
+//! with `-v` also the fastest time to every digit and the slowest attempts.
 
 #[path = "../../../benches/support/cpu.rs"]
 mod cpu;
@@ -35,6 +36,11 @@ fn main() {
     let activation: Option<f64> = args
         .iter()
         .find_map(|a| a.strip_prefix("activation=")?.parse().ok());
+    // `warm=0`: the fastest stage's QPs start cold (as before the warm start).
+    let warm: Option<bool> = args
+        .iter()
+        .find_map(|a| a.strip_prefix("warm=")?.parse::<u8>().ok())
+        .map(|v| v != 0);
     let names: Vec<String> = args
         .iter()
         .filter(|a| *a != "-v" && !a.contains('='))
@@ -59,6 +65,9 @@ fn main() {
         if let Some(k) = iterations {
             task.fastest.sqp.max_iterations = k;
         }
+        if let Some(w) = warm {
+            task.fastest.sqp.dual_active_set_warm_start = w;
+        }
         if let Some(d) = activation {
             task.fastest.activation_distance = d;
         }
@@ -81,6 +90,10 @@ fn main() {
             "  fastest: {:.7} s (smoothed {:.4} s), stage wall {:.3} s, {}",
             r.fastest_time, r.smoothed_path_time, r.fastest_seconds, r.fastest_status
         );
+        if verbose {
+            // Every digit, to tell a change below 1e-7 s from none.
+            println!("  fastest time exactly: {:?} s", r.fastest_time);
+        }
         if stage_runs > 0 {
             let configs = p.path_configurations();
             let mut cpus: Vec<f64> = (0..stage_runs)
