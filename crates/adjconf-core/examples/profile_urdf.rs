@@ -9,7 +9,10 @@
 //! Each plan's fastest time and its fastest stage's wall time and status
 //! follow; with `stage=N` the fastest stage alone is run N more times from
 //! the plan's path and its least and median process CPU time printed;
-//! with `-v` also the fastest time to every digit and the slowest attempts.
+//! with `-v` also the fastest time to every digit and the slowest attempts;
+//! with `plans=N` each scenario is planned N − 1 more times and the least
+//! and median process CPU of those plans printed (the PUMA mean is then
+//! the mean of the least); `warm=0` starts the fastest stage's QPs cold.
 
 #[path = "../../../benches/support/cpu.rs"]
 mod cpu;
@@ -24,6 +27,10 @@ fn process_cpu() -> f64 {
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let verbose = args.iter().any(|a| a == "-v");
+    let plan_runs: usize = args
+        .iter()
+        .find_map(|a| a.strip_prefix("plans=")?.parse().ok())
+        .unwrap_or(1);
     let stage_runs: usize = args
         .iter()
         .find_map(|a| a.strip_prefix("stage=")?.parse().ok())
@@ -77,8 +84,20 @@ fn main() {
         let cpu0 = process_cpu();
         let p = plan(&scenario.model, scene, &task, &|_, _| {}).expect("the benchmark plans");
         let cpu = process_cpu() - cpu0;
+        // `plans=N`: N − 1 more plans, timed by the nanosecond clock.
+        let mut plan_cpus: Vec<f64> = (1..plan_runs)
+            .map(|_| {
+                let start = cpu::precise_process_cpu_seconds();
+                std::hint::black_box(
+                    plan(&scenario.model, scene, &task, &|_, _| {}).expect("the benchmark plans"),
+                );
+                cpu::precise_process_cpu_seconds() - start
+            })
+            .collect();
+        plan_cpus.sort_by(f64::total_cmp);
+        let counted = plan_cpus.first().copied().unwrap_or(cpu);
         if name.starts_with("puma560") {
-            puma_total += cpu;
+            puma_total += counted;
             puma_count += 1;
         }
         let r = &p.report;
@@ -86,6 +105,14 @@ fn main() {
             "{name}: {} attempts, {} converged, plan CPU {:.2} s, wall {:.2} s",
             r.attempts, r.converged, cpu, r.planning_seconds
         );
+        if !plan_cpus.is_empty() {
+            println!(
+                "  {} more plans: CPU least {:.4} s, median {:.4} s",
+                plan_cpus.len(),
+                plan_cpus[0],
+                plan_cpus[plan_cpus.len() / 2]
+            );
+        }
         println!(
             "  fastest: {:.7} s (smoothed {:.4} s), stage wall {:.3} s, {}",
             r.fastest_time, r.smoothed_path_time, r.fastest_seconds, r.fastest_status
