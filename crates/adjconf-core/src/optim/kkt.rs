@@ -4,6 +4,69 @@ use nalgebra::DMatrix;
 
 use super::result::ConstraintRef;
 
+/// The structural nonzeros of a problem's constraint Jacobians
+/// ([`Problem::jacobian_sparsity`](super::Problem::jacobian_sparsity)),
+/// by column and by row, so that the products with `J_E` and `J_I` read
+/// only those entries. Each sum runs over the same entries in the same
+/// order as the dense one, only without the structural zeros, whose
+/// products `0·v` leave a sum's value unchanged: the results are the
+/// dense ones (up to the sign of an exact zero).
+pub(crate) struct Pattern {
+    eq_by_column: Vec<Vec<usize>>,
+    ineq_by_column: Vec<Vec<usize>>,
+    eq_by_row: Vec<Vec<usize>>,
+    ineq_by_row: Vec<Vec<usize>>,
+}
+
+impl Pattern {
+    /// From the stacked rows of each column (`[J_E; J_I]`, increasing).
+    pub fn new(columns: &[Vec<usize>], m_e: usize, m_i: usize) -> Self {
+        let mut pattern = Pattern {
+            eq_by_column: vec![Vec::new(); columns.len()],
+            ineq_by_column: vec![Vec::new(); columns.len()],
+            eq_by_row: vec![Vec::new(); m_e],
+            ineq_by_row: vec![Vec::new(); m_i],
+        };
+        for (j, rows) in columns.iter().enumerate() {
+            for &r in rows {
+                if r < m_e {
+                    pattern.eq_by_column[j].push(r);
+                    pattern.eq_by_row[r].push(j);
+                } else {
+                    pattern.ineq_by_column[j].push(r - m_e);
+                    pattern.ineq_by_row[r - m_e].push(j);
+                }
+            }
+        }
+        pattern
+    }
+}
+
+/// `J_i·d` for row `i` of `jac` (`by_row`: the pattern's rows of that
+/// Jacobian, or `None` for every column).
+pub(crate) fn row_times(
+    jac: &DMatrix<f64>,
+    by_row: Option<&[Vec<usize>]>,
+    i: usize,
+    d: &[f64],
+) -> f64 {
+    match by_row {
+        Some(rows) => rows[i].iter().map(|&j| jac[(i, j)] * d[j]).sum(),
+        None => (0..d.len()).map(|j| jac[(i, j)] * d[j]).sum(),
+    }
+}
+
+impl Pattern {
+    /// The rows of `J_E` (`equalities`) or `J_I`.
+    pub fn by_row(&self, equalities: bool) -> &[Vec<usize>] {
+        if equalities {
+            &self.eq_by_row
+        } else {
+            &self.ineq_by_row
+        }
+    }
+}
+
 /// `h(x) = Σ |c_E,i| + Σ max(0, −c_I,j)`: the ℓ1 violation the merit
 /// function penalises (bounds are never violated: iterates stay inside them).
 pub(crate) fn l1_violation(c_eq: &[f64], c_ineq: &[f64]) -> f64 {
@@ -17,14 +80,17 @@ pub(crate) fn linearised_violation(
     c_ineq: &[f64],
     jac_ineq: &DMatrix<f64>,
     d: &[f64],
+    pattern: Option<&Pattern>,
 ) -> f64 {
-    let row =
-        |jac: &DMatrix<f64>, i: usize| -> f64 { (0..d.len()).map(|j| jac[(i, j)] * d[j]).sum() };
+    let (eq_rows, ineq_rows) = (
+        pattern.map(|p| p.by_row(true)),
+        pattern.map(|p| p.by_row(false)),
+    );
     let eq: f64 = (0..c_eq.len())
-        .map(|i| (c_eq[i] + row(jac_eq, i)).abs())
+        .map(|i| (c_eq[i] + row_times(jac_eq, eq_rows, i, d)).abs())
         .sum();
     let ineq: f64 = (0..c_ineq.len())
-        .map(|i| (-(c_ineq[i] + row(jac_ineq, i))).max(0.0))
+        .map(|i| (-(c_ineq[i] + row_times(jac_ineq, ineq_rows, i, d))).max(0.0))
         .sum();
     eq + ineq
 }
@@ -130,6 +196,7 @@ pub(crate) fn residuals(
     lambda_ineq: &[f64],
     mu: &[f64],
     grad_lagrangian: &mut [f64],
+    pattern: Option<&Pattern>,
 ) -> KktResiduals {
     let n = x.len();
     lagrangian_gradient(
@@ -139,6 +206,7 @@ pub(crate) fn residuals(
         lambda_eq,
         lambda_ineq,
         grad_lagrangian,
+        pattern,
     );
     let mut stationarity = 0.0f64;
     for j in 0..n {
@@ -183,14 +251,27 @@ pub(crate) fn lagrangian_gradient(
     lambda_eq: &[f64],
     lambda_ineq: &[f64],
     out: &mut [f64],
+    pattern: Option<&Pattern>,
 ) {
     for j in 0..grad.len() {
         let mut v = grad[j];
-        for (i, l) in lambda_eq.iter().enumerate() {
-            v -= jac_eq[(i, j)] * l;
-        }
-        for (i, l) in lambda_ineq.iter().enumerate() {
-            v -= jac_ineq[(i, j)] * l;
+        match pattern {
+            Some(p) => {
+                for &i in &p.eq_by_column[j] {
+                    v -= jac_eq[(i, j)] * lambda_eq[i];
+                }
+                for &i in &p.ineq_by_column[j] {
+                    v -= jac_ineq[(i, j)] * lambda_ineq[i];
+                }
+            }
+            None => {
+                for (i, l) in lambda_eq.iter().enumerate() {
+                    v -= jac_eq[(i, j)] * l;
+                }
+                for (i, l) in lambda_ineq.iter().enumerate() {
+                    v -= jac_ineq[(i, j)] * l;
+                }
+            }
         }
         out[j] = v;
     }
@@ -224,14 +305,95 @@ pub(crate) fn weighted_linearised_violation(
     nu_eq: &[f64],
     nu_ineq: &[f64],
     d: &[f64],
+    pattern: Option<&Pattern>,
 ) -> f64 {
-    let row =
-        |jac: &DMatrix<f64>, i: usize| -> f64 { (0..d.len()).map(|j| jac[(i, j)] * d[j]).sum() };
+    let (eq_rows, ineq_rows) = (
+        pattern.map(|p| p.by_row(true)),
+        pattern.map(|p| p.by_row(false)),
+    );
     let eq: f64 = (0..c_eq.len())
-        .map(|i| nu_eq[i] * (c_eq[i] + row(jac_eq, i)).abs())
+        .map(|i| nu_eq[i] * (c_eq[i] + row_times(jac_eq, eq_rows, i, d)).abs())
         .sum();
     let ineq: f64 = (0..c_ineq.len())
-        .map(|i| nu_ineq[i] * (-(c_ineq[i] + row(jac_ineq, i))).max(0.0))
+        .map(|i| nu_ineq[i] * (-(c_ineq[i] + row_times(jac_ineq, ineq_rows, i, d))).max(0.0))
         .sum();
     eq + ineq
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// With a stated structure the Jacobian products equal the dense ones
+    /// to the bit (a single row's product up to the sign of an exact zero),
+    /// on random sparse Jacobians with mixed-sign entries and empty rows.
+    #[test]
+    fn products_by_the_pattern_equal_the_dense_ones_to_the_bit() {
+        let mut uniform = crate::test_support::uniform(0x5851_f42d_4c95_7f2d);
+        let (n, m_e, m_i) = (11, 4, 37);
+        let mut columns = vec![Vec::new(); n];
+        let mut jac_eq = DMatrix::zeros(m_e, n);
+        let mut jac_ineq = DMatrix::zeros(m_i, n);
+        for (j, rows) in columns.iter_mut().enumerate() {
+            for r in 0..m_e + m_i {
+                if uniform() < 0.3 {
+                    rows.push(r);
+                    let v = (uniform() - 0.5) * 10f64.powi((uniform() * 6.0) as i32 - 3);
+                    if r < m_e {
+                        jac_eq[(r, j)] = v;
+                    } else {
+                        jac_ineq[(r - m_e, j)] = v;
+                    }
+                }
+            }
+        }
+        let pattern = Pattern::new(&columns, m_e, m_i);
+        let mut draw = |k: usize| -> Vec<f64> { (0..k).map(|_| uniform() - 0.5).collect() };
+        let (grad, d, c_eq, c_ineq) = (draw(n), draw(n), draw(m_e), draw(m_i));
+        let (lambda_eq, lambda_ineq) = (draw(m_e), draw(m_i));
+        let (nu_eq, nu_ineq) = (draw(m_e), draw(m_i));
+        let (mut dense, mut sparse) = (vec![0.0; n], vec![0.0; n]);
+        lagrangian_gradient(
+            &grad,
+            &jac_eq,
+            &jac_ineq,
+            &lambda_eq,
+            &lambda_ineq,
+            &mut dense,
+            None,
+        );
+        let p = Some(&pattern);
+        lagrangian_gradient(
+            &grad,
+            &jac_eq,
+            &jac_ineq,
+            &lambda_eq,
+            &lambda_ineq,
+            &mut sparse,
+            p,
+        );
+        for j in 0..n {
+            assert_eq!(dense[j].to_bits(), sparse[j].to_bits(), "column {j}");
+        }
+        let lin = |p| linearised_violation(&c_eq, &jac_eq, &c_ineq, &jac_ineq, &d, p);
+        assert_eq!(lin(None).to_bits(), lin(p).to_bits());
+        let weighted = |p| {
+            weighted_linearised_violation(
+                &c_eq, &jac_eq, &c_ineq, &jac_ineq, &nu_eq, &nu_ineq, &d, p,
+            )
+        };
+        assert_eq!(weighted(None).to_bits(), weighted(p).to_bits());
+        for i in 0..m_i {
+            let (a, b) = (
+                row_times(&jac_ineq, None, i, &d),
+                row_times(&jac_ineq, Some(pattern.by_row(false)), i, &d),
+            );
+            // An empty row's sum may be −0 against the dense +0.
+            assert!(
+                a.to_bits() == b.to_bits() || (a == 0.0 && b == 0.0),
+                "row {i}"
+            );
+        }
+        assert!(lin(None) > 0.0, "some linearised rows are violated");
+    }
 }

@@ -239,6 +239,16 @@ impl Sqp {
         let mut bfgs = DampedBfgs::new(n);
         let sparsity = problem.jacobian_sparsity();
         check_sparsity(sparsity.as_deref(), n, m_e + m_i)?;
+        // With a stated structure the products with the Jacobians read only
+        // its entries (the same sums, without the structural zeros).
+        let pattern = sparsity
+            .as_deref()
+            .map(|columns| kkt::Pattern::new(columns, m_e, m_i));
+        let pattern = pattern.as_ref();
+        let (eq_rows, ineq_rows) = (
+            pattern.map(|p| p.by_row(true)),
+            pattern.map(|p| p.by_row(false)),
+        );
         let mut plain = ElasticQp::new(
             n,
             m_e,
@@ -345,6 +355,7 @@ impl Sqp {
                 &lambda_ineq,
                 &mu,
                 &mut grad_lagrangian,
+                pattern,
             );
             if st.record_history {
                 history.push(IterationRecord {
@@ -513,7 +524,14 @@ impl Sqp {
                 &mut plain
             };
             let lin = |d: &[f64]| {
-                kkt::linearised_violation(&cur.c_eq, &der.jac_eq, &cur.c_ineq, &der.jac_ineq, d)
+                kkt::linearised_violation(
+                    &cur.c_eq,
+                    &der.jac_eq,
+                    &cur.c_ineq,
+                    &der.jac_ineq,
+                    d,
+                    pattern,
+                )
             };
             let mut h_lin = lin(&qp.d);
             let mut stationary_violation = false;
@@ -612,6 +630,7 @@ impl Sqp {
                 &nu_eq,
                 &nu_ineq,
                 &d,
+                pattern,
             );
             let w_now = kkt::weighted_violation(&cur.c_eq, &cur.c_ineq, &nu_eq, &nu_ineq);
             let delta = (g_d + w_lin - w_now).min(0.0);
@@ -641,11 +660,11 @@ impl Sqp {
                     // Second-order correction: keep the linearisation's
                     // Jacobian but use the constraint values at x + d.
                     for i in 0..m_e {
-                        let jd: f64 = (0..n).map(|j| der.jac_eq[(i, j)] * d[j]).sum();
+                        let jd = kkt::row_times(&der.jac_eq, eq_rows, i, &d);
                         c_eq_soc[i] = trial.c_eq[i] - jd;
                     }
                     for i in 0..m_i {
-                        let jd: f64 = (0..n).map(|j| der.jac_ineq[(i, j)] * d[j]).sum();
+                        let jd = kkt::row_times(&der.jac_ineq, ineq_rows, i, &d);
                         c_ineq_soc[i] = trial.c_ineq[i] - jd;
                     }
                     qp.set_rhs(&c_eq_soc, &c_ineq_soc, &cur.x, &lo, &hi);
@@ -689,6 +708,7 @@ impl Sqp {
                 &lambda_eq,
                 &lambda_ineq,
                 &mut grad_lagrangian,
+                pattern,
             );
             for j in 0..n {
                 s[j] = trial.x[j] - cur.x[j];
@@ -721,6 +741,7 @@ impl Sqp {
                     &lambda_eq,
                     &lambda_ineq,
                     &mut grad_lagrangian,
+                    pattern,
                 );
                 for j in 0..n {
                     y[j] += grad_lagrangian[j];
