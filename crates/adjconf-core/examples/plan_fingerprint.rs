@@ -11,7 +11,9 @@
 //! `--robot ur5`: another robot's benchmarks;
 //! `--only NAME`: only the plans whose name contains NAME, e.g. `12x9x9`;
 //! `--clarabel-steps`: the step QPs solved by Clarabel alone, as before the
-//! dual active-set method served them, to compare both in one build).
+//! dual active-set method served them, to compare both in one build;
+//! `--attempts`: also every attempt's result and the smoothed trajectory's,
+//! floats as their bits, to show that two builds return the same numbers).
 
 #[path = "../../../benches/support/cpu.rs"]
 mod cpu;
@@ -24,6 +26,49 @@ struct Options {
     shortcuts: bool,
     graph_only: bool,
     clarabel_steps: bool,
+    attempts: bool,
+}
+
+/// A float's bits in hex: equal strings are equal numbers, NaNs and signed
+/// zeros included.
+fn bits(x: f64) -> String {
+    format!("{:016x}", x.to_bits())
+}
+
+/// Every attempt's result (all but its wall time) and the smoothed
+/// trajectory's, floats as bits.
+fn attempt_details(plan: &adjconf::planning::Plan) -> Value {
+    let attempts: Vec<Value> = plan
+        .space
+        .attempts
+        .iter()
+        .map(|a| {
+            let r = &a.result;
+            json!({
+                "from": a.from,
+                "to": a.to,
+                "level": a.level,
+                "status": format!("{:?}", r.status),
+                "q": r.q.iter().map(|&x| bits(x)).collect::<Vec<_>>(),
+                "time": bits(r.time),
+                "objective": bits(r.objective),
+                "iterations": r.iterations,
+                "torque_ratio": bits(r.torque_ratio),
+                "clearance": bits(r.clearance),
+            })
+        })
+        .collect();
+    let s = &plan.smoothing;
+    json!({
+        "attempts": attempts,
+        "smoothing": {
+            "spline": format!("{:?}", s.spline),
+            "candidate_time": bits(s.candidate_time),
+            "torque_ratio": bits(s.torque_ratio),
+            "clearance": bits(s.clearance),
+            "status": s.status,
+        },
+    })
 }
 
 /// The process's CPU time so far; NaN where `/proc/self/stat` does not
@@ -53,6 +98,7 @@ fn fingerprint(name: &str, scenario: &Scenario, options: &Options) -> Value {
     let plan = plan(&scenario.model, scene, &task, &|_, _| {}).expect("the benchmark plans");
     let cpu = process_cpu_seconds() - cpu_before;
     let plan_threads = task.threads;
+    let details = options.attempts.then(|| attempt_details(&plan));
     let r = &plan.report;
     let attempts = &plan.space.attempts;
     let pairs = |converged: bool| -> Vec<[usize; 2]> {
@@ -131,7 +177,7 @@ fn fingerprint(name: &str, scenario: &Scenario, options: &Options) -> Value {
         "  plan CPU (graph, smoothing{}): {cpu:.2} s",
         if options.graph_only { "" } else { ", fastest" }
     );
-    json!({
+    let mut out = json!({
         "name": name,
         "cells": task.cells,
         "neighbourhood": if task.neighbourhood == Neighbourhood::Six { 6 } else { 26 },
@@ -150,7 +196,11 @@ fn fingerprint(name: &str, scenario: &Scenario, options: &Options) -> Value {
         "converged_attempts": pairs(true),
         "failed_attempts": pairs(false),
         "planning_seconds": r.planning_seconds,
-    })
+    });
+    if let Some(details) = details {
+        out["details"] = details;
+    }
+    out
 }
 
 fn main() {
@@ -159,6 +209,7 @@ fn main() {
         shortcuts: !args.iter().any(|a| a == "--no-shortcuts"),
         graph_only: args.iter().any(|a| a == "--graph-only"),
         clarabel_steps: args.iter().any(|a| a == "--clarabel-steps"),
+        attempts: args.iter().any(|a| a == "--attempts"),
     };
     let small = args.iter().any(|a| a == "--small");
     // `--only NAME`: only the plans whose name contains NAME (for profiling one).

@@ -67,6 +67,34 @@ impl RneaTangent {
     ) -> Result<()> {
         check_len("tangent buffers (robot dof)", model.dof(), self.qd.len())?;
         super::rnea_with_gravity(model, data, q, qd, qdd, gravity, tau)?;
+        self.keep_primal(model, data, qd, qdd);
+        Ok(())
+    }
+
+    /// [`primal`](Self::primal) for a `data` in which [`rnea`](super::rnea)
+    /// (or [`rnea_with_gravity`](super::rnea_with_gravity)) has just run at
+    /// `(q, q̇, q̈)`: keeps the same state as `primal` would, without running
+    /// the inverse dynamics again. For a caller that evaluated the torques
+    /// at a pose first and wants the tangents there later (the step SQP's
+    /// values, then its derivatives at the same point).
+    pub(crate) fn primal_after_rnea(
+        &mut self,
+        model: &Model,
+        data: &Data,
+        qd: &[f64],
+        qdd: &[f64],
+    ) -> Result<()> {
+        let n = model.dof();
+        check_len("tangent buffers (robot dof)", n, self.qd.len())?;
+        check_len("data (built for another model)", n, data.dof())?;
+        check_vector("qd", n, qd)?;
+        check_vector("qdd", n, qdd)?;
+        self.keep_primal(model, data, qd, qdd);
+        Ok(())
+    }
+
+    /// What the tangent passes need from the primal RNEA left in `data`.
+    fn keep_primal(&mut self, model: &Model, data: &Data, qd: &[f64], qdd: &[f64]) {
         let n = model.dof();
         self.qd.copy_from_slice(qd);
         self.qdd.copy_from_slice(qdd);
@@ -83,7 +111,6 @@ impl RneaTangent {
             carried.add_assign(&data.forces[i]);
             self.carried[i] = carried;
         }
-        Ok(())
     }
 
     /// The directional derivative `δτ` of the last [`primal`](Self::primal)
@@ -299,4 +326,55 @@ pub fn rnea_partials(
     // Hand the scratch buffers back so the next call allocates nothing.
     (tangent.unit, tangent.zero, tangent.column) = (unit, zero, column);
     result
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::test_support::{random_configuration, uniform};
+
+    /// `primal_after_rnea` on a `Data` that `rnea` just filled keeps what
+    /// `primal` keeps: every tangent from it has the same bits, on the
+    /// PUMA, the UR5 and the Panda at random states and directions.
+    #[test]
+    fn primal_after_rnea_gives_primals_tangents_to_the_bit() {
+        let mut draw = uniform(5);
+        for model in [Model::puma560(), Model::ur5(), Model::panda()] {
+            let n = model.dof();
+            for _ in 0..20 {
+                let q = random_configuration(&model, &mut draw);
+                let mut vector = || (0..n).map(|_| 4.0 * draw() - 2.0).collect::<Vec<f64>>();
+                let (qd, qdd, dq, dqd, dqdd) = (vector(), vector(), vector(), vector(), vector());
+                let (mut a, mut b) = (Data::new(&model), Data::new(&model));
+                let (mut ta, mut tb) = (RneaTangent::new(&model), RneaTangent::new(&model));
+                let (mut tau_a, mut tau_b) = (vec![0.0; n], vec![0.0; n]);
+                ta.primal(&model, &mut a, &q, &qd, &qdd, &model.gravity, &mut tau_a)
+                    .unwrap();
+                crate::algorithm::rnea(&model, &mut b, &q, &qd, &qdd, &mut tau_b).unwrap();
+                tb.primal_after_rnea(&model, &b, &qd, &qdd).unwrap();
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&tau_a), bits(&tau_b));
+                let (mut da, mut db) = (vec![0.0; n], vec![0.0; n]);
+                ta.directional(&a, &dq, &dqd, &dqdd, &mut da).unwrap();
+                tb.directional(&b, &dq, &dqd, &dqdd, &mut db).unwrap();
+                assert_eq!(bits(&da), bits(&db));
+                ta.rate_direction(&a, &dqd, &dqdd, &mut da).unwrap();
+                tb.rate_direction(&b, &dqd, &dqdd, &mut db).unwrap();
+                assert_eq!(bits(&da), bits(&db));
+                for l in 0..n {
+                    let direction = [dq[l], dqd[l], dqdd[l]];
+                    ta.joint_direction(&a, l, direction, &mut da).unwrap();
+                    tb.joint_direction(&b, l, direction, &mut db).unwrap();
+                    assert_eq!(bits(&da), bits(&db));
+                }
+            }
+        }
+        // Sizes are checked.
+        let puma = Model::puma560();
+        let mut tangent = RneaTangent::new(&puma);
+        let data = Data::new(&puma);
+        assert!(tangent
+            .primal_after_rnea(&puma, &data, &[0.0; 5], &[0.0; 6])
+            .is_err());
+    }
 }

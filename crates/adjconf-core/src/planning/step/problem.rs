@@ -27,6 +27,11 @@ use std::ops::Range;
 /// Values and derivatives at the last evaluated point.
 pub(super) struct Evaluation {
     data: Data,
+    /// The robot at each torque sample of the NLP (by position in
+    /// `torque_sample_set`), as the values' inverse dynamics left it: the
+    /// derivatives at the same point take their tangents from these
+    /// instead of running the same inverse dynamics again (the same bits).
+    sample_data: Vec<Data>,
     tangent: RneaTangent,
     x_values: Vec<f64>,
     x_derivatives: Vec<f64>,
@@ -49,7 +54,6 @@ pub(super) struct Evaluation {
     dq: Vec<f64>,
     dqd: Vec<f64>,
     dqdd: Vec<f64>,
-    column: Vec<f64>,
 }
 
 /// One round's NLP: the step from `q_from` towards `target` with the rows
@@ -86,12 +90,15 @@ pub(super) struct AdjacentProblem<'c, 'a> {
 }
 
 impl Evaluation {
-    /// Buffers for a step of `model` with `ns` torque samples, `m`
-    /// significant points and `rows` clearance rows.
-    fn new(model: &crate::model::Model, ns: usize, m: usize, rows: usize) -> Self {
+    /// Buffers for a step of `model` with `ns` torque samples (`used` of
+    /// them with torque rows), `m` significant points and `rows` clearance
+    /// rows.
+    fn new(model: &crate::model::Model, ns: usize, used: usize, m: usize, rows: usize) -> Self {
         let n = model.dof();
+        let data = Data::new(model);
         Evaluation {
-            data: Data::new(model),
+            sample_data: vec![data.clone(); used],
+            data,
             tangent: RneaTangent::new(model),
             x_values: vec![f64::NAN; n + 1],
             x_derivatives: vec![f64::NAN; n + 1],
@@ -111,7 +118,6 @@ impl Evaluation {
             dq: vec![0.0; n],
             dqd: vec![0.0; n],
             dqdd: vec![0.0; n],
-            column: vec![0.0; n],
         }
     }
 }
@@ -166,10 +172,10 @@ impl<'c, 'a> AdjacentProblem<'c, 'a> {
         let ns = ctx.settings.torque_samples;
         let m = ctx.significant.len();
         let rows = clearance_rows.len();
-        let eval = Evaluation::new(model, ns, m, rows);
         let mut torque_sample_set: Vec<usize> = torque_rows.iter().map(|r| r.sample).collect();
         torque_sample_set.sort_unstable();
         torque_sample_set.dedup();
+        let eval = Evaluation::new(model, ns, torque_sample_set.len(), m, rows);
         let condition2_block = 0..m;
         let torque_block = m..m + torque_rows.len();
         let clearance_block = torque_block.end..torque_block.end + rows;
@@ -251,9 +257,10 @@ impl<'c, 'a> AdjacentProblem<'c, 'a> {
         let scene = self.ctx.scene;
         for (t, &j) in self.torque_sample_set.iter().enumerate() {
             let (h, _, _) = self.sample(e, q, u, j as f64 / (ns - 1) as f64);
+            let at_sample = &mut e.sample_data[t];
             rnea(
                 model,
-                &mut e.data,
+                at_sample,
                 &e.q_s,
                 &e.qd_s,
                 &e.qdd_s,
@@ -264,10 +271,10 @@ impl<'c, 'a> AdjacentProblem<'c, 'a> {
                     let row = &self.clearance_rows[r];
                     let c = e
                         .starts
-                        .pair_clearance(scene, &e.data, r, row.part, row.obstacle);
+                        .pair_clearance(scene, at_sample, r, row.part, row.obstacle);
                     clearance_row(
                         scene,
-                        &e.data,
+                        at_sample,
                         (&mut e.clearance, &mut e.clearance_gradient),
                         r,
                         h,
@@ -345,24 +352,18 @@ impl<'c, 'a> AdjacentProblem<'c, 'a> {
     }
 
     /// `∂τ/∂u` and `∂τ/∂q` at every torque sample of the NLP, by tangents
-    /// of the inverse dynamics.
+    /// of the inverse dynamics, after [`values`](Self::values) at the same
+    /// point (its inverse dynamics at each sample are the primal).
     fn torque_derivatives(&self, e: &mut Evaluation, q: &[f64], u: f64) -> Result<()> {
         let model = self.ctx.model;
         let n = self.n();
         let ns = self.ctx.settings.torque_samples;
         let root_u = u.sqrt();
-        let mut tau = vec_scratch(&mut e.column);
-        for &j in &self.torque_sample_set {
+        for (t, &j) in self.torque_sample_set.iter().enumerate() {
             let (h, h1, h2) = self.sample(e, q, u, j as f64 / (ns - 1) as f64);
-            e.tangent.primal(
-                model,
-                &mut e.data,
-                &e.q_s,
-                &e.qd_s,
-                &e.qdd_s,
-                &model.gravity,
-                &mut tau,
-            )?;
+            let at_sample = &e.sample_data[t];
+            e.tangent
+                .primal_after_rnea(model, at_sample, &e.qd_s, &e.qdd_s)?;
             // ∂τ/∂u: τ = a·u + g with a the unit-time inertial torque: a = (τ − g)/u,
             // obtained exactly as the tangent along (δq̇, δq̈) = (q̇/(2u), q̈/u).
             for k in 0..n {
@@ -371,7 +372,7 @@ impl<'c, 'a> AdjacentProblem<'c, 'a> {
             }
             let mut du = std::mem::take(&mut e.dq);
             e.tangent
-                .rate_direction(&e.data, &e.dqd, &e.dqdd, &mut du)?;
+                .rate_direction(at_sample, &e.dqd, &e.dqdd, &mut du)?;
             for (d, v) in e.dtau_du[j * n..(j + 1) * n].iter_mut().zip(&du) {
                 *d = v * self.u_scale;
             }
@@ -379,13 +380,12 @@ impl<'c, 'a> AdjacentProblem<'c, 'a> {
             for l in 0..n {
                 // The tangent along joint l alone: (δq, δq̇, δq̈) = e_l·(h, h'√u, h''u).
                 e.tangent
-                    .joint_direction(&e.data, l, [h, h1 * root_u, h2 * u], &mut e.dq)?;
+                    .joint_direction(at_sample, l, [h, h1 * root_u, h2 * u], &mut e.dq)?;
                 for k in 0..n {
                     e.dtau_dq[(j * n + k) * n + l] = e.dq[k];
                 }
             }
         }
-        e.column = tau;
         Ok(())
     }
 
@@ -457,10 +457,6 @@ fn clearance_row(
     for l in 0..gradient.ncols() {
         gradient[(r, l)] = pair_gradient_entry(scene, data, c, l) * h;
     }
-}
-
-fn vec_scratch(buffer: &mut Vec<f64>) -> Vec<f64> {
-    std::mem::take(buffer)
 }
 
 impl Problem for AdjacentProblem<'_, '_> {
@@ -611,5 +607,111 @@ impl Problem for AdjacentProblem<'_, '_> {
             jac[(i, n)] = -w * d * d * self.u_scale;
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::AdjacentSettings;
+    use super::*;
+    use crate::scenario::{builtin, Scenario};
+    use crate::test_support::{random_motion, uniform};
+
+    /// The derivatives take their tangents from the inverse dynamics the
+    /// values ran at each torque sample instead of running it again: the
+    /// same bits as tangents from a primal RNEA of their own at each sample
+    /// (a fresh `Data` and `RneaTangent`), on random steps of the cylinder
+    /// benchmark with torque rows at some samples and clearance rows at
+    /// sample and other poses.
+    #[test]
+    fn torque_derivatives_equal_those_from_a_primal_of_their_own() {
+        let (_, text) = builtin()
+            .iter()
+            .find(|(n, _)| *n == "puma560_cylinder")
+            .expect("the cylinder benchmark");
+        let scenario = Scenario::from_toml_str(text, None).unwrap();
+        let scene = scenario.scene().unwrap();
+        let model = &scenario.model;
+        let ctx = StepContext::new(model, Some(&scene), AdjacentSettings::default()).unwrap();
+        let (n, ns) = (model.dof(), ctx.settings.torque_samples);
+        let parts = scene.parts().len();
+        let mut draw = uniform(11);
+        let mut data = Data::new(model);
+        for trial in 0..6 {
+            let (q_from, q) = random_motion(model, &mut draw, 0.6);
+            let significant_from = ctx.significant_positions(&mut data, &q_from).unwrap();
+            let target = ctx.tracked_position(&mut data, &q).unwrap();
+            let torque_rows: Vec<TorqueRow> = TorqueRow::all(model, ns)
+                .into_iter()
+                .filter(|r| (r.sample + trial) % 3 == 0)
+                .collect();
+            let clearance_rows = vec![
+                ClearanceRow {
+                    s: (3 * (trial % 3)) as f64 / (ns - 1) as f64,
+                    part: parts - 1,
+                    obstacle: 0,
+                },
+                ClearanceRow {
+                    s: 0.37,
+                    part: trial % parts,
+                    obstacle: 0,
+                },
+            ];
+            let u_scale = 4.0;
+            let problem = AdjacentProblem::new(
+                &ctx,
+                &q_from,
+                &q,
+                target,
+                significant_from,
+                torque_rows,
+                clearance_rows,
+                u_scale,
+            );
+            let x: Vec<f64> = q.iter().copied().chain([0.5 + draw()]).collect();
+            let mut jac = DMatrix::zeros(problem.num_inequalities(), n + 1);
+            problem.inequality_jacobian(&x, &mut jac).unwrap();
+            let u = x[n] * u_scale;
+            let e = problem.eval.borrow();
+            let (mut own, mut tangent) = (Data::new(model), RneaTangent::new(model));
+            let (mut qs, mut qds, mut qdds) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+            let (mut tau, mut d) = (vec![0.0; n], vec![0.0; n]);
+            assert!(!problem.torque_sample_set.is_empty());
+            for &j in &problem.torque_sample_set {
+                let (h, h1, h2) = blend(j as f64 / (ns - 1) as f64);
+                for k in 0..n {
+                    let dk = q[k] - q_from[k];
+                    qs[k] = q_from[k] + dk * h;
+                    qds[k] = dk * h1 * u.sqrt();
+                    qdds[k] = dk * h2 * u;
+                }
+                tangent
+                    .primal(model, &mut own, &qs, &qds, &qdds, &model.gravity, &mut tau)
+                    .unwrap();
+                let (dqd, dqdd): (Vec<f64>, Vec<f64>) =
+                    (0..n).map(|k| (qds[k] / (2.0 * u), qdds[k] / u)).unzip();
+                tangent.rate_direction(&own, &dqd, &dqdd, &mut d).unwrap();
+                for k in 0..n {
+                    assert_eq!(
+                        (d[k] * u_scale).to_bits(),
+                        e.dtau_du[j * n + k].to_bits(),
+                        "∂τ/∂u, sample {j}, joint {k}"
+                    );
+                    assert_eq!(tau[k].to_bits(), e.tau[j * n + k].to_bits());
+                }
+                for l in 0..n {
+                    tangent
+                        .joint_direction(&own, l, [h, h1 * u.sqrt(), h2 * u], &mut d)
+                        .unwrap();
+                    for k in 0..n {
+                        assert_eq!(
+                            d[k].to_bits(),
+                            e.dtau_dq[(j * n + k) * n + l].to_bits(),
+                            "∂τ/∂q, sample {j}, joint {k}, direction {l}"
+                        );
+                    }
+                }
+            }
+        }
     }
 }

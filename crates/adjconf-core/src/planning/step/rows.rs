@@ -23,7 +23,7 @@ pub(super) struct TorqueRow {
 
 impl TorqueRow {
     /// Every finite torque limit at every sample.
-    fn all(model: &Model, samples: usize) -> Vec<TorqueRow> {
+    pub(super) fn all(model: &Model, samples: usize) -> Vec<TorqueRow> {
         let mut rows = Vec::new();
         for sample in 0..samples {
             for (joint, j) in model.joints.iter().enumerate() {
