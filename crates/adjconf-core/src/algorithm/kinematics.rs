@@ -39,15 +39,27 @@ pub(crate) fn joint_origins_at_zero(model: &Model, data: &mut Data) -> Result<Ve
 /// [`forward_kinematics`] of the first `joints` joints only: the poses of
 /// bodies `0..=joints` and the subspaces of joints `0..joints` (the same
 /// values as the full pass; the later entries of `data` are left as they
-/// were). For callers that look only at the start of the chain.
-pub(crate) fn forward_kinematics_through(
+/// were), for callers that look only at the start of the chain; with the
+/// revolute joints' `(sin q_i, cos q_i)` given in `trig` (entry `i` for
+/// `i < joints`; prismatic joints' entries unused), which must hold
+/// `q_i.sin_cos()`: for callers that keep them from an earlier call at the
+/// same angle.
+pub(crate) fn forward_kinematics_through_with_trig(
     model: &Model,
     data: &mut Data,
     q: &[f64],
     joints: usize,
+    trig: &[(f64, f64)],
 ) -> Result<()> {
     check_state(model, data, q)?;
-    forward_kinematics_first(model, data, q, joints.min(model.dof()), |_, q| q.sin_cos());
+    let joints = joints.min(model.dof());
+    if trig.len() < joints {
+        return Err(crate::error::Error::invalid(
+            "trig",
+            format!("needs {joints} entries, got {}", trig.len()),
+        ));
+    }
+    forward_kinematics_first(model, data, q, joints, |i, _| trig[i]);
     Ok(())
 }
 
@@ -130,4 +142,61 @@ fn forward_kinematics_first(
 /// [`forward_kinematics`].
 pub fn frame_pose(data: &Data, body: usize, placement: &Pose) -> Pose {
     data.body_poses[body].compose(placement)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::test_support::{random_configuration, uniform};
+
+    /// Forward kinematics through the first joints with their sines and
+    /// cosines given places those bodies and axes exactly as the full pass.
+    #[test]
+    fn the_first_joints_with_given_trig_equal_the_full_pass_to_the_bit() {
+        let mut draw = uniform(3);
+        for model in [Model::puma560(), Model::ur5(), Model::panda()] {
+            let n = model.dof();
+            let (mut full, mut first) = (Data::new(&model), Data::new(&model));
+            for joints in 0..=n {
+                let q = random_configuration(&model, &mut draw);
+                let trig: Vec<(f64, f64)> = q.iter().map(|a| a.sin_cos()).collect();
+                forward_kinematics(&model, &mut full, &q).unwrap();
+                forward_kinematics_through_with_trig(&model, &mut first, &q, joints, &trig)
+                    .unwrap();
+                let pose_bits = |p: &Pose| -> Vec<u64> {
+                    p.rotation
+                        .iter()
+                        .chain(p.translation.iter())
+                        .map(|x| x.to_bits())
+                        .collect()
+                };
+                for b in 0..=joints {
+                    assert_eq!(
+                        pose_bits(&first.body_poses[b]),
+                        pose_bits(&full.body_poses[b]),
+                        "body {b}"
+                    );
+                }
+                for j in 0..joints {
+                    let (a, b) = (&first.motion_subspaces[j], &full.motion_subspaces[j]);
+                    for (x, y) in a
+                        .angular
+                        .iter()
+                        .chain(&a.linear)
+                        .zip(b.angular.iter().chain(&b.linear))
+                    {
+                        assert_eq!(x.to_bits(), y.to_bits());
+                    }
+                }
+                assert!(forward_kinematics_through_with_trig(
+                    &model,
+                    &mut first,
+                    &q,
+                    joints.max(1),
+                    &trig[..joints.max(1) - 1]
+                )
+                .is_err());
+            }
+        }
+    }
 }

@@ -130,6 +130,7 @@ fn closed_form_counted(
         evaluated: 0,
     };
     let mut q = vec![0.0; n];
+    let bodies = part_bodies(scene);
     let mut h = 0.0;
     loop {
         let s = profile.inverse(h);
@@ -138,7 +139,9 @@ fn closed_form_counted(
             q[j] = q0[j] + dq[j] * hs;
         }
         forward_kinematics(model, data, &q)?;
-        scene.check_poses(data)?;
+        if !poses_plainly_supported(data, &bodies) {
+            scene.check_poses(data)?;
+        }
         result.poses += 1;
         // A part is evaluated unless every pair of it is bounded above the
         // minimum so far (which only falls during the pose), in the
@@ -217,6 +220,37 @@ fn closed_form_counted(
             1.0
         };
     }
+}
+
+/// The bodies that carry the scene's parts, each once.
+fn part_bodies(scene: &Scene) -> Vec<usize> {
+    let mut bodies: Vec<usize> = scene.parts().iter().map(|p| p.body).collect();
+    bodies.sort_unstable();
+    bodies.dedup();
+    bodies
+}
+
+/// A world coordinate this far from the origin (m) is well inside the
+/// scene's supported workspace (±1e9 m, [`Scene::check_poses`]).
+const PLAINLY_SUPPORTED: f64 = 1e6;
+
+/// Whether every pose of `bodies` in `data` is finite and within
+/// [`PLAINLY_SUPPORTED`] of the origin: then [`Scene::check_poses`], which
+/// asks for finite poses within its larger bound, passes; otherwise the
+/// caller asks it (for its answer and its error). One sum per body instead
+/// of a test per entry: a sum of finite entries that is not finite only
+/// sends the pose to the exact check.
+#[inline]
+fn poses_plainly_supported(data: &Data, bodies: &[usize]) -> bool {
+    bodies.iter().all(|&b| {
+        let pose = &data.body_poses[b];
+        let t = &pose.translation;
+        let sum: f64 = pose.rotation.iter().sum::<f64>() + t.x + t.y + t.z;
+        sum.is_finite()
+            && t.x.abs() <= PLAINLY_SUPPORTED
+            && t.y.abs() <= PLAINLY_SUPPORTED
+            && t.z.abs() <= PLAINLY_SUPPORTED
+    })
 }
 
 /// [`part_clearance`]'s distance alone, to the bit, for a link capsule and
@@ -361,6 +395,46 @@ mod tests {
     use super::*;
     use crate::scenario::{builtin, Scenario};
     use crate::test_support::{random_configuration, random_motion};
+
+    /// `poses_plainly_supported` never passes a pose `check_poses` rejects:
+    /// random configurations of every builtin scene with one part's body
+    /// moved far off, to NaN or to infinity, and the advancement asks
+    /// `check_poses` itself whenever the quick test fails.
+    #[test]
+    fn the_quick_pose_test_passes_only_what_check_poses_passes() {
+        let mut uniform = crate::test_support::uniform(0x9e37_79b9_7f4a_7c15);
+        let (mut passed, mut failed) = (0, 0);
+        for (name, text) in builtin() {
+            let scenario = Scenario::from_toml_str(text, None).unwrap();
+            let scene = scenario.scene().unwrap();
+            let model = &scenario.model;
+            let bodies = part_bodies(&scene);
+            let mut data = Data::new(model);
+            for trial in 0..40 {
+                let q = random_configuration(model, &mut uniform);
+                forward_kinematics(model, &mut data, &q).unwrap();
+                if trial > 0 && !bodies.is_empty() {
+                    let body = bodies[trial % bodies.len()];
+                    let bad = [2e6, -5e8, 2e9, f64::NAN, f64::INFINITY, 1e300][trial % 6];
+                    let pose = &mut data.body_poses[body];
+                    if trial % 2 == 0 {
+                        pose.translation[trial % 3] = bad;
+                    } else {
+                        pose.rotation[(trial % 3, 1)] = bad;
+                    }
+                }
+                let quick = poses_plainly_supported(&data, &bodies);
+                let exact = scene.check_poses(&data).is_ok();
+                assert!(!quick || exact, "{name}, trial {trial}");
+                passed += usize::from(quick);
+                failed += usize::from(!exact);
+            }
+        }
+        assert!(
+            passed > 0 && failed > 0,
+            "{passed} passed, {failed} rejected"
+        );
+    }
 
     /// `pair_distance_at` is `pair_clearance`'s distance to the bit for
     /// every pair (capsules, boxes, hulls, self pairs) of every builtin

@@ -31,11 +31,12 @@ use super::bounds::{self, FirstAxis, SLACK as CERTIFICATE_SLACK};
 use super::verify::POINT_TOLERANCE;
 use super::StepContext;
 use crate::algorithm::{
-    forward_kinematics_through, joint_origins_at_zero, point_jacobian, point_position, Data,
+    forward_kinematics_through_with_trig, joint_origins_at_zero, point_jacobian, point_position,
+    Data,
 };
 use crate::collision::{pair_distance_at, ADVANCEMENT_TOLERANCE, CLEARANCE_TOLERANCE};
 use crate::error::Result;
-use crate::model::JointKind;
+use crate::model::{JointKind, Model};
 use crate::trajectory::blend;
 use nalgebra::{Matrix3xX, Vector3};
 use std::fmt;
@@ -67,6 +68,46 @@ const MAX_POSITION_JOINTS: usize = 3;
 /// first: the position joints' motion is fixed by their end values, so a
 /// collision on the way dooms the step too.
 const MOTION_POSES: [f64; 4] = [1.0, 0.5, 0.25, 0.75];
+
+/// The sines and cosines of the joints a certificate's forward kinematics
+/// looks at, kept per motion pose at the last angle each joint had there:
+/// the depth-first boxes mostly differ from the box before in one joint's
+/// centre, and the joint after the chain keeps its source angle, so most
+/// angles repeat and their `sin_cos` is not computed again (the same bits:
+/// an angle is reused only when its bits are equal).
+struct PoseTrig {
+    joints: usize,
+    /// The angle each entry of `trig` is for (NaN: none yet), pose-major.
+    angles: Vec<f64>,
+    trig: Vec<(f64, f64)>,
+}
+
+impl PoseTrig {
+    fn new(joints: usize) -> Self {
+        let entries = MOTION_POSES.len() * joints;
+        PoseTrig {
+            joints,
+            angles: vec![f64::NAN; entries],
+            trig: vec![(0.0, 1.0); entries],
+        }
+    }
+
+    /// `q_j.sin_cos()` of the revolute joints among `q` (the first
+    /// `joints`) at motion pose `pose`; prismatic joints' entries are not
+    /// read by forward kinematics.
+    fn at(&mut self, model: &Model, pose: usize, q: &[f64]) -> &[(f64, f64)] {
+        let entries = pose * self.joints..(pose + 1) * self.joints;
+        let angles = &mut self.angles[entries.clone()];
+        let trig = &mut self.trig[entries];
+        for (j, (&q, joint)) in q.iter().zip(&model.joints).enumerate() {
+            if angles[j].to_bits() != q.to_bits() && joint.kind == JointKind::Revolute {
+                angles[j] = q;
+                trig[j] = q.sin_cos();
+            }
+        }
+        trig
+    }
+}
 
 /// Why no attempt from this source reaches this target.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -214,6 +255,7 @@ impl PositionChain {
         centre: &[f64],
         w: &[f64],
         jac: &mut Matrix3xX<f64>,
+        trig: &mut PoseTrig,
     ) -> Result<Option<Exclusion>> {
         let Some(scene) = ctx.scene else {
             return Ok(None);
@@ -237,7 +279,9 @@ impl PositionChain {
             // Only the chain's bodies and the one after it (the tracked
             // point's, when the last position joint's axis passes
             // through it) are looked at.
-            forward_kinematics_through(model, data, q, k + 1)?;
+            let joints = (k + 1).min(model.dof());
+            let sin_cos = trig.at(model, p, &q[..joints]);
+            forward_kinematics_through_with_trig(model, data, q, joints, sin_cos)?;
             if p == 0 {
                 if let Some(exclusion) =
                     self.end_pose_excluded(ctx, data, from_points, target, w, jac)
@@ -330,6 +374,7 @@ impl PositionChain {
         let mut q = q_from.to_vec();
         let zero = vec![0.0; k];
         let mut jac = Matrix3xX::zeros(ctx.model.dof());
+        let mut trig = PoseTrig::new((k + 1).min(ctx.model.dof()));
         // A configuration no check excludes lies in a box no check can discard.
         if self
             .excluded(
@@ -342,6 +387,7 @@ impl PositionChain {
                 &witness[..k],
                 &zero,
                 &mut jac,
+                &mut trig,
             )?
             .is_none()
         {
@@ -378,6 +424,7 @@ impl PositionChain {
                 &centre,
                 &w,
                 &mut jac,
+                &mut trig,
             )? {
                 Some(Exclusion::Collision) => {
                     collides = true;
@@ -509,4 +556,37 @@ enum Exclusion {
     Condition2,
     /// A part carried by them collides at some pose of the motion.
     Collision,
+}
+
+#[cfg(test)]
+mod pose_trig_tests {
+    use super::*;
+    use crate::test_support::uniform;
+
+    /// The kept sines and cosines are `sin_cos` of the angle asked for, to
+    /// the bit, whatever the sequence of angles (repeats, signed zeros,
+    /// another pose in between), on the PUMA's chain.
+    #[test]
+    fn kept_sines_and_cosines_are_those_of_the_angle_asked_for() {
+        let model = Model::puma560();
+        let joints = 4;
+        let mut trig = PoseTrig::new(joints);
+        let mut draw = uniform(23);
+        let mut q = vec![0.0; joints];
+        for step in 0..2000 {
+            let pose = step % MOTION_POSES.len();
+            let j = (draw() * joints as f64) as usize;
+            q[j] = match step % 9 {
+                0 => 0.0,
+                1 => -0.0,
+                2 => q[j],
+                _ => 6.0 * draw() - 3.0,
+            };
+            let got = trig.at(&model, pose, &q).to_vec();
+            for (k, (s, c)) in got.iter().enumerate() {
+                let (s0, c0) = q[k].sin_cos();
+                assert_eq!((s.to_bits(), c.to_bits()), (s0.to_bits(), c0.to_bits()));
+            }
+        }
+    }
 }
