@@ -92,14 +92,23 @@ fn forward_kinematics_first(
     count: usize,
     sin_cos: impl Fn(usize, f64) -> (f64, f64),
 ) {
-    let mut parent = Pose::IDENTITY;
-    for (i, (joint, placement)) in model
-        .joints
+    let Data {
+        body_poses,
+        motion_subspaces,
+        joints: placements,
+        ..
+    } = data;
+    // (Iterators over the first `count` joints, so that no index is
+    // checked; the same operations in the same order as indexing would do.)
+    let joints = model.joints[..count]
         .iter()
-        .zip(&data.joints)
-        .enumerate()
-        .take(count)
-    {
+        .zip(&placements[..count])
+        .zip(&q[..count]);
+    let out = motion_subspaces[..count]
+        .iter_mut()
+        .zip(&mut body_poses[1..=count]);
+    let mut parent = Pose::IDENTITY;
+    for (i, (((joint, placement), &q_i), (subspace, body_pose))) in joints.zip(out).enumerate() {
         // Joint frame before the motion, its z axis the joint axis.
         let mut moved = if placement.pre_is_identity {
             parent
@@ -110,19 +119,19 @@ fn forward_kinematics_first(
         match joint.kind {
             JointKind::Revolute => {
                 // R · Rz(q): rotate the first two columns.
-                let (s, c) = sin_cos(i, q[i]);
+                let (s, c) = sin_cos(i, q_i);
                 let x = moved.rotation.column(0).into_owned();
                 let y = moved.rotation.column(1).into_owned();
                 moved.rotation.set_column(0, &(x * c + y * s));
                 moved.rotation.set_column(1, &(y * c - x * s));
-                data.motion_subspaces[i] = Motion {
+                *subspace = Motion {
                     angular: z,
                     linear: moved.translation.cross(&z),
                 };
             }
             JointKind::Prismatic => {
-                moved.translation += z * q[i];
-                data.motion_subspaces[i] = Motion {
+                moved.translation += z * q_i;
+                *subspace = Motion {
                     angular: Vector3::zeros(),
                     linear: z,
                 };
@@ -133,7 +142,7 @@ fn forward_kinematics_first(
         } else {
             moved.compose(&placement.post)
         };
-        data.body_poses[i + 1] = pose;
+        *body_pose = pose;
         parent = pose;
     }
 }

@@ -52,32 +52,54 @@ pub(crate) fn rnea_passes(
     tau: &mut [f64],
 ) {
     let n = model.dof();
+    let Data {
+        body_poses,
+        motion_subspaces,
+        velocities,
+        accelerations,
+        forces,
+        ..
+    } = data;
     // The base accelerates upwards at −g: gravity acts on every body
     // without a separate term (Featherstone's trick).
-    data.velocities[0] = Motion::ZERO;
-    data.accelerations[0] = Motion {
+    let mut v = Motion::ZERO;
+    let mut a = Motion {
         angular: Vector3::zeros(),
         linear: -gravity,
     };
+    velocities[0] = v;
+    accelerations[0] = a;
 
     // ── Forward pass: velocities, accelerations, body forces ──────────────
-    for i in 1..=n {
-        let s = data.motion_subspaces[i - 1];
-        let s_qd = s.scaled(qd[i - 1]);
-        let v = data.velocities[i - 1].add(&s_qd);
-        let a = data.accelerations[i - 1]
-            .add(&s.scaled(qdd[i - 1]))
-            .add(&v.cross_motion(&s_qd));
-        data.forces[i] = body_force(&model.bodies[i].inertia, &data.body_poses[i], &v, &a);
-        data.velocities[i] = v;
-        data.accelerations[i] = a;
+    // (Iterators over the bodies 1..=n, so that no index is checked; the
+    // same operations in the same order as indexing would do.)
+    let joints = motion_subspaces[..n].iter().zip(&qd[..n]).zip(&qdd[..n]);
+    let bodies = model.bodies[1..=n].iter().zip(&body_poses[1..=n]);
+    let state = forces[1..=n]
+        .iter_mut()
+        .zip(&mut velocities[1..=n])
+        .zip(&mut accelerations[1..=n]);
+    for (((s, &qd), &qdd), ((body, pose), ((force, velocity), acceleration))) in
+        joints.zip(bodies.zip(state))
+    {
+        let s_qd = s.scaled(qd);
+        v = v.add(&s_qd);
+        a = a.add(&s.scaled(qdd)).add(&v.cross_motion(&s_qd));
+        *force = body_force(&body.inertia, pose, &v, &a);
+        *velocity = v;
+        *acceleration = a;
     }
 
     // ── Backward pass: accumulate forces towards the base, project on joints ──
     let mut carried = Force::ZERO;
-    for i in (1..=n).rev() {
-        carried.add_assign(&data.forces[i]);
-        tau[i - 1] = data.motion_subspaces[i - 1].dot(&carried);
+    for ((force, s), tau) in forces[1..=n]
+        .iter()
+        .zip(&motion_subspaces[..n])
+        .zip(&mut tau[..n])
+        .rev()
+    {
+        carried.add_assign(force);
+        *tau = s.dot(&carried);
     }
 }
 
