@@ -22,14 +22,14 @@
 //! near the margin (where the answer matters) the absolute bound still holds.
 //! A self-collision pair's distance is 1-Lipschitz in the sum of its two
 //! parts' displacements, so each of its parts gets half of the pair's room.
-//! A lower bound of a part's clearance serves as well as the clearance
-//! itself: pairs with a mesh hull far from the pose's minimum take their
-//! closed-form bound instead of GJK (see `SCREEN_DISTANCE`).
+//! Only the pairs that can set the minimum or the step are evaluated at a
+//! pose: the others carry a lower bound from their last evaluation (see
+//! `advance`), and the answer is the one evaluating every pair would give.
 //! [`piece_clearance`] does the same along a cubic spline piece, whose
 //! joints need not move monotonically, with a bound on their excursions
 //! instead.
 
-use super::clearance::{part_clearance, self_clearance, PairClearance, PairStarts};
+use super::clearance::{PairClearance, PairStarts};
 use super::Scene;
 use crate::algorithm::{forward_kinematics, Data};
 use crate::error::{check_len, Error, Result};
@@ -142,6 +142,20 @@ pub fn motion_clearance(
     profile: MotionProfile,
     options: &MotionOptions,
 ) -> Result<MotionClearance> {
+    line_advancement(model, data, scene, (q0, q1), profile, options, false)
+}
+
+/// [`motion_clearance`]; with `every_pair`, every pair is evaluated at
+/// every pose (the reference its skipping is tested against).
+fn line_advancement(
+    model: &Model,
+    data: &mut Data,
+    scene: &Scene,
+    (q0, q1): (&[f64], &[f64]),
+    profile: MotionProfile,
+    options: &MotionOptions,
+    every_pair: bool,
+) -> Result<MotionClearance> {
     let LineMotion { dq, levers, speed } = LineMotion::new(model, data, scene, q0, q1, options)?;
     let n = model.dof();
     let local = scene
@@ -152,7 +166,7 @@ pub fn motion_clearance(
         model,
         data,
         scene,
-        options,
+        (options, every_pair),
         |h, q| {
             let s = profile.inverse(h);
             let hs = profile.shape(s);
@@ -162,29 +176,39 @@ pub fn motion_clearance(
             s
         },
         |i, h0, h1| speed[i] * (h1 - h0),
-        |h, allowance, data| {
+        &|h, allowance, data, order| {
+            // The parts by their chain step, shortest first: a part's step
+            // is the longer of its two bounds', so once a chain step reaches
+            // the shortest step so far no later part can shorten it, and
+            // their bounds at the pose are not needed.
+            order.clear();
+            order.extend(
+                (0..speed.len())
+                    .filter(|&i| speed[i] > 0.0)
+                    .map(|i| (allowance[i] / speed[i], i)),
+            );
+            order.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
             let mut step = f64::INFINITY;
-            for (i, (d, v)) in allowance.iter().zip(&speed).enumerate() {
-                if *v <= 0.0 {
-                    continue;
-                }
-                let chain = d / v;
-                // A part's step is the longer of the two bounds', so one
-                // whose chain step already exceeds the shortest so far
-                // cannot shorten it: its pose bound is not needed.
+            let mut owner = None;
+            for &(chain, i) in order.iter() {
                 if chain >= step {
-                    continue;
+                    break;
                 }
-                step = match &local {
-                    Some(local) => chain.max(local.step(scene, data, i, *d)),
+                let part = match &local {
+                    Some(local) => chain.max(local.step(scene, data, i, allowance[i])),
                     None => chain,
                 };
+                if part < step {
+                    step = part;
+                    owner = Some(i);
+                }
             }
-            if step.is_finite() {
+            let next = if step.is_finite() {
                 (h + step).min(1.0)
             } else {
                 1.0
-            }
+            };
+            (next, owner)
         },
     )
 }
@@ -207,6 +231,19 @@ pub fn piece_clearance(
     scene: &Scene,
     piece: &SplinePiece<'_>,
     options: &MotionOptions,
+) -> Result<MotionClearance> {
+    piece_advancement(model, data, scene, piece, options, false)
+}
+
+/// [`piece_clearance`]; with `every_pair`, every pair is evaluated at
+/// every pose (the reference its skipping is tested against).
+fn piece_advancement(
+    model: &Model,
+    data: &mut Data,
+    scene: &Scene,
+    piece: &SplinePiece<'_>,
+    options: &MotionOptions,
+    every_pair: bool,
 ) -> Result<MotionClearance> {
     check_inputs(model, data, scene, options)?;
     check_len("piece (robot dof)", model.dof(), piece.dof())?;
@@ -239,7 +276,7 @@ pub fn piece_clearance(
         model,
         data,
         scene,
-        options,
+        (options, every_pair),
         |s, q| {
             for (qj, [c0, c1, c2, c3]) in q.iter_mut().zip(&coefficients) {
                 *qj = c0 + s * (c1 + s * (c2 + s * c3));
@@ -255,8 +292,9 @@ pub fn piece_clearance(
                 .sum();
             b * d + quadratic[i] * d * d
         },
-        |s, allowance, data| {
+        &|s, allowance, data, _| {
             let mut step = f64::INFINITY;
+            let mut owner = None;
             // |q_j'(s)|, for the bound at the pose.
             let mut speeds = [0.0; MAX_LOCAL_JOINTS];
             if local {
@@ -281,14 +319,21 @@ pub fn piece_clearance(
                 if !(root.is_finite() && root < step) {
                     continue;
                 }
-                step = if local {
+                let part = if local {
                     let (b, a) = piece_bound_at(model, scene, data, i, lever, &speeds, &curvature);
                     root.max(positive_root(a, b, *d))
                 } else {
                     root
                 };
+                // The shortest step over the parts (a part whose bound at
+                // the pose allows more than the shortest so far must not
+                // lengthen it).
+                if part < step {
+                    step = part;
+                    owner = Some(i);
+                }
             }
-            (s + step).min(1.0)
+            ((s + step).min(1.0), owner)
         },
     )
 }
@@ -505,179 +550,313 @@ fn levers(model: &Model, scene: &Scene, q_abs_max: &[f64]) -> Vec<f64> {
     levers
 }
 
-/// A pair with a mesh hull or a box part whose closed-form lower bound
-/// ([`Scene::pair_lower_bound`]) lies this far (m) above the smallest exact
-/// distance at the pose is not evaluated exactly: it cannot be the minimum,
-/// and its bound stands in for its distance in the step's allowance, which
-/// stays at least this large for it (every skipped bound is at least the
-/// pose's minimum plus this), so the step is still set by the near pairs.
-/// Capsule pairs, whose exact kernels are as cheap as a bound, are always
-/// exact. A polytope pair's bound (or exact distance) from an earlier pose,
-/// less the largest displacement of its parts since, is a lower bound too:
-/// while it stays this far above the minimum it stands, and the pair costs
-/// nothing at the pose.
-const SCREEN_DISTANCE: f64 = 0.05;
+/// A pair whose carried lower bound exceeds the running minimum by this
+/// (m) is not evaluated at the pose: far more than a kernel's rounding (or
+/// GJK's tolerance), so its clearance could not have come out at or below
+/// that minimum.
+const CARRIED_SLACK: f64 = 1e-6;
 
-/// A carried bound stands only while it has lost at most this share of its
-/// height above the pose's minimum (then it is computed afresh): a bound
-/// worn down much further would shrink its parts' allowance, and so the
-/// steps, more than its computation costs.
-const CARRIED_LOSS: f64 = 0.25;
+/// The next pose of an advancement: `next(x, allowance, data, scratch)` is
+/// `(x', owner)`, the largest `x' ∈ (x, 1]` over which no part `i` moves by
+/// more than `allowance[i]`, and the part whose allowance set it (`None`
+/// when none did: no part moves). `scratch` is the caller's buffer.
+type Next<'n> = dyn Fn(f64, &[f64], &Data, &mut Vec<(f64, usize)>) -> (f64, Option<usize>) + 'n;
 
 /// Conservative advancement over a motion parameter `x ∈ [0, 1]`:
 /// `pose(x, q)` writes the pose and returns the `s` to report for it;
-/// `next(x, allowance)` is the largest `x' ∈ (x, 1]` over which no part `i`
-/// moves by more than `allowance[i]`.
+/// `moved(i, x0, x1)` bounds part `i`'s displacement over `[x0, x1]`;
+/// `next` gives the next pose (see [`Next`]); with `every_pair`, every
+/// pair is evaluated at every pose (the reference of the tests).
+///
+/// It answers what evaluating every pair at every pose would answer (the
+/// same poses, minimum, its pose and pair, pose count), evaluating only
+/// the pairs that can matter. Every pair carries a lower bound from pose
+/// to pose: its last exact clearance (or, before its first, its
+/// closed-form bound, [`Scene::pair_lower_bound`]) less how far its parts
+/// may have moved since (a signed distance is 1-Lipschitz in each solid's
+/// motion) and [`CARRIED_SLACK`]. At a pose a pair is evaluated where its
+/// bound does not stand above the running minimum (which only falls), so
+/// the minimum, its pose and pair are exact (ties go to the pair first in
+/// the scene's order, as a pass over every pair would keep). A part's
+/// allowance is the least of its pairs' values less the floor, with
+/// bounds standing in for the pairs not evaluated; a bound is no larger
+/// than the value, and the step is monotone in the allowance, so a part's
+/// step from bounds is no longer than its exact one. When the shortest
+/// step belongs to a part whose allowance a bound sets, the pairs that may
+/// set it are evaluated and the step taken again; so the step is the one
+/// every pair's exact value gives. Far pairs then cost nothing at a pose,
+/// and the near ones one warm-started GJK.
 fn advance(
     model: &Model,
     data: &mut Data,
     scene: &Scene,
-    options: &MotionOptions,
+    (options, every_pair): (&MotionOptions, bool),
     pose: impl Fn(f64, &mut [f64]) -> f64,
     moved: impl Fn(usize, f64, f64) -> f64,
-    next: impl Fn(f64, &[f64], &Data) -> f64,
+    next: &Next<'_>,
 ) -> Result<MotionClearance> {
-    let mut part_min = vec![f64::INFINITY; scene.parts().len()];
-    let mut self_min = vec![f64::INFINITY; scene.self_pairs().len()];
-    let mut allowance = vec![0.0; scene.parts().len()];
-    let mut q = vec![0.0; model.dof()];
-    // Consecutive poses are close: each pair's GJK starts from its simplex
-    // at the previous pose.
-    let mut starts = PairStarts::new(scene.pair_count());
-    let first_self = scene.obstacle_pair_count();
-    // Each polytope pair's last computed bound or distance and the `x` it
-    // was computed at: lowered by how far its parts may have moved since,
-    // it is still a lower bound, and stands while it is far enough.
-    let mut carried = vec![(f64::NEG_INFINITY, 0.0); scene.pair_count()];
     let mut result = MotionClearance::nothing_yet();
     if scene.pair_count() == 0 {
         return Ok(result);
     }
-    // The last pose's smallest exact distance, its pair's parts, and the
-    // pose's `x`.
-    let mut last_min: Option<(f64, usize, Option<usize>, f64)> = None;
+    let mut pairs = CarriedPairs::new(scene, every_pair);
+    let mut allowance = vec![0.0; scene.parts().len()];
+    let mut q = vec![0.0; model.dof()];
+    let mut order = Vec::with_capacity(scene.parts().len());
     let mut x = 0.0;
     loop {
         let s = pose(x, &mut q);
         forward_kinematics(model, data, &q)?;
         scene.check_poses(data)?;
         result.poses += 1;
-        // An upper bound of the smallest distance at this pose, lowered by
-        // every exact distance found here: a hull pair whose closed-form
-        // bound is SCREEN_DISTANCE above it keeps the bound. Before any pair
-        // is evaluated it is the last pose's smallest exact distance plus
-        // how far that pair's parts may have moved since (a distance is
-        // 1-Lipschitz in that motion), so the screening holds from the
-        // first pair on instead of only after the first exact one.
-        let mut best = last_min.map_or(f64::INFINITY, |(d, part, other, x0)| {
-            d + moved(part, x0, x) + other.map_or(0.0, |o| moved(o, x0, x))
-        });
-        let mut pose_min = (f64::INFINITY, 0, None);
-        let m = scene.obstacles().len();
-        for (part, slot) in part_min.iter_mut().enumerate() {
-            *slot = f64::INFINITY;
-            // Placed when a pair of the part is first evaluated exactly.
-            let mut robot = None;
-            for obstacle in 0..m {
-                let k = part * m + obstacle;
-                let polytope = scene.pair_has_polytope(part, obstacle);
-                if polytope {
-                    let (b0, x0) = carried[k];
-                    let lost = moved(part, x0, x);
-                    let kept = b0 - lost;
-                    if kept >= best + SCREEN_DISTANCE && lost <= CARRIED_LOSS * (b0 - best) {
-                        *slot = slot.min(kept);
-                        continue;
-                    }
-                    let bound = scene.pair_lower_bound(data, part, obstacle);
-                    carried[k] = (bound, x);
-                    if bound >= best + SCREEN_DISTANCE {
-                        *slot = slot.min(bound);
-                        continue;
-                    }
-                }
-                let robot = robot.get_or_insert_with(|| scene.robot_core(data, part));
-                let c = part_clearance(scene, robot, part, obstacle, starts.warm(k));
-                if polytope {
-                    carried[k] = (c.distance, x);
-                }
-                *slot = slot.min(c.distance);
-                best = best.min(c.distance);
-                if c.distance < pose_min.0 {
-                    pose_min = (c.distance, part, None);
-                }
-                if c.distance < result.distance {
-                    result.distance = c.distance;
-                    result.s = s;
-                    result.pair = Some(c);
-                }
+        pairs.carry(scene, data, &moved, x);
+        // The pair with the least bound first (it is usually the pose's
+        // minimum, which then screens the others), then every pair whose
+        // bound does not stand above the running minimum.
+        let mut first = None;
+        for k in 0..pairs.value.len() {
+            if first.is_none_or(|f: usize| pairs.value[k] < pairs.value[f]) {
+                first = Some(k);
             }
         }
-        for (pair, slot) in self_min.iter_mut().enumerate() {
-            let part = scene.self_pairs()[pair].0;
-            let other = scene.self_pairs()[pair].1;
-            let k = first_self + pair;
-            let polytope = scene.pair_has_polytope(part, m + pair);
-            if polytope {
-                let (b0, x0) = carried[k];
-                let lost = moved(part, x0, x) + moved(other, x0, x);
-                let kept = b0 - lost;
-                if kept >= best + SCREEN_DISTANCE && lost <= CARRIED_LOSS * (b0 - best) {
-                    *slot = kept;
-                    continue;
-                }
-                let bound = scene.pair_lower_bound(data, part, m + pair);
-                carried[k] = (bound, x);
-                if bound >= best + SCREEN_DISTANCE {
-                    *slot = bound;
-                    continue;
-                }
-            }
-            let c = self_clearance(scene, data, pair, starts.warm(k));
-            if polytope {
-                carried[k] = (c.distance, x);
-            }
-            *slot = c.distance;
-            best = best.min(c.distance);
-            if c.distance < pose_min.0 {
-                pose_min = (c.distance, part, Some(other));
-            }
-            if c.distance < result.distance {
-                result.distance = c.distance;
-                result.s = s;
-                result.pair = Some(c);
+        if let Some(k) = first {
+            pairs.evaluate(scene, data, k, x, s, &mut result);
+        }
+        for k in 0..pairs.value.len() {
+            if !pairs.known[k] && !(pairs.value[k] > result.distance) {
+                pairs.evaluate(scene, data, k, x, s, &mut result);
             }
         }
-        if pose_min.0.is_finite() {
-            last_min = Some((pose_min.0, pose_min.1, pose_min.2, x));
-        }
-        if result.distance < options.stop_below {
+        pairs.pose_best = None;
+        let done = if result.distance < options.stop_below {
             result.complete = x >= 1.0;
-            return Ok(result);
-        }
-        if x >= 1.0 {
-            return Ok(result);
-        }
-        if result.poses >= options.max_poses {
+            true
+        } else if result.poses >= options.max_poses && x < 1.0 {
             result.complete = false;
+            true
+        } else {
+            x >= 1.0
+        };
+        if done {
+            #[cfg(test)]
+            EVALUATED.with(|e| e.set(e.get() + pairs.evaluated));
             return Ok(result);
         }
-        // The largest step that keeps every part above m − ε(m).
-        let slack = options
-            .tolerance
-            .max(options.relative_tolerance * (result.distance - options.level));
-        let floor = result.distance - slack;
-        for (a, d) in allowance.iter_mut().zip(&part_min) {
-            *a = d - floor;
+        x = loop {
+            // The largest step that keeps every part above m − ε(m).
+            let slack = options
+                .tolerance
+                .max(options.relative_tolerance * (result.distance - options.level));
+            let floor = result.distance - slack;
+            let exact_up_to = pairs.allowances(floor, &mut allowance);
+            let (to, owner) = next(x, &allowance, data, &mut order);
+            match owner {
+                Some(part) if exact_up_to[part] > allowance[part] => {
+                    pairs.settle(scene, data, part, floor, x, s, &mut result);
+                }
+                _ => break to,
+            }
+        };
+    }
+}
+
+#[cfg(test)]
+thread_local! {
+    /// Pair evaluations of this thread's advancements (for the tests).
+    static EVALUATED: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
+}
+
+/// The pairs' state in [`advance`], in the scene's pair order.
+struct CarriedPairs {
+    /// Each pair's last lower bound (exact clearance or closed-form bound)
+    /// and the `x` it holds at; `−∞`: none yet.
+    anchor: Vec<(f64, f64)>,
+    /// At this pose: the pair's exact clearance (`known`) or its carried
+    /// lower bound.
+    value: Vec<f64>,
+    known: Vec<bool>,
+    /// The pairs' GJK starts (each from its simplex at its last pose).
+    starts: PairStarts,
+    /// `(part, other)` of each pair (`other`: the second part of a self pair).
+    parts: Vec<(usize, Option<usize>)>,
+    /// The self pairs of each part, as pair indices (`by_part[i]` ranges
+    /// over `self_of` from `self_start[i]` to `self_start[i + 1]`).
+    self_of: Vec<usize>,
+    self_start: Vec<usize>,
+    /// The least exact contribution to each part's allowance (per pose).
+    exact: Vec<f64>,
+    /// The pair that set `result` at this pose, for ties.
+    pose_best: Option<usize>,
+    /// Every pair evaluated at every pose (no bound carried).
+    every: bool,
+    /// Pair evaluations so far (for the tests).
+    evaluated: usize,
+}
+
+impl CarriedPairs {
+    fn new(scene: &Scene, every: bool) -> Self {
+        let m = scene.obstacles().len();
+        let count = scene.pair_count();
+        let n_parts = scene.parts().len();
+        let parts: Vec<(usize, Option<usize>)> = (0..count)
+            .map(|k| {
+                let (part, obstacle) = scene.pair(k);
+                (
+                    part,
+                    (obstacle >= m).then(|| scene.self_pairs()[obstacle - m].1),
+                )
+            })
+            .collect();
+        let mut self_start = vec![0; n_parts + 1];
+        for &(part, other) in &parts {
+            if let Some(other) = other {
+                self_start[part + 1] += 1;
+                self_start[other + 1] += 1;
+            }
         }
-        // A self-collision pair's distance changes by at most the sum of
-        // both parts' displacements: each part gets half of its room.
-        for (&(part, other), d) in scene.self_pairs().iter().zip(&self_min) {
-            let half = 0.5 * (d - floor);
-            allowance[part] = allowance[part].min(half);
-            allowance[other] = allowance[other].min(half);
+        for i in 0..n_parts {
+            self_start[i + 1] += self_start[i];
         }
-        x = next(x, &allowance, data);
+        let mut fill = self_start.clone();
+        let mut self_of = vec![0; self_start[n_parts]];
+        for (k, &(part, other)) in parts.iter().enumerate() {
+            if let Some(other) = other {
+                for p in [part, other] {
+                    self_of[fill[p]] = k;
+                    fill[p] += 1;
+                }
+            }
+        }
+        CarriedPairs {
+            anchor: vec![(f64::NEG_INFINITY, 0.0); count],
+            value: vec![f64::NEG_INFINITY; count],
+            known: vec![false; count],
+            starts: PairStarts::new(count),
+            parts,
+            self_of,
+            self_start,
+            exact: vec![f64::INFINITY; n_parts],
+            pose_best: None,
+            every,
+            evaluated: 0,
+        }
+    }
+
+    /// Every pair's lower bound at the pose `x` (robot placed in `data`):
+    /// its anchor carried by its parts' motion since; a pair without one
+    /// takes its closed-form bound here (a hull or box pair; the others,
+    /// whose kernels cost no more than a bound, stay at `−∞`).
+    fn carry(
+        &mut self,
+        scene: &Scene,
+        data: &Data,
+        moved: &impl Fn(usize, f64, f64) -> f64,
+        x: f64,
+    ) {
+        for k in 0..self.value.len() {
+            self.known[k] = false;
+            let (part, other) = self.parts[k];
+            let (b, x0) = self.anchor[k];
+            self.value[k] = if self.every {
+                f64::NEG_INFINITY
+            } else if b == f64::NEG_INFINITY {
+                let (_, obstacle) = scene.pair(k);
+                if scene.pair_has_polytope(part, obstacle) {
+                    let bound = scene.pair_lower_bound(data, part, obstacle);
+                    self.anchor[k] = (bound, x);
+                    bound - CARRIED_SLACK
+                } else {
+                    f64::NEG_INFINITY
+                }
+            } else {
+                b - moved(part, x0, x) - other.map_or(0.0, |o| moved(o, x0, x)) - CARRIED_SLACK
+            };
+        }
+    }
+
+    /// Evaluates pair `k` exactly at the pose `x` (reported as `s`),
+    /// keeping a smaller clearance in `result` (on a tie, the pair first
+    /// in the scene's order at this pose).
+    #[allow(clippy::too_many_arguments)]
+    fn evaluate(
+        &mut self,
+        scene: &Scene,
+        data: &Data,
+        k: usize,
+        x: f64,
+        s: f64,
+        result: &mut MotionClearance,
+    ) {
+        let (part, obstacle) = scene.pair(k);
+        if self.parts[k].1.is_some() {
+        } else {
+        }
+        let c = self.starts.pair_clearance(scene, data, k, part, obstacle);
+        self.evaluated += 1;
+        self.known[k] = true;
+        self.value[k] = c.distance;
+        self.anchor[k] = (c.distance, x);
+        let wins = c.distance < result.distance
+            || (c.distance == result.distance && self.pose_best.is_some_and(|b| k < b));
+        if wins {
+            result.distance = c.distance;
+            result.s = s;
+            result.pair = Some(c);
+            self.pose_best = Some(k);
+        }
+    }
+
+    /// Each part's allowance (its pairs' values less `floor`, a self pair's
+    /// halved for each of its parts) into `allowance`; returns, per part,
+    /// the least allowance its exact values alone give (an allowance set
+    /// by a bound is below it).
+    fn allowances(&mut self, floor: f64, allowance: &mut [f64]) -> &[f64] {
+        allowance.fill(f64::INFINITY);
+        self.exact.fill(f64::INFINITY);
+        for (k, &(part, other)) in self.parts.iter().enumerate() {
+            let room = match other {
+                None => self.value[k] - floor,
+                // A self pair's distance changes by at most the sum of
+                // both parts' displacements: each part gets half its room.
+                Some(_) => 0.5 * (self.value[k] - floor),
+            };
+            for p in [Some(part), other].into_iter().flatten() {
+                allowance[p] = allowance[p].min(room);
+                if self.known[k] {
+                    self.exact[p] = self.exact[p].min(room);
+                }
+            }
+        }
+        &self.exact
+    }
+
+    /// Evaluates the pairs of `part` (its obstacle pairs and its self
+    /// pairs) whose bound at this pose gives it less room than its exact
+    /// values do, so that its allowance becomes exact.
+    #[allow(clippy::too_many_arguments)]
+    fn settle(
+        &mut self,
+        scene: &Scene,
+        data: &Data,
+        part: usize,
+        floor: f64,
+        x: f64,
+        s: f64,
+        result: &mut MotionClearance,
+    ) {
+        let m = scene.obstacles().len();
+        let exact = self.exact[part];
+        for k in part * m..(part + 1) * m {
+            if !self.known[k] && self.value[k] - floor < exact {
+                self.evaluate(scene, data, k, x, s, result);
+            }
+        }
+        for i in self.self_start[part]..self.self_start[part + 1] {
+            let k = self.self_of[i];
+            if !self.known[k] && 0.5 * (self.value[k] - floor) < exact {
+                self.evaluate(scene, data, k, x, s, result);
+            }
+        }
     }
 }
 
@@ -685,7 +864,111 @@ fn advance(
 mod tests {
     use super::*;
     use crate::collision::Obstacle;
+    use crate::scenario::{builtin, Scenario};
+    use crate::test_support::random_motion;
     use nalgebra::Vector3;
+
+    /// The carried bounds change nothing but the work: on random motions
+    /// of the UR5 and Panda benchmark scenes (hulls, finger boxes, self
+    /// pairs), short and long, as lines (cubic and straight) and as spline
+    /// pieces, at two margins and with a pose budget that runs out, the
+    /// advancement gives what evaluating every pair at every pose gives:
+    /// the same pose count, completeness, minimum pose and pair, and the
+    /// distance to GJK's rounding (each pair's GJK starts from its own last
+    /// simplex, which differs when poses were skipped); with far fewer pair
+    /// evaluations. Motions whose minimum is an overlap are left out: a
+    /// hull–hull depth comes from EPA, whose answer depends on its start
+    /// by up to 1e-4 m (`docs/collision.md`).
+    #[test]
+    fn carried_bounds_give_every_pairs_answer() {
+        let mut uniform = crate::test_support::uniform(0x510e_527f_ade6_82d1);
+        let (mut checked, mut worst, mut overlapping) = (0, 0.0f64, 0);
+        let (mut skipping, mut every) = (0, 0);
+        for (name, text) in builtin() {
+            if !(name.starts_with("ur5") || name.starts_with("panda")) {
+                continue;
+            }
+            let scenario = Scenario::from_toml_str(text, None).unwrap();
+            let scene = scenario.scene().unwrap();
+            if scene.pair_count() == 0 {
+                continue;
+            }
+            let model = &scenario.model;
+            let n = model.dof();
+            let mut data = Data::new(model);
+            for trial in 0..24 {
+                let reach = [0.05, 0.3, 1.2][trial % 3];
+                let (q0, q1) = random_motion(model, &mut uniform, reach);
+                let v0: Vec<f64> = (0..n).map(|_| 0.8 * (2.0 * uniform() - 1.0)).collect();
+                let v1: Vec<f64> = (0..n).map(|_| 0.8 * (2.0 * uniform() - 1.0)).collect();
+                let piece = SplinePiece::new(&q0, &v0, &q1, &v1, 0.9).unwrap();
+                for (margin, max_poses) in [(0.0, 100_000), (0.05, 100_000), (0.0, 9)] {
+                    let options = MotionOptions {
+                        tolerance: 1e-4,
+                        relative_tolerance: 0.05,
+                        level: margin,
+                        max_poses,
+                        ..MotionOptions::default()
+                    };
+                    for kind in 0..3 {
+                        let mut run = |every_pair: bool| {
+                            EVALUATED.with(|e| e.set(0));
+                            let got = match kind {
+                                0 | 1 => {
+                                    let profile =
+                                        [MotionProfile::Cubic, MotionProfile::Straight][kind];
+                                    line_advancement(
+                                        model,
+                                        &mut data,
+                                        &scene,
+                                        (&q0, &q1),
+                                        profile,
+                                        &options,
+                                        every_pair,
+                                    )
+                                }
+                                _ => piece_advancement(
+                                    model, &mut data, &scene, &piece, &options, every_pair,
+                                ),
+                            }
+                            .unwrap();
+                            (got, EVALUATED.with(|e| e.get()))
+                        };
+                        let (want, all) = run(true);
+                        if want.distance < 0.0 {
+                            // Two hulls overlapping: EPA's depth depends on
+                            // its start (to 1e-4 m), so the answers differ.
+                            overlapping += 1;
+                            continue;
+                        }
+                        let (got, some) = run(false);
+                        let what = format!("{name} trial {trial} kind {kind} margin {margin}");
+                        assert_eq!(want.poses, got.poses, "{what}");
+                        assert_eq!(want.complete, got.complete, "{what}");
+                        assert_eq!(want.s, got.s, "{what}");
+                        let (a, b) = (want.pair.unwrap(), got.pair.unwrap());
+                        assert_eq!((a.part, a.obstacle), (b.part, b.obstacle), "{what}");
+                        let gap = (want.distance - got.distance).abs();
+                        assert!(gap <= 1e-12, "{what}: {want:?} {got:?}");
+                        worst = worst.max(gap);
+                        skipping += some;
+                        every += all;
+                        checked += 1;
+                    }
+                }
+            }
+        }
+        assert!(checked >= 600, "{checked}");
+        // Far pairs cost nothing at most poses.
+        assert!(
+            5 * skipping < every,
+            "{skipping} of {every} pair evaluations"
+        );
+        eprintln!(
+            "{checked} advancements ({overlapping} overlapping left out), worst gap {worst:e}, \
+             {skipping} of {every} evaluations"
+        );
+    }
 
     /// Every vertex of `part` stays within `allowance` of where it is in
     /// `start` (the pose at `from`) over `from … from + step` of the motion
