@@ -42,10 +42,11 @@ pub use clearance::{
     clearance, clearance_within, in_collision, min_clearance, Clearances, PairClearance,
     COLLISION_TOLERANCE,
 };
+pub(crate) use motion::envelope_row;
 pub use motion::{
     motion_clearance, piece_clearance, MotionClearance, MotionOptions, MotionProfile,
 };
-pub(crate) use motion_check::{dense_advancement, pair_distance_at};
+pub(crate) use motion_check::{dense_advancement_with_envelope, pair_distance_at};
 pub use motion_check::{
     dense_clearance, ADVANCEMENT_RELATIVE, ADVANCEMENT_TOLERANCE, CLEARANCE_TOLERANCE, DENSE_POSES,
 };

@@ -142,11 +142,48 @@ pub fn motion_clearance(
     profile: MotionProfile,
     options: &MotionOptions,
 ) -> Result<MotionClearance> {
-    line_advancement(model, data, scene, (q0, q1), profile, options, false)
+    line_advancement(model, data, scene, (q0, q1), profile, options, false, None)
+}
+
+/// [`motion_clearance`] of the rest-to-rest cubic that also records, at
+/// every pose it evaluates, lower bounds of the clearances there into
+/// `envelope` (cleared first): one row per pose, `x` (the shape value `h`)
+/// then each part's least obstacle-pair bound, then each self pair's.
+/// Every number is an exact clearance or a proven lower
+/// bound at that pose, so a caller that checks more poses of the motion
+/// can skip the parts these bounds prove far (`planning/step/dense.rs`).
+/// The row's width is [`envelope_row`].
+pub(crate) fn cubic_clearance_with_envelope(
+    model: &Model,
+    data: &mut Data,
+    scene: &Scene,
+    (q0, q1): (&[f64], &[f64]),
+    options: &MotionOptions,
+    envelope: &mut Vec<f64>,
+) -> Result<MotionClearance> {
+    envelope.clear();
+    line_advancement(
+        model,
+        data,
+        scene,
+        (q0, q1),
+        MotionProfile::Cubic,
+        options,
+        false,
+        Some(envelope),
+    )
+}
+
+/// The width of one row of [`cubic_clearance_with_envelope`]'s envelope:
+/// `x`, the parts' bounds, the self pairs' bounds.
+pub(crate) fn envelope_row(scene: &Scene) -> usize {
+    1 + scene.parts().len() + scene.self_pairs().len()
 }
 
 /// [`motion_clearance`]; with `every_pair`, every pair is evaluated at
-/// every pose (the reference its skipping is tested against).
+/// every pose (the reference its skipping is tested against); with an
+/// `envelope`, the pose's bounds are recorded there.
+#[allow(clippy::too_many_arguments)]
 fn line_advancement(
     model: &Model,
     data: &mut Data,
@@ -155,6 +192,7 @@ fn line_advancement(
     profile: MotionProfile,
     options: &MotionOptions,
     every_pair: bool,
+    envelope: Option<&mut Vec<f64>>,
 ) -> Result<MotionClearance> {
     let LineMotion { dq, levers, speed } = LineMotion::new(model, data, scene, q0, q1, options)?;
     let n = model.dof();
@@ -166,7 +204,7 @@ fn line_advancement(
         model,
         data,
         scene,
-        (options, every_pair),
+        (options, every_pair, envelope),
         |h, q| {
             let s = profile.inverse(h);
             let hs = profile.shape(s);
@@ -276,7 +314,7 @@ fn piece_advancement(
         model,
         data,
         scene,
-        (options, every_pair),
+        (options, every_pair, None),
         |s, q| {
             for (qj, [c0, c1, c2, c3]) in q.iter_mut().zip(&coefficients) {
                 *qj = c0 + s * (c1 + s * (c2 + s * c3));
@@ -562,6 +600,10 @@ const CARRIED_SLACK: f64 = 1e-6;
 /// when none did: no part moves). `scratch` is the caller's buffer.
 type Next<'n> = dyn Fn(f64, &[f64], &Data, &mut Vec<(f64, usize)>) -> (f64, Option<usize>) + 'n;
 
+/// What [`advance`] is asked: the options, whether to evaluate every pair,
+/// and where to record the envelope (if anywhere).
+type Settings<'e> = (&'e MotionOptions, bool, Option<&'e mut Vec<f64>>);
+
 /// Conservative advancement over a motion parameter `x ∈ [0, 1]`:
 /// `pose(x, q)` writes the pose and returns the `s` to report for it;
 /// `moved(i, x0, x1)` bounds part `i`'s displacement over `[x0, x1]`;
@@ -590,7 +632,7 @@ fn advance(
     model: &Model,
     data: &mut Data,
     scene: &Scene,
-    (options, every_pair): (&MotionOptions, bool),
+    (options, every_pair, mut envelope): Settings<'_>,
     pose: impl Fn(f64, &mut [f64]) -> f64,
     moved: impl Fn(usize, f64, f64) -> f64,
     next: &Next<'_>,
@@ -628,6 +670,9 @@ fn advance(
             }
         }
         pairs.pose_best = None;
+        if let Some(rows) = envelope.as_deref_mut() {
+            pairs.record(scene, x, rows);
+        }
         let done = if result.distance < options.stop_below {
             result.complete = x >= 1.0;
             true
@@ -830,6 +875,22 @@ impl CarriedPairs {
         &self.exact
     }
 
+    /// Appends the envelope row of the pose `x` (see
+    /// [`cubic_clearance_with_envelope`]): each part's least obstacle-pair
+    /// value, then each self pair's (exact or a carried bound).
+    fn record(&self, scene: &Scene, x: f64, rows: &mut Vec<f64>) {
+        let m = scene.obstacles().len();
+        let parts = scene.parts().len();
+        rows.push(x);
+        for part in 0..parts {
+            let low = self.value[part * m..(part + 1) * m]
+                .iter()
+                .fold(f64::INFINITY, |a, &b| a.min(b));
+            rows.push(low);
+        }
+        rows.extend_from_slice(&self.value[parts * m..]);
+    }
+
     /// Evaluates the pairs of `part` (its obstacle pairs and its self
     /// pairs) whose bound at this pose gives it less room than its exact
     /// values do, so that its allowance becomes exact.
@@ -925,6 +986,7 @@ mod tests {
                                         profile,
                                         &options,
                                         every_pair,
+                                        None,
                                     )
                                 }
                                 _ => piece_advancement(

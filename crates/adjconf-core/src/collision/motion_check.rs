@@ -6,7 +6,7 @@
 
 use super::clearance::{pair_clearance, part_clearance, PairStarts};
 use super::kernel::{segment_point_distance, segment_segment_distance};
-use super::motion::LineMotion;
+use super::motion::{cubic_clearance_with_envelope, LineMotion};
 use super::shape::{ObstacleCore, RobotCore};
 use super::{
     min_clearance, motion_clearance, MotionClearance, MotionOptions, MotionProfile, Obstacle, Scene,
@@ -53,6 +53,32 @@ pub(crate) fn dense_advancement(
         return closed_form_advancement(model, data, scene, q0, q1, &options);
     }
     motion_clearance(model, data, scene, q0, q1, MotionProfile::Cubic, &options)
+}
+
+/// [`dense_advancement`] that, on a scene with hull, box or self pairs,
+/// also records the advancement's lower bounds at each of its poses into
+/// `envelope` (see `collision/motion.rs`, `cubic_clearance_with_envelope`);
+/// `envelope` is left empty on a closed-form scene.
+pub(crate) fn dense_advancement_with_envelope(
+    model: &Model,
+    data: &mut Data,
+    scene: &Scene,
+    q0: &[f64],
+    q1: &[f64],
+    margin: f64,
+    envelope: &mut Vec<f64>,
+) -> Result<MotionClearance> {
+    envelope.clear();
+    if closed_form_scene(scene) {
+        return dense_advancement(model, data, scene, q0, q1, margin);
+    }
+    let options = MotionOptions {
+        tolerance: ADVANCEMENT_TOLERANCE,
+        relative_tolerance: ADVANCEMENT_RELATIVE,
+        level: margin,
+        ..MotionOptions::default()
+    };
+    cubic_clearance_with_envelope(model, data, scene, (q0, q1), &options, envelope)
 }
 
 /// A pair whose carried lower bound exceeds the running minimum by this

@@ -22,8 +22,8 @@
 
 use crate::algorithm::{forward_kinematics, Data};
 use crate::collision::{
-    dense_advancement, pair_clearance, pair_distance_at, MotionClearance, Scene,
-    ADVANCEMENT_TOLERANCE, CLEARANCE_TOLERANCE, DENSE_POSES,
+    dense_advancement_with_envelope, envelope_row, pair_clearance, pair_distance_at,
+    MotionClearance, Scene, ADVANCEMENT_TOLERANCE, CLEARANCE_TOLERANCE, DENSE_POSES,
 };
 use crate::error::Result;
 use crate::model::{JointKind, Model};
@@ -46,10 +46,15 @@ pub fn dense_clearance_skipping(
     q1: &[f64],
     margin: f64,
 ) -> Result<MotionClearance> {
-    let mut along = dense_advancement(model, data, scene, q0, q1, margin)?;
+    let mut envelope = Vec::new();
+    let mut along =
+        dense_advancement_with_envelope(model, data, scene, q0, q1, margin, &mut envelope)?;
     if scene.pair_count() == 0 {
         return Ok(along);
     }
+    let width = envelope_row(scene);
+    // The envelope's row at or before the pose (rows ascend in h).
+    let mut row = 0;
     let n = model.dof();
     let m = scene.obstacles().len();
     let parts = scene.parts().len();
@@ -64,8 +69,34 @@ pub fn dense_clearance_skipping(
         let s = j as f64 / (DENSE_POSES - 1) as f64;
         let h = blend(s).0;
         let ceiling = along.distance + SKIP_SLACK;
-        let parts_any = mark_needed(&mut part_needed, &part_anchor, &speed, h, ceiling);
-        let self_any = mark_needed(&mut self_needed, &self_anchor, &self_speed, h, ceiling);
+        let mut parts_any = mark_needed(&mut part_needed, &part_anchor, &speed, h, ceiling);
+        let mut self_any = mark_needed(&mut self_needed, &self_anchor, &self_speed, h, ceiling);
+        if (parts_any || self_any) && !envelope.is_empty() {
+            // The advancement's bounds at its poses next to h, carried to
+            // h by the same lever bounds, may prove more.
+            while (row + 1) * width < envelope.len() && envelope[(row + 1) * width] <= h {
+                row += 1;
+            }
+            let before = &envelope[row * width..(row + 1) * width];
+            let after = envelope.get((row + 1) * width..(row + 2) * width);
+            let proven = |i: usize, v: f64| {
+                let mut bound = before[1 + i] - v * (h - before[0]).abs();
+                if let Some(after) = after {
+                    bound = bound.max(after[1 + i] - v * (after[0] - h).abs());
+                }
+                bound > ceiling
+            };
+            parts_any = false;
+            for (i, needed) in part_needed.iter_mut().enumerate() {
+                *needed = *needed && !proven(i, speed[i]);
+                parts_any |= *needed;
+            }
+            self_any = false;
+            for (k, needed) in self_needed.iter_mut().enumerate() {
+                *needed = *needed && !proven(parts + k, self_speed[k]);
+                self_any |= *needed;
+            }
+        }
         if !(parts_any || self_any) {
             continue;
         }
@@ -544,7 +575,16 @@ mod tests {
                     assert_eq!(want.poses, got.poses, "{name}");
                     checked += 1;
                 }
-                let plain = dense_advancement(model, &mut data, &scene, &q0, &q1, 0.0).unwrap();
+                let plain = dense_advancement_with_envelope(
+                    model,
+                    &mut data,
+                    &scene,
+                    &q0,
+                    &q1,
+                    0.0,
+                    &mut Vec::new(),
+                )
+                .unwrap();
                 let dense = dense_clearance(model, &mut data, &scene, &q0, &q1, 0.0).unwrap();
                 if dense.distance < plain.distance {
                     differing_from_advancement += 1;
