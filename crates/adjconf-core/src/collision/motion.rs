@@ -215,20 +215,27 @@ fn line_advancement(
         },
         |i, h0, h1| speed[i] * (h1 - h0),
         &|h, allowance, data, order| {
-            // The parts by their chain step, shortest first: a part's step
-            // is the longer of its two bounds', so once a chain step reaches
-            // the shortest step so far no later part can shorten it, and
-            // their bounds at the pose are not needed.
+            // The parts by their chain step, shortest first (picked one by
+            // one): a part's step is the longer of its two bounds', so once
+            // a chain step reaches the shortest step so far no later part
+            // can shorten it, and their bounds at the pose are not needed.
             order.clear();
             order.extend(
                 (0..speed.len())
                     .filter(|&i| speed[i] > 0.0)
                     .map(|i| (allowance[i] / speed[i], i)),
             );
-            order.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
             let mut step = f64::INFINITY;
             let mut owner = None;
-            for &(chain, i) in order.iter() {
+            loop {
+                // The shortest chain step left (the first part on a tie).
+                let Some(at) = (0..order.len()).min_by(|&a, &b| {
+                    let (a, b) = (order[a], order[b]);
+                    a.0.total_cmp(&b.0).then(a.1.cmp(&b.1))
+                }) else {
+                    break;
+                };
+                let (chain, i) = order.swap_remove(at);
                 if chain >= step {
                     break;
                 }
@@ -736,6 +743,8 @@ struct CarriedPairs {
     every: bool,
     /// Pair evaluations so far (for the tests).
     evaluated: usize,
+    /// Obstacles (`M`).
+    obstacles: usize,
 }
 
 impl CarriedPairs {
@@ -784,6 +793,7 @@ impl CarriedPairs {
             pose_best: None,
             every,
             evaluated: 0,
+            obstacles: m,
         }
     }
 
@@ -856,19 +866,30 @@ impl CarriedPairs {
     /// the least allowance its exact values alone give (an allowance set
     /// by a bound is below it).
     fn allowances(&mut self, floor: f64, allowance: &mut [f64]) -> &[f64] {
-        allowance.fill(f64::INFINITY);
-        self.exact.fill(f64::INFINITY);
-        for (k, &(part, other)) in self.parts.iter().enumerate() {
-            let room = match other {
-                None => self.value[k] - floor,
-                // A self pair's distance changes by at most the sum of
-                // both parts' displacements: each part gets half its room.
-                Some(_) => 0.5 * (self.value[k] - floor),
-            };
-            for p in [Some(part), other].into_iter().flatten() {
-                allowance[p] = allowance[p].min(room);
+        let m = self.obstacles;
+        // The obstacle pairs, part by part (pair k = part · M + obstacle).
+        for (part, (room, exact)) in allowance.iter_mut().zip(&mut self.exact).enumerate() {
+            let (mut low, mut low_exact) = (f64::INFINITY, f64::INFINITY);
+            for k in part * m..(part + 1) * m {
+                let r = self.value[k] - floor;
+                low = low.min(r);
                 if self.known[k] {
-                    self.exact[p] = self.exact[p].min(room);
+                    low_exact = low_exact.min(r);
+                }
+            }
+            *room = low;
+            *exact = low_exact;
+        }
+        // A self pair's distance changes by at most the sum of both parts'
+        // displacements: each part gets half its room.
+        let first = allowance.len() * m;
+        for (k, &(part, other)) in self.parts.iter().enumerate().skip(first) {
+            let Some(other) = other else { continue };
+            let r = 0.5 * (self.value[k] - floor);
+            for p in [part, other] {
+                allowance[p] = allowance[p].min(r);
+                if self.known[k] {
+                    self.exact[p] = self.exact[p].min(r);
                 }
             }
         }
@@ -881,13 +902,13 @@ impl CarriedPairs {
     fn record(&self, scene: &Scene, x: f64, rows: &mut Vec<f64>) {
         let m = scene.obstacles().len();
         let parts = scene.parts().len();
+        rows.reserve(1 + parts + self.value.len() - parts * m);
         rows.push(x);
-        for part in 0..parts {
-            let low = self.value[part * m..(part + 1) * m]
+        rows.extend((0..parts).map(|part| {
+            self.value[part * m..(part + 1) * m]
                 .iter()
-                .fold(f64::INFINITY, |a, &b| a.min(b));
-            rows.push(low);
-        }
+                .fold(f64::INFINITY, |a, &b| a.min(b))
+        }));
         rows.extend_from_slice(&self.value[parts * m..]);
     }
 

@@ -412,7 +412,12 @@ fn part_speed(
 /// `V_i` of every part (the bound of its motion per unit of `h` along
 /// `q0 → q1`, as the advancement's lever bounds) and the sum of the two
 /// parts' for every self pair.
-fn motion_speeds(model: &Model, scene: &Scene, q0: &[f64], q1: &[f64]) -> (Vec<f64>, Vec<f64>) {
+pub(super) fn motion_speeds(
+    model: &Model,
+    scene: &Scene,
+    q0: &[f64],
+    q1: &[f64],
+) -> (Vec<f64>, Vec<f64>) {
     let n = model.dof();
     let q_abs_max: Vec<f64> = q0
         .iter()

@@ -4,6 +4,7 @@
 //! found by the dense check adds a pose ([`ActiveRows::add_dip`]). Each
 //! kind of re-solve has its own counter and its own named reason.
 
+use super::dense::motion_speeds;
 use super::StepContext;
 use crate::algorithm::{forward_kinematics, Data};
 use crate::collision::{pair_clearance, PairClearance, PairStarts, Scene};
@@ -342,10 +343,15 @@ pub(super) fn for_each_clearance_row(
     })
 }
 
-/// The clearance of each row along the cubic `q_from → q`, or, for a hull
-/// or box pair whose closed-form lower bound already exceeds `above`, that
-/// bound: the callers only compare the values with thresholds at most
-/// `above`, which such a bound passes exactly as the clearance would.
+/// The clearance of each row along the cubic `q_from → q`, or a lower
+/// bound of it that already exceeds `above`: the callers only compare the
+/// values with thresholds at most `above`, which such a bound passes
+/// exactly as the clearance would. The bounds: for a hull or box pair, its
+/// closed-form bound (the bounding spheres' first, a few flops); for any
+/// pair evaluated at an earlier pose of the walk, that value less how far
+/// its parts may have moved since (the lever bounds of the dense check,
+/// `V·|h − h'|`: a signed distance is 1-Lipschitz in each solid's motion).
+/// A pose whose rows are all carried above `above` is not placed at all.
 fn row_clearances(
     model: &Model,
     scene: &Scene,
@@ -356,31 +362,79 @@ fn row_clearances(
     above: f64,
 ) -> Result<Vec<f64>> {
     let mut pose = vec![0.0; q.len()];
-    let mut out = Vec::with_capacity(rows.len());
-    walk_rows(
-        model,
-        data,
-        &mut pose,
-        (q_from, q),
-        rows,
-        |_, row, _, data| {
-            if scene.pair_has_polytope(row.part, row.obstacle) {
-                // The bounding spheres' bound first (a few flops), the
-                // bounding shapes' only when that is not above.
-                let spheres = scene.distance_lower_bound(data, row.part, row.obstacle);
-                let bound = if spheres > above {
-                    spheres
-                } else {
-                    scene.pair_lower_bound(data, row.part, row.obstacle)
-                };
-                if bound > above {
-                    out.push(bound);
-                    return Ok(());
-                }
+    let mut out = vec![f64::NAN; rows.len()];
+    let (speed, self_speed) = motion_speeds(model, scene, q_from, q);
+    let m = scene.obstacles().len();
+    let pair_speed = |part: usize, obstacle: usize| {
+        if obstacle < m {
+            speed[part]
+        } else {
+            self_speed[obstacle - m]
+        }
+    };
+    // Each pair's last value (exact or a lower bound) and its pose's h.
+    let mut anchor = vec![(f64::NEG_INFINITY, 0.0); scene.pair_count()];
+    let pair_index = |part: usize, obstacle: usize| {
+        if obstacle < m {
+            part * m + obstacle
+        } else {
+            scene.obstacle_pair_count() + (obstacle - m)
+        }
+    };
+    let mut start = 0;
+    while start < rows.len() {
+        let s = rows[start].s;
+        let end = start + rows[start..].iter().take_while(|r| r.s == s).count();
+        let h = blend(s).0;
+        // Rows whose carried bound already stands above `above`.
+        let mut needed = false;
+        for (r, row) in rows.iter().enumerate().take(end).skip(start) {
+            let (d, at) = anchor[pair_index(row.part, row.obstacle)];
+            let carried = d - pair_speed(row.part, row.obstacle) * (h - at).abs() - CARRIED_SLACK;
+            if carried > above {
+                out[r] = carried;
+            } else {
+                needed = true;
             }
-            out.push(pair_clearance(scene, data, row.part, row.obstacle).distance);
-            Ok(())
-        },
-    )?;
+        }
+        if needed {
+            for k in 0..q.len() {
+                pose[k] = q_from[k] + (q[k] - q_from[k]) * h;
+            }
+            forward_kinematics(model, data, &pose)?;
+            for (r, row) in rows.iter().enumerate().take(end).skip(start) {
+                if !out[r].is_nan() {
+                    continue;
+                }
+                let d = row_value(scene, data, row, above);
+                anchor[pair_index(row.part, row.obstacle)] = (d, h);
+                out[r] = d;
+            }
+        }
+        start = end;
+    }
     Ok(out)
+}
+
+/// A carried bound counts only when it exceeds `above` by this (m) as well:
+/// far more than a kernel's rounding.
+const CARRIED_SLACK: f64 = 1e-6;
+
+/// Row `row`'s clearance at the pose in `data`, or, for a hull or box
+/// pair whose closed-form bound exceeds `above`, that bound.
+fn row_value(scene: &Scene, data: &Data, row: &ClearanceRow, above: f64) -> f64 {
+    if scene.pair_has_polytope(row.part, row.obstacle) {
+        // The bounding spheres' bound first (a few flops), the
+        // bounding shapes' only when that is not above.
+        let spheres = scene.distance_lower_bound(data, row.part, row.obstacle);
+        let bound = if spheres > above {
+            spheres
+        } else {
+            scene.pair_lower_bound(data, row.part, row.obstacle)
+        };
+        if bound > above {
+            return bound;
+        }
+    }
+    pair_clearance(scene, data, row.part, row.obstacle).distance
 }
