@@ -694,17 +694,31 @@ fn advance(
             EVALUATED.with(|e| e.set(e.get() + pairs.evaluated));
             return Ok(result);
         }
+        // The floor the allowances were computed for (settling a part
+        // refreshes the parts it touched).
+        let mut computed_for = None;
         x = loop {
             // The largest step that keeps every part above m − ε(m).
             let slack = options
                 .tolerance
                 .max(options.relative_tolerance * (result.distance - options.level));
             let floor = result.distance - slack;
-            let exact_up_to = pairs.allowances(floor, &mut allowance);
+            if computed_for != Some(floor.to_bits()) {
+                pairs.allowances(floor, &mut allowance);
+                computed_for = Some(floor.to_bits());
+            }
             let (to, owner) = next(x, &allowance, data, &mut order);
             match owner {
-                Some(part) if exact_up_to[part] > allowance[part] => {
-                    pairs.settle(scene, data, part, floor, x, s, &mut result);
+                Some(part) if pairs.exact[part] > allowance[part] => {
+                    pairs.settle(
+                        scene,
+                        data,
+                        part,
+                        floor,
+                        (x, s),
+                        &mut result,
+                        &mut allowance,
+                    );
                 }
                 _ => break to,
             }
@@ -865,7 +879,7 @@ impl CarriedPairs {
     /// halved for each of its parts) into `allowance`; returns, per part,
     /// the least allowance its exact values alone give (an allowance set
     /// by a bound is below it).
-    fn allowances(&mut self, floor: f64, allowance: &mut [f64]) -> &[f64] {
+    fn allowances(&mut self, floor: f64, allowance: &mut [f64]) {
         let m = self.obstacles;
         // The obstacle pairs, part by part (pair k = part · M + obstacle).
         for (part, (room, exact)) in allowance.iter_mut().zip(&mut self.exact).enumerate() {
@@ -893,7 +907,29 @@ impl CarriedPairs {
                 }
             }
         }
-        &self.exact
+    }
+
+    /// [`CarriedPairs::allowances`] of part `p` alone (its obstacle pairs,
+    /// then its self pairs): the same numbers.
+    fn refresh(&mut self, p: usize, floor: f64, allowance: &mut [f64]) {
+        let m = self.obstacles;
+        let (mut low, mut low_exact) = (f64::INFINITY, f64::INFINITY);
+        for k in p * m..(p + 1) * m {
+            let r = self.value[k] - floor;
+            low = low.min(r);
+            if self.known[k] {
+                low_exact = low_exact.min(r);
+            }
+        }
+        for &k in &self.self_of[self.self_start[p]..self.self_start[p + 1]] {
+            let r = 0.5 * (self.value[k] - floor);
+            low = low.min(r);
+            if self.known[k] {
+                low_exact = low_exact.min(r);
+            }
+        }
+        allowance[p] = low;
+        self.exact[p] = low_exact;
     }
 
     /// Appends the envelope row of the pose `x` (see
@@ -922,11 +958,11 @@ impl CarriedPairs {
         data: &Data,
         part: usize,
         floor: f64,
-        x: f64,
-        s: f64,
+        (x, s): (f64, f64),
         result: &mut MotionClearance,
+        allowance: &mut [f64],
     ) {
-        let m = scene.obstacles().len();
+        let m = self.obstacles;
         let exact = self.exact[part];
         for k in part * m..(part + 1) * m {
             if !self.known[k] && self.value[k] - floor < exact {
@@ -937,8 +973,13 @@ impl CarriedPairs {
             let k = self.self_of[i];
             if !self.known[k] && 0.5 * (self.value[k] - floor) < exact {
                 self.evaluate(scene, data, k, x, s, result);
+                // The pair's other part gains room too.
+                let (a, b) = self.parts[k];
+                let other = if a == part { b.unwrap_or(a) } else { a };
+                self.refresh(other, floor, allowance);
             }
         }
+        self.refresh(part, floor, allowance);
     }
 }
 
