@@ -227,14 +227,14 @@ fn line_advancement(
             );
             let mut step = f64::INFINITY;
             let mut owner = None;
-            loop {
-                // The shortest chain step left (the first part on a tie).
-                let Some(at) = (0..order.len()).min_by(|&a, &b| {
+            // The shortest chain step left (the first part on a tie).
+            let shortest = |order: &[(f64, usize)]| {
+                (0..order.len()).min_by(|&a, &b| {
                     let (a, b) = (order[a], order[b]);
                     a.0.total_cmp(&b.0).then(a.1.cmp(&b.1))
-                }) else {
-                    break;
-                };
+                })
+            };
+            while let Some(at) = shortest(order) {
                 let (chain, i) = order.swap_remove(at);
                 if chain >= step {
                     break;
@@ -672,7 +672,10 @@ fn advance(
             pairs.evaluate(scene, data, k, x, s, &mut result);
         }
         for k in 0..pairs.value.len() {
-            if !pairs.known[k] && !(pairs.value[k] > result.distance) {
+            // (A NaN bound proves nothing: evaluated.)
+            let stands =
+                pairs.value[k].partial_cmp(&result.distance) == Some(std::cmp::Ordering::Greater);
+            if !pairs.known[k] && !stands {
                 pairs.evaluate(scene, data, k, x, s, &mut result);
             }
         }
@@ -857,9 +860,6 @@ impl CarriedPairs {
         result: &mut MotionClearance,
     ) {
         let (part, obstacle) = scene.pair(k);
-        if self.parts[k].1.is_some() {
-        } else {
-        }
         let c = self.starts.pair_clearance(scene, data, k, part, obstacle);
         self.evaluated += 1;
         self.known[k] = true;
