@@ -215,39 +215,7 @@ fn line_advancement(
         },
         |i, h0, h1| speed[i] * (h1 - h0),
         &|h, allowance, data, order| {
-            // The parts by their chain step, shortest first (picked one by
-            // one): a part's step is the longer of its two bounds', so once
-            // a chain step reaches the shortest step so far no later part
-            // can shorten it, and their bounds at the pose are not needed.
-            order.clear();
-            order.extend(
-                (0..speed.len())
-                    .filter(|&i| speed[i] > 0.0)
-                    .map(|i| (allowance[i] / speed[i], i)),
-            );
-            let mut step = f64::INFINITY;
-            let mut owner = None;
-            // The shortest chain step left (the first part on a tie).
-            let shortest = |order: &[(f64, usize)]| {
-                (0..order.len()).min_by(|&a, &b| {
-                    let (a, b) = (order[a], order[b]);
-                    a.0.total_cmp(&b.0).then(a.1.cmp(&b.1))
-                })
-            };
-            while let Some(at) = shortest(order) {
-                let (chain, i) = order.swap_remove(at);
-                if chain >= step {
-                    break;
-                }
-                let part = match &local {
-                    Some(local) => chain.max(local.step(scene, data, i, allowance[i])),
-                    None => chain,
-                };
-                if part < step {
-                    step = part;
-                    owner = Some(i);
-                }
-            }
+            let (step, owner) = line_step(scene, data, &speed, local.as_ref(), allowance, order);
             let next = if step.is_finite() {
                 (h + step).min(1.0)
             } else {
@@ -256,6 +224,54 @@ fn line_advancement(
             (next, owner)
         },
     )
+}
+
+/// The step of a line advancement at the pose in `data` (per unit of the
+/// shape value) and the part that sets it: the least over the moving parts
+/// of each part's longest step that keeps it within its `allowance` (its
+/// chain bound `allowance/V_i`, or its bound at the pose when that allows
+/// more, `local`). The parts are visited by ascending chain step (picked
+/// one by one, into `order`): a part's step is at least its chain step, so
+/// once a chain step reaches the shortest step so far no later part can
+/// shorten it, and their bounds at the pose are not needed.
+fn line_step(
+    scene: &Scene,
+    data: &Data,
+    speed: &[f64],
+    local: Option<&LocalSpeed>,
+    allowance: &[f64],
+    order: &mut Vec<(f64, usize)>,
+) -> (f64, Option<usize>) {
+    order.clear();
+    order.extend(
+        (0..speed.len())
+            .filter(|&i| speed[i] > 0.0)
+            .map(|i| (allowance[i] / speed[i], i)),
+    );
+    let mut step = f64::INFINITY;
+    let mut owner = None;
+    // The shortest chain step left (the first part on a tie).
+    let shortest = |order: &[(f64, usize)]| {
+        (0..order.len()).min_by(|&a, &b| {
+            let (a, b) = (order[a], order[b]);
+            a.0.total_cmp(&b.0).then(a.1.cmp(&b.1))
+        })
+    };
+    while let Some(at) = shortest(order) {
+        let (chain, i) = order.swap_remove(at);
+        if chain >= step {
+            break;
+        }
+        let part = match local {
+            Some(local) => chain.max(local.step(scene, data, i, allowance[i])),
+            None => chain,
+        };
+        if part < step {
+            step = part;
+            owner = Some(i);
+        }
+    }
+    (step, owner)
 }
 
 /// The minimum clearance along one cubic spline piece (nonzero end
@@ -1123,6 +1139,66 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// The line's step is the least over the parts of each part's own
+    /// longest step (chain or pose bound): no part is allowed past its
+    /// allowance. (The step routine used to keep a later part's longer
+    /// pose bound as the step even when an earlier part allowed less.)
+    #[test]
+    fn the_line_step_keeps_every_part_within_its_allowance() {
+        let mut uniform = crate::test_support::uniform(0x1f83_d9ab_fb41_bd6b);
+        let obstacle = Obstacle::Sphere {
+            center: Vector3::new(0.5, 0.0, 0.4),
+            radius: 0.05,
+        };
+        let (mut checked, mut skipped) = (0, 0);
+        for model in [Model::ur5(), Model::panda()] {
+            let scene = Scene::new(&model, std::slice::from_ref(&obstacle)).unwrap();
+            let n = model.dof();
+            let mut data = Data::new(&model);
+            let mut order = Vec::new();
+            for _ in 0..200 {
+                let q0: Vec<f64> = (0..n).map(|_| 3.0 * (2.0 * uniform() - 1.0)).collect();
+                let dq: Vec<f64> = (0..n).map(|_| 0.6 * (2.0 * uniform() - 1.0)).collect();
+                let q1: Vec<f64> = q0.iter().zip(&dq).map(|(a, d)| a + d).collect();
+                let line =
+                    LineMotion::new(&model, &data, &scene, &q0, &q1, &MotionOptions::default())
+                        .unwrap();
+                let local = LocalSpeed::new(&model, &line.levers, &line.dq);
+                let h = 0.8 * uniform();
+                let q: Vec<f64> = (0..n).map(|j| q0[j] + dq[j] * h).collect();
+                forward_kinematics(&model, &mut data, &q).unwrap();
+                // Allowances of very different sizes, so that long pose
+                // bounds meet short chain steps.
+                let allowance: Vec<f64> = (0..scene.parts().len())
+                    .map(|_| 1e-4 * 10f64.powf(3.0 * uniform()))
+                    .collect();
+                let (step, owner) = line_step(
+                    &scene,
+                    &data,
+                    &line.speed,
+                    Some(&local),
+                    &allowance,
+                    &mut order,
+                );
+                let owner = owner.unwrap();
+                for (i, &v) in line.speed.iter().enumerate() {
+                    if v <= 0.0 {
+                        continue;
+                    }
+                    let own = (allowance[i] / v).max(local.step(&scene, &data, i, allowance[i]));
+                    assert!(step <= own, "part {i}: step {step} > its own {own}");
+                    skipped += usize::from(i != owner);
+                    checked += 1;
+                }
+                let v = line.speed[owner];
+                let own =
+                    (allowance[owner] / v).max(local.step(&scene, &data, owner, allowance[owner]));
+                assert_eq!(step, own);
+            }
+        }
+        assert!(checked > 1000 && skipped > 0, "{checked} {skipped}");
     }
 
     /// The pose-local bound of a part's motion holds: over the step it
