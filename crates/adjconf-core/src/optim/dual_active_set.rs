@@ -51,6 +51,16 @@ pub(crate) struct DualActiveSet {
     row_start: Vec<usize>,
     col: Vec<usize>,
     val: Vec<f64>,
+    /// The CSC pattern (`colptr`, `rowval`) the rows were last loaded
+    /// from, and where each of its entries went in `col`/`val`: the SQP's
+    /// QPs keep one pattern, so a QP whose pattern matches only copies
+    /// its values into place.
+    pattern_colptr: Vec<usize>,
+    pattern_rowval: Vec<usize>,
+    csr_position: Vec<usize>,
+    /// The rows the violation search must evaluate (see
+    /// [`Self::most_violated`]).
+    uncertain: Vec<usize>,
     /// Per row, `‖A_r‖₁`, and its value `b_r − A_r x` at `reference`: a
     /// row's value at `x` is at least `value − ‖A_r‖₁·‖x − reference‖∞`,
     /// so the search for a violated row reads only the rows near binding.
@@ -113,6 +123,10 @@ impl DualActiveSet {
             row_start: vec![0; rows + 1],
             col: Vec::new(),
             val: Vec::new(),
+            pattern_colptr: Vec::new(),
+            pattern_rowval: Vec::new(),
+            csr_position: Vec::new(),
+            uncertain: Vec::with_capacity(rows),
             row_l1: vec![0.0; rows],
             reference_value: vec![0.0; rows],
             reference: vec![0.0; n],
@@ -330,9 +344,20 @@ impl DualActiveSet {
         Ok(())
     }
 
-    /// `A` by rows from its CSC.
+    /// `A` by rows from its CSC. When `a` has the pattern of the last
+    /// load, its values go straight to their recorded places (the same
+    /// layout as a full load, so every later sum is the same to the bit).
     fn load_rows(&mut self, a: &CscMatrix<f64>) {
         let nnz = a.colptr[self.n];
+        if self.pattern_colptr[..] == a.colptr[..=self.n]
+            && self.pattern_rowval[..] == a.rowval[..nnz]
+        {
+            for (&at, &v) in self.csr_position.iter().zip(&a.nzval[..nnz]) {
+                self.val[at] = v;
+            }
+            self.row_norms();
+            return;
+        }
         self.row_start.fill(0);
         for k in 0..nnz {
             self.row_start[a.rowval[k] + 1] += 1;
@@ -342,6 +367,7 @@ impl DualActiveSet {
         }
         self.col.resize(nnz, 0);
         self.val.resize(nnz, 0.0);
+        self.csr_position.resize(nnz, 0);
         // Fill forwards, using `row_start[r]` as a cursor, then restore it.
         for jc in 0..self.n {
             for k in a.colptr[jc]..a.colptr[jc + 1] {
@@ -349,6 +375,7 @@ impl DualActiveSet {
                 let at = self.row_start[r];
                 self.col[at] = jc;
                 self.val[at] = a.nzval[k];
+                self.csr_position[k] = at;
                 self.row_start[r] += 1;
             }
         }
@@ -356,6 +383,15 @@ impl DualActiveSet {
             self.row_start[r] = self.row_start[r - 1];
         }
         self.row_start[0] = 0;
+        self.pattern_colptr.clear();
+        self.pattern_colptr.extend_from_slice(&a.colptr[..=self.n]);
+        self.pattern_rowval.clear();
+        self.pattern_rowval.extend_from_slice(&a.rowval[..nnz]);
+        self.row_norms();
+    }
+
+    /// `row_l1` from the loaded rows.
+    fn row_norms(&mut self) {
         for r in 0..self.rows {
             let entries = &self.val[self.row_start[r]..self.row_start[r + 1]];
             self.row_l1[r] = entries.iter().map(|v| v.abs()).sum();
@@ -498,29 +534,45 @@ impl DualActiveSet {
             .iter()
             .zip(&self.reference)
             .fold(0.0f64, |m, (x, r)| m.max((x - r).abs()));
-        let uncertain = (m_e..self.rows)
-            .filter(|&r| {
-                !self.is_active[r] && self.reference_value[r] - self.row_l1[r] * moved < 0.0
-            })
-            .count();
-        let moved = if 4 * uncertain > self.rows - m_e {
-            self.set_reference(a, b);
-            0.0
-        } else {
-            moved
-        };
-        let mut worst: Option<(usize, f64)> = None;
-        for row in m_e..self.rows {
-            if self.is_active[row] || self.reference_value[row] - self.row_l1[row] * moved >= 0.0 {
-                continue;
+        // One pass lists the rows the bound leaves uncertain, and stops
+        // once they are too many: then every row is evaluated afresh.
+        let inequalities = self.rows - m_e;
+        self.uncertain.clear();
+        let mut reset = false;
+        for r in m_e..self.rows {
+            if !self.is_active[r] && self.reference_value[r] - self.row_l1[r] * moved < 0.0 {
+                self.uncertain.push(r);
+                if 4 * self.uncertain.len() > inequalities {
+                    reset = true;
+                    break;
+                }
             }
-            let v = if moved == 0.0 {
-                self.reference_value[row]
-            } else {
-                self.row_value(row, b)
-            };
+        }
+        let mut worst: Option<(usize, f64)> = None;
+        let mut consider = |row: usize, v: f64| {
             if v < -VIOLATION * b[row].abs().max(1.0) && worst.is_none_or(|(_, w)| v < w) {
                 worst = Some((row, v));
+            }
+        };
+        if reset {
+            self.set_reference(a, b);
+            // The reference is `x` now: the bound is the value itself.
+            let moved = 0.0;
+            for row in m_e..self.rows {
+                if self.is_active[row]
+                    || self.reference_value[row] - self.row_l1[row] * moved >= 0.0
+                {
+                    continue;
+                }
+                consider(row, self.reference_value[row]);
+            }
+        } else if moved == 0.0 {
+            for &row in &self.uncertain {
+                consider(row, self.reference_value[row]);
+            }
+        } else {
+            for &row in &self.uncertain {
+                consider(row, self.row_value(row, b));
             }
         }
         worst
