@@ -770,6 +770,55 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 mod tests {
     use super::*;
 
+    /// Random sparse rows (`n` columns) as a CSC with entries of mixed
+    /// magnitudes, the pattern fixed by `pattern_seed`, the values by
+    /// `value_seed`.
+    fn random_rows(n: usize, rows: usize, pattern_seed: u64, value_seed: u64) -> CscMatrix<f64> {
+        let mut pattern = crate::test_support::uniform(pattern_seed);
+        let mut values = crate::test_support::uniform(value_seed);
+        let (mut colptr, mut rowval, mut nzval) = (vec![0], Vec::new(), Vec::new());
+        for _ in 0..n {
+            for r in 0..rows {
+                if pattern() < 0.4 {
+                    rowval.push(r);
+                    nzval.push((values() - 0.5) * 10f64.powi((values() * 20.0) as i32 - 4));
+                }
+            }
+            colptr.push(rowval.len());
+        }
+        CscMatrix::new(rows, n, colptr, rowval, nzval)
+    }
+
+    /// Rows reloaded by their recorded places (the same pattern, new
+    /// values) equal a fresh workspace's full load entry for entry, and a
+    /// new pattern is loaded in full.
+    #[test]
+    fn rows_reloaded_in_place_equal_a_full_load() {
+        let (n, rows) = (9, 37);
+        let mut reused = DualActiveSet::new(n, rows);
+        for (pattern_seed, value_seed) in [(1, 2), (1, 3), (4, 5), (4, 6), (1, 7)] {
+            let a = random_rows(n, rows, pattern_seed, value_seed);
+            reused.load_rows(&a);
+            let mut fresh = DualActiveSet::new(n, rows);
+            fresh.load_rows(&a);
+            assert_eq!(reused.row_start, fresh.row_start);
+            assert_eq!(reused.col, fresh.col);
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&reused.val), bits(&fresh.val));
+            assert_eq!(bits(&reused.row_l1), bits(&fresh.row_l1));
+            // Against the dense rows themselves.
+            for jc in 0..n {
+                for k in a.colptr[jc]..a.colptr[jc + 1] {
+                    let r = a.rowval[k];
+                    let at = (reused.row_start[r]..reused.row_start[r + 1])
+                        .find(|&at| reused.col[at] == jc)
+                        .expect("entry loaded");
+                    assert_eq!(reused.val[at].to_bits(), a.nzval[k].to_bits());
+                }
+            }
+        }
+    }
+
     /// The reference values by columns are `row_value`'s to the bit, on
     /// random sparse rows with entries of mixed magnitudes.
     #[test]
