@@ -20,8 +20,11 @@
 //! `ε = 0.1 mm` a motion ending 35 mm from an obstacle took 5000 poses,
 //! with a 5 % relative tolerance above the margin it takes a few dozen, and
 //! near the margin (where the answer matters) the absolute bound still holds.
-//! A self-collision pair's distance is 1-Lipschitz in the sum of its two
-//! parts' displacements, so each of its parts gets half of the pair's room.
+//! A self-collision pair's distance does not change when both its parts
+//! move rigidly together, so it is bounded by its own mover: the deeper
+//! part's motion relative to the other part's body, which only the joints
+//! between the two bodies make (`Σ_{a≤j<b} |Δq_j| R_j`, `a` the other
+//! part's body), and it takes the whole of the pair's room.
 //! Only the pairs that can set the minimum or the step are evaluated at a
 //! pose: the others carry a lower bound from their last evaluation (see
 //! `advance`), and the answer is the one evaluating every pair would give.
@@ -194,11 +197,16 @@ fn line_advancement(
     every_pair: bool,
     envelope: Option<&mut Vec<f64>>,
 ) -> Result<MotionClearance> {
-    let LineMotion { dq, levers, speed } = LineMotion::new(model, data, scene, q0, q1, options)?;
+    let LineMotion {
+        dq,
+        levers,
+        speed,
+        movers,
+    } = LineMotion::new(model, data, scene, q0, q1, options)?;
     let n = model.dof();
     let local = scene
         .has_costly_pairs()
-        .then(|| LocalSpeed::new(model, &levers, &dq));
+        .then(|| LocalSpeed::new(model, &movers, &levers, &dq));
     // The advancement runs on the shape value h, the pose is at s(h).
     advance(
         model,
@@ -316,7 +324,8 @@ fn piece_advancement(
             lo.abs().max(hi.abs())
         })
         .collect();
-    let levers = levers(model, scene, &q_abs_max);
+    let movers = Movers::new(scene);
+    let levers = levers(model, scene, &movers, &q_abs_max);
     // A_j: q'' = 2c2 + 6c3·s is largest in size at an end.
     let curvature: Vec<f64> = coefficients
         .iter()
@@ -381,7 +390,8 @@ fn piece_advancement(
                     continue;
                 }
                 let part = if local {
-                    let (b, a) = piece_bound_at(model, scene, data, i, lever, &speeds, &curvature);
+                    let (b, a) =
+                        piece_bound_at(model, scene, data, &movers, i, lever, &speeds, &curvature);
                     root.max(positive_root(a, b, *d))
                 } else {
                     root
@@ -420,21 +430,27 @@ fn positive_root(a: f64, b: f64, d: f64) -> f64 {
 /// `b·Δ + a·Δ²` with `b = Σ_j v_j r_ij` and
 /// `a = Σ_j [½(v_j W_j + A_j r_ij) + ⅓(v_j U_j + A_j W_j) + ¼ A_j U_j]`
 /// (the cubic and quartic terms folded into the square). Returns `(b, a)`.
+/// For a self pair's mover `i` the sums run over the joints between its
+/// two bodies only (its deeper part's motion relative to the other's body,
+/// see [`Movers`]).
+#[allow(clippy::too_many_arguments)]
 fn piece_bound_at(
     model: &Model,
     scene: &Scene,
     data: &Data,
+    movers: &Movers,
     i: usize,
     lever: &[f64],
     speeds: &[f64],
     curvature: &[f64],
 ) -> (f64, f64) {
-    let body = scene.parts()[i].body.min(lever.len());
-    let placed = scene.placed_bound(data, i);
+    let (part, from) = (movers.part[i], movers.from[i]);
+    let body = scene.parts()[part].body.min(lever.len());
+    let placed = scene.placed_bound(data, part);
     let (mut b, mut a) = (0.0, 0.0);
     // W_j and U_j accumulated from the last joint of the chain down.
     let (mut w, mut u) = (0.0, 0.0);
-    for j in (0..body).rev() {
+    for j in (from.min(body)..body).rev() {
         let (v, big_a) = (speeds[j], curvature[j]);
         if v > 0.0 || big_a > 0.0 {
             let r = placed.axis_distance(data, j);
@@ -464,25 +480,30 @@ fn piece_bound_at(
 /// `h` (`R_ik` the chain lengths); so over `[h, h + Δ]` the part moves by at
 /// most `b_i·Δ + ½·g_i·Δ²` with `b_i = Σ_j |Δq_j|·r_ij(h)` and
 /// `g_i = Σ_{j revolute} |Δq_j|·Σ_{k>j} R_ik·|Δq_k|` (a prismatic joint's
-/// speed does not grow).
+/// speed does not grow). A self pair's mover (see [`Movers`]) takes the
+/// same sums over the joints between its two bodies only.
 struct LocalSpeed {
     /// `|Δq_j|`.
     travel: Vec<f64>,
-    /// `½·g_i` per part.
+    /// `½·g_i` per mover.
     growth: Vec<f64>,
+    /// Each mover's part and first joint.
+    part: Vec<usize>,
+    from: Vec<usize>,
 }
 
 impl LocalSpeed {
-    fn new(model: &Model, levers: &[f64], dq: &[f64]) -> Self {
+    fn new(model: &Model, movers: &Movers, levers: &[f64], dq: &[f64]) -> Self {
         let n = model.dof();
         let travel: Vec<f64> = dq.iter().map(|d| d.abs()).collect();
         let growth = levers
             .chunks(n.max(1))
-            .map(|lever| {
+            .zip(&movers.from)
+            .map(|(lever, &from)| {
                 let mut g = 0.0;
                 // Σ_{k>j} R_ik |Δq_k|, accumulated from the last joint down.
                 let mut after = 0.0;
-                for j in (0..n).rev() {
+                for j in (from.min(n)..n).rev() {
                     if model.joints[j].kind == JointKind::Revolute {
                         g += travel[j] * after;
                     }
@@ -491,15 +512,21 @@ impl LocalSpeed {
                 0.5 * g
             })
             .collect();
-        LocalSpeed { travel, growth }
+        LocalSpeed {
+            travel,
+            growth,
+            part: movers.part.clone(),
+            from: movers.from.clone(),
+        }
     }
 
-    /// The largest `Δ` over which part `i` moves by at most `allowance`
+    /// The largest `Δ` over which mover `i` moves by at most `allowance`
     /// from the pose in `data` (the positive root of `½g·Δ² + b·Δ = allowance`).
     fn step(&self, scene: &Scene, data: &Data, i: usize, allowance: f64) -> f64 {
-        let body = scene.parts()[i].body.min(self.travel.len());
-        let placed = scene.placed_bound(data, i);
-        let b: f64 = (0..body)
+        let (part, from) = (self.part[i], self.from[i]);
+        let body = scene.parts()[part].body.min(self.travel.len());
+        let placed = scene.placed_bound(data, part);
+        let b: f64 = (from.min(body)..body)
             .filter(|&j| self.travel[j] > 0.0)
             .map(|j| self.travel[j] * placed.axis_distance(data, j))
             .sum();
@@ -552,15 +579,17 @@ fn check_inputs(model: &Model, data: &Data, scene: &Scene, options: &MotionOptio
 }
 
 /// A motion along the joint-space line from `q0` to `q1`, checked and
-/// bounded for the advancement: `dq = q1 − q0`, each part's [`levers`]
-/// (row-major, one row of `dof` per part) and its speed bound
-/// `V_i = Σ_j lever_ij·|dq_j|`, the part's displacement per unit of the
-/// shape value `h` (both advancements along a line take these, so they
-/// step alike).
+/// bounded for the advancement: `dq = q1 − q0`, each mover's [`levers`]
+/// (row-major, one row of `dof` per mover: the parts, then the self pairs,
+/// [`Movers`]) and its speed bound `V_i = Σ_j lever_ij·|dq_j|`, the
+/// mover's displacement per unit of the shape value `h` (both
+/// advancements along a line take these, so they step alike; the first
+/// `P` are the parts').
 pub(super) struct LineMotion {
     pub dq: Vec<f64>,
     pub levers: Vec<f64>,
     pub speed: Vec<f64>,
+    pub movers: Movers,
 }
 
 impl LineMotion {
@@ -583,25 +612,66 @@ impl LineMotion {
             .zip(q1)
             .map(|(a, b)| a.abs().max(b.abs()))
             .collect();
-        let levers = levers(model, scene, &q_abs_max);
+        let movers = Movers::new(scene);
+        let levers = levers(model, scene, &movers, &q_abs_max);
         let speed: Vec<f64> = levers
             .chunks(n.max(1))
             .map(|lever| lever.iter().zip(&dq).map(|(r, d)| r * d.abs()).sum())
             .collect();
-        Ok(LineMotion { dq, levers, speed })
+        Ok(LineMotion {
+            dq,
+            levers,
+            speed,
+            movers,
+        })
     }
 }
 
-/// `R_ij`, row-major parts × n: a bound of the distance of part `i`'s core
-/// from joint `j`'s axis (revolute; 1 for prismatic), 0 for the joints after
-/// the part's body. `q_abs_max` bounds `|q|` along the motion (the reach of
-/// prismatic joints grows with it).
-fn levers(model: &Model, scene: &Scene, q_abs_max: &[f64]) -> Vec<f64> {
+/// What the advancement bounds the motion of, and allots room to: each
+/// part `i < P` (its motion in the world, moved by joints `0 … body − 1`),
+/// then each self pair `s` as mover `P + s`: the motion of its deeper
+/// part relative to the other part's body, moved by the joints between
+/// the two bodies only (the joints before them move both rigidly and
+/// leave the pair's distance alone; `docs/collision.md`, "A self pair's
+/// own motion bound").
+pub(super) struct Movers {
+    /// The part whose points move.
+    pub part: Vec<usize>,
+    /// The first joint that moves them (0 for a part, the other part's
+    /// body for a self pair).
+    pub from: Vec<usize>,
+}
+
+impl Movers {
+    fn new(scene: &Scene) -> Movers {
+        let parts = scene.parts();
+        let count = parts.len() + scene.self_pairs().len();
+        let (mut part, mut from) = (Vec::with_capacity(count), Vec::with_capacity(count));
+        part.extend(0..parts.len());
+        from.resize(parts.len(), 0);
+        for &(deep, other) in scene.self_pairs() {
+            part.push(deep);
+            from.push(parts[other].body.min(parts[deep].body));
+        }
+        Movers { part, from }
+    }
+}
+
+/// `R_ij`, row-major movers × n: a bound of the distance of mover `i`'s
+/// part's core from joint `j`'s axis (revolute; 1 for prismatic), 0 for
+/// the joints after the part's body and before the mover's first joint.
+/// `q_abs_max` bounds `|q|` along the motion (the reach of prismatic joints
+/// grows with it).
+fn levers(model: &Model, scene: &Scene, movers: &Movers, q_abs_max: &[f64]) -> Vec<f64> {
     let n = model.dof();
-    let mut levers = vec![0.0; scene.parts().len() * n];
-    for (i, row) in levers.chunks_mut(n.max(1)).enumerate() {
+    let mut levers = vec![0.0; movers.part.len() * n];
+    for ((row, &i), &from) in levers
+        .chunks_mut(n.max(1))
+        .zip(&movers.part)
+        .zip(&movers.from)
+    {
         let body = scene.parts()[i].body;
-        for j in 0..body.min(n) {
+        for j in from.min(n)..body.min(n) {
             row[j] = match model.joints[j].kind {
                 JointKind::Revolute => scene.reach_at(model, i, j, q_abs_max),
                 JointKind::Prismatic => 1.0,
@@ -665,7 +735,7 @@ fn advance(
         return Ok(result);
     }
     let mut pairs = CarriedPairs::new(scene, every_pair);
-    let mut allowance = vec![0.0; scene.parts().len()];
+    let mut allowance = vec![0.0; scene.parts().len() + scene.self_pairs().len()];
     let mut q = vec![0.0; model.dof()];
     let mut order = Vec::with_capacity(scene.parts().len());
     let mut x = 0.0;
@@ -762,13 +832,10 @@ struct CarriedPairs {
     known: Vec<bool>,
     /// The pairs' GJK starts (each from its simplex at its last pose).
     starts: PairStarts,
-    /// `(part, other)` of each pair (`other`: the second part of a self pair).
-    parts: Vec<(usize, Option<usize>)>,
-    /// The self pairs of each part, as pair indices (`by_part[i]` ranges
-    /// over `self_of` from `self_start[i]` to `self_start[i + 1]`).
-    self_of: Vec<usize>,
-    self_start: Vec<usize>,
-    /// The least exact contribution to each part's allowance (per pose).
+    /// Each pair's mover (see [`Movers`]): its part for an obstacle pair,
+    /// `P + s` for self pair `s`.
+    mover: Vec<usize>,
+    /// The least exact contribution to each mover's allowance (per pose).
     exact: Vec<f64>,
     /// The pair that set `result` at this pose, for ties.
     pose_best: Option<usize>,
@@ -778,6 +845,8 @@ struct CarriedPairs {
     evaluated: usize,
     /// Obstacles (`M`).
     obstacles: usize,
+    /// Parts (`P`).
+    n_parts: usize,
 }
 
 impl CarriedPairs {
@@ -785,48 +854,28 @@ impl CarriedPairs {
         let m = scene.obstacles().len();
         let count = scene.pair_count();
         let n_parts = scene.parts().len();
-        let parts: Vec<(usize, Option<usize>)> = (0..count)
+        let first = n_parts * m;
+        let mover: Vec<usize> = (0..count)
             .map(|k| {
-                let (part, obstacle) = scene.pair(k);
-                (
-                    part,
-                    (obstacle >= m).then(|| scene.self_pairs()[obstacle - m].1),
-                )
+                if k < first {
+                    k / m.max(1)
+                } else {
+                    n_parts + (k - first)
+                }
             })
             .collect();
-        let mut self_start = vec![0; n_parts + 1];
-        for &(part, other) in &parts {
-            if let Some(other) = other {
-                self_start[part + 1] += 1;
-                self_start[other + 1] += 1;
-            }
-        }
-        for i in 0..n_parts {
-            self_start[i + 1] += self_start[i];
-        }
-        let mut fill = self_start.clone();
-        let mut self_of = vec![0; self_start[n_parts]];
-        for (k, &(part, other)) in parts.iter().enumerate() {
-            if let Some(other) = other {
-                for p in [part, other] {
-                    self_of[fill[p]] = k;
-                    fill[p] += 1;
-                }
-            }
-        }
         CarriedPairs {
             anchor: vec![(f64::NEG_INFINITY, 0.0); count],
             value: vec![f64::NEG_INFINITY; count],
             known: vec![false; count],
             starts: PairStarts::new(count),
-            parts,
-            self_of,
-            self_start,
-            exact: vec![f64::INFINITY; n_parts],
+            mover,
+            exact: vec![f64::INFINITY; n_parts + scene.self_pairs().len()],
             pose_best: None,
             every,
             evaluated: 0,
             obstacles: m,
+            n_parts,
         }
     }
 
@@ -843,12 +892,12 @@ impl CarriedPairs {
     ) {
         for k in 0..self.value.len() {
             self.known[k] = false;
-            let (part, other) = self.parts[k];
+            let mover = self.mover[k];
             let (b, x0) = self.anchor[k];
             self.value[k] = if self.every {
                 f64::NEG_INFINITY
             } else if b == f64::NEG_INFINITY {
-                let (_, obstacle) = scene.pair(k);
+                let (part, obstacle) = scene.pair(k);
                 if scene.pair_has_polytope(part, obstacle) {
                     let bound = scene.pair_lower_bound(data, part, obstacle);
                     self.anchor[k] = (bound, x);
@@ -857,7 +906,7 @@ impl CarriedPairs {
                     f64::NEG_INFINITY
                 }
             } else {
-                b - moved(part, x0, x) - other.map_or(0.0, |o| moved(o, x0, x)) - CARRIED_SLACK
+                b - moved(mover, x0, x) - CARRIED_SLACK
             };
         }
     }
@@ -891,54 +940,22 @@ impl CarriedPairs {
         }
     }
 
-    /// Each part's allowance (its pairs' values less `floor`, a self pair's
-    /// halved for each of its parts) into `allowance`; returns, per part,
-    /// the least allowance its exact values alone give (an allowance set
-    /// by a bound is below it).
+    /// Each mover's allowance into `allowance`: a part's is its obstacle
+    /// pairs' least value less `floor`, a self pair's its value less
+    /// `floor` (its own motion bound, [`Movers`], takes the whole room);
+    /// records, per mover, the least allowance its exact values alone give
+    /// (an allowance set by a bound is below it).
     fn allowances(&mut self, floor: f64, allowance: &mut [f64]) {
-        let m = self.obstacles;
-        // The obstacle pairs, part by part (pair k = part · M + obstacle).
-        for (part, (room, exact)) in allowance.iter_mut().zip(&mut self.exact).enumerate() {
-            let (mut low, mut low_exact) = (f64::INFINITY, f64::INFINITY);
-            for k in part * m..(part + 1) * m {
-                let r = self.value[k] - floor;
-                low = low.min(r);
-                if self.known[k] {
-                    low_exact = low_exact.min(r);
-                }
-            }
-            *room = low;
-            *exact = low_exact;
-        }
-        // A self pair's distance changes by at most the sum of both parts'
-        // displacements: each part gets half its room.
-        let first = allowance.len() * m;
-        for (k, &(part, other)) in self.parts.iter().enumerate().skip(first) {
-            let Some(other) = other else { continue };
-            let r = 0.5 * (self.value[k] - floor);
-            for p in [part, other] {
-                allowance[p] = allowance[p].min(r);
-                if self.known[k] {
-                    self.exact[p] = self.exact[p].min(r);
-                }
-            }
+        for p in 0..allowance.len() {
+            self.refresh(p, floor, allowance);
         }
     }
 
-    /// [`CarriedPairs::allowances`] of part `p` alone (its obstacle pairs,
-    /// then its self pairs): the same numbers.
+    /// [`CarriedPairs::allowances`] of mover `p` alone.
     fn refresh(&mut self, p: usize, floor: f64, allowance: &mut [f64]) {
-        let m = self.obstacles;
         let (mut low, mut low_exact) = (f64::INFINITY, f64::INFINITY);
-        for k in p * m..(p + 1) * m {
+        for k in self.pairs_of(p) {
             let r = self.value[k] - floor;
-            low = low.min(r);
-            if self.known[k] {
-                low_exact = low_exact.min(r);
-            }
-        }
-        for &k in &self.self_of[self.self_start[p]..self.self_start[p + 1]] {
-            let r = 0.5 * (self.value[k] - floor);
             low = low.min(r);
             if self.known[k] {
                 low_exact = low_exact.min(r);
@@ -946,6 +963,18 @@ impl CarriedPairs {
         }
         allowance[p] = low;
         self.exact[p] = low_exact;
+    }
+
+    /// The pairs whose room mover `p` is given: part `p`'s obstacle pairs
+    /// (`p · M …`), or self pair `p − P` (pair `P · M + p − P`).
+    fn pairs_of(&self, p: usize) -> std::ops::Range<usize> {
+        let m = self.obstacles;
+        if p < self.n_parts {
+            p * m..(p + 1) * m
+        } else {
+            let k = self.n_parts * m + (p - self.n_parts);
+            k..k + 1
+        }
     }
 
     /// Appends the envelope row of the pose `x` (see
@@ -964,38 +993,27 @@ impl CarriedPairs {
         rows.extend_from_slice(&self.value[parts * m..]);
     }
 
-    /// Evaluates the pairs of `part` (its obstacle pairs and its self
-    /// pairs) whose bound at this pose gives it less room than its exact
-    /// values do, so that its allowance becomes exact.
+    /// Evaluates the pairs of mover `p` (a part's obstacle pairs, or a
+    /// self pair) whose bound at this pose gives it less room than its
+    /// exact values do, so that its allowance becomes exact.
     #[allow(clippy::too_many_arguments)]
     fn settle(
         &mut self,
         scene: &Scene,
         data: &Data,
-        part: usize,
+        p: usize,
         floor: f64,
         (x, s): (f64, f64),
         result: &mut MotionClearance,
         allowance: &mut [f64],
     ) {
-        let m = self.obstacles;
-        let exact = self.exact[part];
-        for k in part * m..(part + 1) * m {
+        let exact = self.exact[p];
+        for k in self.pairs_of(p) {
             if !self.known[k] && self.value[k] - floor < exact {
                 self.evaluate(scene, data, k, x, s, result);
             }
         }
-        for i in self.self_start[part]..self.self_start[part + 1] {
-            let k = self.self_of[i];
-            if !self.known[k] && 0.5 * (self.value[k] - floor) < exact {
-                self.evaluate(scene, data, k, x, s, result);
-                // The pair's other part gains room too.
-                let (a, b) = self.parts[k];
-                let other = if a == part { b.unwrap_or(a) } else { a };
-                self.refresh(other, floor, allowance);
-            }
-        }
-        self.refresh(part, floor, allowance);
+        self.refresh(p, floor, allowance);
     }
 }
 
@@ -1085,7 +1103,10 @@ mod tests {
                         let what = format!("{name} trial {trial} kind {kind} margin {margin}");
                         assert_eq!(want.poses, got.poses, "{what}");
                         assert_eq!(want.complete, got.complete, "{what}");
-                        assert_eq!(want.s, got.s, "{what}");
+                        // A self pair (two hulls, a warm-started GJK) now
+                        // sets steps on its own room, so its last-bit
+                        // distances can move a pose by a rounding.
+                        assert!((want.s - got.s).abs() <= 1e-12, "{what}");
                         let (a, b) = (want.pair.unwrap(), got.pair.unwrap());
                         assert_eq!((a.part, a.obstacle), (b.part, b.obstacle), "{what}");
                         let gap = (want.distance - got.distance).abs();
@@ -1108,6 +1129,86 @@ mod tests {
             "{checked} advancements ({overlapping} overlapping left out), worst gap {worst:e}, \
              {skipping} of {every} evaluations"
         );
+    }
+
+    /// A self pair's own motion bound holds and is the tighter one: along
+    /// random joint-space lines of the UR5 and Panda benchmark scenes, for
+    /// every self pair, (a) no vertex of the deeper part moves relative to
+    /// the other part's body by more than the pair's chain speed times the
+    /// step, nor (b) by more than the allowance over the step its bound at
+    /// the pose allows; (c) the pair's true distance (brute force over
+    /// sampled poses, overlaps left out) never changes by more than either;
+    /// and (d) the chain speed never exceeds the sum of the two parts'
+    /// world speeds the advancement used before (mostly below it).
+    #[test]
+    fn self_pair_bound_holds_along_random_motions() {
+        use crate::collision::motion_check::pair_distance_at;
+        let mut uniform = crate::test_support::uniform(0x6a09_e667_f3bc_c908);
+        let (mut checked, mut tighter, mut compared) = (0, 0, 0);
+        for (name, text) in builtin() {
+            if !(name.starts_with("ur5") || name.starts_with("panda")) {
+                continue;
+            }
+            let scenario = Scenario::from_toml_str(text, None).unwrap();
+            let scene = scenario.scene().unwrap();
+            if scene.self_pairs().is_empty() {
+                continue;
+            }
+            let model = &scenario.model;
+            let n = model.dof();
+            let (p, m) = (scene.parts().len(), scene.obstacles().len());
+            let mut data = Data::new(model);
+            let mut probe = Data::new(model);
+            for trial in 0..12 {
+                let reach = [0.05, 0.3, 1.2][trial % 3];
+                let (q0, q1) = random_motion(model, &mut uniform, reach);
+                let line =
+                    LineMotion::new(model, &data, &scene, &q0, &q1, &MotionOptions::default())
+                        .unwrap();
+                let local = LocalSpeed::new(model, &line.movers, &line.levers, &line.dq);
+                let at = |h: f64| -> Vec<f64> { (0..n).map(|j| q0[j] + line.dq[j] * h).collect() };
+                let h0 = 0.8 * uniform();
+                forward_kinematics(model, &mut data, &at(h0)).unwrap();
+                for (sp, &(deep, other)) in scene.self_pairs().iter().enumerate() {
+                    let mover = p + sp;
+                    let v = line.speed[mover];
+                    compared += 1;
+                    assert!(v <= line.speed[deep] + line.speed[other] + 1e-15);
+                    tighter += usize::from(v < line.speed[deep] + line.speed[other]);
+                    let allowance = 0.002 + 0.03 * uniform();
+                    let step = local.step(&scene, &data, mover, allowance).min(1.0 - h0);
+                    let (bd, bo) = (scene.parts()[deep].body, scene.parts()[other].body);
+                    let relative = |d: &Data, x: &Vector3<f64>| -> Vector3<f64> {
+                        let o = &d.body_poses[bo];
+                        o.rotation.transpose() * (d.body_poses[bd].transform_point(x) - o.translation)
+                    };
+                    let d0 = pair_distance_at(&scene, &data, deep, m + sp);
+                    for k in 1..=40 {
+                        // (a) and (c) over the rest of the line, (b) and (c)
+                        // over the pose bound's step.
+                        for (t, room) in [
+                            (h0 + (1.0 - h0) * k as f64 / 40.0, None),
+                            (h0 + step * k as f64 / 40.0, Some(allowance)),
+                        ] {
+                            forward_kinematics(model, &mut probe, &at(t)).unwrap();
+                            let limit = room.unwrap_or(v * (t - h0)) + 1e-12;
+                            for x in &scene.parts()[deep].vertices {
+                                let moved = (relative(&probe, x) - relative(&data, x)).norm();
+                                assert!(moved <= limit, "{name} pair {sp}: {moved} > {limit}");
+                            }
+                            let d = pair_distance_at(&scene, &probe, deep, m + sp);
+                            if d >= 0.0 && d0 >= 0.0 {
+                                assert!((d - d0).abs() <= limit + 1e-9, "{name} pair {sp}");
+                                checked += 1;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        assert!(checked > 10_000, "{checked}");
+        // (Equal where no joint before the other body moves.)
+        assert!(tighter * 3 >= compared * 2, "{tighter} of {compared}");
     }
 
     /// Every vertex of `part` stays within `allowance` of where it is in
@@ -1165,13 +1266,13 @@ mod tests {
                 let line =
                     LineMotion::new(&model, &data, &scene, &q0, &q1, &MotionOptions::default())
                         .unwrap();
-                let local = LocalSpeed::new(&model, &line.levers, &line.dq);
+                let local = LocalSpeed::new(&model, &line.movers, &line.levers, &line.dq);
                 let h = 0.8 * uniform();
                 let q: Vec<f64> = (0..n).map(|j| q0[j] + dq[j] * h).collect();
                 forward_kinematics(&model, &mut data, &q).unwrap();
                 // Allowances of very different sizes, so that long pose
                 // bounds meet short chain steps.
-                let allowance: Vec<f64> = (0..scene.parts().len())
+                let allowance: Vec<f64> = (0..line.speed.len())
                     .map(|_| 1e-4 * 10f64.powf(3.0 * uniform()))
                     .collect();
                 let (step, owner) = line_step(
@@ -1228,8 +1329,9 @@ mod tests {
                     .zip(&q1)
                     .map(|(a, b)| a.abs().max(b.abs()))
                     .collect();
-                let levers = levers(&model, &scene, &q_abs_max);
-                let local = LocalSpeed::new(&model, &levers, &dq);
+                let movers = Movers::new(&scene);
+                let levers = levers(&model, &scene, &movers, &q_abs_max);
+                let local = LocalSpeed::new(&model, &movers, &levers, &dq);
                 let at = |h: f64| -> Vec<f64> { (0..n).map(|j| q0[j] + dq[j] * h).collect() };
                 let h = 0.8 * uniform();
                 forward_kinematics(&model, &mut data, &at(h)).unwrap();
@@ -1282,7 +1384,8 @@ mod tests {
                         lo.abs().max(hi.abs())
                     })
                     .collect();
-                let levers = levers(&model, &scene, &q_abs_max);
+                let movers = Movers::new(&scene);
+                let levers = levers(&model, &scene, &movers, &q_abs_max);
                 let curvature: Vec<f64> = coefficients
                     .iter()
                     .map(|[_, _, c2, c3]| (2.0 * c2).abs().max((2.0 * c2 + 6.0 * c3).abs()))
@@ -1303,7 +1406,7 @@ mod tests {
                     let lever = &levers[i * n..(i + 1) * n];
                     let allowance = 0.002 + 0.03 * uniform();
                     let (b, a) =
-                        piece_bound_at(&model, &scene, &data, i, lever, &speeds, &curvature);
+                        piece_bound_at(&model, &scene, &data, &movers, i, lever, &speeds, &curvature);
                     let step = positive_root(a, b, allowance);
                     if !step.is_finite() {
                         continue;
