@@ -1030,8 +1030,8 @@ mod tests {
     /// pairs), short and long, as lines (cubic and straight) and as spline
     /// pieces, at two margins and with a pose budget that runs out, the
     /// advancement gives what evaluating every pair at every pose gives:
-    /// the same pose count, completeness, minimum pose and pair, and the
-    /// distance to GJK's rounding (each pair's GJK starts from its own last
+    /// the same pose count, completeness and minimum pair, and the
+    /// minimum's pose and distance to GJK's rounding (each pair's GJK starts from its own last
     /// simplex, which differs when poses were skipped); with far fewer pair
     /// evaluations. Motions whose minimum is an overlap are left out: a
     /// hull–hull depth comes from EPA, whose answer depends on its start
@@ -1180,7 +1180,8 @@ mod tests {
                     let (bd, bo) = (scene.parts()[deep].body, scene.parts()[other].body);
                     let relative = |d: &Data, x: &Vector3<f64>| -> Vector3<f64> {
                         let o = &d.body_poses[bo];
-                        o.rotation.transpose() * (d.body_poses[bd].transform_point(x) - o.translation)
+                        o.rotation.transpose()
+                            * (d.body_poses[bd].transform_point(x) - o.translation)
                     };
                     let d0 = pair_distance_at(&scene, &data, deep, m + sp);
                     for k in 1..=40 {
@@ -1405,8 +1406,9 @@ mod tests {
                 for (i, part) in scene.parts().iter().enumerate() {
                     let lever = &levers[i * n..(i + 1) * n];
                     let allowance = 0.002 + 0.03 * uniform();
-                    let (b, a) =
-                        piece_bound_at(&model, &scene, &data, &movers, i, lever, &speeds, &curvature);
+                    let (b, a) = piece_bound_at(
+                        &model, &scene, &data, &movers, i, lever, &speeds, &curvature,
+                    );
                     let step = positive_root(a, b, allowance);
                     if !step.is_finite() {
                         continue;
