@@ -583,15 +583,7 @@ impl DualActiveSet {
     fn directions(&mut self, row: usize) {
         let n = self.n;
         let iq = self.active.len();
-        let (start, end) = (self.row_start[row], self.row_start[row + 1]);
-        for i in 0..n {
-            let column = &self.j[i * n..(i + 1) * n];
-            let mut s = 0.0;
-            for k in start..end {
-                s -= column[self.col[k]] * self.val[k];
-            }
-            self.dn[i] = s;
-        }
+        self.normal_in_j(row);
         self.z.fill(0.0);
         for i in iq..n {
             let column = &self.j[i * n..(i + 1) * n];

@@ -697,6 +697,22 @@ mod tests_support {
     }
 
     impl RandomQp {
+        /// Loads this QP (bounds `−1 ≤ d ≤ 1`) into `qp`, and returns it.
+        pub fn loaded_into(self, qp: &mut ElasticQp) -> Self {
+            let n = self.g.len();
+            qp.set_hessian(&self.hess);
+            qp.set_cost(&self.g, 0.0);
+            qp.set_jacobians(&self.jac_eq, &self.jac);
+            qp.set_rhs(
+                &self.c_eq,
+                &self.c,
+                &vec![0.0; n],
+                &vec![-1.0; n],
+                &vec![1.0; n],
+            );
+            self
+        }
+
         /// `½dᵀBd + gᵀd`.
         pub fn objective(&self, d: &[f64]) -> f64 {
             let d = DVector::from_column_slice(d);
@@ -760,10 +776,6 @@ mod tests_support {
         let c_eq: Vec<f64> = (0..m_e).map(|_| 0.1 * r()).collect();
         let jac = DMatrix::from_fn(m, n, |_, _| r());
         let c: Vec<f64> = (0..m).map(|_| 0.05 + 1.5 * (r() + 1.0)).collect();
-        qp.set_hessian(&hess);
-        qp.set_cost(&g, 0.0);
-        qp.set_jacobians(&jac_eq, &jac);
-        qp.set_rhs(&c_eq, &c, &vec![0.0; n], &vec![-1.0; n], &vec![1.0; n]);
         RandomQp {
             hess,
             g,
@@ -772,6 +784,7 @@ mod tests_support {
             jac,
             c,
         }
+        .loaded_into(qp)
     }
 }
 
@@ -888,10 +901,6 @@ mod dual_active_set_tests {
         let c_eq: Vec<f64> = data.c_eq.iter().map(|v| v + r()).collect();
         let jac = data.jac.map(|v| v + r());
         let c: Vec<f64> = data.c.iter().map(|v| v + r()).collect();
-        qp.set_hessian(&hess);
-        qp.set_cost(&g, 0.0);
-        qp.set_jacobians(&jac_eq, &jac);
-        qp.set_rhs(&c_eq, &c, &vec![0.0; n], &vec![-1.0; n], &vec![1.0; n]);
         RandomQp {
             hess,
             g,
@@ -900,6 +909,7 @@ mod dual_active_set_tests {
             jac,
             c,
         }
+        .loaded_into(qp)
     }
 
     /// A warm-started dual method (from the previous QP's active rows)
