@@ -268,8 +268,19 @@ where
         GJKResult::NoIntersection(_) | GJKResult::Proximity(_) => None,
     };
     save_simplex(start, &simplex, &pos12);
-    // `p2` in the first core's frame, as `n`.
     let (p1, p2, n) = found?;
+    contact_in_world(iso1, p1, p2, n)
+}
+
+/// The contact of a parry GJK/EPA answer: `p1`, `p2` and the normal `n`
+/// in the first core's frame (placed by `iso1`); `None` when `n` is not a
+/// unit vector (a degenerate, flat overlap).
+fn contact_in_world(
+    iso1: &Isometry3<f64>,
+    p1: Point3<f64>,
+    p2: Point3<f64>,
+    n: nalgebra::Unit<Vector3<f64>>,
+) -> Option<CoreContact> {
     if (n.norm() - 1.0).abs() >= 1e-6 {
         return None;
     }
@@ -342,15 +353,7 @@ where
                 voronoi.add_point(CSOPoint::new(v.a, v.b));
             }
             let (p1, p2, n) = warm.epa.epa.closest_points(&pos12, g1, g2, &voronoi)?;
-            if (n.norm() - 1.0).abs() >= 1e-6 {
-                return None;
-            }
-            Some(CoreContact {
-                dist: (p2 - p1).dot(&n),
-                robot: iso1 * p1,
-                obstacle: iso1 * p2,
-                normal: iso1 * n.into_inner(),
-            })
+            contact_in_world(iso1, p1, p2, n)
         }
     }
 }
