@@ -482,18 +482,17 @@ fn piece_bound_at(
 /// `g_i = Σ_{j revolute} |Δq_j|·Σ_{k>j} R_ik·|Δq_k|` (a prismatic joint's
 /// speed does not grow). A self pair's mover (see [`Movers`]) takes the
 /// same sums over the joints between its two bodies only.
-struct LocalSpeed {
+struct LocalSpeed<'a> {
     /// `|Δq_j|`.
     travel: Vec<f64>,
     /// `½·g_i` per mover.
     growth: Vec<f64>,
     /// Each mover's part and first joint.
-    part: Vec<usize>,
-    from: Vec<usize>,
+    movers: &'a Movers,
 }
 
-impl LocalSpeed {
-    fn new(model: &Model, movers: &Movers, levers: &[f64], dq: &[f64]) -> Self {
+impl<'a> LocalSpeed<'a> {
+    fn new(model: &Model, movers: &'a Movers, levers: &[f64], dq: &[f64]) -> Self {
         let n = model.dof();
         let travel: Vec<f64> = dq.iter().map(|d| d.abs()).collect();
         let growth = levers
@@ -515,15 +514,14 @@ impl LocalSpeed {
         LocalSpeed {
             travel,
             growth,
-            part: movers.part.clone(),
-            from: movers.from.clone(),
+            movers,
         }
     }
 
     /// The largest `Δ` over which mover `i` moves by at most `allowance`
     /// from the pose in `data` (the positive root of `½g·Δ² + b·Δ = allowance`).
     fn step(&self, scene: &Scene, data: &Data, i: usize, allowance: f64) -> f64 {
-        let (part, from) = (self.part[i], self.from[i]);
+        let (part, from) = (self.movers.part[i], self.movers.from[i]);
         let body = scene.parts()[part].body.min(self.travel.len());
         let placed = scene.placed_bound(data, part);
         let b: f64 = (from.min(body)..body)
