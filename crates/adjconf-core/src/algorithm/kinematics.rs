@@ -63,6 +63,108 @@ pub(crate) fn forward_kinematics_through_with_trig(
     Ok(())
 }
 
+/// Each revolute joint's `(sin q_i, cos q_i)` kept with the angle it was
+/// computed for, for callers that run forward kinematics at many poses
+/// where some joints keep their angle (a joint that does not move along a
+/// motion): an angle whose bits repeat keeps its sine and cosine, which are
+/// then those `sin_cos` gives for it, so the poses are the same to the bit.
+#[derive(Debug, Clone)]
+pub(crate) struct KeptTrig {
+    /// The angle each entry of `trig` is for (NaN, whose bits no finite
+    /// angle has: none yet).
+    angles: Vec<f64>,
+    trig: Vec<(f64, f64)>,
+}
+
+impl KeptTrig {
+    /// Nothing kept yet, for `model`'s joints.
+    pub(crate) fn new(model: &Model) -> Self {
+        KeptTrig {
+            angles: vec![f64::NAN; model.dof()],
+            trig: vec![(0.0, 1.0); model.dof()],
+        }
+    }
+
+    /// `q_i.sin_cos()` of `model`'s revolute joints at `q` (prismatic
+    /// joints' entries are not read by forward kinematics).
+    #[inline]
+    fn at(&mut self, model: &Model, q: &[f64]) -> &[(f64, f64)] {
+        for ((angle, trig), (&q, joint)) in self
+            .angles
+            .iter_mut()
+            .zip(&mut self.trig)
+            .zip(q.iter().zip(&model.joints))
+        {
+            if angle.to_bits() != q.to_bits() && joint.kind == JointKind::Revolute {
+                *angle = q;
+                *trig = q.sin_cos();
+            }
+        }
+        &self.trig
+    }
+}
+
+/// [`forward_kinematics`] with the joints' sines and cosines kept in
+/// `kept` from call to call (the same poses and subspaces to the bit).
+pub(crate) fn forward_kinematics_kept_trig(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    kept: &mut KeptTrig,
+) -> Result<()> {
+    check_state(model, data, q)?;
+    check_len("kept sines and cosines", model.dof(), kept.angles.len())?;
+    let trig = kept.at(model, q);
+    forward_kinematics_first(model, data, q, model.dof(), |i, _| trig[i]);
+    Ok(())
+}
+
+/// [`forward_kinematics_kept_trig`] with the last joint left unturned
+/// (`q_{n−1}` read as 0): every pose and subspace but the last body's
+/// rotation has the full pass's bits, and that rotation differs from the
+/// full pass's by a turn about its own z axis (the joint's axis) only when
+/// the last joint is revolute and its placement after the motion is the
+/// identity, so a point on that axis (`x = y = 0` in the body's frame)
+/// lands where the full pass puts it (see `collision/motion_check.rs` for
+/// the bits). Its sine and cosine are not computed.
+pub(crate) fn forward_kinematics_kept_trig_unturned(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    kept: &mut KeptTrig,
+) -> Result<()> {
+    check_state(model, data, q)?;
+    check_len("kept sines and cosines", model.dof(), kept.angles.len())?;
+    let n = model.dof();
+    if n == 0 {
+        return Ok(());
+    }
+    let trig = kept.at(model, &q[..n - 1]);
+    forward_kinematics_first(model, data, q, n, |i, _| {
+        if i + 1 == n {
+            (0.0, 1.0)
+        } else {
+            trig[i]
+        }
+    });
+    Ok(())
+}
+
+/// Whether `data`'s last joint turns only about an axis through `points`
+/// of the last body (given in its frame): the joint is revolute, its
+/// placement after the motion the identity, every point on the axis.
+pub(crate) fn last_joint_turns_in_place(
+    model: &Model,
+    data: &Data,
+    points: &[Vector3<f64>],
+) -> bool {
+    let n = model.dof();
+    n > 0
+        && model.joints[n - 1].kind == JointKind::Revolute
+        && data.joints[n - 1].post_is_identity
+        && points.iter().all(|p| p.x == 0.0 && p.y == 0.0)
+}
+
 /// [`forward_kinematics`] without the input checks (for callers that checked).
 #[inline]
 pub(crate) fn forward_kinematics_unchecked(model: &Model, data: &mut Data, q: &[f64]) {
@@ -205,6 +307,88 @@ mod tests {
                     &trig[..joints.max(1) - 1]
                 )
                 .is_err());
+            }
+        }
+    }
+
+    /// The passes with kept sines and cosines place every body and axis
+    /// as the full pass does, to the bit, whatever the sequence of angles
+    /// (repeats, signed zeros, new angles); the unturned pass too, but for
+    /// the last body's first two rotation columns where the last joint
+    /// turns it in place (the PUMA's; where it does not, that body is not
+    /// compared).
+    #[test]
+    fn kept_trig_passes_equal_the_full_pass_to_the_bit() {
+        let mut draw = uniform(29);
+        let bits = |p: &Pose, columns: usize| -> Vec<u64> {
+            let mut v: Vec<u64> = p.translation.iter().map(|x| x.to_bits()).collect();
+            for c in 3 - columns..3 {
+                v.extend(p.rotation.column(c).iter().map(|x| x.to_bits()));
+            }
+            v
+        };
+        for model in [Model::puma560(), Model::ur5(), Model::panda()] {
+            let n = model.dof();
+            let (mut full, mut kept_data) = (Data::new(&model), Data::new(&model));
+            let mut kept = KeptTrig::new(&model);
+            let in_place = last_joint_turns_in_place(&model, &full, &[]);
+            assert!(in_place || model.name != "puma560");
+            let mut q = random_configuration(&model, &mut draw);
+            for step in 0..600 {
+                let j = step % n;
+                q[j] = match step % 7 {
+                    0 => 0.0,
+                    1 => -0.0,
+                    2 | 3 => q[j],
+                    _ => 6.0 * draw() - 3.0,
+                };
+                forward_kinematics(&model, &mut full, &q).unwrap();
+                for unturned in [false, true] {
+                    if unturned {
+                        forward_kinematics_kept_trig_unturned(
+                            &model,
+                            &mut kept_data,
+                            &q,
+                            &mut kept,
+                        )
+                        .unwrap();
+                    } else {
+                        forward_kinematics_kept_trig(&model, &mut kept_data, &q, &mut kept)
+                            .unwrap();
+                    }
+                    for b in 0..=n {
+                        // The last body's frame turns about its z axis only
+                        // when nothing is placed after the joint's motion.
+                        if unturned && b == n && !in_place {
+                            continue;
+                        }
+                        let columns = if unturned && b == n { 1 } else { 3 };
+                        assert_eq!(
+                            bits(&kept_data.body_poses[b], columns),
+                            bits(&full.body_poses[b], columns),
+                            "{} body {b} unturned {unturned}",
+                            model.name
+                        );
+                    }
+                    for (a, b) in kept_data
+                        .motion_subspaces
+                        .iter()
+                        .zip(&full.motion_subspaces)
+                    {
+                        for (x, y) in a
+                            .angular
+                            .iter()
+                            .chain(&a.linear)
+                            .zip(b.angular.iter().chain(&b.linear))
+                        {
+                            assert_eq!(x.to_bits(), y.to_bits());
+                        }
+                    }
+                }
+            }
+            let mut other = KeptTrig::new(&Model::puma560());
+            if n != 6 {
+                assert!(forward_kinematics_kept_trig(&model, &mut full, &q, &mut other).is_err());
             }
         }
     }

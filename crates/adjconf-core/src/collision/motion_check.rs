@@ -7,14 +7,19 @@
 use super::clearance::{pair_clearance, part_clearance, PairStarts};
 use super::kernel::{segment_point_distance, segment_segment_distance};
 use super::motion::{cubic_clearance_with_envelope, LineMotion};
+use super::scene::PartShape;
 use super::shape::{ObstacleCore, RobotCore};
 use super::{
     min_clearance, motion_clearance, MotionClearance, MotionOptions, MotionProfile, Obstacle, Scene,
 };
-use crate::algorithm::{forward_kinematics, Data};
+use crate::algorithm::{
+    forward_kinematics_kept_trig, forward_kinematics_kept_trig_unturned, last_joint_turns_in_place,
+    Data, KeptTrig,
+};
 use crate::error::Result;
 use crate::model::Model;
 use crate::trajectory::blend;
+use nalgebra::Vector3;
 
 /// SPEC §3: a motion's clearance must be at least `margin − CLEARANCE_TOLERANCE` (m).
 pub const CLEARANCE_TOLERANCE: f64 = 1e-6;
@@ -156,17 +161,33 @@ fn closed_form_counted(
         evaluated: 0,
     };
     let mut q = vec![0.0; n];
+    // A joint that does not move keeps its angle's bits at every pose.
+    let mut trig = KeptTrig::new(model);
     let bodies = part_bodies(scene);
+    let last_ends = last_body_axis_ends(model, data, scene);
     let mut h = 0.0;
-    loop {
+    let outcome = loop {
         let s = profile.inverse(h);
         let hs = profile.shape(s);
         for j in 0..n {
             q[j] = q0[j] + dq[j] * hs;
         }
-        forward_kinematics(model, data, &q)?;
-        if !poses_plainly_supported(data, &bodies) {
-            scene.check_poses(data)?;
+        // The last joint left unturned where the capsule ends on its axis
+        // come out with the full pass's bits (`unturned_ends_exact`), and
+        // the full pass wherever the poses are to be checked.
+        let unturned = match &last_ends {
+            Some(ends) => {
+                forward_kinematics_kept_trig_unturned(model, data, &q, &mut trig)?;
+                unturned_ends_exact(&data.body_poses[n], ends)
+                    && poses_plainly_supported(data, &bodies)
+            }
+            None => false,
+        };
+        if !unturned {
+            forward_kinematics_kept_trig(model, data, &q, &mut trig)?;
+            if !poses_plainly_supported(data, &bodies) {
+                scene.check_poses(data)?;
+            }
         }
         result.poses += 1;
         // A part is evaluated unless every pair of it is bounded above the
@@ -186,14 +207,14 @@ fn closed_form_counted(
         }
         if result.distance < options.stop_below {
             result.complete = h >= 1.0;
-            return Ok((result, pairs.evaluated));
+            break (result, pairs.evaluated);
         }
         if h >= 1.0 {
-            return Ok((result, pairs.evaluated));
+            break (result, pairs.evaluated);
         }
         if result.poses >= options.max_poses {
             result.complete = false;
-            return Ok((result, pairs.evaluated));
+            break (result, pairs.evaluated);
         }
         let step = loop {
             // The largest step that keeps every part above m − ε(m).
@@ -245,7 +266,43 @@ fn closed_form_counted(
         } else {
             1.0
         };
+    };
+    if last_ends.is_some() {
+        // `data` left as the full pass at the last pose, as callers expect.
+        forward_kinematics_kept_trig(model, data, &q, &mut trig)?;
     }
+    Ok(outcome)
+}
+
+/// The capsule ends (in its frame) of the parts on the last body, when
+/// the last joint turns them about its own axis ([`last_joint_turns_in_place`])
+/// and every part there is a capsule; `None` otherwise (or no part there).
+fn last_body_axis_ends(model: &Model, data: &Data, scene: &Scene) -> Option<Vec<Vector3<f64>>> {
+    let last = model.dof();
+    let mut ends = Vec::new();
+    for part in scene.parts().iter().filter(|p| p.body == last) {
+        match &part.shape {
+            PartShape::Capsule { from, to } => ends.extend([*from, *to]),
+            _ => return None,
+        }
+    }
+    (last > 0 && !ends.is_empty() && last_joint_turns_in_place(model, data, &ends)).then_some(ends)
+}
+
+/// Whether the capsule ends `ends` (on the body's z axis: `x = y = 0`)
+/// placed by `pose`, which is the full pass's but for a turn about that
+/// axis (columns 0 and 1 of its rotation), come out of
+/// [`crate::model::Pose::transform_point`] with the full pass's bits.
+/// Coordinate `i` of `R·p + t` is `R_i0·0 + R_i1·0 + R_i2·z + t_i` in some
+/// order: the first two terms are signed zeros whatever the turn, the
+/// third and `t_i` the same in both passes, and adding a zero to a nonzero
+/// number leaves it exact; only where `R_i2·z` and `t_i` are both zero
+/// could the sign of a zero differ, and there the caller takes the full
+/// pass.
+#[inline]
+fn unturned_ends_exact(pose: &crate::model::Pose, ends: &[Vector3<f64>]) -> bool {
+    ends.iter()
+        .all(|p| (0..3).all(|i| pose.rotation[(i, 2)] * p.z != 0.0 || pose.translation[i] != 0.0))
 }
 
 /// The bodies that carry the scene's parts, each once.
@@ -419,6 +476,8 @@ pub fn dense_clearance(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::algorithm::forward_kinematics;
+    use crate::model::Model;
     use crate::scenario::{builtin, Scenario};
     use crate::test_support::{random_configuration, random_motion};
 
@@ -507,7 +566,7 @@ mod tests {
     #[test]
     fn carried_bounds_give_the_advancements_answer_to_the_bit() {
         let mut uniform = crate::test_support::uniform(0x6a09_e667_f3bc_c908);
-        let (mut checked, mut scenes) = (0, 0);
+        let (mut checked, mut scenes, mut unturned) = (0, 0, 0);
         let (mut evaluated, mut all) = (0, 0);
         for (name, text) in builtin() {
             let scenario = Scenario::from_toml_str(text, None).unwrap();
@@ -518,6 +577,10 @@ mod tests {
             scenes += 1;
             let model = &scenario.model;
             let mut data = Data::new(model);
+            // The PUMA's tool capsule lies on its last joint's axis: the
+            // advancement leaves that joint unturned (compared below with
+            // the policy's full passes).
+            unturned += usize::from(last_body_axis_ends(model, &data, &scene).is_some());
             for trial in 0..40 {
                 let reach = [0.05, 0.3, 1.5][trial % 3];
                 let (q0, q1) = random_motion(model, &mut uniform, reach);
@@ -550,6 +613,64 @@ mod tests {
             }
         }
         assert!(scenes >= 6 && checked >= 700, "{scenes} {checked}");
+        assert!(
+            unturned >= 6,
+            "{unturned} scenes with the last joint unturned"
+        );
         assert!(2 * evaluated < all, "{evaluated} of {all} pair evaluations");
+    }
+
+    /// Where `unturned_ends_exact` holds, the tool capsule's ends placed by
+    /// the unturned pass have the full pass's bits (random PUMA
+    /// configurations, some with the wrist joints at ±0); where a
+    /// coordinate of `R_i2·z` and `t_i` are both zero it does not hold.
+    #[test]
+    fn unturned_ends_are_where_the_full_pass_puts_them() {
+        let model = Model::puma560();
+        let scenario = Scenario::from_toml_str(
+            builtin()
+                .into_iter()
+                .find(|(name, _)| *name == "puma560_cylinder")
+                .unwrap()
+                .1,
+            None,
+        )
+        .unwrap();
+        let scene = scenario.scene().unwrap();
+        let (mut full, mut unturned) = (Data::new(&model), Data::new(&model));
+        let ends = last_body_axis_ends(&model, &full, &scene).expect("the tool is on the axis");
+        let mut kept = KeptTrig::new(&model);
+        let mut draw = crate::test_support::uniform(31);
+        let mut exact = 0;
+        for trial in 0..3000 {
+            let mut q = random_configuration(&model, &mut draw);
+            if trial % 5 == 0 {
+                q[3] = 0.0;
+                q[4] = if trial % 2 == 0 { 0.0 } else { -0.0 };
+            }
+            forward_kinematics(&model, &mut full, &q).unwrap();
+            forward_kinematics_kept_trig_unturned(&model, &mut unturned, &q, &mut kept).unwrap();
+            let (a, b) = (&unturned.body_poses[6], &full.body_poses[6]);
+            if unturned_ends_exact(a, &ends) {
+                exact += 1;
+                for p in &ends {
+                    let (x, y) = (a.transform_point(p), b.transform_point(p));
+                    for i in 0..3 {
+                        assert_eq!(x[i].to_bits(), y[i].to_bits(), "{q:?}");
+                    }
+                }
+            }
+        }
+        assert!(exact > 2900, "{exact}");
+        let mut pose = crate::model::Pose::IDENTITY;
+        pose.rotation[(0, 2)] = 0.0;
+        pose.translation.x = -0.0;
+        assert!(!unturned_ends_exact(&pose, &ends));
+        pose.translation.x = 0.3;
+        pose.rotation[(1, 2)] = 0.0;
+        pose.rotation[(2, 2)] = 1.0;
+        pose.translation.y = 0.2;
+        pose.translation.z = 0.1;
+        assert!(unturned_ends_exact(&pose, &ends));
     }
 }
