@@ -44,6 +44,7 @@ pub(crate) fn joint_origins_at_zero(model: &Model, data: &mut Data) -> Result<Ve
 /// `i < joints`; prismatic joints' entries unused), which must hold
 /// `q_i.sin_cos()`: for callers that keep them from an earlier call at the
 /// same angle.
+#[cfg(test)]
 pub(crate) fn forward_kinematics_through_with_trig(
     model: &Model,
     data: &mut Data,
@@ -165,6 +166,32 @@ pub(crate) fn last_joint_turns_in_place(
         && points.iter().all(|p| p.x == 0.0 && p.y == 0.0)
 }
 
+/// Forward kinematics through `joints` joints from joint `from` on: the
+/// poses of bodies `0..=from` and the subspaces of joints `0..from` are
+/// those already in `data`, which must come from a pass at angles with the
+/// bits of `q[..from]` (then every pose and subspace is the full pass's to
+/// the bit); for callers that place the chain at many configurations that
+/// share their first angles.
+pub(crate) fn forward_kinematics_resumed_with_trig(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    from: usize,
+    joints: usize,
+    trig: &[(f64, f64)],
+) -> Result<()> {
+    check_state(model, data, q)?;
+    let joints = joints.min(model.dof());
+    if trig.len() < joints {
+        return Err(crate::error::Error::invalid(
+            "trig",
+            format!("needs {joints} entries, got {}", trig.len()),
+        ));
+    }
+    forward_kinematics_between(model, data, q, from, joints, |i, _| trig[i]);
+    Ok(())
+}
+
 /// [`forward_kinematics`] without the input checks (for callers that checked).
 #[inline]
 pub(crate) fn forward_kinematics_unchecked(model: &Model, data: &mut Data, q: &[f64]) {
@@ -194,23 +221,46 @@ fn forward_kinematics_first(
     count: usize,
     sin_cos: impl Fn(usize, f64) -> (f64, f64),
 ) {
+    forward_kinematics_between(model, data, q, 0, count, sin_cos);
+}
+
+/// Joints `from..count` of [`forward_kinematics`]'s pass, unchecked, from
+/// the pose of body `from` already in `data` (the identity for `from = 0`):
+/// body `i + 1` depends on body `i` and `q_i` alone, so when `data` holds
+/// a pass at angles with the bits of `q[..from]`, the result is the full
+/// pass's to the bit; `sin_cos(i, q_i)` gives each revolute joint's sine
+/// and cosine.
+#[inline]
+fn forward_kinematics_between(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    from: usize,
+    count: usize,
+    sin_cos: impl Fn(usize, f64) -> (f64, f64),
+) {
     let Data {
         body_poses,
         motion_subspaces,
         joints: placements,
         ..
     } = data;
-    // (Iterators over the first `count` joints, so that no index is
-    // checked; the same operations in the same order as indexing would do.)
-    let joints = model.joints[..count]
+    let from = from.min(count);
+    let mut parent = if from == 0 {
+        Pose::IDENTITY
+    } else {
+        body_poses[from]
+    };
+    // (Iterators over joints `from..count`, so that no index is checked;
+    // the same operations in the same order as indexing would do.)
+    let joints = model.joints[from..count]
         .iter()
-        .zip(&placements[..count])
-        .zip(&q[..count]);
-    let out = motion_subspaces[..count]
+        .zip(&placements[from..count])
+        .zip(&q[from..count]);
+    let out = motion_subspaces[from..count]
         .iter_mut()
-        .zip(&mut body_poses[1..=count]);
-    let mut parent = Pose::IDENTITY;
-    for (i, (((joint, placement), &q_i), (subspace, body_pose))) in joints.zip(out).enumerate() {
+        .zip(&mut body_poses[from + 1..=count]);
+    for (i, (((joint, placement), &q_i), (subspace, body_pose))) in (from..).zip(joints.zip(out)) {
         // Joint frame before the motion, its z axis the joint axis.
         let mut moved = if placement.pre_is_identity {
             parent

@@ -27,10 +27,12 @@ pub use data::Data;
 pub use derivatives::{rnea_partials, RneaTangent};
 pub(crate) use jacobian::point_jacobian_column;
 pub use jacobian::{frame_jacobian, point_jacobian, point_position};
+#[cfg(test)]
+pub(crate) use kinematics::forward_kinematics_through_with_trig;
 pub use kinematics::{forward_kinematics, frame_pose};
 pub(crate) use kinematics::{
     forward_kinematics_kept_trig, forward_kinematics_kept_trig_unturned,
-    forward_kinematics_through_with_trig, joint_origins_at_zero, last_joint_turns_in_place,
+    forward_kinematics_resumed_with_trig, joint_origins_at_zero, last_joint_turns_in_place,
     KeptTrig,
 };
 pub(crate) use rnea::gravity_pass;

@@ -31,7 +31,7 @@ use super::bounds::{self, FirstAxis, SLACK as CERTIFICATE_SLACK};
 use super::verify::POINT_TOLERANCE;
 use super::StepContext;
 use crate::algorithm::{
-    forward_kinematics_through_with_trig, joint_origins_at_zero, point_jacobian, point_position,
+    forward_kinematics_resumed_with_trig, joint_origins_at_zero, point_jacobian, point_position,
     Data,
 };
 use crate::collision::{pair_distance_at, ADVANCEMENT_TOLERANCE, CLEARANCE_TOLERANCE};
@@ -74,12 +74,17 @@ const MOTION_POSES: [f64; 4] = [1.0, 0.5, 0.25, 0.75];
 /// the depth-first boxes mostly differ from the box before in one joint's
 /// centre, and the joint after the chain keeps its source angle, so most
 /// angles repeat and their `sin_cos` is not computed again (the same bits:
-/// an angle is reused only when its bits are equal).
+/// an angle is reused only when its bits are equal). Each motion pose has
+/// its own `Data` too (the caller's for the end pose), so the pass there
+/// starts at the first joint whose angle changed: the bodies before it are
+/// those of the same angles' pass.
 struct PoseTrig {
     joints: usize,
     /// The angle each entry of `trig` is for (NaN: none yet), pose-major.
     angles: Vec<f64>,
     trig: Vec<(f64, f64)>,
+    /// The robot at motion poses `1..` (made when first needed).
+    placed: Vec<Option<Data>>,
 }
 
 impl PoseTrig {
@@ -89,23 +94,52 @@ impl PoseTrig {
             joints,
             angles: vec![f64::NAN; entries],
             trig: vec![(0.0, 1.0); entries],
+            placed: vec![None; MOTION_POSES.len() - 1],
         }
     }
 
     /// `q_j.sin_cos()` of the revolute joints among `q` (the first
-    /// `joints`) at motion pose `pose`; prismatic joints' entries are not
-    /// read by forward kinematics.
-    fn at(&mut self, model: &Model, pose: usize, q: &[f64]) -> &[(f64, f64)] {
+    /// `joints`) at motion pose `pose`, kept as the angles they are for;
+    /// prismatic joints' entries are not read by forward kinematics. Also
+    /// the first joint whose angle changed there (`joints` if none did).
+    fn at(&mut self, model: &Model, pose: usize, q: &[f64]) -> (&[(f64, f64)], usize) {
         let entries = pose * self.joints..(pose + 1) * self.joints;
         let angles = &mut self.angles[entries.clone()];
         let trig = &mut self.trig[entries];
+        let mut changed = self.joints;
         for (j, (&q, joint)) in q.iter().zip(&model.joints).enumerate() {
-            if angles[j].to_bits() != q.to_bits() && joint.kind == JointKind::Revolute {
+            if angles[j].to_bits() != q.to_bits() {
+                changed = changed.min(j);
                 angles[j] = q;
-                trig[j] = q.sin_cos();
+                if joint.kind == JointKind::Revolute {
+                    trig[j] = q.sin_cos();
+                }
             }
         }
-        trig
+        (trig, changed)
+    }
+
+    /// The robot's first `joints` joints placed at `q` (all `dof` entries;
+    /// the later ones are not read) as motion pose `pose`: in `data` for
+    /// pose 0, which only this may place between calls, in a `Data` of its
+    /// own otherwise; the bits of a pass from scratch through `joints`
+    /// (bodies `0..=joints`, subspaces `0..joints`).
+    fn place<'a>(
+        &'a mut self,
+        model: &Model,
+        data: &'a mut Data,
+        pose: usize,
+        q: &[f64],
+    ) -> Result<&'a Data> {
+        let joints = self.joints;
+        let (_, from) = self.at(model, pose, &q[..joints.min(q.len())]);
+        let trig = &self.trig[pose * joints..(pose + 1) * joints];
+        let placed = match pose {
+            0 => data,
+            _ => self.placed[pose - 1].get_or_insert_with(|| data.clone()),
+        };
+        forward_kinematics_resumed_with_trig(model, placed, q, from, joints, trig)?;
+        Ok(placed)
     }
 }
 
@@ -279,9 +313,7 @@ impl PositionChain {
             // Only the chain's bodies and the one after it (the tracked
             // point's, when the last position joint's axis passes
             // through it) are looked at.
-            let joints = (k + 1).min(model.dof());
-            let sin_cos = trig.at(model, p, &q[..joints]);
-            forward_kinematics_through_with_trig(model, data, q, joints, sin_cos)?;
+            let data = trig.place(model, data, p, q)?;
             if p == 0 {
                 if let Some(exclusion) =
                     self.end_pose_excluded(ctx, data, from_points, target, w, jac)
@@ -561,31 +593,69 @@ enum Exclusion {
 #[cfg(test)]
 mod pose_trig_tests {
     use super::*;
+    use crate::algorithm::forward_kinematics_through_with_trig;
+    use crate::model::Pose;
     use crate::test_support::uniform;
 
-    /// The kept sines and cosines are `sin_cos` of the angle asked for, to
-    /// the bit, whatever the sequence of angles (repeats, signed zeros,
-    /// another pose in between), on the PUMA's chain.
+    /// The kept sines and cosines are `sin_cos` of the angle asked for, and
+    /// the robot placed from the first changed joint on is the pass from
+    /// scratch, to the bit, whatever the sequence of angles (repeats,
+    /// signed zeros, another pose in between), on the PUMA's chain and the
+    /// UR5's.
     #[test]
-    fn kept_sines_and_cosines_are_those_of_the_angle_asked_for() {
-        let model = Model::puma560();
-        let joints = 4;
-        let mut trig = PoseTrig::new(joints);
-        let mut draw = uniform(23);
-        let mut q = vec![0.0; joints];
-        for step in 0..2000 {
-            let pose = step % MOTION_POSES.len();
-            let j = (draw() * joints as f64) as usize;
-            q[j] = match step % 9 {
-                0 => 0.0,
-                1 => -0.0,
-                2 => q[j],
-                _ => 6.0 * draw() - 3.0,
+    fn kept_placements_are_those_of_the_angles_asked_for() {
+        for model in [Model::puma560(), Model::ur5()] {
+            let n = model.dof();
+            let joints = 4;
+            // `place` keeps angles and placements together; `at` alone
+            // (checked on its own instance) keeps the angles only.
+            let (mut trig, mut angles) = (PoseTrig::new(joints), PoseTrig::new(joints));
+            let (mut data, mut fresh) = (Data::new(&model), Data::new(&model));
+            let mut draw = uniform(23);
+            let mut q = vec![0.0; n];
+            let bits = |p: &Pose| -> Vec<u64> {
+                p.rotation
+                    .iter()
+                    .chain(p.translation.iter())
+                    .map(|x| x.to_bits())
+                    .collect()
             };
-            let got = trig.at(&model, pose, &q).to_vec();
-            for (k, (s, c)) in got.iter().enumerate() {
-                let (s0, c0) = q[k].sin_cos();
-                assert_eq!((s.to_bits(), c.to_bits()), (s0.to_bits(), c0.to_bits()));
+            for step in 0..3000 {
+                let pose = step % MOTION_POSES.len();
+                let j = (draw() * joints as f64) as usize;
+                q[j] = match step % 9 {
+                    0 => 0.0,
+                    1 => -0.0,
+                    2 | 3 | 4 => q[j],
+                    _ => 6.0 * draw() - 3.0,
+                };
+                let probe = (step / 2) % MOTION_POSES.len();
+                if step % 2 == 0 {
+                    let (got, _) = angles.at(&model, probe, &q[..joints]);
+                    for (k, (s, c)) in got.iter().enumerate() {
+                        let (s0, c0) = q[k].sin_cos();
+                        assert_eq!((s.to_bits(), c.to_bits()), (s0.to_bits(), c0.to_bits()));
+                    }
+                    continue;
+                }
+                let placed = trig.place(&model, &mut data, pose, &q).unwrap();
+                let sin_cos: Vec<(f64, f64)> = q.iter().map(|a| a.sin_cos()).collect();
+                forward_kinematics_through_with_trig(&model, &mut fresh, &q, joints, &sin_cos)
+                    .unwrap();
+                for b in 0..=joints {
+                    assert_eq!(bits(&placed.body_poses[b]), bits(&fresh.body_poses[b]));
+                }
+                for i in 0..joints {
+                    let (a, b) = (&placed.motion_subspaces[i], &fresh.motion_subspaces[i]);
+                    for (x, y) in a
+                        .angular
+                        .iter()
+                        .chain(&a.linear)
+                        .zip(b.angular.iter().chain(&b.linear))
+                    {
+                        assert_eq!(x.to_bits(), y.to_bits());
+                    }
+                }
             }
         }
     }
