@@ -629,7 +629,7 @@ mod tests {
         let model = Model::puma560();
         let scenario = Scenario::from_toml_str(
             builtin()
-                .into_iter()
+                .iter()
                 .find(|(name, _)| *name == "puma560_cylinder")
                 .unwrap()
                 .1,

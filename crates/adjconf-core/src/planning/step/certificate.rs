@@ -626,7 +626,7 @@ mod pose_trig_tests {
                 q[j] = match step % 9 {
                     0 => 0.0,
                     1 => -0.0,
-                    2 | 3 | 4 => q[j],
+                    2..=4 => q[j],
                     _ => 6.0 * draw() - 3.0,
                 };
                 let probe = (step / 2) % MOTION_POSES.len();
