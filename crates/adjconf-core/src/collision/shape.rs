@@ -11,12 +11,11 @@
 //! link boxes and hulls, through the project's GJK ([`own_gjk`]), and
 //! segments against polygon prisms, through parry's — goes through GJK
 //! (exact on polytopes) and, when the cores overlap, the exact depth by
-//! separating axes when both sides are hulls ([`hull_penetration`]) or one
-//! side is a hull or box and the other a box, a segment or a point
-//! ([`box_penetration`]) or by the faces of a large box
+//! separating axes when one side is a hull or box and the other a box, a
+//! segment or a point ([`box_penetration`]) or by the faces of a large box
 //! ([`box_face_penetration`]), else parry's EPA.
 
-use super::hull::{hull_penetration, Hull, HullPairScratch};
+use super::hull::Hull;
 use super::kernel::gjk as own_gjk;
 use super::kernel::{
     any_normal, box_face_penetration, box_penetration, segment_box, segment_parallelogram,
@@ -193,14 +192,7 @@ impl ContactStart {
 #[derive(Default)]
 pub(crate) struct EpaBuffers {
     epa: EPA,
-    facets: OverlapScratch,
-}
-
-/// The separating-axis depths' buffers ([`facet_overlap`]).
-#[derive(Default)]
-pub(crate) struct OverlapScratch {
     facets: FacetScratch,
-    hulls: HullPairScratch,
 }
 
 impl Clone for EpaBuffers {
@@ -426,38 +418,21 @@ impl<'a> Side<'a> {
     }
 }
 
-/// The exact penetration of two overlapping solids by separating axes:
-/// two hulls by every face and edge crossing ([`hull_penetration`]), else
+/// The exact penetration of two overlapping solids by separating axes
 /// ([`box_penetration`]) when one is a polytope (a hull with facets, else a
 /// box) and the other a box, a segment or a point (smaller than the hull);
-/// `None` for the other pairs, for a hull without facets,
+/// `None` for the other pairs (two hulls: EPA), for a hull without facets,
 /// a box-like solid larger than the hull, or when the
 /// candidates find the solids apart (a touching pair GJK called
 /// overlapping: EPA decides).
 fn facet_overlap(
     robot: &Side<'_>,
     other: &Side<'_>,
-    scratch: &mut OverlapScratch,
+    scratch: &mut FacetScratch,
 ) -> Option<CoreContact> {
-    if let (Side::Hull(ha, iso_a), Side::Hull(hb, iso_b)) = (robot, other) {
-        // Two hulls: every face and edge crossing, pruned by bounds.
-        let pos = iso_a.inv_mul(iso_b);
-        let rotation = pos.rotation.to_rotation_matrix().into_inner();
-        let o = hull_penetration(
-            ha,
-            hb,
-            &rotation,
-            &pos.translation.vector,
-            &mut scratch.hulls,
-        )?;
-        if o.depth.is_nan() || o.depth < 0.0 {
-            return None;
-        }
-        return Some(contact_of(o, iso_a, true));
-    }
-    let scratch = &mut scratch.facets;
     // The polytope `A` and whether it is the robot's side.
     let (a, b, robot_is_a) = match (robot, other) {
+        (Side::Hull(..), Side::Hull(..)) => return None,
         (_, Side::Hull(..)) | (Side::Segment(_) | Side::Point(_), Side::Cuboid(..)) => {
             (other, robot, false)
         }
@@ -811,7 +786,7 @@ mod tests {
                 continue;
             }
             compared += 1;
-            let direct = facet_overlap(&sides.0, &sides.1, &mut OverlapScratch::default());
+            let direct = facet_overlap(&sides.0, &sides.1, &mut FacetScratch::default());
             assert_eq!(direct, Some(facets), "case {k}: the facets answered");
             let err = (facets.dist - epa.dist).abs();
             worst = worst.max(err);
@@ -834,10 +809,10 @@ mod tests {
     /// hulls, boxes and segments, cold and warm-started from the same
     /// pair's query at a nearby pose: the same verdict (apart or overlapping) and, apart,
     /// the same distance to 1e-9 m with witnesses one distance apart along
-    /// the normal; overlapping, the same depth to 1e-9 m (the separating
-    /// axes decide both, two hulls included: before they did, two hulls
-    /// went through parry's EPA from the two GJKs' different final
-    /// simplices, which agreed to 1e-3 m only).
+    /// the normal; overlapping, the same depth (to 1e-9 m where the
+    /// separating axes decide both; two hulls go through parry's EPA from
+    /// the two GJKs' different final simplices, which agree to EPA's own
+    /// accuracy only, 1e-3 m here).
     #[test]
     fn own_gjk_matches_parry() {
         let model = Model::panda();
@@ -850,7 +825,7 @@ mod tests {
             })
             .collect();
         let mut rand = rng(0x1234_5678_9abc_def1);
-        let (mut apart, mut overlapping, mut worst, mut hull_overlaps) = (0, 0, 0.0f64, 0);
+        let (mut apart, mut overlapping, mut worst, mut worst_epa) = (0, 0, 0.0f64, 0.0f64);
         let mut epa = EpaBuffers::default();
         for k in 0..4000 {
             let mut pose = |scale: f64| {
@@ -951,15 +926,18 @@ mod tests {
                     "case {k} {label}: {x:?} vs {r:?}"
                 );
                 let err = (x.dist - r.dist).abs();
-                // Overlapping, both GJKs hand the pair to the same
-                // separating axes (two hulls too): one depth.
+                // Two overlapping hulls: parry's EPA from different
+                // simplices, which stops within its tolerance.
+                let by_epa = r.dist < 0.0 && kind == 0;
+                let tolerance = if by_epa { 1e-3 } else { 1e-9 };
                 assert!(
-                    err < 1e-9,
+                    err < tolerance,
                     "case {k} ({kind}) {label}: {x:?} vs parry {r:?}"
                 );
-                worst = worst.max(err);
-                if r.dist < 0.0 && kind == 0 {
-                    hull_overlaps += 1;
+                if by_epa {
+                    worst_epa = worst_epa.max(err);
+                } else {
+                    worst = worst.max(err);
                 }
             }
             if r.dist > 0.0 {
@@ -973,7 +951,7 @@ mod tests {
             "{apart} apart, {overlapping} overlapping"
         );
         eprintln!(
-            "own GJK vs parry: {apart} apart, {overlapping} overlapping ({hull_overlaps} of two hulls), worst {worst:.2e} m"
+            "own GJK vs parry: {apart} apart, {overlapping} overlapping, worst {worst:.2e} m (hull-hull EPA {worst_epa:.2e} m)"
         );
     }
 
@@ -1052,7 +1030,7 @@ mod tests {
                     continue;
                 }
                 compared += 1;
-                let direct = facet_overlap(&sides.0, &sides.1, &mut OverlapScratch::default());
+                let direct = facet_overlap(&sides.0, &sides.1, &mut FacetScratch::default());
                 if let Some(d) = direct {
                     assert_eq!(d, facets, "case {k}: the rule answered");
                     by_rule[which] += 1;

@@ -30,8 +30,8 @@ use nalgebra::{Matrix3, Point3, Vector3};
 /// (in the polytope's frame).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct FacetEdge {
-    pub(crate) faces: [u32; 2],
-    pub(crate) ends: [Point3<f64>; 2],
+    faces: [u32; 2],
+    ends: [Point3<f64>; 2],
     /// The cosine between the two faces' normals.
     cosine: f64,
 }
@@ -177,26 +177,10 @@ impl Facets {
         }
     }
 
-    /// The unit outward face normals.
+    /// The unit outward face normals (tests: reference depths).
+    #[cfg(test)]
     pub(crate) fn normals(&self) -> &[Vector3<f64>] {
         &self.normals
-    }
-
-    /// The face normals by component (`x`, `y`, `z`), for passes over
-    /// every face.
-    pub(crate) fn normal_components(&self) -> (&[f64], &[f64], &[f64]) {
-        (&self.nx, &self.ny, &self.nz)
-    }
-
-    /// Each face's offset `h(n)` (the polytope's support value along its
-    /// normal).
-    pub(crate) fn offsets(&self) -> &[f64] {
-        &self.offsets
-    }
-
-    /// The edges between faces.
-    pub(crate) fn edges(&self) -> &[FacetEdge] {
-        &self.edges
     }
 
     /// Each edge's two faces (tests: reference depths).
