@@ -75,6 +75,9 @@ pub struct Data {
     pub(crate) velocities: Vec<Motion>,
     pub(crate) accelerations: Vec<Motion>,
     pub(crate) forces: Vec<Force>,
+    /// Each body's gravity force `[c × m(−g); m(−g)]` of the split passes
+    /// (`rnea.rs`), entry 0 unused.
+    pub(crate) gravity_forces: Vec<Force>,
     /// Buffers of [`super::rnea_along_cubic`] (taken out during a call).
     pub(crate) cubic: CubicBuffers,
 }
@@ -102,6 +105,7 @@ impl Data {
             velocities: vec![Motion::ZERO; n + 1],
             accelerations: vec![Motion::ZERO; n + 1],
             forces: vec![Force::ZERO; n + 1],
+            gravity_forces: vec![Force::ZERO; n + 1],
             cubic: CubicBuffers {
                 q: vec![0.0; n],
                 qd: vec![0.0; n],

@@ -99,17 +99,35 @@ impl RneaTangent {
         self.qd.copy_from_slice(qd);
         self.qdd.copy_from_slice(qdd);
         let mut carried = Force::ZERO;
-        for i in (1..=n).rev() {
-            let pose = &data.body_poses[i];
-            self.inertias[i] = SpatialInertia::of_body(
-                &model.bodies[i].inertia,
-                &pose.rotation,
-                &pose.translation,
+        // (Iterators over the bodies n..=1, so that no index is checked; the
+        // same operations in the same order as indexing would do.)
+        let primal = model.bodies[1..=n]
+            .iter()
+            .zip(&data.body_poses[1..=n])
+            .zip(
+                data.velocities[1..=n]
+                    .iter()
+                    .zip(&data.accelerations[1..=n]),
+            )
+            .zip(&data.forces[1..=n]);
+        let kept = self.inertias[1..=n]
+            .iter_mut()
+            .zip(&mut self.momenta[1..=n])
+            .zip(
+                self.accel_momenta[1..=n]
+                    .iter_mut()
+                    .zip(&mut self.carried[1..=n]),
             );
-            self.momenta[i] = self.inertias[i].apply(&data.velocities[i]);
-            self.accel_momenta[i] = self.inertias[i].apply(&data.accelerations[i]);
-            carried.add_assign(&data.forces[i]);
-            self.carried[i] = carried;
+        for (
+            (((body, pose), (v, a)), force),
+            ((inertia, momentum), (accel_momentum, kept_carried)),
+        ) in primal.zip(kept).rev()
+        {
+            *inertia = SpatialInertia::of_body(&body.inertia, &pose.rotation, &pose.translation);
+            *momentum = inertia.apply(v);
+            *accel_momentum = inertia.apply(a);
+            carried.add_assign(force);
+            *kept_carried = carried;
         }
     }
 
@@ -145,7 +163,13 @@ impl RneaTangent {
                 .add(&s.scaled(dqdd[i - 1]))
                 .add(&dv.cross_motion(&s_qd))
                 .add(&v.cross_motion(&ds_qd));
-            let df = self.force_tangent(data, i, &w, &dv, &da);
+            let df = force_tangent(
+                &self.inertias[i],
+                &data.velocities[i],
+                &data.accelerations[i],
+                (&self.momenta[i], &self.accel_momenta[i]),
+                [&w, &dv, &da],
+            );
             self.dv[i] = dv;
             self.da[i] = da;
             self.df[i] = df;
@@ -183,38 +207,76 @@ impl RneaTangent {
         if !(dq.is_finite() && dqd.is_finite() && dqdd.is_finite()) {
             return Err(Error::invalid("direction", "must be finite"));
         }
-        let s = data.motion_subspaces[l];
+        let RneaTangent {
+            inertias,
+            qd,
+            qdd,
+            momenta,
+            accel_momenta,
+            carried,
+            ds: ds_out,
+            df: df_out,
+            ..
+        } = self;
+        let (subspaces, velocities, accelerations) = (
+            &data.motion_subspaces[..n],
+            &data.velocities[..=n],
+            &data.accelerations[..=n],
+        );
+        let s = subspaces[l];
         let w = s.scaled(dq);
-        self.ds[l] = Motion::ZERO;
+        ds_out[l] = Motion::ZERO;
         let mut dv = s.scaled(dqd);
         let mut da = s
             .scaled(dqdd)
-            .add(&dv.cross_motion(&s.scaled(self.qd[l])))
-            .add(&data.velocities[l + 1].cross_motion(&dv));
-        self.df[l + 1] = self.force_tangent(data, l + 1, &w, &dv, &da);
-        for i in l + 2..=n {
-            let s = data.motion_subspaces[i - 1];
-            let ds = w.cross_motion(&s);
-            self.ds[i - 1] = ds;
-            let (qd_i, qdd_i) = (self.qd[i - 1], self.qdd[i - 1]);
+            .add(&dv.cross_motion(&s.scaled(qd[l])))
+            .add(&velocities[l + 1].cross_motion(&dv));
+        df_out[l + 1] = force_tangent(
+            &inertias[l + 1],
+            &velocities[l + 1],
+            &accelerations[l + 1],
+            (&momenta[l + 1], &accel_momenta[l + 1]),
+            [&w, &dv, &da],
+        );
+        // Bodies l + 2..=n (joints l + 1..n), by iterators so that no index
+        // is checked; the same operations in the same order as indexing.
+        let joints = subspaces[l + 1..]
+            .iter()
+            .zip(qd[l + 1..n].iter().zip(&qdd[l + 1..n]));
+        let bodies = velocities[l + 2..=n]
+            .iter()
+            .zip(&accelerations[l + 2..=n])
+            .zip(inertias[l + 2..=n].iter().zip(&momenta[l + 2..=n]))
+            .zip(&accel_momenta[l + 2..=n]);
+        let out = ds_out[l + 1..n].iter_mut().zip(&mut df_out[l + 2..=n]);
+        for (
+            (s, (&qd_i, &qdd_i)),
+            ((((v, a), (inertia, momentum)), accel_momentum), (ds_i, df_i)),
+        ) in joints.zip(bodies.zip(out))
+        {
+            let ds = w.cross_motion(s);
+            *ds_i = ds;
             let s_qd = s.scaled(qd_i);
             let ds_qd = ds.scaled(qd_i);
             dv = dv.add(&ds_qd);
             da = da
                 .add(&ds.scaled(qdd_i))
                 .add(&dv.cross_motion(&s_qd))
-                .add(&data.velocities[i].cross_motion(&ds_qd));
-            self.df[i] = self.force_tangent(data, i, &w, &dv, &da);
+                .add(&v.cross_motion(&ds_qd));
+            *df_i = force_tangent(inertia, v, a, (momentum, accel_momentum), [&w, &dv, &da]);
         }
         let mut d_carried = Force::ZERO;
-        for i in (l + 2..=n).rev() {
-            d_carried.add_assign(&self.df[i]);
-            dtau[i - 1] =
-                self.ds[i - 1].dot(&self.carried[i]) + data.motion_subspaces[i - 1].dot(&d_carried);
+        let outer = df_out[l + 2..=n]
+            .iter()
+            .zip(ds_out[l + 1..n].iter().zip(&carried[l + 2..=n]))
+            .zip(subspaces[l + 1..].iter().zip(&mut dtau[l + 1..n]));
+        for ((df, (ds, carried)), (s, dtau)) in outer.rev() {
+            d_carried.add_assign(df);
+            *dtau = ds.dot(carried) + s.dot(&d_carried);
         }
-        d_carried.add_assign(&self.df[l + 1]);
-        for i in (1..=l + 1).rev() {
-            dtau[i - 1] = data.motion_subspaces[i - 1].dot(&d_carried);
+        d_carried.add_assign(&df_out[l + 1]);
+        for (s, dtau) in subspaces[..=l].iter().zip(&mut dtau[..=l]).rev() {
+            *dtau = s.dot(&d_carried);
         }
         Ok(())
     }
@@ -235,53 +297,77 @@ impl RneaTangent {
         check_len("dtau", n, dtau.len())?;
         let mut dv = Motion::ZERO;
         let mut da = Motion::ZERO;
-        for i in 1..=n {
-            let s = data.motion_subspaces[i - 1];
-            let s_qd = s.scaled(self.qd[i - 1]);
-            let ds_qd = s.scaled(dqd[i - 1]);
+        // (Iterators over the bodies 1..=n, so that no index is checked; the
+        // same operations in the same order as indexing would do.)
+        let subspaces = &data.motion_subspaces[..n];
+        let joints = subspaces
+            .iter()
+            .zip(self.qd[..n].iter().zip(&dqd[..n]))
+            .zip(&dqdd[..n]);
+        let bodies = data.velocities[1..=n]
+            .iter()
+            .zip(self.inertias[1..=n].iter().zip(&self.momenta[1..=n]))
+            .zip(&mut self.df[1..=n]);
+        for (((s, (&qd_i, &dqd_i)), &dqdd_i), ((v, (inertia, momentum)), df_i)) in
+            joints.zip(bodies)
+        {
+            let s_qd = s.scaled(qd_i);
+            let ds_qd = s.scaled(dqd_i);
             dv = dv.add(&ds_qd);
             da = da
-                .add(&s.scaled(dqdd[i - 1]))
+                .add(&s.scaled(dqdd_i))
                 .add(&dv.cross_motion(&s_qd))
-                .add(&data.velocities[i].cross_motion(&ds_qd));
-            let inertia = &self.inertias[i];
+                .add(&v.cross_motion(&ds_qd));
             let mut df = inertia.apply(&da);
-            df.add_assign(&dv.cross_force(&self.momenta[i]));
-            df.add_assign(&data.velocities[i].cross_force(&inertia.apply(&dv)));
-            self.df[i] = df;
+            df.add_assign(&dv.cross_force(momentum));
+            df.add_assign(&v.cross_force(&inertia.apply(&dv)));
+            *df_i = df;
         }
         let mut d_carried = Force::ZERO;
-        for i in (1..=n).rev() {
-            d_carried.add_assign(&self.df[i]);
-            dtau[i - 1] = data.motion_subspaces[i - 1].dot(&d_carried);
+        for ((df, s), dtau) in self.df[1..=n]
+            .iter()
+            .zip(subspaces)
+            .zip(&mut dtau[..n])
+            .rev()
+        {
+            d_carried.add_assign(df);
+            *dtau = s.dot(&d_carried);
         }
         Ok(())
     }
+}
 
-    /// The force tangent of body `i` for its displacement `w` and its
-    /// velocity and acceleration tangents (the forward pass of
-    /// [`directional`](Self::directional) and of
-    /// [`joint_direction`](Self::joint_direction)).
-    #[inline]
-    fn force_tangent(&self, data: &Data, i: usize, w: &Motion, dv: &Motion, da: &Motion) -> Force {
-        let inertia = &self.inertias[i];
-        let v = &data.velocities[i];
-        // δI·x = w ×_f (I x) − I (w ×ₘ x)
-        let d_inertia = |x: &Motion, ix: &Force| -> Force {
-            let mut f = w.cross_force(ix);
-            let back = inertia.apply(&w.cross_motion(x));
-            f.moment -= back.moment;
-            f.force -= back.force;
-            f
-        };
-        let mut df = d_inertia(&data.accelerations[i], &self.accel_momenta[i]);
-        df.add_assign(&inertia.apply(da));
-        df.add_assign(&dv.cross_force(&self.momenta[i]));
-        let mut d_momentum = d_inertia(v, &self.momenta[i]);
-        d_momentum.add_assign(&inertia.apply(dv));
-        df.add_assign(&v.cross_force(&d_momentum));
-        df
-    }
+/// `δI·x = w ×_f (I x) − I (w ×ₘ x)`: how the world-frame inertia of a
+/// body displaced by `w` changes its product with `x` (`ix = I x`).
+#[inline(always)]
+fn d_inertia(inertia: &SpatialInertia, w: &Motion, x: &Motion, ix: &Force) -> Force {
+    let mut f = w.cross_force(ix);
+    let back = inertia.apply(&w.cross_motion(x));
+    f.moment -= back.moment;
+    f.force -= back.force;
+    f
+}
+
+/// The force tangent of a body (world inertia `inertia`, primal velocity
+/// `v` and acceleration `a`, momenta `I·v` and `I·a`) for its displacement
+/// `w` and its velocity and acceleration tangents `dv`, `da` (the forward
+/// pass of [`RneaTangent::directional`] and of
+/// [`RneaTangent::joint_direction`]).
+#[inline(always)]
+fn force_tangent(
+    inertia: &SpatialInertia,
+    v: &Motion,
+    a: &Motion,
+    (momentum, accel_momentum): (&Force, &Force),
+    [w, dv, da]: [&Motion; 3],
+) -> Force {
+    let mut df = d_inertia(inertia, w, a, accel_momentum);
+    df.add_assign(&inertia.apply(da));
+    df.add_assign(&dv.cross_force(momentum));
+    let mut d_momentum = d_inertia(inertia, w, v, momentum);
+    d_momentum.add_assign(&inertia.apply(dv));
+    df.add_assign(&v.cross_force(&d_momentum));
+    df
 }
 
 /// The partial derivatives `∂τ/∂q` and `∂τ/∂q̇` of inverse dynamics at
@@ -332,6 +418,205 @@ pub fn rnea_partials(
 mod tests {
     use super::*;
     use crate::test_support::{random_configuration, uniform};
+
+    /// The tangent passes as they were written with indices (before the
+    /// iterator form): the reference the passes must equal bit for bit.
+    impl RneaTangent {
+        fn reference_keep_primal(&mut self, model: &Model, data: &Data, qd: &[f64], qdd: &[f64]) {
+            let n = model.dof();
+            self.qd.copy_from_slice(qd);
+            self.qdd.copy_from_slice(qdd);
+            let mut carried = Force::ZERO;
+            for i in (1..=n).rev() {
+                let pose = &data.body_poses[i];
+                self.inertias[i] = SpatialInertia::of_body(
+                    &model.bodies[i].inertia,
+                    &pose.rotation,
+                    &pose.translation,
+                );
+                self.momenta[i] = self.inertias[i].apply(&data.velocities[i]);
+                self.accel_momenta[i] = self.inertias[i].apply(&data.accelerations[i]);
+                carried.add_assign(&data.forces[i]);
+                self.carried[i] = carried;
+            }
+        }
+
+        fn reference_joint_direction(
+            &mut self,
+            data: &Data,
+            l: usize,
+            [dq, dqd, dqdd]: [f64; 3],
+            dtau: &mut [f64],
+        ) -> Result<()> {
+            let n = self.qd.len();
+            check_len("dtau", n, dtau.len())?;
+            if l >= n {
+                return Err(Error::invalid(
+                    "l",
+                    format!("must be a joint index below {n}, got {l}"),
+                ));
+            }
+            if !(dq.is_finite() && dqd.is_finite() && dqdd.is_finite()) {
+                return Err(Error::invalid("direction", "must be finite"));
+            }
+            let s = data.motion_subspaces[l];
+            let w = s.scaled(dq);
+            self.ds[l] = Motion::ZERO;
+            let mut dv = s.scaled(dqd);
+            let mut da = s
+                .scaled(dqdd)
+                .add(&dv.cross_motion(&s.scaled(self.qd[l])))
+                .add(&data.velocities[l + 1].cross_motion(&dv));
+            self.df[l + 1] = self.reference_force_tangent(data, l + 1, &w, &dv, &da);
+            for i in l + 2..=n {
+                let s = data.motion_subspaces[i - 1];
+                let ds = w.cross_motion(&s);
+                self.ds[i - 1] = ds;
+                let (qd_i, qdd_i) = (self.qd[i - 1], self.qdd[i - 1]);
+                let s_qd = s.scaled(qd_i);
+                let ds_qd = ds.scaled(qd_i);
+                dv = dv.add(&ds_qd);
+                da = da
+                    .add(&ds.scaled(qdd_i))
+                    .add(&dv.cross_motion(&s_qd))
+                    .add(&data.velocities[i].cross_motion(&ds_qd));
+                self.df[i] = self.reference_force_tangent(data, i, &w, &dv, &da);
+            }
+            let mut d_carried = Force::ZERO;
+            for i in (l + 2..=n).rev() {
+                d_carried.add_assign(&self.df[i]);
+                dtau[i - 1] = self.ds[i - 1].dot(&self.carried[i])
+                    + data.motion_subspaces[i - 1].dot(&d_carried);
+            }
+            d_carried.add_assign(&self.df[l + 1]);
+            for i in (1..=l + 1).rev() {
+                dtau[i - 1] = data.motion_subspaces[i - 1].dot(&d_carried);
+            }
+            Ok(())
+        }
+
+        fn reference_rate_direction(
+            &mut self,
+            data: &Data,
+            dqd: &[f64],
+            dqdd: &[f64],
+            dtau: &mut [f64],
+        ) -> Result<()> {
+            let n = self.qd.len();
+            check_vector("dqd", n, dqd)?;
+            check_vector("dqdd", n, dqdd)?;
+            check_len("dtau", n, dtau.len())?;
+            let mut dv = Motion::ZERO;
+            let mut da = Motion::ZERO;
+            for i in 1..=n {
+                let s = data.motion_subspaces[i - 1];
+                let s_qd = s.scaled(self.qd[i - 1]);
+                let ds_qd = s.scaled(dqd[i - 1]);
+                dv = dv.add(&ds_qd);
+                da = da
+                    .add(&s.scaled(dqdd[i - 1]))
+                    .add(&dv.cross_motion(&s_qd))
+                    .add(&data.velocities[i].cross_motion(&ds_qd));
+                let inertia = &self.inertias[i];
+                let mut df = inertia.apply(&da);
+                df.add_assign(&dv.cross_force(&self.momenta[i]));
+                df.add_assign(&data.velocities[i].cross_force(&inertia.apply(&dv)));
+                self.df[i] = df;
+            }
+            let mut d_carried = Force::ZERO;
+            for i in (1..=n).rev() {
+                d_carried.add_assign(&self.df[i]);
+                dtau[i - 1] = data.motion_subspaces[i - 1].dot(&d_carried);
+            }
+            Ok(())
+        }
+
+        #[inline]
+        fn reference_force_tangent(
+            &self,
+            data: &Data,
+            i: usize,
+            w: &Motion,
+            dv: &Motion,
+            da: &Motion,
+        ) -> Force {
+            let inertia = &self.inertias[i];
+            let v = &data.velocities[i];
+            // δI·x = w ×_f (I x) − I (w ×ₘ x)
+            let d_inertia = |x: &Motion, ix: &Force| -> Force {
+                let mut f = w.cross_force(ix);
+                let back = inertia.apply(&w.cross_motion(x));
+                f.moment -= back.moment;
+                f.force -= back.force;
+                f
+            };
+            let mut df = d_inertia(&data.accelerations[i], &self.accel_momenta[i]);
+            df.add_assign(&inertia.apply(da));
+            df.add_assign(&dv.cross_force(&self.momenta[i]));
+            let mut d_momentum = d_inertia(v, &self.momenta[i]);
+            d_momentum.add_assign(&inertia.apply(dv));
+            df.add_assign(&v.cross_force(&d_momentum));
+            df
+        }
+    }
+
+    /// `keep_primal`, `joint_direction` and `rate_direction` give the
+    /// indexed reference's kept state and tangents to the bit, on the PUMA,
+    /// the UR5 and the Panda at random states (some rates ±0), every joint,
+    /// and directions with zero entries.
+    #[test]
+    fn tangent_passes_equal_the_indexed_reference_to_the_bit() {
+        let mut draw = uniform(7);
+        for model in [Model::puma560(), Model::ur5(), Model::panda()] {
+            let n = model.dof();
+            let mut data = Data::new(&model);
+            let (mut ours, mut reference) = (RneaTangent::new(&model), RneaTangent::new(&model));
+            let mut tau = vec![0.0; n];
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            for trial in 0..60 {
+                let q = random_configuration(&model, &mut draw);
+                let mut vector = |zeros: bool| {
+                    (0..n)
+                        .map(|_| match (6.0 * draw()) as usize {
+                            0 if zeros => 0.0,
+                            1 if zeros => -0.0,
+                            _ => 4.0 * draw() - 2.0,
+                        })
+                        .collect::<Vec<f64>>()
+                };
+                let zeros = trial % 2 == 0;
+                let (qd, qdd, dqd, dqdd) =
+                    (vector(zeros), vector(zeros), vector(zeros), vector(zeros));
+                crate::algorithm::rnea(&model, &mut data, &q, &qd, &qdd, &mut tau).unwrap();
+                ours.primal_after_rnea(&model, &data, &qd, &qdd).unwrap();
+                reference.reference_keep_primal(&model, &data, &qd, &qdd);
+                for i in 1..=n {
+                    assert_eq!(ours.inertias[i], reference.inertias[i]);
+                    assert_eq!(ours.momenta[i], reference.momenta[i]);
+                    assert_eq!(ours.accel_momenta[i], reference.accel_momenta[i]);
+                    assert_eq!(ours.carried[i], reference.carried[i]);
+                }
+                let (mut a, mut b) = (vec![0.0; n], vec![0.0; n]);
+                ours.rate_direction(&data, &dqd, &dqdd, &mut a).unwrap();
+                reference
+                    .reference_rate_direction(&data, &dqd, &dqdd, &mut b)
+                    .unwrap();
+                assert_eq!(bits(&a), bits(&b));
+                for l in 0..n {
+                    let direction = match trial % 3 {
+                        0 => [dqd[l], dqdd[l], qd[l]],
+                        1 => [0.0, dqdd[l], -0.0],
+                        _ => [draw(), 0.0, draw()],
+                    };
+                    ours.joint_direction(&data, l, direction, &mut a).unwrap();
+                    reference
+                        .reference_joint_direction(&data, l, direction, &mut b)
+                        .unwrap();
+                    assert_eq!(bits(&a), bits(&b), "joint {l}");
+                }
+            }
+        }
+    }
 
     /// `primal_after_rnea` on a `Data` that `rnea` just filled keeps what
     /// `primal` keeps: every tangent from it has the same bits, on the

@@ -29,6 +29,6 @@ pub(crate) use jacobian::point_jacobian_column;
 pub use jacobian::{frame_jacobian, point_jacobian, point_position};
 pub use kinematics::{forward_kinematics, frame_pose};
 pub(crate) use kinematics::{forward_kinematics_through_with_trig, joint_origins_at_zero};
-pub(crate) use rnea::gravity_pass;
 pub use rnea::{gravity_torque, rnea, rnea_along_cubic, rnea_with_gravity};
+pub(crate) use rnea::{rnea_split, rnea_torques};
 pub use spatial::Motion;

@@ -20,6 +20,27 @@ pub fn rnea(
     rnea_with_gravity(model, data, q, qd, qdd, &model.gravity, tau)
 }
 
+/// [`rnea`] for a caller that reads the torques alone (a torque ratio):
+/// the same `τ` to the bit, without leaving the bodies' velocities and
+/// accelerations in `data` for a tangent pass ([`torque_passes`]).
+pub(crate) fn rnea_torques(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    qd: &[f64],
+    qdd: &[f64],
+    tau: &mut [f64],
+) -> Result<()> {
+    check_state(model, data, q)?;
+    let n = model.dof();
+    check_vector("qd", n, qd)?;
+    check_vector("qdd", n, qdd)?;
+    check_len("tau", n, tau.len())?;
+    forward_kinematics_unchecked(model, data, q);
+    torque_passes(model, data, qd, qdd, &model.gravity, tau);
+    Ok(())
+}
+
 /// [`rnea`] with an explicit gravity vector (zero gravity gives the purely
 /// inertial torques that the planner scales by `1/t²`).
 pub fn rnea_with_gravity(
@@ -42,7 +63,34 @@ pub fn rnea_with_gravity(
     Ok(())
 }
 
-/// The two passes of RNEA, after forward kinematics.
+/// The split `τ = a + g` of the state `(q, q̇, q̈)`: the gravity-free torque
+/// `a` into `inertial` and the gravity torque `g` into `gravity`, the same
+/// to the bit as [`rnea_with_gravity`] under a zero gravity vector followed
+/// by [`gravity_torque`]'s pass at the same pose (which is how the time
+/// scalings of `trajectory/` formed them), in one walk over the bodies.
+pub(crate) fn rnea_split(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    qd: &[f64],
+    qdd: &[f64],
+    inertial: &mut [f64],
+    gravity: &mut [f64],
+) -> Result<()> {
+    check_state(model, data, q)?;
+    let n = model.dof();
+    check_vector("qd", n, qd)?;
+    check_vector("qdd", n, qdd)?;
+    check_len("tau", n, inertial.len())?;
+    check_len("gravity", n, gravity.len())?;
+    forward_kinematics_unchecked(model, data, q);
+    split_passes(model, data, qd, qdd, inertial, gravity);
+    Ok(())
+}
+
+/// The two passes of RNEA, after forward kinematics; leaves each body's
+/// velocity, acceleration and force in `data` (what the tangents of
+/// `derivatives.rs` start from).
 pub(crate) fn rnea_passes(
     model: &Model,
     data: &mut Data,
@@ -51,6 +99,56 @@ pub(crate) fn rnea_passes(
     gravity: &Vector3<f64>,
     tau: &mut [f64],
 ) {
+    passes::<true, false>(model, data, qd, qdd, gravity, tau, &mut []);
+}
+
+/// [`rnea_passes`] for a caller that reads the torques alone (a torque
+/// ratio, a torque grid): the same operations on the same values, so the
+/// same `τ` to the bit, without storing the bodies' velocities and
+/// accelerations, which only a tangent pass would read.
+pub(crate) fn torque_passes(
+    model: &Model,
+    data: &mut Data,
+    qd: &[f64],
+    qdd: &[f64],
+    gravity: &Vector3<f64>,
+    tau: &mut [f64],
+) {
+    passes::<false, false>(model, data, qd, qdd, gravity, tau, &mut []);
+}
+
+/// The split `τ = a + g` of one state in one pass, after forward
+/// kinematics: `inertial` gets the gravity-free torque `a` (RNEA under zero
+/// gravity) and `gravity` the gravity torque `g` of the pose, each the same
+/// to the bit as [`rnea_passes`] under a zero gravity vector followed by
+/// [`gravity_pass`]: the same operations on the same values in the same
+/// order, with each body's centre of mass placed once for both (the two
+/// computed it alike) and one walk over the bodies.
+pub(crate) fn split_passes(
+    model: &Model,
+    data: &mut Data,
+    qd: &[f64],
+    qdd: &[f64],
+    inertial: &mut [f64],
+    gravity: &mut [f64],
+) {
+    passes::<false, true>(model, data, qd, qdd, &Vector3::zeros(), inertial, gravity);
+}
+
+/// The passes behind [`rnea_passes`], [`torque_passes`] and
+/// [`split_passes`]: `KEEP_MOTION` stores the bodies' velocities and
+/// accelerations in `data`; `SPLIT` also writes the gravity torque of the
+/// pose into `gravity_tau` (and `gravity` is then zero).
+#[inline(always)]
+fn passes<const KEEP_MOTION: bool, const SPLIT: bool>(
+    model: &Model,
+    data: &mut Data,
+    qd: &[f64],
+    qdd: &[f64],
+    gravity: &Vector3<f64>,
+    tau: &mut [f64],
+    gravity_tau: &mut [f64],
+) {
     let n = model.dof();
     let Data {
         body_poses,
@@ -58,6 +156,7 @@ pub(crate) fn rnea_passes(
         velocities,
         accelerations,
         forces,
+        gravity_forces,
         ..
     } = data;
     // The base accelerates upwards at −g: gravity acts on every body
@@ -67,8 +166,13 @@ pub(crate) fn rnea_passes(
         angular: Vector3::zeros(),
         linear: -gravity,
     };
-    velocities[0] = v;
-    accelerations[0] = a;
+    if KEEP_MOTION {
+        velocities[0] = v;
+        accelerations[0] = a;
+    }
+    // Under the split, each body only feels −g of the model's gravity:
+    // f = [c × m(−g); m(−g)] (as `gravity_pass` forms it).
+    let minus_g = -model.gravity;
 
     // ── Forward pass: velocities, accelerations, body forces ──────────────
     // (Iterators over the bodies 1..=n, so that no index is checked; the
@@ -78,28 +182,55 @@ pub(crate) fn rnea_passes(
     let state = forces[1..=n]
         .iter_mut()
         .zip(&mut velocities[1..=n])
-        .zip(&mut accelerations[1..=n]);
-    for (((s, &qd), &qdd), ((body, pose), ((force, velocity), acceleration))) in
+        .zip(&mut accelerations[1..=n])
+        .zip(&mut gravity_forces[1..=n]);
+    for (((s, &qd), &qdd), ((body, pose), (((force, velocity), acceleration), gravity_force))) in
         joints.zip(bodies.zip(state))
     {
         let s_qd = s.scaled(qd);
         v = v.add(&s_qd);
         a = a.add(&s.scaled(qdd)).add(&v.cross_motion(&s_qd));
-        *force = body_force(&body.inertia, pose, &v, &a);
-        *velocity = v;
-        *acceleration = a;
+        let (f, c) = body_force_and_com(&body.inertia, pose, &v, &a);
+        *force = f;
+        if SPLIT {
+            let f = minus_g * body.inertia.mass;
+            *gravity_force = Force {
+                moment: c.cross(&f),
+                force: f,
+            };
+        }
+        if KEEP_MOTION {
+            *velocity = v;
+            *acceleration = a;
+        }
     }
 
     // ── Backward pass: accumulate forces towards the base, project on joints ──
     let mut carried = Force::ZERO;
-    for ((force, s), tau) in forces[1..=n]
-        .iter()
-        .zip(&motion_subspaces[..n])
-        .zip(&mut tau[..n])
-        .rev()
-    {
-        carried.add_assign(force);
-        *tau = s.dot(&carried);
+    if SPLIT {
+        let mut carried_gravity = Force::ZERO;
+        for (((force, gravity_force), s), (tau, gravity_tau)) in forces[1..=n]
+            .iter()
+            .zip(&gravity_forces[1..=n])
+            .zip(&motion_subspaces[..n])
+            .zip(tau[..n].iter_mut().zip(&mut gravity_tau[..n]))
+            .rev()
+        {
+            carried.add_assign(force);
+            *tau = s.dot(&carried);
+            carried_gravity.add_assign(gravity_force);
+            *gravity_tau = s.dot(&carried_gravity);
+        }
+    } else {
+        for ((force, s), tau) in forces[1..=n]
+            .iter()
+            .zip(&motion_subspaces[..n])
+            .zip(&mut tau[..n])
+            .rev()
+        {
+            carried.add_assign(force);
+            *tau = s.dot(&carried);
+        }
     }
 }
 
@@ -108,13 +239,14 @@ pub(crate) fn rnea_passes(
 /// (cheaper than forming the world-frame spatial inertia): the COM's
 /// classical acceleration gives `F = m·a_c`, the body-frame Euler equation
 /// gives the moment about the COM, and `c × F` moves it to the origin.
-#[inline]
-fn body_force(
+/// Also returns the COM `c` in the world (the gravity torque's lever).
+#[inline(always)]
+fn body_force_and_com(
     inertia: &crate::model::Inertia,
     pose: &crate::model::Pose,
     v: &Motion,
     a: &Motion,
-) -> Force {
+) -> (Force, Vector3<f64>) {
     let r = &pose.rotation;
     let c = r * inertia.com + pose.translation;
     let v_c = v.linear + v.angular.cross(&c);
@@ -124,10 +256,13 @@ fn body_force(
     let alpha = r.tr_mul(&a.angular);
     let i_omega = inertia.rotational * omega;
     let moment_com = r * (inertia.rotational * alpha + omega.cross(&i_omega));
-    Force {
-        moment: moment_com + c.cross(&force),
-        force,
-    }
+    (
+        Force {
+            moment: moment_com + c.cross(&force),
+            force,
+        },
+        c,
+    )
 }
 
 /// The gravity torque `g(q)`: what the joints apply to hold the arm still.
@@ -248,7 +383,7 @@ pub fn rnea_along_cubic(
             };
         }
         forward_kinematics_with_trig(model, data, q, trig);
-        rnea_passes(model, data, qd, qdd, &model.gravity, tau);
+        torque_passes(model, data, qd, qdd, &model.gravity, tau);
         visit(j, tau);
     }
     data.cubic = buffers;
@@ -258,6 +393,170 @@ pub fn rnea_along_cubic(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The passes as they were written before the torque-only and split
+    /// variants (forward pass storing every body's state, then the gravity
+    /// torque's own pass): the reference the variants must equal bit for bit.
+    fn reference_passes(
+        model: &Model,
+        data: &mut Data,
+        qd: &[f64],
+        qdd: &[f64],
+        gravity: &Vector3<f64>,
+        tau: &mut [f64],
+    ) {
+        let n = model.dof();
+        let mut v = Motion::ZERO;
+        let mut a = Motion {
+            angular: Vector3::zeros(),
+            linear: -gravity,
+        };
+        data.velocities[0] = v;
+        data.accelerations[0] = a;
+        for i in 1..=n {
+            let s = data.motion_subspaces[i - 1];
+            let s_qd = s.scaled(qd[i - 1]);
+            v = v.add(&s_qd);
+            a = a.add(&s.scaled(qdd[i - 1])).add(&v.cross_motion(&s_qd));
+            let inertia = &model.bodies[i].inertia;
+            let pose = &data.body_poses[i];
+            let r = &pose.rotation;
+            let c = r * inertia.com + pose.translation;
+            let v_c = v.linear + v.angular.cross(&c);
+            let a_c = a.linear + a.angular.cross(&c) + v.angular.cross(&v_c);
+            let force = a_c * inertia.mass;
+            let omega = r.tr_mul(&v.angular);
+            let alpha = r.tr_mul(&a.angular);
+            let i_omega = inertia.rotational * omega;
+            let moment_com = r * (inertia.rotational * alpha + omega.cross(&i_omega));
+            data.forces[i] = Force {
+                moment: moment_com + c.cross(&force),
+                force,
+            };
+            data.velocities[i] = v;
+            data.accelerations[i] = a;
+        }
+        let mut carried = Force::ZERO;
+        for i in (1..=n).rev() {
+            carried.add_assign(&data.forces[i]);
+            tau[i - 1] = data.motion_subspaces[i - 1].dot(&carried);
+        }
+    }
+
+    /// Random states of the PUMA, the UR5 and the Panda, with some rates
+    /// exactly +0, −0, tiny or huge (signed zeros must come out as before).
+    fn states(model: &Model, draw: &mut impl FnMut() -> f64) -> [Vec<f64>; 3] {
+        let n = model.dof();
+        let q = crate::test_support::random_configuration(model, draw);
+        let mut rate = |scale: f64| -> Vec<f64> {
+            (0..n)
+                .map(|_| match (8.0 * draw()) as usize {
+                    0 => 0.0,
+                    1 => -0.0,
+                    2 => 1e-300 * (draw() - 0.5),
+                    3 => 1e3 * (draw() - 0.5),
+                    _ => scale * (2.0 * draw() - 1.0),
+                })
+                .collect()
+        };
+        let (qd, qdd) = (rate(3.0), rate(20.0));
+        [q, qd, qdd]
+    }
+
+    fn bits(v: &[f64]) -> Vec<u64> {
+        v.iter().map(|x| x.to_bits()).collect()
+    }
+
+    /// `rnea`, `rnea_torques` and the split `rnea_split` give the
+    /// reference passes' torques to the bit (the split: the reference under
+    /// a zero gravity vector, and `gravity_torque`), and `rnea` leaves the
+    /// same velocities, accelerations and forces in `data`.
+    #[test]
+    fn torque_only_and_split_passes_equal_the_reference_to_the_bit() {
+        let mut draw = crate::test_support::uniform(11);
+        for model in [Model::puma560(), Model::ur5(), Model::panda()] {
+            let n = model.dof();
+            let (mut reference, mut data) = (Data::new(&model), Data::new(&model));
+            let (mut want, mut got) = (vec![0.0; n], vec![0.0; n]);
+            let (mut want_g, mut got_g) = (vec![0.0; n], vec![0.0; n]);
+            for trial in 0..300 {
+                let [q, mut qd, qdd] = states(&model, &mut draw);
+                if trial % 50 == 0 {
+                    qd.iter_mut().for_each(|x| *x = 0.0); // a pose at rest
+                }
+                forward_kinematics_unchecked(&model, &mut reference, &q);
+                reference_passes(&model, &mut reference, &qd, &qdd, &model.gravity, &mut want);
+                rnea(&model, &mut data, &q, &qd, &qdd, &mut got).unwrap();
+                assert_eq!(bits(&want), bits(&got));
+                for i in 0..=n {
+                    assert_eq!(reference.velocities[i], data.velocities[i]);
+                    assert_eq!(reference.accelerations[i], data.accelerations[i]);
+                    assert_eq!(reference.forces[i], data.forces[i]);
+                }
+                rnea_torques(&model, &mut data, &q, &qd, &qdd, &mut got).unwrap();
+                assert_eq!(bits(&want), bits(&got));
+                let zero = Vector3::zeros();
+                reference_passes(&model, &mut reference, &qd, &qdd, &zero, &mut want);
+                gravity_torque(&model, &mut reference, &q, &mut want_g).unwrap();
+                rnea_split(&model, &mut data, &q, &qd, &qdd, &mut got, &mut got_g).unwrap();
+                assert_eq!(bits(&want), bits(&got));
+                assert_eq!(bits(&want_g), bits(&got_g));
+            }
+            // Sizes and values are checked as `rnea` checks them.
+            let bad = vec![f64::NAN; n];
+            let zeros = vec![0.0; n];
+            let mut short = vec![0.0; n - 1];
+            assert!(
+                rnea_split(&model, &mut data, &zeros, &bad, &zeros, &mut got, &mut got_g).is_err()
+            );
+            assert!(
+                rnea_split(&model, &mut data, &zeros, &zeros, &zeros, &mut got, &mut short)
+                    .is_err()
+            );
+            assert!(rnea_torques(&model, &mut data, &zeros, &zeros, &bad, &mut got).is_err());
+            assert!(rnea_torques(&model, &mut data, &zeros, &zeros, &zeros, &mut short).is_err());
+        }
+    }
+
+    /// The batch along a cubic gives each pose's torques as the reference
+    /// passes do after the same forward kinematics (its own trig), to the bit.
+    #[test]
+    fn torques_along_a_cubic_equal_the_reference_passes_to_the_bit() {
+        let mut draw = crate::test_support::uniform(12);
+        for model in [Model::puma560(), Model::ur5(), Model::panda()] {
+            let n = model.dof();
+            let mut reference = Data::new(&model);
+            let mut want = vec![0.0; n];
+            for _ in 0..10 {
+                let (from, to) = crate::test_support::random_motion(&model, &mut draw, 1.5);
+                let mut batch = Data::new(&model);
+                let mut trig = vec![(0.0, 1.0); n];
+                rnea_along_cubic(&model, &mut batch, &from, &to, 0.7, 41, |j, got| {
+                    // The pose's state and trig as the batch forms them.
+                    let (h, h1, h2) = crate::trajectory::blend(j as f64 / 40.0);
+                    let (i1, i2) = (1.0 / 0.7, 1.0 / (0.7 * 0.7));
+                    let (mut q, mut qd, mut qdd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+                    for k in 0..n {
+                        let d = to[k] - from[k];
+                        q[k] = from[k] + d * h;
+                        qd[k] = d * h1 * i1;
+                        qdd[k] = d * h2 * i2;
+                        trig[k] = if d.abs() <= SERIES_TRAVEL {
+                            let (s0, c0) = from[k].sin_cos();
+                            let (s, c) = small_sin_cos(d * h);
+                            (s0 * c + c0 * s, c0 * c - s0 * s)
+                        } else {
+                            q[k].sin_cos()
+                        };
+                    }
+                    forward_kinematics_with_trig(&model, &mut reference, &q, &trig);
+                    reference_passes(&model, &mut reference, &qd, &qdd, &model.gravity, &mut want);
+                    assert_eq!(bits(&want), bits(got));
+                })
+                .unwrap();
+            }
+        }
+    }
 
     /// The batch equals a loop of `rnea` to rounding, on the PUMA with
     /// short and long (library-trig) joint travels.

@@ -9,10 +9,9 @@
 //! closed-form. The rest-to-rest cubic (SPEC §3) and the smoothed spline
 //! (SPEC §4 b) are both timed this way.
 
-use crate::algorithm::{gravity_pass, rnea_with_gravity, Data};
-use crate::error::{check_len, Result};
+use crate::algorithm::{rnea_split, Data};
+use crate::error::Result;
 use crate::model::Model;
-use nalgebra::Vector3;
 
 /// The split `τ = a·u + g` of one state of the unscaled motion: writes the
 /// gravity-free torque `a` into `inertial` and the gravity torque `g` into
@@ -26,12 +25,10 @@ pub(crate) fn split_torque(
     inertial: &mut [f64],
     gravity: &mut [f64],
 ) -> Result<()> {
-    rnea_with_gravity(model, data, q, qd, qdd, &Vector3::zeros(), inertial)?;
-    // The same configuration: the poses forward kinematics just placed serve
-    // the gravity pass too (the same bits as `gravity_torque`).
-    check_len("gravity", model.dof(), gravity.len())?;
-    gravity_pass(model, data, gravity);
-    Ok(())
+    // RNEA under zero gravity and the gravity torque at the same pose, in
+    // one pass (the same bits as `rnea_with_gravity` with a zero vector,
+    // then `gravity_torque`).
+    rnea_split(model, data, q, qd, qdd, inertial, gravity)
 }
 
 /// [`split_torque`] of one state into row `row` of row-major `rows × n`

@@ -56,7 +56,7 @@
 
 use super::scaling::{largest_u, ratio_of, split_torque_row, GravityOverload};
 use super::spline::{CubicSpline, SplinePiece};
-use crate::algorithm::{rnea, Data};
+use crate::algorithm::{rnea_torques, Data};
 use crate::error::{check_len, Error, Result};
 use crate::model::{Joint, Model};
 
@@ -665,7 +665,8 @@ fn time_spline_with<P: AsRef<[f64]>>(
     })
 }
 
-/// The largest torque ratio on `grid`'s samples of `spline`, by plain RNEA.
+/// The largest torque ratio on `grid`'s samples of `spline`, by plain RNEA
+/// (its torques alone: [`rnea_torques`]).
 fn check_ratio(
     model: &Model,
     data: &mut Data,
@@ -681,7 +682,7 @@ fn check_ratio(
             &mut grid.qd,
             &mut grid.qdd,
         )?;
-        rnea(model, data, &grid.q, &grid.qd, &grid.qdd, &mut tau)?;
+        rnea_torques(model, data, &grid.q, &grid.qd, &grid.qdd, &mut tau)?;
         worst = worst.max(ratio_of(model, &tau));
     }
     Ok(worst)
