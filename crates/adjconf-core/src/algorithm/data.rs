@@ -82,16 +82,22 @@ pub struct Data {
     pub(crate) cubic: CubicBuffers,
 }
 
-/// The per-pose state of [`super::rnea_along_cubic`]: `q`, `q̇`, `q̈`, `τ`,
-/// the joints' sines and cosines at the start and at the pose.
+/// The per-pose state of [`super::rnea_along_cubic`], which runs two poses
+/// at a time: `q`, `q̇`, `q̈`, `τ` and the joints' sines and cosines of each,
+/// those at the start, the first pose's forward kinematics (body poses and
+/// joint axes, while the second's are in `Data`) and the bodies' lanes
+/// between the passes.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct CubicBuffers {
-    pub q: Vec<f64>,
-    pub qd: Vec<f64>,
-    pub qdd: Vec<f64>,
-    pub tau: Vec<f64>,
+    pub q: [Vec<f64>; 2],
+    pub qd: [Vec<f64>; 2],
+    pub qdd: [Vec<f64>; 2],
+    pub tau: [Vec<f64>; 2],
     pub start: Vec<(f64, f64)>,
-    pub trig: Vec<(f64, f64)>,
+    pub trig: [Vec<(f64, f64)>; 2],
+    pub poses: Vec<Pose>,
+    pub axes: Vec<Motion>,
+    pub pair: Vec<super::rnea::PairBody>,
 }
 
 impl Data {
@@ -107,12 +113,15 @@ impl Data {
             forces: vec![Force::ZERO; n + 1],
             gravity_forces: vec![Force::ZERO; n + 1],
             cubic: CubicBuffers {
-                q: vec![0.0; n],
-                qd: vec![0.0; n],
-                qdd: vec![0.0; n],
-                tau: vec![0.0; n],
+                q: [vec![0.0; n], vec![0.0; n]],
+                qd: [vec![0.0; n], vec![0.0; n]],
+                qdd: [vec![0.0; n], vec![0.0; n]],
+                tau: [vec![0.0; n], vec![0.0; n]],
                 start: vec![(0.0, 1.0); n],
-                trig: vec![(0.0, 1.0); n],
+                trig: [vec![(0.0, 1.0); n], vec![(0.0, 1.0); n]],
+                poses: vec![Pose::IDENTITY; n + 1],
+                axes: vec![Motion::ZERO; n],
+                pair: vec![super::rnea::PairBody::ZERO; n + 1],
             },
         }
     }

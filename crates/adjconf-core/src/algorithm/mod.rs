@@ -18,6 +18,7 @@ mod data;
 mod derivatives;
 mod jacobian;
 mod kinematics;
+mod lanes;
 mod rnea;
 mod spatial;
 

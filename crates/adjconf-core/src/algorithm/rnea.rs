@@ -2,6 +2,7 @@
 //! `τ = M(q) q̈ + C(q, q̇) q̇ + g(q)`.
 
 use super::kinematics::{check_state, forward_kinematics_unchecked, forward_kinematics_with_trig};
+use super::lanes::{m2, m2_splat, mtvmul, mvmul, v2, v2_splat, vadd, vcross, vdot, vscale, F2, V2};
 use super::spatial::{Force, Motion};
 use super::Data;
 use crate::error::{check_len, check_vector, Result};
@@ -234,6 +235,118 @@ fn passes<const KEEP_MOTION: bool, const SPLIT: bool>(
     }
 }
 
+/// One body's joint axis and forces of two poses side by side, between
+/// the two passes of [`passes_x2`].
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct PairBody {
+    s: [V2; 2],
+    force: [V2; 2],
+    gravity_force: [V2; 2],
+}
+
+impl PairBody {
+    pub(crate) const ZERO: PairBody = PairBody {
+        s: [[F2_ZERO; 3]; 2],
+        force: [[F2_ZERO; 3]; 2],
+        gravity_force: [[F2_ZERO; 3]; 2],
+    };
+}
+
+const F2_ZERO: F2 = F2::ZERO;
+
+/// One pose's forward kinematics for [`passes_x2`]: body poses (entry 0
+/// the base) and joint axes, as [`Data`] holds them.
+pub(crate) type Placed<'a> = (&'a [crate::model::Pose], &'a [Motion]);
+
+/// [`torque_passes`] (or, with `SPLIT`, [`split_passes`]) of two poses at
+/// once, each in one lane of [`F2`]: every operation is the scalar pass's
+/// operation on that lane's values in the same order (`lanes.rs` forms
+/// nalgebra's products as nalgebra does), so each pose gets the bits the
+/// scalar pass gives it. `pair` holds the bodies' lanes between the passes
+/// (n + 1 entries).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn passes_x2<const SPLIT: bool>(
+    model: &Model,
+    placed: [Placed<'_>; 2],
+    pair: &mut [PairBody],
+    qd: [&[f64]; 2],
+    qdd: [&[f64]; 2],
+    gravity: &Vector3<f64>,
+    [tau_a, tau_b]: [&mut [f64]; 2],
+    [gravity_a, gravity_b]: [&mut [f64]; 2],
+) {
+    let n = model.dof();
+    let [(poses_a, axes_a), (poses_b, axes_b)] = placed;
+    let mut v = [[F2_ZERO; 3]; 2];
+    let mut a = [[F2_ZERO; 3], v2_splat(&-gravity)];
+    let minus_g = -model.gravity;
+    for i in 1..=n {
+        let (sa, sb) = (&axes_a[i - 1], &axes_b[i - 1]);
+        let s = [v2(&sa.angular, &sb.angular), v2(&sa.linear, &sb.linear)];
+        let qd_i = F2::new(qd[0][i - 1], qd[1][i - 1]);
+        let qdd_i = F2::new(qdd[0][i - 1], qdd[1][i - 1]);
+        // v += S q̇; a += S q̈ + v ×ₘ S q̇ (Motion::add, scaled, cross_motion).
+        let s_qd = [vscale(&s[0], qd_i), vscale(&s[1], qd_i)];
+        v = [vadd(&v[0], &s_qd[0]), vadd(&v[1], &s_qd[1])];
+        let with_qdd = [
+            vadd(&a[0], &vscale(&s[0], qdd_i)),
+            vadd(&a[1], &vscale(&s[1], qdd_i)),
+        ];
+        let cross = [
+            vcross(&v[0], &s_qd[0]),
+            vadd(&vcross(&v[0], &s_qd[1]), &vcross(&v[1], &s_qd[0])),
+        ];
+        a = [vadd(&with_qdd[0], &cross[0]), vadd(&with_qdd[1], &cross[1])];
+        // body_force_and_com, lane by lane.
+        let inertia = &model.bodies[i].inertia;
+        let (pa, pb) = (&poses_a[i], &poses_b[i]);
+        let r = m2(&pa.rotation, &pb.rotation);
+        let c = vadd(
+            &mvmul(&r, &v2_splat(&inertia.com)),
+            &v2(&pa.translation, &pb.translation),
+        );
+        let v_c = vadd(&v[1], &vcross(&v[0], &c));
+        let a_c = vadd(&vadd(&a[1], &vcross(&a[0], &c)), &vcross(&v[0], &v_c));
+        let mass = F2::splat(inertia.mass);
+        let force = vscale(&a_c, mass);
+        let omega = mtvmul(&r, &v[0]);
+        let alpha = mtvmul(&r, &a[0]);
+        let rotational = m2_splat(&inertia.rotational);
+        let i_omega = mvmul(&rotational, &omega);
+        let moment_com = mvmul(
+            &r,
+            &vadd(&mvmul(&rotational, &alpha), &vcross(&omega, &i_omega)),
+        );
+        let body = &mut pair[i];
+        body.s = s;
+        body.force = [vadd(&moment_com, &vcross(&c, &force)), force];
+        if SPLIT {
+            let f = vscale(&v2_splat(&minus_g), mass);
+            body.gravity_force = [vcross(&c, &f), f];
+        }
+    }
+    let mut carried = [[F2_ZERO; 3]; 2];
+    let mut carried_gravity = [[F2_ZERO; 3]; 2];
+    for i in (1..=n).rev() {
+        let body = &pair[i];
+        carried = [
+            vadd(&carried[0], &body.force[0]),
+            vadd(&carried[1], &body.force[1]),
+        ];
+        let tau = vdot(&body.s[0], &carried[0]) + vdot(&body.s[1], &carried[1]);
+        (tau_a[i - 1], tau_b[i - 1]) = tau.lanes();
+        if SPLIT {
+            carried_gravity = [
+                vadd(&carried_gravity[0], &body.gravity_force[0]),
+                vadd(&carried_gravity[1], &body.gravity_force[1]),
+            ];
+            let g = vdot(&body.s[0], &carried_gravity[0]) + vdot(&body.s[1], &carried_gravity[1]);
+            (gravity_a[i - 1], gravity_b[i - 1]) = g.lanes();
+        }
+    }
+}
+
 /// The spatial force a body needs for the spatial velocity `v` and
 /// acceleration `a`, by the Newton–Euler equations at its centre of mass
 /// (cheaper than forming the world-frame spatial inertia): the COM's
@@ -362,13 +475,23 @@ pub fn rnea_along_cubic(
         tau,
         start,
         trig,
+        poses: first_poses,
+        axes: first_axes,
+        pair,
     } = &mut buffers;
     for (s, a) in start.iter_mut().zip(from) {
         *s = a.sin_cos();
     }
     let (i1, i2) = (1.0 / time, 1.0 / (time * time));
-    for j in 0..poses {
+    // Pose j's state and trig into lane `lane`'s buffers.
+    let state = |j: usize,
+                 lane: usize,
+                 q: &mut [Vec<f64>; 2],
+                 qd: &mut [Vec<f64>; 2],
+                 qdd: &mut [Vec<f64>; 2],
+                 trig: &mut [Vec<(f64, f64)>; 2]| {
         let (h, h1, h2) = crate::trajectory::blend(j as f64 / (poses - 1) as f64);
+        let (q, qd, qdd, trig) = (&mut q[lane], &mut qd[lane], &mut qdd[lane], &mut trig[lane]);
         for k in 0..n {
             let d = to[k] - from[k];
             q[k] = from[k] + d * h;
@@ -382,9 +505,41 @@ pub fn rnea_along_cubic(
                 q[k].sin_cos()
             };
         }
-        forward_kinematics_with_trig(model, data, q, trig);
-        torque_passes(model, data, qd, qdd, &model.gravity, tau);
-        visit(j, tau);
+    };
+    // Two poses at a time: the first's forward kinematics moves out of
+    // `data` (a swap of buffers) while the second's runs, then both go
+    // through the passes in lanes; an odd last pose runs alone.
+    let mut j = 0;
+    while j + 1 < poses {
+        state(j, 0, q, qd, qdd, trig);
+        state(j + 1, 1, q, qd, qdd, trig);
+        forward_kinematics_with_trig(model, data, &q[0], &trig[0]);
+        std::mem::swap(&mut data.body_poses, first_poses);
+        std::mem::swap(&mut data.motion_subspaces, first_axes);
+        forward_kinematics_with_trig(model, data, &q[1], &trig[1]);
+        let [tau_a, tau_b] = tau;
+        passes_x2::<false>(
+            model,
+            [
+                (first_poses, first_axes),
+                (&data.body_poses, &data.motion_subspaces),
+            ],
+            pair,
+            [&qd[0], &qd[1]],
+            [&qdd[0], &qdd[1]],
+            &model.gravity,
+            [tau_a, tau_b],
+            [&mut [], &mut []],
+        );
+        visit(j, tau_a);
+        visit(j + 1, tau_b);
+        j += 2;
+    }
+    if j < poses {
+        state(j, 0, q, qd, qdd, trig);
+        forward_kinematics_with_trig(model, data, &q[0], &trig[0]);
+        torque_passes(model, data, &qd[0], &qdd[0], &model.gravity, &mut tau[0]);
+        visit(j, &tau[0]);
     }
     data.cubic = buffers;
     Ok(())
@@ -519,7 +674,8 @@ mod tests {
     }
 
     /// The batch along a cubic gives each pose's torques as the reference
-    /// passes do after the same forward kinematics (its own trig), to the bit.
+    /// passes do after the same forward kinematics (its own trig), to the
+    /// bit: poses in pairs through the lanes, and an odd last one alone.
     #[test]
     fn torques_along_a_cubic_equal_the_reference_passes_to_the_bit() {
         let mut draw = crate::test_support::uniform(12);
@@ -527,13 +683,16 @@ mod tests {
             let n = model.dof();
             let mut reference = Data::new(&model);
             let mut want = vec![0.0; n];
-            for _ in 0..10 {
+            for trial in 0..12 {
                 let (from, to) = crate::test_support::random_motion(&model, &mut draw, 1.5);
+                let poses = [41, 40, 2, 3][trial % 4];
+                let last = (poses - 1) as f64;
                 let mut batch = Data::new(&model);
                 let mut trig = vec![(0.0, 1.0); n];
-                rnea_along_cubic(&model, &mut batch, &from, &to, 0.7, 41, |j, got| {
+                let mut visited = Vec::new();
+                rnea_along_cubic(&model, &mut batch, &from, &to, 0.7, poses, |j, got| {
                     // The pose's state and trig as the batch forms them.
-                    let (h, h1, h2) = crate::trajectory::blend(j as f64 / 40.0);
+                    let (h, h1, h2) = crate::trajectory::blend(j as f64 / last);
                     let (i1, i2) = (1.0 / 0.7, 1.0 / (0.7 * 0.7));
                     let (mut q, mut qd, mut qdd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
                     for k in 0..n {
@@ -551,9 +710,11 @@ mod tests {
                     }
                     forward_kinematics_with_trig(&model, &mut reference, &q, &trig);
                     reference_passes(&model, &mut reference, &qd, &qdd, &model.gravity, &mut want);
-                    assert_eq!(bits(&want), bits(got));
+                    assert_eq!(bits(&want), bits(got), "pose {j} of {poses}");
+                    visited.push(j);
                 })
                 .unwrap();
+                assert_eq!(visited, (0..poses).collect::<Vec<_>>());
             }
         }
     }
