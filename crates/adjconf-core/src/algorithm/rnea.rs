@@ -21,6 +21,51 @@ pub fn rnea(
     rnea_with_gravity(model, data, q, qd, qdd, &model.gravity, tau)
 }
 
+/// [`rnea_split`] of two states at once: forward kinematics of each, then
+/// both through the passes in lanes ([`passes_x2`]); each state's `a` and
+/// `g` have the bits two calls of [`rnea_split`] give them. `data` is left
+/// with the second state's forward kinematics, as after those two calls
+/// (and on bad input nothing is written).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn rnea_split_x2(
+    model: &Model,
+    data: &mut Data,
+    q: [&[f64]; 2],
+    qd: [&[f64]; 2],
+    qdd: [&[f64]; 2],
+    inertial: [&mut [f64]; 2],
+    gravity: [&mut [f64]; 2],
+) -> Result<()> {
+    let n = model.dof();
+    for lane in 0..2 {
+        check_state(model, data, q[lane])?;
+        check_vector("qd", n, qd[lane])?;
+        check_vector("qdd", n, qdd[lane])?;
+        check_len("tau", n, inertial[lane].len())?;
+        check_len("gravity", n, gravity[lane].len())?;
+    }
+    let mut buffers = std::mem::take(&mut data.cubic);
+    forward_kinematics_unchecked(model, data, q[0]);
+    std::mem::swap(&mut data.body_poses, &mut buffers.poses);
+    std::mem::swap(&mut data.motion_subspaces, &mut buffers.axes);
+    forward_kinematics_unchecked(model, data, q[1]);
+    passes_x2::<true>(
+        model,
+        [
+            (&buffers.poses, &buffers.axes),
+            (&data.body_poses, &data.motion_subspaces),
+        ],
+        &mut buffers.pair,
+        qd,
+        qdd,
+        &Vector3::zeros(),
+        inertial,
+        gravity,
+    );
+    data.cubic = buffers;
+    Ok(())
+}
+
 /// [`rnea`] for a caller that reads the torques alone (a torque ratio):
 /// the same `τ` to the bit, without leaving the bodies' velocities and
 /// accelerations in `data` for a tangent pass ([`torque_passes`]).
@@ -670,6 +715,57 @@ mod tests {
             );
             assert!(rnea_torques(&model, &mut data, &zeros, &zeros, &bad, &mut got).is_err());
             assert!(rnea_torques(&model, &mut data, &zeros, &zeros, &zeros, &mut short).is_err());
+        }
+    }
+
+    /// Two states through `rnea_split_x2` give what `rnea_split` gives each
+    /// (and so the reference under zero gravity and `gravity_torque`), to
+    /// the bit; bad input in either state is an error.
+    #[test]
+    fn split_of_two_states_equals_two_splits_to_the_bit() {
+        let mut draw = crate::test_support::uniform(13);
+        for model in [Model::puma560(), Model::ur5(), Model::panda()] {
+            let n = model.dof();
+            let (mut one, mut two) = (Data::new(&model), Data::new(&model));
+            let mut want = [vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]];
+            let mut got = [vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]];
+            for _ in 0..200 {
+                let [qa, qda, qdda] = states(&model, &mut draw);
+                let [qb, qdb, qddb] = states(&model, &mut draw);
+                let [wa, wga, wb, wgb] = &mut want;
+                rnea_split(&model, &mut one, &qa, &qda, &qdda, wa, wga).unwrap();
+                rnea_split(&model, &mut one, &qb, &qdb, &qddb, wb, wgb).unwrap();
+                let [ga, gga, gb, ggb] = &mut got;
+                rnea_split_x2(
+                    &model,
+                    &mut two,
+                    [&qa, &qb],
+                    [&qda, &qdb],
+                    [&qdda, &qddb],
+                    [ga, gb],
+                    [gga, ggb],
+                )
+                .unwrap();
+                for (w, g) in want.iter().zip(&got) {
+                    assert_eq!(bits(w), bits(g));
+                }
+                // The second state's poses stay in `data`, as after two calls.
+                assert_eq!(one.body_poses, two.body_poses);
+                assert_eq!(one.motion_subspaces, two.motion_subspaces);
+            }
+            let zeros = vec![0.0; n];
+            let bad = vec![f64::NAN; n];
+            let [ga, gga, gb, ggb] = &mut got;
+            assert!(rnea_split_x2(
+                &model,
+                &mut two,
+                [&zeros, &zeros],
+                [&zeros, &bad],
+                [&zeros, &zeros],
+                [ga, gb],
+                [gga, ggb],
+            )
+            .is_err());
         }
     }
 

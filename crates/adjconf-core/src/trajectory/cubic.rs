@@ -6,7 +6,7 @@
 //! motion: every torque limit is linear in `u = 1/t²` and the minimum time
 //! for given end points is closed-form.
 
-use super::scaling::{largest_u, ratio_of, split_torque_row};
+use super::scaling::{largest_u, ratio_of, split_torque_row, split_torque_rows_x2};
 use crate::algorithm::Data;
 use crate::error::{check_count, check_len, Error, Result};
 use crate::model::Model;
@@ -60,6 +60,10 @@ pub struct TorqueSamples {
     q: Vec<f64>,
     qd: Vec<f64>,
     qdd: Vec<f64>,
+    /// The state of a second sample, computed in pairs with the first.
+    q2: Vec<f64>,
+    qd2: Vec<f64>,
+    qdd2: Vec<f64>,
 }
 
 /// Most torque samples per motion: far beyond the point where more samples
@@ -86,6 +90,9 @@ impl TorqueSamples {
             q: vec![0.0; dof],
             qd: vec![0.0; dof],
             qdd: vec![0.0; dof],
+            q2: vec![0.0; dof],
+            qd2: vec![0.0; dof],
+            qdd2: vec![0.0; dof],
         })
     }
 
@@ -110,7 +117,33 @@ impl TorqueSamples {
             self.span[k] = (to[k] - from[k]).abs();
         }
         let cubic = RestToRestCubic { from, to };
-        for j in 0..self.samples {
+        // Two samples at a time through the batch RNEA (the same bits as
+        // one at a time), an odd last one alone.
+        let mut j = 0;
+        while j + 1 < self.samples {
+            cubic.sample(self.s(j), 1.0, &mut self.q, &mut self.qd, &mut self.qdd);
+            cubic.sample(
+                self.s(j + 1),
+                1.0,
+                &mut self.q2,
+                &mut self.qd2,
+                &mut self.qdd2,
+            );
+            let states = [
+                [&self.q[..], &self.qd, &self.qdd],
+                [&self.q2[..], &self.qd2, &self.qdd2],
+            ];
+            split_torque_rows_x2(
+                model,
+                data,
+                states,
+                &mut self.inertial,
+                &mut self.gravity,
+                j,
+            )?;
+            j += 2;
+        }
+        if j < self.samples {
             cubic.sample(self.s(j), 1.0, &mut self.q, &mut self.qd, &mut self.qdd);
             let state = [&self.q[..], &self.qd, &self.qdd];
             split_torque_row(model, data, state, &mut self.inertial, &mut self.gravity, j)?;

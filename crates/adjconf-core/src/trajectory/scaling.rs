@@ -9,7 +9,7 @@
 //! closed-form. The rest-to-rest cubic (SPEC §3) and the smoothed spline
 //! (SPEC §4 b) are both timed this way.
 
-use crate::algorithm::{rnea_split, Data};
+use crate::algorithm::{rnea_split, rnea_split_x2, Data};
 use crate::error::Result;
 use crate::model::Model;
 
@@ -51,6 +51,31 @@ pub(crate) fn split_torque_row(
         qdd,
         &mut inertial[rows.clone()],
         &mut gravity[rows],
+    )
+}
+
+/// [`split_torque_row`] of two states into rows `row` and `row + 1`, at
+/// once ([`crate::algorithm::rnea_split_x2`]: the same bits as two calls).
+pub(crate) fn split_torque_rows_x2(
+    model: &Model,
+    data: &mut Data,
+    [a, b]: [[&[f64]; 3]; 2],
+    inertial: &mut [f64],
+    gravity: &mut [f64],
+    row: usize,
+) -> Result<()> {
+    let n = a[0].len();
+    let rows = row * n..(row + 2) * n;
+    let (inertial_a, inertial_b) = inertial[rows.clone()].split_at_mut(n);
+    let (gravity_a, gravity_b) = gravity[rows].split_at_mut(n);
+    rnea_split_x2(
+        model,
+        data,
+        [a[0], b[0]],
+        [a[1], b[1]],
+        [a[2], b[2]],
+        [inertial_a, inertial_b],
+        [gravity_a, gravity_b],
     )
 }
 

@@ -54,7 +54,9 @@
 //! faster on the benchmarks); and a failed SQP solve would still need this
 //! feasible fallback.
 
-use super::scaling::{largest_u, ratio_of, split_torque_row, GravityOverload};
+use super::scaling::{
+    largest_u, ratio_of, split_torque_row, split_torque_rows_x2, GravityOverload,
+};
 use super::spline::{CubicSpline, SplinePiece};
 use crate::algorithm::{rnea_torques, Data};
 use crate::error::{check_len, Error, Result};
@@ -158,6 +160,10 @@ struct TorqueGrid {
     q: Vec<f64>,
     qd: Vec<f64>,
     qdd: Vec<f64>,
+    /// The state of a second row, filled in pairs with the first.
+    q2: Vec<f64>,
+    qd2: Vec<f64>,
+    qdd2: Vec<f64>,
 }
 
 impl TorqueGrid {
@@ -176,6 +182,9 @@ impl TorqueGrid {
             q: vec![0.0; dof],
             qd: vec![0.0; dof],
             qdd: vec![0.0; dof],
+            q2: vec![0.0; dof],
+            qd2: vec![0.0; dof],
+            qdd2: vec![0.0; dof],
         }
     }
 
@@ -222,10 +231,53 @@ impl TorqueGrid {
         )
     }
 
-    /// Fills `a` and `g` at every sample of `spline`.
+    /// Samples `spline` at rows `row` and `row + 1` (their states left in
+    /// `q`, `qd`, `qdd` and `q2`, `qd2`, `qdd2`) and writes `a` and `g` at
+    /// both, by the batch RNEA of two states (the same bits as
+    /// [`TorqueGrid::fill_row`] on each).
+    fn fill_rows_x2(
+        &mut self,
+        model: &Model,
+        data: &mut Data,
+        spline: &CubicSpline,
+        row: usize,
+    ) -> Result<()> {
+        let ((i, s), (i2, s2)) = (self.at(row), self.at(row + 1));
+        if let Some(piece) = spline.piece(i) {
+            piece.sample(s, &mut self.q, &mut self.qd, &mut self.qdd)?;
+        }
+        if let Some(piece) = spline.piece(i2) {
+            piece.sample(s2, &mut self.q2, &mut self.qd2, &mut self.qdd2)?;
+        }
+        let states = [
+            [&self.q[..], &self.qd, &self.qdd],
+            [&self.q2[..], &self.qd2, &self.qdd2],
+        ];
+        split_torque_rows_x2(
+            model,
+            data,
+            states,
+            &mut self.inertial,
+            &mut self.gravity,
+            row,
+        )
+    }
+
+    /// Fills `a` and `g` at every sample of `spline` (two rows at a time,
+    /// an odd last one alone).
     fn fill(&mut self, model: &Model, data: &mut Data, spline: &CubicSpline) -> Result<()> {
         let n = self.dof;
-        for row in 0..self.rows() {
+        let rows = self.rows();
+        let mut row = 0;
+        while row + 1 < rows {
+            self.fill_rows_x2(model, data, spline, row)?;
+            for k in 0..n {
+                self.speed[row * n + k] = self.qd[k].abs();
+                self.speed[(row + 1) * n + k] = self.qd2[k].abs();
+            }
+            row += 2;
+        }
+        if row < rows {
             self.fill_row(model, data, spline, row)?;
             for k in 0..n {
                 self.speed[row * n + k] = self.qd[k].abs();
