@@ -31,5 +31,5 @@ pub use jacobian::{frame_jacobian, point_jacobian, point_position};
 pub use kinematics::{forward_kinematics, frame_pose};
 pub(crate) use kinematics::{forward_kinematics_through_with_trig, joint_origins_at_zero};
 pub use rnea::{gravity_torque, rnea, rnea_along_cubic, rnea_with_gravity};
-pub(crate) use rnea::{rnea_split, rnea_split_x2, rnea_torques};
+pub(crate) use rnea::{rnea_split, rnea_split_x2, rnea_torques, rnea_torques_x2};
 pub use spatial::Motion;

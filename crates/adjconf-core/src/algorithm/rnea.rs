@@ -66,6 +66,47 @@ pub(crate) fn rnea_split_x2(
     Ok(())
 }
 
+/// [`rnea_torques`] of two states at once (forward kinematics of each,
+/// then both through the passes in lanes, [`passes_x2`]): each state's `τ`
+/// has the bits [`rnea_torques`] gives it. `data` is left with the second
+/// state's forward kinematics; on bad input nothing is written.
+pub(crate) fn rnea_torques_x2(
+    model: &Model,
+    data: &mut Data,
+    q: [&[f64]; 2],
+    qd: [&[f64]; 2],
+    qdd: [&[f64]; 2],
+    tau: [&mut [f64]; 2],
+) -> Result<()> {
+    let n = model.dof();
+    for lane in 0..2 {
+        check_state(model, data, q[lane])?;
+        check_vector("qd", n, qd[lane])?;
+        check_vector("qdd", n, qdd[lane])?;
+        check_len("tau", n, tau[lane].len())?;
+    }
+    let mut buffers = std::mem::take(&mut data.cubic);
+    forward_kinematics_unchecked(model, data, q[0]);
+    std::mem::swap(&mut data.body_poses, &mut buffers.poses);
+    std::mem::swap(&mut data.motion_subspaces, &mut buffers.axes);
+    forward_kinematics_unchecked(model, data, q[1]);
+    passes_x2::<false>(
+        model,
+        [
+            (&buffers.poses, &buffers.axes),
+            (&data.body_poses, &data.motion_subspaces),
+        ],
+        &mut buffers.pair,
+        qd,
+        qdd,
+        &model.gravity,
+        tau,
+        [&mut [], &mut []],
+    );
+    data.cubic = buffers;
+    Ok(())
+}
+
 /// [`rnea`] for a caller that reads the torques alone (a torque ratio):
 /// the same `τ` to the bit, without leaving the bodies' velocities and
 /// accelerations in `data` for a tangent pass ([`torque_passes`]).
@@ -536,20 +577,12 @@ pub fn rnea_along_cubic(
                  qdd: &mut [Vec<f64>; 2],
                  trig: &mut [Vec<(f64, f64)>; 2]| {
         let (h, h1, h2) = crate::trajectory::blend(j as f64 / (poses - 1) as f64);
-        let (q, qd, qdd, trig) = (&mut q[lane], &mut qd[lane], &mut qdd[lane], &mut trig[lane]);
-        for k in 0..n {
-            let d = to[k] - from[k];
-            q[k] = from[k] + d * h;
-            qd[k] = d * h1 * i1;
-            qdd[k] = d * h2 * i2;
-            trig[k] = if d.abs() <= SERIES_TRAVEL {
-                let (s0, c0) = start[k];
-                let (s, c) = small_sin_cos(d * h);
-                (s0 * c + c0 * s, c0 * c - s0 * s)
-            } else {
-                q[k].sin_cos()
-            };
-        }
+        cubic_state(
+            (from, to, &start[..n]),
+            (h, h1, h2, i1, i2),
+            (&mut q[lane], &mut qd[lane], &mut qdd[lane]),
+            &mut trig[lane],
+        );
     };
     // Two poses at a time: the first's forward kinematics moves out of
     // `data` (a swap of buffers) while the second's runs, then both go
@@ -588,6 +621,37 @@ pub fn rnea_along_cubic(
     }
     data.cubic = buffers;
     Ok(())
+}
+
+/// One pose of [`rnea_along_cubic`]: `q = from + Δ·h`, `q̇ = Δ·h′/t`,
+/// `q̈ = Δ·h″/t²` and each joint's sine and cosine (angle addition on the
+/// start's for a travel within [`SERIES_TRAVEL`], the library's beyond).
+#[inline(always)]
+fn cubic_state(
+    (from, to, start): (&[f64], &[f64], &[(f64, f64)]),
+    (h, h1, h2, i1, i2): (f64, f64, f64, f64, f64),
+    (q, qd, qdd): (&mut [f64], &mut [f64], &mut [f64]),
+    trig: &mut [(f64, f64)],
+) {
+    for (((((&from, &to), &(s0, c0)), q), (qd, qdd)), trig) in from
+        .iter()
+        .zip(to)
+        .zip(start)
+        .zip(q.iter_mut())
+        .zip(qd.iter_mut().zip(qdd.iter_mut()))
+        .zip(trig.iter_mut())
+    {
+        let d = to - from;
+        *q = from + d * h;
+        *qd = d * h1 * i1;
+        *qdd = d * h2 * i2;
+        *trig = if d.abs() <= SERIES_TRAVEL {
+            let (s, c) = small_sin_cos(d * h);
+            (s0 * c + c0 * s, c0 * c - s0 * s)
+        } else {
+            q.sin_cos()
+        };
+    }
 }
 
 #[cfg(test)]
@@ -718,9 +782,10 @@ mod tests {
         }
     }
 
-    /// Two states through `rnea_split_x2` give what `rnea_split` gives each
-    /// (and so the reference under zero gravity and `gravity_torque`), to
-    /// the bit; bad input in either state is an error.
+    /// Two states through `rnea_split_x2` (`rnea_torques_x2`) give what
+    /// `rnea_split` (`rnea_torques`) gives each
+    /// (and so the reference), to the bit; bad input in either state is an
+    /// error.
     #[test]
     fn split_of_two_states_equals_two_splits_to_the_bit() {
         let mut draw = crate::test_support::uniform(13);
@@ -752,6 +817,23 @@ mod tests {
                 // The second state's poses stay in `data`, as after two calls.
                 assert_eq!(one.body_poses, two.body_poses);
                 assert_eq!(one.motion_subspaces, two.motion_subspaces);
+                // The torques alone, likewise.
+                let [wa, _, wb, _] = &mut want;
+                rnea_torques(&model, &mut one, &qa, &qda, &qdda, wa).unwrap();
+                rnea_torques(&model, &mut one, &qb, &qdb, &qddb, wb).unwrap();
+                let [ga, _, gb, _] = &mut got;
+                rnea_torques_x2(
+                    &model,
+                    &mut two,
+                    [&qa, &qb],
+                    [&qda, &qdb],
+                    [&qdda, &qddb],
+                    [ga, gb],
+                )
+                .unwrap();
+                assert_eq!(bits(&want[0]), bits(&got[0]));
+                assert_eq!(bits(&want[2]), bits(&got[2]));
+                assert_eq!(one.body_poses, two.body_poses);
             }
             let zeros = vec![0.0; n];
             let bad = vec![f64::NAN; n];
@@ -764,6 +846,16 @@ mod tests {
                 [&zeros, &zeros],
                 [ga, gb],
                 [gga, ggb],
+            )
+            .is_err());
+            let [ga, _, gb, _] = &mut got;
+            assert!(rnea_torques_x2(
+                &model,
+                &mut two,
+                [&bad, &zeros],
+                [&zeros, &zeros],
+                [&zeros, &zeros],
+                [ga, gb],
             )
             .is_err());
         }

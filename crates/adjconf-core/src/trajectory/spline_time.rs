@@ -58,7 +58,7 @@ use super::scaling::{
     largest_u, ratio_of, split_torque_row, split_torque_rows_x2, GravityOverload,
 };
 use super::spline::{CubicSpline, SplinePiece};
-use crate::algorithm::{rnea_torques, Data};
+use crate::algorithm::{rnea_torques, rnea_torques_x2, Data};
 use crate::error::{check_len, Error, Result};
 use crate::model::{Joint, Model};
 
@@ -725,17 +725,41 @@ fn check_ratio(
     spline: &CubicSpline,
     grid: &mut TorqueGrid,
 ) -> Result<f64> {
-    let mut tau = vec![0.0; grid.dof];
+    let n = grid.dof;
+    let mut tau = vec![0.0; 2 * n];
     let mut worst: f64 = 0.0;
-    for row in 0..grid.rows() {
+    // Two rows at a time through the batch RNEA (the same torques as one
+    // at a time), an odd last one alone; the ratios in row order.
+    let rows = grid.rows();
+    let mut row = 0;
+    while row + 1 < rows {
+        let (t_a, t_b) = (grid.time(spline, row), grid.time(spline, row + 1));
+        let TorqueGrid {
+            q,
+            qd,
+            qdd,
+            q2,
+            qd2,
+            qdd2,
+            ..
+        } = grid;
+        spline.evaluate(t_a, q, qd, qdd)?;
+        spline.evaluate(t_b, q2, qd2, qdd2)?;
+        let (tau_a, tau_b) = tau.split_at_mut(n);
+        rnea_torques_x2(model, data, [q, q2], [qd, qd2], [qdd, qdd2], [tau_a, tau_b])?;
+        worst = worst.max(ratio_of(model, tau_a));
+        worst = worst.max(ratio_of(model, tau_b));
+        row += 2;
+    }
+    if row < rows {
         spline.evaluate(
             grid.time(spline, row),
             &mut grid.q,
             &mut grid.qd,
             &mut grid.qdd,
         )?;
-        rnea_torques(model, data, &grid.q, &grid.qd, &grid.qdd, &mut tau)?;
-        worst = worst.max(ratio_of(model, &tau));
+        rnea_torques(model, data, &grid.q, &grid.qd, &grid.qdd, &mut tau[..n])?;
+        worst = worst.max(ratio_of(model, &tau[..n]));
     }
     Ok(worst)
 }
