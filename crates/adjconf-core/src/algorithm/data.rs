@@ -76,9 +76,12 @@ pub struct Data {
     pub(crate) accelerations: Vec<Motion>,
     pub(crate) forces: Vec<Force>,
     /// Each body's gravity force `[c × m(−g); m(−g)]` of the split passes
-    /// (`rnea.rs`), entry 0 unused.
+    /// (`rnea.rs`), entry 0 unused; sized by their first call (empty until
+    /// then: the step NLP clones a `Data` per torque sample, most of which
+    /// never run a split).
     pub(crate) gravity_forces: Vec<Force>,
-    /// Buffers of [`super::rnea_along_cubic`] (taken out during a call).
+    /// Buffers of [`super::rnea_along_cubic`] and of the two-state batches
+    /// (taken out during a call), sized by their first call.
     pub(crate) cubic: CubicBuffers,
 }
 
@@ -87,6 +90,7 @@ pub struct Data {
 /// those at the start, the first pose's forward kinematics (body poses and
 /// joint axes, while the second's are in `Data`) and the bodies' lanes
 /// between the passes.
+/// Empty until [`CubicBuffers::ready`].
 #[derive(Debug, Clone, Default)]
 pub(crate) struct CubicBuffers {
     pub q: [Vec<f64>; 2],
@@ -100,6 +104,27 @@ pub(crate) struct CubicBuffers {
     pub pair: Vec<super::rnea::PairBody>,
 }
 
+impl CubicBuffers {
+    /// Sizes the buffers for `n` joints (once per `Data`: later calls find
+    /// them sized and allocate nothing).
+    pub(crate) fn ready(&mut self, n: usize) {
+        if self.pair.len() == n + 1 {
+            return;
+        }
+        for v in [&mut self.q, &mut self.qd, &mut self.qdd, &mut self.tau]
+            .into_iter()
+            .flatten()
+        {
+            *v = vec![0.0; n];
+        }
+        self.start = vec![(0.0, 1.0); n];
+        self.trig = [vec![(0.0, 1.0); n], vec![(0.0, 1.0); n]];
+        self.poses = vec![Pose::IDENTITY; n + 1];
+        self.axes = vec![Motion::ZERO; n];
+        self.pair = vec![super::rnea::PairBody::ZERO; n + 1];
+    }
+}
+
 impl Data {
     /// Buffers sized for `model`.
     pub fn new(model: &Model) -> Self {
@@ -111,18 +136,8 @@ impl Data {
             velocities: vec![Motion::ZERO; n + 1],
             accelerations: vec![Motion::ZERO; n + 1],
             forces: vec![Force::ZERO; n + 1],
-            gravity_forces: vec![Force::ZERO; n + 1],
-            cubic: CubicBuffers {
-                q: [vec![0.0; n], vec![0.0; n]],
-                qd: [vec![0.0; n], vec![0.0; n]],
-                qdd: [vec![0.0; n], vec![0.0; n]],
-                tau: [vec![0.0; n], vec![0.0; n]],
-                start: vec![(0.0, 1.0); n],
-                trig: [vec![(0.0, 1.0); n], vec![(0.0, 1.0); n]],
-                poses: vec![Pose::IDENTITY; n + 1],
-                axes: vec![Motion::ZERO; n],
-                pair: vec![super::rnea::PairBody::ZERO; n + 1],
-            },
+            gravity_forces: Vec::new(),
+            cubic: CubicBuffers::default(),
         }
     }
 

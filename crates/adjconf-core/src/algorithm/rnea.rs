@@ -45,6 +45,7 @@ pub(crate) fn rnea_split_x2(
         check_len("gravity", n, gravity[lane].len())?;
     }
     let mut buffers = std::mem::take(&mut data.cubic);
+    buffers.ready(n);
     forward_kinematics_unchecked(model, data, q[0]);
     std::mem::swap(&mut data.body_poses, &mut buffers.poses);
     std::mem::swap(&mut data.motion_subspaces, &mut buffers.axes);
@@ -86,6 +87,7 @@ pub(crate) fn rnea_torques_x2(
         check_len("tau", n, tau[lane].len())?;
     }
     let mut buffers = std::mem::take(&mut data.cubic);
+    buffers.ready(n);
     forward_kinematics_unchecked(model, data, q[0]);
     std::mem::swap(&mut data.body_poses, &mut buffers.poses);
     std::mem::swap(&mut data.motion_subspaces, &mut buffers.axes);
@@ -170,6 +172,9 @@ pub(crate) fn rnea_split(
     check_vector("qdd", n, qdd)?;
     check_len("tau", n, inertial.len())?;
     check_len("gravity", n, gravity.len())?;
+    if data.gravity_forces.len() != n + 1 {
+        data.gravity_forces = vec![Force::ZERO; n + 1]; // once per `Data`
+    }
     forward_kinematics_unchecked(model, data, q);
     split_passes(model, data, qd, qdd, inertial, gravity);
     Ok(())
@@ -269,10 +274,9 @@ fn passes<const KEEP_MOTION: bool, const SPLIT: bool>(
     let state = forces[1..=n]
         .iter_mut()
         .zip(&mut velocities[1..=n])
-        .zip(&mut accelerations[1..=n])
-        .zip(&mut gravity_forces[1..=n]);
-    for (((s, &qd), &qdd), ((body, pose), (((force, velocity), acceleration), gravity_force))) in
-        joints.zip(bodies.zip(state))
+        .zip(&mut accelerations[1..=n]);
+    for (i, (((s, &qd), &qdd), ((body, pose), ((force, velocity), acceleration)))) in
+        joints.zip(bodies.zip(state)).enumerate()
     {
         let s_qd = s.scaled(qd);
         v = v.add(&s_qd);
@@ -280,8 +284,9 @@ fn passes<const KEEP_MOTION: bool, const SPLIT: bool>(
         let (f, c) = body_force_and_com(&body.inertia, pose, &v, &a);
         *force = f;
         if SPLIT {
+            // (Sized by `rnea_split`, the one caller of the split.)
             let f = minus_g * body.inertia.mass;
-            *gravity_force = Force {
+            gravity_forces[i + 1] = Force {
                 moment: c.cross(&f),
                 force: f,
             };
@@ -554,6 +559,7 @@ pub fn rnea_along_cubic(
     // The buffers leave `data` for the loop (forward kinematics and the
     // passes borrow it) and come back after.
     let mut buffers = std::mem::take(&mut data.cubic);
+    buffers.ready(n);
     let super::data::CubicBuffers {
         q,
         qd,
