@@ -75,20 +75,54 @@ pub struct Data {
     pub(crate) velocities: Vec<Motion>,
     pub(crate) accelerations: Vec<Motion>,
     pub(crate) forces: Vec<Force>,
-    /// Buffers of [`super::rnea_along_cubic`] (taken out during a call).
+    /// Each body's gravity force `[c × m(−g); m(−g)]` of the split passes
+    /// (`rnea.rs`), entry 0 unused; sized by their first call (empty until
+    /// then: the step NLP clones a `Data` per torque sample, most of which
+    /// never run a split).
+    pub(crate) gravity_forces: Vec<Force>,
+    /// Buffers of [`super::rnea_along_cubic`] and of the two-state batches
+    /// (taken out during a call), sized by their first call.
     pub(crate) cubic: CubicBuffers,
 }
 
-/// The per-pose state of [`super::rnea_along_cubic`]: `q`, `q̇`, `q̈`, `τ`,
-/// the joints' sines and cosines at the start and at the pose.
+/// The per-pose state of [`super::rnea_along_cubic`], which runs two poses
+/// at a time: `q`, `q̇`, `q̈`, `τ` and the joints' sines and cosines of each,
+/// those at the start, the first pose's forward kinematics (body poses and
+/// joint axes, while the second's are in `Data`) and the bodies' lanes
+/// between the passes.
+/// Empty until [`CubicBuffers::ready`].
 #[derive(Debug, Clone, Default)]
 pub(crate) struct CubicBuffers {
-    pub q: Vec<f64>,
-    pub qd: Vec<f64>,
-    pub qdd: Vec<f64>,
-    pub tau: Vec<f64>,
+    pub q: [Vec<f64>; 2],
+    pub qd: [Vec<f64>; 2],
+    pub qdd: [Vec<f64>; 2],
+    pub tau: [Vec<f64>; 2],
     pub start: Vec<(f64, f64)>,
-    pub trig: Vec<(f64, f64)>,
+    pub trig: [Vec<(f64, f64)>; 2],
+    pub poses: Vec<Pose>,
+    pub axes: Vec<Motion>,
+    pub pair: Vec<super::rnea::PairBody>,
+}
+
+impl CubicBuffers {
+    /// Sizes the buffers for `n` joints (once per `Data`: later calls find
+    /// them sized and allocate nothing).
+    pub(crate) fn ready(&mut self, n: usize) {
+        if self.pair.len() == n + 1 {
+            return;
+        }
+        for v in [&mut self.q, &mut self.qd, &mut self.qdd, &mut self.tau]
+            .into_iter()
+            .flatten()
+        {
+            *v = vec![0.0; n];
+        }
+        self.start = vec![(0.0, 1.0); n];
+        self.trig = [vec![(0.0, 1.0); n], vec![(0.0, 1.0); n]];
+        self.poses = vec![Pose::IDENTITY; n + 1];
+        self.axes = vec![Motion::ZERO; n];
+        self.pair = vec![super::rnea::PairBody::ZERO; n + 1];
+    }
 }
 
 impl Data {
@@ -102,14 +136,8 @@ impl Data {
             velocities: vec![Motion::ZERO; n + 1],
             accelerations: vec![Motion::ZERO; n + 1],
             forces: vec![Force::ZERO; n + 1],
-            cubic: CubicBuffers {
-                q: vec![0.0; n],
-                qd: vec![0.0; n],
-                qdd: vec![0.0; n],
-                tau: vec![0.0; n],
-                start: vec![(0.0, 1.0); n],
-                trig: vec![(0.0, 1.0); n],
-            },
+            gravity_forces: Vec::new(),
+            cubic: CubicBuffers::default(),
         }
     }
 

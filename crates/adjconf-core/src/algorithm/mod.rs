@@ -18,6 +18,7 @@ mod data;
 mod derivatives;
 mod jacobian;
 mod kinematics;
+mod lanes;
 mod rnea;
 mod spatial;
 
@@ -35,6 +36,6 @@ pub(crate) use kinematics::{
     forward_kinematics_resumed_with_trig, joint_origins_at_zero, last_joint_turns_in_place,
     KeptTrig,
 };
-pub(crate) use rnea::gravity_pass;
 pub use rnea::{gravity_torque, rnea, rnea_along_cubic, rnea_with_gravity};
+pub(crate) use rnea::{rnea_split, rnea_split_x2, rnea_torques, rnea_torques_x2};
 pub use spatial::Motion;

@@ -9,10 +9,9 @@
 //! closed-form. The rest-to-rest cubic (SPEC §3) and the smoothed spline
 //! (SPEC §4 b) are both timed this way.
 
-use crate::algorithm::{gravity_pass, rnea_with_gravity, Data};
-use crate::error::{check_len, Result};
+use crate::algorithm::{rnea_split, rnea_split_x2, Data};
+use crate::error::Result;
 use crate::model::Model;
-use nalgebra::Vector3;
 
 /// The split `τ = a·u + g` of one state of the unscaled motion: writes the
 /// gravity-free torque `a` into `inertial` and the gravity torque `g` into
@@ -26,12 +25,10 @@ pub(crate) fn split_torque(
     inertial: &mut [f64],
     gravity: &mut [f64],
 ) -> Result<()> {
-    rnea_with_gravity(model, data, q, qd, qdd, &Vector3::zeros(), inertial)?;
-    // The same configuration: the poses forward kinematics just placed serve
-    // the gravity pass too (the same bits as `gravity_torque`).
-    check_len("gravity", model.dof(), gravity.len())?;
-    gravity_pass(model, data, gravity);
-    Ok(())
+    // RNEA under zero gravity and the gravity torque at the same pose, in
+    // one pass (the same bits as `rnea_with_gravity` with a zero vector,
+    // then `gravity_torque`).
+    rnea_split(model, data, q, qd, qdd, inertial, gravity)
 }
 
 /// [`split_torque`] of one state into row `row` of row-major `rows × n`
@@ -54,6 +51,31 @@ pub(crate) fn split_torque_row(
         qdd,
         &mut inertial[rows.clone()],
         &mut gravity[rows],
+    )
+}
+
+/// [`split_torque_row`] of two states into rows `row` and `row + 1`, at
+/// once ([`crate::algorithm::rnea_split_x2`]: the same bits as two calls).
+pub(crate) fn split_torque_rows_x2(
+    model: &Model,
+    data: &mut Data,
+    [a, b]: [[&[f64]; 3]; 2],
+    inertial: &mut [f64],
+    gravity: &mut [f64],
+    row: usize,
+) -> Result<()> {
+    let n = a[0].len();
+    let rows = row * n..(row + 2) * n;
+    let (inertial_a, inertial_b) = inertial[rows.clone()].split_at_mut(n);
+    let (gravity_a, gravity_b) = gravity[rows].split_at_mut(n);
+    rnea_split_x2(
+        model,
+        data,
+        [a[0], b[0]],
+        [a[1], b[1]],
+        [a[2], b[2]],
+        [inertial_a, inertial_b],
+        [gravity_a, gravity_b],
     )
 }
 

@@ -54,9 +54,11 @@
 //! faster on the benchmarks); and a failed SQP solve would still need this
 //! feasible fallback.
 
-use super::scaling::{largest_u, ratio_of, split_torque_row, GravityOverload};
+use super::scaling::{
+    largest_u, ratio_of, split_torque_row, split_torque_rows_x2, GravityOverload,
+};
 use super::spline::{CubicSpline, SplinePiece};
-use crate::algorithm::{rnea, Data};
+use crate::algorithm::{rnea_torques, rnea_torques_x2, Data};
 use crate::error::{check_len, Error, Result};
 use crate::model::{Joint, Model};
 
@@ -158,6 +160,10 @@ struct TorqueGrid {
     q: Vec<f64>,
     qd: Vec<f64>,
     qdd: Vec<f64>,
+    /// The state of a second row, filled in pairs with the first.
+    q2: Vec<f64>,
+    qd2: Vec<f64>,
+    qdd2: Vec<f64>,
 }
 
 impl TorqueGrid {
@@ -176,6 +182,9 @@ impl TorqueGrid {
             q: vec![0.0; dof],
             qd: vec![0.0; dof],
             qdd: vec![0.0; dof],
+            q2: vec![0.0; dof],
+            qd2: vec![0.0; dof],
+            qdd2: vec![0.0; dof],
         }
     }
 
@@ -222,10 +231,53 @@ impl TorqueGrid {
         )
     }
 
-    /// Fills `a` and `g` at every sample of `spline`.
+    /// Samples `spline` at rows `row` and `row + 1` (their states left in
+    /// `q`, `qd`, `qdd` and `q2`, `qd2`, `qdd2`) and writes `a` and `g` at
+    /// both, by the batch RNEA of two states (the same bits as
+    /// [`TorqueGrid::fill_row`] on each).
+    fn fill_rows_x2(
+        &mut self,
+        model: &Model,
+        data: &mut Data,
+        spline: &CubicSpline,
+        row: usize,
+    ) -> Result<()> {
+        let ((i, s), (i2, s2)) = (self.at(row), self.at(row + 1));
+        if let Some(piece) = spline.piece(i) {
+            piece.sample(s, &mut self.q, &mut self.qd, &mut self.qdd)?;
+        }
+        if let Some(piece) = spline.piece(i2) {
+            piece.sample(s2, &mut self.q2, &mut self.qd2, &mut self.qdd2)?;
+        }
+        let states = [
+            [&self.q[..], &self.qd, &self.qdd],
+            [&self.q2[..], &self.qd2, &self.qdd2],
+        ];
+        split_torque_rows_x2(
+            model,
+            data,
+            states,
+            &mut self.inertial,
+            &mut self.gravity,
+            row,
+        )
+    }
+
+    /// Fills `a` and `g` at every sample of `spline` (two rows at a time,
+    /// an odd last one alone).
     fn fill(&mut self, model: &Model, data: &mut Data, spline: &CubicSpline) -> Result<()> {
         let n = self.dof;
-        for row in 0..self.rows() {
+        let rows = self.rows();
+        let mut row = 0;
+        while row + 1 < rows {
+            self.fill_rows_x2(model, data, spline, row)?;
+            for k in 0..n {
+                self.speed[row * n + k] = self.qd[k].abs();
+                self.speed[(row + 1) * n + k] = self.qd2[k].abs();
+            }
+            row += 2;
+        }
+        if row < rows {
             self.fill_row(model, data, spline, row)?;
             for k in 0..n {
                 self.speed[row * n + k] = self.qd[k].abs();
@@ -665,24 +717,49 @@ fn time_spline_with<P: AsRef<[f64]>>(
     })
 }
 
-/// The largest torque ratio on `grid`'s samples of `spline`, by plain RNEA.
+/// The largest torque ratio on `grid`'s samples of `spline`, by plain RNEA
+/// (its torques alone: [`rnea_torques`]).
 fn check_ratio(
     model: &Model,
     data: &mut Data,
     spline: &CubicSpline,
     grid: &mut TorqueGrid,
 ) -> Result<f64> {
-    let mut tau = vec![0.0; grid.dof];
+    let n = grid.dof;
+    let mut tau = vec![0.0; 2 * n];
     let mut worst: f64 = 0.0;
-    for row in 0..grid.rows() {
+    // Two rows at a time through the batch RNEA (the same torques as one
+    // at a time), an odd last one alone; the ratios in row order.
+    let rows = grid.rows();
+    let mut row = 0;
+    while row + 1 < rows {
+        let (t_a, t_b) = (grid.time(spline, row), grid.time(spline, row + 1));
+        let TorqueGrid {
+            q,
+            qd,
+            qdd,
+            q2,
+            qd2,
+            qdd2,
+            ..
+        } = grid;
+        spline.evaluate(t_a, q, qd, qdd)?;
+        spline.evaluate(t_b, q2, qd2, qdd2)?;
+        let (tau_a, tau_b) = tau.split_at_mut(n);
+        rnea_torques_x2(model, data, [q, q2], [qd, qd2], [qdd, qdd2], [tau_a, tau_b])?;
+        worst = worst.max(ratio_of(model, tau_a));
+        worst = worst.max(ratio_of(model, tau_b));
+        row += 2;
+    }
+    if row < rows {
         spline.evaluate(
             grid.time(spline, row),
             &mut grid.q,
             &mut grid.qd,
             &mut grid.qdd,
         )?;
-        rnea(model, data, &grid.q, &grid.qd, &grid.qdd, &mut tau)?;
-        worst = worst.max(ratio_of(model, &tau));
+        rnea_torques(model, data, &grid.q, &grid.qd, &grid.qdd, &mut tau[..n])?;
+        worst = worst.max(ratio_of(model, &tau[..n]));
     }
     Ok(worst)
 }
