@@ -36,35 +36,17 @@ pub(crate) fn rnea_split_x2(
     inertial: [&mut [f64]; 2],
     gravity: [&mut [f64]; 2],
 ) -> Result<()> {
-    let n = model.dof();
     for lane in 0..2 {
-        check_state(model, data, q[lane])?;
-        check_vector("qd", n, qd[lane])?;
-        check_vector("qdd", n, qdd[lane])?;
-        check_len("tau", n, inertial[lane].len())?;
-        check_len("gravity", n, gravity[lane].len())?;
+        check_len("gravity", model.dof(), gravity[lane].len())?;
     }
-    let mut buffers = std::mem::take(&mut data.cubic);
-    buffers.ready(n);
-    forward_kinematics_unchecked(model, data, q[0]);
-    std::mem::swap(&mut data.body_poses, &mut buffers.poses);
-    std::mem::swap(&mut data.motion_subspaces, &mut buffers.axes);
-    forward_kinematics_unchecked(model, data, q[1]);
-    passes_x2::<true>(
+    two_states::<true>(
         model,
-        [
-            (&buffers.poses, &buffers.axes),
-            (&data.body_poses, &data.motion_subspaces),
-        ],
-        &mut buffers.pair,
-        qd,
-        qdd,
+        data,
+        [q, qd, qdd],
         &Vector3::zeros(),
         inertial,
         gravity,
-    );
-    data.cubic = buffers;
-    Ok(())
+    )
 }
 
 /// [`rnea_torques`] of two states at once (forward kinematics of each,
@@ -79,6 +61,29 @@ pub(crate) fn rnea_torques_x2(
     qdd: [&[f64]; 2],
     tau: [&mut [f64]; 2],
 ) -> Result<()> {
+    two_states::<false>(
+        model,
+        data,
+        [q, qd, qdd],
+        &model.gravity,
+        tau,
+        [&mut [], &mut []],
+    )
+}
+
+/// The two-state calls' common body: checks `q`, `qd`, `qdd` and `tau` of
+/// both states, places the first state's bodies in `data.cubic`'s buffers
+/// and the second's in `data`, and runs [`passes_x2`] with gravity `g`
+/// (`SPLIT`: `tau` gets the inertial torques and `gravity` the gravity
+/// torques, whose lengths the caller checked).
+fn two_states<const SPLIT: bool>(
+    model: &Model,
+    data: &mut Data,
+    [q, qd, qdd]: [[&[f64]; 2]; 3],
+    g: &Vector3<f64>,
+    tau: [&mut [f64]; 2],
+    gravity: [&mut [f64]; 2],
+) -> Result<()> {
     let n = model.dof();
     for lane in 0..2 {
         check_state(model, data, q[lane])?;
@@ -92,7 +97,7 @@ pub(crate) fn rnea_torques_x2(
     std::mem::swap(&mut data.body_poses, &mut buffers.poses);
     std::mem::swap(&mut data.motion_subspaces, &mut buffers.axes);
     forward_kinematics_unchecked(model, data, q[1]);
-    passes_x2::<false>(
+    passes_x2::<SPLIT>(
         model,
         [
             (&buffers.poses, &buffers.axes),
@@ -101,9 +106,9 @@ pub(crate) fn rnea_torques_x2(
         &mut buffers.pair,
         qd,
         qdd,
-        &model.gravity,
+        g,
         tau,
-        [&mut [], &mut []],
+        gravity,
     );
     data.cubic = buffers;
     Ok(())
