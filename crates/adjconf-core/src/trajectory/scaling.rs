@@ -13,25 +13,9 @@ use crate::algorithm::{rnea_split, rnea_split_x2, Data};
 use crate::error::Result;
 use crate::model::Model;
 
-/// The split `τ = a·u + g` of one state of the unscaled motion: writes the
-/// gravity-free torque `a` into `inertial` and the gravity torque `g` into
-/// `gravity` (both of length n).
-pub(crate) fn split_torque(
-    model: &Model,
-    data: &mut Data,
-    q: &[f64],
-    qd: &[f64],
-    qdd: &[f64],
-    inertial: &mut [f64],
-    gravity: &mut [f64],
-) -> Result<()> {
-    // RNEA under zero gravity and the gravity torque at the same pose, in
-    // one pass (the same bits as `rnea_with_gravity` with a zero vector,
-    // then `gravity_torque`).
-    rnea_split(model, data, q, qd, qdd, inertial, gravity)
-}
-
-/// [`split_torque`] of one state into row `row` of row-major `rows × n`
+/// The split `τ = a·u + g` of one state of the unscaled motion
+/// ([`rnea_split`]: `a` the gravity-free torque, `g` the gravity torque)
+/// into row `row` of row-major `rows × n`
 /// buffers `inertial` and `gravity` (n = the state's length), as the cubic's
 /// samples and the spline's timing both store them.
 pub(crate) fn split_torque_row(
@@ -43,7 +27,7 @@ pub(crate) fn split_torque_row(
     row: usize,
 ) -> Result<()> {
     let rows = row * q.len()..(row + 1) * q.len();
-    split_torque(
+    rnea_split(
         model,
         data,
         q,

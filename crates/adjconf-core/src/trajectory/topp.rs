@@ -27,8 +27,8 @@
 //! [`time_optimal`] therefore re-samples the torques densely and, when a
 //! limit is exceeded, tightens the limits by the excess and solves again.
 
-use super::scaling::{ratio_of, split_torque};
-use crate::algorithm::{rnea, rnea_with_gravity, Data};
+use super::scaling::ratio_of;
+use crate::algorithm::{rnea, rnea_split, rnea_with_gravity, Data};
 use crate::cancel::Cancel;
 use crate::error::{check_count, check_positive, Error, Result};
 use crate::model::Model;
@@ -333,7 +333,7 @@ fn path_dynamics(model: &Model, data: &mut Data, path: &dyn JointPath, s: f64) -
     // a = M q' (the gravity-free torque of q̇ = 0, q̈ = q'); b and g are the
     // split of τ(q, q', q'') that the time scaling of the cubic uses.
     rnea_with_gravity(model, data, &q, &zero, &dq, &Vector3::zeros(), &mut a)?;
-    split_torque(model, data, &q, &dq, &ddq, &mut b, &mut g)?;
+    rnea_split(model, data, &q, &dq, &ddq, &mut b, &mut g)?;
     Ok(Dynamics { a, b, g, dq })
 }
 

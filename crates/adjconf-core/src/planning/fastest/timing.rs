@@ -7,10 +7,10 @@ use super::trajectory::{blend_times, FastestTiming, FastestTrajectory, BLEND_CHE
 #[cfg(doc)]
 use super::verify::CHECK_PER_INTERVAL;
 use super::verify::{verify, CurveClearances, MotionCheck, Verified};
-use crate::algorithm::Data;
+use crate::algorithm::{rnea_split, Data};
 use crate::error::{Error, Result};
 use crate::model::Model;
-use crate::trajectory::scaling::{largest_u, split_torque};
+use crate::trajectory::scaling::largest_u;
 use crate::trajectory::{time_optimal, BSplinePath, ToppSettings};
 
 /// A candidate trajectory, timed but not yet checked, or the note that
@@ -235,7 +235,7 @@ pub(super) fn largest_blend_u(
     for (j, &tau) in times.iter().enumerate() {
         let basis = timed_basis(path, tau);
         path.evaluate_with(&basis, &mut q, &mut c1, &mut c2);
-        split_torque(
+        rnea_split(
             model,
             data,
             &q,
