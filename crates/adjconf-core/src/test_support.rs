@@ -1,6 +1,26 @@
 //! What the unit tests share.
 
-use crate::model::Model;
+use crate::algorithm::Motion;
+use crate::model::{Model, Pose};
+
+/// A pose's rotation (column by column) then translation, as bits: two
+/// poses are equal to the bit when these are.
+pub(crate) fn pose_bits(p: &Pose) -> Vec<u64> {
+    p.rotation
+        .iter()
+        .chain(p.translation.iter())
+        .map(|x| x.to_bits())
+        .collect()
+}
+
+/// A motion's angular then linear part, as bits.
+pub(crate) fn motion_bits(m: &Motion) -> Vec<u64> {
+    m.angular
+        .iter()
+        .chain(m.linear.iter())
+        .map(|x| x.to_bits())
+        .collect()
+}
 
 /// A seeded xorshift stream of uniform numbers in `[0, 1)`: random
 /// configurations and clouds that are the same on every run and machine.

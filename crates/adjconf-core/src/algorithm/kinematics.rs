@@ -52,16 +52,7 @@ pub(crate) fn forward_kinematics_through_with_trig(
     joints: usize,
     trig: &[(f64, f64)],
 ) -> Result<()> {
-    check_state(model, data, q)?;
-    let joints = joints.min(model.dof());
-    if trig.len() < joints {
-        return Err(crate::error::Error::invalid(
-            "trig",
-            format!("needs {joints} entries, got {}", trig.len()),
-        ));
-    }
-    forward_kinematics_first(model, data, q, joints, |i, _| trig[i]);
-    Ok(())
+    forward_kinematics_resumed_with_trig(model, data, q, 0, joints, trig)
 }
 
 /// Each revolute joint's `(sin q_i, cos q_i)` kept with the angle it was
@@ -308,7 +299,7 @@ pub fn frame_pose(data: &Data, body: usize, placement: &Pose) -> Pose {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::test_support::{random_configuration, uniform};
+    use crate::test_support::{motion_bits, pose_bits, random_configuration, uniform};
 
     /// Forward kinematics through the first joints with their sines and
     /// cosines given places those bodies and axes exactly as the full pass.
@@ -324,13 +315,6 @@ mod tests {
                 forward_kinematics(&model, &mut full, &q).unwrap();
                 forward_kinematics_through_with_trig(&model, &mut first, &q, joints, &trig)
                     .unwrap();
-                let pose_bits = |p: &Pose| -> Vec<u64> {
-                    p.rotation
-                        .iter()
-                        .chain(p.translation.iter())
-                        .map(|x| x.to_bits())
-                        .collect()
-                };
                 for b in 0..=joints {
                     assert_eq!(
                         pose_bits(&first.body_poses[b]),
@@ -339,15 +323,11 @@ mod tests {
                     );
                 }
                 for j in 0..joints {
-                    let (a, b) = (&first.motion_subspaces[j], &full.motion_subspaces[j]);
-                    for (x, y) in a
-                        .angular
-                        .iter()
-                        .chain(&a.linear)
-                        .zip(b.angular.iter().chain(&b.linear))
-                    {
-                        assert_eq!(x.to_bits(), y.to_bits());
-                    }
+                    assert_eq!(
+                        motion_bits(&first.motion_subspaces[j]),
+                        motion_bits(&full.motion_subspaces[j]),
+                        "joint {j}"
+                    );
                 }
                 assert!(forward_kinematics_through_with_trig(
                     &model,
@@ -425,14 +405,7 @@ mod tests {
                         .iter()
                         .zip(&full.motion_subspaces)
                     {
-                        for (x, y) in a
-                            .angular
-                            .iter()
-                            .chain(&a.linear)
-                            .zip(b.angular.iter().chain(&b.linear))
-                        {
-                            assert_eq!(x.to_bits(), y.to_bits());
-                        }
+                        assert_eq!(motion_bits(a), motion_bits(b));
                     }
                 }
             }

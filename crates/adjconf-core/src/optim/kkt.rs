@@ -352,26 +352,21 @@ mod tests {
         let (grad, d, c_eq, c_ineq) = (draw(n), draw(n), draw(m_e), draw(m_i));
         let (lambda_eq, lambda_ineq) = (draw(m_e), draw(m_i));
         let (nu_eq, nu_ineq) = (draw(m_e), draw(m_i));
-        let (mut dense, mut sparse) = (vec![0.0; n], vec![0.0; n]);
-        lagrangian_gradient(
-            &grad,
-            &jac_eq,
-            &jac_ineq,
-            &lambda_eq,
-            &lambda_ineq,
-            &mut dense,
-            None,
-        );
+        let gradient = |p| {
+            let mut out = vec![0.0; n];
+            lagrangian_gradient(
+                &grad,
+                &jac_eq,
+                &jac_ineq,
+                &lambda_eq,
+                &lambda_ineq,
+                &mut out,
+                p,
+            );
+            out
+        };
         let p = Some(&pattern);
-        lagrangian_gradient(
-            &grad,
-            &jac_eq,
-            &jac_ineq,
-            &lambda_eq,
-            &lambda_ineq,
-            &mut sparse,
-            p,
-        );
+        let (dense, sparse) = (gradient(None), gradient(p));
         for j in 0..n {
             assert_eq!(dense[j].to_bits(), sparse[j].to_bits(), "column {j}");
         }

@@ -594,8 +594,7 @@ enum Exclusion {
 mod pose_trig_tests {
     use super::*;
     use crate::algorithm::forward_kinematics_through_with_trig;
-    use crate::model::Pose;
-    use crate::test_support::uniform;
+    use crate::test_support::{motion_bits, pose_bits, uniform};
 
     /// The kept sines and cosines are `sin_cos` of the angle asked for, and
     /// the robot placed from the first changed joint on is the pass from
@@ -613,13 +612,6 @@ mod pose_trig_tests {
             let (mut data, mut fresh) = (Data::new(&model), Data::new(&model));
             let mut draw = uniform(23);
             let mut q = vec![0.0; n];
-            let bits = |p: &Pose| -> Vec<u64> {
-                p.rotation
-                    .iter()
-                    .chain(p.translation.iter())
-                    .map(|x| x.to_bits())
-                    .collect()
-            };
             for step in 0..3000 {
                 let pose = step % MOTION_POSES.len();
                 let j = (draw() * joints as f64) as usize;
@@ -643,18 +635,16 @@ mod pose_trig_tests {
                 forward_kinematics_through_with_trig(&model, &mut fresh, &q, joints, &sin_cos)
                     .unwrap();
                 for b in 0..=joints {
-                    assert_eq!(bits(&placed.body_poses[b]), bits(&fresh.body_poses[b]));
+                    assert_eq!(
+                        pose_bits(&placed.body_poses[b]),
+                        pose_bits(&fresh.body_poses[b])
+                    );
                 }
                 for i in 0..joints {
-                    let (a, b) = (&placed.motion_subspaces[i], &fresh.motion_subspaces[i]);
-                    for (x, y) in a
-                        .angular
-                        .iter()
-                        .chain(&a.linear)
-                        .zip(b.angular.iter().chain(&b.linear))
-                    {
-                        assert_eq!(x.to_bits(), y.to_bits());
-                    }
+                    assert_eq!(
+                        motion_bits(&placed.motion_subspaces[i]),
+                        motion_bits(&fresh.motion_subspaces[i])
+                    );
                 }
             }
         }
