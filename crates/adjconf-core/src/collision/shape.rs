@@ -13,9 +13,12 @@
 //! (exact on polytopes) and, when the cores overlap, the exact depth by
 //! separating axes when one side is a hull or box and the other a box, a
 //! segment or a point ([`box_penetration`]) or by the faces of a large box
-//! ([`box_face_penetration`]), else parry's EPA.
+//! ([`box_face_penetration`]), else the project's EPA from GJK's final
+//! tetrahedron ([`own_epa`]: two overlapping hulls), parry's EPA for the
+//! degenerate overlaps that one declines.
 
 use super::hull::Hull;
+use super::kernel::epa as own_epa;
 use super::kernel::gjk as own_gjk;
 use super::kernel::{
     any_normal, box_face_penetration, box_penetration, segment_box, segment_parallelogram,
@@ -186,12 +189,14 @@ impl ContactStart {
 }
 
 /// The overlap solvers' buffers, kept by the caller between queries:
-/// EPA's (parry's `contact_support_map_support_map` builds a new EPA,
-/// several vectors and a heap, at every overlapping pair) and the face
-/// plane distances of the separating-axis depth ([`box_penetration`]).
+/// the EPAs' (the project's and parry's, whose
+/// `contact_support_map_support_map` builds a new EPA, several vectors and
+/// a heap, at every overlapping pair) and the face plane distances of the
+/// separating-axis depth ([`box_penetration`]).
 #[derive(Default)]
 pub(crate) struct EpaBuffers {
     epa: EPA,
+    own: own_epa::EpaScratch,
     facets: FacetScratch,
 }
 
@@ -294,8 +299,10 @@ fn contact_in_world(
 
 /// [`support_contact`] with the project's own GJK ([`own_gjk::distance`]:
 /// rotation matrices, Ericson's simplex regions) instead of parry's, for
-/// the pairs of a box or hull part; the overlap depth as there (separating
-/// axes of `sides`, else parry's EPA from GJK's final simplex). The same
+/// the pairs of a box or hull part; the overlap depth by separating axes of
+/// `sides`, else the project's EPA from GJK's final simplex
+/// ([`own_epa::penetration`]: within 1e-10 m of the exact depth), else —
+/// when that one declines a degenerate overlap — parry's EPA. The same
 /// warm start: `warm`'s simplex at the new pose, updated after.
 fn own_support_contact<G1, G2>(
     iso1: &Isometry3<f64>,
@@ -346,6 +353,15 @@ where
             {
                 return Some(c);
             }
+            if let Some(p) = own_epa::penetration(g1, g2, &frame, &simplex, &mut warm.epa.own) {
+                return Some(CoreContact {
+                    dist: -p.depth,
+                    robot: iso1 * p.on_a,
+                    obstacle: iso1 * p.on_b,
+                    normal: iso1 * p.normal,
+                });
+            }
+            // A degenerate case of the own EPA (see its module): parry's.
             let mut voronoi = VoronoiSimplex::new();
             let vertices = &simplex.vertices[..simplex.count];
             voronoi.reset(CSOPoint::new(vertices[0].a, vertices[0].b));

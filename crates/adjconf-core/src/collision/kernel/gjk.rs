@@ -276,7 +276,7 @@ impl Simplex {
 
 /// The support vertex of `A − B` along `dir` (first frame).
 #[inline]
-fn support<G1, G2>(g1: &G1, g2: &G2, frame: &Frame, dir: &Vector3<f64>) -> SimplexVertex
+pub(crate) fn support<G1, G2>(g1: &G1, g2: &G2, frame: &Frame, dir: &Vector3<f64>) -> SimplexVertex
 where
     G1: SupportMap + ?Sized,
     G2: SupportMap + ?Sized,

@@ -26,6 +26,7 @@
 //! is where EPA, which needs a volume, used to give up.
 
 mod cuboid;
+pub(crate) mod epa;
 pub(crate) mod gjk;
 mod parallelogram;
 mod polytope;
