@@ -5,10 +5,11 @@
 //! obstacle kind, or against another part) how many pairs per pose are
 //! exact, how many of those overlap, and their distances.
 //!
-//! `cargo run --release -p adjconf --example profile_panda_clearance [-- SET [SECONDS]]`
+//! `cargo run --release -p adjconf --example profile_panda_clearance [-- SET [SECONDS | Nx]]`
 //! with `SET` one of `zero` (±1.2 rad about zero, default), `limits` (spread
 //! over the joint limits); loops the query for `SECONDS` of CPU time (default
-//! 3) and prints the CPU time per query, e.g. under `perf record`.
+//! 3), or exactly `N` times over the set (`Nx`, for callgrind), and prints
+//! the CPU time per query, e.g. under `perf record`.
 
 #[path = "../../../benches/support/cpu.rs"]
 mod cpu;
@@ -28,6 +29,12 @@ fn process_cpu() -> f64 {
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let set = args.first().map_or("zero", String::as_str);
+    // `SECONDS` of CPU time, or `Nx`: exactly N rounds of the pose set (the
+    // same work in every run, for instruction counts under callgrind).
+    let rounds: Option<usize> = args
+        .get(1)
+        .and_then(|s| s.strip_suffix('x'))
+        .and_then(|s| s.parse().ok());
     let seconds: f64 = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(3.0);
     let model = Model::panda();
     let obstacles = panda_scene::obstacles();
@@ -99,7 +106,7 @@ fn main() {
     }
     let start = process_cpu();
     let mut queries = 0usize;
-    while process_cpu() - start < seconds {
+    while rounds.map_or(process_cpu() - start < seconds, |n| queries < n * qs.len()) {
         for q in &qs {
             clearance_within(&model, &mut data, &scene, q, 0.1, &mut out).expect("a query");
         }

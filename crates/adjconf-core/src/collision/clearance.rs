@@ -73,6 +73,10 @@ pub struct Clearances {
     /// nearby poses), and EPA's reused buffers.
     starts: Vec<ContactStart>,
     epa: EpaBuffers,
+    /// Per pair, the joints that move it ([`Scene::moving_joints`], as
+    /// `start..end`), set with the pair at each query for the gradient
+    /// pass that follows.
+    moving: Vec<[usize; 2]>,
     /// Each part's bounding shapes placed at the query's pose (once per
     /// part, not once per pair), for [`clearance_within`]'s screening.
     placed: Vec<PlacedPart>,
@@ -109,6 +113,7 @@ impl Clearances {
             exact: vec![true; p],
             starts: vec![ContactStart::none(); p],
             epa: EpaBuffers::default(),
+            moving: vec![[0, 0]; p],
             placed: vec![PlacedPart::EMPTY; scene.parts().len()],
         }
     }
@@ -376,6 +381,11 @@ fn clearance_screened(
         scene.parts().len(),
         out.placed.len(),
     )?;
+    crate::error::check_len(
+        "clearances (built for another scene)",
+        scene.pair_count(),
+        out.moving.len(),
+    )?;
     let (m, pairs, dof) = (scene.obstacles().len(), scene.pair_count(), model.dof());
     if out.gradient.shape() != (pairs, dof) {
         return Err(Error::invalid(
@@ -392,8 +402,6 @@ fn clearance_screened(
     if within < f64::INFINITY {
         place_bounds(scene, data, &mut out.placed);
     }
-    // Column-major P × n: entry (k, j) is at j·P + k.
-    let gradient = out.gradient.as_mut_slice();
     for part in 0..scene.parts().len() {
         let robot = scene.robot_core(data, part);
         // Joints at or after the part's body do not move it.
@@ -414,13 +422,7 @@ fn clearance_screened(
                 },
             };
             out.exact[k] = exact;
-            for j in 0..moving {
-                let column = point_jacobian_column(data, j, &c.witness_robot);
-                gradient[j * pairs + k] = -c.normal.dot(&column);
-            }
-            for j in moving..dof {
-                gradient[j * pairs + k] = 0.0;
-            }
+            out.moving[k] = [0, moving];
             out.pairs[k] = c;
         }
     }
@@ -440,15 +442,26 @@ fn clearance_screened(
         };
         out.exact[k] = exact;
         let moving = scene.moving_joints(c.part, c.obstacle);
-        for j in 0..dof {
-            gradient[j * pairs + k] = if moving.contains(&j) {
+        out.moving[k] = [moving.start, moving.end];
+        out.pairs[k] = c;
+    }
+    // The gradients, `−n·J_p` per pair, a joint at a time: the gradient is
+    // column-major (P × n, entry (k, j) at j·P + k), so each joint's column
+    // is written in order, with that joint's motion subspace loaded once.
+    for (j, column) in out
+        .gradient
+        .as_mut_slice()
+        .chunks_exact_mut(pairs)
+        .enumerate()
+    {
+        for ((g, c), &[start, end]) in column.iter_mut().zip(&out.pairs).zip(&out.moving) {
+            *g = if start <= j && j < end {
                 -c.normal
                     .dot(&point_jacobian_column(data, j, &c.witness_robot))
             } else {
                 0.0
             };
         }
-        out.pairs[k] = c;
     }
     Ok(())
 }
@@ -706,4 +719,73 @@ fn warm_of<'w>(
 pub fn in_collision(model: &Model, data: &mut Data, scene: &Scene, q: &[f64]) -> Result<bool> {
     Ok(min_clearance(model, data, scene, q, -COLLISION_TOLERANCE)?
         .is_some_and(|c| c.distance < -COLLISION_TOLERANCE))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::collision::Obstacle;
+
+    /// The gradient as the query wrote it before the joint-by-joint pass,
+    /// kept verbatim: per pair, `−n·J_p` in its moving joints, 0 elsewhere.
+    fn per_pair_gradient(scene: &Scene, data: &Data, out: &Clearances) -> DMatrix<f64> {
+        let (pairs, dof) = (scene.pair_count(), scene.dof());
+        let mut g = DMatrix::zeros(pairs, dof);
+        let gradient = g.as_mut_slice();
+        for k in 0..pairs {
+            let c = &out.pairs[k];
+            let moving = scene.moving_joints(c.part, c.obstacle);
+            for j in 0..dof {
+                gradient[j * pairs + k] = if moving.contains(&j) {
+                    -c.normal
+                        .dot(&point_jacobian_column(data, j, &c.witness_robot))
+                } else {
+                    0.0
+                };
+            }
+        }
+        g
+    }
+
+    /// The joint-by-joint gradient pass equals the per-pair loops bit for
+    /// bit (the same expression per entry), for `clearance` and
+    /// `clearance_within` (exact and bounded pairs), on the Panda among
+    /// obstacles with self-collision and on the PUMA's capsules.
+    #[test]
+    fn gradient_pass_equals_the_per_pair_loops_bit_for_bit() {
+        let obstacles = vec![
+            Obstacle::Sphere {
+                center: Vector3::new(0.45, 0.2, 0.5),
+                radius: 0.08,
+            },
+            Obstacle::Box {
+                center: Vector3::new(0.5, -0.3, 0.15),
+                half_extents: Vector3::new(0.1, 0.15, 0.15),
+                rpy: [0.0, 0.0, 0.3],
+            },
+            Obstacle::Capsule {
+                from: Vector3::new(-0.5, 0.5, 0.2),
+                to: Vector3::new(0.5, 0.5, 0.9),
+                radius: 0.04,
+            },
+        ];
+        let mut rand = crate::test_support::uniform(0x2545_f491_4f6c_dd1d);
+        let mut compared = 0;
+        for model in [Model::panda(), Model::puma560()] {
+            let scene = Scene::new(&model, &obstacles).unwrap();
+            let mut data = Data::new(&model);
+            let mut out = Clearances::new(&scene);
+            for k in 0..60 {
+                let q: Vec<f64> = (0..model.dof()).map(|_| 3.0 * rand() - 1.5).collect();
+                let within = [f64::INFINITY, 0.1, 0.25][k % 3];
+                clearance_within(&model, &mut data, &scene, &q, within, &mut out).unwrap();
+                let want = per_pair_gradient(&scene, &data, &out);
+                for (g, w) in out.gradient.iter().zip(want.iter()) {
+                    assert_eq!(g.to_bits(), w.to_bits(), "pose {k}");
+                }
+                compared += 1;
+            }
+        }
+        assert_eq!(compared, 120);
+    }
 }
