@@ -403,7 +403,9 @@ fn clearance_screened(
         place_bounds(scene, data, &mut out.placed);
     }
     for part in 0..scene.parts().len() {
-        let robot = scene.robot_core(data, part);
+        // The part's world core, placed at its first exact pair (most
+        // parts' pairs are all screened or fixed at a given pose).
+        let mut robot = None;
         // Joints at or after the part's body do not move it.
         let moving = scene.parts()[part].body.min(dof);
         for obstacle in 0..m {
@@ -417,7 +419,8 @@ fn clearance_screened(
                             start: &mut out.starts[k],
                             epa: &mut out.epa,
                         };
-                        (core_clearance(scene, &robot, part, obstacle, warm), true)
+                        let robot = robot.get_or_insert_with(|| scene.robot_core(data, part));
+                        (core_clearance(scene, robot, part, obstacle, warm), true)
                     }
                 },
             };
