@@ -33,8 +33,9 @@
 //! instead.
 
 use super::clearance::{PairClearance, PairStarts};
+use super::motion_check::{part_bodies, poses_plainly_supported};
 use super::Scene;
-use crate::algorithm::{forward_kinematics, Data};
+use crate::algorithm::{forward_kinematics_kept_trig, Data, KeptTrig};
 use crate::error::{check_len, Error, Result};
 use crate::model::{JointKind, Model};
 use crate::trajectory::SplinePiece;
@@ -238,10 +239,18 @@ fn line_advancement(
 /// shape value) and the part that sets it: the least over the moving parts
 /// of each part's longest step that keeps it within its `allowance` (its
 /// chain bound `allowance/V_i`, or its bound at the pose when that allows
-/// more, `local`). The parts are visited by ascending chain step (picked
-/// one by one, into `order`): a part's step is at least its chain step, so
-/// once a chain step reaches the shortest step so far no later part can
-/// shorten it, and their bounds at the pose are not needed.
+/// more, `local`). The parts are visited by ascending chain step (ties by
+/// index), `order` the caller's buffer: a part's step is at least its
+/// chain step, so once a chain step reaches the shortest step so far no
+/// later part can shorten it, and their bounds at the pose are not needed.
+///
+/// The visit is [`line_step_by_selection`]'s, without picking the parts
+/// one by one: the first part (the least chain step) sets a step, and
+/// only the parts whose chain steps lie below it can be visited after it
+/// (a chain step at or above it ends the visit, and, without NaN, every
+/// chain step after it in the order is at or above it too); those few are
+/// sorted. With a NaN chain step (which `>=` never ends the visit at) the
+/// selection itself is run.
 fn line_step(
     scene: &Scene,
     data: &Data,
@@ -251,11 +260,76 @@ fn line_step(
     order: &mut Vec<(f64, usize)>,
 ) -> (f64, Option<usize>) {
     order.clear();
-    order.extend(
-        (0..speed.len())
-            .filter(|&i| speed[i] > 0.0)
-            .map(|i| (allowance[i] / speed[i], i)),
-    );
+    let mut nan = false;
+    // The least chain step (the first part on a tie: the parts come in
+    // ascending index).
+    let mut least: Option<(f64, usize)> = None;
+    for (i, (&v, &room)) in speed.iter().zip(allowance).enumerate() {
+        if v > 0.0 {
+            let chain = room / v;
+            nan |= chain.is_nan();
+            order.push((chain, i));
+            if least.is_none_or(|(c, _)| chain.total_cmp(&c).is_lt()) {
+                least = Some((chain, i));
+            }
+        }
+    }
+    if nan {
+        return line_step_by_selection(scene, data, speed, local, allowance, order);
+    }
+    let ascending = |a: &(f64, usize), b: &(f64, usize)| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1));
+    let Some(first) = least else {
+        return (f64::INFINITY, None);
+    };
+    let mut step = f64::INFINITY;
+    let mut owner = None;
+    let mut visit = |(chain, i): (f64, usize), step: &mut f64| -> bool {
+        if chain >= *step {
+            return false;
+        }
+        let part = match local {
+            Some(local) => chain.max(local.step(scene, data, i, allowance[i])),
+            None => chain,
+        };
+        if part < *step {
+            *step = part;
+            owner = Some(i);
+        }
+        true
+    };
+    if visit(first, &mut step) {
+        // (The first part itself is not below its own chain step.)
+        // (Compacted in place: `retain` costs more on these few entries.)
+        let mut kept = 0;
+        for r in 0..order.len() {
+            let (chain, i) = order[r];
+            if chain < step && i != first.1 {
+                order[kept] = (chain, i);
+                kept += 1;
+            }
+        }
+        order.truncate(kept);
+        order.sort_unstable_by(ascending);
+        for &next in order.iter() {
+            if !visit(next, &mut step) {
+                break;
+            }
+        }
+    }
+    (step, owner)
+}
+
+/// [`line_step`] by picking the parts one by one in ascending order of
+/// their chain steps from `order` (each `(allowance/V_i, i)`, consumed).
+fn line_step_by_selection(
+    scene: &Scene,
+    data: &Data,
+    speed: &[f64],
+    local: Option<&LocalSpeed>,
+    allowance: &[f64],
+    order: &mut Vec<(f64, usize)>,
+) -> (f64, Option<usize>) {
+    debug_assert_eq!(order.len(), speed.iter().filter(|&&v| v > 0.0).count());
     let mut step = f64::INFINITY;
     let mut owner = None;
     // The shortest chain step left (the first part on a tie).
@@ -735,30 +809,29 @@ fn advance(
     let mut pairs = CarriedPairs::new(scene, every_pair);
     let mut allowance = vec![0.0; scene.parts().len() + scene.self_pairs().len()];
     let mut q = vec![0.0; model.dof()];
-    let mut order = Vec::with_capacity(scene.parts().len());
+    let mut order = Vec::with_capacity(allowance.len());
+    // A joint that does not move keeps its angle's bits, and so its sine
+    // and cosine, at every pose.
+    let mut trig = KeptTrig::new(model);
+    let bodies = part_bodies(scene);
     let mut x = 0.0;
     loop {
         let s = pose(x, &mut q);
-        forward_kinematics(model, data, &q)?;
-        scene.check_poses(data)?;
+        forward_kinematics_kept_trig(model, data, &q, &mut trig)?;
+        if !poses_plainly_supported(data, &bodies) {
+            scene.check_poses(data)?;
+        }
         result.poses += 1;
-        pairs.carry(scene, data, &moved, x);
         // The pair with the least bound first (it is usually the pose's
         // minimum, which then screens the others), then every pair whose
         // bound does not stand above the running minimum.
-        let mut first = None;
-        for k in 0..pairs.value.len() {
-            if first.is_none_or(|f: usize| pairs.value[k] < pairs.value[f]) {
-                first = Some(k);
-            }
-        }
+        let first = pairs.carry(scene, data, &moved, x);
         if let Some(k) = first {
             pairs.evaluate(scene, data, k, x, s, &mut result);
         }
         for k in 0..pairs.value.len() {
             // (A NaN bound proves nothing: evaluated.)
-            let stands =
-                pairs.value[k].partial_cmp(&result.distance) == Some(std::cmp::Ordering::Greater);
+            let stands = pairs.value[k] > result.distance;
             if !pairs.known[k] && !stands {
                 pairs.evaluate(scene, data, k, x, s, &mut result);
             }
@@ -880,25 +953,34 @@ impl CarriedPairs {
     /// Every pair's lower bound at the pose `x` (robot placed in `data`):
     /// its anchor carried by its parts' motion since; a pair without one
     /// takes its closed-form bound here (a hull or box pair; the others,
-    /// whose kernels cost no more than a bound, stay at `−∞`).
+    /// whose kernels cost no more than a bound, stay at `−∞`). Returns the
+    /// pair with the least bound (the first on a tie; the first pair when
+    /// the first bound is NaN), `None` without pairs.
     fn carry(
         &mut self,
         scene: &Scene,
         data: &Data,
         moved: &impl Fn(usize, f64, f64) -> f64,
         x: f64,
-    ) {
-        for k in 0..self.value.len() {
-            self.known[k] = false;
-            let mover = self.mover[k];
-            let (b, x0) = self.anchor[k];
-            self.value[k] = if self.every {
+    ) -> Option<usize> {
+        let mut first: Option<(usize, f64)> = None;
+        let every = self.every;
+        for (k, ((value, known), (anchor, &mover))) in self
+            .value
+            .iter_mut()
+            .zip(&mut self.known)
+            .zip(self.anchor.iter_mut().zip(&self.mover))
+            .enumerate()
+        {
+            *known = false;
+            let (b, x0) = *anchor;
+            *value = if every {
                 f64::NEG_INFINITY
             } else if b == f64::NEG_INFINITY {
                 let (part, obstacle) = scene.pair(k);
                 if scene.pair_has_polytope(part, obstacle) {
                     let bound = scene.pair_lower_bound(data, part, obstacle);
-                    self.anchor[k] = (bound, x);
+                    *anchor = (bound, x);
                     bound - CARRIED_SLACK
                 } else {
                     f64::NEG_INFINITY
@@ -906,7 +988,11 @@ impl CarriedPairs {
             } else {
                 b - moved(mover, x0, x) - CARRIED_SLACK
             };
+            if first.is_none_or(|(_, least)| *value < least) {
+                first = Some((k, *value));
+            }
         }
+        first.map(|(k, _)| k)
     }
 
     /// Evaluates pair `k` exactly at the pose `x` (reported as `s`),
@@ -944,8 +1030,44 @@ impl CarriedPairs {
     /// records, per mover, the least allowance its exact values alone give
     /// (an allowance set by a bound is below it).
     fn allowances(&mut self, floor: f64, allowance: &mut [f64]) {
-        for p in 0..allowance.len() {
-            self.refresh(p, floor, allowance);
+        // Mover by mover as `refresh` takes them (the same minima in the
+        // same order), the parts' pairs by chunks of `M`.
+        let (m, parts) = (self.obstacles, self.n_parts);
+        let (part_rooms, pair_rooms) = allowance.split_at_mut(parts);
+        let (part_exact, pair_exact) = self.exact.split_at_mut(parts);
+        if m == 0 {
+            part_rooms.fill(f64::INFINITY);
+            part_exact.fill(f64::INFINITY);
+        } else {
+            for ((room, exact), (values, known)) in part_rooms.iter_mut().zip(part_exact).zip(
+                self.value[..parts * m]
+                    .chunks_exact(m)
+                    .zip(self.known[..parts * m].chunks_exact(m)),
+            ) {
+                let (mut low, mut low_exact) = (f64::INFINITY, f64::INFINITY);
+                for (&value, &known) in values.iter().zip(known) {
+                    let r = value - floor;
+                    low = low.min(r);
+                    if known {
+                        low_exact = low_exact.min(r);
+                    }
+                }
+                *room = low;
+                *exact = low_exact;
+            }
+        }
+        for ((room, exact), (&value, &known)) in pair_rooms
+            .iter_mut()
+            .zip(pair_exact)
+            .zip(self.value[parts * m..].iter().zip(&self.known[parts * m..]))
+        {
+            let r = value - floor;
+            *room = f64::INFINITY.min(r);
+            *exact = if known {
+                f64::INFINITY.min(r)
+            } else {
+                f64::INFINITY
+            };
         }
     }
 
@@ -1018,6 +1140,7 @@ impl CarriedPairs {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::algorithm::forward_kinematics;
     use crate::collision::Obstacle;
     use crate::scenario::{builtin, Scenario};
     use crate::test_support::random_motion;
@@ -1239,6 +1362,159 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// A number of the kinds that decide orders and minima: a repeat of an
+    /// earlier one (ties), a signed zero, an infinity, a NaN, or a plain
+    /// value (`pool` the earlier ones).
+    fn awkward(uniform: &mut impl FnMut() -> f64, pool: &mut Vec<f64>, nan: bool) -> f64 {
+        let pick = uniform();
+        let x = if pick < 0.15 && !pool.is_empty() {
+            pool[(uniform() * pool.len() as f64) as usize % pool.len()]
+        } else if pick < 0.2 {
+            0.0
+        } else if pick < 0.25 {
+            -0.0
+        } else if pick < 0.28 {
+            f64::INFINITY
+        } else if pick < 0.3 {
+            f64::NEG_INFINITY
+        } else if pick < 0.32 && nan {
+            f64::NAN
+        } else {
+            0.02 * (2.0 * uniform() - 1.0) + 0.01
+        };
+        pool.push(x);
+        x
+    }
+
+    /// The line's step without the one-by-one picking is the picking's
+    /// (`line_step_by_selection`, the visit as it was): the same step to
+    /// the bit and the same part, with and without the bounds at the pose,
+    /// on allowances with ties, signed zeros, infinities and NaN, and
+    /// parts that do not move.
+    #[test]
+    fn the_line_step_is_the_selections() {
+        let mut uniform = crate::test_support::uniform(0x3c6e_f372_fe94_f82b);
+        let obstacle = Obstacle::Sphere {
+            center: Vector3::new(0.5, 0.0, 0.4),
+            radius: 0.05,
+        };
+        let (mut compared, mut owned, mut with_nan) = (0, 0, 0);
+        for model in [Model::ur5(), Model::panda()] {
+            let scene = Scene::new(&model, std::slice::from_ref(&obstacle)).unwrap();
+            let n = model.dof();
+            let mut data = Data::new(&model);
+            let (mut order, mut picked) = (Vec::new(), Vec::new());
+            for trial in 0..400 {
+                let q0: Vec<f64> = (0..n).map(|_| 3.0 * (2.0 * uniform() - 1.0)).collect();
+                let dq: Vec<f64> = (0..n)
+                    .map(|j| {
+                        if uniform() < 0.2 && j > 0 {
+                            0.0
+                        } else {
+                            0.6 * (2.0 * uniform() - 1.0)
+                        }
+                    })
+                    .collect();
+                let q1: Vec<f64> = q0.iter().zip(&dq).map(|(a, d)| a + d).collect();
+                let line =
+                    LineMotion::new(&model, &data, &scene, &q0, &q1, &MotionOptions::default())
+                        .unwrap();
+                let local = LocalSpeed::new(&model, &line.movers, &line.levers, &line.dq);
+                forward_kinematics(&model, &mut data, &q0).unwrap();
+                let mut pool = Vec::new();
+                let nan = trial % 4 == 0;
+                let allowance: Vec<f64> = (0..line.speed.len())
+                    .map(|_| awkward(&mut uniform, &mut pool, nan))
+                    .collect();
+                with_nan += usize::from(allowance.iter().any(|a| a.is_nan()));
+                for local in [Some(&local), None] {
+                    let got = line_step(&scene, &data, &line.speed, local, &allowance, &mut order);
+                    picked.clear();
+                    picked.extend(
+                        (0..line.speed.len())
+                            .filter(|&i| line.speed[i] > 0.0)
+                            .map(|i| (allowance[i] / line.speed[i], i)),
+                    );
+                    let want = line_step_by_selection(
+                        &scene,
+                        &data,
+                        &line.speed,
+                        local,
+                        &allowance,
+                        &mut picked,
+                    );
+                    assert_eq!(got.0.to_bits(), want.0.to_bits(), "{got:?} {want:?}");
+                    assert_eq!(got.1, want.1);
+                    compared += 1;
+                    owned += usize::from(want.1.is_some());
+                }
+            }
+        }
+        assert!(compared >= 1600 && owned * 2 > compared && with_nan > 50);
+    }
+
+    /// The allowances of every mover at once, and the least carried bound
+    /// of a pose, are those of the code they replaced: `refresh` mover by
+    /// mover, and the first least value of a pass over the pairs (the
+    /// first pair when its value is NaN), to the bit, on values with ties,
+    /// signed zeros, infinities and NaN.
+    #[test]
+    fn allowances_and_the_least_bound_are_the_pairwise_ones() {
+        let mut uniform = crate::test_support::uniform(0xa54f_f53a_5f1d_36f1);
+        let mut checked = 0;
+        for (name, text) in builtin() {
+            if !(name.starts_with("ur5") || name.starts_with("panda")) {
+                continue;
+            }
+            let scenario = Scenario::from_toml_str(text, None).unwrap();
+            let scene = scenario.scene().unwrap();
+            if scene.pair_count() == 0 {
+                continue;
+            }
+            let mut data = Data::new(&scenario.model);
+            forward_kinematics(&scenario.model, &mut data, &vec![0.0; scenario.model.dof()])
+                .unwrap();
+            let movers = scene.parts().len() + scene.self_pairs().len();
+            for _ in 0..200 {
+                let mut pairs = CarriedPairs::new(&scene, false);
+                let mut pool = Vec::new();
+                // Carried bounds: every anchor set, moved by an awkward amount.
+                for anchor in pairs.anchor.iter_mut() {
+                    let b = awkward(&mut uniform, &mut pool, true);
+                    *anchor = (if b == f64::NEG_INFINITY { 0.0 } else { b }, 0.0);
+                }
+                let moves: Vec<f64> = (0..movers)
+                    .map(|_| awkward(&mut uniform, &mut pool, true).abs())
+                    .collect();
+                let first = pairs.carry(&scene, &data, &|i, _, _| moves[i], 0.5);
+                let mut want = None;
+                for k in 0..pairs.value.len() {
+                    if want.is_none_or(|f: usize| pairs.value[k] < pairs.value[f]) {
+                        want = Some(k);
+                    }
+                }
+                assert_eq!(first, want);
+                for known in pairs.known.iter_mut() {
+                    *known = uniform() < 0.5;
+                }
+                let floor = awkward(&mut uniform, &mut pool, false);
+                let mut got = vec![0.0; movers];
+                pairs.allowances(floor, &mut got);
+                let got_exact = pairs.exact.clone();
+                let mut want = vec![0.0; movers];
+                for p in 0..movers {
+                    pairs.refresh(p, floor, &mut want);
+                }
+                for p in 0..movers {
+                    assert_eq!(got[p].to_bits(), want[p].to_bits(), "{name} mover {p}");
+                    assert_eq!(got_exact[p].to_bits(), pairs.exact[p].to_bits());
+                }
+                checked += 1;
+            }
+        }
+        assert!(checked >= 400, "{checked}");
     }
 
     /// The line's step is the least over the parts of each part's own

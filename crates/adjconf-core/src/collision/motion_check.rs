@@ -306,7 +306,7 @@ fn unturned_ends_exact(pose: &crate::model::Pose, ends: &[Vector3<f64>]) -> bool
 }
 
 /// The bodies that carry the scene's parts, each once.
-fn part_bodies(scene: &Scene) -> Vec<usize> {
+pub(super) fn part_bodies(scene: &Scene) -> Vec<usize> {
     let mut bodies: Vec<usize> = scene.parts().iter().map(|p| p.body).collect();
     bodies.sort_unstable();
     bodies.dedup();
@@ -324,7 +324,7 @@ const PLAINLY_SUPPORTED: f64 = 1e6;
 /// of a test per entry: a sum of finite entries that is not finite only
 /// sends the pose to the exact check.
 #[inline]
-fn poses_plainly_supported(data: &Data, bodies: &[usize]) -> bool {
+pub(super) fn poses_plainly_supported(data: &Data, bodies: &[usize]) -> bool {
     bodies.iter().all(|&b| {
         let pose = &data.body_poses[b];
         let t = &pose.translation;
