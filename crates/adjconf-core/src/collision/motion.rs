@@ -259,25 +259,32 @@ fn line_step(
     allowance: &[f64],
     order: &mut Vec<(f64, usize)>,
 ) -> (f64, Option<usize>) {
-    order.clear();
+    let chains = || {
+        speed
+            .iter()
+            .zip(allowance)
+            .enumerate()
+            .filter(|(_, (&v, _))| v > 0.0)
+            .map(|(i, (&v, &room))| (room / v, i))
+    };
     let mut nan = false;
     // The least chain step (the first part on a tie: the parts come in
-    // ascending index).
+    // ascending index). Without NaN, `total_cmp` orders as `<` but for
+    // −0 before +0.
     let mut least: Option<(f64, usize)> = None;
-    for (i, (&v, &room)) in speed.iter().zip(allowance).enumerate() {
-        if v > 0.0 {
-            let chain = room / v;
-            nan |= chain.is_nan();
-            order.push((chain, i));
-            if least.is_none_or(|(c, _)| chain.total_cmp(&c).is_lt()) {
-                least = Some((chain, i));
-            }
+    for (chain, i) in chains() {
+        nan |= chain.is_nan();
+        let below =
+            |c: f64| chain < c || (chain == c && chain.is_sign_negative() && c.is_sign_positive());
+        if least.is_none_or(|(c, _)| below(c)) {
+            least = Some((chain, i));
         }
     }
     if nan {
+        order.clear();
+        order.extend(chains());
         return line_step_by_selection(scene, data, speed, local, allowance, order);
     }
-    let ascending = |a: &(f64, usize), b: &(f64, usize)| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1));
     let Some(first) = least else {
         return (f64::INFINITY, None);
     };
@@ -298,18 +305,11 @@ fn line_step(
         true
     };
     if visit(first, &mut step) {
-        // (The first part itself is not below its own chain step.)
-        // (Compacted in place: `retain` costs more on these few entries.)
-        let mut kept = 0;
-        for r in 0..order.len() {
-            let (chain, i) = order[r];
-            if chain < step && i != first.1 {
-                order[kept] = (chain, i);
-                kept += 1;
-            }
-        }
-        order.truncate(kept);
-        order.sort_unstable_by(ascending);
+        // The parts that may still be visited (not the first part, which
+        // is not below its own step), in the visit's order.
+        order.clear();
+        order.extend(chains().filter(|&(chain, i)| chain < step && i != first.1));
+        order.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
         for &next in order.iter() {
             if !visit(next, &mut step) {
                 break;
