@@ -439,9 +439,11 @@ fn piece_advancement(
         &|s, allowance, data, _| {
             let mut step = f64::INFINITY;
             let mut owner = None;
-            // |q_j'(s)|, for the bound at the pose.
+            // |q_j'(s)|, once for every mover's chain bound (the same
+            // numbers each mover's sum would form) and the bounds at the pose.
             let mut speeds = [0.0; MAX_LOCAL_JOINTS];
-            if local {
+            let kept = n <= MAX_LOCAL_JOINTS;
+            if kept {
                 for (v, [_, c1, c2, c3]) in speeds.iter_mut().zip(&coefficients) {
                     *v = (c1 + s * (2.0 * c2 + 3.0 * s * c3)).abs();
                 }
@@ -452,11 +454,11 @@ fn piece_advancement(
                 .zip(&quadratic)
                 .enumerate()
             {
-                let b: f64 = lever
-                    .iter()
-                    .zip(&coefficients)
-                    .map(|(r, [_, c1, c2, c3])| r * (c1 + s * (2.0 * c2 + 3.0 * s * c3)).abs())
-                    .sum();
+                let b = if kept {
+                    chain_rate_from_speeds(lever, &speeds)
+                } else {
+                    chain_rate(lever, &coefficients, s)
+                };
                 let root = positive_root(*a, b, *d);
                 // As for the line: a part whose chain step is not shorter
                 // than the shortest so far needs no bound at the pose.
@@ -481,6 +483,24 @@ fn piece_advancement(
             ((s + step).min(1.0), owner)
         },
     )
+}
+
+/// `b = Σ_j R_ij·|q_j'(s)|`: how fast a mover with levers `lever` may move
+/// at `s` along a spline piece with `coefficients` (per unit of `s`).
+#[inline]
+fn chain_rate(lever: &[f64], coefficients: &[[f64; 4]], s: f64) -> f64 {
+    lever
+        .iter()
+        .zip(coefficients)
+        .map(|(r, [_, c1, c2, c3])| r * (c1 + s * (2.0 * c2 + 3.0 * s * c3)).abs())
+        .sum()
+}
+
+/// [`chain_rate`] from the joints' speeds `|q_j'(s)|` formed once for all
+/// movers (each the number `chain_rate` forms, so the same sum to the bit).
+#[inline]
+fn chain_rate_from_speeds(lever: &[f64], speeds: &[f64]) -> f64 {
+    lever.iter().zip(speeds).map(|(r, v)| r * v).sum()
 }
 
 /// Joints up to which [`piece_clearance`] bounds a part's motion at the
@@ -1453,6 +1473,47 @@ mod tests {
             }
         }
         assert!(compared >= 1600 && owned * 2 > compared && with_nan > 50);
+    }
+
+    /// A spline piece's chain rates from the joints' speeds formed once are
+    /// those each mover's own sum forms, to the bit (joints at rest, signed
+    /// zeros among the coefficients and levers).
+    #[test]
+    fn chain_rates_from_kept_speeds_are_the_movers_own() {
+        let mut uniform = crate::test_support::uniform(0x9b05_688c_2b3e_6c1f);
+        let mut checked = 0;
+        for _ in 0..2000 {
+            let n = 1 + (uniform() * 9.0) as usize;
+            let entry = |uniform: &mut dyn FnMut() -> f64| {
+                if uniform() < 0.2 {
+                    [0.0, -0.0][(uniform() * 2.0) as usize % 2]
+                } else {
+                    4.0 * uniform() - 2.0
+                }
+            };
+            let coefficients: Vec<[f64; 4]> = (0..n)
+                .map(|_| {
+                    [
+                        entry(&mut uniform),
+                        entry(&mut uniform),
+                        entry(&mut uniform),
+                        entry(&mut uniform),
+                    ]
+                })
+                .collect();
+            let lever: Vec<f64> = (0..n).map(|_| entry(&mut uniform).abs()).collect();
+            let s = [0.0, 1.0, uniform()][(uniform() * 3.0) as usize % 3];
+            let mut speeds = [0.0; MAX_LOCAL_JOINTS];
+            for (v, [_, c1, c2, c3]) in speeds.iter_mut().zip(&coefficients) {
+                *v = (c1 + s * (2.0 * c2 + 3.0 * s * c3)).abs();
+            }
+            assert_eq!(
+                chain_rate_from_speeds(&lever, &speeds).to_bits(),
+                chain_rate(&lever, &coefficients, s).to_bits()
+            );
+            checked += 1;
+        }
+        assert_eq!(checked, 2000);
     }
 
     /// The allowances of every mover at once, and the least carried bound
