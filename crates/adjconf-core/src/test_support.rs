@@ -67,3 +67,42 @@ pub(crate) fn random_motion(
         .collect();
     (q0, q1)
 }
+
+/// The UR5 and Panda builtin benchmarks whose scene has pairs to check
+/// (obstacles or self pairs), each with its scene: the URDF robots' tests
+/// of the motion checks.
+pub(crate) fn urdf_benchmark_scenes() -> Vec<(crate::scenario::Scenario, crate::collision::Scene)> {
+    crate::scenario::builtin()
+        .iter()
+        .filter(|(name, _)| name.starts_with("ur5") || name.starts_with("panda"))
+        .map(|(_, text)| {
+            let scenario = crate::scenario::Scenario::from_toml_str(text, None).unwrap();
+            let scene = scenario.scene().unwrap();
+            (scenario, scene)
+        })
+        .filter(|(_, scene)| scene.pair_count() > 0)
+        .collect()
+}
+
+/// A sphere, a turned box and a slanted capsule around the UR5's and the
+/// Panda's workspace: the collision unit tests' obstacles.
+pub(crate) fn arm_obstacles() -> Vec<crate::collision::Obstacle> {
+    use crate::collision::Obstacle;
+    use nalgebra::Vector3;
+    vec![
+        Obstacle::Sphere {
+            center: Vector3::new(0.45, 0.2, 0.5),
+            radius: 0.08,
+        },
+        Obstacle::Box {
+            center: Vector3::new(0.5, -0.3, 0.15),
+            half_extents: Vector3::new(0.1, 0.15, 0.15),
+            rpy: [0.0, 0.0, 0.3],
+        },
+        Obstacle::Capsule {
+            from: Vector3::new(-0.5, 0.5, 0.2),
+            to: Vector3::new(0.5, 0.5, 0.9),
+            radius: 0.04,
+        },
+    ]
+}

@@ -727,7 +727,6 @@ pub fn in_collision(model: &Model, data: &mut Data, scene: &Scene, q: &[f64]) ->
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::collision::Obstacle;
 
     /// The gradient as the query wrote it before the joint-by-joint pass,
     /// kept verbatim: per pair, `−n·J_p` in its moving joints, 0 elsewhere.
@@ -756,22 +755,7 @@ mod tests {
     /// obstacles with self-collision and on the PUMA's capsules.
     #[test]
     fn gradient_pass_equals_the_per_pair_loops_bit_for_bit() {
-        let obstacles = vec![
-            Obstacle::Sphere {
-                center: Vector3::new(0.45, 0.2, 0.5),
-                radius: 0.08,
-            },
-            Obstacle::Box {
-                center: Vector3::new(0.5, -0.3, 0.15),
-                half_extents: Vector3::new(0.1, 0.15, 0.15),
-                rpy: [0.0, 0.0, 0.3],
-            },
-            Obstacle::Capsule {
-                from: Vector3::new(-0.5, 0.5, 0.2),
-                to: Vector3::new(0.5, 0.5, 0.9),
-                radius: 0.04,
-            },
-        ];
+        let obstacles = crate::test_support::arm_obstacles();
         let mut rand = crate::test_support::uniform(0x2545_f491_4f6c_dd1d);
         let mut compared = 0;
         for model in [Model::panda(), Model::puma560()] {

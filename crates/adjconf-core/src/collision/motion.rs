@@ -1162,8 +1162,7 @@ mod tests {
     use super::*;
     use crate::algorithm::forward_kinematics;
     use crate::collision::Obstacle;
-    use crate::scenario::{builtin, Scenario};
-    use crate::test_support::random_motion;
+    use crate::test_support::{random_motion, urdf_benchmark_scenes};
     use nalgebra::Vector3;
 
     /// The carried bounds change nothing but the work: on random motions
@@ -1182,15 +1181,8 @@ mod tests {
         let mut uniform = crate::test_support::uniform(0x510e_527f_ade6_82d1);
         let (mut checked, mut worst, mut overlapping) = (0, 0.0f64, 0);
         let (mut skipping, mut every) = (0, 0);
-        for (name, text) in builtin() {
-            if !(name.starts_with("ur5") || name.starts_with("panda")) {
-                continue;
-            }
-            let scenario = Scenario::from_toml_str(text, None).unwrap();
-            let scene = scenario.scene().unwrap();
-            if scene.pair_count() == 0 {
-                continue;
-            }
+        for (scenario, scene) in urdf_benchmark_scenes() {
+            let name = &scenario.name;
             let model = &scenario.model;
             let n = model.dof();
             let mut data = Data::new(model);
@@ -1286,12 +1278,8 @@ mod tests {
         use crate::collision::motion_check::pair_distance_at;
         let mut uniform = crate::test_support::uniform(0x6a09_e667_f3bc_c908);
         let (mut checked, mut tighter, mut compared) = (0, 0, 0);
-        for (name, text) in builtin() {
-            if !(name.starts_with("ur5") || name.starts_with("panda")) {
-                continue;
-            }
-            let scenario = Scenario::from_toml_str(text, None).unwrap();
-            let scene = scenario.scene().unwrap();
+        for (scenario, scene) in urdf_benchmark_scenes() {
+            let name = &scenario.name;
             if scene.self_pairs().is_empty() {
                 continue;
             }
@@ -1525,15 +1513,8 @@ mod tests {
     fn allowances_and_the_least_bound_are_the_pairwise_ones() {
         let mut uniform = crate::test_support::uniform(0xa54f_f53a_5f1d_36f1);
         let mut checked = 0;
-        for (name, text) in builtin() {
-            if !(name.starts_with("ur5") || name.starts_with("panda")) {
-                continue;
-            }
-            let scenario = Scenario::from_toml_str(text, None).unwrap();
-            let scene = scenario.scene().unwrap();
-            if scene.pair_count() == 0 {
-                continue;
-            }
+        for (scenario, scene) in urdf_benchmark_scenes() {
+            let name = &scenario.name;
             let mut data = Data::new(&scenario.model);
             forward_kinematics(&scenario.model, &mut data, &vec![0.0; scenario.model.dof()])
                 .unwrap();

@@ -900,30 +900,15 @@ mod tests {
     /// and the Panda among every obstacle kind.
     #[test]
     fn pair_lower_bounds_never_exceed_the_exact_distance() {
-        let obstacles = [
-            Obstacle::Sphere {
-                center: Vector3::new(0.45, 0.2, 0.5),
-                radius: 0.08,
-            },
-            Obstacle::Box {
-                center: Vector3::new(0.5, -0.3, 0.15),
-                half_extents: Vector3::new(0.1, 0.15, 0.15),
-                rpy: [0.0, 0.0, 0.3],
-            },
-            Obstacle::Capsule {
-                from: Vector3::new(-0.5, 0.5, 0.2),
-                to: Vector3::new(0.5, 0.5, 0.9),
-                radius: 0.04,
-            },
-            Obstacle::Plate {
-                vertices: [
-                    Vector3::new(-0.6, -0.6, 0.3),
-                    Vector3::new(0.6, -0.6, 0.3),
-                    Vector3::new(-0.6, 0.6, 0.35),
-                ],
-                half_thickness: 0.01,
-            },
-        ];
+        let mut obstacles = crate::test_support::arm_obstacles();
+        obstacles.push(Obstacle::Plate {
+            vertices: [
+                Vector3::new(-0.6, -0.6, 0.3),
+                Vector3::new(0.6, -0.6, 0.3),
+                Vector3::new(-0.6, 0.6, 0.35),
+            ],
+            half_thickness: 0.01,
+        });
         for model in [Model::ur5(), Model::panda()] {
             let scene = Scene::new(&model, &obstacles).unwrap();
             let mut data = Data::new(&model);
