@@ -58,6 +58,12 @@ pub(crate) struct DualActiveSet {
     pattern_colptr: Vec<usize>,
     pattern_rowval: Vec<usize>,
     csr_position: Vec<usize>,
+    /// `A` column-major and dense (`rows × n`, row `r` of column `j` at
+    /// `j·rows + r`), kept when most of its entries are nonzero (the
+    /// QPs of a planner step, 7 columns): the reference values are then
+    /// whole-column updates without indices (see [`Self::set_reference`]).
+    dense: Vec<f64>,
+    dense_rows: bool,
     /// The rows the violation search must evaluate (see
     /// [`Self::most_violated`]).
     uncertain: Vec<usize>,
@@ -126,6 +132,8 @@ impl DualActiveSet {
             pattern_colptr: Vec::new(),
             pattern_rowval: Vec::new(),
             csr_position: Vec::new(),
+            dense: Vec::new(),
+            dense_rows: false,
             uncertain: Vec::with_capacity(rows),
             row_l1: vec![0.0; rows],
             reference_value: vec![0.0; rows],
@@ -356,6 +364,8 @@ impl DualActiveSet {
                 self.val[at] = v;
             }
             self.row_norms();
+            // The same pattern: the structural zeros are in place already.
+            self.scatter_dense(a);
             return;
         }
         self.row_start.fill(0);
@@ -388,6 +398,27 @@ impl DualActiveSet {
         self.pattern_rowval.clear();
         self.pattern_rowval.extend_from_slice(&a.rowval[..nnz]);
         self.row_norms();
+        self.dense_rows = 2 * nnz >= self.rows * self.n;
+        if self.dense_rows {
+            self.dense.clear();
+            self.dense.resize(self.rows * self.n, 0.0);
+            self.scatter_dense(a);
+        }
+    }
+
+    /// Writes `a`'s entries into [`Self::dense`] (when it is kept; the
+    /// structural zeros stay as they are).
+    fn scatter_dense(&mut self, a: &CscMatrix<f64>) {
+        if !self.dense_rows {
+            return;
+        }
+        let rows = self.rows;
+        for jc in 0..self.n {
+            let column = &mut self.dense[jc * rows..(jc + 1) * rows];
+            for k in a.colptr[jc]..a.colptr[jc + 1] {
+                column[a.rowval[k]] = a.nzval[k];
+            }
+        }
     }
 
     /// `row_l1` from the loaded rows.
@@ -512,9 +543,25 @@ impl DualActiveSet {
     /// the same order (`load_rows` lays a row's entries out by ascending
     /// column), so the values are `row_value`'s to the bit, while the loop
     /// runs along whole columns instead of many short rows.
+    ///
+    /// With the dense copy of `A` ([`Self::dense`]) the columns are whole:
+    /// a structural zero adds `0·x_j`, which leaves a value as it is (but
+    /// for the sign of a zero value, which no comparison here tells
+    /// apart) as long as `x_j` is finite, so the dense loop is used only
+    /// then.
     fn set_reference(&mut self, a: &CscMatrix<f64>, b: &[f64]) {
         let values = &mut self.reference_value;
         values.copy_from_slice(&b[..self.rows]);
+        if self.dense_rows && self.x.iter().all(|x| x.is_finite()) {
+            let columns = self.dense.chunks_exact(self.rows);
+            for (column, &xj) in columns.zip(&self.x) {
+                for (value, &v) in values.iter_mut().zip(column) {
+                    *value -= v * xj;
+                }
+            }
+            self.reference.copy_from_slice(&self.x);
+            return;
+        }
         for (jc, &xj) in self.x.iter().enumerate() {
             let column = a.colptr[jc]..a.colptr[jc + 1];
             for (&row, &v) in a.rowval[column.clone()].iter().zip(&a.nzval[column]) {
@@ -766,12 +813,23 @@ mod tests {
     /// magnitudes, the pattern fixed by `pattern_seed`, the values by
     /// `value_seed`.
     fn random_rows(n: usize, rows: usize, pattern_seed: u64, value_seed: u64) -> CscMatrix<f64> {
+        random_rows_with(n, rows, 0.4, pattern_seed, value_seed)
+    }
+
+    /// [`random_rows`] with a given share of nonzero entries.
+    fn random_rows_with(
+        n: usize,
+        rows: usize,
+        density: f64,
+        pattern_seed: u64,
+        value_seed: u64,
+    ) -> CscMatrix<f64> {
         let mut pattern = crate::test_support::uniform(pattern_seed);
         let mut values = crate::test_support::uniform(value_seed);
         let (mut colptr, mut rowval, mut nzval) = (vec![0], Vec::new(), Vec::new());
         for _ in 0..n {
             for r in 0..rows {
-                if pattern() < 0.4 {
+                if pattern() < density {
                     rowval.push(r);
                     nzval.push((values() - 0.5) * 10f64.powi((values() * 20.0) as i32 - 4));
                 }
@@ -851,5 +909,56 @@ mod tests {
                 "row {row}"
             );
         }
+    }
+
+    /// With most entries nonzero the reference values come from the dense
+    /// copy of the rows, and equal `row_value`'s: to the bit where nonzero,
+    /// and as numbers where zero (a structural zero's `0·x_j` may turn a
+    /// zero's sign); after reloads in place and with a new pattern too. A
+    /// non-finite `x` takes the sparse loop, `row_value`'s to the bit.
+    #[test]
+    fn reference_from_dense_rows_equals_row_values() {
+        let (n, rows) = (7, 53);
+        let mut uniform = crate::test_support::uniform(0x2545_f491_4f6c_dd1d);
+        let mut qp = DualActiveSet::new(n, rows);
+        let bits = |v: f64| if v == 0.0 { 0 } else { v.to_bits() };
+        for (density, pattern_seed, value_seed) in [
+            (0.6, 11, 12),
+            (0.6, 11, 13),
+            (1.0, 14, 15),
+            (0.85, 16, 17),
+            (0.85, 16, 18),
+        ] {
+            let a = random_rows_with(n, rows, density, pattern_seed, value_seed);
+            qp.load_rows(&a);
+            assert!(qp.dense_rows, "density {density}");
+            let b: Vec<f64> = (0..rows).map(|_| uniform() - 0.5).collect();
+            for trial in 0..4 {
+                for x in qp.x.iter_mut() {
+                    // Some coordinates exactly zero, as at a bound.
+                    *x = if uniform() < 0.2 {
+                        0.0
+                    } else {
+                        (uniform() - 0.5) * 1e3
+                    };
+                }
+                if trial == 3 {
+                    qp.x[2] = f64::INFINITY;
+                }
+                qp.set_reference(&a, &b);
+                for row in 0..rows {
+                    let (by_columns, by_row) = (qp.reference_value[row], qp.row_value(row, &b));
+                    if trial == 3 {
+                        assert_eq!(by_columns.to_bits(), by_row.to_bits(), "row {row}");
+                    } else {
+                        assert_eq!(bits(by_columns), bits(by_row), "row {row}");
+                        assert_eq!(by_columns, by_row, "row {row}");
+                    }
+                }
+            }
+        }
+        // A sparse pattern afterwards leaves the dense copy unused.
+        qp.load_rows(&random_rows_with(n, rows, 0.3, 19, 20));
+        assert!(!qp.dense_rows);
     }
 }
