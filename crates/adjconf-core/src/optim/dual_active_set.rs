@@ -574,7 +574,10 @@ impl DualActiveSet {
     /// The inactive inequality row with the smallest value below the
     /// violation tolerance, with its value. Rows whose bound from the
     /// reference point proves them satisfied are not evaluated; when more
-    /// than a quarter of them must be, the reference moves to `x`.
+    /// than a quarter of them must be, or the rows are dense, the
+    /// reference moves to `x`. Whichever rows are evaluated, each is
+    /// evaluated exactly and in ascending order, and a row left out is
+    /// satisfied: the answer is the same to the bit.
     fn most_violated(&mut self, a: &CscMatrix<f64>, b: &[f64], m_e: usize) -> Option<(usize, f64)> {
         let moved = self
             .x
@@ -583,15 +586,21 @@ impl DualActiveSet {
             .fold(0.0f64, |m, (x, r)| m.max((x - r).abs()));
         // One pass lists the rows the bound leaves uncertain, and stops
         // once they are too many: then every row is evaluated afresh.
+        // With dense rows every row is evaluated afresh at once: that costs
+        // little more than the pass, and a planner step's QPs (whose
+        // unconstrained minimum violates about a quarter of the rows) would
+        // stop the pass at nearly every search anyway.
         let inequalities = self.rows - m_e;
         self.uncertain.clear();
-        let mut reset = false;
+        let mut reset = self.dense_rows;
         for r in m_e..self.rows {
+            if reset {
+                break;
+            }
             if !self.is_active[r] && self.reference_value[r] - self.row_l1[r] * moved < 0.0 {
                 self.uncertain.push(r);
                 if 4 * self.uncertain.len() > inequalities {
                     reset = true;
-                    break;
                 }
             }
         }
