@@ -584,17 +584,20 @@ impl DualActiveSet {
             .iter()
             .zip(&self.reference)
             .fold(0.0f64, |m, (x, r)| m.max((x - r).abs()));
-        // One pass lists the rows the bound leaves uncertain, and stops
-        // once they are too many: then every row is evaluated afresh.
-        // With dense rows every row is evaluated afresh at once: that costs
-        // little more than the pass, and a planner step's QPs (whose
-        // unconstrained minimum violates about a quarter of the rows) would
-        // stop the pass at nearly every search anyway.
+        // At the reference itself (the first search after a reset) the
+        // reference values are the values. Otherwise one pass lists the
+        // rows the bound leaves uncertain, and stops once they are too
+        // many: then every row is evaluated afresh. With dense rows every
+        // row is evaluated afresh at once: that costs little more than the
+        // pass, and a planner step's QPs (whose unconstrained minimum
+        // violates about a quarter of the rows) would stop the pass at
+        // nearly every search anyway.
+        let fresh = moved == 0.0;
         let inequalities = self.rows - m_e;
         self.uncertain.clear();
-        let mut reset = self.dense_rows;
+        let mut reset = !fresh && self.dense_rows;
         for r in m_e..self.rows {
-            if reset {
+            if fresh || reset {
                 break;
             }
             if !self.is_active[r] && self.reference_value[r] - self.row_l1[r] * moved < 0.0 {
@@ -610,8 +613,10 @@ impl DualActiveSet {
                 worst = Some((row, v));
             }
         };
-        if reset {
-            self.set_reference(a, b);
+        if reset || fresh {
+            if reset {
+                self.set_reference(a, b);
+            }
             // The reference is `x` now: the bound is the value itself.
             let moved = 0.0;
             for row in m_e..self.rows {
@@ -620,10 +625,6 @@ impl DualActiveSet {
                 {
                     continue;
                 }
-                consider(row, self.reference_value[row]);
-            }
-        } else if moved == 0.0 {
-            for &row in &self.uncertain {
                 consider(row, self.reference_value[row]);
             }
         } else {
