@@ -971,4 +971,57 @@ mod tests {
         qp.load_rows(&random_rows_with(n, rows, 0.3, 19, 20));
         assert!(!qp.dense_rows);
     }
+
+    /// The violation search (which rows it reads depends on its bounds,
+    /// the dense copy and the reference point) gives what evaluating every
+    /// inactive inequality row exactly gives, to the bit: the first row of
+    /// the smallest value below the tolerance. Dense and sparse rows,
+    /// searches right after a reset, after small and after large moves.
+    #[test]
+    fn violation_search_equals_evaluating_every_row() {
+        let (n, rows, m_e) = (7, 61, 3);
+        let mut uniform = crate::test_support::uniform(0x0bad_5eed_1234_5678);
+        let mut found = 0;
+        for (density, seed) in [(0.9, 21), (0.6, 22), (0.3, 23), (1.0, 24)] {
+            let a = random_rows_with(n, rows, density, seed, seed + 100);
+            let mut qp = DualActiveSet::new(n, rows);
+            qp.load_rows(&a);
+            assert_eq!(qp.dense_rows, density >= 0.5);
+            for _ in 0..20 {
+                let b: Vec<f64> = (0..rows).map(|_| (uniform() - 0.3) * 1e3).collect();
+                for x in qp.x.iter_mut() {
+                    *x = (uniform() - 0.5) * 1e-2;
+                }
+                qp.set_reference(&a, &b);
+                for step in 0..12 {
+                    for row in 0..rows {
+                        qp.is_active[row] = uniform() < 0.2;
+                    }
+                    // No move (the reference itself), small and large moves.
+                    let size = [0.0, 1e-9, 1e-5, 1e-2][step % 4];
+                    for x in qp.x.iter_mut() {
+                        *x += (uniform() - 0.5) * size;
+                    }
+                    let mut expected: Option<(usize, f64)> = None;
+                    for row in m_e..rows {
+                        let v = qp.row_value(row, &b);
+                        if !qp.is_active[row]
+                            && v < -VIOLATION * b[row].abs().max(1.0)
+                            && expected.is_none_or(|(_, w)| v < w)
+                        {
+                            expected = Some((row, v));
+                        }
+                    }
+                    let got = qp.most_violated(&a, &b, m_e);
+                    assert_eq!(
+                        got.map(|(row, v)| (row, v.to_bits())),
+                        expected.map(|(row, v)| (row, v.to_bits())),
+                        "density {density}, step {step}"
+                    );
+                    found += usize::from(got.is_some());
+                }
+            }
+        }
+        assert!(found > 100, "only {found} searches found a violated row");
+    }
 }
