@@ -91,13 +91,30 @@ struct Derivatives {
 
 /// Names the first non-finite entry of `values` as `problem.<what>[i]`.
 fn first_non_finite(what: &str, values: &[f64]) -> Option<Error> {
-    values
-        .iter()
-        .position(|v| !v.is_finite())
-        .map(|i| Error::NonFinite {
-            what: format!("problem.{what}[{i}]"),
-            value: values[i],
-        })
+    first_non_finite_index(values).map(|i| Error::NonFinite {
+        what: format!("problem.{what}[{i}]"),
+        value: values[i],
+    })
+}
+
+/// The index of the first non-finite value. The values are checked by
+/// blocks without an early exit inside a block, which the compiler turns
+/// into vector compares: the fastest stage's Jacobians have about 10⁵
+/// entries, checked at every SQP iteration.
+fn first_non_finite_index(values: &[f64]) -> Option<usize> {
+    const BLOCK: usize = 8;
+    let mut blocks = values.chunks_exact(BLOCK);
+    for (k, block) in blocks.by_ref().enumerate() {
+        if !block.iter().fold(true, |finite, v| finite & v.is_finite()) {
+            return block
+                .iter()
+                .position(|v| !v.is_finite())
+                .map(|i| k * BLOCK + i);
+        }
+    }
+    let rest = blocks.remainder();
+    let start = values.len() - rest.len();
+    rest.iter().position(|v| !v.is_finite()).map(|i| start + i)
 }
 
 /// Evaluates `f`, `c_E`, `c_I` at `pt.x`. `Ok(Some(err))` reports a
@@ -142,7 +159,7 @@ fn evaluate_derivatives<P: Problem + ?Sized>(
         ("equality_jacobian", &der.jac_eq),
         ("inequality_jacobian", &der.jac_ineq),
     ] {
-        if let Some(k) = jac.iter().position(|v| !v.is_finite()) {
+        if let Some(k) = first_non_finite_index(jac.as_slice()) {
             let (i, j) = (k % jac.nrows(), k / jac.nrows());
             return Err(Error::NonFinite {
                 what: format!("problem.{what}[({i}, {j})]"),
@@ -969,4 +986,33 @@ fn check_sparsity(sparsity: Option<&[Vec<usize>]>, n: usize, rows: usize) -> Res
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::first_non_finite_index;
+
+    /// The blocked search finds the first non-finite value wherever it is
+    /// (in a block, in the remainder, among several), as the plain search
+    /// does, and none in finite values.
+    #[test]
+    fn blocked_search_finds_the_first_non_finite_value() {
+        for len in 0..40 {
+            let finite: Vec<f64> = (0..len).map(|i| i as f64 - 7.5).collect();
+            assert_eq!(first_non_finite_index(&finite), None);
+            for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                for first in 0..len {
+                    for second in [None, Some(first + 1), Some(len - 1)] {
+                        let mut values = finite.clone();
+                        values[first] = bad;
+                        if let Some(k) = second.filter(|&k| k < len) {
+                            values[k] = f64::NAN;
+                        }
+                        let plain = values.iter().position(|v| !v.is_finite());
+                        assert_eq!(first_non_finite_index(&values), plain, "len {len}");
+                    }
+                }
+            }
+        }
+    }
 }
