@@ -499,7 +499,9 @@ impl ElasticQp {
             }
         }
         q.copy_from_slice(&self.q[..self.n]);
-        a.fill(0.0);
+        // As one contiguous slice (a plain memset; nalgebra's `fill` walks
+        // the elements one by one).
+        a.as_mut_slice().fill(0.0);
         for j in 0..self.n {
             for k in self.a.colptr[j]..self.a.colptr[j + 1] {
                 a[(self.a.rowval[k], j)] = self.a.nzval[k];
