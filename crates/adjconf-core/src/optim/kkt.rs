@@ -56,6 +56,35 @@ pub(crate) fn row_times(
     }
 }
 
+/// `J_i·d` for every row `i` of `jac` into `out` (resized to the rows):
+/// [`row_times`] row by row with a pattern; without one, by columns. Each
+/// row's sum then takes the same terms in the same order from the same
+/// start (`Sum` for `f64` starts at −0), so it is `row_times`'s to the
+/// bit, while the loop runs along whole columns instead of strided rows
+/// (a planner step's Jacobians have a few columns and hundreds of rows).
+pub(crate) fn row_products(
+    jac: &DMatrix<f64>,
+    by_row: Option<&[Vec<usize>]>,
+    d: &[f64],
+    out: &mut Vec<f64>,
+) {
+    let rows = jac.nrows();
+    out.clear();
+    if let Some(by_row) = by_row {
+        out.extend((0..rows).map(|i| row_times(jac, Some(by_row), i, d)));
+        return;
+    }
+    out.resize(rows, -0.0);
+    if rows == 0 {
+        return;
+    }
+    for (column, &dj) in jac.as_slice().chunks_exact(rows).zip(d) {
+        for (sum, &v) in out.iter_mut().zip(column) {
+            *sum += v * dj;
+        }
+    }
+}
+
 impl Pattern {
     /// The rows of `J_E` (`equalities`) or `J_I`.
     pub fn by_row(&self, equalities: bool) -> &[Vec<usize>] {
@@ -73,7 +102,8 @@ pub(crate) fn l1_violation(c_eq: &[f64], c_ineq: &[f64]) -> f64 {
     c_eq.iter().map(|c| c.abs()).sum::<f64>() + c_ineq.iter().map(|c| (-c).max(0.0)).sum::<f64>()
 }
 
-/// The ℓ1 violation of the linearised constraints `c + J d`.
+/// The ℓ1 violation of the linearised constraints `c + J d`; `products`
+/// is scratch for the rows' `J_i·d` ([`row_products`]).
 pub(crate) fn linearised_violation(
     c_eq: &[f64],
     jac_eq: &DMatrix<f64>,
@@ -81,16 +111,17 @@ pub(crate) fn linearised_violation(
     jac_ineq: &DMatrix<f64>,
     d: &[f64],
     pattern: Option<&Pattern>,
+    products: &mut Vec<f64>,
 ) -> f64 {
     let (eq_rows, ineq_rows) = (
         pattern.map(|p| p.by_row(true)),
         pattern.map(|p| p.by_row(false)),
     );
-    let eq: f64 = (0..c_eq.len())
-        .map(|i| (c_eq[i] + row_times(jac_eq, eq_rows, i, d)).abs())
-        .sum();
+    row_products(jac_eq, eq_rows, d, products);
+    let eq: f64 = (0..c_eq.len()).map(|i| (c_eq[i] + products[i]).abs()).sum();
+    row_products(jac_ineq, ineq_rows, d, products);
     let ineq: f64 = (0..c_ineq.len())
-        .map(|i| (-(c_ineq[i] + row_times(jac_ineq, ineq_rows, i, d))).max(0.0))
+        .map(|i| (-(c_ineq[i] + products[i])).max(0.0))
         .sum();
     eq + ineq
 }
@@ -306,16 +337,19 @@ pub(crate) fn weighted_linearised_violation(
     nu_ineq: &[f64],
     d: &[f64],
     pattern: Option<&Pattern>,
+    products: &mut Vec<f64>,
 ) -> f64 {
     let (eq_rows, ineq_rows) = (
         pattern.map(|p| p.by_row(true)),
         pattern.map(|p| p.by_row(false)),
     );
+    row_products(jac_eq, eq_rows, d, products);
     let eq: f64 = (0..c_eq.len())
-        .map(|i| nu_eq[i] * (c_eq[i] + row_times(jac_eq, eq_rows, i, d)).abs())
+        .map(|i| nu_eq[i] * (c_eq[i] + products[i]).abs())
         .sum();
+    row_products(jac_ineq, ineq_rows, d, products);
     let ineq: f64 = (0..c_ineq.len())
-        .map(|i| nu_ineq[i] * (-(c_ineq[i] + row_times(jac_ineq, ineq_rows, i, d))).max(0.0))
+        .map(|i| nu_ineq[i] * (-(c_ineq[i] + products[i])).max(0.0))
         .sum();
     eq + ineq
 }
@@ -370,11 +404,23 @@ mod tests {
         for j in 0..n {
             assert_eq!(dense[j].to_bits(), sparse[j].to_bits(), "column {j}");
         }
-        let lin = |p| linearised_violation(&c_eq, &jac_eq, &c_ineq, &jac_ineq, &d, p);
+        let mut products = Vec::new();
+        let mut lin =
+            |p| linearised_violation(&c_eq, &jac_eq, &c_ineq, &jac_ineq, &d, p, &mut products);
         assert_eq!(lin(None).to_bits(), lin(p).to_bits());
-        let weighted = |p| {
+        assert!(lin(None) > 0.0, "some linearised rows are violated");
+        let mut products = Vec::new();
+        let mut weighted = |p| {
             weighted_linearised_violation(
-                &c_eq, &jac_eq, &c_ineq, &jac_ineq, &nu_eq, &nu_ineq, &d, p,
+                &c_eq,
+                &jac_eq,
+                &c_ineq,
+                &jac_ineq,
+                &nu_eq,
+                &nu_ineq,
+                &d,
+                p,
+                &mut products,
             )
         };
         assert_eq!(weighted(None).to_bits(), weighted(p).to_bits());
@@ -389,6 +435,19 @@ mod tests {
                 "row {i}"
             );
         }
-        assert!(lin(None) > 0.0, "some linearised rows are violated");
+        // All rows at once equal `row_times` row by row, to the bit (the
+        // dense products by columns, the structured ones by rows).
+        let mut products = Vec::new();
+        for by_row in [None, Some(pattern.by_row(false))] {
+            row_products(&jac_ineq, by_row, &d, &mut products);
+            assert_eq!(products.len(), m_i);
+            for (i, product) in products.iter().enumerate() {
+                let one = row_times(&jac_ineq, by_row, i, &d);
+                assert_eq!(product.to_bits(), one.to_bits(), "row {i}");
+            }
+        }
+        // An empty Jacobian has no rows.
+        row_products(&DMatrix::zeros(0, n), None, &d, &mut products);
+        assert!(products.is_empty());
     }
 }

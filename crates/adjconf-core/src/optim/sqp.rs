@@ -33,6 +33,7 @@
 //! (see [`escape_saddle`]); a saddle is left along a direction of negative
 //! curvature instead of being returned as a solution.
 
+use std::cell::RefCell;
 use std::time::Instant;
 
 use nalgebra::{DMatrix, DVector};
@@ -266,6 +267,9 @@ impl Sqp {
             pattern.map(|p| p.by_row(true)),
             pattern.map(|p| p.by_row(false)),
         );
+        // Scratch for the linearised violations' row products (one
+        // allocation per solve; the closures below share it).
+        let products = RefCell::new(Vec::with_capacity(m_e.max(m_i)));
         let mut plain = ElasticQp::new(
             n,
             m_e,
@@ -548,6 +552,7 @@ impl Sqp {
                     &der.jac_ineq,
                     d,
                     pattern,
+                    &mut products.borrow_mut(),
                 )
             };
             let mut h_lin = lin(&qp.d);
@@ -648,6 +653,7 @@ impl Sqp {
                 &nu_ineq,
                 &d,
                 pattern,
+                &mut products.borrow_mut(),
             );
             let w_now = kkt::weighted_violation(&cur.c_eq, &cur.c_ineq, &nu_eq, &nu_ineq);
             let delta = (g_d + w_lin - w_now).min(0.0);
