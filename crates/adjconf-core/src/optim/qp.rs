@@ -345,13 +345,20 @@ impl ElasticQp {
     /// Writes the constraint Jacobians into the step columns of `A` (the
     /// entries of the pattern).
     pub fn set_jacobians(&mut self, jac_eq: &DMatrix<f64>, jac_ineq: &DMatrix<f64>) {
+        // Column slices of the column-major Jacobians (no per-entry index
+        // checks through nalgebra).
+        let (eq_rows, ineq_rows) = (jac_eq.nrows(), jac_ineq.nrows());
         for j in 0..self.n {
             let start = self.a.colptr[j];
-            for (k, &r) in self.pattern[j].iter().enumerate() {
-                self.a.nzval[start + k] = if r < self.m_e {
-                    jac_eq[(r, j)]
+            let eq = &jac_eq.as_slice()[j * eq_rows..(j + 1) * eq_rows];
+            let ineq = &jac_ineq.as_slice()[j * ineq_rows..(j + 1) * ineq_rows];
+            let rows = &self.pattern[j];
+            let values = &mut self.a.nzval[start..start + rows.len()];
+            for (value, &r) in values.iter_mut().zip(rows) {
+                *value = if r < self.m_e {
+                    eq[r]
                 } else {
-                    -jac_ineq[(r - self.m_e, j)]
+                    -ineq[r - self.m_e]
                 };
             }
         }
