@@ -13,6 +13,8 @@
 //! with `plans=N` each scenario is planned N − 1 more times and the least
 //! and median process CPU of those plans printed (the PUMA mean is then
 //! the mean of the least); `warm=0` starts the fastest stage's QPs cold.
+//! The last lines give every other scenario's plan CPU (the least with
+//! `plans=N`) over the PUMA mean.
 
 #[path = "../../../benches/support/cpu.rs"]
 mod cpu;
@@ -62,6 +64,8 @@ fn main() {
     };
     let mut puma_total = 0.0;
     let mut puma_count = 0;
+    // The other robots' counted plan CPU, for their ratio to the PUMA mean.
+    let mut others: Vec<(String, f64)> = Vec::new();
     for (name, text) in builtin().iter().filter(|(n, _)| chosen(n)) {
         let scenario = Scenario::from_toml_str(text, None).expect("a builtin scenario");
         let mut task = scenario
@@ -99,6 +103,8 @@ fn main() {
         if name.starts_with("puma560") {
             puma_total += counted;
             puma_count += 1;
+        } else {
+            others.push((name.to_string(), counted));
         }
         let r = &p.report;
         println!(
@@ -191,5 +197,12 @@ fn main() {
             puma_total,
             puma_total / puma_count as f64
         );
+        // The measure: each URDF benchmark's plan over the PUMA mean.
+        for (name, counted) in &others {
+            println!(
+                "{name} / PUMA mean: {:.3}× ({counted:.4} s)",
+                counted * puma_count as f64 / puma_total
+            );
+        }
     }
 }
