@@ -1173,9 +1173,9 @@ mod tests {
     /// the same pose count, completeness and minimum pair, and the
     /// minimum's pose and distance to GJK's rounding (each pair's GJK starts from its own last
     /// simplex, which differs when poses were skipped); with far fewer pair
-    /// evaluations. Motions whose minimum is an overlap are left out: a
-    /// hull–hull depth comes from EPA, whose answer depends on its start
-    /// by up to 1e-4 m (`docs/collision.md`).
+    /// evaluations. Motions whose minimum is an overlap are compared too:
+    /// a hull–hull depth is the project's EPA's, certified to 1e-10 m
+    /// whatever simplex it starts from (`docs/collision.md`).
     #[test]
     fn carried_bounds_give_every_pairs_answer() {
         let mut uniform = crate::test_support::uniform(0x510e_527f_ade6_82d1);
@@ -1226,12 +1226,14 @@ mod tests {
                             (got, EVALUATED.with(|e| e.get()))
                         };
                         let (want, all) = run(true);
-                        if want.distance < 0.0 {
-                            // Two hulls overlapping: EPA's depth depends on
-                            // its start (to 1e-4 m), so the answers differ.
+                        // An overlap's depth is EPA's, certified to its
+                        // bracket (1e-10 m) whatever simplex it starts from.
+                        let tolerance = if want.distance < 0.0 {
                             overlapping += 1;
-                            continue;
-                        }
+                            1e-9
+                        } else {
+                            1e-12
+                        };
                         let (got, some) = run(false);
                         let what = format!("{name} trial {trial} kind {kind} margin {margin}");
                         assert_eq!(want.poses, got.poses, "{what}");
@@ -1243,7 +1245,7 @@ mod tests {
                         let (a, b) = (want.pair.unwrap(), got.pair.unwrap());
                         assert_eq!((a.part, a.obstacle), (b.part, b.obstacle), "{what}");
                         let gap = (want.distance - got.distance).abs();
-                        assert!(gap <= 1e-12, "{what}: {want:?} {got:?}");
+                        assert!(gap <= tolerance, "{what}: {want:?} {got:?}");
                         worst = worst.max(gap);
                         skipping += some;
                         every += all;
@@ -1259,7 +1261,7 @@ mod tests {
             "{skipping} of {every} pair evaluations"
         );
         eprintln!(
-            "{checked} advancements ({overlapping} overlapping left out), worst gap {worst:e}, \
+            "{checked} advancements ({overlapping} ending in an overlap), worst gap {worst:e}, \
              {skipping} of {every} evaluations"
         );
     }
