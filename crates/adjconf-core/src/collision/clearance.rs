@@ -451,6 +451,11 @@ fn clearance_screened(
     // The gradients, `−n·J_p` per pair, a joint at a time: the gradient is
     // column-major (P × n, entry (k, j) at j·P + k), so each joint's column
     // is written in order, with that joint's motion subspace loaded once.
+    // A scene without pairs (every part ignored) has no gradient to write,
+    // and `chunks_exact_mut` takes no zero length.
+    if pairs == 0 {
+        return Ok(());
+    }
     for (j, column) in out
         .gradient
         .as_mut_slice()
@@ -774,5 +779,22 @@ mod tests {
             }
         }
         assert_eq!(compared, 120);
+    }
+
+    /// A scene without pairs (no obstacles, no self pairs: what a robot
+    /// whose every mesh was ignored leaves) answers every query with no
+    /// pairs and an empty gradient, not a panic.
+    #[test]
+    fn a_scene_without_pairs_answers_empty() {
+        let model = Model::puma560();
+        let scene = Scene::new(&model, &[]).unwrap();
+        assert_eq!(scene.pair_count(), 0);
+        let mut data = Data::new(&model);
+        let mut out = Clearances::new(&scene);
+        let q = vec![0.1; model.dof()];
+        clearance(&model, &mut data, &scene, &q, &mut out).unwrap();
+        clearance_within(&model, &mut data, &scene, &q, 0.1, &mut out).unwrap();
+        assert_eq!(out.gradient.shape(), (0, model.dof()));
+        assert!(out.pairs.is_empty());
     }
 }

@@ -398,7 +398,8 @@ impl DualActiveSet {
         self.pattern_rowval.clear();
         self.pattern_rowval.extend_from_slice(&a.rowval[..nnz]);
         self.row_norms();
-        self.dense_rows = 2 * nnz >= self.rows * self.n;
+        // No rows (an unconstrained QP) keep no copy: `chunks_exact` takes no zero length.
+        self.dense_rows = self.rows > 0 && 2 * nnz >= self.rows * self.n;
         if self.dense_rows {
             self.dense.clear();
             self.dense.resize(self.rows * self.n, 0.0);
@@ -1023,5 +1024,27 @@ mod tests {
             }
         }
         assert!(found > 100, "only {found} searches found a violated row");
+    }
+
+    /// A QP without rows (an unconstrained one) answers its unconstrained
+    /// minimum `−P⁻¹q`, cold and warm, with no dense copy of its (empty)
+    /// rows.
+    #[test]
+    fn a_qp_without_rows_answers_its_unconstrained_minimum() {
+        let n = 3;
+        let p = CscMatrix::new(n, n, vec![0, 1, 2, 3], vec![0, 1, 2], vec![2.0, 4.0, 1.0]);
+        let a = CscMatrix::new(0, n, vec![0; n + 1], Vec::new(), Vec::new());
+        let q = [1.0, -2.0, 0.5];
+        for warm in [false, true] {
+            let mut qp = DualActiveSet::new(n, 0);
+            qp.set_warm_start(warm);
+            for _ in 0..2 {
+                qp.solve(&p, &q, &a, &[], 0).unwrap();
+                assert!(!qp.dense_rows);
+                for (x, want) in qp.x.iter().zip([-0.5, 0.5, -0.5]) {
+                    assert!((x - want).abs() <= 1e-15, "{:?}", qp.x);
+                }
+            }
+        }
     }
 }
