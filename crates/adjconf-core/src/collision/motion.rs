@@ -294,10 +294,7 @@ fn line_step(
         if chain >= *step {
             return false;
         }
-        let part = match local {
-            Some(local) => chain.max(local.step(scene, data, i, allowance[i])),
-            None => chain,
-        };
+        let part = part_step(scene, data, local, allowance, chain, i);
         if part < *step {
             *step = part;
             owner = Some(i);
@@ -344,16 +341,30 @@ fn line_step_by_selection(
         if chain >= step {
             break;
         }
-        let part = match local {
-            Some(local) => chain.max(local.step(scene, data, i, allowance[i])),
-            None => chain,
-        };
+        let part = part_step(scene, data, local, allowance, chain, i);
         if part < step {
             step = part;
             owner = Some(i);
         }
     }
     (step, owner)
+}
+
+/// Part `i`'s longest step within its allowance: its chain step `chain`,
+/// or its bound at the pose (`local`) when that allows more.
+#[inline]
+fn part_step(
+    scene: &Scene,
+    data: &Data,
+    local: Option<&LocalSpeed>,
+    allowance: &[f64],
+    chain: f64,
+    i: usize,
+) -> f64 {
+    match local {
+        Some(local) => chain.max(local.step(scene, data, i, allowance[i])),
+        None => chain,
+    }
 }
 
 /// The minimum clearance along one cubic spline piece (nonzero end

@@ -594,17 +594,17 @@ impl DualActiveSet {
         // violates about a quarter of the rows) would stop the pass at
         // nearly every search anyway.
         let fresh = moved == 0.0;
-        let inequalities = self.rows - m_e;
         self.uncertain.clear();
         let mut reset = !fresh && self.dense_rows;
-        for r in m_e..self.rows {
-            if fresh || reset {
-                break;
-            }
-            if !self.is_active[r] && self.reference_value[r] - self.row_l1[r] * moved < 0.0 {
-                self.uncertain.push(r);
-                if 4 * self.uncertain.len() > inequalities {
-                    reset = true;
+        if !fresh && !reset {
+            let inequalities = self.rows - m_e;
+            for r in m_e..self.rows {
+                if !self.is_active[r] && self.reference_value[r] - self.row_l1[r] * moved < 0.0 {
+                    self.uncertain.push(r);
+                    if 4 * self.uncertain.len() > inequalities {
+                        reset = true;
+                        break;
+                    }
                 }
             }
         }
